@@ -1,0 +1,196 @@
+// orthonet: command-line client for orthonetd (teach by hand, recognize a file, inspect memory).
+#include <google/protobuf/util/json_util.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <iomanip>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "orthonet/client/client.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(orthonet: client for the orthonetd object recognition daemon
+
+usage:
+  orthonet [global options] teach --category NAME FILE.pcd [FILE.pcd ...]
+  orthonet [global options] recognize [--top-k N] FILE.pcd
+  orthonet [global options] correct --category NAME (--view-id ID | FILE.pcd)
+  orthonet [global options] categories
+  orthonet [global options] info
+
+global options:
+  --target HOST:PORT   daemon address (default 127.0.0.1:50051, or $ORTHONET_TARGET)
+  --timeout SECONDS    deadline of each call (default 30)
+  --json               print the daemon's answer as JSON (proto3 JSON mapping)
+  --request-id ID      retry-safe id for teach/correct
+  --client NAME        name stored with taught views (default: the user name)
+  -h, --help           this text
+
+Exit status: 0 on success, 1 when the daemon returned an error, 2 on bad usage.
+)";
+
+struct Args {
+  std::string target = std::getenv("ORTHONET_TARGET") ? std::getenv("ORTHONET_TARGET")
+                                                      : "127.0.0.1:50051";
+  double timeout = 30;
+  bool json = false;
+  std::string request_id, client, category, view_id, command;
+  std::uint32_t top_k = 0;
+  std::vector<std::string> files;
+};
+
+int Usage(const std::string& error) {
+  std::cerr << "orthonet: " << error << "\n\n" << kUsage;
+  return 2;
+}
+
+int Fail(const grpc::Status& s) {
+  static const char* names[] = {"OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT",
+                                "DEADLINE_EXCEEDED", "NOT_FOUND", "ALREADY_EXISTS",
+                                "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+                                "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL",
+                                "UNAVAILABLE", "DATA_LOSS", "UNAUTHENTICATED"};
+  const int c = s.error_code();
+  std::cerr << "orthonet: " << (c >= 0 && c < 17 ? names[c] : "UNKNOWN") << ": "
+            << s.error_message() << "\n";
+  return 1;
+}
+
+void PrintJson(const google::protobuf::Message& m) {
+  std::string out;
+  google::protobuf::util::JsonPrintOptions opts;
+  opts.add_whitespace = true;
+  opts.always_print_primitive_fields = true;
+  opts.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, opts);
+  std::cout << out;
+}
+
+template <typename R>
+void PrintStored(const R& r) {
+  std::cout << "stored " << r.stored_views() << " view(s) in '" << r.category() << "'"
+            << (r.created() ? " (new category)" : "") << "; it now holds " << r.category_views()
+            << " view(s)\n";
+}
+
+bool LoadFile(const std::string& path, orthonet::v1::PointCloud* cloud) {
+  std::string error;
+  if (!orthonet::CloudFromPcdFile(path, cloud, &error)) {
+    std::cerr << "orthonet: " << error << "\n";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= argc) return nullptr;
+      (void)name;
+      return argv[++i];
+    };
+    if (arg == "-h" || arg == "--help") {
+      std::cout << kUsage;
+      return 0;
+    } else if (arg == "--json") {
+      a.json = true;
+    } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
+               arg == "--client" || arg == "--category" || arg == "--view-id" ||
+               arg == "--top-k") {
+      const char* v = value(arg.c_str());
+      if (!v) return Usage(arg + " needs a value");
+      if (arg == "--target") a.target = v;
+      if (arg == "--timeout") a.timeout = std::atof(v);
+      if (arg == "--request-id") a.request_id = v;
+      if (arg == "--client") a.client = v;
+      if (arg == "--category") a.category = v;
+      if (arg == "--view-id") a.view_id = v;
+      if (arg == "--top-k") a.top_k = static_cast<std::uint32_t>(std::atoi(v));
+    } else if (arg.rfind("--", 0) == 0) {
+      return Usage("unknown option " + arg);
+    } else if (a.command.empty()) {
+      a.command = arg;
+    } else {
+      a.files.push_back(arg);
+    }
+  }
+  if (a.command.empty()) return Usage("no command given");
+  if (a.timeout <= 0) return Usage("--timeout must be positive");
+
+  orthonet::ClientOptions options;
+  options.timeout = std::chrono::milliseconds(static_cast<long>(a.timeout * 1000));
+  options.client_name = !a.client.empty() ? a.client
+                        : std::getenv("USER") ? std::string("orthonet-cli:") + std::getenv("USER")
+                                              : "orthonet-cli";
+  orthonet::Client client(a.target, options);
+
+  if (a.command == "teach") {
+    if (a.category.empty()) return Usage("teach needs --category");
+    if (a.files.empty()) return Usage("teach needs at least one PCD file");
+    std::vector<orthonet::v1::PointCloud> views(a.files.size());
+    for (std::size_t i = 0; i < a.files.size(); ++i) {
+      if (!LoadFile(a.files[i], &views[i])) return 2;
+    }
+    auto r = client.Teach(a.category, views, a.request_id);
+    if (!r.ok()) return Fail(r.status);
+    a.json ? PrintJson(r.response) : PrintStored(r.response);
+  } else if (a.command == "recognize") {
+    if (a.files.size() != 1) return Usage("recognize needs exactly one PCD file");
+    orthonet::v1::PointCloud cloud;
+    if (!LoadFile(a.files[0], &cloud)) return 2;
+    auto r = client.Recognize(cloud, a.top_k);
+    if (!r.ok()) return Fail(r.status);
+    if (a.json) {
+      PrintJson(r.response);
+    } else {
+      const auto& x = r.response;
+      std::cout << x.category() << (x.known() ? "" : " (not close to anything taught)")
+                << "  distance " << x.distance() << "  confidence " << x.confidence() << "\n";
+      for (const auto& c : x.candidates()) {
+        std::cout << "  " << std::left << std::setw(24) << c.category() << c.distance() << "\n";
+      }
+      const auto& p = x.pose();
+      std::cout << "pose: position (" << p.position().x() << ", " << p.position().y() << ", "
+                << p.position().z() << ")  size (" << p.size().x() << ", " << p.size().y() << ", "
+                << p.size().z() << ")\nview_id " << x.view_id() << "\n";
+    }
+  } else if (a.command == "correct") {
+    if (a.category.empty()) return Usage("correct needs --category");
+    orthonet::Reply<orthonet::v1::CorrectResponse> r;
+    if (!a.view_id.empty()) {
+      r = client.CorrectView(a.view_id, a.category, a.request_id);
+    } else if (a.files.size() == 1) {
+      orthonet::v1::PointCloud cloud;
+      if (!LoadFile(a.files[0], &cloud)) return 2;
+      r = client.CorrectCloud(cloud, a.category, a.request_id);
+    } else {
+      return Usage("correct needs --view-id or one PCD file");
+    }
+    if (!r.ok()) return Fail(r.status);
+    a.json ? PrintJson(r.response) : PrintStored(r.response);
+  } else if (a.command == "categories") {
+    auto r = client.ListCategories();
+    if (!r.ok()) return Fail(r.status);
+    if (a.json) {
+      PrintJson(r.response);
+    } else {
+      for (const auto& c : r.response.categories()) {
+        std::cout << std::left << std::setw(32) << c.name() << c.views() << " views\n";
+      }
+    }
+  } else if (a.command == "info") {
+    auto r = client.GetMemoryInfo();
+    if (!r.ok()) return Fail(r.status);
+    PrintJson(r.response);
+  } else {
+    return Usage("unknown command '" + a.command + "'");
+  }
+  return 0;
+}

@@ -1,0 +1,72 @@
+// orthonet::Client: a thin synchronous C++ client for orthonetd. One method per RPC; every call has
+// a deadline. Depends only on the generated orthonet.v1 API (no PCL, no core).
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "orthonet/v1/orthonet.grpc.pb.h"
+
+namespace orthonet {
+
+struct ClientOptions {
+  // Deadline of each call.
+  std::chrono::milliseconds timeout{10000};
+  // Sent as "orthonet-client" metadata; the daemon stores it with every view this client teaches.
+  std::string client_name;
+  // Largest message the client sends or accepts.
+  int max_message_bytes = 64 << 20;
+};
+
+// The outcome of one call: the gRPC status, and the response when status is OK.
+template <typename Response>
+struct Reply {
+  grpc::Status status;
+  Response response;
+  bool ok() const { return status.ok(); }
+};
+
+class Client {
+ public:
+  // target: "host:port" or "unix:/path"; plaintext.
+  explicit Client(const std::string& target, ClientOptions options = {});
+  // Uses an existing channel (TLS, custom arguments).
+  Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options);
+
+  Reply<v1::RecognizeResponse> Recognize(const v1::PointCloud& cloud, std::uint32_t top_k = 0);
+  Reply<v1::TeachResponse> Teach(const std::string& category,
+                                 const std::vector<v1::PointCloud>& views,
+                                 const std::string& request_id = "");
+  // Correct the answer of a recent Recognize by its view_id.
+  Reply<v1::CorrectResponse> CorrectView(const std::string& view_id, const std::string& category,
+                                         const std::string& request_id = "");
+  // Correct with the cloud sent along.
+  Reply<v1::CorrectResponse> CorrectCloud(const v1::PointCloud& cloud,
+                                          const std::string& category,
+                                          const std::string& request_id = "");
+  Reply<v1::ListCategoriesResponse> ListCategories();
+  Reply<v1::GetMemoryInfoResponse> GetMemoryInfo();
+
+  // Waits until the channel is connected (true) or the timeout passes (false).
+  bool WaitForConnected(std::chrono::milliseconds timeout);
+
+ private:
+  void Prepare(grpc::ClientContext* ctx) const;
+
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Recognizer::Stub> stub_;
+  ClientOptions options_;
+};
+
+// Cloud helpers.
+// From flat x, y, z triples (xyz.size() must be a multiple of 3).
+v1::PointCloud CloudFromXyz(std::span<const float> xyz, const std::string& frame_id = "");
+// Reads a PCD file's bytes into PointCloud.pcd (the daemon decodes it). False if unreadable.
+bool CloudFromPcdFile(const std::string& path, v1::PointCloud* cloud, std::string* error);
+
+}  // namespace orthonet

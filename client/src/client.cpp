@@ -1,0 +1,117 @@
+#include "orthonet/client/client.h"
+
+#include <fstream>
+#include <iterator>
+
+namespace orthonet {
+
+Client::Client(const std::string& target, ClientOptions options)
+    : options_(std::move(options)) {
+  grpc::ChannelArguments args;
+  args.SetMaxSendMessageSize(options_.max_message_bytes);
+  args.SetMaxReceiveMessageSize(options_.max_message_bytes);
+  channel_ = grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
+  stub_ = v1::Recognizer::NewStub(channel_);
+}
+
+Client::Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options)
+    : channel_(std::move(channel)), stub_(v1::Recognizer::NewStub(channel_)),
+      options_(std::move(options)) {}
+
+void Client::Prepare(grpc::ClientContext* ctx) const {
+  ctx->set_deadline(std::chrono::system_clock::now() + options_.timeout);
+  if (!options_.client_name.empty()) ctx->AddMetadata("orthonet-client", options_.client_name);
+}
+
+bool Client::WaitForConnected(std::chrono::milliseconds timeout) {
+  return channel_->WaitForConnected(std::chrono::system_clock::now() + timeout);
+}
+
+Reply<v1::RecognizeResponse> Client::Recognize(const v1::PointCloud& cloud, std::uint32_t top_k) {
+  v1::RecognizeRequest req;
+  *req.mutable_cloud() = cloud;
+  req.set_top_k(top_k);
+  Reply<v1::RecognizeResponse> r;
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  r.status = stub_->Recognize(&ctx, req, &r.response);
+  return r;
+}
+
+Reply<v1::TeachResponse> Client::Teach(const std::string& category,
+                                       const std::vector<v1::PointCloud>& views,
+                                       const std::string& request_id) {
+  v1::TeachRequest req;
+  req.set_category(category);
+  for (const auto& v : views) *req.add_views() = v;
+  req.set_request_id(request_id);
+  Reply<v1::TeachResponse> r;
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  r.status = stub_->Teach(&ctx, req, &r.response);
+  return r;
+}
+
+Reply<v1::CorrectResponse> Client::CorrectView(const std::string& view_id,
+                                               const std::string& category,
+                                               const std::string& request_id) {
+  v1::CorrectRequest req;
+  req.set_view_id(view_id);
+  req.set_category(category);
+  req.set_request_id(request_id);
+  Reply<v1::CorrectResponse> r;
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  r.status = stub_->Correct(&ctx, req, &r.response);
+  return r;
+}
+
+Reply<v1::CorrectResponse> Client::CorrectCloud(const v1::PointCloud& cloud,
+                                                const std::string& category,
+                                                const std::string& request_id) {
+  v1::CorrectRequest req;
+  *req.mutable_cloud() = cloud;
+  req.set_category(category);
+  req.set_request_id(request_id);
+  Reply<v1::CorrectResponse> r;
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  r.status = stub_->Correct(&ctx, req, &r.response);
+  return r;
+}
+
+Reply<v1::ListCategoriesResponse> Client::ListCategories() {
+  Reply<v1::ListCategoriesResponse> r;
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  r.status = stub_->ListCategories(&ctx, v1::ListCategoriesRequest(), &r.response);
+  return r;
+}
+
+Reply<v1::GetMemoryInfoResponse> Client::GetMemoryInfo() {
+  Reply<v1::GetMemoryInfoResponse> r;
+  grpc::ClientContext ctx;
+  Prepare(&ctx);
+  r.status = stub_->GetMemoryInfo(&ctx, v1::GetMemoryInfoRequest(), &r.response);
+  return r;
+}
+
+v1::PointCloud CloudFromXyz(std::span<const float> xyz, const std::string& frame_id) {
+  v1::PointCloud cloud;
+  cloud.mutable_xyz()->Add(xyz.begin(), xyz.end());
+  cloud.set_frame_id(frame_id);
+  return cloud;
+}
+
+bool CloudFromPcdFile(const std::string& path, v1::PointCloud* cloud, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (error) *error = "cannot open " + path;
+    return false;
+  }
+  cloud->Clear();
+  cloud->set_pcd(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()));
+  return true;
+}
+
+}  // namespace orthonet

@@ -1,0 +1,23 @@
+# orthonet_core: the OrthographicNet method. Knows nothing of gRPC, SQLite or logging.
+add_library(orthonet_core
+  src/status.cpp
+  src/cloud.cpp
+  src/validation.cpp
+  src/reference_frame.cpp
+  src/projection.cpp
+  src/prepared_object.cpp
+  src/encoder.cpp
+  src/good_descriptor.cpp
+  src/distance.cpp
+  src/instance_memory.cpp
+  src/pcd_decoder.cpp
+  src/category_label.cpp
+  src/encoder_factory.cpp)
+target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(orthonet_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE orthonet_warnings ${PCL_LIBRARIES})
+# PCL is an implementation detail of the PCD reader: its headers stay private.
+target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})
+set_target_properties(orthonet_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,29 @@
+// PointCloud: one object's points as the core library sees them (no PCL types in the interface,
+// so users of core do not pay for PCL's headers).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace orthonet {
+
+struct PointCloud {
+  std::vector<Eigen::Vector3f> points;
+  // Empty, or one (r, g, b) per point.
+  std::vector<std::array<std::uint8_t, 3>> rgb;
+  std::string frame_id;
+
+  std::size_t size() const { return points.size(); }
+  bool empty() const { return points.empty(); }
+};
+
+// Builds a cloud from flat x, y, z triples. The caller checks that xyz.size() % 3 == 0.
+PointCloud CloudFromXyz(const float* xyz, std::size_t count_floats);
+
+// Flat x, y, z triples of the cloud (the storage format of raw views).
+std::vector<float> CloudToXyz(const PointCloud& cloud);
+
+}  // namespace orthonet

@@ -1,0 +1,34 @@
+// Encoder: turns a prepared object into a fixed-length descriptor. Implementations are immutable
+// after construction and safe to call from many threads at once.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/status.h"
+
+namespace orthonet {
+
+using Descriptor = std::vector<float>;
+
+class Encoder {
+ public:
+  virtual ~Encoder() = default;
+
+  // Short name, e.g. "good".
+  virtual std::string name() const = 0;
+  // Identifies everything that changes the numbers (algorithm version, parameters, model hash).
+  // Descriptors with different fingerprints are never compared.
+  virtual std::string fingerprint() const = 0;
+  virtual std::size_t dimension() const = 0;
+
+  virtual StatusOr<Descriptor> Encode(const PreparedObject& object) const = 0;
+
+  // Several objects at once (a CNN runs them as one batch). The default calls Encode in turn.
+  virtual StatusOr<std::vector<Descriptor>> EncodeBatch(
+      std::span<const PreparedObject* const> objects) const;
+};
+
+}  // namespace orthonet

@@ -1,0 +1,22 @@
+// Builds the configured encoder from plain settings (so server and tools share one spelling).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "orthonet/core/encoder.h"
+#include "orthonet/core/good_descriptor.h"
+
+namespace orthonet {
+
+struct EncoderSettings {
+  std::string kind = "good";  // "good"
+  GoodOptions good;
+};
+
+StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings);
+
+// "author" | "per-axis"
+StatusOr<GoodSignRule> ParseGoodSignRule(const std::string& name);
+
+}  // namespace orthonet

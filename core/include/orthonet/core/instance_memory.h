@@ -1,0 +1,70 @@
+// InstanceMemory: the in-RAM instance-based category model (paper section IV). A category is the
+// set of its stored views; a query is classified by its nearest view. Descriptors live in one
+// contiguous matrix so that a scan is cache friendly. Not thread safe: the owner serialises writes
+// and may share reads (see server/learned_memory.h).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "orthonet/core/distance.h"
+
+namespace orthonet {
+
+struct Neighbour {
+  std::string category;
+  float distance = 0;
+  std::uint64_t view_id = 0;
+};
+
+struct Classification {
+  bool known = false;
+  std::string category = "unknown";
+  float distance = 0;     // to the nearest view (0 if the memory is empty)
+  float confidence = 0;   // 1 - d1 / d2, see proto RecognizeResponse.confidence
+  std::vector<Neighbour> candidates;  // best view per category, nearest first, at most top_k
+};
+
+class InstanceMemory {
+ public:
+  InstanceMemory(std::size_t dimension, DistanceKind distance);
+
+  std::size_t dimension() const { return dim_; }
+  DistanceKind distance_kind() const { return distance_; }
+  std::size_t num_views() const { return view_ids_.size(); }
+  std::size_t num_categories() const;
+
+  // Adds a view. The descriptor must have dimension() floats and the id must be new.
+  void Add(std::uint64_t view_id, std::string_view category, std::span<const float> descriptor);
+  // Removes one view; false if the id is unknown.
+  bool RemoveView(std::uint64_t view_id);
+  // Removes every view of a category; returns how many.
+  std::size_t RemoveCategory(std::string_view category);
+  void Clear();
+
+  // Number of views per category.
+  std::size_t CategoryViews(std::string_view category) const;
+
+  // Nearest-neighbour classification. unknown_distance <= 0 disables the unknown answer.
+  Classification Classify(std::span<const float> query, std::size_t top_k,
+                          float unknown_distance) const;
+
+ private:
+  std::size_t dim_;
+  DistanceKind distance_;
+  std::vector<float> matrix_;               // num_views x dim_, row major
+  std::vector<std::uint64_t> view_ids_;     // row -> view id
+  std::vector<std::uint32_t> row_category_; // row -> category index
+  std::vector<std::string> category_names_; // index -> name (kept when emptied)
+  std::vector<std::size_t> category_counts_;
+  std::unordered_map<std::string, std::uint32_t> category_index_;
+  std::unordered_map<std::uint64_t, std::size_t> row_of_view_;
+
+  void RemoveRow(std::size_t row);
+};
+
+}  // namespace orthonet

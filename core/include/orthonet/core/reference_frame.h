@@ -1,0 +1,48 @@
+// The object reference frame of OrthographicNet (paper section III): origin at the centroid,
+// X = first principal axis, Y = second, Z = X x Y; the signs of X and Y are fixed from the data so
+// that the same object in any pose gets the same frame. This frame is the pose the daemon reports.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "orthonet/core/cloud.h"
+#include "orthonet/core/status.h"
+
+namespace orthonet {
+
+struct ReferenceFrame {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();    // centroid, cloud frame
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // columns X, Y, Z in the cloud frame
+  Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // lambda1 >= lambda2 >= lambda3
+  Eigen::Vector3d box_min = Eigen::Vector3d::Zero();      // tight box, object frame
+  Eigen::Vector3d box_max = Eigen::Vector3d::Zero();
+
+  Eigen::Vector3d size() const { return box_max - box_min; }
+  // Side of the square projection planes: the largest box edge (scale invariance).
+  double largest_edge() const { return size().maxCoeff(); }
+  Eigen::Vector3d box_center_local() const { return 0.5 * (box_min + box_max); }
+  Eigen::Vector3d box_center() const { return origin + axes * box_center_local(); }
+  Eigen::Quaterniond orientation() const { return Eigen::Quaterniond(axes).normalized(); }
+  // Object-frame coordinates of a cloud-frame point.
+  Eigen::Vector3d ToLocal(const Eigen::Vector3f& p) const {
+    return axes.transpose() * (p.cast<double>() - origin);
+  }
+};
+
+// Computes the frame of a validated cloud (see ValidateCloud). Fails with INVALID_ARGUMENT when the
+// cloud has no 3D spread.
+StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud);
+
+// The sign step alone, exposed for tests: given centred points and principal axes v1, v2 (any
+// signs), returns the axes matrix [X Y Z] with X = +-v1, Y = +-v2, Z = X x Y. Pearson's correlation
+// of the XoZ projection decides the sign of Y and that of YoZ the sign of X (each correlation flips
+// with the other axis, see the .cpp); the result does not depend on the signs of v1 and v2.
+Eigen::Matrix3d DisambiguateAxes(const std::vector<Eigen::Vector3d>& centred,
+                                 const Eigen::Vector3d& v1, const Eigen::Vector3d& v2);
+
+// All points in object-frame coordinates.
+std::vector<Eigen::Vector3f> ToLocalPoints(const PointCloud& cloud, const ReferenceFrame& frame);
+
+}  // namespace orthonet

@@ -1,0 +1,21 @@
+#include "orthonet/core/encoder_factory.h"
+
+namespace orthonet {
+
+StatusOr<GoodSignRule> ParseGoodSignRule(const std::string& name) {
+  if (name == "author") return GoodSignRule::kAuthor;
+  if (name == "per-axis") return GoodSignRule::kPerAxis;
+  return InvalidArgument("unknown GOOD sign rule '" + name + "' (use author or per-axis)");
+}
+
+StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) {
+  if (settings.kind == "good") {
+    if (settings.good.bins < 1 || settings.good.bins > 64) {
+      return InvalidArgument("good bins must be between 1 and 64");
+    }
+    return std::unique_ptr<Encoder>(std::make_unique<GoodEncoder>(settings.good));
+  }
+  return InvalidArgument("unknown encoder '" + settings.kind + "' (available: good)");
+}
+
+}  // namespace orthonet

@@ -1,0 +1,137 @@
+#include "orthonet/core/instance_memory.h"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+namespace orthonet {
+
+InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance)
+    : dim_(dimension), distance_(distance) {}
+
+std::size_t InstanceMemory::num_categories() const {
+  return static_cast<std::size_t>(
+      std::count_if(category_counts_.begin(), category_counts_.end(), [](auto c) { return c > 0; }));
+}
+
+void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
+                         std::span<const float> descriptor) {
+  if (descriptor.size() != dim_) {
+    throw std::invalid_argument("descriptor has " + std::to_string(descriptor.size()) +
+                                " values, memory expects " + std::to_string(dim_));
+  }
+  if (row_of_view_.count(view_id) != 0) {
+    throw std::invalid_argument("view " + std::to_string(view_id) + " is already in memory");
+  }
+  auto [it, inserted] =
+      category_index_.try_emplace(std::string(category), static_cast<std::uint32_t>(category_names_.size()));
+  if (inserted) {
+    category_names_.emplace_back(category);
+    category_counts_.push_back(0);
+  }
+  row_of_view_[view_id] = view_ids_.size();
+  view_ids_.push_back(view_id);
+  row_category_.push_back(it->second);
+  ++category_counts_[it->second];
+  matrix_.insert(matrix_.end(), descriptor.begin(), descriptor.end());
+}
+
+void InstanceMemory::RemoveRow(std::size_t row) {
+  // Swap with the last row: O(dim) removal, order of rows does not matter for search.
+  const std::size_t last = view_ids_.size() - 1;
+  --category_counts_[row_category_[row]];
+  row_of_view_.erase(view_ids_[row]);
+  if (row != last) {
+    std::copy_n(matrix_.begin() + static_cast<std::ptrdiff_t>(last * dim_), dim_,
+                matrix_.begin() + static_cast<std::ptrdiff_t>(row * dim_));
+    view_ids_[row] = view_ids_[last];
+    row_category_[row] = row_category_[last];
+    row_of_view_[view_ids_[row]] = row;
+  }
+  view_ids_.pop_back();
+  row_category_.pop_back();
+  matrix_.resize(matrix_.size() - dim_);
+}
+
+bool InstanceMemory::RemoveView(std::uint64_t view_id) {
+  auto it = row_of_view_.find(view_id);
+  if (it == row_of_view_.end()) return false;
+  RemoveRow(it->second);
+  return true;
+}
+
+std::size_t InstanceMemory::RemoveCategory(std::string_view category) {
+  auto it = category_index_.find(std::string(category));
+  if (it == category_index_.end()) return 0;
+  const std::uint32_t index = it->second;
+  std::size_t removed = 0;
+  for (std::size_t row = view_ids_.size(); row-- > 0;) {
+    if (row_category_[row] == index) {
+      RemoveRow(row);
+      ++removed;
+    }
+  }
+  return removed;
+}
+
+void InstanceMemory::Clear() {
+  matrix_.clear();
+  view_ids_.clear();
+  row_category_.clear();
+  category_names_.clear();
+  category_counts_.clear();
+  category_index_.clear();
+  row_of_view_.clear();
+}
+
+std::size_t InstanceMemory::CategoryViews(std::string_view category) const {
+  auto it = category_index_.find(std::string(category));
+  return it == category_index_.end() ? 0 : category_counts_[it->second];
+}
+
+Classification InstanceMemory::Classify(std::span<const float> query, std::size_t top_k,
+                                        float unknown_distance) const {
+  Classification out;
+  if (view_ids_.empty() || query.size() != dim_) return out;
+
+  // Best view per category in one scan.
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::vector<float> best(category_names_.size(), kInf);
+  std::vector<std::size_t> best_row(category_names_.size(), 0);
+  for (std::size_t row = 0; row < view_ids_.size(); ++row) {
+    const float d = ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_);
+    const std::uint32_t c = row_category_[row];
+    if (d < best[c]) {
+      best[c] = d;
+      best_row[c] = row;
+    }
+  }
+  std::vector<std::uint32_t> ranked;
+  for (std::uint32_t c = 0; c < best.size(); ++c) {
+    if (best[c] < kInf) ranked.push_back(c);
+  }
+  // Ties broken by name so that answers do not depend on insertion order.
+  std::sort(ranked.begin(), ranked.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return best[a] != best[b] ? best[a] < best[b] : category_names_[a] < category_names_[b];
+  });
+  for (std::size_t i = 0; i < ranked.size() && i < std::max<std::size_t>(top_k, 1); ++i) {
+    const std::uint32_t c = ranked[i];
+    out.candidates.push_back({category_names_[c], best[c], view_ids_[best_row[c]]});
+  }
+
+  const float d1 = best[ranked[0]];
+  out.distance = d1;
+  const bool thresholded = unknown_distance > 0;
+  out.known = !thresholded || d1 <= unknown_distance;
+  if (!out.known) return out;
+  out.category = category_names_[ranked[0]];
+  const float d2 = ranked.size() > 1 ? best[ranked[1]] : (thresholded ? unknown_distance : kInf);
+  if (d2 == kInf) {
+    out.confidence = 1.0f;
+  } else if (d2 > 0) {
+    out.confidence = std::clamp(1.0f - d1 / d2, 0.0f, 1.0f);
+  }
+  return out;
+}
+
+}  // namespace orthonet

@@ -1,0 +1,143 @@
+// The only translation unit of core that includes PCL's I/O headers (they are slow to compile).
+#include "orthonet/core/pcd_decoder.h"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
+#include <pcl/conversions.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+
+namespace orthonet {
+namespace {
+
+// More points than this in a header is refused before PCL allocates anything for it.
+constexpr std::uint64_t kMaxHeaderPoints = 50'000'000;
+
+// PCL sizes its buffers from the header alone, so check the declared size first.
+Status CheckHeaderSize(std::string_view bytes) {
+  const std::size_t end = std::min<std::size_t>(bytes.size(), 4096);
+  std::istringstream header{std::string(bytes.substr(0, end))};
+  std::string line;
+  std::uint64_t width = 1, height = 1, points = 0;
+  bool saw_data = false;
+  while (std::getline(header, line)) {
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    auto read = [&](std::uint64_t& v) {
+      long double value = -1;
+      ls >> value;
+      if (!ls || value < 0 || value > 1e12) return false;
+      v = static_cast<std::uint64_t>(value);
+      return true;
+    };
+    if (key == "WIDTH" && !read(width)) return InvalidArgument("PCD header has a bad WIDTH line");
+    if (key == "HEIGHT" && !read(height)) return InvalidArgument("PCD header has a bad HEIGHT line");
+    if (key == "POINTS" && !read(points)) return InvalidArgument("PCD header has a bad POINTS line");
+    if (key == "DATA") {
+      saw_data = true;
+      break;
+    }
+  }
+  if (!saw_data) return InvalidArgument("PCD header has no DATA line (is this a PCD file?)");
+  if (width > kMaxHeaderPoints || height > kMaxHeaderPoints || width * height > kMaxHeaderPoints ||
+      points > kMaxHeaderPoints) {
+    return InvalidArgument("PCD header declares more than " + std::to_string(kMaxHeaderPoints) +
+                           " points; refusing to allocate that much");
+  }
+  return Status::Ok();
+}
+
+std::uint32_t ReadU32(const char* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+
+}  // namespace
+
+StatusOr<PointCloud> DecodePcd(std::string_view bytes) {
+  if (bytes.empty()) return InvalidArgument("PCD data is empty");
+  if (Status s = CheckHeaderSize(bytes); !s.ok()) return s;
+
+  pcl::PCLPointCloud2 blob;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_idx = 0;
+  pcl::PCDReader reader;
+  std::istringstream stream{std::string(bytes)};
+  if (reader.readHeader(stream, blob, origin, orientation, version, data_type, data_idx) < 0) {
+    return InvalidArgument("PCD header could not be parsed (check FIELDS/SIZE/TYPE/COUNT/WIDTH/"
+                           "HEIGHT/POINTS/DATA lines)");
+  }
+  if (pcl::getFieldIndex(blob, "x") < 0 || pcl::getFieldIndex(blob, "y") < 0 ||
+      pcl::getFieldIndex(blob, "z") < 0) {
+    return InvalidArgument("PCD has no x y z fields");
+  }
+  const std::size_t body = static_cast<std::size_t>(blob.width) * blob.height * blob.point_step;
+  int rc = 0;
+  if (data_type == 0) {
+    rc = reader.readBodyASCII(stream, blob, version);
+  } else {
+    if (data_idx > bytes.size()) return InvalidArgument("PCD data is truncated after its header");
+    const std::size_t available = bytes.size() - data_idx;
+    if (data_type == 2) {
+      if (available < 8) return InvalidArgument("PCD binary_compressed data is truncated");
+      const std::uint32_t compressed = ReadU32(bytes.data() + data_idx);
+      const std::uint32_t uncompressed = ReadU32(bytes.data() + data_idx + 4);
+      if (compressed > available - 8) {
+        return InvalidArgument("PCD binary_compressed data is truncated: " +
+                               std::to_string(compressed) + " compressed bytes declared, " +
+                               std::to_string(available - 8) + " present");
+      }
+      if (uncompressed != body) {
+        return InvalidArgument("PCD binary_compressed size does not match the header: " +
+                               std::to_string(uncompressed) + " bytes vs " + std::to_string(body));
+      }
+    } else if (available < body) {
+      return InvalidArgument("PCD binary data is truncated: header declares " +
+                             std::to_string(body) + " bytes, " + std::to_string(available) +
+                             " present");
+    }
+    rc = reader.readBodyBinary(reinterpret_cast<const unsigned char*>(bytes.data()), blob, version,
+                               data_type == 2, data_idx);
+  }
+  if (rc < 0) return InvalidArgument("PCD body could not be read (malformed or truncated data)");
+  if (blob.data.size() < body) return InvalidArgument("PCD body is shorter than its header says");
+
+  PointCloud cloud;
+  const bool has_rgb = pcl::getFieldIndex(blob, "rgb") >= 0 || pcl::getFieldIndex(blob, "rgba") >= 0;
+  if (has_rgb) {
+    pcl::PointCloud<pcl::PointXYZRGB> pc;
+    pcl::fromPCLPointCloud2(blob, pc);
+    cloud.points.reserve(pc.size());
+    cloud.rgb.reserve(pc.size());
+    for (const auto& p : pc) {
+      cloud.points.emplace_back(p.x, p.y, p.z);
+      cloud.rgb.push_back({p.r, p.g, p.b});
+    }
+  } else {
+    pcl::PointCloud<pcl::PointXYZ> pc;
+    pcl::fromPCLPointCloud2(blob, pc);
+    cloud.points.reserve(pc.size());
+    for (const auto& p : pc) cloud.points.emplace_back(p.x, p.y, p.z);
+  }
+  return cloud;
+}
+
+StatusOr<PointCloud> LoadPcdFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return NotFound("cannot open PCD file " + path);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  StatusOr<PointCloud> cloud = DecodePcd(bytes);
+  if (!cloud.ok()) return Status(cloud.status().code(), path + ": " + cloud.status().message());
+  return cloud;
+}
+
+}  // namespace orthonet

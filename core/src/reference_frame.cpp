@@ -1,0 +1,109 @@
+#include "orthonet/core/reference_frame.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+
+namespace orthonet {
+namespace {
+
+// Correlations weaker than this are treated as "no direction": the sign then comes from the third
+// moment (skewness) along the axis, which is also independent of the solver's sign choice.
+constexpr double kMinCorrelation = 0.02;
+
+double Pearson(const std::vector<Eigen::Vector3d>& q, int a, int b) {
+  const double n = static_cast<double>(q.size());
+  double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+  for (const auto& p : q) {
+    sa += p(a);
+    sb += p(b);
+    saa += p(a) * p(a);
+    sbb += p(b) * p(b);
+    sab += p(a) * p(b);
+  }
+  const double va = saa - sa * sa / n, vb = sbb - sb * sb / n;
+  if (va <= 0 || vb <= 0) return 0;
+  return (sab - sa * sb / n) / std::sqrt(va * vb);
+}
+
+double ThirdMoment(const std::vector<Eigen::Vector3d>& q, int a) {
+  double m = 0;
+  for (const auto& p : q) m += p(a) * p(a) * p(a);
+  return m;
+}
+
+double SignOf(double primary, double fallback) {
+  if (std::abs(primary) >= kMinCorrelation) return primary < 0 ? -1.0 : 1.0;
+  return fallback < 0 ? -1.0 : 1.0;
+}
+
+}  // namespace
+
+// Why the signs come out this way. With solver signs a, b in {-1, +1} the provisional axes are
+// (a v1, b v2, ab v1 x v2), so the provisional coordinates of a point are (a x, b y, ab z) in terms
+// of a fixed canonical frame. The XoZ correlation r_x = corr(a x, ab z) = b corr(x, z) flips with b
+// and the YoZ correlation r_y = a corr(y, z) flips with a. Setting Y's sign to sign(r_x) and X's
+// sign to sign(r_y) therefore cancels a and b: X = sign(corr(y, z)) v1, Y = sign(corr(x, z)) v2.
+// This is the paper's Pearson-correlation rule (s = r_x r_y is exactly the sign X and Y change by
+// together) written so that each axis gets its own sign.
+Eigen::Matrix3d DisambiguateAxes(const std::vector<Eigen::Vector3d>& centred,
+                                 const Eigen::Vector3d& v1, const Eigen::Vector3d& v2) {
+  const Eigen::Vector3d v3 = v1.cross(v2);
+  std::vector<Eigen::Vector3d> q;
+  q.reserve(centred.size());
+  for (const auto& d : centred) q.emplace_back(d.dot(v1), d.dot(v2), d.dot(v3));
+  const double rx = Pearson(q, 0, 2);  // XoZ plane
+  const double ry = Pearson(q, 1, 2);  // YoZ plane
+  const double sign_x = SignOf(ry, ThirdMoment(q, 0));
+  const double sign_y = SignOf(rx, ThirdMoment(q, 1));
+  Eigen::Matrix3d axes;
+  axes.col(0) = sign_x * v1;
+  axes.col(1) = sign_y * v2;
+  axes.col(2) = axes.col(0).cross(axes.col(1));
+  return axes;
+}
+
+StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud) {
+  if (cloud.size() < 3) return InvalidArgument("a reference frame needs at least 3 points");
+  ReferenceFrame frame;
+  const double n = static_cast<double>(cloud.size());
+  for (const auto& p : cloud.points) frame.origin += p.cast<double>();
+  frame.origin /= n;
+
+  std::vector<Eigen::Vector3d> centred;
+  centred.reserve(cloud.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : cloud.points) {
+    centred.push_back(p.cast<double>() - frame.origin);
+    cov.noalias() += centred.back() * centred.back().transpose();
+  }
+  cov /= n;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+  if (solver.info() != Eigen::Success) {
+    return InvalidArgument("the covariance of the cloud has no eigen-decomposition");
+  }
+  const Eigen::Vector3d ev = solver.eigenvalues();  // ascending
+  frame.eigenvalues = Eigen::Vector3d(ev(2), ev(1), ev(0));
+  if (!(ev(1) > 0)) return InvalidArgument("the cloud has no spread in two directions");
+
+  frame.axes = DisambiguateAxes(centred, solver.eigenvectors().col(2), solver.eigenvectors().col(1));
+
+  frame.box_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  frame.box_max = -frame.box_min;
+  const Eigen::Matrix3d rt = frame.axes.transpose();
+  for (const auto& d : centred) {
+    const Eigen::Vector3d q = rt * d;
+    frame.box_min = frame.box_min.cwiseMin(q);
+    frame.box_max = frame.box_max.cwiseMax(q);
+  }
+  return frame;
+}
+
+std::vector<Eigen::Vector3f> ToLocalPoints(const PointCloud& cloud, const ReferenceFrame& frame) {
+  std::vector<Eigen::Vector3f> local;
+  local.reserve(cloud.size());
+  for (const auto& p : cloud.points) local.push_back(frame.ToLocal(p).cast<float>());
+  return local;
+}
+
+}  // namespace orthonet

@@ -1,0 +1,13 @@
+# orthonetd: the daemon. Wires core, storage and the generated gRPC service.
+add_executable(orthonetd
+  main.cpp
+  config.cpp
+  learned_memory.cpp
+  recent_views.cpp
+  proto_convert.cpp
+  recognizer_service.cpp
+  rpc_log.cpp)
+target_compile_definitions(orthonetd PRIVATE ORTHONET_VERSION="${PROJECT_VERSION}")
+target_link_libraries(orthonetd PRIVATE
+  orthonet_warnings orthonet_core orthonet_storage orthonet_proto
+  gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog Threads::Threads)

@@ -1,0 +1,237 @@
+#include "config.h"
+
+#include <charconv>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+namespace orthonet {
+namespace {
+
+using Setter = std::function<Status(ServerConfig&, const std::string&)>;
+
+template <typename T>
+Status ParseNumber(const std::string& key, const std::string& text, T& out) {
+  std::istringstream is(text);
+  T value{};
+  if (!(is >> value) || !is.eof() || value < T{}) {
+    return InvalidArgument("'" + key + "' needs a non-negative number, got '" + text + "'");
+  }
+  out = value;
+  return Status::Ok();
+}
+
+struct Option {
+  const char* key;
+  const char* help;
+  Setter set;
+  std::function<std::string(const ServerConfig&)> get;
+};
+
+template <typename T>
+std::string Str(const T& v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+const std::vector<Option>& Options() {
+  static const std::vector<Option> options = {
+      {"listen", "address to serve on: host:port, or unix:/path/to.sock",
+       [](ServerConfig& c, const std::string& v) { c.listen = v; return Status::Ok(); },
+       [](const ServerConfig& c) { return c.listen; }},
+      {"database", "SQLite file holding the learned memory (created if missing)",
+       [](ServerConfig& c, const std::string& v) { c.database = v; return Status::Ok(); },
+       [](const ServerConfig& c) { return c.database; }},
+      {"log_level", "trace, debug, info, warn, error or off",
+       [](ServerConfig& c, const std::string& v) {
+         static const char* levels[] = {"trace", "debug", "info", "warn", "error", "off"};
+         for (const char* l : levels) {
+           if (v == l) {
+             c.log_level = v;
+             return Status::Ok();
+           }
+         }
+         return InvalidArgument("log_level must be trace, debug, info, warn, error or off");
+       },
+       [](const ServerConfig& c) { return c.log_level; }},
+      {"encoder", "descriptor: good (weight-free GOOD, no model file needed)",
+       [](ServerConfig& c, const std::string& v) { c.encoder.kind = v; return Status::Ok(); },
+       [](const ServerConfig& c) { return c.encoder.kind; }},
+      {"good_bins", "GOOD histogram bins per side (descriptor size 3*n*n)",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("good_bins", v, c.encoder.good.bins);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.good.bins); }},
+      {"good_threshold", "GOOD sign threshold, cloud units",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("good_threshold", v, c.encoder.good.sign_threshold);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.good.sign_threshold); }},
+      {"good_margin", "GOOD grid margin added to the largest box edge, cloud units",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("good_margin", v, c.encoder.good.margin);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.good.margin); }},
+      {"good_sign_rule", "per-axis (rotation invariant) or author (PCL PR #1907)",
+       [](ServerConfig& c, const std::string& v) {
+         StatusOr<GoodSignRule> r = ParseGoodSignRule(v);
+         if (!r.ok()) return r.status();
+         c.encoder.good.sign_rule = *r;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) {
+         return std::string(c.encoder.good.sign_rule == GoodSignRule::kAuthor ? "author"
+                                                                              : "per-axis");
+       }},
+      {"distance", "nearest-neighbour distance: chi2 or l2",
+       [](ServerConfig& c, const std::string& v) {
+         if (!ParseDistance(v)) return InvalidArgument("distance must be chi2 or l2");
+         c.distance = v;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return c.distance; }},
+      {"unknown_distance", "answer \"unknown\" when the nearest view is farther; 0 = never",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("unknown_distance", v, c.unknown_distance);
+       },
+       [](const ServerConfig& c) { return Str(c.unknown_distance); }},
+      {"min_points", "fewest points accepted per view",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("min_points", v, c.limits.min_points);
+       },
+       [](const ServerConfig& c) { return Str(c.limits.min_points); }},
+      {"max_points", "most points accepted per view",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("max_points", v, c.limits.max_points);
+       },
+       [](const ServerConfig& c) { return Str(c.limits.max_points); }},
+      {"max_views_per_request", "most views in one Teach",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("max_views_per_request", v, c.max_views_per_request);
+       },
+       [](const ServerConfig& c) { return Str(c.max_views_per_request); }},
+      {"max_message_bytes", "largest request accepted, bytes",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("max_message_bytes", v, c.max_message_bytes);
+       },
+       [](const ServerConfig& c) { return Str(c.max_message_bytes); }},
+      {"recent_views", "how many recent Recognize views Correct can refer to by view_id",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("recent_views", v, c.recent_views);
+       },
+       [](const ServerConfig& c) { return Str(c.recent_views); }},
+      {"recent_views_ttl_seconds", "how long a recent view stays available to Correct",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("recent_views_ttl_seconds", v, c.recent_views_ttl_seconds);
+       },
+       [](const ServerConfig& c) { return Str(c.recent_views_ttl_seconds); }},
+  };
+  return options;
+}
+
+const Option* FindOption(const std::string& key) {
+  for (const Option& o : Options()) {
+    if (key == o.key) return &o;
+  }
+  return nullptr;
+}
+
+std::string Trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+Status ApplyFile(const std::string& path, ServerConfig& config) {
+  std::ifstream in(path);
+  if (!in) return NotFound("cannot read config file " + path);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+    line = Trim(line);
+    if (line.empty()) continue;
+    const auto eq = line.find('=');
+    const std::string where = path + ":" + std::to_string(number) + ": ";
+    if (eq == std::string::npos) return InvalidArgument(where + "expected 'key = value'");
+    const std::string key = Trim(line.substr(0, eq)), value = Trim(line.substr(eq + 1));
+    const Option* o = FindOption(key);
+    if (!o) return InvalidArgument(where + "unknown key '" + key + "' (see orthonetd --help)");
+    if (Status s = o->set(config, value); !s.ok()) return InvalidArgument(where + s.message());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
+  CommandLine cl;
+  std::vector<std::pair<std::string, std::string>> flags;
+  std::string config_path;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      cl.help = true;
+      continue;
+    }
+    if (arg == "--version") {
+      cl.version = true;
+      continue;
+    }
+    if (arg.rfind("--", 0) != 0) return InvalidArgument("unexpected argument '" + arg + "'");
+    std::string key = arg.substr(2), value;
+    if (auto eq = key.find('='); eq != std::string::npos) {
+      value = key.substr(eq + 1);
+      key.resize(eq);
+    } else {
+      if (i + 1 >= argc) return InvalidArgument("--" + key + " needs a value");
+      value = argv[++i];
+    }
+    for (char& c : key) c = c == '-' ? '_' : c;
+    if (key == "config") {
+      config_path = value;
+    } else if (!FindOption(key)) {
+      return InvalidArgument("unknown option --" + key + " (see orthonetd --help)");
+    } else {
+      flags.emplace_back(key, value);
+    }
+  }
+  if (!config_path.empty()) {
+    if (Status s = ApplyFile(config_path, cl.config); !s.ok()) return s;
+  }
+  for (const auto& [key, value] : flags) {
+    if (Status s = FindOption(key)->set(cl.config, value); !s.ok()) {
+      return InvalidArgument("--" + key + ": " + s.message());
+    }
+  }
+  return cl;
+}
+
+std::string HelpText() {
+  std::ostringstream os;
+  os << "orthonetd: OrthographicNet object category learning and recognition daemon (gRPC)\n\n"
+        "usage: orthonetd [--config FILE] [--KEY VALUE ...]\n\n"
+        "Serves orthonet.v1.Recognizer, grpc.health.v1.Health and server reflection. The learned\n"
+        "memory lives in an SQLite file; every Teach/Correct that returns OK is on disk.\n"
+        "Stops cleanly on SIGTERM or SIGINT.\n\n"
+        "  --config FILE   read 'key = value' lines from FILE; flags override it\n"
+        "  --help          this text\n  --version       print the version\n\n"
+        "keys (as flags: --key value, '-' or '_'), with defaults:\n";
+  const ServerConfig defaults;
+  for (const Option& o : Options()) {
+    std::string flag = o.key;
+    for (char& c : flag) c = c == '_' ? '-' : c;
+    os << "  --" << flag << " (default " << o.get(defaults) << ")\n      " << o.help << "\n";
+  }
+  return os.str();
+}
+
+std::string DescribeConfig(const ServerConfig& config) {
+  std::ostringstream os;
+  for (const Option& o : Options()) os << o.key << " = " << o.get(config) << "\n";
+  return os.str();
+}
+
+}  // namespace orthonet

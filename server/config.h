@@ -1,0 +1,44 @@
+// ServerConfig: everything orthonetd can be told, from a config file and/or command-line flags.
+// File syntax: one "key = value" per line, '#' starts a comment. Every key is also a flag:
+// --key value or --key=value, with '-' for '_' (flags override the file).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "orthonet/core/distance.h"
+#include "orthonet/core/encoder_factory.h"
+#include "orthonet/core/status.h"
+#include "orthonet/core/validation.h"
+
+namespace orthonet {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";
+  std::string database = "orthonet.db";
+  std::string log_level = "info";
+  EncoderSettings encoder;
+  std::string distance = "chi2";
+  // Queries farther than this from every stored view are answered "unknown"; 0 disables it.
+  float unknown_distance = 0.6f;
+  ValidationLimits limits;
+  std::uint32_t max_views_per_request = 64;
+  std::uint32_t max_message_bytes = 64u << 20;
+  std::uint32_t recent_views = 4096;
+  std::uint32_t recent_views_ttl_seconds = 900;
+};
+
+// What the command line asked for.
+struct CommandLine {
+  ServerConfig config;
+  bool help = false;
+  bool version = false;
+};
+
+StatusOr<CommandLine> ParseCommandLine(int argc, char** argv);
+std::string HelpText();
+// The effective configuration in config-file syntax (logged at start-up).
+std::string DescribeConfig(const ServerConfig& config);
+
+}  // namespace orthonet

@@ -1,0 +1,50 @@
+// LearnedMemory: the daemon's one learned memory, kept identical on disk (Database) and in RAM
+// (InstanceMemory). Writes go to disk first, then to RAM, under one exclusive lock, so a reader
+// never sees a view that is not committed, and a Teach acknowledged to one client is seen by the
+// next Recognize of any client. Reads share the lock.
+#pragma once
+
+#include <memory>
+#include <shared_mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "orthonet/core/encoder.h"
+#include "orthonet/core/instance_memory.h"
+#include "orthonet/storage/database.h"
+
+namespace orthonet {
+
+struct MemoryCounts {
+  std::size_t categories = 0;
+  std::size_t views = 0;
+};
+
+class LearnedMemory {
+ public:
+  // Loads every stored view. Fails with FAILED_PRECONDITION when the database holds descriptors of
+  // another encoder (descriptors of different encoders are never compared).
+  static StatusOr<std::unique_ptr<LearnedMemory>> Load(Database& db, const Encoder& encoder,
+                                                       DistanceKind distance);
+
+  StatusOr<InsertResult> Store(std::string_view category, ViewSource source,
+                               std::span<const NewView> views, std::string_view client,
+                               std::string_view request_id);
+
+  Classification Classify(std::span<const float> query, std::size_t top_k,
+                          float unknown_distance) const;
+  MemoryCounts Counts() const;
+  const std::string& fingerprint() const { return fingerprint_; }
+
+ private:
+  LearnedMemory(Database& db, std::string fingerprint, std::size_t dim, DistanceKind distance)
+      : db_(db), fingerprint_(std::move(fingerprint)), memory_(dim, distance) {}
+
+  Database& db_;
+  std::string fingerprint_;
+  mutable std::shared_mutex mu_;
+  InstanceMemory memory_;
+};
+
+}  // namespace orthonet

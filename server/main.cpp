@@ -1,0 +1,122 @@
+// orthonetd: wires config, storage, core and the gRPC service together.
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "config.h"
+#include "grpc/health/v1/health.pb.h"
+#include "learned_memory.h"
+#include "recognizer_service.h"
+#include "rpc_log.h"
+
+namespace orthonet {
+namespace {
+
+int Run(const ServerConfig& config) {
+  StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
+  if (!encoder.ok()) {
+    log::Error("configuration: " + encoder.status().message());
+    return 2;
+  }
+  StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database);
+  if (!db.ok()) {
+    log::Error(db.status().message());
+    return 1;
+  }
+  log::Info("database " + config.database + " (schema " + std::to_string((*db)->schema_version()) +
+            "), encoder " + (*encoder)->fingerprint());
+
+  RecognizerService service(config, **encoder, **db);
+  // Referencing the health messages links their descriptors in, so reflection can describe them.
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &port);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server) {
+    log::Error("cannot listen on " + config.listen + " (address in use or not allowed?)");
+    return 1;
+  }
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  health->SetServingStatus(false);
+  log::Info("listening on " + config.listen + (port > 0 ? " (port " + std::to_string(port) + ")" : ""));
+
+  // Load the memory while health says NOT_SERVING; RPCs meanwhile answer UNAVAILABLE.
+  const auto t0 = std::chrono::steady_clock::now();
+  StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
+      **db, **encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared));
+  if (!memory.ok()) {
+    log::Error(memory.status().message());
+    server->Shutdown();
+    return 1;
+  }
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const MemoryCounts counts = (*memory)->Counts();
+  log::Info("memory loaded: " + std::to_string(counts.categories) + " categories, " +
+            std::to_string(counts.views) + " views in " + std::to_string(static_cast<int>(ms)) +
+            " ms");
+  service.SetMemory(memory->get());
+  health->SetServingStatus(true);
+  log::Info("serving");
+
+  // SIGTERM/SIGINT were blocked in main(); this thread waits for them and stops the server.
+  std::thread stopper([&server, health] {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGINT);
+    int sig = 0;
+    sigwait(&set, &sig);
+    log::Info(std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") +
+              ", shutting down");
+    health->SetServingStatus(false);
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  });
+  server->Wait();
+  stopper.join();
+  log::Info("stopped");
+  return 0;
+}
+
+}  // namespace
+}  // namespace orthonet
+
+int main(int argc, char** argv) {
+  // Block the stop signals before any thread starts, so only the stopper thread receives them.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+
+  orthonet::StatusOr<orthonet::CommandLine> cl = orthonet::ParseCommandLine(argc, argv);
+  if (!cl.ok()) {
+    std::cerr << "orthonetd: " << cl.status().message() << "\n";
+    return 2;
+  }
+  if (cl->help) {
+    std::cout << orthonet::HelpText();
+    return 0;
+  }
+  if (cl->version) {
+    std::cout << "orthonetd " << ORTHONET_VERSION << "\n";
+    return 0;
+  }
+  if (!orthonet::log::Setup(cl->config.log_level)) {
+    std::cerr << "orthonetd: unknown log level\n";
+    return 2;
+  }
+  orthonet::log::Info("orthonetd " ORTHONET_VERSION " starting with\n" +
+                      orthonet::DescribeConfig(cl->config));
+  return orthonet::Run(cl->config);
+}

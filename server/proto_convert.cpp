@@ -1,0 +1,64 @@
+#include "proto_convert.h"
+
+#include "orthonet/core/pcd_decoder.h"
+
+namespace orthonet {
+namespace {
+
+void Set(const Eigen::Vector3d& v, v1::Vector3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+}  // namespace
+
+StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg) {
+  const bool has_xyz = msg.xyz_size() > 0, has_pcd = !msg.pcd().empty();
+  if (has_xyz && has_pcd) {
+    return InvalidArgument("cloud has both xyz and pcd set; send one of them");
+  }
+  PointCloud cloud;
+  if (has_pcd) {
+    if (!msg.rgb().empty()) {
+      return InvalidArgument("rgb is only read with xyz; a PCD file carries its own colour fields");
+    }
+    StatusOr<PointCloud> decoded = DecodePcd(msg.pcd());
+    if (!decoded.ok()) return decoded.status();
+    cloud = std::move(decoded).value();
+  } else {
+    if (msg.xyz_size() % 3 != 0) {
+      return InvalidArgument("xyz has " + std::to_string(msg.xyz_size()) +
+                             " values, not a multiple of 3 (x, y, z per point)");
+    }
+    cloud = CloudFromXyz(msg.xyz().data(), static_cast<std::size_t>(msg.xyz_size()));
+    const std::string& rgb = msg.rgb();
+    if (!rgb.empty()) {
+      if (rgb.size() != cloud.size() * 3) {
+        return InvalidArgument("rgb has " + std::to_string(rgb.size()) + " bytes for " +
+                               std::to_string(cloud.size()) +
+                               " points; send 3 bytes (r, g, b) per point or none");
+      }
+      cloud.rgb.resize(cloud.size());
+      for (std::size_t i = 0; i < cloud.size(); ++i) {
+        for (int k = 0; k < 3; ++k) cloud.rgb[i][k] = static_cast<std::uint8_t>(rgb[3 * i + k]);
+      }
+    }
+  }
+  cloud.frame_id = msg.frame_id();
+  return cloud;
+}
+
+void FillPose(const ReferenceFrame& frame, const std::string& frame_id, v1::Pose* pose) {
+  Set(frame.origin, pose->mutable_position());
+  const Eigen::Quaterniond q = frame.orientation();
+  pose->mutable_orientation()->set_x(q.x());
+  pose->mutable_orientation()->set_y(q.y());
+  pose->mutable_orientation()->set_z(q.z());
+  pose->mutable_orientation()->set_w(q.w());
+  Set(frame.size(), pose->mutable_size());
+  Set(frame.box_center(), pose->mutable_box_center());
+  pose->set_frame_id(frame_id);
+}
+
+}  // namespace orthonet

@@ -1,0 +1,260 @@
+#include "recognizer_service.h"
+
+#include <chrono>
+
+#include "orthonet/core/category_label.h"
+#include "proto_convert.h"
+#include "rpc_log.h"
+
+namespace orthonet {
+namespace {
+
+grpc::StatusCode ToGrpc(StatusCode code) {
+  switch (code) {
+    case StatusCode::kOk: return grpc::StatusCode::OK;
+    case StatusCode::kInvalidArgument: return grpc::StatusCode::INVALID_ARGUMENT;
+    case StatusCode::kNotFound: return grpc::StatusCode::NOT_FOUND;
+    case StatusCode::kAlreadyExists: return grpc::StatusCode::ALREADY_EXISTS;
+    case StatusCode::kFailedPrecondition: return grpc::StatusCode::FAILED_PRECONDITION;
+    case StatusCode::kResourceExhausted: return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case StatusCode::kUnavailable: return grpc::StatusCode::UNAVAILABLE;
+    case StatusCode::kInternal: return grpc::StatusCode::INTERNAL;
+  }
+  return grpc::StatusCode::UNKNOWN;
+}
+
+grpc::Status ToGrpc(const Status& s) {
+  return s.ok() ? grpc::Status::OK : grpc::Status(ToGrpc(s.code()), s.message());
+}
+
+const char* CodeName(grpc::StatusCode code) {
+  static const char* names[] = {"OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT",
+                                "DEADLINE_EXCEEDED", "NOT_FOUND", "ALREADY_EXISTS",
+                                "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+                                "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL",
+                                "UNAVAILABLE", "DATA_LOSS", "UNAUTHENTICATED"};
+  const int i = static_cast<int>(code);
+  return i >= 0 && i < 17 ? names[i] : "UNKNOWN";
+}
+
+// Logs the RPC when it goes out of scope, with whatever status the handler returned.
+class RpcScope {
+ public:
+  RpcScope(const char* method, grpc::ServerContext* ctx)
+      : method_(method), ctx_(ctx), start_(std::chrono::steady_clock::now()) {}
+  grpc::Status Done(grpc::Status status) {
+    const double ms = std::chrono::duration<double, std::milli>(
+                          std::chrono::steady_clock::now() - start_).count();
+    log::Rpc(method_, ctx_->peer(), CodeName(status.error_code()), ms,
+             status.ok() ? detail : status.error_message());
+    return status;
+  }
+  std::string detail;
+
+ private:
+  const char* method_;
+  grpc::ServerContext* ctx_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+const grpc::Status kLoading(grpc::StatusCode::UNAVAILABLE,
+                            "orthonetd is still loading its memory; retry shortly");
+
+// The client name stored with a view: the "orthonet-client" metadata if sent, else the peer.
+std::string ClientName(const grpc::ServerContext* ctx) {
+  const auto& md = ctx->client_metadata();
+  auto it = md.find("orthonet-client");
+  if (it != md.end()) return std::string(it->second.data(), std::min<std::size_t>(it->second.size(), 128));
+  return ctx->peer();
+}
+
+Status CheckRequestId(const std::string& id) {
+  if (id.size() > 128) return InvalidArgument("request_id is longer than 128 characters");
+  return Status::Ok();
+}
+
+}  // namespace
+
+RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& encoder,
+                                     Database& db)
+    : config_(config),
+      encoder_(encoder),
+      db_(db),
+      distance_(ParseDistance(config.distance).value_or(DistanceKind::kChiSquared)),
+      recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)) {}
+
+StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
+    const v1::PointCloud& msg) const {
+  StatusOr<PointCloud> cloud = CloudFromProto(msg);
+  if (!cloud.ok()) return cloud.status();
+  StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), config_.limits);
+  if (!object.ok()) return object.status();
+  StatusOr<Descriptor> descriptor = encoder_.Encode(*object);
+  if (!descriptor.ok()) return descriptor.status();
+  auto view = std::make_shared<NewView>();
+  view->descriptor = std::move(descriptor).value();
+  view->xyz = CloudToXyz(object->cloud);
+  for (const auto& c : object->cloud.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
+  view->frame_id = object->cloud.frame_id;
+  return Encoded{std::move(object).value(), std::move(view)};
+}
+
+grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx,
+                                          const v1::RecognizeRequest* req,
+                                          v1::RecognizeResponse* resp) {
+  RpcScope rpc("Recognize", ctx);
+  LearnedMemory* memory = memory_.load();
+  if (!memory) return rpc.Done(kLoading);
+  if (!req->has_cloud()) return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT, "cloud is missing"});
+  StatusOr<Encoded> enc = EncodeCloud(req->cloud());
+  if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
+
+  const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
+  const Classification c = memory->Classify(enc->view->descriptor, top_k, config_.unknown_distance);
+  resp->set_category(c.category);
+  resp->set_known(c.known);
+  resp->set_distance(c.distance);
+  resp->set_confidence(c.confidence);
+  for (const Neighbour& n : c.candidates) {
+    v1::Candidate* cand = resp->add_candidates();
+    cand->set_category(n.category);
+    cand->set_distance(n.distance);
+    cand->set_nearest_view(n.view_id);
+  }
+  FillPose(enc->object.frame, enc->object.cloud.frame_id, resp->mutable_pose());
+  resp->set_view_id(recent_.Put(enc->view));
+  rpc.detail = "category=" + c.category + " distance=" + std::to_string(c.distance) +
+               " points=" + std::to_string(enc->object.cloud.size());
+  return rpc.Done(grpc::Status::OK);
+}
+
+template <typename Response>
+grpc::Status RecognizerService::StoreViews(grpc::ServerContext* ctx, const std::string& category,
+                                           ViewSource source, std::vector<NewView> views,
+                                           const std::string& request_id, Response* resp,
+                                           std::string* detail) {
+  // A request whose deadline has passed is not applied: the caller has stopped waiting.
+  if (ctx->IsCancelled() || ctx->deadline() < std::chrono::system_clock::now()) {
+    return {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed before the views were stored"};
+  }
+  StatusOr<InsertResult> r =
+      memory_.load()->Store(category, source, views, ClientName(ctx), request_id);
+  if (!r.ok()) return ToGrpc(r.status());
+  resp->set_category(r->category);
+  resp->set_created(r->created);
+  resp->set_stored_views(static_cast<std::uint32_t>(r->view_ids.size()));
+  resp->set_category_views(r->category_views);
+  for (std::uint64_t id : r->view_ids) resp->add_view_ids(id);
+  *detail = "category=" + category + " views=" + std::to_string(r->view_ids.size()) +
+            (r->replayed ? " replayed request_id=" + request_id : "");
+  return grpc::Status::OK;
+}
+
+grpc::Status RecognizerService::Teach(grpc::ServerContext* ctx, const v1::TeachRequest* req,
+                                      v1::TeachResponse* resp) {
+  RpcScope rpc("Teach", ctx);
+  if (!memory_.load()) return rpc.Done(kLoading);
+  if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
+  if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
+  if (req->views_size() == 0) {
+    return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT, "views is empty; send at least one view"});
+  }
+  if (static_cast<std::uint32_t>(req->views_size()) > config_.max_views_per_request) {
+    return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT,
+                     "too many views (" + std::to_string(req->views_size()) + "); at most " +
+                         std::to_string(config_.max_views_per_request) +
+                         " per Teach, split them over several calls"});
+  }
+  std::vector<NewView> views;
+  views.reserve(static_cast<std::size_t>(req->views_size()));
+  for (int i = 0; i < req->views_size(); ++i) {
+    StatusOr<Encoded> enc = EncodeCloud(req->views(i));
+    if (!enc.ok()) {
+      return rpc.Done({ToGrpc(enc.status().code()),
+                       "views[" + std::to_string(i) + "]: " + enc.status().message() +
+                           " (nothing was stored)"});
+    }
+    views.push_back(std::move(*enc->view));
+  }
+  return rpc.Done(StoreViews(ctx, req->category(), ViewSource::kTeach, std::move(views),
+                             req->request_id(), resp, &rpc.detail));
+}
+
+grpc::Status RecognizerService::Correct(grpc::ServerContext* ctx, const v1::CorrectRequest* req,
+                                        v1::CorrectResponse* resp) {
+  RpcScope rpc("Correct", ctx);
+  if (!memory_.load()) return rpc.Done(kLoading);
+  if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
+  if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
+  const bool has_cloud = req->has_cloud() && (req->cloud().xyz_size() > 0 || !req->cloud().pcd().empty());
+  std::vector<NewView> views;
+  if (!req->view_id().empty()) {
+    if (std::shared_ptr<const NewView> cached = recent_.Get(req->view_id())) {
+      views.push_back(*cached);
+    } else if (!has_cloud) {
+      return rpc.Done({grpc::StatusCode::NOT_FOUND,
+                       "view_id '" + req->view_id() +
+                           "' is unknown or has expired (recent views are kept " +
+                           std::to_string(config_.recent_views_ttl_seconds) +
+                           " s); resend the object in cloud"});
+    }
+  } else if (!has_cloud) {
+    return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT,
+                     "give the view_id of a recent Recognize or the object's cloud"});
+  }
+  if (views.empty()) {
+    StatusOr<Encoded> enc = EncodeCloud(req->cloud());
+    if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
+    views.push_back(std::move(*enc->view));
+  }
+  return rpc.Done(StoreViews(ctx, req->category(), ViewSource::kCorrect, std::move(views),
+                             req->request_id(), resp, &rpc.detail));
+}
+
+grpc::Status RecognizerService::ListCategories(grpc::ServerContext* ctx,
+                                               const v1::ListCategoriesRequest*,
+                                               v1::ListCategoriesResponse* resp) {
+  RpcScope rpc("ListCategories", ctx);
+  if (!memory_.load()) return rpc.Done(kLoading);
+  StatusOr<std::vector<CategoryRecord>> cats = db_.ListCategories();
+  if (!cats.ok()) return rpc.Done(ToGrpc(cats.status()));
+  for (const CategoryRecord& c : *cats) {
+    v1::CategoryInfo* info = resp->add_categories();
+    info->set_name(c.name);
+    info->set_views(c.views);
+    info->set_taught_views(c.taught_views);
+    info->set_corrected_views(c.corrected_views);
+    info->set_created_at(c.created_at);
+    info->set_updated_at(c.updated_at);
+  }
+  rpc.detail = "categories=" + std::to_string(cats->size());
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
+                                              const v1::GetMemoryInfoRequest*,
+                                              v1::GetMemoryInfoResponse* resp) {
+  RpcScope rpc("GetMemoryInfo", ctx);
+  LearnedMemory* memory = memory_.load();
+  if (!memory) return rpc.Done(kLoading);
+  const MemoryCounts counts = memory->Counts();
+  resp->set_categories(counts.categories);
+  resp->set_views(counts.views);
+  resp->set_encoder(encoder_.name());
+  resp->set_encoder_fingerprint(encoder_.fingerprint());
+  resp->set_descriptor_size(static_cast<std::uint32_t>(encoder_.dimension()));
+  resp->set_distance(DistanceName(distance_));
+  resp->set_unknown_distance(config_.unknown_distance);
+  resp->set_schema_version(static_cast<std::uint32_t>(db_.schema_version()));
+  resp->set_database_path(db_.path());
+  resp->set_database_bytes(db_.FileBytes());
+  resp->set_min_points(static_cast<std::uint32_t>(config_.limits.min_points));
+  resp->set_max_points(static_cast<std::uint32_t>(config_.limits.max_points));
+  resp->set_max_views_per_request(config_.max_views_per_request);
+  resp->set_recent_views_capacity(config_.recent_views);
+  resp->set_recent_views_ttl_seconds(config_.recent_views_ttl_seconds);
+  resp->set_version(ORTHONET_VERSION);
+  return rpc.Done(grpc::Status::OK);
+}
+
+}  // namespace orthonet

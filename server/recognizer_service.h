@@ -1,0 +1,53 @@
+// RecognizerService: the orthonet.v1.Recognizer RPCs. Thin: translates messages, calls core
+// (validation, frame, encoder) and LearnedMemory, maps Status onto gRPC codes, logs one line each.
+#pragma once
+
+#include <atomic>
+#include <memory>
+
+#include "config.h"
+#include "learned_memory.h"
+#include "orthonet/core/encoder.h"
+#include "orthonet/v1/orthonet.grpc.pb.h"
+#include "recent_views.h"
+
+namespace orthonet {
+
+class RecognizerService final : public v1::Recognizer::Service {
+ public:
+  RecognizerService(const ServerConfig& config, const Encoder& encoder, Database& db);
+
+  // Until this is called every RPC answers UNAVAILABLE ("still loading").
+  void SetMemory(LearnedMemory* memory) { memory_.store(memory); }
+
+  grpc::Status Recognize(grpc::ServerContext* ctx, const v1::RecognizeRequest* req,
+                         v1::RecognizeResponse* resp) override;
+  grpc::Status Teach(grpc::ServerContext* ctx, const v1::TeachRequest* req,
+                     v1::TeachResponse* resp) override;
+  grpc::Status Correct(grpc::ServerContext* ctx, const v1::CorrectRequest* req,
+                       v1::CorrectResponse* resp) override;
+  grpc::Status ListCategories(grpc::ServerContext* ctx, const v1::ListCategoriesRequest* req,
+                              v1::ListCategoriesResponse* resp) override;
+  grpc::Status GetMemoryInfo(grpc::ServerContext* ctx, const v1::GetMemoryInfoRequest* req,
+                             v1::GetMemoryInfoResponse* resp) override;
+
+ private:
+  struct Encoded {
+    PreparedObject object;
+    std::shared_ptr<NewView> view;
+  };
+  StatusOr<Encoded> EncodeCloud(const v1::PointCloud& msg) const;
+  template <typename Response>
+  grpc::Status StoreViews(grpc::ServerContext* ctx, const std::string& category, ViewSource source,
+                          std::vector<NewView> views, const std::string& request_id,
+                          Response* resp, std::string* detail);
+
+  const ServerConfig& config_;
+  const Encoder& encoder_;
+  Database& db_;
+  DistanceKind distance_;
+  std::atomic<LearnedMemory*> memory_{nullptr};
+  RecentViews recent_;
+};
+
+}  // namespace orthonet

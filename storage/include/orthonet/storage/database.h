@@ -1,0 +1,112 @@
+// Database: orthonet's learned memory on disk (SQLite). The one place that knows SQL. Every write is
+// one transaction, committed with synchronous=FULL in WAL mode before the call returns, so a write
+// that returned OK survives a crash of the process and a power loss. Thread safe: one connection,
+// serialised by a mutex.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "orthonet/core/status.h"
+
+struct sqlite3;
+
+namespace orthonet {
+
+enum class ViewSource { kTeach, kCorrect };
+const char* ViewSourceName(ViewSource source);
+
+// A view to store: its descriptor and the raw cloud it came from (kept so the memory can be
+// re-encoded when the encoder changes).
+struct NewView {
+  std::vector<float> descriptor;
+  std::vector<float> xyz;             // flat x, y, z
+  std::vector<std::uint8_t> rgb;      // empty or 3 per point
+  std::string frame_id;
+};
+
+struct InsertResult {
+  std::string category;
+  bool created = false;
+  std::vector<std::uint64_t> view_ids;
+  std::uint64_t category_views = 0;
+  // True when the request_id had been applied before: nothing was written, and this is the answer
+  // that was given then.
+  bool replayed = false;
+};
+
+// One stored view as loaded at start-up (no raw cloud: it is only read for re-encoding).
+struct LoadedView {
+  std::uint64_t id;
+  std::string category;
+  std::string encoder;
+  std::vector<float> descriptor;
+};
+
+struct CategoryRecord {
+  std::string name;
+  std::uint64_t views = 0;
+  std::uint64_t taught_views = 0;
+  std::uint64_t corrected_views = 0;
+  std::int64_t created_at = 0;
+  std::int64_t updated_at = 0;
+};
+
+struct DatabaseOptions {
+  // How long a writer waits for another process's lock before giving up (SQLite busy_timeout).
+  int busy_timeout_ms = 5000;
+  // Create the file if it does not exist.
+  bool create = true;
+};
+
+class Database {
+ public:
+  // The schema version this build writes; older files are migrated on open.
+  static constexpr int kSchemaVersion = 1;
+
+  // Opens (and creates or migrates) the database. Fails with FAILED_PRECONDITION, leaving the file
+  // untouched, when the file is not an orthonet database or comes from a newer orthonet.
+  static StatusOr<std::unique_ptr<Database>> Open(const std::string& path,
+                                                  const DatabaseOptions& options = {});
+  ~Database();
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+
+  const std::string& path() const { return path_; }
+  int schema_version() const { return schema_version_; }
+
+  // Stores views under a category (created if new) in one transaction. With a non-empty
+  // request_id that was seen before, nothing is written and the first result is returned.
+  StatusOr<InsertResult> InsertViews(std::string_view category, ViewSource source,
+                                     std::string_view encoder, std::span<const NewView> views,
+                                     std::string_view client, std::string_view request_id);
+
+  // Calls fn for every stored view, in id order.
+  Status ForEachView(const std::function<void(LoadedView&&)>& fn) const;
+
+  StatusOr<std::vector<CategoryRecord>> ListCategories() const;
+  // Number of stored views per encoder fingerprint.
+  StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> EncoderCounts() const;
+  StatusOr<std::uint64_t> CountViews() const;
+
+  // Bytes of the database file plus its write-ahead log.
+  std::uint64_t FileBytes() const;
+
+ private:
+  Database(std::string path, sqlite3* db) : path_(std::move(path)), db_(db) {}
+  Status Migrate();
+
+  std::string path_;
+  sqlite3* db_;
+  int schema_version_ = 0;
+  mutable std::mutex mu_;
+};
+
+}  // namespace orthonet

@@ -1,0 +1,394 @@
+#include "orthonet/storage/database.h"
+
+#include <sqlite3.h>
+#include <sys/stat.h>
+
+#include <cstring>
+#include <ctime>
+#include <sstream>
+
+namespace orthonet {
+namespace {
+
+// "ORTN": marks the file as an orthonet memory (PRAGMA application_id), so that a foreign SQLite
+// file given by mistake is refused instead of being written into.
+constexpr int kApplicationId = 0x4F52544E;
+
+// Schema migrations, applied in order; entry i upgrades version i to i + 1.
+constexpr const char* kMigrations[] = {
+    R"sql(
+CREATE TABLE orthonet_schema(version INTEGER NOT NULL);
+CREATE TABLE categories(
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  created_at INTEGER NOT NULL,
+  updated_at INTEGER NOT NULL);
+-- AUTOINCREMENT: a deleted view's id is never reused, so an id a client holds never names another view.
+CREATE TABLE views(
+  id INTEGER PRIMARY KEY AUTOINCREMENT,
+  category_id INTEGER NOT NULL REFERENCES categories(id) ON DELETE CASCADE,
+  source TEXT NOT NULL CHECK (source IN ('teach', 'correct')),
+  encoder TEXT NOT NULL,
+  descriptor BLOB NOT NULL,
+  cloud_xyz BLOB NOT NULL,
+  cloud_rgb BLOB,
+  frame_id TEXT NOT NULL DEFAULT '',
+  n_points INTEGER NOT NULL,
+  client TEXT NOT NULL DEFAULT '',
+  request_id TEXT,
+  created_at INTEGER NOT NULL);
+CREATE INDEX views_by_category ON views(category_id);
+-- Applied Teach/Correct request ids and their answers (retry safety).
+CREATE TABLE requests(
+  request_id TEXT PRIMARY KEY,
+  category TEXT NOT NULL,
+  created INTEGER NOT NULL,
+  view_ids TEXT NOT NULL,
+  category_views INTEGER NOT NULL,
+  created_at INTEGER NOT NULL);
+INSERT INTO orthonet_schema(version) VALUES (0);
+)sql",
+};
+static_assert(std::size(kMigrations) == Database::kSchemaVersion);
+
+// A prepared statement that finalises itself.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) : db_(db) {
+    rc_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr);
+  }
+  ~Stmt() { sqlite3_finalize(stmt_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+
+  bool prepared() const { return rc_ == SQLITE_OK; }
+  Stmt& Bind(int i, std::int64_t v) {
+    sqlite3_bind_int64(stmt_, i, v);
+    return *this;
+  }
+  Stmt& Bind(int i, std::string_view v) {
+    sqlite3_bind_text(stmt_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
+  Stmt& BindBlob(int i, const void* data, std::size_t bytes) {
+    // A zero-length blob must still be a blob, not NULL.
+    sqlite3_bind_blob64(stmt_, i, bytes ? data : "", bytes, SQLITE_TRANSIENT);
+    return *this;
+  }
+  void Reset() {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+  }
+  // SQLITE_ROW or SQLITE_DONE on success.
+  int Step() { return rc_ = sqlite3_step(stmt_); }
+  std::int64_t Int(int col) const { return sqlite3_column_int64(stmt_, col); }
+  std::string Text(int col) const {
+    const auto* t = sqlite3_column_text(stmt_, col);
+    return t ? std::string(reinterpret_cast<const char*>(t),
+                           static_cast<std::size_t>(sqlite3_column_bytes(stmt_, col)))
+             : std::string();
+  }
+  std::vector<float> Floats(int col) const {
+    const int bytes = sqlite3_column_bytes(stmt_, col);
+    std::vector<float> v(static_cast<std::size_t>(bytes) / sizeof(float));
+    if (!v.empty()) std::memcpy(v.data(), sqlite3_column_blob(stmt_, col), v.size() * sizeof(float));
+    return v;
+  }
+  Status Error(std::string_view what) const {
+    return Internal(std::string(what) + ": " + sqlite3_errmsg(db_));
+  }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+  int rc_;
+};
+
+Status Exec(sqlite3* db, const char* sql, std::string_view what) {
+  char* err = nullptr;
+  if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string msg = std::string(what) + ": " + (err ? err : sqlite3_errmsg(db));
+    sqlite3_free(err);
+    const int code = sqlite3_errcode(db);
+    if (code == SQLITE_BUSY || code == SQLITE_LOCKED) return Unavailable(msg);
+    if (code == SQLITE_FULL) return ResourceExhausted(msg);
+    if (code == SQLITE_READONLY) return FailedPrecondition(msg);
+    return Internal(msg);
+  }
+  return Status::Ok();
+}
+
+// Rolls back unless committed.
+class Transaction {
+ public:
+  explicit Transaction(sqlite3* db) : db_(db) {}
+  Status Begin() { return Exec(db_, "BEGIN IMMEDIATE", "cannot start a write transaction"); }
+  Status Commit() {
+    Status s = Exec(db_, "COMMIT", "cannot commit");
+    if (s.ok()) done_ = true;
+    return s;
+  }
+  ~Transaction() {
+    if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+  }
+
+ private:
+  sqlite3* db_;
+  bool done_ = false;
+};
+
+// Maps a failed step of a write onto a status a caller can act on.
+Status WriteError(sqlite3* db, std::string_view what) {
+  const int code = sqlite3_errcode(db);
+  std::string msg = std::string(what) + ": " + sqlite3_errmsg(db);
+  if (code == SQLITE_FULL) return ResourceExhausted(msg);
+  if (code == SQLITE_READONLY) return FailedPrecondition(msg);
+  if (code == SQLITE_BUSY || code == SQLITE_LOCKED) return Unavailable(msg);
+  return Internal(msg);
+}
+
+std::string JoinIds(const std::vector<std::uint64_t>& ids) {
+  std::ostringstream os;
+  for (std::size_t i = 0; i < ids.size(); ++i) os << (i ? "," : "") << ids[i];
+  return os.str();
+}
+
+std::vector<std::uint64_t> SplitIds(const std::string& s) {
+  std::vector<std::uint64_t> ids;
+  std::istringstream is(s);
+  std::string part;
+  while (std::getline(is, part, ',')) {
+    if (!part.empty()) ids.push_back(std::stoull(part));
+  }
+  return ids;
+}
+
+std::uint64_t FileSize(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0;
+}
+
+}  // namespace
+
+const char* ViewSourceName(ViewSource source) {
+  return source == ViewSource::kTeach ? "teach" : "correct";
+}
+
+StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
+                                                   const DatabaseOptions& options) {
+  sqlite3* raw = nullptr;
+  const int flags = SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0) |
+                    SQLITE_OPEN_FULLMUTEX;
+  if (sqlite3_open_v2(path.c_str(), &raw, flags, nullptr) != SQLITE_OK) {
+    std::string msg = raw ? sqlite3_errmsg(raw) : "out of memory";
+    sqlite3_close(raw);
+    return FailedPrecondition("cannot open database " + path + ": " + msg);
+  }
+  std::unique_ptr<Database> db(new Database(path, raw));
+  sqlite3_busy_timeout(raw, options.busy_timeout_ms);
+  sqlite3_extended_result_codes(raw, 0);
+
+  // Identify the file before anything writes to it.
+  {
+    Stmt q(raw, "SELECT count(*) FROM sqlite_master");
+    if (!q.prepared() || q.Step() != SQLITE_ROW) {
+      return FailedPrecondition(path + " is not a usable SQLite database (" + sqlite3_errmsg(raw) +
+                                "); the file was left untouched");
+    }
+    const std::int64_t objects = q.Int(0);
+    Stmt a(raw, "PRAGMA application_id");
+    a.Step();
+    const std::int64_t app = a.Int(0);
+    if (objects > 0 && app != kApplicationId) {
+      return FailedPrecondition(path + " is an SQLite database but not an orthonet memory "
+                                "(application_id " + std::to_string(app) +
+                                "); the file was left untouched");
+    }
+  }
+  if (Status s = Exec(raw, "PRAGMA journal_mode=WAL", "cannot enable WAL"); !s.ok()) return s;
+  // FULL: the WAL is fsynced at every commit, so an acknowledged write survives power loss.
+  if (Status s = Exec(raw, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON", "pragmas"); !s.ok()) {
+    return s;
+  }
+  if (Status s = db->Migrate(); !s.ok()) return s;
+  return db;
+}
+
+Database::~Database() { sqlite3_close_v2(db_); }
+
+Status Database::Migrate() {
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  if (Status s = tx.Begin(); !s.ok()) return s;
+  int version = 0;
+  {
+    Stmt t(db_, "SELECT count(*) FROM sqlite_master WHERE type='table' AND name='orthonet_schema'");
+    t.Step();
+    if (t.Int(0) > 0) {
+      Stmt v(db_, "SELECT version FROM orthonet_schema");
+      if (v.Step() != SQLITE_ROW) return FailedPrecondition(path_ + ": schema version row missing");
+      version = static_cast<int>(v.Int(0));
+    }
+  }
+  if (version > kSchemaVersion) {
+    return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
+                              ", newer than this orthonetd understands (" +
+                              std::to_string(kSchemaVersion) + "); upgrade orthonetd");
+  }
+  for (int v = version; v < kSchemaVersion; ++v) {
+    if (Status s = Exec(db_, kMigrations[v], "schema migration"); !s.ok()) return s;
+  }
+  if (version < kSchemaVersion) {
+    Stmt u(db_, "UPDATE orthonet_schema SET version = ?");
+    if (u.Bind(1, std::int64_t{kSchemaVersion}).Step() != SQLITE_DONE) {
+      return u.Error("schema version update");
+    }
+    const std::string pragma = "PRAGMA application_id=" + std::to_string(kApplicationId);
+    if (Status s = Exec(db_, pragma.c_str(), "application id"); !s.ok()) return s;
+  }
+  if (Status s = tx.Commit(); !s.ok()) return s;
+  schema_version_ = kSchemaVersion;
+  return Status::Ok();
+}
+
+StatusOr<InsertResult> Database::InsertViews(std::string_view category, ViewSource source,
+                                             std::string_view encoder,
+                                             std::span<const NewView> views,
+                                             std::string_view client,
+                                             std::string_view request_id) {
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  if (Status s = tx.Begin(); !s.ok()) return s;
+
+  if (!request_id.empty()) {
+    Stmt r(db_, "SELECT category, created, view_ids, category_views FROM requests "
+                "WHERE request_id = ?");
+    if (r.Bind(1, request_id).Step() == SQLITE_ROW) {
+      InsertResult prior;
+      prior.category = r.Text(0);
+      if (prior.category != category) {
+        return InvalidArgument("request_id '" + std::string(request_id) +
+                               "' was already used for category '" + prior.category +
+                               "'; use a new request_id for a new request");
+      }
+      prior.created = r.Int(1) != 0;
+      prior.view_ids = SplitIds(r.Text(2));
+      prior.category_views = static_cast<std::uint64_t>(r.Int(3));
+      prior.replayed = true;
+      return prior;
+    }
+  }
+
+  const std::int64_t now = static_cast<std::int64_t>(std::time(nullptr));
+  InsertResult result;
+  result.category = std::string(category);
+  std::int64_t category_id = 0;
+  {
+    Stmt f(db_, "SELECT id FROM categories WHERE name = ?");
+    if (f.Bind(1, category).Step() == SQLITE_ROW) {
+      category_id = f.Int(0);
+    } else {
+      Stmt c(db_, "INSERT INTO categories(name, created_at, updated_at) VALUES (?, ?, ?)");
+      if (c.Bind(1, category).Bind(2, now).Bind(3, now).Step() != SQLITE_DONE) {
+        return WriteError(db_, "cannot create category");
+      }
+      category_id = sqlite3_last_insert_rowid(db_);
+      result.created = true;
+    }
+  }
+  Stmt ins(db_, "INSERT INTO views(category_id, source, encoder, descriptor, cloud_xyz, cloud_rgb, "
+                "frame_id, n_points, client, request_id, created_at) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!ins.prepared()) return ins.Error("cannot prepare view insert");
+  for (const NewView& v : views) {
+    ins.Reset();
+    ins.Bind(1, category_id)
+        .Bind(2, ViewSourceName(source))
+        .Bind(3, encoder)
+        .BindBlob(4, v.descriptor.data(), v.descriptor.size() * sizeof(float))
+        .BindBlob(5, v.xyz.data(), v.xyz.size() * sizeof(float))
+        .BindBlob(6, v.rgb.data(), v.rgb.size())
+        .Bind(7, v.frame_id)
+        .Bind(8, static_cast<std::int64_t>(v.xyz.size() / 3))
+        .Bind(9, client)
+        .Bind(10, request_id)
+        .Bind(11, now);
+    if (ins.Step() != SQLITE_DONE) return WriteError(db_, "cannot store view");
+    result.view_ids.push_back(static_cast<std::uint64_t>(sqlite3_last_insert_rowid(db_)));
+  }
+  {
+    Stmt u(db_, "UPDATE categories SET updated_at = ? WHERE id = ?");
+    if (u.Bind(1, now).Bind(2, category_id).Step() != SQLITE_DONE) {
+      return WriteError(db_, "cannot update category");
+    }
+    Stmt n(db_, "SELECT count(*) FROM views WHERE category_id = ?");
+    n.Bind(1, category_id).Step();
+    result.category_views = static_cast<std::uint64_t>(n.Int(0));
+  }
+  if (!request_id.empty()) {
+    Stmt r(db_, "INSERT INTO requests(request_id, category, created, view_ids, category_views, "
+                "created_at) VALUES (?, ?, ?, ?, ?, ?)");
+    r.Bind(1, request_id)
+        .Bind(2, category)
+        .Bind(3, std::int64_t{result.created})
+        .Bind(4, JoinIds(result.view_ids))
+        .Bind(5, static_cast<std::int64_t>(result.category_views))
+        .Bind(6, now);
+    if (r.Step() != SQLITE_DONE) return WriteError(db_, "cannot record request id");
+  }
+  if (Status s = tx.Commit(); !s.ok()) return s;
+  return result;
+}
+
+Status Database::ForEachView(const std::function<void(LoadedView&&)>& fn) const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
+              "JOIN categories c ON c.id = v.category_id ORDER BY v.id");
+  if (!q.prepared()) return q.Error("cannot read views");
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    fn(LoadedView{static_cast<std::uint64_t>(q.Int(0)), q.Text(1), q.Text(2), q.Floats(3)});
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot read views");
+  return Status::Ok();
+}
+
+StatusOr<std::vector<CategoryRecord>> Database::ListCategories() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "SELECT c.name, count(v.id), "
+              "coalesce(sum(v.source = 'teach'), 0), coalesce(sum(v.source = 'correct'), 0), "
+              "c.created_at, c.updated_at FROM categories c "
+              "LEFT JOIN views v ON v.category_id = c.id GROUP BY c.id ORDER BY c.name");
+  std::vector<CategoryRecord> out;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    out.push_back({q.Text(0), static_cast<std::uint64_t>(q.Int(1)),
+                   static_cast<std::uint64_t>(q.Int(2)), static_cast<std::uint64_t>(q.Int(3)),
+                   q.Int(4), q.Int(5)});
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot list categories");
+  return out;
+}
+
+StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> Database::EncoderCounts() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "SELECT encoder, count(*) FROM views GROUP BY encoder ORDER BY encoder");
+  std::vector<std::pair<std::string, std::uint64_t>> out;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    out.emplace_back(q.Text(0), static_cast<std::uint64_t>(q.Int(1)));
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot count views");
+  return out;
+}
+
+StatusOr<std::uint64_t> Database::CountViews() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "SELECT count(*) FROM views");
+  if (q.Step() != SQLITE_ROW) return q.Error("cannot count views");
+  return static_cast<std::uint64_t>(q.Int(0));
+}
+
+std::uint64_t Database::FileBytes() const { return FileSize(path_) + FileSize(path_ + "-wal"); }
+
+}  // namespace orthonet

@@ -1,0 +1,5 @@
+add_executable(orthonet_core_tests
+  good_golden_test.cpp)
+target_link_libraries(orthonet_core_tests PRIVATE
+  orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main)
+gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60)
