@@ -92,11 +92,22 @@ const std::vector<Option>& Options() {
          return Status::Ok();
        },
        [](const ServerConfig& c) { return c.distance; }},
-      {"unknown_distance", "answer \"unknown\" when the nearest view is farther; 0 = never",
+      {"unknown_distance",
+       "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
+       "calibrated default (GOOD: 0.6)",
        [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("unknown_distance", v, c.unknown_distance);
+         if (v == "auto") {
+           c.unknown_distance.reset();
+           return Status::Ok();
+         }
+         float d = 0;
+         if (Status s = ParseNumber("unknown_distance", v, d); !s.ok()) return s;
+         c.unknown_distance = d;
+         return Status::Ok();
        },
-       [](const ServerConfig& c) { return Str(c.unknown_distance); }},
+       [](const ServerConfig& c) {
+         return c.unknown_distance ? Str(*c.unknown_distance) : std::string("auto");
+       }},
       {"min_points", "fewest points accepted per view",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("min_points", v, c.limits.min_points);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,8 +21,9 @@ struct ServerConfig {
   std::string log_level = "info";
   EncoderSettings encoder;
   std::string distance = "chi2";
-  // Queries farther than this from every stored view are answered "unknown"; 0 disables it.
-  float unknown_distance = 0.6f;
+  // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
+  // unset ("auto") means the encoder's calibrated default.
+  std::optional<float> unknown_distance;
   ValidationLimits limits;
   std::uint32_t max_views_per_request = 64;
   std::uint32_t max_message_bytes = 64u << 20;

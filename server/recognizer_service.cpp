@@ -81,6 +81,7 @@ RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& 
       encoder_(encoder),
       db_(db),
       distance_(ParseDistance(config.distance).value_or(DistanceKind::kChiSquared)),
+      unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
       recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)) {}
 
 StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
@@ -110,7 +111,7 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx,
   if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
 
   const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
-  const Classification c = memory->Classify(enc->view->descriptor, top_k, config_.unknown_distance);
+  const Classification c = memory->Classify(enc->view->descriptor, top_k, unknown_distance_);
   resp->set_category(c.category);
   resp->set_known(c.known);
   resp->set_distance(c.distance);
@@ -244,7 +245,7 @@ grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
   resp->set_encoder_fingerprint(encoder_.fingerprint());
   resp->set_descriptor_size(static_cast<std::uint32_t>(encoder_.dimension()));
   resp->set_distance(DistanceName(distance_));
-  resp->set_unknown_distance(config_.unknown_distance);
+  resp->set_unknown_distance(unknown_distance_);
   resp->set_schema_version(static_cast<std::uint32_t>(db_.schema_version()));
   resp->set_database_path(db_.path());
   resp->set_database_bytes(db_.FileBytes());

@@ -46,6 +46,7 @@ class RecognizerService final : public v1::Recognizer::Service {
   const Encoder& encoder_;
   Database& db_;
   DistanceKind distance_;
+  float unknown_distance_;
   std::atomic<LearnedMemory*> memory_{nullptr};
   RecentViews recent_;
 };

@@ -83,7 +83,10 @@ StatusOr<PointCloud> DecodePcd(std::string_view bytes) {
   const std::size_t body = static_cast<std::size_t>(blob.width) * blob.height * blob.point_step;
   int rc = 0;
   if (data_type == 0) {
-    rc = reader.readBodyASCII(stream, blob, version);
+    // readHeader may have read ahead; restart the body at the offset it reported.
+    if (data_idx > bytes.size()) return InvalidArgument("PCD data is truncated after its header");
+    std::istringstream body_stream{std::string(bytes.substr(data_idx))};
+    rc = reader.readBodyASCII(body_stream, blob, version);
   } else {
     if (data_idx > bytes.size()) return InvalidArgument("PCD data is truncated after its header");
     const std::size_t available = bytes.size() - data_idx;

@@ -1,5 +1,12 @@
 add_executable(orthonet_core_tests
-  good_golden_test.cpp)
+  good_golden_test.cpp
+  good_invariance_test.cpp
+  reference_frame_test.cpp
+  projection_test.cpp
+  distance_test.cpp
+  validation_test.cpp
+  instance_memory_test.cpp
+  pcd_decoder_test.cpp)
 target_link_libraries(orthonet_core_tests PRIVATE
-  orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main)
+  orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock)
 gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60)

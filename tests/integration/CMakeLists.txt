@@ -1,0 +1,23 @@
+add_executable(orthonet_integration_tests daemon_test.cpp)
+target_link_libraries(orthonet_integration_tests PRIVATE
+  orthonet_client orthonet_dataset orthonet_test_support GTest::gtest_main GTest::gmock)
+target_compile_definitions(orthonet_integration_tests PRIVATE
+  ORTHONETD_PATH="$<TARGET_FILE:orthonetd>")
+add_dependencies(orthonet_integration_tests orthonetd)
+gtest_discover_tests(orthonet_integration_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS integration TIMEOUT 300)
+
+# A client nobody here wrote: Node @grpc/grpc-js + grpc-js-reflection-client, through reflection
+# only (stands in for grpcurl). Needs `npm ci` in tests/node (done by .ci/run).
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE AND EXISTS ${PROJECT_SOURCE_DIR}/tests/node/node_modules)
+  add_test(NAME node_reflection_client
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --
+      ${NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/node/reflection_client.js @TARGET@
+      ${ORTHONET_SHARED_DIR}/datasets/modelnet10/chair/test/chair_0890.pcd
+      ${ORTHONET_SHARED_DIR}/datasets/modelnet10/table/test/table_0393.pcd)
+  set_tests_properties(node_reflection_client PROPERTIES LABELS integration TIMEOUT 120)
+else()
+  message(WARNING "node or tests/node/node_modules missing: run 'npm ci --prefix tests/node' to "
+                  "enable the reflection-client test")
+endif()

@@ -23,6 +23,10 @@ class Encoder {
   // Descriptors with different fingerprints are never compared.
   virtual std::string fingerprint() const = 0;
   virtual std::size_t dimension() const = 0;
+  // Calibrated distance beyond which a query is "unknown" (the daemon's default unknown_distance):
+  // measured on ModelNet10 as about 1.5 x the largest nearest-view distance of a test object to
+  // the full training memory, so that known kinds of objects are never called unknown.
+  virtual float default_unknown_distance() const = 0;
 
   virtual StatusOr<Descriptor> Encode(const PreparedObject& object) const = 0;
 

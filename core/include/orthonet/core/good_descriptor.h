@@ -47,6 +47,8 @@ class GoodEncoder final : public Encoder {
   std::string name() const override { return "good"; }
   std::string fingerprint() const override;
   std::size_t dimension() const override;
+  // orthonet-eval offline on ModelNet10 (5 bins): nearest-view chi2 p99 0.30, max 0.40.
+  float default_unknown_distance() const override { return 0.6f; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
 
  private:

@@ -1,0 +1,85 @@
+// PCD decoding through PCL's reader: binary, binary_compressed and ASCII are read; malformed or
+// hostile bytes are refused with INVALID_ARGUMENT, never a crash.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <iterator>
+
+#include "orthonet/core/pcd_decoder.h"
+#include "shared_data.h"
+
+namespace orthonet {
+namespace {
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+constexpr const char* kAsciiHeader =
+    "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+    "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n";
+
+TEST(PcdDecoder, ReadsBinary) {
+  StatusOr<PointCloud> c = DecodePcd(ReadFile(testing::ModelNetPath("chair/test/chair_0890.pcd")));
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->size(), 1024u);
+}
+
+TEST(PcdDecoder, ReadsBinaryCompressed) {
+  StatusOr<PointCloud> c = DecodePcd(ReadFile(testing::SharedPath("golden/good/milk.pcd")));
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->size(), 13704u);
+}
+
+TEST(PcdDecoder, ReadsAscii) {
+  StatusOr<PointCloud> c = DecodePcd(std::string(kAsciiHeader) + "1 2 3\n4 5 6\n-7 8.5 9\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_EQ(c->size(), 3u);
+  EXPECT_EQ(c->points[2], Eigen::Vector3f(-7, 8.5f, 9));
+}
+
+TEST(PcdDecoder, RefusesGarbageAndEmpty) {
+  EXPECT_EQ(DecodePcd("").status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(DecodePcd("hello, I am not a point cloud").status().code(),
+            StatusCode::kInvalidArgument);
+  std::string noise(5000, '\0');
+  for (std::size_t i = 0; i < noise.size(); ++i) noise[i] = static_cast<char>(i * 131 + 7);
+  EXPECT_EQ(DecodePcd(noise).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(PcdDecoder, RefusesTruncatedBinary) {
+  const std::string full = ReadFile(testing::ModelNetPath("chair/test/chair_0890.pcd"));
+  for (std::size_t keep : {full.size() - 1, full.size() / 2, std::size_t{171}}) {
+    const Status s = DecodePcd(full.substr(0, keep)).status();
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << keep;
+    EXPECT_THAT(s.message(), ::testing::HasSubstr("truncated")) << keep;
+  }
+}
+
+TEST(PcdDecoder, RefusesTruncatedCompressed) {
+  const std::string full = ReadFile(testing::SharedPath("golden/good/milk.pcd"));
+  EXPECT_EQ(DecodePcd(full.substr(0, 2000)).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(PcdDecoder, RefusesHugeDeclaredSizeBeforeAllocating) {
+  std::string h = kAsciiHeader;
+  h.replace(h.find("WIDTH 3"), 7, "WIDTH 4000000000");
+  h.replace(h.find("POINTS 3"), 8, "POINTS 4000000000");
+  const Status s = DecodePcd(h + "1 2 3\n").status();
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+}
+
+TEST(PcdDecoder, RefusesMissingXyzFields) {
+  std::string h = kAsciiHeader;
+  h.replace(h.find("FIELDS x y z"), 12, "FIELDS a b c");
+  EXPECT_EQ(DecodePcd(h + "1 2 3\n4 5 6\n7 8 9\n").status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(PcdDecoder, MissingFileIsNotFound) {
+  EXPECT_EQ(LoadPcdFile("/nonexistent/x.pcd").status().code(), StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace orthonet

@@ -1,0 +1,102 @@
+// The paper's object reference frame on real ModelNet10 clouds: it follows rigid motions and
+// scalings of the object, and its sign step does not depend on the eigen-solver's signs.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/reference_frame.h"
+#include "shared_data.h"
+#include "transforms.h"
+
+namespace orthonet {
+namespace {
+
+PointCloud Load(const std::string& rel) {
+  StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath(rel));
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return c.ok() ? std::move(c).value() : PointCloud{};
+}
+
+class FrameOnRealClouds : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FrameOnRealClouds, IsRightHandedAndOrthonormal) {
+  const PointCloud cloud = Load(GetParam());
+  StatusOr<ReferenceFrame> f = ComputeReferenceFrame(cloud);
+  ASSERT_TRUE(f.ok());
+  EXPECT_TRUE((f->axes.transpose() * f->axes).isIdentity(1e-9));
+  EXPECT_NEAR(f->axes.determinant(), 1.0, 1e-9);
+  EXPECT_GE(f->eigenvalues(0), f->eigenvalues(1));
+  EXPECT_GE(f->eigenvalues(1), f->eigenvalues(2));
+}
+
+TEST_P(FrameOnRealClouds, FollowsRotationTranslationAndScale) {
+  const PointCloud cloud = Load(GetParam());
+  StatusOr<ReferenceFrame> base = ComputeReferenceFrame(cloud);
+  ASSERT_TRUE(base.ok());
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> scale(0.25, 4.0), shift(-100, 100);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Matrix3d r = testing::RandomRotation(rng);
+    const Eigen::Vector3d t(shift(rng), shift(rng), shift(rng));
+    const double s = scale(rng);
+    StatusOr<ReferenceFrame> moved = ComputeReferenceFrame(testing::Transform(cloud, r, t, s));
+    ASSERT_TRUE(moved.ok());
+    const double size = base->largest_edge();
+    // The pose follows the transform: origin, axes and box size.
+    EXPECT_LT((moved->origin - (s * r * base->origin + t)).norm(), 1e-4 * s * size) << trial;
+    EXPECT_TRUE(moved->axes.isApprox(r * base->axes, 1e-4)) << "trial " << trial << "\n"
+                                                            << moved->axes << "\nvs\n"
+                                                            << r * base->axes;
+    EXPECT_LT((moved->size() - s * base->size()).norm(), 1e-4 * s * size) << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ModelNet10, FrameOnRealClouds,
+                         ::testing::Values("chair/test/chair_0890.pcd", "table/test/table_0393.pcd",
+                                           "bathtub/test/bathtub_0107.pcd",
+                                           "monitor/test/monitor_0466.pcd",
+                                           "toilet/test/toilet_0345.pcd"));
+
+TEST(SignDisambiguation, SameAxesWhateverSignsTheSolverReturns) {
+  const PointCloud cloud = Load("chair/test/chair_0890.pcd");
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : cloud.points) c += p.cast<double>();
+  c /= static_cast<double>(cloud.size());
+  std::vector<Eigen::Vector3d> centred;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : cloud.points) {
+    centred.push_back(p.cast<double>() - c);
+    cov += centred.back() * centred.back().transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Eigen::Vector3d v1 = es.eigenvectors().col(2), v2 = es.eigenvectors().col(1);
+  const Eigen::Matrix3d reference = DisambiguateAxes(centred, v1, v2);
+  for (double a : {1.0, -1.0}) {
+    for (double b : {1.0, -1.0}) {
+      EXPECT_TRUE(DisambiguateAxes(centred, a * v1, b * v2).isApprox(reference, 1e-12))
+          << "signs " << a << " " << b;
+    }
+  }
+  // And the result is one of the four candidate frames, right-handed.
+  EXPECT_NEAR(std::abs(reference.col(0).dot(v1)), 1.0, 1e-12);
+  EXPECT_NEAR(std::abs(reference.col(1).dot(v2)), 1.0, 1e-12);
+  EXPECT_NEAR(reference.determinant(), 1.0, 1e-12);
+}
+
+TEST(SignDisambiguation, MirroredObjectGetsMirroredAxes) {
+  // An asymmetric synthetic object: an L of points. Its frame must make the long leg point the
+  // same way whichever way round it is sent.
+  PointCloud l;
+  for (int i = 0; i < 200; ++i) l.points.emplace_back(i * 0.01f, 0.0f, (i % 7) * 0.001f);
+  for (int i = 1; i < 60; ++i) l.points.emplace_back(0.0f, i * 0.01f, (i % 5) * 0.001f);
+  StatusOr<ReferenceFrame> a = ComputeReferenceFrame(l);
+  const Eigen::Matrix3d flip = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  StatusOr<ReferenceFrame> b =
+      ComputeReferenceFrame(testing::Transform(l, flip, Eigen::Vector3d::Zero(), 1.0));
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(b->axes.isApprox(flip * a->axes, 1e-6));
+}
+
+}  // namespace
+}  // namespace orthonet

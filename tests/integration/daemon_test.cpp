@@ -1,0 +1,295 @@
+// End to end through the real orthonetd binary, the real SQLite file and the real C++ client:
+// teach chairs and tables from ModelNet10 train, recognize held-out test objects, restart, check
+// that the memory survived and the answers are identical; SIGKILL after an acknowledged Teach;
+// bad input gets a clear status and changes nothing.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+
+#include "daemon_process.h"
+#include "manifest.h"
+#include "orthonet/client/client.h"
+#include "shared_data.h"
+
+namespace orthonet {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct Answer {
+  std::string category;
+  float distance;
+  bool operator==(const Answer&) const = default;
+};
+
+class DaemonTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("orthonet_it_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    db_ = (dir_ / "memory.db").string();
+    daemon_ = std::make_unique<testing::DaemonProcess>(ORTHONETD_PATH, db_,
+                                                       (dir_ / "orthonetd.log").string());
+    auto manifest = ReadManifest(testing::ModelNetPath("manifest.csv"));
+    ASSERT_TRUE(manifest.ok()) << manifest.status().ToString();
+    manifest_ = std::move(manifest).value();
+  }
+  void TearDown() override {
+    if (HasFailure() || std::getenv("ORTHONET_SHOW_LOG")) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
+    daemon_.reset();
+    fs::remove_all(dir_);
+  }
+
+  // Closes our channel first: a connected client keeps the daemon's graceful shutdown waiting for
+  // its full grace period.
+  int StopDaemon() {
+    client_.reset();
+    return daemon_->Stop();
+  }
+
+  void StartDaemon() {
+    daemon_->Start();
+    ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+    client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.client_name = "it"});
+  }
+
+  std::vector<ManifestEntry> Objects(const std::string& category, const std::string& split,
+                                     std::size_t count) {
+    std::vector<ManifestEntry> out;
+    for (const auto& e : manifest_) {
+      if (e.category == category && e.split == split && out.size() < count) out.push_back(e);
+    }
+    return out;
+  }
+
+  static v1::PointCloud Pcd(const ManifestEntry& e) {
+    v1::PointCloud c;
+    std::string error;
+    EXPECT_TRUE(CloudFromPcdFile(e.path, &c, &error)) << error;
+    return c;
+  }
+
+  void TeachInBatches(const std::string& category, const std::vector<ManifestEntry>& objects) {
+    for (std::size_t i = 0; i < objects.size(); i += 5) {
+      std::vector<v1::PointCloud> views;
+      for (std::size_t j = i; j < std::min(i + 5, objects.size()); ++j) views.push_back(Pcd(objects[j]));
+      auto r = client_->Teach(category, views);
+      ASSERT_TRUE(r.ok()) << r.status.error_message();
+      EXPECT_EQ(r.response.stored_views(), views.size());
+    }
+  }
+
+  std::map<std::string, std::uint64_t> Categories() {
+    auto r = client_->ListCategories();
+    EXPECT_TRUE(r.ok()) << r.status.error_message();
+    std::map<std::string, std::uint64_t> out;
+    for (const auto& c : r.response.categories()) out[c.name()] = c.views();
+    return out;
+  }
+
+  std::vector<Answer> RecognizeAll(const std::vector<ManifestEntry>& queries) {
+    std::vector<Answer> out;
+    for (const auto& q : queries) {
+      auto r = client_->Recognize(Pcd(q));
+      EXPECT_TRUE(r.ok()) << r.status.error_message();
+      out.push_back({r.response.category(), r.response.distance()});
+    }
+    return out;
+  }
+
+  fs::path dir_;
+  std::string db_;
+  std::vector<ManifestEntry> manifest_;
+  std::unique_ptr<testing::DaemonProcess> daemon_;
+  std::unique_ptr<Client> client_;
+};
+
+TEST_F(DaemonTest, TeachRecognizeRestartSameAnswers) {
+  StartDaemon();
+  // An empty memory knows nothing.
+  const auto chairs_test = Objects("chair", "test", 20), tables_test = Objects("table", "test", 20);
+  auto empty = client_->Recognize(Pcd(chairs_test[0]));
+  ASSERT_TRUE(empty.ok());
+  EXPECT_FALSE(empty.response.known());
+  EXPECT_EQ(empty.response.category(), "unknown");
+
+  TeachInBatches("chair", Objects("chair", "train", 40));
+  TeachInBatches("table", Objects("table", "train", 40));
+  EXPECT_EQ(Categories(), (std::map<std::string, std::uint64_t>{{"chair", 40}, {"table", 40}}));
+
+  std::vector<ManifestEntry> queries = chairs_test;
+  queries.insert(queries.end(), tables_test.begin(), tables_test.end());
+  const std::vector<Answer> before = RecognizeAll(queries);
+  int correct = 0;
+  for (std::size_t i = 0; i < queries.size(); ++i) correct += before[i].category == queries[i].category;
+  std::cout << "chair/table accuracy " << correct << "/40\n";
+  // GOOD with 40 views per category separates ModelNet10 chairs from tables well (measured 36/40
+  // when this test was written); the floor leaves room for encoder tweaks, not for a broken path.
+  EXPECT_GE(correct, 32) << "accuracy " << correct << "/40";
+
+  // The pose is the object frame: a unit quaternion, positive box size.
+  auto one = client_->Recognize(Pcd(chairs_test[0]));
+  ASSERT_TRUE(one.ok());
+  const auto& q = one.response.pose().orientation();
+  EXPECT_NEAR(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w(), 1.0, 1e-6);
+  EXPECT_GT(one.response.pose().size().x(), 0);
+  EXPECT_GE(one.response.confidence(), 0.0f);
+  EXPECT_LE(one.response.confidence(), 1.0f);
+  EXPECT_EQ(one.response.view_id().size(), 32u);
+
+  ASSERT_EQ(StopDaemon(), 0) << "orthonetd did not exit cleanly on SIGTERM";
+  StartDaemon();
+  EXPECT_EQ(Categories(), (std::map<std::string, std::uint64_t>{{"chair", 40}, {"table", 40}}));
+  EXPECT_EQ(RecognizeAll(queries), before);
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 80u);
+  EXPECT_EQ(info.response.encoder(), "good");
+  EXPECT_GT(info.response.database_bytes(), 0u);
+}
+
+TEST_F(DaemonTest, AcknowledgedTeachSurvivesSigkill) {
+  StartDaemon();
+  const auto chairs = Objects("chair", "train", 3);
+  auto r = client_->Teach("chair", {Pcd(chairs[0]), Pcd(chairs[1])}, "kill-test-1");
+  ASSERT_TRUE(r.ok()) << r.status.error_message();
+  // No pause, no clean shutdown: the OK alone must mean "on disk".
+  EXPECT_EQ(daemon_->Kill(), -SIGKILL);
+  StartDaemon();
+  EXPECT_EQ(Categories(), (std::map<std::string, std::uint64_t>{{"chair", 2}}));
+  // The same request id again is recognised as already applied: same answer, nothing added.
+  auto again = client_->Teach("chair", {Pcd(chairs[0]), Pcd(chairs[1])}, "kill-test-1");
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(std::vector<std::uint64_t>(again.response.view_ids().begin(), again.response.view_ids().end()),
+            std::vector<std::uint64_t>(r.response.view_ids().begin(), r.response.view_ids().end()));
+  EXPECT_EQ(Categories(), (std::map<std::string, std::uint64_t>{{"chair", 2}}));
+}
+
+TEST_F(DaemonTest, CorrectByViewIdAndByCloud) {
+  StartDaemon();
+  const auto tables = Objects("table", "train", 2);
+  ASSERT_TRUE(client_->Teach("table", {Pcd(tables[0])}).ok());
+  const auto chair = Objects("chair", "test", 1)[0];
+  auto rec = client_->Recognize(Pcd(chair));
+  ASSERT_TRUE(rec.ok());
+  auto fix = client_->CorrectView(rec.response.view_id(), "chair");
+  ASSERT_TRUE(fix.ok()) << fix.status.error_message();
+  EXPECT_TRUE(fix.response.created());
+  EXPECT_EQ(fix.response.category_views(), 1u);
+  // The corrected view is now in memory: the same cloud is recognized exactly.
+  auto again = client_->Recognize(Pcd(chair));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again.response.category(), "chair");
+  EXPECT_EQ(again.response.distance(), 0.0f);
+
+  auto by_cloud = client_->CorrectCloud(Pcd(tables[1]), "table");
+  ASSERT_TRUE(by_cloud.ok());
+  EXPECT_EQ(by_cloud.response.category_views(), 2u);
+
+  auto unknown = client_->CorrectView("0123456789abcdef0123456789abcdef", "chair");
+  EXPECT_EQ(unknown.status.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(unknown.status.error_message(), HasSubstr("resend"));
+  auto cats = Categories();
+  EXPECT_EQ(cats["chair"], 1u);
+  EXPECT_EQ(cats["table"], 2u);
+  auto list = client_->ListCategories();
+  ASSERT_TRUE(list.ok());
+  for (const auto& c : list.response.categories()) {
+    if (c.name() == "chair") EXPECT_EQ(c.corrected_views(), 1u);
+    if (c.name() == "table") EXPECT_EQ(c.taught_views(), 1u);
+  }
+}
+
+TEST_F(DaemonTest, BadInputGetsAClearStatusAndLosesNothing) {
+  StartDaemon();
+  const auto chair = Objects("chair", "train", 1)[0];
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(chair)}).ok());
+
+  struct Case {
+    const char* name;
+    std::function<grpc::Status()> call;
+    grpc::StatusCode code;
+    const char* fragment;
+  };
+  auto xyz = [](std::vector<float> v) { return CloudFromXyz(v); };
+  std::vector<float> line, with_nan;
+  for (int i = 0; i < 50; ++i) line.insert(line.end(), {i * 1.0f, i * 2.0f, i * 3.0f});
+  with_nan = line;
+  for (int i = 0; i < 50; ++i) with_nan[static_cast<std::size_t>(i)] += static_cast<float>(i % 7);
+  with_nan[40] = std::numeric_limits<float>::quiet_NaN();
+  v1::PointCloud both = Pcd(chair);
+  both.add_xyz(1);
+  both.add_xyz(2);
+  both.add_xyz(3);
+  v1::PointCloud garbage;
+  garbage.set_pcd("VERSION 0.7\nthis is not a pcd");
+  const std::vector<Case> cases = {
+      {"empty cloud", [&] { return client_->Recognize(v1::PointCloud()).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "no points"},
+      {"two points", [&] { return client_->Recognize(xyz({0, 0, 0, 1, 1, 1})).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "at least"},
+      {"xyz not multiple of 3", [&] { return client_->Recognize(xyz({0, 0, 0, 1})).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "multiple of 3"},
+      {"NaN point", [&] { return client_->Recognize(xyz(with_nan)).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "not finite"},
+      {"collinear", [&] { return client_->Recognize(xyz(line)).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "collinear"},
+      {"both xyz and pcd", [&] { return client_->Recognize(both).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "both"},
+      {"garbage pcd", [&] { return client_->Recognize(garbage).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "PCD"},
+      {"teach no views", [&] { return client_->Teach("chair", {}).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "at least one view"},
+      {"teach empty label", [&] { return client_->Teach("", {Pcd(chair)}).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "empty"},
+      {"teach control character", [&] { return client_->Teach("mug\n", {Pcd(chair)}).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "not allowed"},
+      {"teach reserved label", [&] { return client_->Teach("unknown", {Pcd(chair)}).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "reserved"},
+      {"teach one bad view of two",
+       [&] { return client_->Teach("mug", {Pcd(chair), xyz({1, 2, 3})}).status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "views[1]"},
+      {"correct nothing", [&] { return client_->CorrectView("", "mug").status; },
+       grpc::StatusCode::INVALID_ARGUMENT, "view_id"},
+      {"correct unknown id", [&] { return client_->CorrectView("nope", "mug").status; },
+       grpc::StatusCode::NOT_FOUND, "resend"},
+  };
+  for (const Case& c : cases) {
+    const grpc::Status s = c.call();
+    EXPECT_EQ(s.error_code(), c.code) << c.name << ": " << s.error_message();
+    EXPECT_THAT(s.error_message(), HasSubstr(c.fragment)) << c.name;
+  }
+  // Still serving, and the memory is exactly what it was.
+  EXPECT_TRUE(daemon_->Running());
+  EXPECT_EQ(Categories(), (std::map<std::string, std::uint64_t>{{"chair", 1}}));
+  EXPECT_EQ(client_->Recognize(Pcd(chair)).response.category(), "chair");
+}
+
+TEST_F(DaemonTest, RefusesAForeignDatabaseAndLeavesItAlone) {
+  { std::ofstream(db_) << "not a database, just someone's notes\n"; }
+  const auto size = fs::file_size(db_);
+  daemon_->Start();
+  EXPECT_EQ(daemon_->WaitExit(), 1);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("not a usable SQLite database"));
+  EXPECT_EQ(fs::file_size(db_), size);
+}
+
+TEST_F(DaemonTest, RefusesAMemoryWrittenByAnotherEncoder) {
+  StartDaemon();
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(Objects("chair", "train", 1)[0])}).ok());
+  ASSERT_EQ(StopDaemon(), 0);
+  daemon_->Start({"--good-bins", "7"});
+  EXPECT_EQ(daemon_->WaitExit(), 1);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("encoded with 'good/v1/bins=5"));
+}
+
+}  // namespace
+}  // namespace orthonet

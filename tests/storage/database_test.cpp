@@ -1,0 +1,196 @@
+// The learned memory on a real SQLite file: round trip, reopen, schema version, refusal of
+// foreign files, retry-safe request ids, and concurrent writers from two connections.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "orthonet/storage/database.h"
+
+namespace orthonet {
+namespace {
+
+namespace fs = std::filesystem;
+
+class DatabaseTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("orthonet_db_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    path_ = (dir_ / "memory.db").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static NewView View(float seed, std::size_t points = 4) {
+    NewView v;
+    v.descriptor = {seed, 1 - seed, 0.5f};
+    for (std::size_t i = 0; i < points * 3; ++i) v.xyz.push_back(seed + static_cast<float>(i));
+    v.frame_id = "camera";
+    return v;
+  }
+
+  fs::path dir_;
+  std::string path_;
+};
+
+TEST_F(DatabaseTest, CreatesSchemaAndRoundTripsViews) {
+  auto db = Database::Open(path_);
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  EXPECT_EQ((*db)->schema_version(), Database::kSchemaVersion);
+  std::vector<NewView> views{View(0.1f), View(0.2f)};
+  auto r = (*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", views, "robot-a", "");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_TRUE(r->created);
+  EXPECT_EQ(r->view_ids.size(), 2u);
+  EXPECT_EQ(r->category_views, 2u);
+  auto r2 = (*db)->InsertViews("mug", ViewSource::kCorrect, "enc/1", std::vector{View(0.3f)}, "b", "");
+  ASSERT_TRUE(r2.ok());
+  EXPECT_FALSE(r2->created);
+  EXPECT_EQ(r2->category_views, 3u);
+  EXPECT_GT(r2->view_ids[0], r->view_ids[1]);
+
+  std::vector<LoadedView> loaded;
+  ASSERT_TRUE((*db)->ForEachView([&](LoadedView&& v) { loaded.push_back(std::move(v)); }).ok());
+  ASSERT_EQ(loaded.size(), 3u);
+  EXPECT_EQ(loaded[0].category, "mug");
+  EXPECT_EQ(loaded[0].encoder, "enc/1");
+  EXPECT_EQ(loaded[2].descriptor, View(0.3f).descriptor);
+
+  auto cats = (*db)->ListCategories();
+  ASSERT_TRUE(cats.ok());
+  ASSERT_EQ(cats->size(), 1u);
+  EXPECT_EQ((*cats)[0].views, 3u);
+  EXPECT_EQ((*cats)[0].taught_views, 2u);
+  EXPECT_EQ((*cats)[0].corrected_views, 1u);
+}
+
+TEST_F(DatabaseTest, SurvivesReopen) {
+  std::vector<std::uint64_t> ids;
+  {
+    auto db = Database::Open(path_);
+    ASSERT_TRUE(db.ok());
+    ids = (*db)->InsertViews("box", ViewSource::kTeach, "enc/1", std::vector{View(0.5f)}, "", "")
+              ->view_ids;
+  }
+  auto db = Database::Open(path_);
+  ASSERT_TRUE(db.ok());
+  std::vector<LoadedView> loaded;
+  ASSERT_TRUE((*db)->ForEachView([&](LoadedView&& v) { loaded.push_back(std::move(v)); }).ok());
+  ASSERT_EQ(loaded.size(), 1u);
+  EXPECT_EQ(loaded[0].id, ids[0]);
+  EXPECT_EQ(loaded[0].category, "box");
+  auto counts = (*db)->EncoderCounts();
+  ASSERT_TRUE(counts.ok());
+  EXPECT_EQ(counts->size(), 1u);
+  EXPECT_EQ((*counts)[0].first, "enc/1");
+}
+
+TEST_F(DatabaseTest, RawCloudIsStoredForReencoding) {
+  {
+    auto db = Database::Open(path_);
+    ASSERT_TRUE(db.ok());
+    ASSERT_TRUE((*db)->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(1, 1000)}, "", "").ok());
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT length(cloud_xyz), n_points, frame_id FROM views", -1,
+                               &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(st, 0), 1000 * 12);
+  EXPECT_EQ(sqlite3_column_int(st, 1), 1000);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 2)), "camera");
+  sqlite3_finalize(st);
+  sqlite3_close(raw);
+}
+
+TEST_F(DatabaseTest, RequestIdIsAppliedOnce) {
+  auto db = Database::Open(path_);
+  ASSERT_TRUE(db.ok());
+  auto first = (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
+  auto again = (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
+  ASSERT_TRUE(first.ok() && again.ok());
+  EXPECT_FALSE(first->replayed);
+  EXPECT_TRUE(again->replayed);
+  EXPECT_EQ(again->view_ids, first->view_ids);
+  EXPECT_EQ(again->created, first->created);
+  EXPECT_EQ(*(*db)->CountViews(), 1u);
+  auto other = (*db)->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
+  EXPECT_EQ(other.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(*(*db)->CountViews(), 1u);
+}
+
+TEST_F(DatabaseTest, RefusesAForeignSqliteFileAndLeavesItUntouched) {
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(raw, "CREATE TABLE accounts(id INTEGER); INSERT INTO accounts VALUES (1);",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(raw);
+  const auto before = fs::last_write_time(path_);
+  const auto size = fs::file_size(path_);
+  auto db = Database::Open(path_);
+  EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(db.status().message(), ::testing::HasSubstr("not an orthonet memory"));
+  EXPECT_EQ(fs::last_write_time(path_), before);
+  EXPECT_EQ(fs::file_size(path_), size);
+  EXPECT_FALSE(fs::exists(path_ + "-wal"));
+}
+
+TEST_F(DatabaseTest, RefusesAFileThatIsNotSqlite) {
+  { std::ofstream(path_) << std::string(4096, 'x'); }
+  auto db = Database::Open(path_);
+  EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(db.status().message(), ::testing::HasSubstr("not a usable SQLite database"));
+  EXPECT_EQ(fs::file_size(path_), 4096u);
+}
+
+TEST_F(DatabaseTest, RefusesANewerSchema) {
+  { ASSERT_TRUE(Database::Open(path_).ok()); }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(raw, "UPDATE orthonet_schema SET version = 99", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(raw);
+  auto db = Database::Open(path_);
+  EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(db.status().message(), ::testing::HasSubstr("newer"));
+}
+
+TEST_F(DatabaseTest, ConcurrentWritersOnTwoConnectionsWaitForEachOther) {
+  // Two daemons sharing one file: each has its own connection; busy_timeout serialises them.
+  auto a = Database::Open(path_), b = Database::Open(path_);
+  ASSERT_TRUE(a.ok() && b.ok());
+  constexpr int kPerWriter = 60;
+  std::atomic<int> failures{0};
+  auto writer = [&](Database& db, const std::string& category) {
+    for (int i = 0; i < kPerWriter; ++i) {
+      auto r = db.InsertViews(category, ViewSource::kTeach, "e", std::vector{View(0.1f, 50)}, "", "");
+      if (!r.ok()) ++failures;
+    }
+  };
+  std::thread t1(writer, std::ref(**a), "left"), t2(writer, std::ref(**b), "right");
+  std::thread t3(writer, std::ref(**a), "left"), t4(writer, std::ref(**b), "right");
+  t1.join();
+  t2.join();
+  t3.join();
+  t4.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(*(*a)->CountViews(), 4u * kPerWriter);
+  auto cats = (*b)->ListCategories();
+  ASSERT_TRUE(cats.ok());
+  ASSERT_EQ(cats->size(), 2u);
+  EXPECT_EQ((*cats)[0].views, 2u * kPerWriter);
+  EXPECT_EQ((*cats)[1].views, 2u * kPerWriter);
+}
+
+}  // namespace
+}  // namespace orthonet

@@ -1,0 +1,140 @@
+// DaemonProcess: runs the real orthonetd binary for integration tests, on a free loopback port
+// with a database file of the test's choosing, and stops it gently (SIGTERM) or not (SIGKILL).
+#pragma once
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace orthonet::testing {
+
+inline int FreeLoopbackPort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  ::close(fd);
+  return ntohs(addr.sin_port);
+}
+
+class DaemonProcess {
+ public:
+  DaemonProcess(std::string binary, std::string database, std::string log_path)
+      : binary_(std::move(binary)), database_(std::move(database)), log_(std::move(log_path)) {}
+  ~DaemonProcess() { Kill(); }
+
+  std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
+  pid_t pid() const { return pid_; }
+
+  // Starts orthonetd; extra arguments are appended to the command line.
+  void Start(const std::vector<std::string>& extra = {}) {
+    port_ = FreeLoopbackPort();
+    std::vector<std::string> args = {binary_, "--listen", target(), "--database", database_};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(binary_.c_str(), argv.data());
+      ::_exit(127);
+    }
+  }
+
+  // Waits until grpc.health.v1 says SERVING; false after the timeout or if the process died.
+  bool WaitServing(std::chrono::seconds timeout = std::chrono::seconds(30)) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      if (!Running()) return false;
+      // A fresh channel per attempt: a failed connect would otherwise back off for seconds.
+      auto stub = grpc::health::v1::Health::NewStub(
+          grpc::CreateChannel(target(), grpc::InsecureChannelCredentials()));
+      grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
+      grpc::health::v1::HealthCheckRequest req;
+      grpc::health::v1::HealthCheckResponse resp;
+      if (stub->Check(&ctx, req, &resp).ok() &&
+          resp.status() == grpc::health::v1::HealthCheckResponse::SERVING) {
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+
+  bool Running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+    if (r == pid_) {
+      exit_status_ = status;
+      pid_ = -1;
+      return false;
+    }
+    return true;
+  }
+
+  // SIGTERM and wait; returns the exit code (or -signal).
+  int Stop() { return Signal(SIGTERM); }
+  // SIGKILL and wait: no chance to flush anything.
+  int Kill() { return Signal(SIGKILL); }
+
+  // Waits for a process that exits by itself (e.g. refused start-up); returns its exit code.
+  int WaitExit(std::chrono::seconds timeout = std::chrono::seconds(30)) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (Running() && std::chrono::steady_clock::now() < end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (Running()) return Kill();
+    return Decode(exit_status_);
+  }
+
+  std::string Log() const {
+    std::ifstream in(log_);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }
+
+ private:
+  static int Decode(int status) {
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  }
+  int Signal(int sig) {
+    if (pid_ <= 0) return Decode(exit_status_);
+    ::kill(pid_, sig);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    exit_status_ = status;
+    return Decode(status);
+  }
+
+  std::string binary_, database_, log_;
+  int port_ = 0;
+  pid_t pid_ = -1;
+  int exit_status_ = 0;
+};
+
+}  // namespace orthonet::testing
