@@ -12,11 +12,14 @@ add_library(orthonet_core
   src/instance_memory.cpp
   src/pcd_decoder.cpp
   src/category_label.cpp
-  src/encoder_factory.cpp)
+  src/encoder_factory.cpp
+  src/view_renderer.cpp
+  src/pooling.cpp
+  src/cnn_encoder.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(orthonet_core
-  PUBLIC Eigen3::Eigen
-  PRIVATE orthonet_warnings ${PCL_LIBRARIES})
+  PUBLIC Eigen3::Eigen opencv_core opencv_dnn
+  PRIVATE orthonet_warnings opencv_imgproc OpenSSL::Crypto ${PCL_LIBRARIES})
 # PCL is an implementation detail of the PCD reader: its headers stay private.
 target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})

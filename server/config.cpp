@@ -56,7 +56,7 @@ const std::vector<Option>& Options() {
          return InvalidArgument("log_level must be trace, debug, info, warn, error or off");
        },
        [](const ServerConfig& c) { return c.log_level; }},
-      {"encoder", "descriptor: good (weight-free GOOD, no model file needed)",
+      {"encoder", "descriptor: good (weight-free GOOD, no model file) or cnn (OrthographicNet)",
        [](ServerConfig& c, const std::string& v) { c.encoder.kind = v; return Status::Ok(); },
        [](const ServerConfig& c) { return c.encoder.kind; }},
       {"good_bins", "GOOD histogram bins per side (descriptor size 3*n*n)",
@@ -85,9 +85,58 @@ const std::vector<Option>& Options() {
          return std::string(c.encoder.good.sign_rule == GoodSignRule::kAuthor ? "author"
                                                                               : "per-axis");
        }},
-      {"distance", "nearest-neighbour distance: chi2 or l2",
+      {"cnn_model", "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output)",
+       [](ServerConfig& c, const std::string& v) { c.encoder.cnn.model_path = v; return Status::Ok(); },
+       [](const ServerConfig& c) { return c.encoder.cnn.model_path; }},
+      {"cnn_feature_output", "name of the model's pooled-feature output",
+       [](ServerConfig& c, const std::string& v) { c.encoder.cnn.feature_output = v; return Status::Ok(); },
+       [](const ServerConfig& c) { return c.encoder.cnn.feature_output; }},
+      {"cnn_feature_dim", "size of that output",
        [](ServerConfig& c, const std::string& v) {
-         if (!ParseDistance(v)) return InvalidArgument("distance must be chi2 or l2");
+         return ParseNumber("cnn_feature_dim", v, c.encoder.cnn.feature_dim);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.cnn.feature_dim); }},
+      {"cnn_input", "projection image side = network input, pixels",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("cnn_input", v, c.encoder.cnn.render.resolution);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.resolution); }},
+      {"cnn_image", "projection image: depth, density or occupancy",
+       [](ServerConfig& c, const std::string& v) {
+         StatusOr<ImageKind> k = ParseImageKind(v);
+         if (!k.ok()) return k.status();
+         c.encoder.cnn.render.kind = *k;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return std::string(ImageKindName(c.encoder.cnn.render.kind)); }},
+      {"cnn_splat", "point disc radius, fraction of the image side",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("cnn_splat", v, c.encoder.cnn.render.splat_radius);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.splat_radius); }},
+      {"cnn_invert", "true: white background (default), false: black",
+       [](ServerConfig& c, const std::string& v) {
+         if (v != "true" && v != "false") return InvalidArgument("cnn_invert must be true or false");
+         c.encoder.cnn.render.invert = v == "true";
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return std::string(c.encoder.cnn.render.invert ? "true" : "false"); }},
+      {"cnn_pooling", "view pooling: max (paper default), avg or concat",
+       [](ServerConfig& c, const std::string& v) {
+         StatusOr<Pooling> p = ParsePooling(v);
+         if (!p.ok()) return p.status();
+         c.encoder.cnn.pooling = *p;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return std::string(PoolingName(c.encoder.cnn.pooling)); }},
+      {"cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("cnn_threads", v, c.encoder.cnn.threads);
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.cnn.threads); }},
+      {"distance", "nearest-neighbour distance: chi2, js, l2 or cosine",
+       [](ServerConfig& c, const std::string& v) {
+         if (!ParseDistance(v)) return InvalidArgument("distance must be chi2, js, l2 or cosine");
          c.distance = v;
          return Status::Ok();
        },
@@ -191,6 +240,10 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
       cl.version = true;
       continue;
     }
+    if (arg == "--reencode") {
+      cl.reencode = true;
+      continue;
+    }
     if (arg.rfind("--", 0) != 0) return InvalidArgument("unexpected argument '" + arg + "'");
     std::string key = arg.substr(2), value;
     if (auto eq = key.find('='); eq != std::string::npos) {
@@ -228,7 +281,10 @@ std::string HelpText() {
         "memory lives in an SQLite file; every Teach/Correct that returns OK is on disk.\n"
         "Stops cleanly on SIGTERM or SIGINT.\n\n"
         "  --config FILE   read 'key = value' lines from FILE; flags override it\n"
-        "  --help          this text\n  --version       print the version\n\n"
+        "  --help          this text\n  --version       print the version\n"
+        "  --reencode      recompute every stored descriptor from the stored raw views with the\n"
+        "                  configured encoder (after changing encoder settings), then exit;\n"
+        "                  one transaction: all views or none\n\n"
         "keys (as flags: --key value, '-' or '_'), with defaults:\n";
   const ServerConfig defaults;
   for (const Option& o : Options()) {

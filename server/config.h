@@ -36,6 +36,7 @@ struct CommandLine {
   ServerConfig config;
   bool help = false;
   bool version = false;
+  bool reencode = false;
 };
 
 StatusOr<CommandLine> ParseCommandLine(int argc, char** argv);

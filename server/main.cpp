@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <iostream>
+#include <limits>
 #include <thread>
 
 #include "config.h"
@@ -16,6 +17,48 @@
 
 namespace orthonet {
 namespace {
+
+// --reencode: every stored view gets a new descriptor from its raw cloud, in one transaction.
+int Reencode(const ServerConfig& config) {
+  StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
+  if (!encoder.ok()) {
+    log::Error("configuration: " + encoder.status().message());
+    return 2;
+  }
+  StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database);
+  if (!db.ok()) {
+    log::Error(db.status().message());
+    return 1;
+  }
+  log::Info("re-encoding " + config.database + " with " + (*encoder)->fingerprint());
+  // Views were validated when taught; only what the frame itself needs is required now.
+  ValidationLimits relaxed = config.limits;
+  relaxed.min_points = 3;
+  relaxed.max_points = std::numeric_limits<std::size_t>::max();
+  const auto t0 = std::chrono::steady_clock::now();
+  StatusOr<std::uint64_t> n = (*db)->Reencode(
+      (*encoder)->fingerprint(),
+      [&](const RawView& raw) -> StatusOr<std::vector<float>> {
+        PointCloud cloud = CloudFromXyz(raw.xyz.data(), raw.xyz.size());
+        cloud.frame_id = raw.frame_id;
+        StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed);
+        if (!object.ok()) return object.status();
+        return (*encoder)->Encode(*object);
+      },
+      [](std::uint64_t done, std::uint64_t total) {
+        if (done % 500 == 0 || done == total) {
+          log::Info("re-encoded " + std::to_string(done) + "/" + std::to_string(total));
+        }
+      });
+  if (!n.ok()) {
+    log::Error("re-encoding failed, the memory is unchanged: " + n.status().message());
+    return 1;
+  }
+  const double s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log::Info("re-encoded " + std::to_string(*n) + " views in " + std::to_string(s) + " s");
+  return 0;
+}
 
 int Run(const ServerConfig& config) {
   StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
@@ -118,5 +161,5 @@ int main(int argc, char** argv) {
   }
   orthonet::log::Info("orthonetd " ORTHONET_VERSION " starting with\n" +
                       orthonet::DescribeConfig(cl->config));
-  return orthonet::Run(cl->config);
+  return cl->reencode ? orthonet::Reencode(cl->config) : orthonet::Run(cl->config);
 }

@@ -84,19 +84,29 @@ RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& 
       unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
       recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)) {}
 
-StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
-    const v1::PointCloud& msg) const {
+StatusOr<PreparedObject> RecognizerService::PrepareCloud(const v1::PointCloud& msg) const {
   StatusOr<PointCloud> cloud = CloudFromProto(msg);
   if (!cloud.ok()) return cloud.status();
-  StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), config_.limits);
+  return PrepareObject(std::move(cloud).value(), config_.limits);
+}
+
+std::shared_ptr<NewView> RecognizerService::MakeView(const PreparedObject& object,
+                                                     Descriptor descriptor) {
+  auto view = std::make_shared<NewView>();
+  view->descriptor = std::move(descriptor);
+  view->xyz = CloudToXyz(object.cloud);
+  for (const auto& c : object.cloud.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
+  view->frame_id = object.cloud.frame_id;
+  return view;
+}
+
+StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
+    const v1::PointCloud& msg) const {
+  StatusOr<PreparedObject> object = PrepareCloud(msg);
   if (!object.ok()) return object.status();
   StatusOr<Descriptor> descriptor = encoder_.Encode(*object);
   if (!descriptor.ok()) return descriptor.status();
-  auto view = std::make_shared<NewView>();
-  view->descriptor = std::move(descriptor).value();
-  view->xyz = CloudToXyz(object->cloud);
-  for (const auto& c : object->cloud.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
-  view->frame_id = object->cloud.frame_id;
+  auto view = MakeView(*object, std::move(descriptor).value());
   return Encoded{std::move(object).value(), std::move(view)};
 }
 
@@ -166,16 +176,27 @@ grpc::Status RecognizerService::Teach(grpc::ServerContext* ctx, const v1::TeachR
                          std::to_string(config_.max_views_per_request) +
                          " per Teach, split them over several calls"});
   }
-  std::vector<NewView> views;
-  views.reserve(static_cast<std::size_t>(req->views_size()));
+  // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
+  // forward for all views).
+  std::vector<PreparedObject> objects;
+  objects.reserve(static_cast<std::size_t>(req->views_size()));
   for (int i = 0; i < req->views_size(); ++i) {
-    StatusOr<Encoded> enc = EncodeCloud(req->views(i));
-    if (!enc.ok()) {
-      return rpc.Done({ToGrpc(enc.status().code()),
-                       "views[" + std::to_string(i) + "]: " + enc.status().message() +
+    StatusOr<PreparedObject> object = PrepareCloud(req->views(i));
+    if (!object.ok()) {
+      return rpc.Done({ToGrpc(object.status().code()),
+                       "views[" + std::to_string(i) + "]: " + object.status().message() +
                            " (nothing was stored)"});
     }
-    views.push_back(std::move(*enc->view));
+    objects.push_back(std::move(object).value());
+  }
+  std::vector<const PreparedObject*> batch;
+  for (const PreparedObject& o : objects) batch.push_back(&o);
+  StatusOr<std::vector<Descriptor>> descriptors = encoder_.EncodeBatch(batch);
+  if (!descriptors.ok()) return rpc.Done(ToGrpc(descriptors.status()));
+  std::vector<NewView> views;
+  views.reserve(objects.size());
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    views.push_back(std::move(*MakeView(objects[i], std::move((*descriptors)[i]))));
   }
   return rpc.Done(StoreViews(ctx, req->category(), ViewSource::kTeach, std::move(views),
                              req->request_id(), resp, &rpc.detail));

@@ -36,6 +36,8 @@ class RecognizerService final : public v1::Recognizer::Service {
     PreparedObject object;
     std::shared_ptr<NewView> view;
   };
+  StatusOr<PreparedObject> PrepareCloud(const v1::PointCloud& msg) const;
+  static std::shared_ptr<NewView> MakeView(const PreparedObject& object, Descriptor descriptor);
   StatusOr<Encoded> EncodeCloud(const v1::PointCloud& msg) const;
   template <typename Response>
   grpc::Status StoreViews(grpc::ServerContext* ctx, const std::string& category, ViewSource source,

@@ -13,4 +13,5 @@ target_compile_definitions(orthonet_test_support INTERFACE
 add_subdirectory(core)
 add_subdirectory(storage)
 add_subdirectory(integration)
+add_subdirectory(accuracy)
 add_subdirectory(deploy)

@@ -89,6 +89,23 @@ std::size_t InstanceMemory::CategoryViews(std::string_view category) const {
   return it == category_index_.end() ? 0 : category_counts_[it->second];
 }
 
+std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query,
+                                              std::size_t k) const {
+  std::vector<std::pair<float, std::size_t>> d;
+  if (query.size() != dim_) return {};
+  d.reserve(view_ids_.size());
+  for (std::size_t row = 0; row < view_ids_.size(); ++row) {
+    d.emplace_back(ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_), row);
+  }
+  k = std::min(k, d.size());
+  std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
+  std::vector<Neighbour> out;
+  for (std::size_t i = 0; i < k; ++i) {
+    out.push_back({category_names_[row_category_[d[i].second]], d[i].first, view_ids_[d[i].second]});
+  }
+  return out;
+}
+
 Classification InstanceMemory::Classify(std::span<const float> query, std::size_t top_k,
                                         float unknown_distance) const {
   Classification out;

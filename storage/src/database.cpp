@@ -94,6 +94,11 @@ class Stmt {
     if (!v.empty()) std::memcpy(v.data(), sqlite3_column_blob(stmt_, col), v.size() * sizeof(float));
     return v;
   }
+  std::vector<std::uint8_t> Bytes(int col) const {
+    const int bytes = sqlite3_column_bytes(stmt_, col);
+    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(stmt_, col));
+    return p ? std::vector<std::uint8_t>(p, p + bytes) : std::vector<std::uint8_t>{};
+  }
   Status Error(std::string_view what) const {
     return Internal(std::string(what) + ": " + sqlite3_errmsg(db_));
   }
@@ -351,6 +356,40 @@ Status Database::ForEachView(const std::function<void(LoadedView&&)>& fn) const 
   }
   if (rc != SQLITE_DONE) return q.Error("cannot read views");
   return Status::Ok();
+}
+
+StatusOr<std::uint64_t> Database::Reencode(
+    std::string_view encoder,
+    const std::function<StatusOr<std::vector<float>>(const RawView&)>& encode,
+    const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  if (Status s = tx.Begin(); !s.ok()) return s;
+  std::uint64_t total = 0;
+  {
+    Stmt n(db_, "SELECT count(*) FROM views");
+    n.Step();
+    total = static_cast<std::uint64_t>(n.Int(0));
+  }
+  Stmt q(db_, "SELECT id, cloud_xyz, cloud_rgb, frame_id FROM views ORDER BY id");
+  Stmt u(db_, "UPDATE views SET descriptor = ?, encoder = ? WHERE id = ?");
+  std::uint64_t done = 0;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    RawView raw{static_cast<std::uint64_t>(q.Int(0)), q.Floats(1), q.Bytes(2), q.Text(3)};
+    StatusOr<std::vector<float>> d = encode(raw);
+    if (!d.ok()) {
+      return Status(d.status().code(), "view " + std::to_string(raw.id) + ": " + d.status().message());
+    }
+    u.Reset();
+    u.BindBlob(1, d->data(), d->size() * sizeof(float)).Bind(2, encoder).Bind(3, static_cast<std::int64_t>(raw.id));
+    if (u.Step() != SQLITE_DONE) return WriteError(db_, "cannot update view");
+    ++done;
+    if (progress) progress(done, total);
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot read views");
+  if (Status s = tx.Commit(); !s.ok()) return s;
+  return done;
 }
 
 StatusOr<std::vector<CategoryRecord>> Database::ListCategories() const {

@@ -1,6 +1,6 @@
 add_executable(orthonet_integration_tests daemon_test.cpp)
 target_link_libraries(orthonet_integration_tests PRIVATE
-  orthonet_client orthonet_dataset orthonet_test_support GTest::gtest_main GTest::gmock)
+  orthonet_client orthonet_evaluation orthonet_test_support GTest::gtest_main GTest::gmock)
 target_compile_definitions(orthonet_integration_tests PRIVATE
   ORTHONETD_PATH="$<TARGET_FILE:orthonetd>")
 add_dependencies(orthonet_integration_tests orthonetd)

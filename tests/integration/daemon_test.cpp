@@ -291,5 +291,28 @@ TEST_F(DaemonTest, RefusesAMemoryWrittenByAnotherEncoder) {
   EXPECT_THAT(daemon_->Log(), HasSubstr("encoded with 'good/v1/bins=5"));
 }
 
+TEST_F(DaemonTest, ReencodeMakesTheMemoryUsableWithNewEncoderSettings) {
+  StartDaemon();
+  const auto chair = Objects("chair", "train", 1)[0], table = Objects("table", "train", 1)[0];
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(chair)}).ok());
+  ASSERT_TRUE(client_->Teach("table", {Pcd(table)}).ok());
+  ASSERT_EQ(StopDaemon(), 0);
+  // Re-encode with 7 bins, then serve with 7 bins: the stored raw views were re-described.
+  daemon_->Start({"--good-bins", "7", "--reencode"});
+  ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
+  EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 2 views"));
+  daemon_->Start({"--good-bins", "7"});
+  ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+  client_ = std::make_unique<Client>(daemon_->target());
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.descriptor_size(), 3u * 7 * 7);
+  EXPECT_EQ(info.response.views(), 2u);
+  auto r = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.response.category(), "table");
+  EXPECT_EQ(r.response.distance(), 0.0f);
+}
+
 }  // namespace
 }  // namespace orthonet

@@ -165,6 +165,33 @@ TEST_F(DatabaseTest, RefusesANewerSchema) {
   EXPECT_THAT(db.status().message(), ::testing::HasSubstr("newer"));
 }
 
+TEST_F(DatabaseTest, ReencodeReplacesEveryDescriptorOrNone) {
+  auto db = Database::Open(path_);
+  ASSERT_TRUE(db.ok());
+  ASSERT_TRUE((*db)->InsertViews("a", ViewSource::kTeach, "old", std::vector{View(0.1f), View(0.2f)}, "", "").ok());
+  ASSERT_TRUE((*db)->InsertViews("b", ViewSource::kTeach, "old", std::vector{View(0.3f)}, "", "").ok());
+  // A failure half-way leaves the memory as it was.
+  int calls = 0;
+  auto failing = (*db)->Reencode("new", [&](const RawView&) -> StatusOr<std::vector<float>> {
+    if (++calls == 2) return InvalidArgument("boom");
+    return std::vector<float>{9, 9};
+  });
+  EXPECT_EQ(failing.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ((*(*db)->EncoderCounts())[0], (std::pair<std::string, std::uint64_t>{"old", 3}));
+  // The encoder sees the raw cloud that was stored.
+  auto n = (*db)->Reencode("new", [](const RawView& raw) -> StatusOr<std::vector<float>> {
+    return std::vector<float>{raw.xyz[0], static_cast<float>(raw.xyz.size())};
+  });
+  ASSERT_TRUE(n.ok()) << n.status().ToString();
+  EXPECT_EQ(*n, 3u);
+  auto counts = (*db)->EncoderCounts();
+  ASSERT_EQ(counts->size(), 1u);
+  EXPECT_EQ((*counts)[0], (std::pair<std::string, std::uint64_t>{"new", 3}));
+  std::vector<LoadedView> loaded;
+  ASSERT_TRUE((*db)->ForEachView([&](LoadedView&& v) { loaded.push_back(std::move(v)); }).ok());
+  EXPECT_EQ(loaded[2].descriptor, (std::vector<float>{0.3f, 12.0f}));
+}
+
 TEST_F(DatabaseTest, ConcurrentWritersOnTwoConnectionsWaitForEachOther) {
   // Two daemons sharing one file: each has its own connection; busy_timeout serialises them.
   auto a = Database::Open(path_), b = Database::Open(path_);

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <mutex>
 #include <thread>
 
+#include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/instance_memory.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "orthonet/core/prepared_object.h"
@@ -18,57 +20,139 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
 struct Encoded {
-  std::vector<float> descriptor;
+  std::vector<float> features;  // CNN: the 3 view features one after another; else the descriptor
   bool ok = false;
-  double load_ms = 0, prepare_ms = 0, encode_ms = 0;
+  double load = 0, frame = 0, render = 0, cnn = 0, encode = 0;
 };
 
-// Encodes entries in parallel; each slot is written by one thread only.
+void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
+               Encoded& e) {
+  const auto t0 = Clock::now();
+  StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
+  const auto t1 = Clock::now();
+  e.load = Ms(t1 - t0);
+  if (!cloud.ok()) return;
+  StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), ValidationLimits{});
+  const auto t2 = Clock::now();
+  e.frame = Ms(t2 - t1);
+  if (!object.ok()) return;
+  if (cnn) {
+    const std::array<cv::Mat, 3> views = cnn->Render(*object);
+    const auto t3 = Clock::now();
+    e.render = Ms(t3 - t2);
+    StatusOr<cv::Mat> f =
+        cnn->Forward({views[0], views[1], views[2]}, cnn->options().feature_output);
+    e.cnn = Ms(Clock::now() - t3);
+    if (!f.ok()) return;
+    const cv::Mat flat = f->reshape(1, 1);
+    e.features.assign(flat.ptr<float>(0), flat.ptr<float>(0) + flat.total());
+  } else {
+    StatusOr<Descriptor> d = encoder.Encode(*object);
+    e.encode = Ms(Clock::now() - t2);
+    if (!d.ok()) return;
+    e.features = std::move(d).value();
+  }
+  e.ok = true;
+}
+
+// Frames and images in parallel; the CNN forward itself is serialised inside the encoder and uses
+// OpenCV's own threads.
 std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const Encoder& encoder,
                                const OfflineOptions& options, const char* what) {
+  const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
   std::vector<Encoded> out(entries.size());
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex print;
+  const auto start = Clock::now();
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
-      Encoded& e = out[i];
-      const auto t0 = Clock::now();
-      StatusOr<PointCloud> cloud = LoadPcdFile(entries[i].path);
-      const auto t1 = Clock::now();
-      e.load_ms = Ms(t1 - t0);
-      if (!cloud.ok()) continue;
-      StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), ValidationLimits{});
-      const auto t2 = Clock::now();
-      e.prepare_ms = Ms(t2 - t1);
-      if (!object.ok()) continue;
-      StatusOr<Descriptor> d = encoder.Encode(*object);
-      e.encode_ms = Ms(Clock::now() - t2);
-      if (!d.ok()) continue;
-      e.descriptor = std::move(d).value();
-      e.ok = true;
+      EncodeOne(entries[i], encoder, cnn, out[i]);
       const std::size_t n = ++done;
-      if (options.progress && (n % 200 == 0 || n == entries.size())) {
+      if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
-        std::cerr << "\r" << what << ": " << n << "/" << entries.size() << std::flush;
+        const double s = Ms(Clock::now() - start) / 1000;
+        std::cerr << "\r" << what << ": " << n << "/" << entries.size() << " objects, "
+                  << static_cast<int>(s) << " s, eta "
+                  << static_cast<int>(s / n * (entries.size() - n)) << " s   " << std::flush;
         if (n == entries.size()) std::cerr << "\n";
       }
     }
   };
   std::vector<std::thread> pool;
-  for (unsigned t = 0; t < std::max(1u, options.threads); ++t) pool.emplace_back(work);
+  const unsigned threads = cnn ? 1 : std::max(1u, options.threads);
+  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(work);
   for (auto& t : pool) t.join();
   return out;
 }
 
+std::vector<float> Normalize(std::vector<float> v, Normalization n) {
+  double s = 0;
+  switch (n) {
+    case Normalization::kNone: return v;
+    case Normalization::kL1:
+      for (float x : v) s += std::abs(x);
+      break;
+    case Normalization::kL2:
+      for (float x : v) s += static_cast<double>(x) * x;
+      s = std::sqrt(s);
+      break;
+    case Normalization::kSqrt:
+      for (float& x : v) x = std::sqrt(std::max(0.0f, x));
+      return v;
+  }
+  if (s > 0) {
+    for (float& x : v) x = static_cast<float>(x / s);
+  }
+  return v;
+}
+
+std::string Vote(const std::vector<Neighbour>& nn) {
+  // Majority of the k nearest; ties go to the category with the smaller summed distance.
+  std::map<std::string, std::pair<int, double>> votes;
+  for (const Neighbour& n : nn) {
+    votes[n.category].first += 1;
+    votes[n.category].second += n.distance;
+  }
+  std::string best;
+  std::pair<int, double> b{-1, 0};
+  for (const auto& [c, v] : votes) {
+    if (v.first > b.first || (v.first == b.first && v.second < b.second)) {
+      best = c;
+      b = v;
+    }
+  }
+  return best;
+}
+
 }  // namespace
+
+const char* NormalizationName(Normalization n) {
+  switch (n) {
+    case Normalization::kNone: return "none";
+    case Normalization::kL1: return "l1";
+    case Normalization::kL2: return "l2";
+    case Normalization::kSqrt: return "sqrt";
+  }
+  return "?";
+}
+
+StatusOr<Normalization> ParseNormalization(const std::string& name) {
+  for (Normalization n : {Normalization::kNone, Normalization::kL1, Normalization::kL2,
+                          Normalization::kSqrt}) {
+    if (name == NormalizationName(n)) return n;
+  }
+  return InvalidArgument("unknown normalisation '" + name + "' (none, l1, l2, sqrt)");
+}
 
 StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
                                    const Encoder& encoder, const OfflineOptions& options) {
   const std::vector<ManifestEntry> train = SelectEntries(manifest, "train", options.limit_per_class);
   const std::vector<ManifestEntry> test = SelectEntries(manifest, "test", options.limit_per_class);
   if (train.empty() || test.empty()) return InvalidArgument("manifest has no train or no test rows");
+  const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
 
   OfflineResult r;
+  r.encoder = encoder.fingerprint();
   for (const auto& e : manifest) {
     if (std::find(r.categories.begin(), r.categories.end(), e.category) == r.categories.end()) {
       r.categories.push_back(e.category);
@@ -81,71 +165,118 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   };
 
   const std::vector<Encoded> train_enc = EncodeAll(train, encoder, options, "train");
-  InstanceMemory memory(encoder.dimension(), options.distance);
-  for (std::size_t i = 0; i < train.size(); ++i) {
-    if (!train_enc[i].ok) {
-      ++r.skipped;
-      continue;
-    }
-    memory.Add(i + 1, train[i].category, train_enc[i].descriptor);
-    ++r.train;
-  }
   const std::vector<Encoded> test_enc = EncodeAll(test, encoder, options, "test");
+  for (const auto* set : {&train_enc, &test_enc}) {
+    for (const Encoded& e : *set) r.skipped += e.ok ? 0 : 1;
+  }
 
-  const std::size_t k = r.categories.size();
-  r.confusion.assign(k, std::vector<int>(k, 0));
-  std::vector<int> per_total(k, 0), per_correct(k, 0);
-  double search_ms = 0;
-  std::vector<float> nn;
-  for (std::size_t i = 0; i < test.size(); ++i) {
-    if (!test_enc[i].ok) {
-      ++r.skipped;
-      continue;
-    }
-    const auto t0 = Clock::now();
-    const Classification c = memory.Classify(test_enc[i].descriptor, 1, 0);
-    search_ms += Ms(Clock::now() - t0);
-    nn.push_back(c.distance);
-    const std::size_t truth = index_of(test[i].category), predicted = index_of(c.category);
-    ++r.test;
-    ++per_total[truth];
-    if (predicted < k) ++r.confusion[truth][predicted];
-    if (truth == predicted) {
-      ++r.correct;
-      ++per_correct[truth];
+  std::vector<Pooling> poolings = options.poolings;
+  if (!cnn) poolings = {Pooling::kConcat};  // a plain descriptor is used as it is
+  const std::size_t view_dim = cnn ? cnn->options().feature_dim : 0;
+  double pool_ms = 0;
+  std::size_t pooled = 0;
+  for (Pooling pooling : poolings) {
+    auto descriptor = [&](const Encoded& e) {
+      if (!cnn) return e.features;
+      const auto t0 = Clock::now();
+      std::vector<float> d = Pool(pooling, e.features, view_dim);
+      pool_ms += Ms(Clock::now() - t0);
+      ++pooled;
+      return d;
+    };
+    std::vector<std::vector<float>> train_d, test_d;
+    for (const Encoded& e : train_enc) train_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
+    for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
+    for (Normalization norm : options.normalizations) {
+      for (DistanceKind distance : options.distances) {
+        const std::size_t dim = train_d.empty() ? 0 : (train_enc[0].ok ? train_d[0].size() : 0);
+        InstanceMemory memory(dim ? dim : encoder.dimension(), distance);
+        std::size_t stored = 0;
+        for (std::size_t i = 0; i < train.size(); ++i) {
+          if (!train_enc[i].ok) continue;
+          memory.Add(i + 1, train[i].category, Normalize(train_d[i], norm));
+          ++stored;
+        }
+        r.train = stored;
+        std::vector<std::vector<float>> queries(test.size());
+        for (std::size_t i = 0; i < test.size(); ++i) {
+          if (test_enc[i].ok) queries[i] = Normalize(test_d[i], norm);
+        }
+        for (std::size_t k : options.ks) {
+          ConfigResult c;
+          c.pooling = cnn ? PoolingName(pooling) : "-";
+          c.normalization = NormalizationName(norm);
+          c.distance = DistanceName(distance);
+          c.k = k;
+          const std::size_t nc = r.categories.size();
+          c.confusion.assign(nc, std::vector<int>(nc, 0));
+          std::vector<int> total(nc, 0), right(nc, 0);
+          std::vector<float> nn_d;
+          double search = 0;
+          for (std::size_t i = 0; i < test.size(); ++i) {
+            if (!test_enc[i].ok) continue;
+            const auto t0 = Clock::now();
+            const std::vector<Neighbour> nn = memory.Nearest(queries[i], k);
+            search += Ms(Clock::now() - t0);
+            const std::string predicted = Vote(nn);
+            nn_d.push_back(nn.empty() ? 0 : nn[0].distance);
+            const std::size_t t = index_of(test[i].category), p = index_of(predicted);
+            ++c.test;
+            ++total[t];
+            if (p < nc) ++c.confusion[t][p];
+            if (t == p) {
+              ++c.correct;
+              ++right[t];
+            }
+          }
+          c.aia = c.test ? static_cast<double>(c.correct) / static_cast<double>(c.test) : 0;
+          double sum = 0;
+          int classes = 0;
+          for (std::size_t t = 0; t < nc; ++t) {
+            if (total[t] == 0) continue;
+            c.per_class[r.categories[t]] = static_cast<double>(right[t]) / total[t];
+            sum += c.per_class[r.categories[t]];
+            ++classes;
+          }
+          c.aca = classes ? sum / classes : 0;
+          std::sort(nn_d.begin(), nn_d.end());
+          auto pct = [&](double q) {
+            return nn_d.empty() ? 0.0
+                                : nn_d[std::min(nn_d.size() - 1, static_cast<std::size_t>(q * nn_d.size()))];
+          };
+          c.nn_p50 = pct(0.5);
+          c.nn_p95 = pct(0.95);
+          c.nn_p99 = pct(0.99);
+          c.nn_max = nn_d.empty() ? 0 : nn_d.back();
+          c.search_ms = c.test ? search / c.test : 0;
+          r.test = c.test;
+          r.configs.push_back(std::move(c));
+        }
+      }
     }
   }
-  r.aia = r.test ? static_cast<double>(r.correct) / static_cast<double>(r.test) : 0;
-  double sum = 0;
-  int classes = 0;
-  for (std::size_t c = 0; c < k; ++c) {
-    if (per_total[c] == 0) continue;
-    const double acc = static_cast<double>(per_correct[c]) / per_total[c];
-    r.per_class[r.categories[c]] = acc;
-    sum += acc;
-    ++classes;
-  }
-  r.aca = classes ? sum / classes : 0;
-  std::sort(nn.begin(), nn.end());
-  auto pct = [&](double q) {
-    return nn.empty() ? 0.0 : nn[std::min(nn.size() - 1, static_cast<std::size_t>(q * nn.size()))];
-  };
-  r.nn_p50 = pct(0.5);
-  r.nn_p95 = pct(0.95);
-  r.nn_p99 = pct(0.99);
-  r.nn_max = nn.empty() ? 0 : nn.back();
 
-  double load = 0, prepare = 0, encode = 0;
+  StageTimes& t = r.times;
   std::size_t n = 0;
   for (const auto* set : {&train_enc, &test_enc}) {
     for (const Encoded& e : *set) {
-      load += e.load_ms;
-      prepare += e.prepare_ms;
-      encode += e.encode_ms;
+      t.load += e.load;
+      t.frame += e.frame;
+      t.render += e.render;
+      t.cnn += e.cnn;
+      t.encode += e.encode;
       ++n;
     }
   }
-  r.times = {load / n, prepare / n, encode / n, r.test ? search_ms / r.test : 0};
+  if (n) {
+    t.load /= n;
+    t.frame /= n;
+    t.render /= n;
+    t.cnn /= n;
+    t.encode /= n;
+  }
+  t.pool = pooled ? pool_ms / pooled : 0;
+  t.search = r.configs.empty() ? 0 : r.configs[0].search_ms;
   return r;
 }
 

@@ -1,5 +1,7 @@
 // Offline evaluation (paper section V-A): the train split becomes the memory, every test object is
-// classified by its nearest stored view; instance and class accuracy, confusion, time per stage.
+// classified by its nearest stored view(s); instance and class accuracy, confusion, time per stage.
+// Objects are encoded once; every combination of pooling (CNN only), normalisation, distance and k
+// is then evaluated on the same features, so a grid costs one CNN pass.
 #pragma once
 
 #include <map>
@@ -9,32 +11,46 @@
 #include "manifest.h"
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder.h"
-#include "orthonet/core/validation.h"
+#include "orthonet/core/pooling.h"
 
 namespace orthonet {
 
+enum class Normalization { kNone, kL1, kL2, kSqrt };
+const char* NormalizationName(Normalization n);
+StatusOr<Normalization> ParseNormalization(const std::string& name);
+
 struct OfflineOptions {
-  DistanceKind distance = DistanceKind::kChiSquared;
+  std::vector<Pooling> poolings = {Pooling::kMax};  // CNN only; ignored for GOOD
+  std::vector<Normalization> normalizations = {Normalization::kNone};
+  std::vector<DistanceKind> distances = {DistanceKind::kChiSquared};
+  std::vector<std::size_t> ks = {1};
   std::size_t limit_per_class = 0;  // 0 = all
-  unsigned threads = 2;             // encoding threads
+  unsigned threads = 2;             // loading/framing threads (the CNN has its own threads)
   bool progress = true;             // progress on stderr
 };
 
-struct StageTimes {
-  double load_ms = 0, prepare_ms = 0, encode_ms = 0, search_ms = 0;  // per object, mean
+struct StageTimes {  // mean ms per object
+  double load = 0, frame = 0, render = 0, cnn = 0, pool = 0, encode = 0, search = 0;
+};
+
+struct ConfigResult {
+  std::string pooling, normalization, distance;
+  std::size_t k = 1;
+  std::size_t test = 0, correct = 0;
+  double aia = 0;  // instance accuracy: correct / test
+  double aca = 0;  // mean over categories of per-category accuracy
+  std::map<std::string, double> per_class;
+  std::vector<std::vector<int>> confusion;  // [true][predicted], in `categories` order
+  double nn_p50 = 0, nn_p95 = 0, nn_p99 = 0, nn_max = 0;  // nearest-view distance of test objects
+  double search_ms = 0;
 };
 
 struct OfflineResult {
-  std::size_t train = 0, test = 0, correct = 0, skipped = 0;
-  double aia = 0;  // instance accuracy: correct / test
-  double aca = 0;  // mean over categories of per-category accuracy
+  std::string encoder;
+  std::size_t train = 0, test = 0, skipped = 0;
   std::vector<std::string> categories;
-  std::map<std::string, double> per_class;
-  std::vector<std::vector<int>> confusion;  // [true][predicted], in `categories` order
+  std::vector<ConfigResult> configs;  // in grid order; configs[0] is the first of every list
   StageTimes times;
-  // Distance of each test object to its nearest stored view: p50, p95, p99, max (to choose the
-  // daemon's unknown_distance).
-  double nn_p50 = 0, nn_p95 = 0, nn_p99 = 0, nn_max = 0;
 };
 
 StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,

@@ -4,14 +4,16 @@
 #include <memory>
 #include <string>
 
+#include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/good_descriptor.h"
 
 namespace orthonet {
 
 struct EncoderSettings {
-  std::string kind = "good";  // "good"
+  std::string kind = "good";  // "good" or "cnn"
   GoodOptions good;
+  CnnOptions cnn;
 };
 
 StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings);

@@ -49,6 +49,9 @@ class InstanceMemory {
   // Number of views per category.
   std::size_t CategoryViews(std::string_view category) const;
 
+  // The k nearest stored views (any category), nearest first.
+  std::vector<Neighbour> Nearest(std::span<const float> query, std::size_t k) const;
+
   // Nearest-neighbour classification. unknown_distance <= 0 disables the unknown answer.
   Classification Classify(std::span<const float> query, std::size_t top_k,
                           float unknown_distance) const;

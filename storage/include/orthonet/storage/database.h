@@ -50,6 +50,14 @@ struct LoadedView {
   std::vector<float> descriptor;
 };
 
+// A stored view's raw cloud, as taught (for re-encoding).
+struct RawView {
+  std::uint64_t id;
+  std::vector<float> xyz;
+  std::vector<std::uint8_t> rgb;
+  std::string frame_id;
+};
+
 struct CategoryRecord {
   std::string name;
   std::uint64_t views = 0;
@@ -90,6 +98,13 @@ class Database {
 
   // Calls fn for every stored view, in id order.
   Status ForEachView(const std::function<void(LoadedView&&)>& fn) const;
+
+  // Replaces every view's descriptor with encode(raw view) and its fingerprint with `encoder`, in
+  // one transaction: either every view is re-encoded or none is. Returns the number of views.
+  StatusOr<std::uint64_t> Reencode(
+      std::string_view encoder,
+      const std::function<StatusOr<std::vector<float>>(const RawView&)>& encode,
+      const std::function<void(std::uint64_t done, std::uint64_t total)>& progress = {});
 
   StatusOr<std::vector<CategoryRecord>> ListCategories() const;
   // Number of stored views per encoder fingerprint.

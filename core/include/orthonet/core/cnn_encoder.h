@@ -1,0 +1,70 @@
+// CnnEncoder: OrthographicNet's object representation (paper sections III-IV). The three
+// orthographic projections are rendered as images, run through an ImageNet-pretrained CNN as one
+// batch of 3 (OpenCV DNN, any ONNX backbone), and the three view features are pooled element-wise
+// into one descriptor. The default backbone is MobileNet-v2 with its 1280-d pooled feature.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <mutex>
+#include <opencv2/dnn.hpp>
+#include <string>
+#include <vector>
+
+#include "orthonet/core/encoder.h"
+#include "orthonet/core/pooling.h"
+#include "orthonet/core/view_renderer.h"
+
+namespace orthonet {
+
+struct CnnOptions {
+  std::string model_path;              // ONNX file
+  std::string feature_output = "feature";  // name of the pooled-feature output
+  std::size_t feature_dim = 1280;
+  bool rgb = true;                     // network expects RGB channel order (torchvision)
+  float scale = 1.0f / 255.0f;         // pixel scale before mean/std
+  std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
+  std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
+  int threads = 0;                     // cv::setNumThreads; 0 = leave OpenCV's default
+  RenderOptions render;                // render.resolution is the network input size
+  Pooling pooling = Pooling::kMax;
+  float unknown_distance = 0;          // calibrated default for this configuration (0 = none)
+};
+
+class CnnEncoder final : public Encoder {
+ public:
+  // Loads the network and checks that `feature_output` has `feature_dim` values.
+  static StatusOr<std::unique_ptr<CnnEncoder>> Load(const CnnOptions& options);
+
+  std::string name() const override { return "cnn"; }
+  std::string fingerprint() const override { return fingerprint_; }
+  std::size_t dimension() const override;
+  float default_unknown_distance() const override { return options_.unknown_distance; }
+  StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
+  StatusOr<std::vector<Descriptor>> EncodeBatch(
+      std::span<const PreparedObject* const> objects) const override;
+
+  // The network on a batch of 8-bit images (1 or 3 channels, any size; resized to the input
+  // size). Returns one row per image of the named output (e.g. "feature" or "output" logits).
+  StatusOr<cv::Mat> Forward(const std::vector<cv::Mat>& images, const std::string& output) const;
+  // The three view images of an object, as the network sees them (before normalisation).
+  std::array<cv::Mat, 3> Render(const PreparedObject& object) const;
+  const CnnOptions& options() const { return options_; }
+  // sha256 of the model file, hex.
+  const std::string& model_sha256() const { return model_sha256_; }
+
+ private:
+  CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha);
+  cv::Mat Blob(const std::vector<cv::Mat>& images) const;
+
+  CnnOptions options_;
+  std::string model_sha256_;
+  std::string fingerprint_;
+  mutable std::mutex mu_;  // cv::dnn::Net::forward is not reentrant
+  mutable cv::dnn::Net net_;
+};
+
+// sha256 of a file's bytes as lowercase hex; empty if unreadable.
+std::string Sha256File(const std::string& path);
+
+}  // namespace orthonet

@@ -1,0 +1,37 @@
+// Renders the three orthographic projections as 8-bit images for a CNN. The shared clouds are
+// sparse (1,024 points over 150 x 150 pixels), so each point is splatted as a disc, and the
+// nearest point wins a pixel (z-buffer), as a depth camera looking at the plane would see it.
+#pragma once
+
+#include <array>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "orthonet/core/projection.h"
+#include "orthonet/core/status.h"
+
+namespace orthonet {
+
+enum class ImageKind {
+  kDepth,      // nearest point's distance to the plane: near = bright
+  kDensity,    // number of points per pixel (log-scaled)
+  kOccupancy,  // 1 where any point falls
+};
+const char* ImageKindName(ImageKind kind);
+StatusOr<ImageKind> ParseImageKind(const std::string& name);
+
+struct RenderOptions {
+  int resolution = 150;             // square image side, pixels
+  ImageKind kind = ImageKind::kDepth;
+  float splat_radius = 0.03f;       // disc radius as a fraction of the image side
+  bool invert = true;               // white background, object dark (like a drawing)
+  int margin_pixels = 2;            // keep the object off the image border
+};
+
+// One 8-bit single-channel image per view, indexed by ViewPlane.
+std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& options);
+
+// Short text naming every rendering parameter (part of the encoder fingerprint).
+std::string DescribeRender(const RenderOptions& options);
+
+}  // namespace orthonet

@@ -1,0 +1,157 @@
+#include "orthonet/core/cnn_encoder.h"
+
+#include <openssl/evp.h>
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "orthonet/core/projection.h"
+
+namespace orthonet {
+
+std::string Sha256File(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
+  }
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_DigestFinal_ex(ctx.get(), digest, &len);
+  std::ostringstream os;
+  for (unsigned int i = 0; i < len; ++i) {
+    os << std::hex << std::setw(2) << std::setfill('0') << static_cast<int>(digest[i]);
+  }
+  return os.str();
+}
+
+StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options) {
+  if (options.model_path.empty()) return InvalidArgument("cnn encoder needs a model path");
+  const std::string sha = Sha256File(options.model_path);
+  if (sha.empty()) return NotFound("cannot read CNN model " + options.model_path);
+  if (options.render.resolution < 16 || options.render.resolution > 1024) {
+    return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
+  }
+  cv::dnn::Net net;
+  try {
+    net = cv::dnn::readNetFromONNX(options.model_path);
+  } catch (const cv::Exception& e) {
+    return InvalidArgument("cannot load ONNX model " + options.model_path + ": " + e.what());
+  }
+  if (net.empty()) return InvalidArgument("ONNX model " + options.model_path + " has no layers");
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  if (options.threads > 0) cv::setNumThreads(options.threads);
+  std::unique_ptr<CnnEncoder> encoder(new CnnEncoder(options, std::move(net), sha));
+  // One forward on a blank image proves the output exists with the promised size.
+  const cv::Mat blank(options.render.resolution, options.render.resolution, CV_8U, cv::Scalar(255));
+  StatusOr<cv::Mat> probe = encoder->Forward({blank}, options.feature_output);
+  if (!probe.ok()) return probe.status();
+  if (static_cast<std::size_t>(probe->cols) != options.feature_dim) {
+    return InvalidArgument("model output '" + options.feature_output + "' has " +
+                           std::to_string(probe->cols) + " values, configured feature_dim is " +
+                           std::to_string(options.feature_dim));
+  }
+  return encoder;
+}
+
+CnnEncoder::CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha)
+    : options_(std::move(options)), model_sha256_(std::move(sha)), net_(std::move(net)) {
+  std::ostringstream os;
+  os << "cnn/v1/model=sha256:" << model_sha256_.substr(0, 16) << "/out=" << options_.feature_output
+     << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale << "/mean="
+     << options_.mean[0] << "," << options_.mean[1] << "," << options_.mean[2]
+     << "/std=" << options_.std[0] << "," << options_.std[1] << "," << options_.std[2]
+     << "/render=" << DescribeRender(options_.render) << "/pool=" << PoolingName(options_.pooling);
+  fingerprint_ = os.str();
+}
+
+std::size_t CnnEncoder::dimension() const {
+  return PooledDimension(options_.pooling, options_.feature_dim);
+}
+
+cv::Mat CnnEncoder::Blob(const std::vector<cv::Mat>& images) const {
+  std::vector<cv::Mat> bgr;
+  bgr.reserve(images.size());
+  for (const cv::Mat& img : images) {
+    cv::Mat c3;
+    if (img.channels() == 1) {
+      cv::cvtColor(img, c3, cv::COLOR_GRAY2BGR);  // the network needs 3 channels
+    } else {
+      c3 = img;
+    }
+    bgr.push_back(c3);
+  }
+  const int side = options_.render.resolution;
+  cv::Mat blob = cv::dnn::blobFromImages(bgr, options_.scale, cv::Size(side, side), cv::Scalar(),
+                                         /*swapRB=*/options_.rgb, /*crop=*/false);
+  // blobFromImages cannot divide by a per-channel std: normalise each channel plane here.
+  const int n = blob.size[0], plane = blob.size[2] * blob.size[3];
+  for (int i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      float* p = blob.ptr<float>(i, c);
+      const float m = options_.mean[c], inv = 1.0f / options_.std[c];
+      for (int k = 0; k < plane; ++k) p[k] = (p[k] - m) * inv;
+    }
+  }
+  return blob;
+}
+
+StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
+                                      const std::string& output) const {
+  if (images.empty()) return InvalidArgument("no images to run through the CNN");
+  const cv::Mat blob = Blob(images);
+  cv::Mat out;
+  try {
+    std::lock_guard lock(mu_);
+    net_.setInput(blob);
+    out = net_.forward(output).clone();
+  } catch (const cv::Exception& e) {
+    return Internal("CNN forward failed: " + std::string(e.what()));
+  }
+  return out.reshape(1, static_cast<int>(images.size()));
+}
+
+std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {
+  return RenderViews(ProjectOrthographic(object.local, object.frame), options_.render);
+}
+
+StatusOr<Descriptor> CnnEncoder::Encode(const PreparedObject& object) const {
+  const PreparedObject* one[] = {&object};
+  StatusOr<std::vector<Descriptor>> d = EncodeBatch(one);
+  if (!d.ok()) return d.status();
+  return std::move(d->front());
+}
+
+StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeBatch(
+    std::span<const PreparedObject* const> objects) const {
+  std::vector<cv::Mat> images;
+  images.reserve(objects.size() * 3);
+  for (const PreparedObject* o : objects) {
+    for (cv::Mat& m : Render(*o)) images.push_back(std::move(m));
+  }
+  StatusOr<cv::Mat> features = Forward(images, options_.feature_output);
+  if (!features.ok()) return features.status();
+  const std::size_t dim = options_.feature_dim;
+  std::vector<Descriptor> out;
+  out.reserve(objects.size());
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const float* row = features->ptr<float>(static_cast<int>(3 * i));
+    Descriptor d = Pool(options_.pooling, std::span<const float>(row, 3 * dim), dim);
+    for (float v : d) {
+      if (!std::isfinite(v)) return Internal("CNN produced a non-finite feature");
+    }
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+}  // namespace orthonet

@@ -1,0 +1,52 @@
+// Accuracy floors on the shared ModelNet10 (offline 1-NN protocol), measured when each test was
+// written. They catch a broken frame, renderer, encoder or classifier, not a 1-point drift.
+#include <gtest/gtest.h>
+
+#include "manifest.h"
+#include "offline_evaluation.h"
+#include "orthonet/core/cnn_encoder.h"
+#include "orthonet/core/good_descriptor.h"
+#include "shared_data.h"
+
+namespace orthonet {
+namespace {
+
+std::vector<ManifestEntry> ModelNet10() {
+  auto m = ReadManifest(testing::ModelNetPath("manifest.csv"));
+  EXPECT_TRUE(m.ok()) << m.status().ToString();
+  return m.ok() ? std::move(m).value() : std::vector<ManifestEntry>{};
+}
+
+TEST(OfflineAccuracy, GoodOnTheFullOfficialSplit) {
+  const auto manifest = ModelNet10();
+  ASSERT_EQ(manifest.size(), 4899u);
+  GoodEncoder good{GoodOptions{}};
+  OfflineOptions o;
+  o.progress = false;
+  StatusOr<OfflineResult> r = RunOffline(manifest, good, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->train, 3991u);
+  EXPECT_EQ(r->test, 908u);
+  // Measured: AIA 0.7654, ACA 0.7560 (5 bins, per-axis sign rule, chi2).
+  EXPECT_GE(r->configs[0].aia, 0.74);
+  EXPECT_GE(r->configs[0].aca, 0.73);
+}
+
+TEST(OfflineAccuracy, MobileNetOnTwentyObjectsPerCategory) {
+  CnnOptions c;
+  c.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");
+  StatusOr<std::unique_ptr<CnnEncoder>> cnn = CnnEncoder::Load(c);
+  ASSERT_TRUE(cnn.ok()) << cnn.status().ToString();
+  OfflineOptions o;
+  o.progress = false;
+  o.limit_per_class = 20;
+  StatusOr<OfflineResult> r = RunOffline(ModelNet10(), **cnn, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->train, 200u);
+  EXPECT_EQ(r->test, 200u);
+  // Measured: AIA 0.655 with the default configuration (depth, 150 px, max pooling, chi2).
+  EXPECT_GE(r->configs[0].aia, 0.60);
+}
+
+}  // namespace
+}  // namespace orthonet

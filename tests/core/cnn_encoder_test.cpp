@@ -1,0 +1,138 @@
+// The CNN encoder on the real ImageNet MobileNet-v2 from ../shared/models: feature size, batching,
+// known ImageNet images, invariance of object descriptors on real ModelNet10 clouds.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "orthonet/core/cnn_encoder.h"
+#include "orthonet/core/distance.h"
+#include "orthonet/core/pcd_decoder.h"
+#include "shared_data.h"
+#include "transforms.h"
+
+namespace orthonet {
+namespace {
+
+CnnOptions DefaultOptions(int resolution = 150) {
+  CnnOptions o;
+  o.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");
+  o.render.resolution = resolution;
+  return o;
+}
+
+std::unique_ptr<CnnEncoder> LoadOrDie(const CnnOptions& o) {
+  StatusOr<std::unique_ptr<CnnEncoder>> e = CnnEncoder::Load(o);
+  EXPECT_TRUE(e.ok()) << e.status().ToString();
+  return e.ok() ? std::move(e).value() : nullptr;
+}
+
+PreparedObject Prepare(const std::string& rel, const Eigen::Matrix3d& r = Eigen::Matrix3d::Identity(),
+                       const Eigen::Vector3d& t = Eigen::Vector3d::Zero(), double s = 1.0) {
+  StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath(rel));
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  StatusOr<PreparedObject> o = PrepareObject(testing::Transform(*c, r, t, s), ValidationLimits{});
+  EXPECT_TRUE(o.ok()) << o.status().ToString();
+  return std::move(o).value();
+}
+
+TEST(CnnEncoder, LoadsTheSharedModelWithItsPublishedHash) {
+  auto enc = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(enc);
+  EXPECT_EQ(enc->dimension(), 1280u);
+  // ../shared/models/README.md lists this sha256 for the file.
+  EXPECT_EQ(enc->model_sha256(), "d524a3006d7f8d8b7cbbfae886dee112abb817bf1898442a08280d62499b9a2c");
+  EXPECT_NE(enc->fingerprint().find("sha256:d524a3006d7f8d8b"), std::string::npos);
+}
+
+TEST(CnnEncoder, RejectsAMissingModelAndAWrongFeatureSize) {
+  CnnOptions o = DefaultOptions();
+  o.model_path = "/nonexistent/model.onnx";
+  EXPECT_EQ(CnnEncoder::Load(o).status().code(), StatusCode::kNotFound);
+  o = DefaultOptions();
+  o.feature_dim = 1000;
+  EXPECT_EQ(CnnEncoder::Load(o).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(CnnEncoder, BatchOfThreeEqualsThreeSingleForwards) {
+  auto enc = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(enc);
+  const std::array<cv::Mat, 3> views = enc->Render(Prepare("chair/test/chair_0890.pcd"));
+  StatusOr<cv::Mat> batch = enc->Forward({views[0], views[1], views[2]}, "feature");
+  ASSERT_TRUE(batch.ok());
+  ASSERT_EQ(batch->rows, 3);
+  ASSERT_EQ(batch->cols, 1280);
+  for (int v = 0; v < 3; ++v) {
+    StatusOr<cv::Mat> single = enc->Forward({views[static_cast<std::size_t>(v)]}, "feature");
+    ASSERT_TRUE(single.ok());
+    EXPECT_LT(cv::norm(batch->row(v), single->row(0), cv::NORM_INF), 1e-4) << "view " << v;
+  }
+  // The three views see different things.
+  EXPECT_GT(cv::norm(batch->row(0), batch->row(1), cv::NORM_L2), 1.0);
+}
+
+int Top1(const CnnEncoder& enc, const std::string& image) {
+  const cv::Mat img = cv::imread(testing::SharedPath("models/testdata/" + image), cv::IMREAD_COLOR);
+  EXPECT_FALSE(img.empty()) << image;
+  StatusOr<cv::Mat> logits = enc.Forward({img}, "output");
+  EXPECT_TRUE(logits.ok());
+  cv::Point best;
+  cv::minMaxLoc(*logits, nullptr, nullptr, nullptr, &best);
+  return best.x;
+}
+
+TEST(CnnEncoder, ClassifiesKnownImagesAsTheirImageNetClass) {
+  // Whole image resized to 224 x 224, ImageNet mean/std in RGB (shared/models/README.md).
+  auto enc = LoadOrDie(DefaultOptions(224));
+  ASSERT_TRUE(enc);
+  EXPECT_EQ(Top1(*enc, "coffee.png"), 967);   // espresso
+  EXPECT_EQ(Top1(*enc, "chelsea.png"), 285);  // Egyptian cat
+}
+
+TEST(CnnEncoder, DescriptorIsPooledFromTheThreeViews) {
+  CnnOptions o = DefaultOptions();
+  auto max_enc = LoadOrDie(o);
+  o.pooling = Pooling::kConcat;
+  auto concat_enc = LoadOrDie(o);
+  ASSERT_TRUE(max_enc && concat_enc);
+  const PreparedObject chair = Prepare("chair/test/chair_0890.pcd");
+  StatusOr<Descriptor> m = max_enc->Encode(chair), c = concat_enc->Encode(chair);
+  ASSERT_TRUE(m.ok() && c.ok());
+  ASSERT_EQ(m->size(), 1280u);
+  ASSERT_EQ(c->size(), 3840u);
+  for (std::size_t i = 0; i < 1280; ++i) {
+    EXPECT_FLOAT_EQ((*m)[i], std::max({(*c)[i], (*c)[1280 + i], (*c)[2560 + i]}));
+  }
+}
+
+TEST(CnnEncoder, TransformedObjectStaysFarCloserToItselfThanToOthers) {
+  auto enc = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(enc);
+  const char* objects[] = {"chair/test/chair_0890.pcd", "table/test/table_0393.pcd",
+                           "monitor/test/monitor_0466.pcd", "toilet/test/toilet_0345.pcd",
+                           "sofa/test/sofa_0681.pcd"};
+  std::vector<Descriptor> base;
+  for (const char* o : objects) base.push_back(*enc->Encode(Prepare(o)));
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> scale(0.2, 5.0), shift(-100, 100);
+  for (std::size_t i = 0; i < base.size(); ++i) {
+    float nearest_other = 1e30f;
+    for (std::size_t j = 0; j < base.size(); ++j) {
+      if (j != i) {
+        nearest_other = std::min(nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), 1280));
+      }
+    }
+    for (int trial = 0; trial < 3; ++trial) {
+      const PreparedObject moved =
+          Prepare(objects[i], testing::RandomRotation(rng),
+                  Eigen::Vector3d(shift(rng), shift(rng), shift(rng)), scale(rng));
+      StatusOr<Descriptor> d = enc->Encode(moved);
+      ASSERT_TRUE(d.ok());
+      const float self = ChiSquaredDistance(base[i].data(), d->data(), 1280);
+      EXPECT_LT(self, 0.1f * nearest_other) << objects[i] << " trial " << trial;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace orthonet

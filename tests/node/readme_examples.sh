@@ -1,0 +1,140 @@
+#!/usr/bin/env bash
+# Runs README.md's grpcurl examples verbatim against a fresh orthonetd, so the README cannot show
+# commands that do not work:
+#   readme_examples.sh ORTHONETD README.md SHARED_DIR
+#
+# Every fenced code block whose opening fence is exactly ```sh grpcurl is extracted, in order, and
+# all of them run in ONE bash process with `set -euo pipefail` (so a shell variable set in one
+# block is seen by the next), where:
+#   - `grpcurl` on PATH is tests/node/grpcurl.js, a stand-in for grpcurl (not packaged for
+#     Debian 12) that learns the API only through server reflection;
+#   - the address localhost:50051 in the blocks is rewritten to the fresh daemon's address;
+#   - the working directory is a temp folder holding chair.pcd and table.pcd, copies of
+#     SHARED_DIR/datasets/modelnet10/{chair,table}/train/{chair,table}_0001.pcd (what the README
+#     tells the reader to copy, in a block that is not marked grpcurl).
+# Each command is printed ("$ ..." and "> ..." for continuation lines) before it runs, then its
+# output (stdout and stderr). Exit status: 0 when every command succeeded; 1 otherwise, with the
+# daemon's log; 2 on bad usage.
+# A command that is meant to fail must be written so that it does not stop the script: either
+# `! grpcurl ...`, which is run as `(! grpcurl ...)` so that it must really fail (bash's set -e
+# ignores a command negated with `!`), or `grpcurl ... || true`, which may fail or not.
+#
+# The daemon is started by tests/integration/with_daemon.sh, which calls this script back as
+#   readme_examples.sh --run HOST:PORT WORK_DIR
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+usage() { echo "usage: $0 ORTHONETD README.md SHARED_DIR" >&2; exit 2; }
+# The token that stands for the daemon's address in the prepared script until it is known.
+token=@ORTHONET_TARGET@
+
+# ---- Second stage (under with_daemon.sh): run the prepared script against HOST:PORT. ----
+if [ "${1:-}" = "--run" ]; then
+  [ $# -eq 3 ] || usage
+  target=$2
+  work=$3
+  prepared=$(<"$work/examples.sh")
+  printf '%s\n' "${prepared//$token/$target}" >"$work/run.sh"
+  echo "readme_examples: running $(cat "$work/count") grpcurl block(s) from $(cat "$work/readme") against $target"
+  status=0
+  (cd "$work/cwd" && PATH="$work/bin:$PATH" bash "$work/run.sh") || status=$?
+  if [ "$status" -eq 0 ]; then
+    echo "PASS readme examples: $(cat "$work/count") grpcurl block(s) ran"
+  else
+    echo "FAIL readme examples (status $status)"
+  fi
+  exit "$status"
+fi
+
+# ---- First stage: check the arguments, prepare the script, start the daemon. ----
+[ $# -eq 3 ] || usage
+daemon=$1
+readme=$2
+shared=$3
+[ -x "$daemon" ] || { echo "$0: $daemon is not an executable" >&2; exit 2; }
+[ -f "$readme" ] || { echo "$0: no README at $readme" >&2; exit 2; }
+[ -d "$shared" ] || { echo "$0: no shared folder at $shared" >&2; exit 2; }
+node=${NODE:-$(command -v node)} || { echo "$0: node not found" >&2; exit 1; }
+[ -d "$here/node_modules" ] || { echo "$0: run 'npm ci --prefix tests/node' first" >&2; exit 1; }
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mkdir "$work/bin" "$work/cwd"
+printf '%s\n' "$readme" >"$work/readme"
+
+# grpcurl on PATH: the stand-in.
+cat >"$work/bin/grpcurl" <<EOF
+#!/bin/sh
+exec $(printf '%q' "$node") $(printf '%q' "$here/grpcurl.js") "\$@"
+EOF
+chmod +x "$work/bin/grpcurl"
+
+cp "$shared/datasets/modelnet10/chair/train/chair_0001.pcd" "$work/cwd/chair.pcd"
+cp "$shared/datasets/modelnet10/table/train/table_0001.pcd" "$work/cwd/table.pcd"
+chmod u+w "$work/cwd/"*.pcd
+
+# The blocks, as "LINE<TAB>TEXT" records each ended by \036 (ASCII RS; mawk cannot print NUL):
+# LINE is the README line of the opening fence.
+blocks=$(awk '
+  BEGIN { inside = 0 }
+  inside && /^[ ]*```[ \t]*$/ { printf "%s\036", text; inside = 0; next }
+  inside { text = text $0 "\n"; next }
+  /^```sh grpcurl[ \t]*$/ { inside = 1; start = NR; text = NR "\t"; next }
+  END { if (inside) { print start; exit 1 } }
+' "$readme") || {
+  echo "FAIL: the \`\`\`sh grpcurl block at $readme line ${blocks##*$'\036'} is not closed" >&2
+  exit 1
+}
+
+# A command is complete when bash can parse it without complaint and it does not end with a
+# line continuation (bash -n accepts a trailing backslash and warns on an open here-document).
+complete() {
+  [[ $1 != *\\$'\n' ]] && [ -z "$(bash -n <<<"$1" 2>&1)" ]
+}
+
+script=$work/examples.sh
+{
+  echo 'set -euo pipefail'
+  echo 'exec 2>&1'
+  echo 'readme_line=0'
+  printf 'trap %q ERR\n' 'echo "FAIL: the command above (README block at line $readme_line) exited with status $?"'
+} >"$script"
+
+count=0
+while IFS= read -r -d $'\036' record; do
+  line=${record%%$'\t'*}
+  text=${record#*$'\t'}
+  text=${text//localhost:50051/$token}
+  count=$((count + 1))
+  {
+    printf 'readme_line=%s\n' "$line"
+    printf 'printf "\\n%%s\\n" %q\n' "# ---- ${readme##*/} line $line (grpcurl block $count) ----"
+  } >>"$script"
+  acc=''
+  while IFS= read -r l; do
+    acc+="$l"$'\n'
+    complete "$acc" || continue
+    if [[ $acc = *[![:space:]]* ]]; then
+      prefix='$ '
+      {
+        printf '%s' "printf '%s\\n'"
+        while IFS= read -r p; do printf ' %q' "$prefix$p"; prefix='> '; done <<<"${acc%$'\n'}"
+        # bash's set -e ignores a command negated with "!", so a README line "! grpcurl ..."
+        # (a request meant to fail) runs in a subshell, whose status set -e does check.
+        if [[ $acc = '!'[[:space:]]* ]]; then printf '\n(\n%s)\n' "$acc"; else printf '\n%s' "$acc"; fi
+      } >>"$script"
+    fi
+    acc=''
+  done <<<"${text%$'\n'}"
+  if [[ $acc = *[![:space:]]* ]]; then
+    echo "FAIL: the grpcurl block at $readme line $line ends inside a command:" >&2
+    printf '%s' "$acc" >&2
+    exit 1
+  fi
+done <<<"$blocks"
+[ "$count" -gt 0 ] || { echo "FAIL: found no \`\`\`sh grpcurl block in $readme" >&2; exit 1; }
+echo "$count" >"$work/count"
+
+status=0
+"$here/../integration/with_daemon.sh" "$daemon" -- "$here/readme_examples.sh" --run @TARGET@ "$work" || status=$?
+exit "$status"
