@@ -15,7 +15,8 @@ add_library(orthonet_core
   src/encoder_factory.cpp
   src/view_renderer.cpp
   src/pooling.cpp
-  src/cnn_encoder.cpp)
+  src/cnn_encoder.cpp
+  src/vfh_encoder.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(orthonet_core
   PUBLIC Eigen3::Eigen opencv_core opencv_dnn

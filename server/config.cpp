@@ -143,7 +143,7 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return c.distance; }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
-       "calibrated default (GOOD: 0.6)",
+       "calibrated default (GOOD 0.6; cnn chi2 with max pooling 200, avg 110, concat 770)",
        [](ServerConfig& c, const std::string& v) {
          if (v == "auto") {
            c.unknown_distance.reset();

@@ -51,7 +51,10 @@ StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg) {
 
 void FillPose(const ReferenceFrame& frame, const std::string& frame_id, v1::Pose* pose) {
   Set(frame.origin, pose->mutable_position());
-  const Eigen::Quaterniond q = frame.orientation();
+  Eigen::Quaterniond q = frame.orientation();
+  // q and -q are the same rotation: report the one with w >= 0 (and no negative zeros).
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  q.coeffs() += Eigen::Vector4d::Zero();
   pose->mutable_orientation()->set_x(q.x());
   pose->mutable_orientation()->set_y(q.y());
   pose->mutable_orientation()->set_z(q.z());

@@ -1,7 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-get_filename_component(ORTHONET_SHARED_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 set(ORTHONET_SHARED_DIR "${ORTHONET_SHARED_DIR_DEFAULT}" CACHE PATH
     "shared/ folder with models, datasets and golden vectors")
 

@@ -74,6 +74,19 @@ CnnEncoder::CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha)
   fingerprint_ = os.str();
 }
 
+float CnnEncoder::default_unknown_distance() const {
+  if (options_.unknown_distance >= 0) return options_.unknown_distance;
+  // 1.5 x the largest nearest-view chi2 distance of a ModelNet10 test object to the full train
+  // memory (MobileNet-v2, depth images, 150 px; docs/results/raw/cnn_depth_150.json): max pooling
+  // 136, avg 73, concat 514. Raw features are not normalised, so the scale depends on pooling.
+  switch (options_.pooling) {
+    case Pooling::kMax: return 200.0f;
+    case Pooling::kAvg: return 110.0f;
+    case Pooling::kConcat: return 770.0f;
+  }
+  return 0;
+}
+
 std::size_t CnnEncoder::dimension() const {
   return PooledDimension(options_.pooling, options_.feature_dim);
 }

@@ -15,12 +15,13 @@ StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) 
     }
     return std::unique_ptr<Encoder>(std::make_unique<GoodEncoder>(settings.good));
   }
+  if (settings.kind == "vfh") return std::unique_ptr<Encoder>(std::make_unique<VfhEncoder>(settings.vfh));
   if (settings.kind == "cnn") {
     StatusOr<std::unique_ptr<CnnEncoder>> cnn = CnnEncoder::Load(settings.cnn);
     if (!cnn.ok()) return cnn.status();
     return std::unique_ptr<Encoder>(std::move(cnn).value());
   }
-  return InvalidArgument("unknown encoder '" + settings.kind + "' (available: good, cnn)");
+  return InvalidArgument("unknown encoder '" + settings.kind + "' (available: good, cnn, vfh)");
 }
 
 }  // namespace orthonet

@@ -13,4 +13,22 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
   return object;
 }
 
+PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y) {
+  PreparedObject out;
+  out.cloud = object.cloud;
+  out.frame = object.frame;
+  const double sx = flip_x ? -1 : 1, sy = flip_y ? -1 : 1, sz = sx * sy;
+  out.frame.axes.col(0) *= sx;
+  out.frame.axes.col(1) *= sy;
+  out.frame.axes.col(2) *= sz;
+  const Eigen::Vector3d s(sx, sy, sz);
+  const Eigen::Vector3d a = object.frame.box_min.cwiseProduct(s), b = object.frame.box_max.cwiseProduct(s);
+  out.frame.box_min = a.cwiseMin(b);
+  out.frame.box_max = a.cwiseMax(b);
+  out.local.reserve(object.local.size());
+  const Eigen::Vector3f sf = s.cast<float>();
+  for (const auto& p : object.local) out.local.push_back(p.cwiseProduct(sf));
+  return out;
+}
+
 }  // namespace orthonet

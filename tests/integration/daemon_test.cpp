@@ -291,6 +291,38 @@ TEST_F(DaemonTest, RefusesAMemoryWrittenByAnotherEncoder) {
   EXPECT_THAT(daemon_->Log(), HasSubstr("encoded with 'good/v1/bins=5"));
 }
 
+TEST_F(DaemonTest, CnnEncoderServesWithTheRealMobileNet) {
+  const std::vector<std::string> cnn = {
+      "--encoder", "cnn", "--cnn-model",
+      testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx"), "--unknown-distance", "0"};
+  daemon_->Start(cnn);
+  ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+  client_ = std::make_unique<Client>(daemon_->target());
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.encoder(), "cnn");
+  EXPECT_EQ(info.response.descriptor_size(), 1280u);
+  EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("sha256:d524a3006d7f8d8b"));
+  // One Teach of 8 views goes through the network as one batch.
+  std::vector<v1::PointCloud> chairs, tables;
+  for (const auto& e : Objects("chair", "train", 8)) chairs.push_back(Pcd(e));
+  for (const auto& e : Objects("table", "train", 8)) tables.push_back(Pcd(e));
+  ASSERT_TRUE(client_->Teach("chair", chairs).ok());
+  ASSERT_TRUE(client_->Teach("table", tables).ok());
+  std::vector<ManifestEntry> queries = Objects("chair", "test", 5);
+  for (const auto& e : Objects("table", "test", 5)) queries.push_back(e);
+  const std::vector<Answer> before = RecognizeAll(queries);
+  int correct = 0;
+  for (std::size_t i = 0; i < queries.size(); ++i) correct += before[i].category == queries[i].category;
+  std::cout << "cnn chair/table accuracy " << correct << "/10\n";
+  EXPECT_GE(correct, 7);
+  ASSERT_EQ(StopDaemon(), 0);
+  daemon_->Start(cnn);
+  ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+  client_ = std::make_unique<Client>(daemon_->target());
+  EXPECT_EQ(RecognizeAll(queries), before);
+}
+
 TEST_F(DaemonTest, ReencodeMakesTheMemoryUsableWithNewEncoderSettings) {
   StartDaemon();
   const auto chair = Objects("chair", "train", 1)[0], table = Objects("table", "train", 1)[0];

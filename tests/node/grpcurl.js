@@ -15,10 +15,12 @@
 // -format json. Anything else (TLS, -proto/-protoset, -v, streaming methods, the JSON forms of
 // well-known types such as Timestamp or Any) is refused with a message rather than guessed at.
 //
-// Output follows grpcurl (which uses golang/protobuf's jsonpb and json.Indent): proto3 JSON mapping
-// with lowerCamelCase names, 2-space indentation, fields with default values omitted unless
-// -emit-defaults, 64-bit integers as strings, bytes as base64, enums as names. Request JSON accepts
-// proto names and lowerCamelCase names, bytes as base64. A non-OK status prints
+// Output follows grpcurl, which prints through jsonpb + json.Indent and, for the messages it builds
+// from reflection, the JSON code of github.com/jhump/protoreflect/dynamic: proto3 JSON mapping with
+// lowerCamelCase names, fields in field-number order, 2-space indentation, unset fields left out
+// unless -emit-defaults, 64-bit integers as strings, bytes as base64, enums as names, floats as
+// Go's %g (shortest digits; 1e-05, 1.2345679e+08). Request JSON takes lowerCamelCase or proto
+// names, bytes as base64, numbers quoted or not. A non-OK status prints
 //   ERROR:
 //     Code: InvalidArgument
 //     Message: ...
@@ -28,7 +30,6 @@
 // generator do not ship them).
 'use strict';
 
-const fs = require('fs');
 const path = require('path');
 const grpc = require('@grpc/grpc-js');
 const { GrpcReflection } = require('grpc-js-reflection-client');
@@ -236,8 +237,11 @@ class Session {
       const colon = h.indexOf(':');
       const key = (colon < 0 ? h : h.slice(0, colon)).trim().toLowerCase();
       const value = colon < 0 ? '' : h.slice(colon + 1).trim();
-      if (!key) throw usageError(`invalid header "${h}"`);
-      this.metadata.add(key, key.endsWith('-bin') ? Buffer.from(value, 'base64') : value);
+      try {
+        this.metadata.add(key, key.endsWith('-bin') ? Buffer.from(value, 'base64') : value);
+      } catch (err) {
+        throw usageError(`invalid header "${h}": ${err.message}`);
+      }
     }
     this.registry = new Registry();
     this.reflection = null;
@@ -394,7 +398,12 @@ function parseJsonStream(text) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// JSON -> protobuf wire format (the rules of golang/protobuf's jsonpb Unmarshaler).
+// The JSON mapping. grpcurl reads and prints JSON through jsonpb, which hands its dynamic messages
+// (github.com/jhump/protoreflect/dynamic) their own JSON code; the rules below are that code's:
+// requests may name fields by JSON or proto name, scalars may be quoted, a repeated field may be
+// given one bare value; answers list fields in field-number order, print floats like Go's
+// strconv.FormatFloat(f, 'g', -1, bits) (so 9.2e-05), quote 64-bit integers and leave unset
+// fields out unless -emit-defaults.
 
 const T = { DOUBLE: 1, FLOAT: 2, INT64: 3, UINT64: 4, INT32: 5, FIXED64: 6, FIXED32: 7, BOOL: 8,
   STRING: 9, GROUP: 10, MESSAGE: 11, BYTES: 12, UINT32: 13, ENUM: 14, SFIXED32: 15, SFIXED64: 16,
@@ -407,10 +416,11 @@ const WRITE = { [T.DOUBLE]: 'double', [T.FLOAT]: 'float', [T.INT64]: 'int64', [T
   [T.FIXED64]: 'fixed64', [T.FIXED32]: 'fixed32', [T.BOOL]: 'bool', [T.STRING]: 'string', [T.BYTES]: 'bytes',
   [T.UINT32]: 'uint32', [T.ENUM]: 'int32', [T.SFIXED32]: 'sfixed32', [T.SFIXED64]: 'sfixed64', [T.SINT32]: 'sint32',
   [T.SINT64]: 'sint64' };
-const INT_RANGES = { [T.INT32]: [-(2n ** 31n), 2n ** 31n - 1n], [T.SINT32]: [-(2n ** 31n), 2n ** 31n - 1n],
-  [T.SFIXED32]: [-(2n ** 31n), 2n ** 31n - 1n], [T.UINT32]: [0n, 2n ** 32n - 1n], [T.FIXED32]: [0n, 2n ** 32n - 1n],
-  [T.INT64]: [-(2n ** 63n), 2n ** 63n - 1n], [T.SINT64]: [-(2n ** 63n), 2n ** 63n - 1n],
-  [T.SFIXED64]: [-(2n ** 63n), 2n ** 63n - 1n], [T.UINT64]: [0n, 2n ** 64n - 1n], [T.FIXED64]: [0n, 2n ** 64n - 1n] };
+const INT32_RANGE = [-(2n ** 31n), 2n ** 31n - 1n];
+const INT64_RANGE = [-(2n ** 63n), 2n ** 63n - 1n];
+const UINT32_MAX = 2n ** 32n - 1n;
+const UINT64_MAX = 2n ** 64n - 1n;
+const SIGNED = new Set([T.INT32, T.SINT32, T.SFIXED32, T.INT64, T.SINT64, T.SFIXED64]);
 const UNSIGNED_64 = new Set([T.UINT64, T.FIXED64]);
 const IS_64 = new Set([T.INT64, T.UINT64, T.FIXED64, T.SFIXED64, T.SINT64]);
 
@@ -423,78 +433,94 @@ function checkWkt(msg) {
 // Decoded descriptors keep unset fields on the prototype, so "is set" is an own-property test.
 const has = (o, k) => Object.prototype.hasOwnProperty.call(o, k);
 const oneofOf = (f) => (has(f.desc, 'oneofIndex') ? f.desc.oneofIndex : undefined);
-// Explicit presence: messages, oneof members (proto3 `optional` included) and proto2 scalars.
-const hasPresence = (f) => !isRepeated(f) && (typeNum(f) === T.MESSAGE || typeNum(f) === T.GROUP ||
-  oneofOf(f) !== undefined || (f.file.syntax !== 'proto3' && f.file.syntax !== 'editions'));
-
 const isMapField = (reg, f) => isRepeated(f) && typeNum(f) === T.MESSAGE &&
   !!(reg.typeOf(f).desc.options && reg.typeOf(f).desc.options.mapEntry);
+const byNumber = (a, b) => a.desc.number - b.desc.number;
 
 function describeNode(n) {
   return n.t === 'num' ? n.raw : n.t === 'str' ? JSON.stringify(n.v) : n.t === 'bool' ? String(n.v) : n.t === 'null' ? 'null' : n.t === 'obj' ? 'object' : 'array';
 }
 
+// A number token or a string (dynamic messages read both, via json.Number).
+function numberText(f, node) {
+  if (node.t === 'null') return '0';
+  if (node.t === 'num') return node.raw;
+  if (node.t === 'str') return node.v;
+  throw new Error(`bad input: expecting number ; instead got ${describeNode(node)} (field ${f.desc.name})`);
+}
+
+// strconv.ParseInt / ParseUint (base 10) plus the range of the field's type.
 function parseInteger(f, node, t) {
-  let s;
-  if (node.t === 'num') s = node.raw;
-  else if (node.t === 'str') s = node.v;
-  else throw new Error(`bad value for field ${f.desc.name}: ${describeNode(node)}`);
-  if (!/^[+-]?[0-9]+$/.test(s)) throw new Error(`bad value for field ${f.desc.name}: ${describeNode(node)}`);
+  const s = numberText(f, node);
+  const signed = SIGNED.has(t);
+  if (!(signed ? /^[+-]?[0-9]+$/ : /^[0-9]+$/).test(s)) {
+    throw new Error(`strconv.Parse${signed ? 'Int' : 'Uint'}: parsing ${JSON.stringify(s)}: invalid syntax (field ${f.desc.name})`);
+  }
   const v = BigInt(s);
-  const [lo, hi] = INT_RANGES[t];
-  if (v < lo || v > hi) throw new Error(`value ${s} out of range for field ${f.desc.name}`);
+  const [lo, hi] = signed ? (IS_64.has(t) ? INT64_RANGE : INT32_RANGE) : [0n, IS_64.has(t) ? UINT64_MAX : UINT32_MAX];
+  if (v < lo || v > hi) throw new Error(`numeric value is out of range (field ${f.desc.name}: ${s})`);
   return IS_64.has(t) ? Long.fromString(v.toString(), UNSIGNED_64.has(t)) : Number(v);
 }
 
-function parseFloatValue(f, node, t) {
-  let v;
-  if (node.t === 'num') v = Number(node.raw);
-  else if (node.t === 'str') {
-    if (node.v === 'NaN') v = NaN;
-    else if (node.v === 'Infinity') v = Infinity;
-    else if (node.v === '-Infinity') v = -Infinity;
-    else if (/^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$/.test(node.v)) v = Number(node.v);
-    else throw new Error(`bad value for field ${f.desc.name}: ${describeNode(node)}`);
-  } else throw new Error(`bad value for field ${f.desc.name}: ${describeNode(node)}`);
-  if (t === T.FLOAT && Number.isFinite(v) && !Number.isFinite(Math.fround(v))) {
-    throw new Error(`value ${describeNode(node)} out of range for float field ${f.desc.name}`);
+// strconv.ParseFloat(s, 64); a float field then takes float32(f), which may round to infinity.
+function parseFloatValue(f, node) {
+  const s = numberText(f, node);
+  if (/^[+-]?(inf|infinity)$/i.test(s)) return s[0] === '-' ? -Infinity : Infinity;
+  if (/^nan$/i.test(s)) return NaN;
+  if (!/^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$/.test(s)) {
+    throw new Error(`strconv.ParseFloat: parsing ${JSON.stringify(s)}: invalid syntax (field ${f.desc.name})`);
   }
+  const v = Number(s);
+  if (!Number.isFinite(v)) throw new Error(`strconv.ParseFloat: parsing ${JSON.stringify(s)}: value out of range (field ${f.desc.name})`);
   return v;
 }
 
-function decodeBase64Strict(f, s) {
+// base64.StdEncoding.DecodeString: the standard alphabet, padded; CR and LF are ignored.
+function decodeBase64(f, s) {
   const clean = s.replace(/[\r\n]/g, '');
   if (clean.length % 4 !== 0 || !/^[A-Za-z0-9+/]*={0,2}$/.test(clean)) {
-    throw new Error(`bad value for bytes field ${f.desc.name}: illegal base64 data`);
+    throw new Error(`illegal base64 data in field ${f.desc.name}`);
   }
   return Buffer.from(clean, 'base64');
 }
 
-// Converts one JSON node to the JS value the protobufjs Writer method takes (or a nested
-// message's encoded bytes).
-function scalarFromJson(reg, f, node, opts) {
+function defaultValue(t) {
+  switch (t) {
+    case T.STRING: return '';
+    case T.BYTES: return Buffer.alloc(0);
+    case T.BOOL: return false;
+    default: return IS_64.has(t) ? Long.fromInt(0, UNSIGNED_64.has(t)) : 0;
+  }
+}
+
+// One JSON value of field f (an element, for repeated fields) as the value the protobufjs Writer
+// method takes, or, for messages, the encoded bytes. null reads as the zero value.
+function elementFromJson(reg, f, node, opts) {
   const t = typeNum(f);
   switch (t) {
-    case T.DOUBLE: case T.FLOAT: return parseFloatValue(f, node, t);
-    case T.BOOL:
-      if (node.t !== 'bool') throw new Error(`bad value for bool field ${f.desc.name}: ${describeNode(node)}`);
-      return node.v;
-    case T.STRING:
-      if (node.t !== 'str') throw new Error(`bad value for string field ${f.desc.name}: ${describeNode(node)}`);
-      return node.v;
-    case T.BYTES:
-      if (node.t !== 'str') throw new Error(`bad value for bytes field ${f.desc.name}: ${describeNode(node)}`);
-      return decodeBase64Strict(f, node.v);
-    case T.ENUM: {
-      const e = reg.typeOf(f);
-      if (node.t === 'str') {
-        if (!e.byName.has(node.v)) throw new Error(`unknown value "${node.v}" for enum ${e.full}`);
-        return e.byName.get(node.v);
-      }
-      return parseInteger(f, node, T.INT32);
-    }
     case T.MESSAGE: return messageFromJson(reg, reg.typeOf(f), node, opts);
     case T.GROUP: throw new Error(`groups (field ${f.full}) are not supported by this grpcurl stand-in`);
+    case T.DOUBLE: case T.FLOAT: return parseFloatValue(f, node);
+    case T.BOOL:
+      if (node.t === 'null') return false;
+      if (node.t === 'bool') return node.v;
+      if (node.t === 'str' && (node.v === 'true' || node.v === 'false')) return node.v === 'true';
+      throw new Error(`bad input: expecting boolean ; instead got ${describeNode(node)} (field ${f.desc.name})`);
+    case T.STRING:
+      if (node.t === 'null') return '';
+      if (node.t !== 'str') throw new Error(`bad input: expecting string ; instead got ${describeNode(node)} (field ${f.desc.name})`);
+      return node.v;
+    case T.BYTES:
+      if (node.t === 'null') return Buffer.alloc(0);
+      if (node.t !== 'str') throw new Error(`bad input: expecting string ; instead got ${describeNode(node)} (field ${f.desc.name})`);
+      return decodeBase64(f, node.v);
+    case T.ENUM: {
+      const e = reg.typeOf(f);
+      const s = numberText(f, node);
+      if (/^[+-]?[0-9]+$/.test(s)) return parseInteger(f, { t: 'str', v: s }, T.INT32);
+      if (!e.byName.has(s)) throw new Error(`enum ${JSON.stringify(e.full)} does not have value named ${JSON.stringify(s)}`);
+      return e.byName.get(s);
+    }
     default: return parseInteger(f, node, t);
   }
 }
@@ -511,66 +537,74 @@ function writeValue(w, f, t, v) {
   else w.uint32(((f.desc.number << 3) | WIRE(t)) >>> 0)[WRITE[t]](v);
 }
 
-// Encodes a JSON object as message `msg`, returning the wire bytes.
+// Encodes a JSON object (or null: an empty message) as message `msg`, returning the wire bytes.
 function messageFromJson(reg, msg, node, opts) {
   checkWkt(msg);
-  if (node.t !== 'obj') throw new Error(`expected a JSON object for ${msg.full}, got ${describeNode(node)}`);
-  const obj = new Map();
-  for (const [k, v] of node.entries) obj.set(k, v); // a repeated key: the last one wins (encoding/json)
-  const w = protobuf.Writer.create();
-  for (const f of msg.fields) {
-    let key = f.desc.name;
-    if (!obj.has(key)) key = f.jsonName;
-    if (!obj.has(key)) continue;
-    const v = obj.get(key);
-    obj.delete(f.desc.name);
-    obj.delete(f.jsonName);
-    if (v.t === 'null') continue;
-    const t = typeNum(f);
+  if (node.t === 'null') return new Uint8Array(0);
+  if (node.t !== 'obj') throw new Error(`bad input: expecting start of JSON object: '{' ; instead got ${describeNode(node)}`);
+  const values = new Map(); // field number -> value | [values] | Map(key text -> [keyValue, value])
+  for (const [key, v] of node.entries) {
+    const f = msg.byName.get(key) || msg.fields.find((g) => g.jsonName === key);
+    if (!f) {
+      if (opts.allowUnknown) continue;
+      throw new Error(`message type ${msg.full} has no known field named ${key}`);
+    }
+    const num = f.desc.number;
+    const oneof = oneofOf(f);
+    if (v.t === 'null' || (v.t === 'arr' && v.items.length === 0 && !isRepeated(f))) {
+      if (oneof === undefined) { values.delete(num); continue; }
+      if (typeNum(f) !== T.MESSAGE) throw new Error(`message type ${msg.full} cannot set field ${key} to null: it is not a message type`);
+    }
+    if (oneof !== undefined) for (const g of msg.fields) if (g !== f && oneofOf(g) === oneof) values.delete(g.desc.number);
     if (isMapField(reg, f)) {
-      if (v.t !== 'obj') throw new Error(`expected a JSON object for map field ${f.desc.name}`);
+      if (v.t !== 'obj') throw new Error(`bad input: expecting start of JSON object: '{' ; instead got ${describeNode(v)} (field ${key})`);
       const entry = reg.typeOf(f);
       const kf = entry.byNumber.get(1);
       const vf = entry.byNumber.get(2);
+      const m = values.get(num) || new Map();
       for (const [mk, mv] of v.entries) {
-        const kt = typeNum(kf);
-        const kNode = kt === T.STRING ? { t: 'str', v: mk } : kt === T.BOOL
-          ? (mk === 'true' || mk === 'false' ? { t: 'bool', v: mk === 'true' } : { t: 'str', v: mk }) : { t: 'str', v: mk };
+        // Keys are JSON strings; numbers and booleans are read from them.
+        m.set(mk, [elementFromJson(reg, kf, { t: 'str', v: mk }, opts), elementFromJson(reg, vf, mv, opts)]);
+      }
+      values.set(num, m);
+    } else if (isRepeated(f)) {
+      // A bare value is taken as a one-element list; lists given twice are concatenated.
+      const items = v.t === 'arr' ? v.items : [v];
+      const list = values.get(num) || [];
+      for (const item of items) list.push(elementFromJson(reg, f, item, opts));
+      values.set(num, list);
+    } else {
+      // A list given for a singular field: its last element counts.
+      values.set(num, elementFromJson(reg, f, v.t === 'arr' ? v.items[v.items.length - 1] : v, opts));
+    }
+  }
+  const w = protobuf.Writer.create();
+  for (const f of [...msg.fields].sort(byNumber)) {
+    if (!values.has(f.desc.number)) continue;
+    const v = values.get(f.desc.number);
+    const t = typeNum(f);
+    if (isMapField(reg, f)) {
+      const entry = reg.typeOf(f);
+      for (const [kv, vv] of v.values()) {
         const ew = protobuf.Writer.create();
-        writeValue(ew, kf, kt, scalarFromJson(reg, kf, kNode, opts));
-        if (mv.t !== 'null') writeValue(ew, vf, typeNum(vf), scalarFromJson(reg, vf, mv, opts));
+        writeValue(ew, entry.byNumber.get(1), typeNum(entry.byNumber.get(1)), kv);
+        writeValue(ew, entry.byNumber.get(2), typeNum(entry.byNumber.get(2)), vv);
         w.uint32((f.desc.number << 3) | 2).bytes(ew.finish());
       }
     } else if (isRepeated(f)) {
-      if (v.t !== 'arr') throw new Error(`expected a JSON array for repeated field ${f.desc.name}, got ${describeNode(v)}`);
-      const vals = v.items.map((item) => {
-        if (item.t === 'null') throw new Error(`null in repeated field ${f.desc.name}`);
-        return scalarFromJson(reg, f, item, opts);
-      });
-      if (vals.length && WIRE(t) !== 2 && WIRE(t) !== 3) { // packed, as Go and C++ write proto3 numbers
+      if (v.length && WIRE(t) !== 2) { // packed, as Go and C++ write proto3 numbers
         w.uint32((f.desc.number << 3) | 2).fork();
-        for (const x of vals) w[WRITE[t]](x);
+        for (const x of v) w[WRITE[t]](x);
         w.ldelim();
-      } else for (const x of vals) writeValue(w, f, t, x);
-    } else {
-      const x = scalarFromJson(reg, f, v, opts);
-      if (hasPresence(f) || !isZero(t, x)) writeValue(w, f, t, x);
+      } else for (const x of v) writeValue(w, f, t, x);
+    } else if (oneofOf(f) !== undefined || t === T.MESSAGE || f.file.syntax !== 'proto3' || !isZero(t, v)) {
+      writeValue(w, f, t, v); // (a proto3 scalar holding its zero value is not written, as in Go)
     }
   }
-  if (obj.size && !opts.allowUnknown) throw new Error(`unknown field "${obj.keys().next().value}" in ${msg.full}`);
   return w.finish();
 }
 
-// ---------------------------------------------------------------------------------------------
-// Protobuf wire format -> JSON (the output of golang/protobuf's jsonpb Marshaler + json.Indent).
-
-const READ = { ...WRITE, [T.ENUM]: 'int32' };
-
-function readScalar(r, t) {
-  return r[READ[t]]();
-}
-
-// Decodes bytes of message `msg` into Map(field number -> value | array | Map).
+// Protobuf wire format -> Map(field number -> value | [values] | Map(key -> value)).
 function decodeMessage(reg, msg, buf) {
   checkWkt(msg);
   const r = protobuf.Reader.create(buf);
@@ -586,12 +620,12 @@ function decodeMessage(reg, msg, buf) {
     if (isMapField(reg, f)) {
       const entry = reg.typeOf(f);
       const e = decodeMessage(reg, entry, r.bytes());
+      const kt = typeNum(entry.byNumber.get(1));
+      const vt = typeNum(entry.byNumber.get(2));
       if (!out.has(num)) out.set(num, new Map());
-      const kf = entry.byNumber.get(1);
-      const vf = entry.byNumber.get(2);
-      const k = e.has(1) ? e.get(1) : defaultValue(typeNum(kf));
-      const v = e.has(2) ? e.get(2) : typeNum(vf) === T.MESSAGE ? new Map() : defaultValue(typeNum(vf));
-      out.get(num).set(mapKeyText(typeNum(kf), k), v);
+      const k = e.has(1) ? e.get(1) : defaultValue(kt);
+      const v = e.has(2) ? e.get(2) : vt === T.MESSAGE ? new Map() : defaultValue(vt);
+      out.get(num).set(String(k), [k, v]);
     } else if (t === T.MESSAGE) {
       const v = decodeMessage(reg, reg.typeOf(f), r.bytes());
       if (isRepeated(f)) { if (!out.has(num)) out.set(num, []); out.get(num).push(v); }
@@ -602,24 +636,11 @@ function decodeMessage(reg, msg, buf) {
       const arr = out.get(num);
       if (wt === 2 && WIRE(t) !== 2) {
         const end = r.uint32() + r.pos;
-        while (r.pos < end) arr.push(readScalar(r, t));
-      } else arr.push(readScalar(r, t));
-    } else out.set(num, readScalar(r, t));
+        while (r.pos < end) arr.push(r[WRITE[t]]());
+      } else arr.push(r[WRITE[t]]());
+    } else out.set(num, r[WRITE[t]]());
   }
   return out;
-}
-
-function defaultValue(t) {
-  switch (t) {
-    case T.STRING: return '';
-    case T.BYTES: return Buffer.alloc(0);
-    case T.BOOL: return false;
-    default: return IS_64.has(t) ? Long.fromInt(0, UNSIGNED_64.has(t)) : 0;
-  }
-}
-
-function mapKeyText(t, k) {
-  return t === T.STRING ? k : String(k);
 }
 
 // Go's encoding/json string escaping (HTML-safe, as json.Marshal writes it).
@@ -642,21 +663,35 @@ function goQuote(s) {
   return out + '"';
 }
 
-// Go formats a float32 with the fewest digits that read back as the same float32.
+// strconv.FormatFloat(v, 'g', -1, bits): the fewest digits that read back as the same float32 or
+// float64; exponent form (two-digit exponent at least) when the exponent is < -4 or >= 6.
 function formatFloat(t, v) {
   if (Number.isNaN(v)) return '"NaN"';
   if (v === Infinity) return '"Infinity"';
   if (v === -Infinity) return '"-Infinity"';
   if (v === 0) return Object.is(v, -0) ? '-0' : '0';
-  if (t === T.DOUBLE) return String(v);
-  for (let p = 1; p <= 9; p++) {
-    const n = Number(v.toPrecision(p));
-    if (Math.fround(n) === v) return String(n);
+  let sci = v.toExponential();
+  if (t === T.FLOAT) {
+    for (let p = 1; p <= 9; p++) {
+      const n = Number(v.toPrecision(p));
+      if (Math.fround(n) === v) { sci = n.toExponential(); break; }
+    }
   }
-  return String(v);
+  const m = /^(-?)([0-9])(?:\.([0-9]+))?e([+-][0-9]+)$/.exec(sci);
+  const sign = m[1];
+  const digits = m[2] + (m[3] || '');
+  const exp = Number(m[4]);
+  if (exp < -4 || exp >= 6) {
+    const e = Math.abs(exp);
+    return `${sign}${digits[0]}${digits.length > 1 ? '.' + digits.slice(1) : ''}e${exp < 0 ? '-' : '+'}${e < 10 ? '0' : ''}${e}`;
+  }
+  if (exp < 0) return `${sign}0.${'0'.repeat(-exp - 1)}${digits}`;
+  const whole = digits.slice(0, exp + 1).padEnd(exp + 1, '0');
+  const frac = digits.slice(exp + 1);
+  return `${sign}${whole}${frac ? '.' + frac : ''}`;
 }
 
-function scalarToJson(reg, f, t, v, opts) {
+function elementToJson(reg, f, t, v, opts) {
   switch (t) {
     case T.DOUBLE: case T.FLOAT: return { raw: formatFloat(t, v) };
     case T.BOOL: return { raw: v ? 'true' : 'false' };
@@ -664,65 +699,53 @@ function scalarToJson(reg, f, t, v, opts) {
     case T.BYTES: return { raw: `"${Buffer.from(v).toString('base64')}"` };
     case T.ENUM: {
       const e = reg.typeOf(f);
-      if (e.full === 'google.protobuf.NullValue') return { raw: 'null' };
-      return { raw: e.byNumber.has(v) ? `"${e.byNumber.get(v)}"` : String(v) };
+      return { raw: e.byNumber.has(v) ? goQuote(e.byNumber.get(v)) : String(v) };
     }
     case T.MESSAGE: return messageToJson(reg, reg.typeOf(f), v, opts);
     default: return { raw: IS_64.has(t) ? `"${v.toString()}"` : String(v) };
   }
 }
 
+// Orders map keys as Go does: numbers by value, false before true, strings bytewise.
+function compareKeys(t, a, b) {
+  if (t === T.STRING) return Buffer.compare(Buffer.from(a), Buffer.from(b));
+  if (t === T.BOOL) return Number(a) - Number(b);
+  const x = BigInt(a.toString());
+  const y = BigInt(b.toString());
+  return x < y ? -1 : x > y ? 1 : 0;
+}
+
 // Builds a tree of { obj: [[key, node]] } | { arr: [node] } | { raw: text } for one message.
 function messageToJson(reg, msg, values, opts) {
   checkWkt(msg);
   const entries = [];
-  const doneOneofs = new Set();
-  for (const f of msg.fields) {
-    const num = f.desc.number;
-    const oneof = oneofOf(f);
-    let present = values.has(num);
-    let field = f;
-    if (oneof !== undefined) {
-      // jsonpb prints a oneof where its first member is declared, naming the member that is set.
-      if (doneOneofs.has(oneof)) continue;
-      doneOneofs.add(oneof);
-      const members = msg.fields.filter((g) => oneofOf(g) === oneof);
-      let last = null;
-      for (const g of members) if (values.has(g.desc.number)) last = g; // (the wire's last one wins; order approximated)
-      if (!last) continue; // unset oneofs are skipped even with -emit-defaults
-      field = last;
-      present = true;
+  for (const f of [...msg.fields].sort(byNumber)) {
+    const t = typeNum(f);
+    let v = values.get(f.desc.number);
+    if (v === undefined) {
+      // Unset: left out, or with -emit-defaults its default (null for a message); a oneof member
+      // (proto3 `optional` included) is left out even then.
+      if (!opts.emitDefaults || oneofOf(f) !== undefined) continue;
+      if (isMapField(reg, f)) v = new Map();
+      else if (isRepeated(f)) v = [];
+      else if (t === T.MESSAGE) { entries.push([f.jsonName, { raw: 'null' }]); continue; } else v = defaultValue(t);
     }
-    const ft = typeNum(field);
-    let v = values.get(field.desc.number);
-    if (isMapField(reg, field)) {
-      if (!present || v.size === 0) { if (!opts.emitDefaults) continue; v = new Map(); }
-      const entry = reg.typeOf(field);
+    if (isMapField(reg, f)) {
+      const entry = reg.typeOf(f);
+      const kt = typeNum(entry.byNumber.get(1));
       const vf = entry.byNumber.get(2);
-      const keys = [...v.keys()].sort();
-      entries.push([field.jsonName, { obj: keys.map((k) => [k, scalarToJson(reg, vf, typeNum(vf), v.get(k), opts)]) }]);
-    } else if (isRepeated(field)) {
-      if (!present || v.length === 0) { if (!opts.emitDefaults) continue; v = []; }
-      entries.push([field.jsonName, { arr: v.map((x) => scalarToJson(reg, field, ft, x, opts)) }]);
-    } else if (hasPresence(field)) {
-      if (!present) {
-        if (!opts.emitDefaults) continue;
-        entries.push([field.jsonName, { raw: 'null' }]);
-        continue;
-      }
-      entries.push([field.jsonName, scalarToJson(reg, field, ft, v, opts)]);
+      const pairs = [...v.values()].sort((a, b) => compareKeys(kt, a[0], b[0]));
+      entries.push([f.jsonName, { obj: pairs.map(([k, x]) => [String(k), elementToJson(reg, vf, typeNum(vf), x, opts)]) }]);
+    } else if (isRepeated(f)) {
+      entries.push([f.jsonName, { arr: v.map((x) => elementToJson(reg, f, t, x, opts)) }]);
     } else {
-      if (!present || isZero(ft, v)) {
-        if (!opts.emitDefaults) continue;
-        v = defaultValue(ft);
-      }
-      entries.push([field.jsonName, scalarToJson(reg, field, ft, v, opts)]);
+      entries.push([f.jsonName, elementToJson(reg, f, t, v, opts)]);
     }
   }
   return { obj: entries };
 }
 
-// Go's json.Indent(prefix "", indent "  ") of the compact output.
+// Go's json.Indent(prefix "", indent "  "), which grpcurl applies to the compact output.
 function render(node, indent = '') {
   if (node.raw !== undefined) return node.raw;
   const inner = indent + '  ';
@@ -733,7 +756,6 @@ function render(node, indent = '') {
   if (node.arr.length === 0) return '[]';
   return `[\n${node.arr.map((v) => inner + render(v, inner)).join(',\n')}\n${indent}]`;
 }
-
 // ---------------------------------------------------------------------------------------------
 // describe: protoprint-like text (compact, sorted elements, fully-qualified type names).
 

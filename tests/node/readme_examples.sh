@@ -97,6 +97,7 @@ script=$work/examples.sh
   echo 'set -euo pipefail'
   echo 'exec 2>&1'
   echo 'readme_line=0'
+  # shellcheck disable=SC2016 # expanded when the trap fires, in the examples' shell
   printf 'trap %q ERR\n' 'echo "FAIL: the command above (README block at line $readme_line) exited with status $?"'
 } >"$script"
 

@@ -53,6 +53,10 @@ options:
   --splat R              point disc radius, fraction of the image side (default 0.03)
   --no-invert            black background instead of white
   --cnn-threads N        OpenCV threads (default: OpenCV's choice)
+  --augment-signs        store each train object under all four sign choices of its frame
+  --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
+                         the encoder fingerprint and the objects match (grids without a new
+                         CNN pass)
   --dump-views DIR       also write the three view images of the first test object of each
                          category to DIR as PNG (what the CNN sees)
 )";
@@ -118,6 +122,8 @@ int main(int argc, char** argv) {
       else if (a == "--no-invert") settings.cnn.render.invert = false;
       else if (a == "--cnn-threads") settings.cnn.threads = std::stoi(value());
       else if (a == "--dump-views") dump_dir = value();
+      else if (a == "--cache") options.cache_path = value();
+      else if (a == "--augment-signs") options.augment_signs = true;
       else if (a == "--pooling") {
         options.poolings.clear();
         for (const auto& p : SplitList(value())) {

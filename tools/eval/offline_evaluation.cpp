@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iostream>
 #include <mutex>
 #include <thread>
@@ -26,7 +27,7 @@ struct Encoded {
 };
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
-               Encoded& e) {
+               Encoded& e, bool augment) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
   const auto t1 = Clock::now();
@@ -37,11 +38,15 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
   if (cnn) {
-    const std::array<cv::Mat, 3> views = cnn->Render(*object);
+    std::vector<cv::Mat> images;
+    for (int variant = 0; variant < (augment ? 4 : 1); ++variant) {
+      const std::array<cv::Mat, 3> views =
+          cnn->Render(variant == 0 ? *object : WithFlippedAxes(*object, variant & 1, variant & 2));
+      images.insert(images.end(), views.begin(), views.end());
+    }
     const auto t3 = Clock::now();
     e.render = Ms(t3 - t2);
-    StatusOr<cv::Mat> f =
-        cnn->Forward({views[0], views[1], views[2]}, cnn->options().feature_output);
+    StatusOr<cv::Mat> f = cnn->Forward(images, cnn->options().feature_output);
     e.cnn = Ms(Clock::now() - t3);
     if (!f.ok()) return;
     const cv::Mat flat = f->reshape(1, 1);
@@ -58,7 +63,7 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
 // Frames and images in parallel; the CNN forward itself is serialised inside the encoder and uses
 // OpenCV's own threads.
 std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const Encoder& encoder,
-                               const OfflineOptions& options, const char* what) {
+                               const OfflineOptions& options, const char* what, bool augment) {
   const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
   std::vector<Encoded> out(entries.size());
   std::atomic<std::size_t> next{0}, done{0};
@@ -66,7 +71,7 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   const auto start = Clock::now();
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
-      EncodeOne(entries[i], encoder, cnn, out[i]);
+      EncodeOne(entries[i], encoder, cnn, out[i], augment);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -124,6 +129,61 @@ std::string Vote(const std::vector<Neighbour>& nn) {
   return best;
 }
 
+// Feature cache: fingerprint, then per object: path, ok, feature count, features, stage times.
+void WriteCache(const std::string& path, const std::string& fingerprint,
+                const std::vector<ManifestEntry>& entries, const std::vector<Encoded>& enc) {
+  std::ofstream out(path, std::ios::binary);
+  auto str = [&](const std::string& s) {
+    const std::uint64_t n = s.size();
+    out.write(reinterpret_cast<const char*>(&n), 8);
+    out.write(s.data(), static_cast<std::streamsize>(n));
+  };
+  str(fingerprint);
+  const std::uint64_t count = entries.size();
+  out.write(reinterpret_cast<const char*>(&count), 8);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    str(entries[i].path);
+    const std::uint64_t n = enc[i].ok ? enc[i].features.size() : 0;
+    out.write(reinterpret_cast<const char*>(&n), 8);
+    out.write(reinterpret_cast<const char*>(enc[i].features.data()), static_cast<std::streamsize>(n * 4));
+    const double t[5] = {enc[i].load, enc[i].frame, enc[i].render, enc[i].cnn, enc[i].encode};
+    out.write(reinterpret_cast<const char*>(t), sizeof t);
+  }
+}
+
+bool ReadCache(const std::string& path, const std::string& fingerprint,
+               const std::vector<ManifestEntry>& entries, std::vector<Encoded>& enc) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  auto str = [&](std::string& s) {
+    std::uint64_t n = 0;
+    in.read(reinterpret_cast<char*>(&n), 8);
+    if (!in || n > (1u << 20)) return false;
+    s.resize(n);
+    in.read(s.data(), static_cast<std::streamsize>(n));
+    return static_cast<bool>(in);
+  };
+  std::string fp;
+  std::uint64_t count = 0;
+  if (!str(fp) || fp != fingerprint) return false;
+  in.read(reinterpret_cast<char*>(&count), 8);
+  if (count != entries.size()) return false;
+  enc.assign(entries.size(), {});
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    std::string p;
+    std::uint64_t n = 0;
+    if (!str(p) || p != entries[i].path) return false;
+    in.read(reinterpret_cast<char*>(&n), 8);
+    if (!in || n > (1u << 24)) return false;
+    enc[i].features.resize(n);
+    in.read(reinterpret_cast<char*>(enc[i].features.data()), static_cast<std::streamsize>(n * 4));
+    double t[5];
+    in.read(reinterpret_cast<char*>(t), sizeof t);
+    enc[i] = {std::move(enc[i].features), n > 0, t[0], t[1], t[2], t[3], t[4]};
+  }
+  return static_cast<bool>(in);
+}
+
 }  // namespace
 
 const char* NormalizationName(Normalization n) {
@@ -164,8 +224,21 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
         std::find(r.categories.begin(), r.categories.end(), c) - r.categories.begin());
   };
 
-  const std::vector<Encoded> train_enc = EncodeAll(train, encoder, options, "train");
-  const std::vector<Encoded> test_enc = EncodeAll(test, encoder, options, "test");
+  std::vector<Encoded> train_enc, test_enc;
+  const std::string key =
+      encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "");
+  if (options.cache_path.empty() ||
+      !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
+      !ReadCache(options.cache_path + ".test", key, test, test_enc)) {
+    train_enc = EncodeAll(train, encoder, options, "train", options.augment_signs);
+    test_enc = EncodeAll(test, encoder, options, "test", false);
+    if (!options.cache_path.empty()) {
+      WriteCache(options.cache_path + ".train", key, train, train_enc);
+      WriteCache(options.cache_path + ".test", key, test, test_enc);
+    }
+  } else if (options.progress) {
+    std::cerr << "features read from " << options.cache_path << ".{train,test}\n";
+  }
   for (const auto* set : {&train_enc, &test_enc}) {
     for (const Encoded& e : *set) r.skipped += e.ok ? 0 : 1;
   }
@@ -189,12 +262,23 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     for (Normalization norm : options.normalizations) {
       for (DistanceKind distance : options.distances) {
-        const std::size_t dim = train_d.empty() ? 0 : (train_enc[0].ok ? train_d[0].size() : 0);
+        // Query descriptors define the size (augmented train rows hold four frames' views).
+        std::size_t dim = 0;
+        for (std::size_t i = 0; i < test.size() && dim == 0; ++i) dim = test_d[i].size();
         InstanceMemory memory(dim ? dim : encoder.dimension(), distance);
         std::size_t stored = 0;
         for (std::size_t i = 0; i < train.size(); ++i) {
           if (!train_enc[i].ok) continue;
-          memory.Add(i + 1, train[i].category, Normalize(train_d[i], norm));
+          if (options.augment_signs && cnn) {
+            // Four frames per object: pool each variant's three views separately.
+            const std::size_t per = 3 * view_dim;
+            for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
+              std::span<const float> views(train_enc[i].features.data() + v * per, per);
+              memory.Add(4 * i + v + 1, train[i].category, Normalize(Pool(pooling, views, view_dim), norm));
+            }
+          } else {
+            memory.Add(i + 1, train[i].category, Normalize(train_d[i], norm));
+          }
           ++stored;
         }
         r.train = stored;
@@ -212,12 +296,28 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
           c.confusion.assign(nc, std::vector<int>(nc, 0));
           std::vector<int> total(nc, 0), right(nc, 0);
           std::vector<float> nn_d;
+          // Queries in parallel (the memory is only read); timing is per query, summed.
+          std::vector<std::vector<Neighbour>> found(test.size());
+          std::vector<double> took(test.size(), 0);
+          {
+            std::atomic<std::size_t> next{0};
+            auto work = [&] {
+              for (std::size_t i; (i = next++) < test.size();) {
+                if (!test_enc[i].ok) continue;
+                const auto t0 = Clock::now();
+                found[i] = memory.Nearest(queries[i], k);
+                took[i] = Ms(Clock::now() - t0);
+              }
+            };
+            std::vector<std::thread> pool;
+            for (unsigned t = 0; t < std::max(1u, options.threads); ++t) pool.emplace_back(work);
+            for (auto& t : pool) t.join();
+          }
           double search = 0;
           for (std::size_t i = 0; i < test.size(); ++i) {
             if (!test_enc[i].ok) continue;
-            const auto t0 = Clock::now();
-            const std::vector<Neighbour> nn = memory.Nearest(queries[i], k);
-            search += Ms(Clock::now() - t0);
+            search += took[i];
+            const std::vector<Neighbour>& nn = found[i];
             const std::string predicted = Vote(nn);
             nn_d.push_back(nn.empty() ? 0 : nn[0].distance);
             const std::size_t t = index_of(test[i].category), p = index_of(predicted);

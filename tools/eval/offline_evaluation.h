@@ -27,6 +27,11 @@ struct OfflineOptions {
   std::size_t limit_per_class = 0;  // 0 = all
   unsigned threads = 2;             // loading/framing threads (the CNN has its own threads)
   bool progress = true;             // progress on stderr
+  // If set: the encoded features of every object are kept in this file and reused by later runs
+  // with the same encoder fingerprint (so a new grid of pooling/distance/k costs no CNN pass).
+  std::string cache_path;
+  // Store every train object under all four sign choices of its frame (4 views per object).
+  bool augment_signs = false;
 };
 
 struct StageTimes {  // mean ms per object

@@ -28,7 +28,8 @@ struct CnnOptions {
   int threads = 0;                     // cv::setNumThreads; 0 = leave OpenCV's default
   RenderOptions render;                // render.resolution is the network input size
   Pooling pooling = Pooling::kMax;
-  float unknown_distance = 0;          // calibrated default for this configuration (0 = none)
+  // Unknown threshold; < 0 = the calibrated default for the pooling (see .cpp), 0 = never unknown.
+  float unknown_distance = -1;
 };
 
 class CnnEncoder final : public Encoder {
@@ -39,7 +40,7 @@ class CnnEncoder final : public Encoder {
   std::string name() const override { return "cnn"; }
   std::string fingerprint() const override { return fingerprint_; }
   std::size_t dimension() const override;
-  float default_unknown_distance() const override { return options_.unknown_distance; }
+  float default_unknown_distance() const override;
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(
       std::span<const PreparedObject* const> objects) const override;

@@ -7,13 +7,15 @@
 #include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/good_descriptor.h"
+#include "orthonet/core/vfh_encoder.h"
 
 namespace orthonet {
 
 struct EncoderSettings {
-  std::string kind = "good";  // "good" or "cnn"
+  std::string kind = "good";  // "good", "cnn" or "vfh"
   GoodOptions good;
   CnnOptions cnn;
+  VfhOptions vfh;
 };
 
 StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings);

@@ -19,4 +19,9 @@ struct PreparedObject {
 // Validates the cloud and computes its frame.
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits);
 
+// The same object in one of the other three right-handed frames with the same principal axes:
+// X and/or Y negated, Z = X x Y. Used to store views under every sign choice, so that a query
+// whose sign step went the other way still finds its match.
+PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y);
+
 }  // namespace orthonet

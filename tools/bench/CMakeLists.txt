@@ -1,0 +1,4 @@
+find_package(benchmark REQUIRED)
+add_executable(orthonet_stage_benchmark stage_benchmark.cpp)
+target_link_libraries(orthonet_stage_benchmark PRIVATE orthonet_core orthonet_warnings benchmark::benchmark)
+target_compile_definitions(orthonet_stage_benchmark PRIVATE ORTHONET_SHARED_DIR="${ORTHONET_SHARED_DIR_DEFAULT}")

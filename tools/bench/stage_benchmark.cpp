@@ -1,0 +1,119 @@
+// Time per stage of describing one object, on a real ModelNet10 cloud and the real MobileNet-v2:
+// PCD decode, validation + reference frame, projection + rendering, CNN forward of the 3 views,
+// pooling, GOOD, and nearest-neighbour search over a memory the size of ModelNet10's train split.
+// Run: build/tools/bench/orthonet_stage_benchmark [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <fstream>
+#include <map>
+#include <iterator>
+#include <random>
+
+#include "orthonet/core/cnn_encoder.h"
+#include "orthonet/core/good_descriptor.h"
+#include "orthonet/core/instance_memory.h"
+#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/projection.h"
+
+namespace orthonet {
+namespace {
+
+std::string Shared(const std::string& rel) {
+  const char* env = std::getenv("ORTHONET_SHARED_DIR");
+  return std::string(env ? env : ORTHONET_SHARED_DIR) + "/" + rel;
+}
+
+const std::string& PcdBytes() {
+  static const std::string bytes = [] {
+    std::ifstream in(Shared("datasets/modelnet10/chair/test/chair_0890.pcd"), std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }();
+  return bytes;
+}
+
+const PreparedObject& Chair() {
+  static const PreparedObject object = *PrepareObject(*DecodePcd(PcdBytes()), ValidationLimits{});
+  return object;
+}
+
+const CnnEncoder& Cnn(int resolution) {
+  static std::map<int, std::unique_ptr<CnnEncoder>> encoders;
+  auto& e = encoders[resolution];
+  if (!e) {
+    CnnOptions o;
+    o.model_path = Shared("models/mobilenetv2-12-int8-dequant-f32.onnx");
+    o.render.resolution = resolution;
+    e = std::move(CnnEncoder::Load(o)).value();
+  }
+  return *e;
+}
+
+void BM_DecodePcd(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(DecodePcd(PcdBytes()));
+}
+BENCHMARK(BM_DecodePcd);
+
+void BM_ValidateAndFrame(benchmark::State& state) {
+  const PointCloud cloud = *DecodePcd(PcdBytes());
+  for (auto _ : state) benchmark::DoNotOptimize(PrepareObject(cloud, ValidationLimits{}));
+}
+BENCHMARK(BM_ValidateAndFrame);
+
+void BM_ProjectAndRender(benchmark::State& state) {
+  RenderOptions o;
+  o.resolution = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(RenderViews(ProjectOrthographic(Chair().local, Chair().frame), o));
+  }
+}
+BENCHMARK(BM_ProjectAndRender)->Arg(150)->Arg(224);
+
+// The physical floor of a Recognize: the raw CNN forward of the 3 views (batch of 3).
+void BM_CnnForward3Views(benchmark::State& state) {
+  const CnnEncoder& cnn = Cnn(static_cast<int>(state.range(0)));
+  const auto views = cnn.Render(Chair());
+  const std::vector<cv::Mat> batch(views.begin(), views.end());
+  for (auto _ : state) benchmark::DoNotOptimize(cnn.Forward(batch, "feature"));
+}
+BENCHMARK(BM_CnnForward3Views)->Arg(112)->Arg(150)->Arg(224)->Unit(benchmark::kMillisecond);
+
+// The whole encoder: projection, rendering, CNN, pooling.
+void BM_CnnEncodeObject(benchmark::State& state) {
+  const CnnEncoder& cnn = Cnn(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(cnn.Encode(Chair()));
+}
+BENCHMARK(BM_CnnEncodeObject)->Arg(150)->Unit(benchmark::kMillisecond);
+
+void BM_MaxPool(benchmark::State& state) {
+  std::vector<float> views(3 * 1280, 1.0f);
+  for (auto _ : state) benchmark::DoNotOptimize(Pool(Pooling::kMax, views, 1280));
+}
+BENCHMARK(BM_MaxPool);
+
+void BM_Good(benchmark::State& state) {
+  GoodEncoder good{GoodOptions{}};
+  for (auto _ : state) benchmark::DoNotOptimize(good.Encode(Chair()));
+}
+BENCHMARK(BM_Good);
+
+void BM_NearestViewChi2(benchmark::State& state) {
+  const std::size_t views = static_cast<std::size_t>(state.range(0)), dim = 1280;
+  InstanceMemory memory(dim, DistanceKind::kChiSquared);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0, 3);
+  std::vector<float> d(dim);
+  for (std::size_t v = 0; v < views; ++v) {
+    for (float& x : d) x = u(rng);
+    memory.Add(v + 1, "c" + std::to_string(v % 10), d);
+  }
+  for (float& x : d) x = u(rng);
+  for (auto _ : state) benchmark::DoNotOptimize(memory.Classify(d, 3, 0));
+  state.counters["views"] = static_cast<double>(views);
+}
+BENCHMARK(BM_NearestViewChi2)->Arg(4000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace orthonet
+
+BENCHMARK_MAIN();

@@ -1,0 +1,188 @@
+#!/usr/bin/env python3
+"""Regenerates docs/results/modelnet10.md and its plot from orthonet-eval runs on ModelNet10.
+
+Runs `orthonet-eval offline --json` for every configuration of the report (the design search of
+the projection images, the paper's Fig. 4 ablation over resolution x pooling, and the weight-free
+peers), keeps each run's JSON under docs/results/raw/ and writes the Markdown table and a PNG plot.
+
+    tools/eval/modelnet10_report.py                 # run what is missing, then write the report
+    tools/eval/modelnet10_report.py --rerun         # run everything again
+    tools/eval/modelnet10_report.py --report-only   # only rewrite the report from raw/
+
+Needs a build (build/tools/eval/orthonet-eval), ../shared (datasets, models) and, for the plot,
+Debian's python3-matplotlib. A full run takes about 15-25 minutes on 2 cores.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+EVAL = os.path.join(ROOT, "build", "tools", "eval", "orthonet-eval")
+SHARED = os.environ.get("ORTHONET_SHARED_DIR", os.path.join(os.path.dirname(ROOT), "shared"))
+MANIFEST = os.path.join(SHARED, "datasets", "modelnet10", "manifest.csv")
+OUT = os.path.join(ROOT, "docs", "results")
+RAW = os.path.join(OUT, "raw")
+
+# name -> orthonet-eval arguments (after `offline --manifest M --json`).
+RESOLUTIONS = [32, 64, 96, 112, 150, 224]
+RUNS = {}
+for px in RESOLUTIONS:
+    RUNS[f"cnn_depth_{px}"] = ["--encoder", "cnn", "--resolution", str(px), "--pooling", "max,avg,concat",
+                               "--distance", "chi2"]
+RUNS["cnn_depth_150_grid"] = ["--encoder", "cnn", "--pooling", "max,avg,concat", "--normalize", "none,sqrt",
+                              "--distance", "chi2,l2,cosine", "--k", "1,3"]
+RUNS["cnn_depth_150_js"] = ["--encoder", "cnn", "--pooling", "max,concat", "--distance", "js"]
+for kind in ["density", "occupancy"]:
+    RUNS[f"cnn_{kind}_150"] = ["--encoder", "cnn", "--image", kind, "--pooling", "max,avg,concat"]
+RUNS["cnn_depth_150_black"] = ["--encoder", "cnn", "--no-invert", "--pooling", "max,avg,concat"]
+for splat in ["0.015", "0.05"]:
+    RUNS[f"cnn_depth_150_splat{splat}"] = ["--encoder", "cnn", "--splat", splat, "--pooling", "max,avg,concat"]
+RUNS["good_5"] = ["--encoder", "good", "--distance", "chi2,js,l2,cosine"]
+RUNS["good_15_author"] = ["--encoder", "good", "--good-bins", "15", "--good-sign-rule", "author"]
+RUNS["vfh"] = ["--encoder", "vfh", "--distance", "chi2,l2"]
+# Runs that only re-pool or re-measure the same images share one feature cache.
+CACHE_DIR = os.environ.get("ORTHONET_EVAL_CACHE", "/tmp/orthonet-eval-cache")
+CACHE = {"cnn_depth_150": "depth150", "cnn_depth_150_grid": "depth150", "cnn_depth_150_js": "depth150"}
+
+
+def run(name, args, rerun):
+    path = os.path.join(RAW, name + ".json")
+    if os.path.exists(path) and not rerun:
+        return json.load(open(path))
+    cmd = [EVAL, "offline", "--manifest", MANIFEST, "--json", "--quiet"] + args
+    if name in CACHE:
+        os.makedirs(CACHE_DIR, exist_ok=True)
+        cmd += ["--cache", os.path.join(CACHE_DIR, CACHE[name])]
+    print("running", name, ":", " ".join(cmd[1:]), flush=True)
+    t0 = time.time()
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
+    data = json.loads(out)
+    data["command"] = "build/tools/eval/orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv " + " ".join(args)
+    data["wall_seconds"] = round(time.time() - t0, 1)
+    json.dump(data, open(path, "w"), indent=1)
+    return data
+
+
+def pick(data, **want):
+    for r in data["results"]:
+        if all(str(r.get(k)) == str(v) for k, v in want.items()):
+            return r
+    return None
+
+
+def per_object_ms(data):
+    t = data["ms_per_object"]
+    return t["frame"] + t["render"] + t["cnn"] + t["pool"] + t["encode"] + t["search"]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rerun", action="store_true")
+    ap.add_argument("--report-only", action="store_true")
+    ap.add_argument("--only", help="comma-separated run names")
+    a = ap.parse_args()
+    os.makedirs(RAW, exist_ok=True)
+    names = a.only.split(",") if a.only else list(RUNS)
+    results = {}
+    order = ["cnn_depth_150", "cnn_depth_150_grid", "good_5", "good_15_author", "vfh"] + \
+        [n for n in RUNS if n not in ("cnn_depth_150", "cnn_depth_150_grid", "good_5", "good_15_author", "vfh")]
+    for name in order:
+        path = os.path.join(RAW, name + ".json")
+        if a.report_only or name not in names:
+            if os.path.exists(path):
+                results[name] = json.load(open(path))
+            continue
+        results[name] = run(name, RUNS[name], a.rerun)
+    write_report(results)
+
+
+def fmt(r):
+    return f"{r['aia']:.4f} / {r['aca']:.4f}" if r else "-"
+
+
+def write_report(res):
+    lines = ["# ModelNet10, offline protocol (1-NN over the train split)", "",
+             "Generated by `tools/eval/modelnet10_report.py` from the runs in `docs/results/raw/` (each holds",
+             "its exact command). Data: `../shared/datasets/modelnet10` (3,991 train / 908 test, 1,024 points",
+             "per object). Backbone: `../shared/models/mobilenetv2-12-int8-dequant-f32.onnx` (1280-d `feature`).",
+             "Cells are AIA / ACA (instance / mean class accuracy). One standard error at n = 908 is about",
+             "+-1.1 to 1.4 points. Times are means per object on the 2-core development machine (shared, noisy).",
+             ""]
+    # Fig. 4 style ablation.
+    lines += ["## Resolution x pooling (depth images, inverted, splat 0.03, chi2)", "",
+              "| resolution | max | avg | concat | ms / object (frame + render + CNN + pool + search) | CNN ms |",
+              "| --- | --- | --- | --- | --- | --- |"]
+    xs, ys = {"max": [], "avg": [], "concat": []}, {"max": [], "avg": [], "concat": []}
+    for px in RESOLUTIONS:
+        d = res.get(f"cnn_depth_{px}")
+        if not d:
+            continue
+        cells = []
+        for p in ["max", "avg", "concat"]:
+            r = pick(d, pooling=p, distance="chi2", normalize="none", k=1)
+            cells.append(fmt(r))
+            if r:
+                xs[p].append(px)
+                ys[p].append(r["aia"])
+        lines.append(f"| {px} | " + " | ".join(cells) + f" | {per_object_ms(d):.1f} | {d['ms_per_object']['cnn']:.1f} |")
+    lines += ["", "![AIA vs resolution](modelnet10_ablation.png)", ""]
+
+    g = res.get("cnn_depth_150_grid")
+    if g:
+        lines += ["## Pooling x normalisation x distance x k (depth, 150 px)", "",
+                  "| pooling | normalise | distance | k | AIA / ACA | search ms / query |", "| --- | --- | --- | --- | --- | --- |"]
+        for r in sorted(g["results"], key=lambda r: -r["aia"]):
+            lines.append(f"| {r['pooling']} | {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} | {r['search_ms']:.2f} |")
+        lines.append("")
+
+    lines += ["## Projection images (150 px, chi2)", "", "| image | max | avg | concat |", "| --- | --- | --- | --- |"]
+    for name, label in [("cnn_depth_150", "depth, inverted, splat 0.03 (default)"),
+                        ("cnn_depth_150_black", "depth, black background"),
+                        ("cnn_depth_150_splat0.015", "depth, splat 0.015"),
+                        ("cnn_depth_150_splat0.05", "depth, splat 0.05"),
+                        ("cnn_density_150", "point density"), ("cnn_occupancy_150", "binary occupancy")]:
+        d = res.get(name)
+        if d:
+            lines.append(f"| {label} | " + " | ".join(fmt(pick(d, pooling=p, distance="chi2", normalize="none", k=1))
+                                                      for p in ["max", "avg", "concat"]) + " |")
+    lines.append("")
+
+    lines += ["## Weight-free peers in the same harness (1-NN)", "", "| descriptor | distance | AIA / ACA | ms / object |",
+              "| --- | --- | --- | --- |"]
+    for name, label in [("good_5", "GOOD, 5 bins, per-axis signs"), ("good_15_author", "GOOD, 15 bins, author's signs"),
+                        ("vfh", "PCL VFH")]:
+        d = res.get(name)
+        if not d:
+            continue
+        for r in d["results"]:
+            lines.append(f"| {label} | {r['distance']} | {fmt(r)} | {per_object_ms(d):.2f} |")
+    lines += ["", "## Commands", ""]
+    for name, d in res.items():
+        lines.append(f"- `{name}` ({d.get('wall_seconds', '?')} s): `{d.get('command', '')}`")
+    open(os.path.join(OUT, "modelnet10.md"), "w").write("\n".join(lines) + "\n")
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for p, style in [("max", "o-"), ("avg", "s--"), ("concat", "^:")]:
+            if xs[p]:
+                ax.plot(xs[p], ys[p], style, label=f"{p} pooling")
+        ax.axhline(0.8856, color="gray", lw=1, ls="-.", label="paper, MobileNet-v2 max 150 px (0.8856)")
+        ax.set_xlabel("projection resolution (px)")
+        ax.set_ylabel("AIA (ModelNet10 test, 1-NN)")
+        ax.set_title("OrthographicNet on ModelNet10: resolution x pooling")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(os.path.join(OUT, "modelnet10_ablation.png"), dpi=110)
+    except ImportError:
+        print("python3-matplotlib missing: no plot written", file=sys.stderr)
+    print("wrote", os.path.join(OUT, "modelnet10.md"))
+
+
+if __name__ == "__main__":
+    main()
