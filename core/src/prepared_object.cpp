@@ -2,9 +2,10 @@
 
 namespace orthonet {
 
-StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits) {
+StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
+                                       AxisSignRule rule) {
   if (Status s = ValidateCloud(cloud, limits); !s.ok()) return s;
-  StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud);
+  StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, rule);
   if (!frame.ok()) return frame.status();
   PreparedObject object;
   object.local = ToLocalPoints(cloud, *frame);

@@ -63,7 +63,24 @@ Eigen::Matrix3d DisambiguateAxes(const std::vector<Eigen::Vector3d>& centred,
   return axes;
 }
 
-StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud) {
+const char* AxisSignRuleName(AxisSignRule rule) {
+  switch (rule) {
+    case AxisSignRule::kPearsonPerAxis: return "pearson-per-axis";
+    case AxisSignRule::kPaperProduct: return "paper-product";
+    case AxisSignRule::kSolver: return "solver";
+  }
+  return "?";
+}
+
+StatusOr<AxisSignRule> ParseAxisSignRule(const std::string& name) {
+  for (AxisSignRule r : {AxisSignRule::kPearsonPerAxis, AxisSignRule::kPaperProduct, AxisSignRule::kSolver}) {
+    if (name == AxisSignRuleName(r)) return r;
+  }
+  return InvalidArgument("unknown axis sign rule '" + name +
+                         "' (pearson-per-axis, paper-product or solver)");
+}
+
+StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud, AxisSignRule rule) {
   if (cloud.size() < 3) return InvalidArgument("a reference frame needs at least 3 points");
   ReferenceFrame frame;
   const double n = static_cast<double>(cloud.size());
@@ -86,7 +103,28 @@ StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud) {
   frame.eigenvalues = Eigen::Vector3d(ev(2), ev(1), ev(0));
   if (!(ev(1) > 0)) return InvalidArgument("the cloud has no spread in two directions");
 
-  frame.axes = DisambiguateAxes(centred, solver.eigenvectors().col(2), solver.eigenvectors().col(1));
+  const Eigen::Vector3d v1 = solver.eigenvectors().col(2), v2 = solver.eigenvectors().col(1);
+  switch (rule) {
+    case AxisSignRule::kPearsonPerAxis:
+      frame.axes = DisambiguateAxes(centred, v1, v2);
+      break;
+    case AxisSignRule::kPaperProduct: {
+      std::vector<Eigen::Vector3d> q;
+      q.reserve(centred.size());
+      const Eigen::Vector3d v3 = v1.cross(v2);
+      for (const auto& d : centred) q.emplace_back(d.dot(v1), d.dot(v2), d.dot(v3));
+      const double s = Pearson(q, 0, 2) * Pearson(q, 1, 2) < 0 ? -1.0 : 1.0;
+      frame.axes.col(0) = s * v1;
+      frame.axes.col(1) = s * v2;
+      frame.axes.col(2) = v3;
+      break;
+    }
+    case AxisSignRule::kSolver:
+      frame.axes.col(0) = v1;
+      frame.axes.col(1) = v2;
+      frame.axes.col(2) = v1.cross(v2);
+      break;
+  }
 
   frame.box_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   frame.box_max = -frame.box_min;

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/prepared_object.h"
 #include "orthonet/core/reference_frame.h"
 #include "shared_data.h"
 #include "transforms.h"
@@ -96,6 +97,36 @@ TEST(SignDisambiguation, MirroredObjectGetsMirroredAxes) {
       ComputeReferenceFrame(testing::Transform(l, flip, Eigen::Vector3d::Zero(), 1.0));
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_TRUE(b->axes.isApprox(flip * a->axes, 1e-6));
+}
+
+TEST(SignRules, EveryRuleGivesARightHandedFrameOnThePrincipalAxes) {
+  const PointCloud cloud = Load("toilet/test/toilet_0345.pcd");
+  StatusOr<ReferenceFrame> ref = ComputeReferenceFrame(cloud);
+  ASSERT_TRUE(ref.ok());
+  for (AxisSignRule rule : {AxisSignRule::kPearsonPerAxis, AxisSignRule::kPaperProduct,
+                            AxisSignRule::kSolver}) {
+    StatusOr<ReferenceFrame> f = ComputeReferenceFrame(cloud, rule);
+    ASSERT_TRUE(f.ok()) << AxisSignRuleName(rule);
+    EXPECT_NEAR(f->axes.determinant(), 1.0, 1e-9) << AxisSignRuleName(rule);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(std::abs(f->axes.col(a).dot(ref->axes.col(a))), 1.0, 1e-9) << AxisSignRuleName(rule);
+    }
+    EXPECT_EQ(ParseAxisSignRule(AxisSignRuleName(rule)).value(), rule);
+  }
+}
+
+TEST(SignRules, FlippedFramesStayConsistentWithTheirPoints) {
+  StatusOr<PreparedObject> o = PrepareObject(Load("chair/test/chair_0890.pcd"), ValidationLimits{});
+  ASSERT_TRUE(o.ok());
+  for (int variant = 1; variant < 4; ++variant) {
+    const PreparedObject f = WithFlippedAxes(*o, variant & 1, variant & 2);
+    EXPECT_NEAR(f.frame.axes.determinant(), 1.0, 1e-9);
+    EXPECT_TRUE(f.frame.size().isApprox(o->frame.size(), 1e-9));
+    for (std::size_t i = 0; i < f.local.size(); i += 97) {
+      EXPECT_LT((f.frame.ToLocal(f.cloud.points[i]).cast<float>() - f.local[i]).norm(), 1e-3f);
+      EXPECT_TRUE((f.local[i].array() >= f.frame.box_min.cast<float>().array() - 1e-3f).all());
+    }
+  }
 }
 
 }  // namespace

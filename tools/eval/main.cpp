@@ -53,6 +53,7 @@ options:
   --splat R              point disc radius, fraction of the image side (default 0.03)
   --no-invert            black background instead of white
   --cnn-threads N        OpenCV threads (default: OpenCV's choice)
+  --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
   --augment-signs        store each train object under all four sign choices of its frame
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
@@ -124,6 +125,11 @@ int main(int argc, char** argv) {
       else if (a == "--dump-views") dump_dir = value();
       else if (a == "--cache") options.cache_path = value();
       else if (a == "--augment-signs") options.augment_signs = true;
+      else if (a == "--frame-signs") {
+        StatusOr<AxisSignRule> r = ParseAxisSignRule(value());
+        check(r.status());
+        options.sign_rule = *r;
+      }
       else if (a == "--pooling") {
         options.poolings.clear();
         for (const auto& p : SplitList(value())) {

@@ -27,13 +27,13 @@ struct Encoded {
 };
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
-               Encoded& e, bool augment) {
+               Encoded& e, bool augment, AxisSignRule rule) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
   const auto t1 = Clock::now();
   e.load = Ms(t1 - t0);
   if (!cloud.ok()) return;
-  StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), ValidationLimits{});
+  StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), ValidationLimits{}, rule);
   const auto t2 = Clock::now();
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
@@ -71,7 +71,7 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   const auto start = Clock::now();
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
-      EncodeOne(entries[i], encoder, cnn, out[i], augment);
+      EncodeOne(entries[i], encoder, cnn, out[i], augment, options.sign_rule);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -226,7 +226,8 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
 
   std::vector<Encoded> train_enc, test_enc;
   const std::string key =
-      encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "");
+      encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
+      "/frame=" + AxisSignRuleName(options.sign_rule);
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {

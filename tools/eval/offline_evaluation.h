@@ -12,6 +12,7 @@
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/pooling.h"
+#include "orthonet/core/reference_frame.h"
 
 namespace orthonet {
 
@@ -32,6 +33,7 @@ struct OfflineOptions {
   std::string cache_path;
   // Store every train object under all four sign choices of its frame (4 views per object).
   bool augment_signs = false;
+  AxisSignRule sign_rule = AxisSignRule::kPearsonPerAxis;  // object frame (CNN encoder)
 };
 
 struct StageTimes {  // mean ms per object

@@ -17,7 +17,8 @@ struct PreparedObject {
 };
 
 // Validates the cloud and computes its frame.
-StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits);
+StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
+                                       AxisSignRule rule = AxisSignRule::kPearsonPerAxis);
 
 // The same object in one of the other three right-handed frames with the same principal axes:
 // X and/or Y negated, Z = X x Y. Used to store views under every sign choice, so that a query

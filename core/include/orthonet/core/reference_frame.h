@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
 #include <vector>
 
 #include "orthonet/core/cloud.h"
@@ -31,9 +32,24 @@ struct ReferenceFrame {
   }
 };
 
+// How the signs of X and Y are chosen.
+enum class AxisSignRule {
+  // orthonet's default: each axis from the Pearson correlation that flips with it (see
+  // DisambiguateAxes); the frame does not depend on the eigen-solver's signs.
+  kPearsonPerAxis,
+  // The paper's text taken literally: s = r_x * r_y, axes (s v1, s v2, v1 x v2). The result still
+  // depends on the solver's signs (s is unchanged when both v1 and v2 flip).
+  kPaperProduct,
+  // No disambiguation: the solver's signs (a baseline for the evaluation).
+  kSolver,
+};
+const char* AxisSignRuleName(AxisSignRule rule);
+StatusOr<AxisSignRule> ParseAxisSignRule(const std::string& name);
+
 // Computes the frame of a validated cloud (see ValidateCloud). Fails with INVALID_ARGUMENT when the
 // cloud has no 3D spread.
-StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud);
+StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
+                                               AxisSignRule rule = AxisSignRule::kPearsonPerAxis);
 
 // The sign step alone, exposed for tests: given centred points and principal axes v1, v2 (any
 // signs), returns the axes matrix [X Y Z] with X = +-v1, Y = +-v2, Z = X x Y. Pearson's correlation
