@@ -141,6 +141,13 @@ const std::vector<Option>& Options() {
          return Status::Ok();
        },
        [](const ServerConfig& c) { return c.distance; }},
+      {"neighbours", "1 = the nearest view decides (paper); k > 1 = the k nearest views vote",
+       [](ServerConfig& c, const std::string& v) {
+         if (Status s = ParseNumber("neighbours", v, c.neighbours); !s.ok()) return s;
+         if (c.neighbours == 0) return InvalidArgument("neighbours must be at least 1");
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return Str(c.neighbours); }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
        "calibrated default (GOOD 0.6; cnn chi2 with max pooling 200, avg 110, concat 770)",

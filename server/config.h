@@ -21,6 +21,8 @@ struct ServerConfig {
   std::string log_level = "info";
   EncoderSettings encoder;
   std::string distance = "chi2";
+  // 1 = the paper's nearest-view rule; k > 1 = the k nearest views vote.
+  std::uint32_t neighbours = 1;
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;

@@ -47,9 +47,9 @@ StatusOr<InsertResult> LearnedMemory::Store(std::string_view category, ViewSourc
 }
 
 Classification LearnedMemory::Classify(std::span<const float> query, std::size_t top_k,
-                                       float unknown_distance) const {
+                                       float unknown_distance, std::size_t neighbours) const {
   std::shared_lock lock(mu_);
-  return memory_.Classify(query, top_k, unknown_distance);
+  return memory_.Classify(query, top_k, unknown_distance, neighbours);
 }
 
 MemoryCounts LearnedMemory::Counts() const {

@@ -33,7 +33,7 @@ class LearnedMemory {
                                std::string_view request_id);
 
   Classification Classify(std::span<const float> query, std::size_t top_k,
-                          float unknown_distance) const;
+                          float unknown_distance, std::size_t neighbours) const;
   MemoryCounts Counts() const;
   const std::string& fingerprint() const { return fingerprint_; }
 

@@ -121,7 +121,7 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx,
   if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
 
   const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
-  const Classification c = memory->Classify(enc->view->descriptor, top_k, unknown_distance_);
+  const Classification c = memory->Classify(enc->view->descriptor, top_k, unknown_distance_, config_.neighbours);
   resp->set_category(c.category);
   resp->set_known(c.known);
   resp->set_distance(c.distance);
@@ -276,6 +276,7 @@ grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
   resp->set_recent_views_capacity(config_.recent_views);
   resp->set_recent_views_ttl_seconds(config_.recent_views_ttl_seconds);
   resp->set_version(ORTHONET_VERSION);
+  resp->set_neighbours(config_.neighbours);
   return rpc.Done(grpc::Status::OK);
 }
 

@@ -107,7 +107,7 @@ std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query,
 }
 
 Classification InstanceMemory::Classify(std::span<const float> query, std::size_t top_k,
-                                        float unknown_distance) const {
+                                        float unknown_distance, std::size_t neighbours) const {
   Classification out;
   if (view_ids_.empty() || query.size() != dim_) return out;
 
@@ -131,6 +131,32 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   std::sort(ranked.begin(), ranked.end(), [&](std::uint32_t a, std::uint32_t b) {
     return best[a] != best[b] ? best[a] < best[b] : category_names_[a] < category_names_[b];
   });
+  if (neighbours > 1) {
+    // Majority of the k nearest views moves its category to the front.
+    std::vector<std::pair<float, std::uint32_t>> nearest;
+    for (std::size_t row = 0; row < view_ids_.size(); ++row) {
+      nearest.emplace_back(
+          ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_), row_category_[row]);
+    }
+    const std::size_t k = std::min(neighbours, nearest.size());
+    std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(k), nearest.end());
+    std::unordered_map<std::uint32_t, std::pair<int, float>> votes;
+    for (std::size_t i = 0; i < k; ++i) {
+      votes[nearest[i].second].first += 1;
+      votes[nearest[i].second].second += nearest[i].first;
+    }
+    std::uint32_t winner = ranked[0];
+    std::pair<int, float> best_vote{-1, 0.0f};
+    for (const auto& [c, v] : votes) {
+      if (v.first > best_vote.first || (v.first == best_vote.first && v.second < best_vote.second) ||
+          (v.first == best_vote.first && v.second == best_vote.second &&
+           category_names_[c] < category_names_[winner])) {
+        best_vote = v;
+        winner = c;
+      }
+    }
+    std::stable_partition(ranked.begin(), ranked.end(), [&](std::uint32_t c) { return c == winner; });
+  }
   for (std::size_t i = 0; i < ranked.size() && i < std::max<std::size_t>(top_k, 1); ++i) {
     const std::uint32_t c = ranked[i];
     out.candidates.push_back({category_names_[c], best[c], view_ids_[best_row[c]]});

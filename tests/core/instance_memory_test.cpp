@@ -78,6 +78,23 @@ TEST(InstanceMemory, RemoveViewAndCategory) {
   EXPECT_EQ(m.Classify(H(1, 0, 0), 3, 0).category, "box");
 }
 
+TEST(InstanceMemory, KNearestViewsVote) {
+  InstanceMemory m(3, DistanceKind::kChiSquared);
+  m.Add(1, "mug", H(0.9f, 0.1f, 0));       // the single nearest view is a mug...
+  m.Add(2, "box", H(0.8f, 0.2f, 0));       // ...but two of the three nearest are boxes
+  m.Add(3, "box", H(0.75f, 0.25f, 0));
+  m.Add(4, "can", H(0, 0, 1));
+  const auto query = H(0.95f, 0.05f, 0);
+  EXPECT_EQ(m.Classify(query, 3, 0, 1).category, "mug");
+  const Classification voted = m.Classify(query, 3, 0, 3);
+  EXPECT_EQ(voted.category, "box");
+  EXPECT_EQ(voted.candidates[0].category, "box");
+  EXPECT_EQ(voted.candidates[0].view_id, 2u);
+  EXPECT_EQ(voted.confidence, 0.0f);  // the runner-up (mug) is nearer than the winner
+  ASSERT_EQ(m.Nearest(query, 2).size(), 2u);
+  EXPECT_EQ(m.Nearest(query, 2)[0].view_id, 1u);
+}
+
 TEST(InstanceMemory, RejectsWrongDimensionAndDuplicateIds) {
   InstanceMemory m(3, DistanceKind::kChiSquared);
   EXPECT_THROW(m.Add(1, "mug", std::vector<float>{1, 0}), std::invalid_argument);

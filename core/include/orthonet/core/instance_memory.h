@@ -53,8 +53,10 @@ class InstanceMemory {
   std::vector<Neighbour> Nearest(std::span<const float> query, std::size_t k) const;
 
   // Nearest-neighbour classification. unknown_distance <= 0 disables the unknown answer.
+  // neighbours = 1 is the paper's rule (the nearest view decides); with k > 1 the k nearest views
+  // vote (ties: smaller summed distance), and the winner is reported with its own nearest view.
   Classification Classify(std::span<const float> query, std::size_t top_k,
-                          float unknown_distance) const;
+                          float unknown_distance, std::size_t neighbours = 1) const;
 
  private:
   std::size_t dim_;
