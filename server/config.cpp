@@ -39,10 +39,16 @@ std::string Str(const T& v) {
 const std::vector<Option>& Options() {
   static const std::vector<Option> options = {
       {"listen", "address to serve on: host:port, or unix:/path/to.sock",
-       [](ServerConfig& c, const std::string& v) { c.listen = v; return Status::Ok(); },
+       [](ServerConfig& c, const std::string& v) {
+         c.listen = v;
+         return Status::Ok();
+       },
        [](const ServerConfig& c) { return c.listen; }},
       {"database", "SQLite file holding the learned memory (created if missing)",
-       [](ServerConfig& c, const std::string& v) { c.database = v; return Status::Ok(); },
+       [](ServerConfig& c, const std::string& v) {
+         c.database = v;
+         return Status::Ok();
+       },
        [](const ServerConfig& c) { return c.database; }},
       {"log_level", "trace, debug, info, warn, error or off",
        [](ServerConfig& c, const std::string& v) {
@@ -57,7 +63,10 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return c.log_level; }},
       {"encoder", "descriptor: good (weight-free GOOD, no model file) or cnn (OrthographicNet)",
-       [](ServerConfig& c, const std::string& v) { c.encoder.kind = v; return Status::Ok(); },
+       [](ServerConfig& c, const std::string& v) {
+         c.encoder.kind = v;
+         return Status::Ok();
+       },
        [](const ServerConfig& c) { return c.encoder.kind; }},
       {"good_bins", "GOOD histogram bins per side (descriptor size 3*n*n)",
        [](ServerConfig& c, const std::string& v) {
@@ -86,10 +95,16 @@ const std::vector<Option>& Options() {
                                                                               : "per-axis");
        }},
       {"cnn_model", "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output)",
-       [](ServerConfig& c, const std::string& v) { c.encoder.cnn.model_path = v; return Status::Ok(); },
+       [](ServerConfig& c, const std::string& v) {
+         c.encoder.cnn.model_path = v;
+         return Status::Ok();
+       },
        [](const ServerConfig& c) { return c.encoder.cnn.model_path; }},
       {"cnn_feature_output", "name of the model's pooled-feature output",
-       [](ServerConfig& c, const std::string& v) { c.encoder.cnn.feature_output = v; return Status::Ok(); },
+       [](ServerConfig& c, const std::string& v) {
+         c.encoder.cnn.feature_output = v;
+         return Status::Ok();
+       },
        [](const ServerConfig& c) { return c.encoder.cnn.feature_output; }},
       {"cnn_feature_dim", "size of that output",
        [](ServerConfig& c, const std::string& v) {
@@ -116,11 +131,14 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return Str(c.encoder.cnn.render.splat_radius); }},
       {"cnn_invert", "true: white background (default), false: black",
        [](ServerConfig& c, const std::string& v) {
-         if (v != "true" && v != "false") return InvalidArgument("cnn_invert must be true or false");
+         if (v != "true" && v != "false")
+           return InvalidArgument("cnn_invert must be true or false");
          c.encoder.cnn.render.invert = v == "true";
          return Status::Ok();
        },
-       [](const ServerConfig& c) { return std::string(c.encoder.cnn.render.invert ? "true" : "false"); }},
+       [](const ServerConfig& c) {
+         return std::string(c.encoder.cnn.render.invert ? "true" : "false");
+       }},
       {"cnn_pooling", "view pooling: max (paper default), avg or concat",
        [](ServerConfig& c, const std::string& v) {
          StatusOr<Pooling> p = ParsePooling(v);

@@ -35,10 +35,11 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const
 }
 
 StatusOr<InsertResult> LearnedMemory::Store(std::string_view category, ViewSource source,
-                                            std::span<const NewView> views,
-                                            std::string_view client, std::string_view request_id) {
+                                            std::span<const NewView> views, std::string_view client,
+                                            std::string_view request_id) {
   std::unique_lock lock(mu_);
-  StatusOr<InsertResult> r = db_.InsertViews(category, source, fingerprint_, views, client, request_id);
+  StatusOr<InsertResult> r =
+      db_.InsertViews(category, source, fingerprint_, views, client, request_id);
   if (!r.ok() || r->replayed) return r;
   for (std::size_t i = 0; i < views.size(); ++i) {
     memory_.Add(r->view_ids[i], category, views[i].descriptor);

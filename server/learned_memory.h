@@ -32,8 +32,8 @@ class LearnedMemory {
                                std::span<const NewView> views, std::string_view client,
                                std::string_view request_id);
 
-  Classification Classify(std::span<const float> query, std::size_t top_k,
-                          float unknown_distance, std::size_t neighbours) const;
+  Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
+                          std::size_t neighbours) const;
   MemoryCounts Counts() const;
   const std::string& fingerprint() const { return fingerprint_; }
 

@@ -54,8 +54,7 @@ int Reencode(const ServerConfig& config) {
     log::Error("re-encoding failed, the memory is unchanged: " + n.status().message());
     return 1;
   }
-  const double s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log::Info("re-encoded " + std::to_string(*n) + " views in " + std::to_string(s) + " s");
   return 0;
 }
@@ -91,7 +90,8 @@ int Run(const ServerConfig& config) {
   }
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
   health->SetServingStatus(false);
-  log::Info("listening on " + config.listen + (port > 0 ? " (port " + std::to_string(port) + ")" : ""));
+  log::Info("listening on " + config.listen +
+            (port > 0 ? " (port " + std::to_string(port) + ")" : ""));
 
   // Load the memory while health says NOT_SERVING; RPCs meanwhile answer UNAVAILABLE.
   const auto t0 = std::chrono::steady_clock::now();

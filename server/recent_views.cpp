@@ -11,7 +11,8 @@ std::string RandomId() {
   std::string id(32, '0');
   for (int half = 0; half < 2; ++half) {
     std::uint64_t bits = rng();
-    for (int i = 0; i < 16; ++i, bits >>= 4) id[static_cast<std::size_t>(half * 16 + i)] = kHex[bits & 15];
+    for (int i = 0; i < 16; ++i, bits >>= 4)
+      id[static_cast<std::size_t>(half * 16 + i)] = kHex[bits & 15];
   }
   return id;
 }

@@ -11,14 +11,22 @@ namespace {
 
 grpc::StatusCode ToGrpc(StatusCode code) {
   switch (code) {
-    case StatusCode::kOk: return grpc::StatusCode::OK;
-    case StatusCode::kInvalidArgument: return grpc::StatusCode::INVALID_ARGUMENT;
-    case StatusCode::kNotFound: return grpc::StatusCode::NOT_FOUND;
-    case StatusCode::kAlreadyExists: return grpc::StatusCode::ALREADY_EXISTS;
-    case StatusCode::kFailedPrecondition: return grpc::StatusCode::FAILED_PRECONDITION;
-    case StatusCode::kResourceExhausted: return grpc::StatusCode::RESOURCE_EXHAUSTED;
-    case StatusCode::kUnavailable: return grpc::StatusCode::UNAVAILABLE;
-    case StatusCode::kInternal: return grpc::StatusCode::INTERNAL;
+    case StatusCode::kOk:
+      return grpc::StatusCode::OK;
+    case StatusCode::kInvalidArgument:
+      return grpc::StatusCode::INVALID_ARGUMENT;
+    case StatusCode::kNotFound:
+      return grpc::StatusCode::NOT_FOUND;
+    case StatusCode::kAlreadyExists:
+      return grpc::StatusCode::ALREADY_EXISTS;
+    case StatusCode::kFailedPrecondition:
+      return grpc::StatusCode::FAILED_PRECONDITION;
+    case StatusCode::kResourceExhausted:
+      return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case StatusCode::kUnavailable:
+      return grpc::StatusCode::UNAVAILABLE;
+    case StatusCode::kInternal:
+      return grpc::StatusCode::INTERNAL;
   }
   return grpc::StatusCode::UNKNOWN;
 }
@@ -28,11 +36,23 @@ grpc::Status ToGrpc(const Status& s) {
 }
 
 const char* CodeName(grpc::StatusCode code) {
-  static const char* names[] = {"OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT",
-                                "DEADLINE_EXCEEDED", "NOT_FOUND", "ALREADY_EXISTS",
-                                "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-                                "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL",
-                                "UNAVAILABLE", "DATA_LOSS", "UNAUTHENTICATED"};
+  static const char* names[] = {"OK",
+                                "CANCELLED",
+                                "UNKNOWN",
+                                "INVALID_ARGUMENT",
+                                "DEADLINE_EXCEEDED",
+                                "NOT_FOUND",
+                                "ALREADY_EXISTS",
+                                "PERMISSION_DENIED",
+                                "RESOURCE_EXHAUSTED",
+                                "FAILED_PRECONDITION",
+                                "ABORTED",
+                                "OUT_OF_RANGE",
+                                "UNIMPLEMENTED",
+                                "INTERNAL",
+                                "UNAVAILABLE",
+                                "DATA_LOSS",
+                                "UNAUTHENTICATED"};
   const int i = static_cast<int>(code);
   return i >= 0 && i < 17 ? names[i] : "UNKNOWN";
 }
@@ -43,8 +63,9 @@ class RpcScope {
   RpcScope(const char* method, grpc::ServerContext* ctx)
       : method_(method), ctx_(ctx), start_(std::chrono::steady_clock::now()) {}
   grpc::Status Done(grpc::Status status) {
-    const double ms = std::chrono::duration<double, std::milli>(
-                          std::chrono::steady_clock::now() - start_).count();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+            .count();
     log::Rpc(method_, ctx_->peer(), CodeName(status.error_code()), ms,
              status.ok() ? detail : status.error_message());
     return status;
@@ -64,7 +85,8 @@ const grpc::Status kLoading(grpc::StatusCode::UNAVAILABLE,
 std::string ClientName(const grpc::ServerContext* ctx) {
   const auto& md = ctx->client_metadata();
   auto it = md.find("orthonet-client");
-  if (it != md.end()) return std::string(it->second.data(), std::min<std::size_t>(it->second.size(), 128));
+  if (it != md.end())
+    return std::string(it->second.data(), std::min<std::size_t>(it->second.size(), 128));
   return ctx->peer();
 }
 
@@ -110,8 +132,7 @@ StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
   return Encoded{std::move(object).value(), std::move(view)};
 }
 
-grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx,
-                                          const v1::RecognizeRequest* req,
+grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx, const v1::RecognizeRequest* req,
                                           v1::RecognizeResponse* resp) {
   RpcScope rpc("Recognize", ctx);
   LearnedMemory* memory = memory_.load();
@@ -121,7 +142,8 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx,
   if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
 
   const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
-  const Classification c = memory->Classify(enc->view->descriptor, top_k, unknown_distance_, config_.neighbours);
+  const Classification c =
+      memory->Classify(enc->view->descriptor, top_k, unknown_distance_, config_.neighbours);
   resp->set_category(c.category);
   resp->set_known(c.known);
   resp->set_distance(c.distance);
@@ -183,9 +205,9 @@ grpc::Status RecognizerService::Teach(grpc::ServerContext* ctx, const v1::TeachR
   for (int i = 0; i < req->views_size(); ++i) {
     StatusOr<PreparedObject> object = PrepareCloud(req->views(i));
     if (!object.ok()) {
-      return rpc.Done({ToGrpc(object.status().code()),
-                       "views[" + std::to_string(i) + "]: " + object.status().message() +
-                           " (nothing was stored)"});
+      return rpc.Done({ToGrpc(object.status().code()), "views[" + std::to_string(i) +
+                                                           "]: " + object.status().message() +
+                                                           " (nothing was stored)"});
     }
     objects.push_back(std::move(object).value());
   }
@@ -208,17 +230,18 @@ grpc::Status RecognizerService::Correct(grpc::ServerContext* ctx, const v1::Corr
   if (!memory_.load()) return rpc.Done(kLoading);
   if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
   if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
-  const bool has_cloud = req->has_cloud() && (req->cloud().xyz_size() > 0 || !req->cloud().pcd().empty());
+  const bool has_cloud =
+      req->has_cloud() && (req->cloud().xyz_size() > 0 || !req->cloud().pcd().empty());
   std::vector<NewView> views;
   if (!req->view_id().empty()) {
     if (std::shared_ptr<const NewView> cached = recent_.Get(req->view_id())) {
       views.push_back(*cached);
     } else if (!has_cloud) {
-      return rpc.Done({grpc::StatusCode::NOT_FOUND,
-                       "view_id '" + req->view_id() +
-                           "' is unknown or has expired (recent views are kept " +
-                           std::to_string(config_.recent_views_ttl_seconds) +
-                           " s); resend the object in cloud"});
+      return rpc.Done(
+          {grpc::StatusCode::NOT_FOUND, "view_id '" + req->view_id() +
+                                            "' is unknown or has expired (recent views are kept " +
+                                            std::to_string(config_.recent_views_ttl_seconds) +
+                                            " s); resend the object in cloud"});
     }
   } else if (!has_cloud) {
     return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT,

@@ -41,8 +41,8 @@ class RecognizerService final : public v1::Recognizer::Service {
   StatusOr<Encoded> EncodeCloud(const v1::PointCloud& msg) const;
   template <typename Response>
   grpc::Status StoreViews(grpc::ServerContext* ctx, const std::string& category, ViewSource source,
-                          std::vector<NewView> views, const std::string& request_id,
-                          Response* resp, std::string* detail);
+                          std::vector<NewView> views, const std::string& request_id, Response* resp,
+                          std::string* detail);
 
   const ServerConfig& config_;
   const Encoder& encoder_;

@@ -25,9 +25,11 @@ void Error(std::string_view message) { spdlog::error("{}", message); }
 void Rpc(std::string_view method, std::string_view peer, std::string_view code, double millis,
          std::string_view detail) {
   if (code == "OK") {
-    spdlog::info("rpc {} peer={} status={} latency_ms={:.1f} {}", method, peer, code, millis, detail);
+    spdlog::info("rpc {} peer={} status={} latency_ms={:.1f} {}", method, peer, code, millis,
+                 detail);
   } else {
-    spdlog::warn("rpc {} peer={} status={} latency_ms={:.1f} {}", method, peer, code, millis, detail);
+    spdlog::warn("rpc {} peer={} status={} latency_ms={:.1f} {}", method, peer, code, millis,
+                 detail);
   }
 }
 

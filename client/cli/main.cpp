@@ -33,8 +33,8 @@ Exit status: 0 on success, 1 when the daemon returned an error, 2 on bad usage.
 )";
 
 struct Args {
-  std::string target = std::getenv("ORTHONET_TARGET") ? std::getenv("ORTHONET_TARGET")
-                                                      : "127.0.0.1:50051";
+  std::string target =
+      std::getenv("ORTHONET_TARGET") ? std::getenv("ORTHONET_TARGET") : "127.0.0.1:50051";
   double timeout = 30;
   bool json = false;
   std::string request_id, client, category, view_id, command;
@@ -48,11 +48,23 @@ int Usage(const std::string& error) {
 }
 
 int Fail(const grpc::Status& s) {
-  static const char* names[] = {"OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT",
-                                "DEADLINE_EXCEEDED", "NOT_FOUND", "ALREADY_EXISTS",
-                                "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
-                                "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL",
-                                "UNAVAILABLE", "DATA_LOSS", "UNAUTHENTICATED"};
+  static const char* names[] = {"OK",
+                                "CANCELLED",
+                                "UNKNOWN",
+                                "INVALID_ARGUMENT",
+                                "DEADLINE_EXCEEDED",
+                                "NOT_FOUND",
+                                "ALREADY_EXISTS",
+                                "PERMISSION_DENIED",
+                                "RESOURCE_EXHAUSTED",
+                                "FAILED_PRECONDITION",
+                                "ABORTED",
+                                "OUT_OF_RANGE",
+                                "UNIMPLEMENTED",
+                                "INTERNAL",
+                                "UNAVAILABLE",
+                                "DATA_LOSS",
+                                "UNAUTHENTICATED"};
   const int c = s.error_code();
   std::cerr << "orthonet: " << (c >= 0 && c < 17 ? names[c] : "UNKNOWN") << ": "
             << s.error_message() << "\n";
@@ -102,8 +114,7 @@ int main(int argc, char** argv) {
     } else if (arg == "--json") {
       a.json = true;
     } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
-               arg == "--client" || arg == "--category" || arg == "--view-id" ||
-               arg == "--top-k") {
+               arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--top-k") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       if (arg == "--target") a.target = v;
@@ -126,7 +137,7 @@ int main(int argc, char** argv) {
 
   orthonet::ClientOptions options;
   options.timeout = std::chrono::milliseconds(static_cast<long>(a.timeout * 1000));
-  options.client_name = !a.client.empty() ? a.client
+  options.client_name = !a.client.empty()     ? a.client
                         : std::getenv("USER") ? std::string("orthonet-cli:") + std::getenv("USER")
                                               : "orthonet-cli";
   orthonet::Client client(a.target, options);

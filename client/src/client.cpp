@@ -5,8 +5,7 @@
 
 namespace orthonet {
 
-Client::Client(const std::string& target, ClientOptions options)
-    : options_(std::move(options)) {
+Client::Client(const std::string& target, ClientOptions options) : options_(std::move(options)) {
   grpc::ChannelArguments args;
   args.SetMaxSendMessageSize(options_.max_message_bytes);
   args.SetMaxReceiveMessageSize(options_.max_message_bytes);
@@ -15,7 +14,8 @@ Client::Client(const std::string& target, ClientOptions options)
 }
 
 Client::Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options)
-    : channel_(std::move(channel)), stub_(v1::Recognizer::NewStub(channel_)),
+    : channel_(std::move(channel)),
+      stub_(v1::Recognizer::NewStub(channel_)),
       options_(std::move(options)) {}
 
 void Client::Prepare(grpc::ClientContext* ctx) const {

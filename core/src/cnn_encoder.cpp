@@ -67,8 +67,8 @@ CnnEncoder::CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha)
     : options_(std::move(options)), model_sha256_(std::move(sha)), net_(std::move(net)) {
   std::ostringstream os;
   os << "cnn/v1/model=sha256:" << model_sha256_.substr(0, 16) << "/out=" << options_.feature_output
-     << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale << "/mean="
-     << options_.mean[0] << "," << options_.mean[1] << "," << options_.mean[2]
+     << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale
+     << "/mean=" << options_.mean[0] << "," << options_.mean[1] << "," << options_.mean[2]
      << "/std=" << options_.std[0] << "," << options_.std[1] << "," << options_.std[2]
      << "/render=" << DescribeRender(options_.render) << "/pool=" << PoolingName(options_.pooling);
   fingerprint_ = os.str();
@@ -80,9 +80,12 @@ float CnnEncoder::default_unknown_distance() const {
   // memory (MobileNet-v2, depth images, 150 px; docs/results/raw/cnn_depth_150.json): max pooling
   // 136, avg 73, concat 514. Raw features are not normalised, so the scale depends on pooling.
   switch (options_.pooling) {
-    case Pooling::kMax: return 200.0f;
-    case Pooling::kAvg: return 110.0f;
-    case Pooling::kConcat: return 770.0f;
+    case Pooling::kMax:
+      return 200.0f;
+    case Pooling::kAvg:
+      return 110.0f;
+    case Pooling::kConcat:
+      return 770.0f;
   }
   return 0;
 }

@@ -54,20 +54,28 @@ float CosineDistance(const float* p, const float* q, std::size_t n) {
 
 float ComputeDistance(DistanceKind kind, const float* p, const float* q, std::size_t n) {
   switch (kind) {
-    case DistanceKind::kChiSquared: return ChiSquaredDistance(p, q, n);
-    case DistanceKind::kL2: return L2Distance(p, q, n);
-    case DistanceKind::kJensenShannon: return JensenShannonDistance(p, q, n);
-    case DistanceKind::kCosine: return CosineDistance(p, q, n);
+    case DistanceKind::kChiSquared:
+      return ChiSquaredDistance(p, q, n);
+    case DistanceKind::kL2:
+      return L2Distance(p, q, n);
+    case DistanceKind::kJensenShannon:
+      return JensenShannonDistance(p, q, n);
+    case DistanceKind::kCosine:
+      return CosineDistance(p, q, n);
   }
   return 0;
 }
 
 const char* DistanceName(DistanceKind kind) {
   switch (kind) {
-    case DistanceKind::kChiSquared: return "chi2";
-    case DistanceKind::kL2: return "l2";
-    case DistanceKind::kJensenShannon: return "js";
-    case DistanceKind::kCosine: return "cosine";
+    case DistanceKind::kChiSquared:
+      return "chi2";
+    case DistanceKind::kL2:
+      return "l2";
+    case DistanceKind::kJensenShannon:
+      return "js";
+    case DistanceKind::kCosine:
+      return "cosine";
   }
   return "?";
 }

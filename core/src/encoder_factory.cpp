@@ -15,7 +15,8 @@ StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) 
     }
     return std::unique_ptr<Encoder>(std::make_unique<GoodEncoder>(settings.good));
   }
-  if (settings.kind == "vfh") return std::unique_ptr<Encoder>(std::make_unique<VfhEncoder>(settings.vfh));
+  if (settings.kind == "vfh")
+    return std::unique_ptr<Encoder>(std::make_unique<VfhEncoder>(settings.vfh));
   if (settings.kind == "cnn") {
     StatusOr<std::unique_ptr<CnnEncoder>> cnn = CnnEncoder::Load(settings.cnn);
     if (!cnn.ok()) return cnn.status();

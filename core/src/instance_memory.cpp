@@ -10,8 +10,8 @@ InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance)
     : dim_(dimension), distance_(distance) {}
 
 std::size_t InstanceMemory::num_categories() const {
-  return static_cast<std::size_t>(
-      std::count_if(category_counts_.begin(), category_counts_.end(), [](auto c) { return c > 0; }));
+  return static_cast<std::size_t>(std::count_if(category_counts_.begin(), category_counts_.end(),
+                                                [](auto c) { return c > 0; }));
 }
 
 void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
@@ -23,8 +23,8 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
   if (row_of_view_.count(view_id) != 0) {
     throw std::invalid_argument("view " + std::to_string(view_id) + " is already in memory");
   }
-  auto [it, inserted] =
-      category_index_.try_emplace(std::string(category), static_cast<std::uint32_t>(category_names_.size()));
+  auto [it, inserted] = category_index_.try_emplace(
+      std::string(category), static_cast<std::uint32_t>(category_names_.size()));
   if (inserted) {
     category_names_.emplace_back(category);
     category_counts_.push_back(0);
@@ -89,19 +89,20 @@ std::size_t InstanceMemory::CategoryViews(std::string_view category) const {
   return it == category_index_.end() ? 0 : category_counts_[it->second];
 }
 
-std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query,
-                                              std::size_t k) const {
+std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std::size_t k) const {
   std::vector<std::pair<float, std::size_t>> d;
   if (query.size() != dim_) return {};
   d.reserve(view_ids_.size());
   for (std::size_t row = 0; row < view_ids_.size(); ++row) {
-    d.emplace_back(ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_), row);
+    d.emplace_back(ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_),
+                   row);
   }
   k = std::min(k, d.size());
   std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   std::vector<Neighbour> out;
   for (std::size_t i = 0; i < k; ++i) {
-    out.push_back({category_names_[row_category_[d[i].second]], d[i].first, view_ids_[d[i].second]});
+    out.push_back(
+        {category_names_[row_category_[d[i].second]], d[i].first, view_ids_[d[i].second]});
   }
   return out;
 }
@@ -136,10 +137,12 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
     std::vector<std::pair<float, std::uint32_t>> nearest;
     for (std::size_t row = 0; row < view_ids_.size(); ++row) {
       nearest.emplace_back(
-          ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_), row_category_[row]);
+          ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_),
+          row_category_[row]);
     }
     const std::size_t k = std::min(neighbours, nearest.size());
-    std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(k), nearest.end());
+    std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(k),
+                      nearest.end());
     std::unordered_map<std::uint32_t, std::pair<int, float>> votes;
     for (std::size_t i = 0; i < k; ++i) {
       votes[nearest[i].second].first += 1;
@@ -148,14 +151,16 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
     std::uint32_t winner = ranked[0];
     std::pair<int, float> best_vote{-1, 0.0f};
     for (const auto& [c, v] : votes) {
-      if (v.first > best_vote.first || (v.first == best_vote.first && v.second < best_vote.second) ||
+      if (v.first > best_vote.first ||
+          (v.first == best_vote.first && v.second < best_vote.second) ||
           (v.first == best_vote.first && v.second == best_vote.second &&
            category_names_[c] < category_names_[winner])) {
         best_vote = v;
         winner = c;
       }
     }
-    std::stable_partition(ranked.begin(), ranked.end(), [&](std::uint32_t c) { return c == winner; });
+    std::stable_partition(ranked.begin(), ranked.end(),
+                          [&](std::uint32_t c) { return c == winner; });
   }
   for (std::size_t i = 0; i < ranked.size() && i < std::max<std::size_t>(top_k, 1); ++i) {
     const std::uint32_t c = ranked[i];

@@ -37,8 +37,10 @@ Status CheckHeaderSize(std::string_view bytes) {
       return true;
     };
     if (key == "WIDTH" && !read(width)) return InvalidArgument("PCD header has a bad WIDTH line");
-    if (key == "HEIGHT" && !read(height)) return InvalidArgument("PCD header has a bad HEIGHT line");
-    if (key == "POINTS" && !read(points)) return InvalidArgument("PCD header has a bad POINTS line");
+    if (key == "HEIGHT" && !read(height))
+      return InvalidArgument("PCD header has a bad HEIGHT line");
+    if (key == "POINTS" && !read(points))
+      return InvalidArgument("PCD header has a bad POINTS line");
     if (key == "DATA") {
       saw_data = true;
       break;
@@ -73,8 +75,9 @@ StatusOr<PointCloud> DecodePcd(std::string_view bytes) {
   pcl::PCDReader reader;
   std::istringstream stream{std::string(bytes)};
   if (reader.readHeader(stream, blob, origin, orientation, version, data_type, data_idx) < 0) {
-    return InvalidArgument("PCD header could not be parsed (check FIELDS/SIZE/TYPE/COUNT/WIDTH/"
-                           "HEIGHT/POINTS/DATA lines)");
+    return InvalidArgument(
+        "PCD header could not be parsed (check FIELDS/SIZE/TYPE/COUNT/WIDTH/"
+        "HEIGHT/POINTS/DATA lines)");
   }
   if (pcl::getFieldIndex(blob, "x") < 0 || pcl::getFieldIndex(blob, "y") < 0 ||
       pcl::getFieldIndex(blob, "z") < 0) {
@@ -95,9 +98,9 @@ StatusOr<PointCloud> DecodePcd(std::string_view bytes) {
       const std::uint32_t compressed = ReadU32(bytes.data() + data_idx);
       const std::uint32_t uncompressed = ReadU32(bytes.data() + data_idx + 4);
       if (compressed > available - 8) {
-        return InvalidArgument("PCD binary_compressed data is truncated: " +
-                               std::to_string(compressed) + " compressed bytes declared, " +
-                               std::to_string(available - 8) + " present");
+        return InvalidArgument(
+            "PCD binary_compressed data is truncated: " + std::to_string(compressed) +
+            " compressed bytes declared, " + std::to_string(available - 8) + " present");
       }
       if (uncompressed != body) {
         return InvalidArgument("PCD binary_compressed size does not match the header: " +
@@ -115,7 +118,8 @@ StatusOr<PointCloud> DecodePcd(std::string_view bytes) {
   if (blob.data.size() < body) return InvalidArgument("PCD body is shorter than its header says");
 
   PointCloud cloud;
-  const bool has_rgb = pcl::getFieldIndex(blob, "rgb") >= 0 || pcl::getFieldIndex(blob, "rgba") >= 0;
+  const bool has_rgb =
+      pcl::getFieldIndex(blob, "rgb") >= 0 || pcl::getFieldIndex(blob, "rgba") >= 0;
   if (has_rgb) {
     pcl::PointCloud<pcl::PointXYZRGB> pc;
     pcl::fromPCLPointCloud2(blob, pc);

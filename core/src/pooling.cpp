@@ -6,9 +6,12 @@ namespace orthonet {
 
 const char* PoolingName(Pooling p) {
   switch (p) {
-    case Pooling::kMax: return "max";
-    case Pooling::kAvg: return "avg";
-    case Pooling::kConcat: return "concat";
+    case Pooling::kMax:
+      return "max";
+    case Pooling::kAvg:
+      return "avg";
+    case Pooling::kConcat:
+      return "concat";
   }
   return "?";
 }

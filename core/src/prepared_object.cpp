@@ -23,7 +23,8 @@ PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool f
   out.frame.axes.col(1) *= sy;
   out.frame.axes.col(2) *= sz;
   const Eigen::Vector3d s(sx, sy, sz);
-  const Eigen::Vector3d a = object.frame.box_min.cwiseProduct(s), b = object.frame.box_max.cwiseProduct(s);
+  const Eigen::Vector3d a = object.frame.box_min.cwiseProduct(s),
+                        b = object.frame.box_max.cwiseProduct(s);
   out.frame.box_min = a.cwiseMin(b);
   out.frame.box_max = a.cwiseMax(b);
   out.local.reserve(object.local.size());

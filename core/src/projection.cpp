@@ -6,9 +6,12 @@ namespace orthonet {
 
 const char* ViewPlaneName(ViewPlane view) {
   switch (view) {
-    case ViewPlane::kFront: return "front";
-    case ViewPlane::kTop: return "top";
-    case ViewPlane::kRightSide: return "right-side";
+    case ViewPlane::kFront:
+      return "front";
+    case ViewPlane::kTop:
+      return "top";
+    case ViewPlane::kRightSide:
+      return "right-side";
   }
   return "?";
 }

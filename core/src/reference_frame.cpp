@@ -65,15 +65,19 @@ Eigen::Matrix3d DisambiguateAxes(const std::vector<Eigen::Vector3d>& centred,
 
 const char* AxisSignRuleName(AxisSignRule rule) {
   switch (rule) {
-    case AxisSignRule::kPearsonPerAxis: return "pearson-per-axis";
-    case AxisSignRule::kPaperProduct: return "paper-product";
-    case AxisSignRule::kSolver: return "solver";
+    case AxisSignRule::kPearsonPerAxis:
+      return "pearson-per-axis";
+    case AxisSignRule::kPaperProduct:
+      return "paper-product";
+    case AxisSignRule::kSolver:
+      return "solver";
   }
   return "?";
 }
 
 StatusOr<AxisSignRule> ParseAxisSignRule(const std::string& name) {
-  for (AxisSignRule r : {AxisSignRule::kPearsonPerAxis, AxisSignRule::kPaperProduct, AxisSignRule::kSolver}) {
+  for (AxisSignRule r :
+       {AxisSignRule::kPearsonPerAxis, AxisSignRule::kPaperProduct, AxisSignRule::kSolver}) {
     if (name == AxisSignRuleName(r)) return r;
   }
   return InvalidArgument("unknown axis sign rule '" + name +

@@ -18,7 +18,8 @@ std::string Str(const Eigen::Vector3f& p) {
 Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits) {
   const std::size_t n = cloud.size();
   if (n == 0) {
-    return InvalidArgument("cloud has no points; send the object's points in xyz or a PCD file in pcd");
+    return InvalidArgument(
+        "cloud has no points; send the object's points in xyz or a PCD file in pcd");
   }
   if (n < limits.min_points) {
     return InvalidArgument("cloud has " + std::to_string(n) + " points; at least " +
@@ -68,12 +69,14 @@ Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits) {
                            " points are (nearly) identical; the object has no extent");
   }
   if (s2 < limits.min_relative_spread * s1) {
-    return InvalidArgument("cloud is collinear (its points lie on a line); a 3D object's reference "
-                           "frame needs spread in at least two more directions");
+    return InvalidArgument(
+        "cloud is collinear (its points lie on a line); a 3D object's reference "
+        "frame needs spread in at least two more directions");
   }
   if (s3 < limits.min_relative_spread * s1) {
-    return InvalidArgument("cloud is planar (zero thickness); OrthographicNet needs a 3D object "
-                           "cloud, not a single flat sheet of points");
+    return InvalidArgument(
+        "cloud is planar (zero thickness); OrthographicNet needs a 3D object "
+        "cloud, not a single flat sheet of points");
   }
   return Status::Ok();
 }

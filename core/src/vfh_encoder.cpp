@@ -41,13 +41,14 @@ StatusOr<Descriptor> VfhEncoder::Encode(const PreparedObject& object) const {
     }
   }
   if (kept->size() < 3) return InvalidArgument("VFH: too few points with a surface normal");
-  const Eigen::Vector3d vp = object.frame.origin +
-                             options_.viewpoint_distance * diagonal * object.frame.axes.col(2);
+  const Eigen::Vector3d vp =
+      object.frame.origin + options_.viewpoint_distance * diagonal * object.frame.axes.col(2);
   pcl::VFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> vfh;
   vfh.setInputCloud(kept);
   vfh.setInputNormals(kept_normals);
   vfh.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
-  vfh.setViewPoint(static_cast<float>(vp.x()), static_cast<float>(vp.y()), static_cast<float>(vp.z()));
+  vfh.setViewPoint(static_cast<float>(vp.x()), static_cast<float>(vp.y()),
+                   static_cast<float>(vp.z()));
   vfh.setNormalizeBins(true);
   vfh.setNormalizeDistance(true);
   vfh.setFillSizeComponent(true);

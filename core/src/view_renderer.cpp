@@ -9,9 +9,12 @@ namespace orthonet {
 
 const char* ImageKindName(ImageKind kind) {
   switch (kind) {
-    case ImageKind::kDepth: return "depth";
-    case ImageKind::kDensity: return "density";
-    case ImageKind::kOccupancy: return "occupancy";
+    case ImageKind::kDepth:
+      return "depth";
+    case ImageKind::kDensity:
+      return "density";
+    case ImageKind::kOccupancy:
+      return "occupancy";
   }
   return "?";
 }

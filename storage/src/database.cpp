@@ -91,7 +91,8 @@ class Stmt {
   std::vector<float> Floats(int col) const {
     const int bytes = sqlite3_column_bytes(stmt_, col);
     std::vector<float> v(static_cast<std::size_t>(bytes) / sizeof(float));
-    if (!v.empty()) std::memcpy(v.data(), sqlite3_column_blob(stmt_, col), v.size() * sizeof(float));
+    if (!v.empty())
+      std::memcpy(v.data(), sqlite3_column_blob(stmt_, col), v.size() * sizeof(float));
     return v;
   }
   std::vector<std::uint8_t> Bytes(int col) const {
@@ -182,8 +183,8 @@ const char* ViewSourceName(ViewSource source) {
 StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
                                                    const DatabaseOptions& options) {
   sqlite3* raw = nullptr;
-  const int flags = SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0) |
-                    SQLITE_OPEN_FULLMUTEX;
+  const int flags =
+      SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0) | SQLITE_OPEN_FULLMUTEX;
   if (sqlite3_open_v2(path.c_str(), &raw, flags, nullptr) != SQLITE_OK) {
     std::string msg = raw ? sqlite3_errmsg(raw) : "out of memory";
     sqlite3_close(raw);
@@ -205,9 +206,10 @@ StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
     a.Step();
     const std::int64_t app = a.Int(0);
     if (objects > 0 && app != kApplicationId) {
-      return FailedPrecondition(path + " is an SQLite database but not an orthonet memory "
-                                "(application_id " + std::to_string(app) +
-                                "); the file was left untouched");
+      return FailedPrecondition(path +
+                                " is an SQLite database but not an orthonet memory "
+                                "(application_id " +
+                                std::to_string(app) + "); the file was left untouched");
     }
   }
   if (Status s = Exec(raw, "PRAGMA journal_mode=WAL", "cannot enable WAL"); !s.ok()) return s;
@@ -259,15 +261,15 @@ Status Database::Migrate() {
 StatusOr<InsertResult> Database::InsertViews(std::string_view category, ViewSource source,
                                              std::string_view encoder,
                                              std::span<const NewView> views,
-                                             std::string_view client,
-                                             std::string_view request_id) {
+                                             std::string_view client, std::string_view request_id) {
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   if (Status s = tx.Begin(); !s.ok()) return s;
 
   if (!request_id.empty()) {
-    Stmt r(db_, "SELECT category, created, view_ids, category_views FROM requests "
-                "WHERE request_id = ?");
+    Stmt r(db_,
+           "SELECT category, created, view_ids, category_views FROM requests "
+           "WHERE request_id = ?");
     if (r.Bind(1, request_id).Step() == SQLITE_ROW) {
       InsertResult prior;
       prior.category = r.Text(0);
@@ -301,9 +303,10 @@ StatusOr<InsertResult> Database::InsertViews(std::string_view category, ViewSour
       result.created = true;
     }
   }
-  Stmt ins(db_, "INSERT INTO views(category_id, source, encoder, descriptor, cloud_xyz, cloud_rgb, "
-                "frame_id, n_points, client, request_id, created_at) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  Stmt ins(db_,
+           "INSERT INTO views(category_id, source, encoder, descriptor, cloud_xyz, cloud_rgb, "
+           "frame_id, n_points, client, request_id, created_at) "
+           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!ins.prepared()) return ins.Error("cannot prepare view insert");
   for (const NewView& v : views) {
     ins.Reset();
@@ -331,8 +334,9 @@ StatusOr<InsertResult> Database::InsertViews(std::string_view category, ViewSour
     result.category_views = static_cast<std::uint64_t>(n.Int(0));
   }
   if (!request_id.empty()) {
-    Stmt r(db_, "INSERT INTO requests(request_id, category, created, view_ids, category_views, "
-                "created_at) VALUES (?, ?, ?, ?, ?, ?)");
+    Stmt r(db_,
+           "INSERT INTO requests(request_id, category, created, view_ids, category_views, "
+           "created_at) VALUES (?, ?, ?, ?, ?, ?)");
     r.Bind(1, request_id)
         .Bind(2, category)
         .Bind(3, std::int64_t{result.created})
@@ -347,8 +351,9 @@ StatusOr<InsertResult> Database::InsertViews(std::string_view category, ViewSour
 
 Status Database::ForEachView(const std::function<void(LoadedView&&)>& fn) const {
   std::lock_guard lock(mu_);
-  Stmt q(db_, "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
-              "JOIN categories c ON c.id = v.category_id ORDER BY v.id");
+  Stmt q(db_,
+         "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
+         "JOIN categories c ON c.id = v.category_id ORDER BY v.id");
   if (!q.prepared()) return q.Error("cannot read views");
   int rc;
   while ((rc = q.Step()) == SQLITE_ROW) {
@@ -379,10 +384,13 @@ StatusOr<std::uint64_t> Database::Reencode(
     RawView raw{static_cast<std::uint64_t>(q.Int(0)), q.Floats(1), q.Bytes(2), q.Text(3)};
     StatusOr<std::vector<float>> d = encode(raw);
     if (!d.ok()) {
-      return Status(d.status().code(), "view " + std::to_string(raw.id) + ": " + d.status().message());
+      return Status(d.status().code(),
+                    "view " + std::to_string(raw.id) + ": " + d.status().message());
     }
     u.Reset();
-    u.BindBlob(1, d->data(), d->size() * sizeof(float)).Bind(2, encoder).Bind(3, static_cast<std::int64_t>(raw.id));
+    u.BindBlob(1, d->data(), d->size() * sizeof(float))
+        .Bind(2, encoder)
+        .Bind(3, static_cast<std::int64_t>(raw.id));
     if (u.Step() != SQLITE_DONE) return WriteError(db_, "cannot update view");
     ++done;
     if (progress) progress(done, total);
@@ -394,10 +402,11 @@ StatusOr<std::uint64_t> Database::Reencode(
 
 StatusOr<std::vector<CategoryRecord>> Database::ListCategories() const {
   std::lock_guard lock(mu_);
-  Stmt q(db_, "SELECT c.name, count(v.id), "
-              "coalesce(sum(v.source = 'teach'), 0), coalesce(sum(v.source = 'correct'), 0), "
-              "c.created_at, c.updated_at FROM categories c "
-              "LEFT JOIN views v ON v.category_id = c.id GROUP BY c.id ORDER BY c.name");
+  Stmt q(db_,
+         "SELECT c.name, count(v.id), "
+         "coalesce(sum(v.source = 'teach'), 0), coalesce(sum(v.source = 'correct'), 0), "
+         "c.created_at, c.updated_at FROM categories c "
+         "LEFT JOIN views v ON v.category_id = c.id GROUP BY c.id ORDER BY c.name");
   std::vector<CategoryRecord> out;
   int rc;
   while ((rc = q.Step()) == SQLITE_ROW) {

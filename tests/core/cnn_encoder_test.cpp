@@ -27,7 +27,8 @@ std::unique_ptr<CnnEncoder> LoadOrDie(const CnnOptions& o) {
   return e.ok() ? std::move(e).value() : nullptr;
 }
 
-PreparedObject Prepare(const std::string& rel, const Eigen::Matrix3d& r = Eigen::Matrix3d::Identity(),
+PreparedObject Prepare(const std::string& rel,
+                       const Eigen::Matrix3d& r = Eigen::Matrix3d::Identity(),
                        const Eigen::Vector3d& t = Eigen::Vector3d::Zero(), double s = 1.0) {
   StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath(rel));
   EXPECT_TRUE(c.ok()) << c.status().ToString();
@@ -41,7 +42,8 @@ TEST(CnnEncoder, LoadsTheSharedModelWithItsPublishedHash) {
   ASSERT_TRUE(enc);
   EXPECT_EQ(enc->dimension(), 1280u);
   // ../shared/models/README.md lists this sha256 for the file.
-  EXPECT_EQ(enc->model_sha256(), "d524a3006d7f8d8b7cbbfae886dee112abb817bf1898442a08280d62499b9a2c");
+  EXPECT_EQ(enc->model_sha256(),
+            "d524a3006d7f8d8b7cbbfae886dee112abb817bf1898442a08280d62499b9a2c");
   EXPECT_NE(enc->fingerprint().find("sha256:d524a3006d7f8d8b"), std::string::npos);
 }
 
@@ -119,7 +121,8 @@ TEST(CnnEncoder, TransformedObjectStaysFarCloserToItselfThanToOthers) {
     float nearest_other = 1e30f;
     for (std::size_t j = 0; j < base.size(); ++j) {
       if (j != i) {
-        nearest_other = std::min(nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), 1280));
+        nearest_other =
+            std::min(nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), 1280));
       }
     }
     for (int trial = 0; trial < 3; ++trial) {

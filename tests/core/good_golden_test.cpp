@@ -31,9 +31,7 @@ class GoodGolden : public ::testing::Test {
   GoodOptions options_;
 };
 
-TEST_F(GoodGolden, ReadsAllPointsOfTheBinaryCompressedFile) {
-  EXPECT_EQ(cloud_.size(), 13704u);
-}
+TEST_F(GoodGolden, ReadsAllPointsOfTheBinaryCompressedFile) { EXPECT_EQ(cloud_.size(), 13704u); }
 
 TEST_F(GoodGolden, DescriptorMatchesTheAuthorsValues) {
   const GoodResult r = ComputeGood(cloud_, options_);

@@ -80,8 +80,8 @@ TEST(InstanceMemory, RemoveViewAndCategory) {
 
 TEST(InstanceMemory, KNearestViewsVote) {
   InstanceMemory m(3, DistanceKind::kChiSquared);
-  m.Add(1, "mug", H(0.9f, 0.1f, 0));       // the single nearest view is a mug...
-  m.Add(2, "box", H(0.8f, 0.2f, 0));       // ...but two of the three nearest are boxes
+  m.Add(1, "mug", H(0.9f, 0.1f, 0));  // the single nearest view is a mug...
+  m.Add(2, "box", H(0.8f, 0.2f, 0));  // ...but two of the three nearest are boxes
   m.Add(3, "box", H(0.75f, 0.25f, 0));
   m.Add(4, "can", H(0, 0, 1));
   const auto query = H(0.95f, 0.05f, 0);

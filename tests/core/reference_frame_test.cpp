@@ -103,13 +103,14 @@ TEST(SignRules, EveryRuleGivesARightHandedFrameOnThePrincipalAxes) {
   const PointCloud cloud = Load("toilet/test/toilet_0345.pcd");
   StatusOr<ReferenceFrame> ref = ComputeReferenceFrame(cloud);
   ASSERT_TRUE(ref.ok());
-  for (AxisSignRule rule : {AxisSignRule::kPearsonPerAxis, AxisSignRule::kPaperProduct,
-                            AxisSignRule::kSolver}) {
+  for (AxisSignRule rule :
+       {AxisSignRule::kPearsonPerAxis, AxisSignRule::kPaperProduct, AxisSignRule::kSolver}) {
     StatusOr<ReferenceFrame> f = ComputeReferenceFrame(cloud, rule);
     ASSERT_TRUE(f.ok()) << AxisSignRuleName(rule);
     EXPECT_NEAR(f->axes.determinant(), 1.0, 1e-9) << AxisSignRuleName(rule);
     for (int a = 0; a < 3; ++a) {
-      EXPECT_NEAR(std::abs(f->axes.col(a).dot(ref->axes.col(a))), 1.0, 1e-9) << AxisSignRuleName(rule);
+      EXPECT_NEAR(std::abs(f->axes.col(a).dot(ref->axes.col(a))), 1.0, 1e-9)
+          << AxisSignRuleName(rule);
     }
     EXPECT_EQ(ParseAxisSignRule(AxisSignRuleName(rule)).value(), rule);
   }

@@ -43,7 +43,8 @@ class DaemonTest : public ::testing::Test {
     manifest_ = std::move(manifest).value();
   }
   void TearDown() override {
-    if (HasFailure() || std::getenv("ORTHONET_SHOW_LOG")) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
+    if (HasFailure() || std::getenv("ORTHONET_SHOW_LOG"))
+      std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
     daemon_.reset();
     fs::remove_all(dir_);
   }
@@ -80,7 +81,8 @@ class DaemonTest : public ::testing::Test {
   void TeachInBatches(const std::string& category, const std::vector<ManifestEntry>& objects) {
     for (std::size_t i = 0; i < objects.size(); i += 5) {
       std::vector<v1::PointCloud> views;
-      for (std::size_t j = i; j < std::min(i + 5, objects.size()); ++j) views.push_back(Pcd(objects[j]));
+      for (std::size_t j = i; j < std::min(i + 5, objects.size()); ++j)
+        views.push_back(Pcd(objects[j]));
       auto r = client_->Teach(category, views);
       ASSERT_TRUE(r.ok()) << r.status.error_message();
       EXPECT_EQ(r.response.stored_views(), views.size());
@@ -129,7 +131,8 @@ TEST_F(DaemonTest, TeachRecognizeRestartSameAnswers) {
   queries.insert(queries.end(), tables_test.begin(), tables_test.end());
   const std::vector<Answer> before = RecognizeAll(queries);
   int correct = 0;
-  for (std::size_t i = 0; i < queries.size(); ++i) correct += before[i].category == queries[i].category;
+  for (std::size_t i = 0; i < queries.size(); ++i)
+    correct += before[i].category == queries[i].category;
   std::cout << "chair/table accuracy " << correct << "/40\n";
   // GOOD with 40 views per category separates ModelNet10 chairs from tables well (measured 36/40
   // when this test was written); the floor leaves room for encoder tweaks, not for a broken path.
@@ -168,7 +171,8 @@ TEST_F(DaemonTest, AcknowledgedTeachSurvivesSigkill) {
   // The same request id again is recognised as already applied: same answer, nothing added.
   auto again = client_->Teach("chair", {Pcd(chairs[0]), Pcd(chairs[1])}, "kill-test-1");
   ASSERT_TRUE(again.ok());
-  EXPECT_EQ(std::vector<std::uint64_t>(again.response.view_ids().begin(), again.response.view_ids().end()),
+  EXPECT_EQ(std::vector<std::uint64_t>(again.response.view_ids().begin(),
+                                       again.response.view_ids().end()),
             std::vector<std::uint64_t>(r.response.view_ids().begin(), r.response.view_ids().end()));
   EXPECT_EQ(Categories(), (std::map<std::string, std::uint64_t>{{"chair", 2}}));
 }
@@ -234,9 +238,15 @@ TEST_F(DaemonTest, BadInputGetsAClearStatusAndLosesNothing) {
   const std::vector<Case> cases = {
       {"empty cloud", [&] { return client_->Recognize(v1::PointCloud()).status; },
        grpc::StatusCode::INVALID_ARGUMENT, "no points"},
-      {"two points", [&] { return client_->Recognize(xyz({0, 0, 0, 1, 1, 1})).status; },
+      {"two points",
+       [&] {
+         return client_->Recognize(xyz({0, 0, 0, 1, 1, 1})).status;
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "at least"},
-      {"xyz not multiple of 3", [&] { return client_->Recognize(xyz({0, 0, 0, 1})).status; },
+      {"xyz not multiple of 3",
+       [&] {
+         return client_->Recognize(xyz({0, 0, 0, 1})).status;
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "multiple of 3"},
       {"NaN point", [&] { return client_->Recognize(xyz(with_nan)).status; },
        grpc::StatusCode::INVALID_ARGUMENT, "not finite"},
@@ -255,7 +265,9 @@ TEST_F(DaemonTest, BadInputGetsAClearStatusAndLosesNothing) {
       {"teach reserved label", [&] { return client_->Teach("unknown", {Pcd(chair)}).status; },
        grpc::StatusCode::INVALID_ARGUMENT, "reserved"},
       {"teach one bad view of two",
-       [&] { return client_->Teach("mug", {Pcd(chair), xyz({1, 2, 3})}).status; },
+       [&] {
+         return client_->Teach("mug", {Pcd(chair), xyz({1, 2, 3})}).status;
+       },
        grpc::StatusCode::INVALID_ARGUMENT, "views[1]"},
       {"correct nothing", [&] { return client_->CorrectView("", "mug").status; },
        grpc::StatusCode::INVALID_ARGUMENT, "view_id"},
@@ -293,8 +305,9 @@ TEST_F(DaemonTest, RefusesAMemoryWrittenByAnotherEncoder) {
 
 TEST_F(DaemonTest, CnnEncoderServesWithTheRealMobileNet) {
   const std::vector<std::string> cnn = {
-      "--encoder", "cnn", "--cnn-model",
-      testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx"), "--unknown-distance", "0"};
+      "--encoder",          "cnn",
+      "--cnn-model",        testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx"),
+      "--unknown-distance", "0"};
   daemon_->Start(cnn);
   ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
   client_ = std::make_unique<Client>(daemon_->target());
@@ -313,7 +326,8 @@ TEST_F(DaemonTest, CnnEncoderServesWithTheRealMobileNet) {
   for (const auto& e : Objects("table", "test", 5)) queries.push_back(e);
   const std::vector<Answer> before = RecognizeAll(queries);
   int correct = 0;
-  for (std::size_t i = 0; i < queries.size(); ++i) correct += before[i].category == queries[i].category;
+  for (std::size_t i = 0; i < queries.size(); ++i)
+    correct += before[i].category == queries[i].category;
   std::cout << "cnn chair/table accuracy " << correct << "/10\n";
   EXPECT_GE(correct, 7);
   ASSERT_EQ(StopDaemon(), 0);

@@ -50,7 +50,8 @@ TEST_F(DatabaseTest, CreatesSchemaAndRoundTripsViews) {
   EXPECT_TRUE(r->created);
   EXPECT_EQ(r->view_ids.size(), 2u);
   EXPECT_EQ(r->category_views, 2u);
-  auto r2 = (*db)->InsertViews("mug", ViewSource::kCorrect, "enc/1", std::vector{View(0.3f)}, "b", "");
+  auto r2 =
+      (*db)->InsertViews("mug", ViewSource::kCorrect, "enc/1", std::vector{View(0.3f)}, "b", "");
   ASSERT_TRUE(r2.ok());
   EXPECT_FALSE(r2->created);
   EXPECT_EQ(r2->category_views, 3u);
@@ -76,7 +77,8 @@ TEST_F(DatabaseTest, SurvivesReopen) {
   {
     auto db = Database::Open(path_);
     ASSERT_TRUE(db.ok());
-    ids = (*db)->InsertViews("box", ViewSource::kTeach, "enc/1", std::vector{View(0.5f)}, "", "")
+    ids = (*db)
+              ->InsertViews("box", ViewSource::kTeach, "enc/1", std::vector{View(0.5f)}, "", "")
               ->view_ids;
   }
   auto db = Database::Open(path_);
@@ -96,7 +98,10 @@ TEST_F(DatabaseTest, RawCloudIsStoredForReencoding) {
   {
     auto db = Database::Open(path_);
     ASSERT_TRUE(db.ok());
-    ASSERT_TRUE((*db)->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(1, 1000)}, "", "").ok());
+    ASSERT_TRUE(
+        (*db)
+            ->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(1, 1000)}, "", "")
+            .ok());
   }
   sqlite3* raw = nullptr;
   ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
@@ -115,15 +120,18 @@ TEST_F(DatabaseTest, RawCloudIsStoredForReencoding) {
 TEST_F(DatabaseTest, RequestIdIsAppliedOnce) {
   auto db = Database::Open(path_);
   ASSERT_TRUE(db.ok());
-  auto first = (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
-  auto again = (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
+  auto first =
+      (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
+  auto again =
+      (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
   ASSERT_TRUE(first.ok() && again.ok());
   EXPECT_FALSE(first->replayed);
   EXPECT_TRUE(again->replayed);
   EXPECT_EQ(again->view_ids, first->view_ids);
   EXPECT_EQ(again->created, first->created);
   EXPECT_EQ(*(*db)->CountViews(), 1u);
-  auto other = (*db)->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
+  auto other =
+      (*db)->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
   EXPECT_EQ(other.status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(*(*db)->CountViews(), 1u);
 }
@@ -168,8 +176,12 @@ TEST_F(DatabaseTest, RefusesANewerSchema) {
 TEST_F(DatabaseTest, ReencodeReplacesEveryDescriptorOrNone) {
   auto db = Database::Open(path_);
   ASSERT_TRUE(db.ok());
-  ASSERT_TRUE((*db)->InsertViews("a", ViewSource::kTeach, "old", std::vector{View(0.1f), View(0.2f)}, "", "").ok());
-  ASSERT_TRUE((*db)->InsertViews("b", ViewSource::kTeach, "old", std::vector{View(0.3f)}, "", "").ok());
+  ASSERT_TRUE(
+      (*db)
+          ->InsertViews("a", ViewSource::kTeach, "old", std::vector{View(0.1f), View(0.2f)}, "", "")
+          .ok());
+  ASSERT_TRUE(
+      (*db)->InsertViews("b", ViewSource::kTeach, "old", std::vector{View(0.3f)}, "", "").ok());
   // A failure half-way leaves the memory as it was.
   int calls = 0;
   auto failing = (*db)->Reencode("new", [&](const RawView&) -> StatusOr<std::vector<float>> {
@@ -200,7 +212,8 @@ TEST_F(DatabaseTest, ConcurrentWritersOnTwoConnectionsWaitForEachOther) {
   std::atomic<int> failures{0};
   auto writer = [&](Database& db, const std::string& category) {
     for (int i = 0; i < kPerWriter; ++i) {
-      auto r = db.InsertViews(category, ViewSource::kTeach, "e", std::vector{View(0.1f, 50)}, "", "");
+      auto r =
+          db.InsertViews(category, ViewSource::kTeach, "e", std::vector{View(0.1f, 50)}, "", "");
       if (!r.ok()) ++failures;
     }
   };

@@ -15,8 +15,8 @@ inline Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
 }
 
 // p -> s * R * p + t for every point.
-inline PointCloud Transform(const PointCloud& in, const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
-                            double s) {
+inline PointCloud Transform(const PointCloud& in, const Eigen::Matrix3d& r,
+                            const Eigen::Vector3d& t, double s) {
   PointCloud out = in;
   for (auto& p : out.points) p = (s * (r * p.cast<double>()) + t).cast<float>();
   return out;

@@ -5,8 +5,8 @@
 #include <benchmark/benchmark.h>
 
 #include <fstream>
-#include <map>
 #include <iterator>
+#include <map>
 #include <random>
 
 #include "orthonet/core/cnn_encoder.h"

@@ -85,7 +85,8 @@ int main(int argc, char** argv) {
     std::cout << kUsage;
     return argc < 2 ? 2 : 0;
   }
-  if (std::string(argv[1]) != "offline") return Usage("unknown mode '" + std::string(argv[1]) + "'");
+  if (std::string(argv[1]) != "offline")
+    return Usage("unknown mode '" + std::string(argv[1]) + "'");
   std::string manifest_path;
   EncoderSettings settings;
   settings.cnn.model_path = "../shared/models/mobilenetv2-12-int8-dequant-f32.onnx";
@@ -102,35 +103,49 @@ int main(int argc, char** argv) {
       auto check = [](const Status& s) {
         if (!s.ok()) throw std::invalid_argument(s.message());
       };
-      if (a == "--manifest") manifest_path = value();
-      else if (a == "--encoder") settings.kind = value();
-      else if (a == "--good-bins") settings.good.bins = std::stoi(value());
-      else if (a == "--good-threshold") settings.good.sign_threshold = std::stof(value());
-      else if (a == "--good-margin") settings.good.margin = std::stof(value());
+      if (a == "--manifest")
+        manifest_path = value();
+      else if (a == "--encoder")
+        settings.kind = value();
+      else if (a == "--good-bins")
+        settings.good.bins = std::stoi(value());
+      else if (a == "--good-threshold")
+        settings.good.sign_threshold = std::stof(value());
+      else if (a == "--good-margin")
+        settings.good.margin = std::stof(value());
       else if (a == "--good-sign-rule") {
         StatusOr<GoodSignRule> r = ParseGoodSignRule(value());
         check(r.status());
         settings.good.sign_rule = *r;
-      } else if (a == "--model") settings.cnn.model_path = value();
-      else if (a == "--feature-output") settings.cnn.feature_output = value();
-      else if (a == "--feature-dim") settings.cnn.feature_dim = std::stoul(value());
-      else if (a == "--resolution") settings.cnn.render.resolution = std::stoi(value());
+      } else if (a == "--model")
+        settings.cnn.model_path = value();
+      else if (a == "--feature-output")
+        settings.cnn.feature_output = value();
+      else if (a == "--feature-dim")
+        settings.cnn.feature_dim = std::stoul(value());
+      else if (a == "--resolution")
+        settings.cnn.render.resolution = std::stoi(value());
       else if (a == "--image") {
         StatusOr<ImageKind> k = ParseImageKind(value());
         check(k.status());
         settings.cnn.render.kind = *k;
-      } else if (a == "--splat") settings.cnn.render.splat_radius = std::stof(value());
-      else if (a == "--no-invert") settings.cnn.render.invert = false;
-      else if (a == "--cnn-threads") settings.cnn.threads = std::stoi(value());
-      else if (a == "--dump-views") dump_dir = value();
-      else if (a == "--cache") options.cache_path = value();
-      else if (a == "--augment-signs") options.augment_signs = true;
+      } else if (a == "--splat")
+        settings.cnn.render.splat_radius = std::stof(value());
+      else if (a == "--no-invert")
+        settings.cnn.render.invert = false;
+      else if (a == "--cnn-threads")
+        settings.cnn.threads = std::stoi(value());
+      else if (a == "--dump-views")
+        dump_dir = value();
+      else if (a == "--cache")
+        options.cache_path = value();
+      else if (a == "--augment-signs")
+        options.augment_signs = true;
       else if (a == "--frame-signs") {
         StatusOr<AxisSignRule> r = ParseAxisSignRule(value());
         check(r.status());
         options.sign_rule = *r;
-      }
-      else if (a == "--pooling") {
+      } else if (a == "--pooling") {
         options.poolings.clear();
         for (const auto& p : SplitList(value())) {
           StatusOr<Pooling> x = ParsePooling(p);
@@ -154,14 +169,19 @@ int main(int argc, char** argv) {
       } else if (a == "--k") {
         options.ks.clear();
         for (const auto& p : SplitList(value())) options.ks.push_back(std::stoul(p));
-      } else if (a == "--limit-per-class") options.limit_per_class = std::stoul(value());
-      else if (a == "--threads") options.threads = static_cast<unsigned>(std::stoul(value()));
-      else if (a == "--json") json = true;
-      else if (a == "--quiet") options.progress = false;
+      } else if (a == "--limit-per-class")
+        options.limit_per_class = std::stoul(value());
+      else if (a == "--threads")
+        options.threads = static_cast<unsigned>(std::stoul(value()));
+      else if (a == "--json")
+        json = true;
+      else if (a == "--quiet")
+        options.progress = false;
       else if (a == "--help" || a == "-h") {
         std::cout << kUsage;
         return 0;
-      } else throw std::invalid_argument("unknown option " + a);
+      } else
+        throw std::invalid_argument("unknown option " + a);
     }
   } catch (const std::exception& e) {
     return Usage(e.what());
@@ -212,30 +232,31 @@ int main(int argc, char** argv) {
     j["test"] = r->test;
     j["skipped"] = r->skipped;
     j["categories"] = r->categories;
-    j["ms_per_object"] = {{"load", t.load},   {"frame", t.frame}, {"render", t.render},
-                          {"cnn", t.cnn},     {"pool", t.pool},   {"encode", t.encode},
+    j["ms_per_object"] = {{"load", t.load},    {"frame", t.frame}, {"render", t.render},
+                          {"cnn", t.cnn},      {"pool", t.pool},   {"encode", t.encode},
                           {"search", t.search}};
     for (const ConfigResult& c : r->configs) {
-      j["results"].push_back({{"pooling", c.pooling},
-                              {"normalize", c.normalization},
-                              {"distance", c.distance},
-                              {"k", c.k},
-                              {"aia", c.aia},
-                              {"aca", c.aca},
-                              {"correct", c.correct},
-                              {"test", c.test},
-                              {"per_class", c.per_class},
-                              {"confusion", c.confusion},
-                              {"search_ms", c.search_ms},
-                              {"nearest_distance",
-                               {{"p50", c.nn_p50}, {"p95", c.nn_p95}, {"p99", c.nn_p99}, {"max", c.nn_max}}}});
+      j["results"].push_back(
+          {{"pooling", c.pooling},
+           {"normalize", c.normalization},
+           {"distance", c.distance},
+           {"k", c.k},
+           {"aia", c.aia},
+           {"aca", c.aca},
+           {"correct", c.correct},
+           {"test", c.test},
+           {"per_class", c.per_class},
+           {"confusion", c.confusion},
+           {"search_ms", c.search_ms},
+           {"nearest_distance",
+            {{"p50", c.nn_p50}, {"p95", c.nn_p95}, {"p99", c.nn_p99}, {"max", c.nn_max}}}});
     }
     std::cout << j.dump(2) << "\n";
     return 0;
   }
   std::cout << std::fixed << std::setprecision(4) << "encoder   " << r->encoder << "\nmemory    "
-            << r->train << " train views\nqueries   " << r->test << " test objects ("
-            << r->skipped << " objects skipped)\n\n";
+            << r->train << " train views\nqueries   " << r->test << " test objects (" << r->skipped
+            << " objects skipped)\n\n";
   std::cout << "pooling  normalize  distance  k    AIA     ACA     search ms\n";
   for (const ConfigResult& c : r->configs) {
     std::cout << std::left << std::setw(9) << c.pooling << std::setw(11) << c.normalization

@@ -33,7 +33,8 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
   const auto t1 = Clock::now();
   e.load = Ms(t1 - t0);
   if (!cloud.ok()) return;
-  StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), ValidationLimits{}, rule);
+  StatusOr<PreparedObject> object =
+      PrepareObject(std::move(cloud).value(), ValidationLimits{}, rule);
   const auto t2 = Clock::now();
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
@@ -93,7 +94,8 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
 std::vector<float> Normalize(std::vector<float> v, Normalization n) {
   double s = 0;
   switch (n) {
-    case Normalization::kNone: return v;
+    case Normalization::kNone:
+      return v;
     case Normalization::kL1:
       for (float x : v) s += std::abs(x);
       break;
@@ -145,7 +147,8 @@ void WriteCache(const std::string& path, const std::string& fingerprint,
     str(entries[i].path);
     const std::uint64_t n = enc[i].ok ? enc[i].features.size() : 0;
     out.write(reinterpret_cast<const char*>(&n), 8);
-    out.write(reinterpret_cast<const char*>(enc[i].features.data()), static_cast<std::streamsize>(n * 4));
+    out.write(reinterpret_cast<const char*>(enc[i].features.data()),
+              static_cast<std::streamsize>(n * 4));
     const double t[5] = {enc[i].load, enc[i].frame, enc[i].render, enc[i].cnn, enc[i].encode};
     out.write(reinterpret_cast<const char*>(t), sizeof t);
   }
@@ -188,17 +191,21 @@ bool ReadCache(const std::string& path, const std::string& fingerprint,
 
 const char* NormalizationName(Normalization n) {
   switch (n) {
-    case Normalization::kNone: return "none";
-    case Normalization::kL1: return "l1";
-    case Normalization::kL2: return "l2";
-    case Normalization::kSqrt: return "sqrt";
+    case Normalization::kNone:
+      return "none";
+    case Normalization::kL1:
+      return "l1";
+    case Normalization::kL2:
+      return "l2";
+    case Normalization::kSqrt:
+      return "sqrt";
   }
   return "?";
 }
 
 StatusOr<Normalization> ParseNormalization(const std::string& name) {
-  for (Normalization n : {Normalization::kNone, Normalization::kL1, Normalization::kL2,
-                          Normalization::kSqrt}) {
+  for (Normalization n :
+       {Normalization::kNone, Normalization::kL1, Normalization::kL2, Normalization::kSqrt}) {
     if (name == NormalizationName(n)) return n;
   }
   return InvalidArgument("unknown normalisation '" + name + "' (none, l1, l2, sqrt)");
@@ -206,9 +213,11 @@ StatusOr<Normalization> ParseNormalization(const std::string& name) {
 
 StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
                                    const Encoder& encoder, const OfflineOptions& options) {
-  const std::vector<ManifestEntry> train = SelectEntries(manifest, "train", options.limit_per_class);
+  const std::vector<ManifestEntry> train =
+      SelectEntries(manifest, "train", options.limit_per_class);
   const std::vector<ManifestEntry> test = SelectEntries(manifest, "test", options.limit_per_class);
-  if (train.empty() || test.empty()) return InvalidArgument("manifest has no train or no test rows");
+  if (train.empty() || test.empty())
+    return InvalidArgument("manifest has no train or no test rows");
   const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
 
   OfflineResult r;
@@ -220,14 +229,14 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   }
   std::sort(r.categories.begin(), r.categories.end());
   auto index_of = [&](const std::string& c) {
-    return static_cast<std::size_t>(
-        std::find(r.categories.begin(), r.categories.end(), c) - r.categories.begin());
+    return static_cast<std::size_t>(std::find(r.categories.begin(), r.categories.end(), c) -
+                                    r.categories.begin());
   };
 
   std::vector<Encoded> train_enc, test_enc;
-  const std::string key =
-      encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
-      "/frame=" + AxisSignRuleName(options.sign_rule);
+  const std::string key = encoder.fingerprint() + (cnn ? "/views" : "") +
+                          (options.augment_signs ? "/augmented" : "") +
+                          "/frame=" + AxisSignRuleName(options.sign_rule);
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {
@@ -259,7 +268,8 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       return d;
     };
     std::vector<std::vector<float>> train_d, test_d;
-    for (const Encoded& e : train_enc) train_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
+    for (const Encoded& e : train_enc)
+      train_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     for (Normalization norm : options.normalizations) {
       for (DistanceKind distance : options.distances) {
@@ -275,7 +285,8 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
             const std::size_t per = 3 * view_dim;
             for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
               std::span<const float> views(train_enc[i].features.data() + v * per, per);
-              memory.Add(4 * i + v + 1, train[i].category, Normalize(Pool(pooling, views, view_dim), norm));
+              memory.Add(4 * i + v + 1, train[i].category,
+                         Normalize(Pool(pooling, views, view_dim), norm));
             }
           } else {
             memory.Add(i + 1, train[i].category, Normalize(train_d[i], norm));
@@ -342,8 +353,9 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
           c.aca = classes ? sum / classes : 0;
           std::sort(nn_d.begin(), nn_d.end());
           auto pct = [&](double q) {
-            return nn_d.empty() ? 0.0
-                                : nn_d[std::min(nn_d.size() - 1, static_cast<std::size_t>(q * nn_d.size()))];
+            return nn_d.empty()
+                       ? 0.0
+                       : nn_d[std::min(nn_d.size() - 1, static_cast<std::size_t>(q * nn_d.size()))];
           };
           c.nn_p50 = pct(0.5);
           c.nn_p95 = pct(0.95);

@@ -46,8 +46,7 @@ class Client {
   Reply<v1::CorrectResponse> CorrectView(const std::string& view_id, const std::string& category,
                                          const std::string& request_id = "");
   // Correct with the cloud sent along.
-  Reply<v1::CorrectResponse> CorrectCloud(const v1::PointCloud& cloud,
-                                          const std::string& category,
+  Reply<v1::CorrectResponse> CorrectCloud(const v1::PointCloud& cloud, const std::string& category,
                                           const std::string& request_id = "");
   Reply<v1::ListCategoriesResponse> ListCategories();
   Reply<v1::GetMemoryInfoResponse> GetMemoryInfo();

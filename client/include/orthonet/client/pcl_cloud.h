@@ -1,6 +1,6 @@
 // Header-only helper for robots that hold PCL clouds: converts any PCL point type with x, y, z
-// (and, for PointXYZRGB-like types, r, g, b) to the wire PointCloud. Include only where PCL is used;
-// the client library itself does not depend on PCL.
+// (and, for PointXYZRGB-like types, r, g, b) to the wire PointCloud. Include only where PCL is
+// used; the client library itself does not depend on PCL.
 #pragma once
 
 #include <pcl/point_cloud.h>
@@ -21,11 +21,15 @@ v1::PointCloud CloudFromPcl(const pcl::PointCloud<PointT>& cloud) {
     msg.add_xyz(p.y);
     msg.add_xyz(p.z);
   }
-  if constexpr (requires(const PointT& p) { p.r; p.g; p.b; }) {
+  if constexpr (requires(const PointT& p) {
+                  p.r;
+                  p.g;
+                  p.b;
+                }) {
     std::string rgb;
     rgb.reserve(cloud.size() * 3);
-    for (const PointT& p : cloud) rgb.append({static_cast<char>(p.r), static_cast<char>(p.g),
-                                              static_cast<char>(p.b)});
+    for (const PointT& p : cloud)
+      rgb.append({static_cast<char>(p.r), static_cast<char>(p.g), static_cast<char>(p.b)});
     msg.set_rgb(std::move(rgb));
   }
   return msg;

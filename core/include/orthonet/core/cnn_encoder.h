@@ -18,15 +18,15 @@
 namespace orthonet {
 
 struct CnnOptions {
-  std::string model_path;              // ONNX file
+  std::string model_path;                  // ONNX file
   std::string feature_output = "feature";  // name of the pooled-feature output
   std::size_t feature_dim = 1280;
-  bool rgb = true;                     // network expects RGB channel order (torchvision)
-  float scale = 1.0f / 255.0f;         // pixel scale before mean/std
+  bool rgb = true;              // network expects RGB channel order (torchvision)
+  float scale = 1.0f / 255.0f;  // pixel scale before mean/std
   std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
   std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
-  int threads = 0;                     // cv::setNumThreads; 0 = leave OpenCV's default
-  RenderOptions render;                // render.resolution is the network input size
+  int threads = 0;       // cv::setNumThreads; 0 = leave OpenCV's default
+  RenderOptions render;  // render.resolution is the network input size
   Pooling pooling = Pooling::kMax;
   // Unknown threshold; < 0 = the calibrated default for the pooling (see .cpp), 0 = never unknown.
   float unknown_distance = -1;

@@ -9,8 +9,8 @@
 namespace orthonet {
 
 enum class DistanceKind {
-  kChiSquared,  // paper eq. 5: 1/2 sum (p-q)^2 / (p+q); bins with p+q = 0 contribute 0
-  kL2,          // Euclidean
+  kChiSquared,     // paper eq. 5: 1/2 sum (p-q)^2 / (p+q); bins with p+q = 0 contribute 0
+  kL2,             // Euclidean
   kJensenShannon,  // JS divergence of the two vectors, each normalised to sum 1 (natural log)
   kCosine,         // 1 - cos(angle between p and q)
 };

@@ -1,7 +1,8 @@
 // GOOD: Global Orthographic Object Descriptor (Kasaei et al., Pattern Recognition Letters 2016).
-// Weight-free: three n x n histograms of the points projected on the planes of GOOD's own PCA frame,
-// each normalised to sum 1, concatenated in an order set by entropy and variance. This follows the
-// author's implementation (PCL pull request #1907), which the golden test in tests/core reproduces.
+// Weight-free: three n x n histograms of the points projected on the planes of GOOD's own PCA
+// frame, each normalised to sum 1, concatenated in an order set by entropy and variance. This
+// follows the author's implementation (PCL pull request #1907), which the golden test in tests/core
+// reproduces.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,17 +25,17 @@ enum class GoodSignRule {
 };
 
 struct GoodOptions {
-  int bins = 5;                   // n: histogram bins per side
-  float sign_threshold = 0.0015f; // points within +-t of a plane are not counted (cloud units)
-  float margin = 0.02f;           // added to the largest box edge for the grid side (cloud units)
+  int bins = 5;                    // n: histogram bins per side
+  float sign_threshold = 0.0015f;  // points within +-t of a plane are not counted (cloud units)
+  float margin = 0.02f;            // added to the largest box edge for the grid side (cloud units)
   GoodSignRule sign_rule = GoodSignRule::kPerAxis;
 };
 
 struct GoodResult {
-  std::vector<float> descriptor;    // 3 * bins * bins
-  Eigen::Matrix4f transform;        // cloud frame -> GOOD frame, [R | -R c]
-  Eigen::Vector3f bbox_center;      // cloud frame
-  Eigen::Vector3f bbox_dimensions;  // along GOOD's X, Y, Z
+  std::vector<float> descriptor;          // 3 * bins * bins
+  Eigen::Matrix4f transform;              // cloud frame -> GOOD frame, [R | -R c]
+  Eigen::Vector3f bbox_center;            // cloud frame
+  Eigen::Vector3f bbox_dimensions;        // along GOOD's X, Y, Z
   std::array<std::string, 3> view_order;  // e.g. {"XoY", "YoZ", "XoZ"}
 };
 

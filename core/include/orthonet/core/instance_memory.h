@@ -24,8 +24,8 @@ struct Neighbour {
 struct Classification {
   bool known = false;
   std::string category = "unknown";
-  float distance = 0;     // to the nearest view (0 if the memory is empty)
-  float confidence = 0;   // 1 - d1 / d2, see proto RecognizeResponse.confidence
+  float distance = 0;                 // to the nearest view (0 if the memory is empty)
+  float confidence = 0;               // 1 - d1 / d2, see proto RecognizeResponse.confidence
   std::vector<Neighbour> candidates;  // best view per category, nearest first, at most top_k
 };
 
@@ -55,16 +55,16 @@ class InstanceMemory {
   // Nearest-neighbour classification. unknown_distance <= 0 disables the unknown answer.
   // neighbours = 1 is the paper's rule (the nearest view decides); with k > 1 the k nearest views
   // vote (ties: smaller summed distance), and the winner is reported with its own nearest view.
-  Classification Classify(std::span<const float> query, std::size_t top_k,
-                          float unknown_distance, std::size_t neighbours = 1) const;
+  Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
+                          std::size_t neighbours = 1) const;
 
  private:
   std::size_t dim_;
   DistanceKind distance_;
-  std::vector<float> matrix_;               // num_views x dim_, row major
-  std::vector<std::uint64_t> view_ids_;     // row -> view id
-  std::vector<std::uint32_t> row_category_; // row -> category index
-  std::vector<std::string> category_names_; // index -> name (kept when emptied)
+  std::vector<float> matrix_;                // num_views x dim_, row major
+  std::vector<std::uint64_t> view_ids_;      // row -> view id
+  std::vector<std::uint32_t> row_category_;  // row -> category index
+  std::vector<std::string> category_names_;  // index -> name (kept when emptied)
   std::vector<std::size_t> category_counts_;
   std::unordered_map<std::string, std::uint32_t> category_index_;
   std::unordered_map<std::uint64_t, std::size_t> row_of_view_;

@@ -14,8 +14,8 @@
 namespace orthonet {
 
 struct ReferenceFrame {
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();    // centroid, cloud frame
-  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();  // columns X, Y, Z in the cloud frame
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();       // centroid, cloud frame
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();     // columns X, Y, Z in the cloud frame
   Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // lambda1 >= lambda2 >= lambda3
   Eigen::Vector3d box_min = Eigen::Vector3d::Zero();      // tight box, object frame
   Eigen::Vector3d box_max = Eigen::Vector3d::Zero();

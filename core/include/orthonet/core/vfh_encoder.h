@@ -10,7 +10,7 @@
 namespace orthonet {
 
 struct VfhOptions {
-  float normal_radius = 0.16f;  // fraction of the bounding-box diagonal
+  float normal_radius = 0.16f;      // fraction of the bounding-box diagonal
   float viewpoint_distance = 2.0f;  // viewpoint = centroid + this * diagonal * Z axis
 };
 

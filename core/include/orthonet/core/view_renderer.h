@@ -21,11 +21,11 @@ const char* ImageKindName(ImageKind kind);
 StatusOr<ImageKind> ParseImageKind(const std::string& name);
 
 struct RenderOptions {
-  int resolution = 150;             // square image side, pixels
+  int resolution = 150;  // square image side, pixels
   ImageKind kind = ImageKind::kDepth;
-  float splat_radius = 0.03f;       // disc radius as a fraction of the image side
-  bool invert = true;               // white background, object dark (like a drawing)
-  int margin_pixels = 2;            // keep the object off the image border
+  float splat_radius = 0.03f;  // disc radius as a fraction of the image side
+  bool invert = true;          // white background, object dark (like a drawing)
+  int margin_pixels = 2;       // keep the object off the image border
 };
 
 // One 8-bit single-channel image per view, indexed by ViewPlane.

@@ -1,7 +1,7 @@
-// Database: orthonet's learned memory on disk (SQLite). The one place that knows SQL. Every write is
-// one transaction, committed with synchronous=FULL in WAL mode before the call returns, so a write
-// that returned OK survives a crash of the process and a power loss. Thread safe: one connection,
-// serialised by a mutex.
+// Database: orthonet's learned memory on disk (SQLite). The one place that knows SQL. Every write
+// is one transaction, committed with synchronous=FULL in WAL mode before the call returns, so a
+// write that returned OK survives a crash of the process and a power loss. Thread safe: one
+// connection, serialised by a mutex.
 #pragma once
 
 #include <cstdint>
@@ -27,8 +27,8 @@ const char* ViewSourceName(ViewSource source);
 // re-encoded when the encoder changes).
 struct NewView {
   std::vector<float> descriptor;
-  std::vector<float> xyz;             // flat x, y, z
-  std::vector<std::uint8_t> rgb;      // empty or 3 per point
+  std::vector<float> xyz;         // flat x, y, z
+  std::vector<std::uint8_t> rgb;  // empty or 3 per point
   std::string frame_id;
 };
 
