@@ -116,7 +116,7 @@ const std::vector<Option>& Options() {
          return ParseNumber("cnn_input", v, c.encoder.cnn.render.resolution);
        },
        [](const ServerConfig& c) { return Str(c.encoder.cnn.render.resolution); }},
-      {"cnn_image", "projection image: depth, density or occupancy",
+      {"cnn_image", "projection image: density (best measured), depth or occupancy",
        [](ServerConfig& c, const std::string& v) {
          StatusOr<ImageKind> k = ParseImageKind(v);
          if (!k.ok()) return k.status();
@@ -139,7 +139,7 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) {
          return std::string(c.encoder.cnn.render.invert ? "true" : "false");
        }},
-      {"cnn_pooling", "view pooling: max (paper default), avg or concat",
+      {"cnn_pooling", "view pooling: concat (best measured), max (the paper's) or avg",
        [](ServerConfig& c, const std::string& v) {
          StatusOr<Pooling> p = ParsePooling(v);
          if (!p.ok()) return p.status();

@@ -77,8 +77,9 @@ CnnEncoder::CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha)
 float CnnEncoder::default_unknown_distance() const {
   if (options_.unknown_distance >= 0) return options_.unknown_distance;
   // 1.5 x the largest nearest-view chi2 distance of a ModelNet10 test object to the full train
-  // memory (MobileNet-v2, depth images, 150 px; docs/results/raw/cnn_depth_150.json): max pooling
-  // 136, avg 73, concat 514. Raw features are not normalised, so the scale depends on pooling.
+  // memory (MobileNet-v2, 150 px; docs/results/raw/cnn_depth_150.json, cnn_density_150.json):
+  // max pooling 136 / 142 (depth / density), avg 73 / 76, concat 514 / 484. Raw features are not
+  // normalised, so the scale depends on the pooling.
   switch (options_.pooling) {
     case Pooling::kMax:
       return 200.0f;

@@ -44,8 +44,9 @@ TEST(OfflineAccuracy, MobileNetOnTwentyObjectsPerCategory) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->train, 200u);
   EXPECT_EQ(r->test, 200u);
-  // Measured: AIA 0.655 with the default configuration (depth, 150 px, max pooling, chi2).
-  EXPECT_GE(r->configs[0].aia, 0.60);
+  // Measured: AIA 0.685 with the default configuration (density images, 150 px, concatenated
+  // views, chi2; 0.655 with the paper's depth images and max pooling).
+  EXPECT_GE(r->configs[0].aia, 0.62);
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ PreparedObject Prepare(const std::string& rel,
 TEST(CnnEncoder, LoadsTheSharedModelWithItsPublishedHash) {
   auto enc = LoadOrDie(DefaultOptions());
   ASSERT_TRUE(enc);
-  EXPECT_EQ(enc->dimension(), 1280u);
+  EXPECT_EQ(enc->dimension(), 3u * 1280);  // concatenated views by default
   // ../shared/models/README.md lists this sha256 for the file.
   EXPECT_EQ(enc->model_sha256(),
             "d524a3006d7f8d8b7cbbfae886dee112abb817bf1898442a08280d62499b9a2c");
@@ -93,6 +93,7 @@ TEST(CnnEncoder, ClassifiesKnownImagesAsTheirImageNetClass) {
 
 TEST(CnnEncoder, DescriptorIsPooledFromTheThreeViews) {
   CnnOptions o = DefaultOptions();
+  o.pooling = Pooling::kMax;
   auto max_enc = LoadOrDie(o);
   o.pooling = Pooling::kConcat;
   auto concat_enc = LoadOrDie(o);
@@ -122,7 +123,7 @@ TEST(CnnEncoder, TransformedObjectStaysFarCloserToItselfThanToOthers) {
     for (std::size_t j = 0; j < base.size(); ++j) {
       if (j != i) {
         nearest_other =
-            std::min(nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), 1280));
+            std::min(nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), base[i].size()));
       }
     }
     for (int trial = 0; trial < 3; ++trial) {
@@ -131,7 +132,7 @@ TEST(CnnEncoder, TransformedObjectStaysFarCloserToItselfThanToOthers) {
                   Eigen::Vector3d(shift(rng), shift(rng), shift(rng)), scale(rng));
       StatusOr<Descriptor> d = enc->Encode(moved);
       ASSERT_TRUE(d.ok());
-      const float self = ChiSquaredDistance(base[i].data(), d->data(), 1280);
+      const float self = ChiSquaredDistance(base[i].data(), d->data(), d->size());
       EXPECT_LT(self, 0.1f * nearest_other) << objects[i] << " trial " << trial;
     }
   }

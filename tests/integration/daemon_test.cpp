@@ -314,7 +314,7 @@ TEST_F(DaemonTest, CnnEncoderServesWithTheRealMobileNet) {
   auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.encoder(), "cnn");
-  EXPECT_EQ(info.response.descriptor_size(), 1280u);
+  EXPECT_EQ(info.response.descriptor_size(), 3u * 1280);  // density images, concatenated views
   EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("sha256:d524a3006d7f8d8b"));
   // One Teach of 8 views goes through the network as one batch.
   std::vector<v1::PointCloud> chairs, tables;

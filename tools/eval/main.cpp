@@ -32,7 +32,7 @@ features: the objects are encoded once.
 options:
   --manifest FILE        CSV with columns path, category, split
   --encoder NAME         good (default) or cnn
-  --pooling LIST         cnn view pooling: max, avg, concat (default max)
+  --pooling LIST         cnn view pooling: max, avg, concat (default concat)
   --normalize LIST       descriptor normalisation before the distance: none, l1, l2, sqrt (default none)
   --distance LIST        chi2, js, l2, cosine (default chi2)
   --k LIST               neighbours that vote (default 1)
@@ -49,7 +49,7 @@ options:
   --model FILE           ONNX backbone (default ../shared/models/mobilenetv2-12-int8-dequant-f32.onnx)
   --feature-output NAME  pooled-feature output (default feature); --feature-dim N (default 1280)
   --resolution PX        projection image side = network input (default 150)
-  --image KIND           depth (default), density or occupancy
+  --image KIND           density (default), depth or occupancy
   --splat R              point disc radius, fraction of the image side (default 0.03)
   --no-invert            black background instead of white
   --cnn-threads N        OpenCV threads (default: OpenCV's choice)

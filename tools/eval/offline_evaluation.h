@@ -21,7 +21,7 @@ const char* NormalizationName(Normalization n);
 StatusOr<Normalization> ParseNormalization(const std::string& name);
 
 struct OfflineOptions {
-  std::vector<Pooling> poolings = {Pooling::kMax};  // CNN only; ignored for GOOD
+  std::vector<Pooling> poolings = {Pooling::kConcat};  // CNN only; ignored for GOOD
   std::vector<Normalization> normalizations = {Normalization::kNone};
   std::vector<DistanceKind> distances = {DistanceKind::kChiSquared};
   std::vector<std::size_t> ks = {1};

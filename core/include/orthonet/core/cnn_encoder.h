@@ -26,8 +26,11 @@ struct CnnOptions {
   std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
   std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
   int threads = 0;       // cv::setNumThreads; 0 = leave OpenCV's default
-  RenderOptions render;  // render.resolution is the network input size
-  Pooling pooling = Pooling::kMax;
+  // render.resolution is the network input size. Defaults: the best configuration measured on
+  // ModelNet10 (docs/results/modelnet10.md): point-density images and concatenated view features
+  // (AIA 0.826 vs 0.796 for the paper's depth images with max pooling).
+  RenderOptions render = {.kind = ImageKind::kDensity};
+  Pooling pooling = Pooling::kConcat;
   // Unknown threshold; < 0 = the calibrated default for the pooling (see .cpp), 0 = never unknown.
   float unknown_distance = -1;
 };
