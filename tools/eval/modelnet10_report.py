@@ -43,6 +43,9 @@ for splat in ["0.015", "0.05"]:
 RUNS["good_5"] = ["--encoder", "good", "--distance", "chi2,js,l2,cosine"]
 RUNS["good_15_author"] = ["--encoder", "good", "--good-bins", "15", "--good-sign-rule", "author"]
 RUNS["vfh"] = ["--encoder", "vfh", "--distance", "chi2,l2"]
+RUNS["cnn_density_150_augmented"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
+                                     "--normalize", "none,sqrt", "--distance", "chi2,cosine", "--k", "1,3",
+                                     "--augment-signs"]
 # Runs that only re-pool or re-measure the same images share one feature cache.
 CACHE_DIR = os.environ.get("ORTHONET_EVAL_CACHE", "/tmp/orthonet-eval-cache")
 CACHE = {"cnn_depth_150": "depth150", "cnn_depth_150_grid": "depth150", "cnn_depth_150_js": "depth150"}
@@ -109,8 +112,19 @@ def write_report(res):
              "its exact command). Data: `../shared/datasets/modelnet10` (3,991 train / 908 test, 1,024 points",
              "per object). Backbone: `../shared/models/mobilenetv2-12-int8-dequant-f32.onnx` (1280-d `feature`).",
              "Cells are AIA / ACA (instance / mean class accuracy). One standard error at n = 908 is about",
-             "+-1.1 to 1.4 points. Times are means per object on the 2-core development machine (shared, noisy).",
+             "+-1.1 to 1.4 points. Times are means per object on the 2-core development machine while other",
+             "jobs ran on it (builds, other evaluations): read them as rough; `orthonet_stage_benchmark` has",
+             "clean per-stage numbers.",
              ""]
+    best = max(((n, r) for n, d in res.items() if n.startswith("cnn") for r in d["results"]),
+               key=lambda x: x[1]["aia"], default=None)
+    if best:
+        n, r = best
+        lines += [f"**Summary.** Best measured: AIA {r['aia']:.4f} / ACA {r['aca']:.4f} (`{n}`, pooling {r['pooling']},",
+                  f"normalisation {r['normalize']}, {r['distance']}, k = {r['k']}). The paper's 0.8856 (MobileNet-v2, max",
+                  "pooling, 150 px, 1-NN, its own point sampling and fp32 weights) is not reached on these",
+                  "1,024-point clouds; the daemon's CNN defaults are the best 1-NN configuration that needs no",
+                  "extra storage (density images, concatenated views).", ""]
     # Fig. 4 style ablation.
     lines += ["## Resolution x pooling (depth images, inverted, splat 0.03, chi2)", "",
               "| resolution | max | avg | concat | ms / object (frame + render + CNN + pool + search) | CNN ms |",
@@ -138,17 +152,28 @@ def write_report(res):
             lines.append(f"| {r['pooling']} | {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} | {r['search_ms']:.2f} |")
         lines.append("")
 
-    lines += ["## Projection images (150 px, chi2)", "", "| image | max | avg | concat |", "| --- | --- | --- | --- |"]
-    for name, label in [("cnn_depth_150", "depth, inverted, splat 0.03 (default)"),
+    lines += ["## Projection images (150 px, chi2, 1-NN)", "", "| image | max | avg | concat |", "| --- | --- | --- | --- |"]
+    for name, label in [("cnn_depth_150", "depth, inverted, splat 0.03"),
                         ("cnn_depth_150_black", "depth, black background"),
                         ("cnn_depth_150_splat0.015", "depth, splat 0.015"),
                         ("cnn_depth_150_splat0.05", "depth, splat 0.05"),
-                        ("cnn_density_150", "point density"), ("cnn_occupancy_150", "binary occupancy")]:
+                        ("cnn_density_150", "point density, inverted, splat 0.03 (orthonet's default, with concat)"), ("cnn_occupancy_150", "binary occupancy")]:
         d = res.get(name)
         if d:
             lines.append(f"| {label} | " + " | ".join(fmt(pick(d, pooling=p, distance="chi2", normalize="none", k=1))
                                                       for p in ["max", "avg", "concat"]) + " |")
     lines.append("")
+
+    a = res.get("cnn_density_150_augmented")
+    if a:
+        lines += ["## Memory under all four sign choices of the frame (density, 150 px)", "",
+                  "Each train object is stored four times, once per right-handed frame on its principal axes",
+                  "(`--augment-signs`), so a query whose sign step went the other way still finds its match.",
+                  "Compare with the density row above (max 1-NN chi2 without augmentation).", "",
+                  "| pooling | normalise | distance | k | AIA / ACA |", "| --- | --- | --- | --- | --- |"]
+        for r in sorted(a["results"], key=lambda r: -r["aia"]):
+            lines.append(f"| {r['pooling']} | {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} |")
+        lines.append("")
 
     lines += ["## Weight-free peers in the same harness (1-NN)", "", "| descriptor | distance | AIA / ACA | ms / object |",
               "| --- | --- | --- | --- |"]
