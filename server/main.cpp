@@ -18,32 +18,53 @@
 namespace orthonet {
 namespace {
 
-// --reencode: every stored view gets a new descriptor from its raw cloud, in one transaction.
-int Reencode(const ServerConfig& config) {
+// What both modes need first: the encoder (a bad setting exits 2) and the database (a file that
+// cannot be used exits 1).
+struct Opened {
+  std::unique_ptr<Encoder> encoder;
+  std::unique_ptr<Database> db;
+  int exit_code = 0;
+};
+
+Opened Open(const ServerConfig& config) {
+  Opened o;
   StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
   if (!encoder.ok()) {
     log::Error("configuration: " + encoder.status().message());
-    return 2;
+    o.exit_code = 2;
+    return o;
   }
   StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database);
   if (!db.ok()) {
     log::Error(db.status().message());
-    return 1;
+    o.exit_code = 1;
+    return o;
   }
-  log::Info("re-encoding " + config.database + " with " + (*encoder)->fingerprint());
+  o.encoder = std::move(encoder).value();
+  o.db = std::move(db).value();
+  return o;
+}
+
+// --reencode: every stored view gets a new descriptor from its raw cloud, in one transaction.
+int Reencode(const ServerConfig& config) {
+  Opened opened = Open(config);
+  if (opened.exit_code != 0) return opened.exit_code;
+  Encoder* encoder = opened.encoder.get();
+  Database* db = opened.db.get();
+  log::Info("re-encoding " + config.database + " with " + encoder->fingerprint());
   // Views were validated when taught; only what the frame itself needs is required now.
   ValidationLimits relaxed = config.limits;
   relaxed.min_points = 3;
   relaxed.max_points = std::numeric_limits<std::size_t>::max();
   const auto t0 = std::chrono::steady_clock::now();
-  StatusOr<std::uint64_t> n = (*db)->Reencode(
-      (*encoder)->fingerprint(),
+  StatusOr<std::uint64_t> n = db->Reencode(
+      encoder->fingerprint(),
       [&](const RawView& raw) -> StatusOr<std::vector<float>> {
         PointCloud cloud = CloudFromXyz(raw.xyz.data(), raw.xyz.size());
         cloud.frame_id = raw.frame_id;
         StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed);
         if (!object.ok()) return object.status();
-        return (*encoder)->Encode(*object);
+        return encoder->Encode(*object);
       },
       [](std::uint64_t done, std::uint64_t total) {
         if (done % 500 == 0 || done == total) {
@@ -60,20 +81,14 @@ int Reencode(const ServerConfig& config) {
 }
 
 int Run(const ServerConfig& config) {
-  StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
-  if (!encoder.ok()) {
-    log::Error("configuration: " + encoder.status().message());
-    return 2;
-  }
-  StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database);
-  if (!db.ok()) {
-    log::Error(db.status().message());
-    return 1;
-  }
-  log::Info("database " + config.database + " (schema " + std::to_string((*db)->schema_version()) +
-            "), encoder " + (*encoder)->fingerprint());
+  Opened opened = Open(config);
+  if (opened.exit_code != 0) return opened.exit_code;
+  Encoder* encoder = opened.encoder.get();
+  Database* db = opened.db.get();
+  log::Info("database " + config.database + " (schema " + std::to_string(db->schema_version()) +
+            "), encoder " + encoder->fingerprint());
 
-  RecognizerService service(config, **encoder, **db);
+  RecognizerService service(config, *encoder, *db);
   // Referencing the health messages links their descriptors in, so reflection can describe them.
   (void)grpc::health::v1::HealthCheckRequest::descriptor();
   grpc::EnableDefaultHealthCheckService(true);
@@ -96,7 +111,7 @@ int Run(const ServerConfig& config) {
   // Load the memory while health says NOT_SERVING; RPCs meanwhile answer UNAVAILABLE.
   const auto t0 = std::chrono::steady_clock::now();
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
-      **db, **encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared));
+      *db, *encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared));
   if (!memory.ok()) {
     log::Error(memory.status().message());
     server->Shutdown();
