@@ -30,5 +30,6 @@ orthonet_generate(${ORTHONET_HEALTH_PROTO_ROOT} grpc/health/v1/health.proto _hea
 
 add_library(orthonet_proto ${_api_srcs} ${_health_srcs})
 target_include_directories(orthonet_proto SYSTEM PUBLIC ${_gen_dir})
+target_include_directories(orthonet_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(orthonet_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 set_target_properties(orthonet_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

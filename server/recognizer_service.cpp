@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "orthonet/core/category_label.h"
+#include "orthonet/v1/status_code_name.h"
 #include "proto_convert.h"
 #include "rpc_log.h"
 
@@ -35,28 +36,6 @@ grpc::Status ToGrpc(const Status& s) {
   return s.ok() ? grpc::Status::OK : grpc::Status(ToGrpc(s.code()), s.message());
 }
 
-const char* CodeName(grpc::StatusCode code) {
-  static const char* names[] = {"OK",
-                                "CANCELLED",
-                                "UNKNOWN",
-                                "INVALID_ARGUMENT",
-                                "DEADLINE_EXCEEDED",
-                                "NOT_FOUND",
-                                "ALREADY_EXISTS",
-                                "PERMISSION_DENIED",
-                                "RESOURCE_EXHAUSTED",
-                                "FAILED_PRECONDITION",
-                                "ABORTED",
-                                "OUT_OF_RANGE",
-                                "UNIMPLEMENTED",
-                                "INTERNAL",
-                                "UNAVAILABLE",
-                                "DATA_LOSS",
-                                "UNAUTHENTICATED"};
-  const int i = static_cast<int>(code);
-  return i >= 0 && i < 17 ? names[i] : "UNKNOWN";
-}
-
 // Logs the RPC when it goes out of scope, with whatever status the handler returned.
 class RpcScope {
  public:
@@ -66,7 +45,7 @@ class RpcScope {
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
             .count();
-    log::Rpc(method_, ctx_->peer(), CodeName(status.error_code()), ms,
+    log::Rpc(method_, ctx_->peer(), v1::StatusCodeName(status.error_code()), ms,
              status.ok() ? detail : status.error_message());
     return status;
   }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "orthonet/client/client.h"
+#include "orthonet/v1/status_code_name.h"
 
 namespace {
 
@@ -48,25 +49,7 @@ int Usage(const std::string& error) {
 }
 
 int Fail(const grpc::Status& s) {
-  static const char* names[] = {"OK",
-                                "CANCELLED",
-                                "UNKNOWN",
-                                "INVALID_ARGUMENT",
-                                "DEADLINE_EXCEEDED",
-                                "NOT_FOUND",
-                                "ALREADY_EXISTS",
-                                "PERMISSION_DENIED",
-                                "RESOURCE_EXHAUSTED",
-                                "FAILED_PRECONDITION",
-                                "ABORTED",
-                                "OUT_OF_RANGE",
-                                "UNIMPLEMENTED",
-                                "INTERNAL",
-                                "UNAVAILABLE",
-                                "DATA_LOSS",
-                                "UNAUTHENTICATED"};
-  const int c = s.error_code();
-  std::cerr << "orthonet: " << (c >= 0 && c < 17 ? names[c] : "UNKNOWN") << ": "
+  std::cerr << "orthonet: " << orthonet::v1::StatusCodeName(s.error_code()) << ": "
             << s.error_message() << "\n";
   return 1;
 }
