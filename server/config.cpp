@@ -15,7 +15,8 @@ template <typename T>
 Status ParseNumber(const std::string& key, const std::string& text, T& out) {
   std::istringstream is(text);
   T value{};
-  if (!(is >> value) || !is.eof() || value < T{}) {
+  // A leading '-' would wrap around for unsigned types instead of failing.
+  if (text.empty() || text[0] == '-' || !(is >> value) || !is.eof() || value < T{}) {
     return InvalidArgument("'" + key + "' needs a non-negative number, got '" + text + "'");
   }
   out = value;
@@ -292,7 +293,9 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
   }
   for (const auto& [key, value] : flags) {
     if (Status s = FindOption(key)->set(cl.config, value); !s.ok()) {
-      return InvalidArgument("--" + key + ": " + s.message());
+      std::string flag = key;  // spelled as --help shows it
+      for (char& c : flag) c = c == '_' ? '-' : c;
+      return InvalidArgument("--" + flag + ": " + s.message());
     }
   }
   return cl;
