@@ -11,6 +11,7 @@ target_compile_definitions(orthonet_test_support INTERFACE
 
 add_subdirectory(core)
 add_subdirectory(storage)
+add_subdirectory(server)
 add_subdirectory(integration)
 add_subdirectory(accuracy)
 add_subdirectory(deploy)

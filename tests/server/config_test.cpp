@@ -1,0 +1,94 @@
+// orthonetd's configuration: file + flags (flags win), clear errors with file and line.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "config.h"
+
+namespace orthonet {
+namespace {
+
+using ::testing::HasSubstr;
+
+StatusOr<CommandLine> Parse(std::vector<std::string> args) {
+  args.insert(args.begin(), "orthonetd");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  return ParseCommandLine(static_cast<int>(argv.size()), argv.data());
+}
+
+std::string WriteConfig(const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("orthonetd_config_test_" + std::to_string(::getpid()) + ".conf");
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+TEST(Config, DefaultsNeedNoFile) {
+  StatusOr<CommandLine> cl = Parse({});
+  ASSERT_TRUE(cl.ok());
+  EXPECT_EQ(cl->config.listen, "127.0.0.1:50051");
+  EXPECT_EQ(cl->config.encoder.kind, "good");
+  EXPECT_FALSE(cl->config.unknown_distance.has_value());  // auto
+  EXPECT_EQ(cl->config.neighbours, 1u);
+}
+
+TEST(Config, FlagsOverrideTheFileWhateverTheirOrder) {
+  const std::string path =
+      WriteConfig("# comment\nlisten = 0.0.0.0:6000\ngood_bins = 9  # trailing\n");
+  StatusOr<CommandLine> cl = Parse({"--good-bins", "7", "--config", path, "--unknown_distance=0"});
+  ASSERT_TRUE(cl.ok()) << cl.status().ToString();
+  EXPECT_EQ(cl->config.listen, "0.0.0.0:6000");
+  EXPECT_EQ(cl->config.encoder.good.bins, 7);
+  ASSERT_TRUE(cl->config.unknown_distance.has_value());
+  EXPECT_EQ(*cl->config.unknown_distance, 0.0f);
+  std::filesystem::remove(path);
+}
+
+TEST(Config, ErrorsNameTheFileLineAndKey) {
+  const std::string path = WriteConfig("listen = x:1\n\nno_such_key = 3\n");
+  StatusOr<CommandLine> cl = Parse({"--config", path});
+  EXPECT_EQ(cl.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(cl.status().message(), HasSubstr(path + ":3"));
+  EXPECT_THAT(cl.status().message(), HasSubstr("no_such_key"));
+  std::filesystem::remove(path);
+  EXPECT_EQ(Parse({"--config", "/nonexistent.conf"}).status().code(), StatusCode::kNotFound);
+}
+
+TEST(Config, RefusesBadValues) {
+  EXPECT_THAT(Parse({"--max-points", "-1"}).status().message(), HasSubstr("--max-points"));
+  EXPECT_FALSE(Parse({"--good-bins", "abc"}).ok());
+  EXPECT_FALSE(Parse({"--distance", "manhattan"}).ok());
+  EXPECT_FALSE(Parse({"--neighbours", "0"}).ok());
+  EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
+  EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
+  EXPECT_THAT(Parse({"--bogus", "1"}).status().message(), HasSubstr("unknown option"));
+  EXPECT_THAT(Parse({"--listen"}).status().message(), HasSubstr("needs a value"));
+}
+
+TEST(Config, HelpListsEveryKeyAndDescribeRoundTrips) {
+  const std::string help = HelpText();
+  StatusOr<CommandLine> cl = Parse({"--cnn-image", "depth", "--neighbours", "3"});
+  ASSERT_TRUE(cl.ok());
+  const std::string described = DescribeConfig(cl->config);
+  // Every described key is documented in --help (as a flag) and re-parses to the same config.
+  std::istringstream lines(described);
+  std::string line;
+  std::vector<std::string> args;
+  while (std::getline(lines, line)) {
+    const std::string key = line.substr(0, line.find(" = "));
+    std::string flag = key;
+    for (char& c : flag) c = c == '_' ? '-' : c;
+    EXPECT_THAT(help, HasSubstr("--" + flag + " ")) << key;
+    const std::string value = line.substr(line.find(" = ") + 3);
+    if (!value.empty()) args.push_back("--" + key + "=" + value);
+  }
+  StatusOr<CommandLine> again = Parse(args);
+  ASSERT_TRUE(again.ok()) << again.status().ToString();
+  EXPECT_EQ(DescribeConfig(again->config), described);
+}
+
+}  // namespace
+}  // namespace orthonet
