@@ -43,6 +43,10 @@ for splat in ["0.015", "0.05"]:
 RUNS["good_5"] = ["--encoder", "good", "--distance", "chi2,js,l2,cosine"]
 RUNS["good_15_author"] = ["--encoder", "good", "--good-bins", "15", "--good-sign-rule", "author"]
 RUNS["vfh"] = ["--encoder", "vfh", "--distance", "chi2,l2"]
+RUNS["cnn_density_150_splat0.015"] = ["--encoder", "cnn", "--image", "density", "--splat", "0.015",
+                                      "--pooling", "max,avg,concat", "--distance", "chi2"]
+RUNS["cnn_density_150_solver_signs"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
+                                        "--distance", "chi2", "--frame-signs", "solver"]
 RUNS["cnn_density_150_paper_signs"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
                                        "--distance", "chi2", "--frame-signs", "paper-product"]
 RUNS["cnn_density_150_augmented"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
@@ -160,7 +164,9 @@ def write_report(res):
                         ("cnn_depth_150_splat0.015", "depth, splat 0.015"),
                         ("cnn_depth_150_splat0.05", "depth, splat 0.05"),
                         ("cnn_density_150", "point density, inverted, splat 0.03 (orthonet's default, with concat)"),
-                        ("cnn_density_150_paper_signs", "point density, frame signs by the paper's product rule (solver-dependent)"), ("cnn_occupancy_150", "binary occupancy")]:
+                        ("cnn_density_150_splat0.015", "point density, splat 0.015"),
+                        ("cnn_density_150_paper_signs", "point density, frame signs by the paper's product rule (solver-dependent)"),
+                        ("cnn_density_150_solver_signs", "point density, no sign step: the eigen-solver's signs (not rotation invariant)"), ("cnn_occupancy_150", "binary occupancy")]:
         d = res.get(name)
         if d:
             lines.append(f"| {label} | " + " | ".join(fmt(pick(d, pooling=p, distance="chi2", normalize="none", k=1))
