@@ -31,11 +31,7 @@ Reply<v1::RecognizeResponse> Client::Recognize(const v1::PointCloud& cloud, std:
   v1::RecognizeRequest req;
   *req.mutable_cloud() = cloud;
   req.set_top_k(top_k);
-  Reply<v1::RecognizeResponse> r;
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  r.status = stub_->Recognize(&ctx, req, &r.response);
-  return r;
+  return Call(&v1::Recognizer::Stub::Recognize, req);
 }
 
 Reply<v1::TeachResponse> Client::Teach(const std::string& category,
@@ -45,11 +41,7 @@ Reply<v1::TeachResponse> Client::Teach(const std::string& category,
   req.set_category(category);
   for (const auto& v : views) *req.add_views() = v;
   req.set_request_id(request_id);
-  Reply<v1::TeachResponse> r;
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  r.status = stub_->Teach(&ctx, req, &r.response);
-  return r;
+  return Call(&v1::Recognizer::Stub::Teach, req);
 }
 
 Reply<v1::CorrectResponse> Client::CorrectView(const std::string& view_id,
@@ -59,11 +51,7 @@ Reply<v1::CorrectResponse> Client::CorrectView(const std::string& view_id,
   req.set_view_id(view_id);
   req.set_category(category);
   req.set_request_id(request_id);
-  Reply<v1::CorrectResponse> r;
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  r.status = stub_->Correct(&ctx, req, &r.response);
-  return r;
+  return Call(&v1::Recognizer::Stub::Correct, req);
 }
 
 Reply<v1::CorrectResponse> Client::CorrectCloud(const v1::PointCloud& cloud,
@@ -73,27 +61,15 @@ Reply<v1::CorrectResponse> Client::CorrectCloud(const v1::PointCloud& cloud,
   *req.mutable_cloud() = cloud;
   req.set_category(category);
   req.set_request_id(request_id);
-  Reply<v1::CorrectResponse> r;
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  r.status = stub_->Correct(&ctx, req, &r.response);
-  return r;
+  return Call(&v1::Recognizer::Stub::Correct, req);
 }
 
 Reply<v1::ListCategoriesResponse> Client::ListCategories() {
-  Reply<v1::ListCategoriesResponse> r;
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  r.status = stub_->ListCategories(&ctx, v1::ListCategoriesRequest(), &r.response);
-  return r;
+  return Call(&v1::Recognizer::Stub::ListCategories, v1::ListCategoriesRequest());
 }
 
 Reply<v1::GetMemoryInfoResponse> Client::GetMemoryInfo() {
-  Reply<v1::GetMemoryInfoResponse> r;
-  grpc::ClientContext ctx;
-  Prepare(&ctx);
-  r.status = stub_->GetMemoryInfo(&ctx, v1::GetMemoryInfoRequest(), &r.response);
-  return r;
+  return Call(&v1::Recognizer::Stub::GetMemoryInfo, v1::GetMemoryInfoRequest());
 }
 
 v1::PointCloud CloudFromXyz(std::span<const float> xyz, const std::string& frame_id) {

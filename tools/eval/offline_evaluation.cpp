@@ -268,8 +268,11 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       return d;
     };
     std::vector<std::vector<float>> train_d, test_d;
-    for (const Encoded& e : train_enc)
-      train_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
+    // Augmented train rows hold four frames' views; they are pooled per frame below instead.
+    const bool per_frame = options.augment_signs && cnn;
+    for (const Encoded& e : train_enc) {
+      train_d.push_back(e.ok && !per_frame ? descriptor(e) : std::vector<float>{});
+    }
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     for (Normalization norm : options.normalizations) {
       for (DistanceKind distance : options.distances) {

@@ -56,6 +56,17 @@ class Client {
 
  private:
   void Prepare(grpc::ClientContext* ctx) const;
+  // One unary call with this client's deadline and metadata.
+  template <typename Request, typename Response>
+  Reply<Response> Call(grpc::Status (v1::Recognizer::Stub::*method)(grpc::ClientContext*,
+                                                                    const Request&, Response*),
+                       const Request& request) {
+    Reply<Response> r;
+    grpc::ClientContext ctx;
+    Prepare(&ctx);
+    r.status = (stub_.get()->*method)(&ctx, request, &r.response);
+    return r;
+  }
 
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Recognizer::Stub> stub_;
