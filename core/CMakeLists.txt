@@ -7,6 +7,7 @@ add_library(orthonet_core
   src/projection.cpp
   src/prepared_object.cpp
   src/encoder.cpp
+  src/batching_encoder.cpp
   src/good_descriptor.cpp
   src/distance.cpp
   src/instance_memory.cpp

@@ -155,6 +155,26 @@ const std::vector<Option>& Options() {
          return ParseNumber("cnn_threads", v, c.encoder.cnn.threads);
        },
        [](const ServerConfig& c) { return Str(c.encoder.cnn.threads); }},
+      {"cnn_batch_objects",
+       "most objects (3 images each) in one CNN forward, gathered from concurrent requests; "
+       "0 = no cross-request batching",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("cnn_batch_objects", v, c.cnn_batch_objects);
+       },
+       [](const ServerConfig& c) { return Str(c.cnn_batch_objects); }},
+      {"cnn_batch_wait_us",
+       "how long a CNN batch may wait for requests still being decoded, in us (never for a "
+       "lone request; 0 = batch only what is already waiting)",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("cnn_batch_wait_us", v, c.cnn_batch_wait_us);
+       },
+       [](const ServerConfig& c) { return Str(c.cnn_batch_wait_us); }},
+      {"cnn_queue_objects",
+       "most objects waiting for the CNN; a request that finds more gets RESOURCE_EXHAUSTED",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("cnn_queue_objects", v, c.cnn_queue_objects);
+       },
+       [](const ServerConfig& c) { return Str(c.cnn_queue_objects); }},
       {"distance", "nearest-neighbour distance: chi2, js, l2 or cosine",
        [](ServerConfig& c, const std::string& v) {
          if (!ParseDistance(v)) return InvalidArgument("distance must be chi2, js, l2 or cosine");
@@ -205,6 +225,12 @@ const std::vector<Option>& Options() {
          return ParseNumber("max_message_bytes", v, c.max_message_bytes);
        },
        [](const ServerConfig& c) { return Str(c.max_message_bytes); }},
+      {"max_rpc_threads",
+       "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("max_rpc_threads", v, c.max_rpc_threads);
+       },
+       [](const ServerConfig& c) { return Str(c.max_rpc_threads); }},
       {"recent_views", "how many recent Recognize views Correct can refer to by view_id",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("recent_views", v, c.recent_views);

@@ -29,6 +29,15 @@ struct ServerConfig {
   ValidationLimits limits;
   std::uint32_t max_views_per_request = 64;
   std::uint32_t max_message_bytes = 64u << 20;
+  // Most RPCs handled at once (gRPC's thread quota); beyond it new calls get RESOURCE_EXHAUSTED.
+  std::uint32_t max_rpc_threads = 64;
+  // Cross-request batching of the CNN (see core/batching_encoder.h): most objects per forward
+  // (0 = none: every request runs its own forward), how long a batch may wait for requests that
+  // are still being decoded (never for a lone one), and how many objects may wait before new
+  // requests get RESOURCE_EXHAUSTED.
+  std::uint32_t cnn_batch_objects = 8;
+  std::uint32_t cnn_batch_wait_us = 10000;
+  std::uint32_t cnn_queue_objects = 64;
   std::uint32_t recent_views = 4096;
   std::uint32_t recent_views_ttl_seconds = 900;
   // How often to look for commits of other processes sharing the database file (0 = never).

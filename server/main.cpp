@@ -15,6 +15,7 @@
 #include "grpc/health/v1/health.pb.h"
 #include "housekeeping.h"
 #include "learned_memory.h"
+#include "orthonet/core/batching_encoder.h"
 #include "recognizer_service.h"
 #include "rpc_log.h"
 #include "systemd_notify.h"
@@ -147,7 +148,18 @@ int Run(const ServerConfig& config) {
     log::Error("configuration: " + credentials.status().message());
     return 2;
   }
-  RecognizerService service(config, *encoder, *db, std::move(access));
+  // Concurrent requests share the CNN through one queue (a batch per forward); the cheap
+  // encoders run in the request threads.
+  std::unique_ptr<BatchingEncoder> batching;
+  if (config.encoder.kind == "cnn" && config.cnn_batch_objects > 0) {
+    batching = std::make_unique<BatchingEncoder>(
+        *encoder, BatchingOptions{.max_batch_objects = config.cnn_batch_objects,
+                                  .max_wait = std::chrono::microseconds(config.cnn_batch_wait_us),
+                                  .max_queued_objects = config.cnn_queue_objects});
+    log::Info("CNN batching: up to " + std::to_string(config.cnn_batch_objects) +
+              " objects per forward, " + std::to_string(config.cnn_queue_objects) + " may wait");
+  }
+  RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
   // Referencing the health messages links their descriptors in, so reflection can describe them.
   (void)grpc::health::v1::HealthCheckRequest::descriptor();
   grpc::EnableDefaultHealthCheckService(true);
@@ -156,6 +168,11 @@ int Run(const ServerConfig& config) {
   int port = 0;
   builder.AddListeningPort(config.listen, *credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
+  grpc::ResourceQuota quota("orthonetd");
+  if (config.max_rpc_threads > 0) {
+    quota.SetMaxThreads(static_cast<int>(config.max_rpc_threads));
+    builder.SetResourceQuota(quota);
+  }
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server) {

@@ -4,6 +4,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "orthonet/core/batching_encoder.h"
 #include "orthonet/core/category_label.h"
 #include "orthonet/v1/status_code_name.h"
 #include "proto_convert.h"
@@ -26,6 +27,8 @@ grpc::StatusCode ToGrpc(StatusCode code) {
       return grpc::StatusCode::FAILED_PRECONDITION;
     case StatusCode::kResourceExhausted:
       return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case StatusCode::kDeadlineExceeded:
+      return grpc::StatusCode::DEADLINE_EXCEEDED;
     case StatusCode::kUnavailable:
       return grpc::StatusCode::UNAVAILABLE;
     case StatusCode::kInternal:
@@ -100,6 +103,7 @@ RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& 
                                      Database& db, AccessControl access)
     : config_(config),
       encoder_(encoder),
+      queue_(dynamic_cast<const BatchingEncoder*>(&encoder)),
       db_(db),
       distance_(ParseDistance(config.distance).value_or(DistanceKind::kChiSquared)),
       unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
@@ -141,13 +145,29 @@ std::shared_ptr<NewView> RecognizerService::MakeView(const PreparedObject& objec
   return view;
 }
 
+StatusOr<std::vector<Descriptor>> RecognizerService::EncodeForCaller(
+    const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
+    std::span<const PreparedObject* const> objects) const {
+  // The caller's deadline on the steady clock, so queued work it will not wait for is dropped.
+  const auto left = ctx->deadline() - std::chrono::system_clock::now();
+  const Encoder::Deadline deadline =
+      left > std::chrono::hours(24 * 365)
+          ? Encoder::Deadline::max()
+          : std::chrono::steady_clock::now() +
+                std::chrono::duration_cast<std::chrono::steady_clock::duration>(left);
+  if (queue_) return queue_->Submit(objects, deadline, &arrival);
+  return encoder_.EncodeBatchBefore(objects, deadline);
+}
+
 StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
+    const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
     const v1::PointCloud& msg) const {
   StatusOr<PreparedObject> object = PrepareCloud(msg);
   if (!object.ok()) return object.status();
-  StatusOr<Descriptor> descriptor = encoder_.Encode(*object);
+  const PreparedObject* one[] = {&*object};
+  StatusOr<std::vector<Descriptor>> descriptor = EncodeForCaller(ctx, arrival, one);
   if (!descriptor.ok()) return descriptor.status();
-  auto view = MakeView(*object, std::move(descriptor).value());
+  auto view = MakeView(*object, std::move(descriptor->front()));
   return Encoded{std::move(object).value(), std::move(view)};
 }
 
@@ -159,7 +179,12 @@ grpc::Status RecognizerService::RecognizeImpl(grpc::ServerContext* ctx,
   LearnedMemory* memory = memory_.load();
   if (!memory) return rpc.Done(kLoading);
   if (!req->has_cloud()) return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT, "cloud is missing"});
-  StatusOr<Encoded> enc = EncodeCloud(req->cloud());
+  // Under overload, refuse before spending the decode on a request that cannot be queued.
+  if (queue_) {
+    if (Status room = queue_->CheckRoom(1); !room.ok()) return rpc.Done(ToGrpc(room));
+  }
+  BatchingEncoder::Arrival arrival(queue_);
+  StatusOr<Encoded> enc = EncodeCloud(ctx, arrival, req->cloud());
   if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
 
   const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
@@ -222,6 +247,11 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
   }
   // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
   // forward for all views).
+  if (queue_) {
+    const auto n = static_cast<std::size_t>(req->views_size());
+    if (Status room = queue_->CheckRoom(n); !room.ok()) return rpc.Done(ToGrpc(room));
+  }
+  BatchingEncoder::Arrival arrival(queue_);
   std::vector<PreparedObject> objects;
   objects.reserve(static_cast<std::size_t>(req->views_size()));
   for (int i = 0; i < req->views_size(); ++i) {
@@ -235,7 +265,7 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
   }
   std::vector<const PreparedObject*> batch;
   for (const PreparedObject& o : objects) batch.push_back(&o);
-  StatusOr<std::vector<Descriptor>> descriptors = encoder_.EncodeBatch(batch);
+  StatusOr<std::vector<Descriptor>> descriptors = EncodeForCaller(ctx, arrival, batch);
   if (!descriptors.ok()) return rpc.Done(ToGrpc(descriptors.status()));
   std::vector<NewView> views;
   views.reserve(objects.size());
@@ -271,7 +301,8 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
                      "give the view_id of a recent Recognize or the object's cloud"});
   }
   if (views.empty()) {
-    StatusOr<Encoded> enc = EncodeCloud(req->cloud());
+    BatchingEncoder::Arrival arrival(queue_);
+    StatusOr<Encoded> enc = EncodeCloud(ctx, arrival, req->cloud());
     if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
     views.push_back(std::move(*enc->view));
   }
@@ -467,6 +498,18 @@ grpc::Status RecognizerService::GetStatsImpl(grpc::ServerContext* ctx, const v1:
     resp->set_views(counts.views);
   }
   resp->set_database_bytes(db_.FileBytes());
+  if (const BatchingEncoder* queue = queue_) {
+    const BatchingCounters c = queue->counters();
+    v1::EncoderQueueStats* q = resp->mutable_encoder_queue();
+    q->set_batches(c.batches);
+    q->set_objects(c.objects);
+    q->set_rejected_objects(c.rejected);
+    q->set_expired_objects(c.expired);
+    q->set_largest_batch(c.largest_batch);
+    q->set_queued_objects(c.queued);
+    q->set_max_batch_objects(queue->options().max_batch_objects);
+    q->set_max_queued_objects(queue->options().max_queued_objects);
+  }
   return rpc.Done(grpc::Status::OK);
 }
 

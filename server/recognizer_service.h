@@ -9,6 +9,7 @@
 #include "access_control.h"
 #include "config.h"
 #include "learned_memory.h"
+#include "orthonet/core/batching_encoder.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/v1/orthonet.grpc.pb.h"
 #include "recent_views.h"
@@ -80,7 +81,13 @@ class RecognizerService final : public v1::Recognizer::Service {
   };
   StatusOr<PreparedObject> PrepareCloud(const v1::PointCloud& msg) const;
   static std::shared_ptr<NewView> MakeView(const PreparedObject& object, Descriptor descriptor);
-  StatusOr<Encoded> EncodeCloud(const v1::PointCloud& msg) const;
+  // Encodes through the encoder (queued, if it is a BatchingEncoder) within the caller's deadline;
+  // `arrival` (announced when the request began) is withdrawn as the objects are submitted.
+  StatusOr<Encoded> EncodeCloud(const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
+                                const v1::PointCloud& msg) const;
+  StatusOr<std::vector<Descriptor>> EncodeForCaller(
+      const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
+      std::span<const PreparedObject* const> objects) const;
   template <typename Response>
   grpc::Status StoreViews(grpc::ServerContext* ctx, const std::string& category, ViewSource source,
                           std::vector<NewView> views, const std::string& request_id, Response* resp,
@@ -88,6 +95,7 @@ class RecognizerService final : public v1::Recognizer::Service {
 
   const ServerConfig& config_;
   const Encoder& encoder_;
+  const BatchingEncoder* queue_;  // encoder_ if it queues work, else null
   Database& db_;
   DistanceKind distance_;
   float unknown_distance_;

@@ -286,6 +286,14 @@ int main(int argc, char** argv) {
                   << std::setw(9) << m.latency_ms_p99() << std::setw(9) << m.latency_ms_max()
                   << "\n";
       }
+      if (r.response.has_encoder_queue()) {
+        const auto& q = r.response.encoder_queue();
+        std::cout << "CNN queue: " << q.objects() << " objects in " << q.batches()
+                  << " forwards (largest " << q.largest_batch() << " of at most "
+                  << q.max_batch_objects() << "), " << q.queued_objects() << " waiting, "
+                  << q.rejected_objects() << " refused when full, " << q.expired_objects()
+                  << " past their deadline\n";
+      }
     }
   } else if (a.command == "backup") {
     if (a.files.size() > 1) return Usage("backup takes at most one file name");

@@ -5,27 +5,22 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 
 #include "orthonet/core/projection.h"
 
 namespace orthonet {
 
-std::string Sha256File(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return "";
-  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
-  EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
-  std::vector<char> buf(1 << 16);
-  while (in) {
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    EVP_DigestUpdate(ctx.get(), buf.data(), static_cast<std::size_t>(in.gcount()));
-  }
+namespace {
+
+std::string Sha256Hex(const unsigned char* data, std::size_t size) {
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int len = 0;
-  EVP_DigestFinal_ex(ctx.get(), digest, &len);
+  EVP_Digest(data, size, digest, &len, EVP_sha256(), nullptr);
   std::ostringstream os;
   for (unsigned int i = 0; i < len; ++i) {
     os << std::hex << std::setw(2) << std::setfill('0') << static_cast<int>(digest[i]);
@@ -33,24 +28,58 @@ std::string Sha256File(const std::string& path) {
   return os.str();
 }
 
+// The whole file, or nothing if it cannot be read.
+std::optional<std::vector<uchar>> ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return std::nullopt;
+  return bytes;
+}
+
+}  // namespace
+
+std::string Sha256File(const std::string& path) {
+  std::optional<std::vector<uchar>> bytes = ReadFile(path);
+  return bytes ? Sha256Hex(bytes->data(), bytes->size()) : "";
+}
+
+namespace {
+
+StatusOr<cv::dnn::Net> ReadNet(const std::vector<uchar>& model, const std::string& path) {
+  cv::dnn::Net net;
+  try {
+    net = cv::dnn::readNetFromONNX(model);
+  } catch (const cv::Exception& e) {
+    return InvalidArgument("cannot load ONNX model " + path + ": " + e.what());
+  }
+  if (net.empty()) return InvalidArgument("ONNX model " + path + " has no layers");
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  return net;
+}
+
+// OpenCV DNN re-plans and re-allocates every layer when the input shape changes (measured with
+// MobileNet-v2: batch 24 alternating with other sizes 230-320 ms instead of 137 ms), so each
+// batch size gets a network of its own, up to this many; further sizes share the first one.
+constexpr std::size_t kMaxNetsBySize = 16;
+
+}  // namespace
+
 StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options) {
   if (options.model_path.empty()) return InvalidArgument("cnn encoder needs a model path");
-  const std::string sha = Sha256File(options.model_path);
-  if (sha.empty()) return NotFound("cannot read CNN model " + options.model_path);
+  // The bytes that are hashed are the bytes that are loaded.
+  std::optional<std::vector<uchar>> model = ReadFile(options.model_path);
+  if (!model) return NotFound("cannot read CNN model " + options.model_path);
+  const std::string sha = Sha256Hex(model->data(), model->size());
   if (options.render.resolution < 16 || options.render.resolution > 1024) {
     return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
   }
-  cv::dnn::Net net;
-  try {
-    net = cv::dnn::readNetFromONNX(options.model_path);
-  } catch (const cv::Exception& e) {
-    return InvalidArgument("cannot load ONNX model " + options.model_path + ": " + e.what());
-  }
-  if (net.empty()) return InvalidArgument("ONNX model " + options.model_path + " has no layers");
-  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
+  if (!net.ok()) return net.status();
   if (options.threads > 0) cv::setNumThreads(options.threads);
-  std::unique_ptr<CnnEncoder> encoder(new CnnEncoder(options, std::move(net), sha));
+  std::unique_ptr<CnnEncoder> encoder(
+      new CnnEncoder(options, std::move(*model), std::move(net).value(), sha));
   // One forward on a blank image proves the output exists with the promised size.
   const cv::Mat blank(options.render.resolution, options.render.resolution, CV_8U, cv::Scalar(255));
   StatusOr<cv::Mat> probe = encoder->Forward({blank}, options.feature_output);
@@ -63,8 +92,12 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   return encoder;
 }
 
-CnnEncoder::CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha)
-    : options_(std::move(options)), model_sha256_(std::move(sha)), net_(std::move(net)) {
+CnnEncoder::CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Net net,
+                       std::string sha)
+    : options_(std::move(options)),
+      model_sha256_(std::move(sha)),
+      model_(std::move(model)),
+      shared_net_(std::move(net)) {
   std::ostringstream os;
   os << "cnn/v1/model=sha256:" << model_sha256_.substr(0, 16) << "/out=" << options_.feature_output
      << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale
@@ -129,12 +162,24 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
   cv::Mat out;
   try {
     std::lock_guard lock(mu_);
-    net_.setInput(blob);
-    out = net_.forward(output).clone();
+    cv::dnn::Net& net = NetFor(images.size());
+    net.setInput(blob);
+    out = net.forward(output).clone();
   } catch (const cv::Exception& e) {
     return Internal("CNN forward failed: " + std::string(e.what()));
   }
   return out.reshape(1, static_cast<int>(images.size()));
+}
+
+cv::dnn::Net& CnnEncoder::NetFor(std::size_t images) const {
+  if (auto it = nets_by_size_.find(images); it != nets_by_size_.end()) return it->second;
+  if (nets_by_size_.empty()) return nets_by_size_.emplace(images, shared_net_).first->second;
+  if (nets_by_size_.size() < kMaxNetsBySize) {
+    // The model was readable and valid at Load; a failure now leaves the shared network in use.
+    StatusOr<cv::dnn::Net> net = ReadNet(model_, options_.model_path);
+    if (net.ok()) return nets_by_size_.emplace(images, std::move(net).value()).first->second;
+  }
+  return shared_net_;
 }
 
 std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {

@@ -14,4 +14,9 @@ StatusOr<std::vector<Descriptor>> Encoder::EncodeBatch(
   return out;
 }
 
+StatusOr<std::vector<Descriptor>> Encoder::EncodeBatchBefore(
+    std::span<const PreparedObject* const> objects, Deadline /*deadline*/) const {
+  return EncodeBatch(objects);
+}
+
 }  // namespace orthonet

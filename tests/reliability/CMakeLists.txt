@@ -5,3 +5,5 @@ orthonet_daemon_test(orthonet_crash_campaign crash_campaign_test.cpp
 orthonet_daemon_test(orthonet_bad_input_catalogue bad_input_catalogue_test.cpp orthonet_client)
 # 8 clients mixing every write for a bounded time.
 orthonet_daemon_test(orthonet_stress stress_test.cpp orthonet_client orthonet_evaluation)
+# 64 clients against the real CNN: bounded queue, RESOURCE_EXHAUSTED, deadlines, peak RSS.
+orthonet_daemon_test(orthonet_overload overload_test.cpp orthonet_client orthonet_evaluation)

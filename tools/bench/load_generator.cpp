@@ -30,7 +30,7 @@ channel, sending Recognize (and, with --teach-fraction, Teach of one view) for -
 prints requests/s and latency percentiles. If the daemon's memory is empty it first teaches
 --memory-per-class train objects per category. With --model it also measures, in this process,
 the raw CNN forward of 3 views (batch 3, what one Recognize needs) and the batched CNN throughput
-(--cnn-batch objects per forward), and prints the ratios.
+(--cnn-batch objects per forward) right before each client count, and prints the ratios.
 
 options:
   --target HOST:PORT     the daemon (start it with --encoder cnn to measure the CNN path)
@@ -154,8 +154,11 @@ int main(int argc, char** argv) {
             << info.response.views() << " views; " << queries.size() << " query clouds; "
             << std::thread::hardware_concurrency() << " hardware threads here\n";
 
-  // In-process CNN reference, measured before the load (the daemon is idle then).
-  double cnn3_ms = 0, batched_objects_per_s = 0;
+  // In-process CNN reference, measured right before each client count's load (the daemon is idle
+  // then), so that each row's ratios compare numbers taken within seconds of each other on this
+  // shared, noisy machine.
+  std::unique_ptr<CnnEncoder> cnn;
+  std::vector<cv::Mat> three, many;
   if (!model.empty()) {
     CnnOptions cnn_options;
     cnn_options.model_path = model;
@@ -165,34 +168,41 @@ int main(int argc, char** argv) {
       std::cerr << "orthonet-bench: " << encoder.status().message() << "\n";
       return 1;
     }
+    cnn = std::move(encoder).value();
     auto cloud = LoadPcdFile(SelectEntries(*manifest, "test", 1).front().path);
     auto object = PrepareObject(std::move(cloud).value(), ValidationLimits{});
-    const std::array<cv::Mat, 3> views = (*encoder)->Render(*object);
-    std::vector<cv::Mat> three(views.begin(), views.end()), many;
+    const std::array<cv::Mat, 3> views = cnn->Render(*object);
+    three.assign(views.begin(), views.end());
     for (std::size_t k = 0; k < cnn_batch; ++k) many.insert(many.end(), views.begin(), views.end());
+  }
+  // Median ms of the 3-view forward, and objects/s of the batched forward.
+  auto reference = [&]() -> std::pair<double, double> {
     std::vector<double> t3, tb;
-    for (int k = 0; k < 25; ++k) {
+    for (int k = 0; k < 15; ++k) {
       const auto t0 = Clock::now();
-      (void)(*encoder)->Forward(three, cnn_options.feature_output);
+      (void)cnn->Forward(three, cnn->options().feature_output);
       t3.push_back(Ms(Clock::now() - t0));
     }
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < 5; ++k) {
       const auto t0 = Clock::now();
-      (void)(*encoder)->Forward(many, cnn_options.feature_output);
+      (void)cnn->Forward(many, cnn->options().feature_output);
       tb.push_back(Ms(Clock::now() - t0));
     }
-    cnn3_ms = Percentile(t3, 0.5);
-    batched_objects_per_s = 1000.0 * static_cast<double>(cnn_batch) / Percentile(tb, 0.5);
-    std::cout << std::fixed << std::setprecision(2) << "raw CNN forward, 3 views at " << resolution
-              << " px: " << cnn3_ms << " ms (median of 25) = " << 1000.0 / cnn3_ms
-              << " objects/s; batch of " << cnn_batch << " objects: " << batched_objects_per_s
-              << " objects/s\n";
+    return {Percentile(t3, 0.5), 1000.0 * static_cast<double>(cnn_batch) / Percentile(tb, 0.5)};
+  };
+  if (cnn) {
+    reference();  // warm-up: both batch sizes allocate their networks
+    std::cout << "raw CNN reference per row, in this process: the 3-view forward at " << resolution
+              << " px (median of 15) and a batch of " << cnn_batch
+              << " objects (median of 5), measured just before the row's load\n";
   }
 
   std::cout << std::fixed
             << "\nclients  mix            requests   req/s     p50 ms   p95 ms   p99 ms  errors"
-            << (cnn3_ms > 0 ? "  p50/CNN3  thrpt/batchedCNN" : "") << "\n";
+            << (cnn ? "   CNN3 ms  batch obj/s  p50/CNN3  thrpt/batchedCNN" : "") << "\n";
   for (std::size_t n : clients) {
+    const auto [cnn3_ms, batched_objects_per_s] =
+        cnn ? reference() : std::pair<double, double>{0, 0};
     std::vector<std::vector<Sample>> samples(n);
     std::atomic<std::size_t> taught{0};
     const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
@@ -238,8 +248,10 @@ int main(int argc, char** argv) {
               << std::setw(11) << std::setprecision(2) << p50 << std::setw(9)
               << Percentile(ms, 0.95) << std::setw(9) << Percentile(ms, 0.99) << std::setw(8)
               << errors;
-    if (cnn3_ms > 0) {
-      std::cout << std::setw(10) << p50 / cnn3_ms << std::setw(12) << rps / batched_objects_per_s;
+    if (cnn) {
+      std::cout << std::setw(10) << cnn3_ms << std::setw(13) << std::setprecision(1)
+                << batched_objects_per_s << std::setw(10) << std::setprecision(2) << p50 / cnn3_ms
+                << std::setw(12) << rps / batched_objects_per_s;
     }
     std::cout << "\n";
   }

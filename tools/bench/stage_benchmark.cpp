@@ -9,6 +9,7 @@
 #include <map>
 #include <random>
 
+#include "orthonet/core/batching_encoder.h"
 #include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/good_descriptor.h"
 #include "orthonet/core/instance_memory.h"
@@ -84,6 +85,33 @@ void BM_CnnEncodeObject(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(cnn.Encode(Chair()));
 }
 BENCHMARK(BM_CnnEncodeObject)->Arg(150)->Unit(benchmark::kMillisecond);
+
+// CNN forward of a batch of N images (N/3 objects); each size keeps its own network.
+void BM_CnnForwardBatch(benchmark::State& state) {
+  const CnnEncoder& cnn = Cnn(150);
+  const auto views = cnn.Render(Chair());
+  std::vector<cv::Mat> batch;
+  for (int i = 0; i < state.range(0); ++i) batch.push_back(views[i % 3]);
+  for (auto _ : state) benchmark::DoNotOptimize(cnn.Forward(batch, "feature"));
+  state.counters["images/s"] = benchmark::Counter(static_cast<double>(state.range(0)),
+                                                  benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_CnnForwardBatch)
+    ->Arg(1)
+    ->Arg(3)
+    ->Arg(6)
+    ->Arg(12)
+    ->Arg(24)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// One caller through the daemon's cross-request queue: what batching costs when there is
+// nobody to batch with (compare BM_CnnEncodeObject/150).
+void BM_BatchingEncoderOneCaller(benchmark::State& state) {
+  static const BatchingEncoder batching(Cnn(150), BatchingOptions{});
+  for (auto _ : state) benchmark::DoNotOptimize(batching.Encode(Chair()));
+}
+BENCHMARK(BM_BatchingEncoderOneCaller)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_MaxPool(benchmark::State& state) {
   std::vector<float> views(3 * 1280, 1.0f);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <opencv2/dnn.hpp>
@@ -25,7 +26,7 @@ struct CnnOptions {
   float scale = 1.0f / 255.0f;  // pixel scale before mean/std
   std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
   std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
-  int threads = 0;       // cv::setNumThreads; 0 = leave OpenCV's default
+  int threads = 0;  // cv::setNumThreads; 0 = leave OpenCV's default
   // render.resolution is the network input size. Defaults: the best configuration measured on
   // ModelNet10 (docs/results/modelnet10.md): point-density images and concatenated view features
   // (AIA 0.826 vs 0.796 for the paper's depth images with max pooling).
@@ -58,14 +59,18 @@ class CnnEncoder final : public Encoder {
   const std::string& model_sha256() const { return model_sha256_; }
 
  private:
-  CnnEncoder(CnnOptions options, cv::dnn::Net net, std::string sha);
+  CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Net net, std::string sha);
   cv::Mat Blob(const std::vector<cv::Mat>& images) const;
+  // The network kept for batches of `images` images (caller holds mu_).
+  cv::dnn::Net& NetFor(std::size_t images) const;
 
   CnnOptions options_;
   std::string model_sha256_;
   std::string fingerprint_;
-  mutable std::mutex mu_;  // cv::dnn::Net::forward is not reentrant
-  mutable cv::dnn::Net net_;
+  std::vector<uchar> model_;  // the ONNX bytes that were hashed, for further networks
+  mutable std::mutex mu_;     // cv::dnn::Net::forward is not reentrant
+  mutable cv::dnn::Net shared_net_;
+  mutable std::map<std::size_t, cv::dnn::Net> nets_by_size_;
 };
 
 // sha256 of a file's bytes as lowercase hex; empty if unreadable.

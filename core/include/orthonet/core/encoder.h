@@ -2,6 +2,7 @@
 // after construction and safe to call from many threads at once.
 #pragma once
 
+#include <chrono>
 #include <span>
 #include <string>
 #include <vector>
@@ -33,6 +34,12 @@ class Encoder {
   // Several objects at once (a CNN runs them as one batch). The default calls Encode in turn.
   virtual StatusOr<std::vector<Descriptor>> EncodeBatch(
       std::span<const PreparedObject* const> objects) const;
+
+  // As EncodeBatch, for a caller that stops waiting at `deadline`: an encoder that queues work
+  // (BatchingEncoder) answers DEADLINE_EXCEEDED instead of starting it late. Others ignore it.
+  using Deadline = std::chrono::steady_clock::time_point;
+  virtual StatusOr<std::vector<Descriptor>> EncodeBatchBefore(
+      std::span<const PreparedObject* const> objects, Deadline deadline) const;
 };
 
 }  // namespace orthonet

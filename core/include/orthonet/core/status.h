@@ -16,6 +16,7 @@ enum class StatusCode {
   kAlreadyExists,
   kFailedPrecondition,
   kResourceExhausted,
+  kDeadlineExceeded,
   kUnavailable,
   kInternal,
 };
@@ -51,6 +52,9 @@ inline Status FailedPrecondition(std::string m) {
 }
 inline Status ResourceExhausted(std::string m) {
   return {StatusCode::kResourceExhausted, std::move(m)};
+}
+inline Status DeadlineExceeded(std::string m) {
+  return {StatusCode::kDeadlineExceeded, std::move(m)};
 }
 inline Status Unavailable(std::string m) { return {StatusCode::kUnavailable, std::move(m)}; }
 inline Status Internal(std::string m) { return {StatusCode::kInternal, std::move(m)}; }

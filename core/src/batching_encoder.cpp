@@ -1,0 +1,181 @@
+#include "orthonet/core/batching_encoder.h"
+
+#include <algorithm>
+#include <future>
+
+namespace orthonet {
+
+struct BatchingEncoder::Job {
+  std::span<const PreparedObject* const> objects;
+  Deadline deadline;
+  Deadline queued_at;
+  std::promise<StatusOr<std::vector<Descriptor>>> result;
+};
+
+BatchingEncoder::BatchingEncoder(const Encoder& inner, BatchingOptions options)
+    : inner_(inner), options_(options) {
+  options_.max_batch_objects = std::max<std::size_t>(options_.max_batch_objects, 1);
+  worker_ = std::thread([this] { Work(); });
+}
+
+BatchingEncoder::~BatchingEncoder() {
+  {
+    std::lock_guard lock(mu_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  worker_.join();
+  for (Job* job : queue_) job->result.set_value(Unavailable("the encoder is shutting down"));
+}
+
+StatusOr<Descriptor> BatchingEncoder::Encode(const PreparedObject& object) const {
+  const PreparedObject* one[] = {&object};
+  StatusOr<std::vector<Descriptor>> d = EncodeBatchBefore(one, Deadline::max());
+  if (!d.ok()) return d.status();
+  return std::move(d->front());
+}
+
+StatusOr<std::vector<Descriptor>> BatchingEncoder::EncodeBatch(
+    std::span<const PreparedObject* const> objects) const {
+  return EncodeBatchBefore(objects, Deadline::max());
+}
+
+StatusOr<std::vector<Descriptor>> BatchingEncoder::EncodeBatchBefore(
+    std::span<const PreparedObject* const> objects, Deadline deadline) const {
+  return Submit(objects, deadline, nullptr);
+}
+
+StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
+    std::span<const PreparedObject* const> objects, Deadline deadline, Arrival* arrival) const {
+  if (arrival && arrival->queue_ != this) arrival->Withdraw();
+  Job job{objects, deadline, std::chrono::steady_clock::now(), {}};
+  std::future<StatusOr<std::vector<Descriptor>>> result = job.result.get_future();
+  {
+    std::lock_guard lock(mu_);
+    if (arrival && arrival->queue_ == this) {
+      --expected_;
+      arrival->queue_ = nullptr;
+    }
+    if (objects.empty()) return std::vector<Descriptor>{};
+    if (stop_) return Unavailable("the encoder is shutting down");
+    if (Status room = RoomLocked(objects.size()); !room.ok()) return room;
+    queue_.push_back(&job);
+    queued_objects_ += objects.size();
+  }
+  wake_.notify_one();
+  return result.get();
+}
+
+BatchingEncoder::Arrival::Arrival(const BatchingEncoder* queue) : queue_(queue) {
+  if (!queue_) return;
+  std::lock_guard lock(queue_->mu_);
+  ++queue_->expected_;
+}
+
+void BatchingEncoder::Arrival::Withdraw() {
+  if (!queue_) return;
+  {
+    std::lock_guard lock(queue_->mu_);
+    --queue_->expected_;
+  }
+  queue_->wake_.notify_one();
+  queue_ = nullptr;
+}
+
+Status BatchingEncoder::RoomLocked(std::size_t objects) const {
+  // An empty queue always admits, so one request larger than the bound still gets served.
+  if (queued_objects_ == 0 || queued_objects_ + objects <= options_.max_queued_objects) {
+    return Status::Ok();
+  }
+  counters_.rejected += objects;
+  return ResourceExhausted("the encoder is busy: " + std::to_string(queued_objects_) +
+                           " objects are already waiting (cnn_queue_objects = " +
+                           std::to_string(options_.max_queued_objects) + "); retry with backoff");
+}
+
+Status BatchingEncoder::CheckRoom(std::size_t objects) const {
+  std::lock_guard lock(mu_);
+  return RoomLocked(objects);
+}
+
+BatchingCounters BatchingEncoder::counters() const {
+  std::lock_guard lock(mu_);
+  BatchingCounters c = counters_;
+  c.queued = queued_objects_;
+  return c;
+}
+
+void BatchingEncoder::Work() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+    if (stop_) return;
+    // Wait (bounded) for callers that are on their way, rather than start a smaller batch and
+    // make them wait a whole forward: those that announced themselves, and as many requests as
+    // the last batch held (the clients it answered are likely sending their next ones).
+    if (options_.max_wait.count() > 0) {
+      // From the moment the encoder is free: the first caller may already have waited a forward.
+      const Deadline ready = std::max(queue_.front()->queued_at, std::chrono::steady_clock::now());
+      wake_.wait_until(lock, ready + options_.max_wait, [this] {
+        return stop_ || queued_objects_ >= options_.max_batch_objects ||
+               (options_.adaptive_wait && expected_ == 0 && queue_.size() >= last_batch_jobs_);
+      });
+      if (stop_) return;
+    }
+    std::vector<Job*> batch;
+    std::vector<Job*> expired;
+    std::size_t objects = 0;
+    const Deadline now = std::chrono::steady_clock::now();
+    // Whole jobs in arrival order, while they fit (the first one always does).
+    while (!queue_.empty()) {
+      Job* job = queue_.front();
+      if (job->deadline <= now) {
+        expired.push_back(job);
+      } else if (batch.empty() || objects + job->objects.size() <= options_.max_batch_objects) {
+        batch.push_back(job);
+        objects += job->objects.size();
+      } else {
+        break;
+      }
+      queue_.pop_front();
+      queued_objects_ -= job->objects.size();
+    }
+    for (Job* job : expired) counters_.expired += job->objects.size();
+    if (!batch.empty()) {
+      last_batch_jobs_ = batch.size();
+      ++counters_.batches;
+      counters_.objects += objects;
+      counters_.largest_batch = std::max(counters_.largest_batch, objects);
+    }
+    lock.unlock();
+    for (Job* job : expired) {
+      job->result.set_value(DeadlineExceeded(
+          "the caller's deadline passed while its objects waited for the encoder"));
+    }
+    if (!batch.empty()) Run(batch);
+    lock.lock();
+  }
+}
+
+void BatchingEncoder::Run(const std::vector<Job*>& jobs) const {
+  if (jobs.size() == 1) {
+    jobs.front()->result.set_value(inner_.EncodeBatch(jobs.front()->objects));
+    return;
+  }
+  std::vector<const PreparedObject*> all;
+  for (const Job* job : jobs) all.insert(all.end(), job->objects.begin(), job->objects.end());
+  StatusOr<std::vector<Descriptor>> descriptors = inner_.EncodeBatch(all);
+  if (!descriptors.ok()) {
+    // One caller's failure must not become everyone's: encode each job on its own.
+    for (Job* job : jobs) job->result.set_value(inner_.EncodeBatch(job->objects));
+    return;
+  }
+  auto next = std::make_move_iterator(descriptors->begin());
+  for (Job* job : jobs) {
+    std::vector<Descriptor> mine(next, next + static_cast<std::ptrdiff_t>(job->objects.size()));
+    next += static_cast<std::ptrdiff_t>(job->objects.size());
+    job->result.set_value(std::move(mine));
+  }
+}
+
+}  // namespace orthonet

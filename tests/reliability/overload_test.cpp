@@ -1,0 +1,164 @@
+// Backpressure: more Recognize requests than the real MobileNet-v2 can serve. The queue in front
+// of the CNN is bounded: requests beyond it get RESOURCE_EXHAUSTED at once with a message that
+// says to back off, work whose caller's deadline passed in the queue is dropped unencoded, the
+// daemon's memory use stays bounded (peak RSS printed), and it keeps serving afterwards.
+// Duration of the overload: ORTHONET_OVERLOAD_SECONDS (default 3; the note's figures: 30).
+// Clients back off 50 ms after a refusal; ORTHONET_OVERLOAD_NO_BACKOFF=1 makes them hammer.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "daemon_process.h"
+#include "modelnet_clouds.h"
+#include "orthonet/client/client.h"
+#include "orthonet/v1/status_code_name.h"
+#include "shared_data.h"
+#include "test_dir.h"
+
+namespace orthonet {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// "VmHWM" (peak resident set) or "VmRSS" of a process, in kB.
+std::uint64_t ProcKb(pid_t pid, const std::string& key) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(key + ":", 0) == 0) return std::stoull(line.substr(key.size() + 1));
+  }
+  return 0;
+}
+
+class Overload : public ::testing::Test {
+ protected:
+  void Start(const std::vector<std::string>& extra) {
+    dir_ = testing::FreshTestDir("orthonet_overload");
+    daemon_ = std::make_unique<testing::DaemonProcess>(
+        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
+    std::vector<std::string> args = {
+        "--encoder", "cnn", "--cnn-model",
+        testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx")};
+    args.insert(args.end(), extra.begin(), extra.end());
+    daemon_->Start(args);
+    ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+    objects_ = testing::ModelNetClouds("train", 2);
+    ASSERT_FALSE(objects_.empty());
+    Client teacher(daemon_->target());
+    ASSERT_TRUE(teacher.Teach("first", {objects_[0]}).ok());
+  }
+
+  fs::path dir_;
+  std::unique_ptr<testing::DaemonProcess> daemon_;
+  std::vector<v1::PointCloud> objects_;
+};
+
+TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) {
+  const char* env = std::getenv("ORTHONET_OVERLOAD_SECONDS");
+  const double seconds = env ? std::atof(env) : 3.0;
+  const bool backoff = std::getenv("ORTHONET_OVERLOAD_NO_BACKOFF") == nullptr;
+  Start({"--cnn-queue-objects", "16", "--cnn-batch-objects", "8"});
+  const std::uint64_t rss_before = ProcKb(daemon_->pid(), "VmRSS");
+
+  constexpr int kClients = 64;
+  std::mutex mu;
+  std::map<std::string, std::uint64_t> codes;
+  std::string exhausted_message;
+  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
+  std::vector<std::thread> clients;
+  for (int i = 0; i < kClients; ++i) {
+    clients.emplace_back([&, i] {
+      Client c(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(20)});
+      std::map<std::string, std::uint64_t> mine;
+      std::string message;
+      while (Clock::now() < end) {
+        auto r = c.Recognize(objects_[static_cast<std::size_t>(i) % objects_.size()]);
+        // Two kinds of RESOURCE_EXHAUSTED: the CNN queue's, and gRPC's own when all
+        // max_rpc_threads are busy.
+        std::string key = r.ok() ? "OK" : v1::StatusCodeName(r.status.error_code());
+        if (r.status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+          const bool queue = r.status.error_message().find("encoder is busy") != std::string::npos;
+          key += queue ? " (CNN queue full)" : " (" + r.status.error_message() + ")";
+          if (queue) message = r.status.error_message();
+        }
+        ++mine[key];
+        // As the message asks (without it, the storm of refusals takes the CPU from the CNN).
+        if (!r.ok() && backoff) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      std::lock_guard lock(mu);
+      for (const auto& [code, n] : mine) codes[code] += n;
+      if (!message.empty()) exhausted_message = message;
+    });
+  }
+  for (auto& t : clients) t.join();
+  const std::uint64_t peak = ProcKb(daemon_->pid(), "VmHWM");
+
+  std::uint64_t total = 0;
+  for (const auto& [code, n] : codes) {
+    total += n;
+    std::cout << "  status " << code << ": " << n << "\n";
+    EXPECT_TRUE(code == "OK" || code.rfind("RESOURCE_EXHAUSTED", 0) == 0)
+        << "unexpected status " << code << " x" << n;
+  }
+  Client c(daemon_->target());
+  auto stats = c.GetStats();
+  ASSERT_TRUE(stats.ok()) << stats.status.error_message();
+  const auto& q = stats.response.encoder_queue();
+  std::cout << kClients << " clients for " << seconds << " s: " << total << " requests, "
+            << codes["OK"] << " served; CNN queue " << q.objects() << " objects in " << q.batches()
+            << " forwards (largest " << q.largest_batch() << "), " << q.rejected_objects()
+            << " refused; daemon RSS " << rss_before / 1024 << " MiB before, peak " << peak / 1024
+            << " MiB\n";
+  EXPECT_GT(codes["OK"], 0u);
+  const std::uint64_t queue_full = codes["RESOURCE_EXHAUSTED (CNN queue full)"];
+  EXPECT_GT(queue_full, 0u);
+  EXPECT_EQ(q.rejected_objects(), queue_full);
+  EXPECT_NE(exhausted_message.find("retry with backoff"), std::string::npos) << exhausted_message;
+  EXPECT_LE(q.largest_batch(), 8u);
+  // Bounded: 16 queued objects and 8 in the network are a few MB; 64 idle request threads a few
+  // more. A growth of a GiB would mean the queue is not holding.
+  EXPECT_LT(peak, rss_before + 1024 * 1024) << "peak RSS " << peak << " kB";
+
+  // Nothing was lost or changed, and the daemon serves normally afterwards.
+  auto after = c.Recognize(objects_[0]);
+  ASSERT_TRUE(after.ok()) << after.status.error_message();
+  EXPECT_EQ(after.response.category(), "first");
+  EXPECT_EQ(stats.response.views(), 1u);
+}
+
+TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
+  Start({"--cnn-batch-objects", "1"});  // one object per forward: a queue forms quickly
+  Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(30)});
+  Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(20)});
+  std::vector<std::thread> busy;
+  std::atomic<int> ok{0};
+  for (int i = 0; i < 6; ++i) {
+    busy.emplace_back([&] { ok += patient.Recognize(objects_[0]).ok(); });
+  }
+  // Behind six forwards of well over 3 ms each, a 20 ms deadline cannot be met.
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  auto late = hurried.Recognize(objects_[1]);
+  for (auto& t : busy) t.join();
+  EXPECT_EQ(late.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_EQ(ok.load(), 6);
+  // The daemon noticed too: its queue dropped the object when its turn came, instead of
+  // computing an answer nobody waits for. (The turn comes right after the last forward.)
+  std::uint64_t expired = 0;
+  for (int i = 0; i < 100 && expired == 0; ++i) {
+    auto stats = patient.GetStats();
+    ASSERT_TRUE(stats.ok());
+    expired = stats.response.encoder_queue().expired_objects();
+    if (expired == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(expired, 1u) << daemon_->Log();
+  EXPECT_TRUE(patient.Recognize(objects_[1]).ok());
+}
+
+}  // namespace
+}  // namespace orthonet
