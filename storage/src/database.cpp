@@ -111,6 +111,11 @@ class Stmt {
   int rc_;
 };
 
+// A write the disk refused (full, failing, or a file size limit): nothing of the request was
+// committed, and a retry may succeed once an operator made room.
+constexpr const char* kIoErrorHint =
+    " (the disk may be full or failing; nothing of this request was stored)";
+
 Status Exec(sqlite3* db, const char* sql, std::string_view what) {
   char* err = nullptr;
   if (sqlite3_exec(db, sql, nullptr, nullptr, &err) != SQLITE_OK) {
@@ -120,6 +125,7 @@ Status Exec(sqlite3* db, const char* sql, std::string_view what) {
     if (code == SQLITE_BUSY || code == SQLITE_LOCKED) return Unavailable(msg);
     if (code == SQLITE_FULL) return ResourceExhausted(msg);
     if (code == SQLITE_READONLY) return FailedPrecondition(msg);
+    if ((code & 0xff) == SQLITE_IOERR) return Unavailable(msg + kIoErrorHint);
     return Internal(msg);
   }
   return Status::Ok();
@@ -151,6 +157,7 @@ Status WriteError(sqlite3* db, std::string_view what) {
   if (code == SQLITE_FULL) return ResourceExhausted(msg);
   if (code == SQLITE_READONLY) return FailedPrecondition(msg);
   if (code == SQLITE_BUSY || code == SQLITE_LOCKED) return Unavailable(msg);
+  if ((code & 0xff) == SQLITE_IOERR) return Unavailable(msg + kIoErrorHint);
   return Internal(msg);
 }
 

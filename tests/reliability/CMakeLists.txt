@@ -7,3 +7,5 @@ orthonet_daemon_test(orthonet_bad_input_catalogue bad_input_catalogue_test.cpp o
 orthonet_daemon_test(orthonet_stress stress_test.cpp orthonet_client orthonet_evaluation)
 # 64 clients against the real CNN: bounded queue, RESOURCE_EXHAUSTED, deadlines, peak RSS.
 orthonet_daemon_test(orthonet_overload overload_test.cpp orthonet_client orthonet_evaluation)
+# A full disk (file size limit): clear Teach errors, RAM = disk, Recognize keeps working.
+orthonet_daemon_test(orthonet_disk_full disk_full_test.cpp orthonet_client orthonet_evaluation)

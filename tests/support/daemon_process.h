@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -44,6 +45,9 @@ class DaemonProcess {
   std::string target() const { return "127.0.0.1:" + std::to_string(port_); }
   pid_t pid() const { return pid_; }
 
+  // No file the next Start()ed daemon writes may grow beyond this many bytes (0 = no limit).
+  void SetFileSizeLimit(rlim_t bytes) { file_size_limit_ = bytes; }
+
   // Starts orthonetd; extra arguments are appended to the command line.
   void Start(const std::vector<std::string>& extra = {}) {
     port_ = FreeLoopbackPort();
@@ -51,6 +55,12 @@ class DaemonProcess {
     args.insert(args.end(), extra.begin(), extra.end());
     pid_ = ::fork();
     if (pid_ == 0) {
+      if (file_size_limit_ > 0) {
+        // Writes past the limit fail with EFBIG instead of raising SIGXFSZ: a disk that is full.
+        ::signal(SIGXFSZ, SIG_IGN);
+        const rlimit limit{file_size_limit_, file_size_limit_};
+        ::setrlimit(RLIMIT_FSIZE, &limit);
+      }
       const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       ::dup2(fd, 1);
       ::dup2(fd, 2);
@@ -133,6 +143,7 @@ class DaemonProcess {
 
   std::string binary_, database_, log_;
   int port_ = 0;
+  rlim_t file_size_limit_ = 0;
   pid_t pid_ = -1;
   int exit_status_ = 0;
 };
