@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Runs the whole test suite: builds build/ if needed and runs ctest there. With --sanitize it also
-# builds build-asan/ with AddressSanitizer + UndefinedBehaviorSanitizer and runs the suite again.
+# builds build-asan/ with AddressSanitizer + UndefinedBehaviorSanitizer and runs the suite again,
+# and build-tsan/ with ThreadSanitizer for the core and storage suites.
 #
 #   tests/run.sh              unit, storage, accuracy, integration, deploy and reflection-client tests
-#   tests/run.sh --sanitize   the same, then again under ASan+UBSan, then a short libFuzzer run
-#                             (what CI runs)
+#   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core and storage under TSan,
+#                             then a short libFuzzer run (what CI runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
@@ -26,6 +27,25 @@ if [ "${1:-}" = "--sanitize" ]; then
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs"
   phase "tests under ASan+UBSan"
+  # ThreadSanitizer on the suites whose threads are all ours or OpenCV's: core (the CNN batching
+  # queue with the real network, the memory) and storage. OpenCV/TBB/GDAL/OpenNI2 are not
+  # instrumented; tests/tsan.supp says what is suppressed and why. The daemon's own threads meet
+  # gRPC's (absl) synchronisation, which TSan cannot see without an instrumented gRPC.
+  export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/tsan.supp"
+  cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_TSAN=ON >/dev/null
+  cmake --build build-tsan -j "$jobs" --target orthonet_core_tests orthonet_storage_tests
+  build-tsan/tests/core/orthonet_core_tests
+  build-tsan/tests/storage/orthonet_storage_tests
+  phase "core and storage tests under TSan"
+  # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
+  # valgrind and run under ASan above instead).
+  vg() { valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
+    --show-possibly-lost=no -q "$@"; }
+  vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'
+  vg build/tests/storage/orthonet_storage_tests
+  vg build/tests/server/orthonet_server_tests
+  vg build/tests/eval/orthonet_eval_tests
+  phase "unit tests under valgrind memcheck"
   # libFuzzer on the decoding/validation/descriptor path, briefly (tests/fuzz/run.sh SECONDS for more).
   tests/fuzz/run.sh "${ORTHONET_FUZZ_SECONDS:-15}"
   phase "fuzzing"
