@@ -47,6 +47,10 @@ def main():
                 [os.path.join(a.build, "tools/bench/orthonet-bench"), "--target", f"127.0.0.1:{port}",
                  "--model", MODEL, "--seconds", a.seconds],
                 cwd=ROOT, check=True, capture_output=True, text=True).stdout
+            queue = subprocess.run(
+                [os.path.join(a.build, "client/orthonet"), "--target", f"127.0.0.1:{port}", "stats"],
+                cwd=ROOT, check=True, capture_output=True, text=True).stdout
+            load += "\n" + "".join(l for l in queue.splitlines(True) if l.startswith("CNN queue"))
         finally:
             daemon.terminate()
             daemon.wait()
@@ -63,7 +67,10 @@ def main():
         md.append(f"| {b['name']} | {b['real_time'] * unit:.3f} | {b['cpu_time'] * unit:.3f} |")
     md += ["", "## gRPC load (`orthonet-bench` against `orthonetd --encoder cnn`)", "",
            "Each client count runs for " + a.seconds + " s with its own channels; the raw CNN "
-           "figures are measured in the load generator's own process before the load starts.", "",
+           "figures are measured in the load generator's own process right before each row's load "
+           "(the daemon idle). The daemon batches the CNN across requests (defaults "
+           "`cnn_batch_objects = 8`, `cnn_batch_wait_us = 10000`); its `CNN queue` line (GetStats) "
+           "covers the whole run, including the initial teaching.", "",
            "```", load.strip(), "```", "",
            "Ratios: `p50/CNN3` is a Recognize's median latency over the raw forward of its 3 views "
            "(target <= 1.10); `thrpt/batchedCNN` is the Recognize throughput over the batched CNN "
