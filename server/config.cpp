@@ -163,8 +163,9 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return Str(c.cnn_batch_objects); }},
       {"cnn_batch_wait_us",
-       "how long a CNN batch may wait for requests still being decoded, in us (never for a "
-       "lone request; 0 = batch only what is already waiting)",
+       "how long a CNN batch may wait for requests on their way (still being decoded, or as "
+       "many as the last batch held), in us; never for a lone request; 0 = batch only what is "
+       "already waiting",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("cnn_batch_wait_us", v, c.cnn_batch_wait_us);
        },

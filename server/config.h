@@ -32,9 +32,9 @@ struct ServerConfig {
   // Most RPCs handled at once (gRPC's thread quota); beyond it new calls get RESOURCE_EXHAUSTED.
   std::uint32_t max_rpc_threads = 64;
   // Cross-request batching of the CNN (see core/batching_encoder.h): most objects per forward
-  // (0 = none: every request runs its own forward), how long a batch may wait for requests that
-  // are still being decoded (never for a lone one), and how many objects may wait before new
-  // requests get RESOURCE_EXHAUSTED.
+  // (0 = none: every request runs its own forward), how long a batch may wait for requests on
+  // their way (still being decoded, or as many as the last batch held; never for a lone one), and
+  // how many objects may wait before new requests get RESOURCE_EXHAUSTED.
   std::uint32_t cnn_batch_objects = 8;
   std::uint32_t cnn_batch_wait_us = 10000;
   std::uint32_t cnn_queue_objects = 64;

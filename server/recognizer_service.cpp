@@ -145,6 +145,10 @@ std::shared_ptr<NewView> RecognizerService::MakeView(const PreparedObject& objec
   return view;
 }
 
+Status RecognizerService::RoomInQueue(std::size_t objects) const {
+  return queue_ ? queue_->CheckRoom(objects) : Status::Ok();
+}
+
 StatusOr<std::vector<Descriptor>> RecognizerService::EncodeForCaller(
     const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
     std::span<const PreparedObject* const> objects) const {
@@ -179,10 +183,7 @@ grpc::Status RecognizerService::RecognizeImpl(grpc::ServerContext* ctx,
   LearnedMemory* memory = memory_.load();
   if (!memory) return rpc.Done(kLoading);
   if (!req->has_cloud()) return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT, "cloud is missing"});
-  // Under overload, refuse before spending the decode on a request that cannot be queued.
-  if (queue_) {
-    if (Status room = queue_->CheckRoom(1); !room.ok()) return rpc.Done(ToGrpc(room));
-  }
+  if (Status room = RoomInQueue(1); !room.ok()) return rpc.Done(ToGrpc(room));
   BatchingEncoder::Arrival arrival(queue_);
   StatusOr<Encoded> enc = EncodeCloud(ctx, arrival, req->cloud());
   if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
@@ -247,9 +248,8 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
   }
   // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
   // forward for all views).
-  if (queue_) {
-    const auto n = static_cast<std::size_t>(req->views_size());
-    if (Status room = queue_->CheckRoom(n); !room.ok()) return rpc.Done(ToGrpc(room));
+  if (Status room = RoomInQueue(static_cast<std::size_t>(req->views_size())); !room.ok()) {
+    return rpc.Done(ToGrpc(room));
   }
   BatchingEncoder::Arrival arrival(queue_);
   std::vector<PreparedObject> objects;

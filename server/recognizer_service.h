@@ -83,6 +83,9 @@ class RecognizerService final : public v1::Recognizer::Service {
   static std::shared_ptr<NewView> MakeView(const PreparedObject& object, Descriptor descriptor);
   // Encodes through the encoder (queued, if it is a BatchingEncoder) within the caller's deadline;
   // `arrival` (announced when the request began) is withdrawn as the objects are submitted.
+  // Under overload, refuses (RESOURCE_EXHAUSTED) before the decode of a request that the encoder
+  // queue could not take anyway.
+  Status RoomInQueue(std::size_t objects) const;
   StatusOr<Encoded> EncodeCloud(const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
                                 const v1::PointCloud& msg) const;
   StatusOr<std::vector<Descriptor>> EncodeForCaller(

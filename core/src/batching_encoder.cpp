@@ -8,7 +8,6 @@ namespace orthonet {
 struct BatchingEncoder::Job {
   std::span<const PreparedObject* const> objects;
   Deadline deadline;
-  Deadline queued_at;
   std::promise<StatusOr<std::vector<Descriptor>>> result;
 };
 
@@ -47,12 +46,11 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::EncodeBatchBefore(
 
 StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
     std::span<const PreparedObject* const> objects, Deadline deadline, Arrival* arrival) const {
-  if (arrival && arrival->queue_ != this) arrival->Withdraw();
-  Job job{objects, deadline, std::chrono::steady_clock::now(), {}};
+  Job job{objects, deadline, {}};
   std::future<StatusOr<std::vector<Descriptor>>> result = job.result.get_future();
   {
     std::lock_guard lock(mu_);
-    if (arrival && arrival->queue_ == this) {
+    if (arrival && arrival->queue_) {  // an Arrival of this queue (see the header)
       --expected_;
       arrival->queue_ = nullptr;
     }
@@ -115,8 +113,7 @@ void BatchingEncoder::Work() {
     // the last batch held (the clients it answered are likely sending their next ones).
     if (options_.max_wait.count() > 0) {
       // From the moment the encoder is free: the first caller may already have waited a forward.
-      const Deadline ready = std::max(queue_.front()->queued_at, std::chrono::steady_clock::now());
-      wake_.wait_until(lock, ready + options_.max_wait, [this] {
+      wake_.wait_until(lock, std::chrono::steady_clock::now() + options_.max_wait, [this] {
         return stop_ || queued_objects_ >= options_.max_batch_objects ||
                (options_.adaptive_wait && expected_ == 0 && queue_.size() >= last_batch_jobs_);
       });

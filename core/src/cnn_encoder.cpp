@@ -37,15 +37,6 @@ std::optional<std::vector<uchar>> ReadFile(const std::string& path) {
   return bytes;
 }
 
-}  // namespace
-
-std::string Sha256File(const std::string& path) {
-  std::optional<std::vector<uchar>> bytes = ReadFile(path);
-  return bytes ? Sha256Hex(bytes->data(), bytes->size()) : "";
-}
-
-namespace {
-
 StatusOr<cv::dnn::Net> ReadNet(const std::vector<uchar>& model, const std::string& path) {
   cv::dnn::Net net;
   try {
@@ -61,8 +52,9 @@ StatusOr<cv::dnn::Net> ReadNet(const std::vector<uchar>& model, const std::strin
 
 // OpenCV DNN re-plans and re-allocates every layer when the input shape changes (measured with
 // MobileNet-v2: batch 24 alternating with other sizes 230-320 ms instead of 137 ms), so each
-// batch size gets a network of its own, up to this many; further sizes share the first one.
+// batch size gets a network of its own, up to this many; further sizes share the 3-image one.
 constexpr std::size_t kMaxNetsBySize = 16;
+constexpr std::size_t kImagesPerObject = 3;
 
 }  // namespace
 
@@ -80,9 +72,10 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   if (options.threads > 0) cv::setNumThreads(options.threads);
   std::unique_ptr<CnnEncoder> encoder(
       new CnnEncoder(options, std::move(*model), std::move(net).value(), sha));
-  // One forward on a blank image proves the output exists with the promised size.
+  // One forward on blank views proves the output exists with the promised size; it runs at one
+  // object's batch (3 images), so that network is ready before the first request.
   const cv::Mat blank(options.render.resolution, options.render.resolution, CV_8U, cv::Scalar(255));
-  StatusOr<cv::Mat> probe = encoder->Forward({blank}, options.feature_output);
+  StatusOr<cv::Mat> probe = encoder->Forward({blank, blank, blank}, options.feature_output);
   if (!probe.ok()) return probe.status();
   if (static_cast<std::size_t>(probe->cols) != options.feature_dim) {
     return InvalidArgument("model output '" + options.feature_output + "' has " +
@@ -97,7 +90,7 @@ CnnEncoder::CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Ne
     : options_(std::move(options)),
       model_sha256_(std::move(sha)),
       model_(std::move(model)),
-      shared_net_(std::move(net)) {
+      nets_by_size_{{kImagesPerObject, std::move(net)}} {
   std::ostringstream os;
   os << "cnn/v1/model=sha256:" << model_sha256_.substr(0, 16) << "/out=" << options_.feature_output
      << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale
@@ -173,13 +166,12 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
 
 cv::dnn::Net& CnnEncoder::NetFor(std::size_t images) const {
   if (auto it = nets_by_size_.find(images); it != nets_by_size_.end()) return it->second;
-  if (nets_by_size_.empty()) return nets_by_size_.emplace(images, shared_net_).first->second;
   if (nets_by_size_.size() < kMaxNetsBySize) {
     // The model was readable and valid at Load; a failure now leaves the shared network in use.
     StatusOr<cv::dnn::Net> net = ReadNet(model_, options_.model_path);
     if (net.ok()) return nets_by_size_.emplace(images, std::move(net).value()).first->second;
   }
-  return shared_net_;
+  return nets_by_size_.at(kImagesPerObject);
 }
 
 std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {

@@ -10,20 +10,13 @@ import argparse
 import json
 import os
 import platform
-import socket
 import subprocess
 import sys
-import tempfile
-import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MODEL = "../shared/models/mobilenetv2-12-int8-dequant-f32.onnx"
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+from scratch_daemon import scratch_daemon  # noqa: E402
 
 
 def main():
@@ -35,25 +28,15 @@ def main():
                             "--benchmark_format=json", "--benchmark_min_time=0.5"],
                            cwd=ROOT, check=True, capture_output=True, text=True)
     bench = json.loads(stage.stdout)
-    with tempfile.TemporaryDirectory() as tmp:
-        port = free_port()
-        daemon = subprocess.Popen(
-            [os.path.join(a.build, "server/orthonetd"), "--listen", f"127.0.0.1:{port}",
-             "--database", os.path.join(tmp, "bench.db"), "--encoder", "cnn", "--cnn-model", MODEL,
-             "--log-level", "warn"], cwd=ROOT)
-        try:
-            time.sleep(3)
-            load = subprocess.run(
-                [os.path.join(a.build, "tools/bench/orthonet-bench"), "--target", f"127.0.0.1:{port}",
-                 "--model", MODEL, "--seconds", a.seconds],
-                cwd=ROOT, check=True, capture_output=True, text=True).stdout
-            queue = subprocess.run(
-                [os.path.join(a.build, "client/orthonet"), "--target", f"127.0.0.1:{port}", "stats"],
-                cwd=ROOT, check=True, capture_output=True, text=True).stdout
-            load += "\n" + "".join(l for l in queue.splitlines(True) if l.startswith("CNN queue"))
-        finally:
-            daemon.terminate()
-            daemon.wait()
+    with scratch_daemon(a.build, ["--encoder", "cnn", "--cnn-model", MODEL]) as target:
+        load = subprocess.run(
+            [os.path.join(a.build, "tools/bench/orthonet-bench"), "--target", target,
+             "--model", MODEL, "--seconds", a.seconds],
+            cwd=ROOT, check=True, capture_output=True, text=True).stdout
+        queue = subprocess.run(
+            [os.path.join(a.build, "client/orthonet"), "--target", target, "stats"],
+            cwd=ROOT, check=True, capture_output=True, text=True).stdout
+        load += "\n" + "".join(l for l in queue.splitlines(True) if l.startswith("CNN queue"))
 
     ctx = bench.get("context", {})
     md = ["# Performance on one machine", "",

@@ -13,14 +13,13 @@ python3-matplotlib (Debian package).
 import argparse
 import json
 import os
-import socket
 import subprocess
 import sys
-import tempfile
-import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MANIFEST = "../shared/datasets/modelnet10/manifest.csv"
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+from scratch_daemon import scratch_daemon  # noqa: E402
 MODEL = "../shared/models/mobilenetv2-12-int8-dequant-f32.onnx"
 
 # The paper's Table 4 (Washington RGB-D, 51 categories, 10 experiments) and Table 5 (tau sweep).
@@ -38,27 +37,10 @@ def run(cmd, out_path):
         subprocess.run(cmd, check=True, stdout=out, cwd=ROOT)
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def run_over_grpc(build, encoder_args, out_path):
-    with tempfile.TemporaryDirectory() as tmp:
-        port = free_port()
-        daemon = subprocess.Popen(
-            [os.path.join(build, "server/orthonetd"), "--listen", f"127.0.0.1:{port}",
-             "--database", os.path.join(tmp, "eval.db"), "--log-level", "warn"] + encoder_args,
-            cwd=ROOT)
-        try:
-            time.sleep(3)
-            run([os.path.join(build, "tools/eval/orthonet-eval"), "open-ended", "--manifest",
-                 MANIFEST, "--target", f"127.0.0.1:{port}", "--experiments", "10", "--json"],
-                out_path)
-        finally:
-            daemon.terminate()
-            daemon.wait()
+    with scratch_daemon(build, encoder_args) as target:
+        run([os.path.join(build, "tools/eval/orthonet-eval"), "open-ended", "--manifest",
+             MANIFEST, "--target", target, "--experiments", "10", "--json"], out_path)
 
 
 def fmt(stat, digits=2):

@@ -69,8 +69,8 @@ class BatchingEncoder final : public Encoder {
   Status CheckRoom(std::size_t objects) const;
 
   class Arrival;
-  // EncodeBatchBefore for a caller that announced itself: its Arrival is withdrawn as its
-  // objects join the queue (atomically, so a starting batch cannot miss them).
+  // EncodeBatchBefore for a caller that announced itself: its Arrival (of this queue, or null)
+  // is withdrawn as its objects join the queue (atomically, so a starting batch cannot miss them).
   StatusOr<std::vector<Descriptor>> Submit(std::span<const PreparedObject* const> objects,
                                            Deadline deadline, Arrival* arrival) const;
 

@@ -69,11 +69,7 @@ class CnnEncoder final : public Encoder {
   std::string fingerprint_;
   std::vector<uchar> model_;  // the ONNX bytes that were hashed, for further networks
   mutable std::mutex mu_;     // cv::dnn::Net::forward is not reentrant
-  mutable cv::dnn::Net shared_net_;
-  mutable std::map<std::size_t, cv::dnn::Net> nets_by_size_;
+  mutable std::map<std::size_t, cv::dnn::Net> nets_by_size_;  // images per batch -> network
 };
-
-// sha256 of a file's bytes as lowercase hex; empty if unreadable.
-std::string Sha256File(const std::string& path);
 
 }  // namespace orthonet
