@@ -10,6 +10,8 @@ add_library(orthonet_core
   src/batching_encoder.cpp
   src/good_descriptor.cpp
   src/distance.cpp
+  src/distance_kernels.cpp
+  src/descriptor_matrix.cpp
   src/instance_memory.cpp
   src/pcd_decoder.cpp
   src/category_label.cpp

@@ -6,6 +6,8 @@
 #include <map>
 #include <sstream>
 
+#include "orthonet/core/descriptor_matrix.h"
+
 namespace orthonet {
 namespace {
 
@@ -206,6 +208,23 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) {
          return c.unknown_distance ? Str(*c.unknown_distance) : std::string("auto");
        }},
+      {"memory_precision",
+       "descriptors in RAM: float32 (exact) or float16 (half the RAM and scan time; the "
+       "database keeps float32)",
+       [](ServerConfig& c, const std::string& v) {
+         if (!ParsePrecision(v))
+           return InvalidArgument("memory_precision must be float32 or float16");
+         c.memory_precision = v;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return c.memory_precision; }},
+      {"search_threads",
+       "threads of one nearest-view scan when the memory is large (over ~1.6k views of 1280 "
+       "values); 0 = one per hardware thread",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("search_threads", v, c.search_threads);
+       },
+       [](const ServerConfig& c) { return Str(c.search_threads); }},
       {"min_points", "fewest points accepted per view",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("min_points", v, c.limits.min_points);

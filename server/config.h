@@ -26,6 +26,11 @@ struct ServerConfig {
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;
+  // How the learned descriptors are held in RAM for the nearest-view scan: float32 (exact) or
+  // float16 (half the RAM and scan time). The database always keeps float32.
+  std::string memory_precision = "float32";
+  // Threads of one nearest-view scan over a large memory; 0 = one per hardware thread.
+  std::uint32_t search_threads = 0;
   ValidationLimits limits;
   std::uint32_t max_views_per_request = 64;
   std::uint32_t max_message_bytes = 64u << 20;

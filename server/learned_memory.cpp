@@ -5,7 +5,8 @@
 namespace orthonet {
 
 StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const Encoder& encoder,
-                                                             DistanceKind distance) {
+                                                             DistanceKind distance,
+                                                             SearchOptions search) {
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();
   for (const auto& [fingerprint, n] : *counts) {
@@ -17,7 +18,7 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const
     }
   }
   std::unique_ptr<LearnedMemory> memory(
-      new LearnedMemory(db, encoder.fingerprint(), encoder.dimension(), distance));
+      new LearnedMemory(db, encoder.fingerprint(), encoder.dimension(), distance, search));
   StatusOr<std::int64_t> version = db.DataVersion();
   if (!version.ok()) return version.status();
   memory->data_version_ = *version;
@@ -26,6 +27,7 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const
 }
 
 Status LearnedMemory::ReadAll(InstanceMemory& into, bool skip_foreign, std::size_t* skipped) const {
+  if (StatusOr<std::uint64_t> n = db_.CountViews(); n.ok()) into.Reserve(*n);
   Status bad = Status::Ok();
   Status s = db_.ForEachView([&](LoadedView&& v) {
     if (!bad.ok()) return;
@@ -57,7 +59,7 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
   // Read the version again under the lock: what is loaded now is at least this new.
   version = db_.DataVersion();
   if (!version.ok()) return version.status();
-  InstanceMemory fresh(memory_.dimension(), memory_.distance_kind());
+  InstanceMemory fresh(memory_.dimension(), memory_.distance_kind(), memory_.search_options());
   std::size_t skipped = 0;
   if (Status s = ReadAll(fresh, true, &skipped); !s.ok()) return s;
   memory_ = std::move(fresh);
@@ -109,6 +111,16 @@ Classification LearnedMemory::Classify(std::span<const float> query, std::size_t
                                        float unknown_distance, std::size_t neighbours) const {
   std::shared_lock lock(mu_);
   return memory_.Classify(query, top_k, unknown_distance, neighbours);
+}
+
+SearchOptions LearnedMemory::search_options() const {
+  std::shared_lock lock(mu_);
+  return memory_.search_options();
+}
+
+std::size_t LearnedMemory::descriptor_bytes_per_view() const {
+  std::shared_lock lock(mu_);
+  return memory_.descriptor_bytes_per_view();
 }
 
 MemoryCounts LearnedMemory::Counts() const {

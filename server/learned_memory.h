@@ -26,7 +26,8 @@ class LearnedMemory {
   // Loads every stored view. Fails with FAILED_PRECONDITION when the database holds descriptors of
   // another encoder (descriptors of different encoders are never compared).
   static StatusOr<std::unique_ptr<LearnedMemory>> Load(Database& db, const Encoder& encoder,
-                                                       DistanceKind distance);
+                                                       DistanceKind distance,
+                                                       SearchOptions search = {});
 
   StatusOr<InsertResult> Store(std::string_view category, ViewSource source,
                                std::span<const NewView> views, std::string_view client,
@@ -40,6 +41,9 @@ class LearnedMemory {
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
                           std::size_t neighbours) const;
   MemoryCounts Counts() const;
+  // Under the shared lock: RefreshIfChanged replaces the whole RAM index.
+  SearchOptions search_options() const;
+  std::size_t descriptor_bytes_per_view() const;
 
   // Another process sharing the database file (e.g. a teaching UI's daemon) may commit at any
   // time; SQLite's data_version tells. If it changed since the last load, the RAM index is rebuilt
@@ -50,8 +54,9 @@ class LearnedMemory {
   const std::string& fingerprint() const { return fingerprint_; }
 
  private:
-  LearnedMemory(Database& db, std::string fingerprint, std::size_t dim, DistanceKind distance)
-      : db_(db), fingerprint_(std::move(fingerprint)), memory_(dim, distance) {}
+  LearnedMemory(Database& db, std::string fingerprint, std::size_t dim, DistanceKind distance,
+                SearchOptions search)
+      : db_(db), fingerprint_(std::move(fingerprint)), memory_(dim, distance, search) {}
   // Fills `into` from disk; views of another encoder are skipped when skip_foreign, else an error.
   Status ReadAll(InstanceMemory& into, bool skip_foreign, std::size_t* skipped) const;
 

@@ -186,8 +186,12 @@ int Run(const ServerConfig& config) {
 
   // Load the memory while health says NOT_SERVING; RPCs meanwhile answer UNAVAILABLE.
   const auto t0 = std::chrono::steady_clock::now();
+  SearchOptions search;
+  search.precision =
+      ParsePrecision(config.memory_precision).value_or(DescriptorPrecision::kFloat32);
+  search.threads = config.search_threads;
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
-      *db, *encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared));
+      *db, *encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared), search);
   if (!memory.ok()) {
     log::Error(memory.status().message());
     server->Shutdown();
@@ -198,7 +202,8 @@ int Run(const ServerConfig& config) {
   const MemoryCounts counts = (*memory)->Counts();
   log::Info("memory loaded: " + std::to_string(counts.categories) + " categories, " +
             std::to_string(counts.views) + " views in " + std::to_string(static_cast<int>(ms)) +
-            " ms");
+            " ms (descriptors in RAM as " + PrecisionName((*memory)->search_options().precision) +
+            ", " + std::to_string((*memory)->descriptor_bytes_per_view()) + " bytes per view)");
   service.SetMemory(memory->get());
   health->SetServingStatus(true);
   log::Info("serving");

@@ -349,6 +349,9 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_version(ORTHONET_VERSION);
   resp->set_neighbours(config_.neighbours);
   resp->set_backup_dir(backup_dir_);
+  resp->set_memory_precision(PrecisionName(memory->search_options().precision));
+  resp->set_descriptor_ram_bytes(counts.views * memory->descriptor_bytes_per_view());
+  resp->set_search_threads(static_cast<std::uint32_t>(memory->search_options().threads));
   return rpc.Done(grpc::Status::OK);
 }
 

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Runs the whole test suite: builds build/ if needed and runs ctest there. With --sanitize it also
 # builds build-asan/ with AddressSanitizer + UndefinedBehaviorSanitizer and runs the suite again,
-# and build-tsan/ with ThreadSanitizer for the core and storage suites.
+# and build-tsan/ with ThreadSanitizer for the core and storage suites and the daemon's
+# concurrency suites (orthonetd itself instrumented).
 #
 #   tests/run.sh              unit, storage, accuracy, integration, deploy and reflection-client tests
-#   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core and storage under TSan,
+#   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core, storage and the daemon's
+#                             integration, operations and stress suites under TSan,
 #                             then a short libFuzzer run (what CI runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,16 +29,27 @@ if [ "${1:-}" = "--sanitize" ]; then
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs"
   phase "tests under ASan+UBSan"
-  # ThreadSanitizer on the suites whose threads are all ours or OpenCV's: core (the CNN batching
-  # queue with the real network, the memory) and storage. OpenCV/TBB/GDAL/OpenNI2 are not
-  # instrumented; tests/tsan.supp says what is suppressed and why. The daemon's own threads meet
-  # gRPC's (absl) synchronisation, which TSan cannot see without an instrumented gRPC.
-  export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/tests/tsan.supp"
+  # ThreadSanitizer on core (the CNN batching queue with the real network, the threaded scan),
+  # storage, and the daemon under concurrent clients: orthonetd is built instrumented and the
+  # integration, operations (many clients, two daemons on one file, backup under load) and stress
+  # suites drive it. Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
+  # tests/tsan.supp says what is suppressed and why, and ignore_noninstrumented_modules=1 stops
+  # TSan from checking libc calls made from inside those libraries (their own hand-offs are
+  # invisible to it). Our code's reads and writes are checked everywhere.
+  # Reports go to build-tsan/tsan-report.PID (the daemons' too: their temp folders are removed
+  # by the tests) and are printed when a suite fails.
+  export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_TSAN=ON >/dev/null
-  cmake --build build-tsan -j "$jobs" --target orthonet_core_tests orthonet_storage_tests
-  build-tsan/tests/core/orthonet_core_tests
-  build-tsan/tests/storage/orthonet_storage_tests
-  phase "core and storage tests under TSan"
+  cmake --build build-tsan -j "$jobs" --target orthonet_core_tests orthonet_storage_tests \
+    orthonetd orthonet_integration_tests orthonet_operations_tests orthonet_stress
+  rm -f build-tsan/tsan-report.*
+  tsan() { "$@" || { cat build-tsan/tsan-report.* 2>/dev/null; echo "FAILED under TSan: $1"; exit 1; }; }
+  tsan build-tsan/tests/core/orthonet_core_tests
+  tsan build-tsan/tests/storage/orthonet_storage_tests
+  tsan build-tsan/tests/integration/orthonet_integration_tests
+  tsan build-tsan/tests/integration/orthonet_operations_tests
+  tsan build-tsan/tests/reliability/orthonet_stress
+  phase "core, storage and daemon concurrency tests under TSan"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
   # valgrind and run under ASan above instead).
   vg() { valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \

@@ -3,17 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "orthonet/core/distance_kernels.h"
+
 namespace orthonet {
 
 float ChiSquaredDistance(const float* p, const float* q, std::size_t n) {
-  float sum = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float s = p[i] + q[i];
-    const float d = p[i] - q[i];
-    // Descriptors are non-negative; a bin empty in both contributes nothing.
-    sum += s > 0 ? d * d / s : 0.0f;
-  }
-  return 0.5f * sum;
+  // Descriptors are non-negative; a bin empty in both contributes nothing (see the kernels).
+  return kernels::ChiSquaredF32(p, q, n);
 }
 
 float L2Distance(const float* p, const float* q, std::size_t n) {

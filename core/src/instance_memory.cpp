@@ -3,15 +3,33 @@
 #include <algorithm>
 #include <limits>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 
 namespace orthonet {
 
-InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance)
-    : dim_(dimension), distance_(distance) {}
+InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options)
+    : dim_(dimension),
+      distance_(distance),
+      options_(options),
+      matrix_(dimension, options.precision) {
+  set_search_threads(options.threads);
+}
+
+void InstanceMemory::set_search_threads(std::size_t threads) {
+  options_.threads = threads != 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+}
 
 std::size_t InstanceMemory::num_categories() const {
   return static_cast<std::size_t>(std::count_if(category_counts_.begin(), category_counts_.end(),
                                                 [](auto c) { return c > 0; }));
+}
+
+void InstanceMemory::Reserve(std::size_t views) {
+  matrix_.Reserve(views);
+  view_ids_.reserve(views);
+  row_category_.reserve(views);
+  row_of_view_.reserve(views);
 }
 
 void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
@@ -33,7 +51,7 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
   view_ids_.push_back(view_id);
   row_category_.push_back(it->second);
   ++category_counts_[it->second];
-  matrix_.insert(matrix_.end(), descriptor.begin(), descriptor.end());
+  matrix_.Append(descriptor);
 }
 
 void InstanceMemory::RemoveRow(std::size_t row) {
@@ -42,15 +60,14 @@ void InstanceMemory::RemoveRow(std::size_t row) {
   --category_counts_[row_category_[row]];
   row_of_view_.erase(view_ids_[row]);
   if (row != last) {
-    std::copy_n(matrix_.begin() + static_cast<std::ptrdiff_t>(last * dim_), dim_,
-                matrix_.begin() + static_cast<std::ptrdiff_t>(row * dim_));
+    matrix_.CopyRow(last, row);
     view_ids_[row] = view_ids_[last];
     row_category_[row] = row_category_[last];
     row_of_view_[view_ids_[row]] = row;
   }
   view_ids_.pop_back();
   row_category_.pop_back();
-  matrix_.resize(matrix_.size() - dim_);
+  matrix_.PopBack();
 }
 
 bool InstanceMemory::RemoveView(std::uint64_t view_id) {
@@ -97,7 +114,7 @@ std::size_t InstanceMemory::RenameCategory(std::string_view from, std::string_vi
 }
 
 void InstanceMemory::Clear() {
-  matrix_.clear();
+  matrix_.Clear();
   view_ids_.clear();
   row_category_.clear();
   category_names_.clear();
@@ -111,14 +128,40 @@ std::size_t InstanceMemory::CategoryViews(std::string_view category) const {
   return it == category_index_.end() ? 0 : category_counts_[it->second];
 }
 
-std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std::size_t k) const {
-  std::vector<std::pair<float, std::size_t>> d;
-  if (query.size() != dim_) return {};
-  d.reserve(view_ids_.size());
-  for (std::size_t row = 0; row < view_ids_.size(); ++row) {
-    d.emplace_back(ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_),
-                   row);
+std::vector<float> InstanceMemory::ScanDistances(std::span<const float> query) const {
+  const std::size_t rows = view_ids_.size();
+  std::vector<float> d(rows);
+  const std::size_t threads =
+      rows * dim_ < kParallelScanValues ? 1 : std::min(options_.threads, rows);
+  if (threads <= 1) {
+    matrix_.Distances(distance_, query, 0, rows, d.data());
+    return d;
   }
+  // Contiguous slices, one per thread; the caller's thread takes the first.
+  std::vector<std::jthread> helpers;
+  helpers.reserve(threads - 1);
+  for (std::size_t t = 1; t < threads; ++t) {
+    const std::size_t begin = rows * t / threads, end = rows * (t + 1) / threads;
+    auto slice = [&, begin, end] {
+      matrix_.Distances(distance_, query, begin, end, d.data() + begin);
+    };
+    try {
+      helpers.emplace_back(slice);
+    } catch (const std::system_error&) {
+      slice();  // no thread to be had (process limit): the answer is the same, only later
+    }
+  }
+  matrix_.Distances(distance_, query, 0, rows / threads, d.data());
+  helpers.clear();  // joins
+  return d;
+}
+
+std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std::size_t k) const {
+  if (query.size() != dim_) return {};
+  const std::vector<float> dist = ScanDistances(query);
+  std::vector<std::pair<float, std::size_t>> d;
+  d.reserve(dist.size());
+  for (std::size_t row = 0; row < dist.size(); ++row) d.emplace_back(dist[row], row);
   k = std::min(k, d.size());
   std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   std::vector<Neighbour> out;
@@ -134,12 +177,13 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   Classification out;
   if (view_ids_.empty() || query.size() != dim_) return out;
 
-  // Best view per category in one scan.
+  // Best view per category from one scan.
+  const std::vector<float> dist = ScanDistances(query);
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> best(category_names_.size(), kInf);
   std::vector<std::size_t> best_row(category_names_.size(), 0);
   for (std::size_t row = 0; row < view_ids_.size(); ++row) {
-    const float d = ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_);
+    const float d = dist[row];
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;
@@ -157,10 +201,9 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   if (neighbours > 1) {
     // Majority of the k nearest views moves its category to the front.
     std::vector<std::pair<float, std::uint32_t>> nearest;
+    nearest.reserve(dist.size());
     for (std::size_t row = 0; row < view_ids_.size(); ++row) {
-      nearest.emplace_back(
-          ComputeDistance(distance_, query.data(), matrix_.data() + row * dim_, dim_),
-          row_category_[row]);
+      nearest.emplace_back(dist[row], row_category_[row]);
     }
     const std::size_t k = std::min(neighbours, nearest.size());
     std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(k),

@@ -53,8 +53,8 @@ class DaemonTest : public ::testing::Test {
     return daemon_->Stop();
   }
 
-  void StartDaemon() {
-    daemon_->Start();
+  void StartDaemon(const std::vector<std::string>& flags = {}) {
+    daemon_->Start(flags);
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
     client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.client_name = "it"});
   }
@@ -154,6 +154,51 @@ TEST_F(DaemonTest, TeachRecognizeRestartSameAnswers) {
   EXPECT_EQ(info.response.views(), 80u);
   EXPECT_EQ(info.response.encoder(), "good");
   EXPECT_GT(info.response.database_bytes(), 0u);
+}
+
+// The same memory held as float16 in RAM: half the descriptor bytes, the same answers within
+// half-float rounding, and a restart as float32 reads the exact float32 the database kept.
+TEST_F(DaemonTest, Float16MemoryGivesTheFloat32AnswersAtHalfTheRam) {
+  StartDaemon();
+  TeachInBatches("chair", Objects("chair", "train", 20));
+  TeachInBatches("table", Objects("table", "train", 20));
+  std::vector<ManifestEntry> queries = Objects("chair", "test", 10);
+  const auto tables = Objects("table", "test", 10);
+  queries.insert(queries.end(), tables.begin(), tables.end());
+  const std::vector<Answer> exact = RecognizeAll(queries);
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.memory_precision(), "float32");
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 40u * info.response.descriptor_size() * 4);
+  EXPECT_GE(info.response.search_threads(), 1u);
+
+  ASSERT_EQ(StopDaemon(), 0);
+  StartDaemon({"--memory-precision", "float16", "--search-threads", "2"});
+  info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.memory_precision(), "float16");
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 40u * info.response.descriptor_size() * 2);
+  EXPECT_EQ(info.response.search_threads(), 2u);
+  const std::vector<Answer> half = RecognizeAll(queries);
+  ASSERT_EQ(half.size(), exact.size());
+  for (std::size_t i = 0; i < half.size(); ++i) {
+    EXPECT_EQ(half[i].category, exact[i].category) << queries[i].path;
+    EXPECT_NEAR(half[i].distance, exact[i].distance, 2e-3 * (1 + exact[i].distance));
+  }
+
+  ASSERT_EQ(StopDaemon(), 0);
+  StartDaemon();  // float32 again: the database kept float32, so the exact answers come back
+  EXPECT_EQ(RecognizeAll(queries), exact);
+
+  // A view taught into a float16 memory is found again at (almost) zero distance.
+  ASSERT_EQ(StopDaemon(), 0);
+  StartDaemon({"--memory-precision", "float16"});
+  auto taught = client_->Teach("chair", {Pcd(queries[0])});
+  ASSERT_TRUE(taught.ok()) << taught.status.error_message();
+  auto again = client_->Recognize(Pcd(queries[0]));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again.response.category(), "chair");
+  EXPECT_LT(again.response.distance(), 1e-3);
 }
 
 TEST_F(DaemonTest, AcknowledgedTeachSurvivesSigkill) {

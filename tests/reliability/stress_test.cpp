@@ -118,7 +118,7 @@ TEST(Stress, EightClientsMixingEveryWriteLeaveExactlyWhatWasAcknowledged) {
   auto held = [&](Client& c) {
     std::map<std::string, std::uint64_t> m;
     auto listed = c.ListCategories();
-    EXPECT_TRUE(listed.ok());
+    EXPECT_TRUE(listed.ok()) << listed.status.error_code() << " " << listed.status.error_message();
     for (const auto& x : listed.response.categories()) m[x.name()] = x.views();
     return m;
   };

@@ -7,3 +7,18 @@ target_compile_definitions(orthonet_stage_benchmark PRIVATE ORTHONET_SHARED_DIR=
 add_executable(orthonet-bench load_generator.cpp)
 target_link_libraries(orthonet-bench PRIVATE
   orthonet_client orthonet_evaluation orthonet_core orthonet_warnings Threads::Threads)
+
+# Durable commit and start-up load of 100k views (SQLite + RAM index).
+add_executable(orthonet_storage_benchmark storage_benchmark.cpp)
+target_link_libraries(orthonet_storage_benchmark PRIVATE
+  orthonet_storage orthonet_core orthonet_warnings benchmark::benchmark)
+
+# Approximate search (HNSW from Debian's libhnswlib-dev, header only) against the exact scan.
+find_path(HNSWLIB_INCLUDE_DIR hnswlib/hnswlib.h)
+if(HNSWLIB_INCLUDE_DIR)
+  add_executable(orthonet_index_benchmark index_benchmark.cpp)
+  target_include_directories(orthonet_index_benchmark SYSTEM PRIVATE ${HNSWLIB_INCLUDE_DIR})
+  target_link_libraries(orthonet_index_benchmark PRIVATE orthonet_core orthonet_warnings Threads::Threads)
+else()
+  message(STATUS "hnswlib not found (apt-get install libhnswlib-dev): no orthonet_index_benchmark")
+endif()

@@ -1,8 +1,14 @@
 #!/usr/bin/env python3
-"""Regenerates docs/results/performance.md: the stage benchmark (Google Benchmark) and the gRPC
-load generator against a fresh `orthonetd --encoder cnn`, both run now on this machine.
+"""Regenerates docs/results/performance.md, everything run now on this machine: the stage
+benchmark (Google Benchmark; exact nearest-view search at 1k-1M views, float32/float16, 1-2
+threads), the storage benchmark (durable commit, start-up with 100k views, bytes per view), the
+gRPC load generator against a fresh `orthonetd --encoder cnn`, ModelNet10 accuracy with float16
+RAM, and the HNSW index against the exact scan at 100k and 1M views (orthonet_index_benchmark).
 
-usage: tools/bench/performance_report.py [--build DIR] [--seconds S]
+usage: tools/bench/performance_report.py [--build DIR] [--seconds S] [--index-views LIST]
+
+Takes about 25 minutes on 2 cores (the CNN features of ModelNet10 are computed once, ~2 min; the
+1M-view HNSW build ~10 min) and up to ~12 GB of RAM (1M views of 1280 floats, twice).
 
 Numbers depend on the machine and on what else runs: the page states the machine it came from.
 """
@@ -12,6 +18,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MODEL = "../shared/models/mobilenetv2-12-int8-dequant-f32.onnx"
@@ -23,11 +30,18 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--seconds", default="6", help="per client count of the load generator")
+    ap.add_argument("--index-views", default="100000,1000000",
+                    help="memory sizes for the HNSW evaluation (empty: skip it)")
     a = ap.parse_args()
+    tools = os.path.join(a.build, "tools")
     stage = subprocess.run([os.path.join(a.build, "tools/bench/orthonet_stage_benchmark"),
                             "--benchmark_format=json", "--benchmark_min_time=0.5"],
                            cwd=ROOT, check=True, capture_output=True, text=True)
     bench = json.loads(stage.stdout)
+    storage = json.loads(subprocess.run(
+        [os.path.join(tools, "bench/orthonet_storage_benchmark"), "--benchmark_format=json"],
+        cwd=ROOT, check=True, capture_output=True, text=True).stdout)
+    accuracy, index_runs = accuracy_and_index(tools, a.index_views)
     with scratch_daemon(a.build, ["--encoder", "cnn", "--cnn-model", MODEL]) as target:
         load = subprocess.run(
             [os.path.join(a.build, "tools/bench/orthonet-bench"), "--target", target,
@@ -58,10 +72,83 @@ def main():
            "Ratios: `p50/CNN3` is a Recognize's median latency over the raw forward of its 3 views "
            "(target <= 1.10); `thrpt/batchedCNN` is the Recognize throughput over the batched CNN "
            "throughput (target >= 0.9 with 8 clients).", ""]
+    md += storage_section(storage)
+    md += accuracy_section(accuracy)
+    md += index_section(index_runs)
     out = os.path.join(ROOT, "docs/results/performance.md")
     with open(out, "w") as f:
         f.write("\n".join(md))
     print("wrote", out, file=sys.stderr)
+
+
+def accuracy_and_index(tools, index_views):
+    """ModelNet10 1-NN with float32 and float16 RAM on the same CNN features, and the HNSW runs on
+    the exported max-pooled descriptors."""
+    manifest = "../shared/datasets/modelnet10/manifest.csv"
+    with tempfile.TemporaryDirectory() as tmp:
+        cache, desc = os.path.join(tmp, "features"), os.path.join(tmp, "max.desc")
+        accuracy = {}
+        for precision in ("float32", "float16"):
+            cmd = [os.path.join(tools, "eval/orthonet-eval"), "offline", "--manifest", manifest,
+                   "--encoder", "cnn", "--pooling", "max,concat", "--cache", cache,
+                   "--precision", precision, "--json", "--quiet"]
+            if precision == "float32":
+                cmd += ["--export-descriptors", desc]
+            accuracy[precision] = json.loads(subprocess.run(
+                cmd, cwd=ROOT, check=True, capture_output=True, text=True).stdout)
+        runs = []
+        for views in [v for v in index_views.split(",") if v]:
+            runs.append((views, subprocess.run(
+                [os.path.join(tools, "bench/orthonet_index_benchmark"), "--descriptors", desc,
+                 "--views", views, "--ef", "32,64,128,256,512"],
+                cwd=ROOT, check=True, capture_output=True, text=True).stdout))
+    return accuracy, runs
+
+
+def storage_section(storage):
+    md = ["## Learned memory on disk and at start-up (`orthonet_storage_benchmark`)", "",
+          "A Teach's commit of one view (synchronous=FULL, WAL), and start-up with 100k stored "
+          "views of 1280 values, each with its 1,024-point raw cloud: open the file, read every "
+          "view, build the RAM index (what orthonetd does before it reports SERVING). The file "
+          "is in the OS page cache (a daemon restart); a cold boot adds the disk's read time. "
+          "`ReadOnly` is the SQLite part alone.", "",
+          "| benchmark | ms | disk bytes / view | RAM bytes / view (resident) | "
+          "of which descriptor |", "| --- | --- | --- | --- | --- |"]
+    for b in storage["benchmarks"]:
+        unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
+        cell = lambda k: f"{b[k]:,.0f}" if k in b else ""
+        md.append(f"| {b['name']} | {b['real_time'] * unit:.1f} | {cell('disk_bytes_per_view')} | "
+                  f"{cell('ram_bytes_per_view')} | {cell('ram_descriptor_bytes_per_view')} |")
+    md += ["", "The daemon's default CNN descriptor concatenates the three views (3840 values): "
+           "its RAM per view is three times the 1280-value figures above.", ""]
+    return md
+
+
+def accuracy_section(accuracy):
+    md = ["## float16 in RAM: accuracy on ModelNet10", "",
+          "`orthonet-eval offline --encoder cnn --pooling max,concat --precision P` on the same "
+          "CNN features (full split, 1-NN, chi2): the memory holds the train descriptors as "
+          "float32 or float16 (what `memory_precision` does in the daemon).", "",
+          "| precision | pooling | AIA | ACA | correct |", "| --- | --- | --- | --- | --- |"]
+    for precision, run in accuracy.items():
+        for r in run["results"]:
+            md.append(f"| {precision} | {r['pooling']} | {r['aia']:.4f} | {r['aca']:.4f} | "
+                      f"{r['correct']}/{run['test']} |")
+    return md + [""]
+
+
+def index_section(runs):
+    if not runs:
+        return []
+    md = ["## Approximate search: HNSW against the exact scan (`orthonet_index_benchmark`)", "",
+          "hnswlib (Debian libhnswlib-dev) in L2 over sqrt(descriptor) (the Hellinger distance, "
+          "within a factor 2 of chi2 either way), its `ef` candidates re-ranked by the exact "
+          "chi2. Memory: the 3,991 real max-pooled ModelNet10 train descriptors, repeated with "
+          "log-normal noise to N views; queries: the 908 real test descriptors. recall@1 = the "
+          "answer has the exact nearest distance; accuracy = its category is the query's.", ""]
+    for views, out in runs:
+        md += [f"### {int(views):,} views", "", "```", out.strip(), "```", ""]
+    return md
 
 
 if __name__ == "__main__":

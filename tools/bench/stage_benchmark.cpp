@@ -1,6 +1,7 @@
 // Time per stage of describing one object, on a real ModelNet10 cloud and the real MobileNet-v2:
 // PCD decode, validation + reference frame, projection + rendering, CNN forward of the 3 views,
-// pooling, GOOD, and nearest-neighbour search over a memory the size of ModelNet10's train split.
+// pooling, GOOD, and exact nearest-view search over memories of 1k to 1M views (float32 and
+// float16, one or two scan threads).
 // Run: build/tools/bench/orthonet_stage_benchmark [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -125,21 +126,54 @@ void BM_Good(benchmark::State& state) {
 }
 BENCHMARK(BM_Good);
 
-void BM_NearestViewChi2(benchmark::State& state) {
-  const std::size_t views = static_cast<std::size_t>(state.range(0)), dim = 1280;
-  InstanceMemory memory(dim, DistanceKind::kChiSquared);
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> u(0, 3);
-  std::vector<float> d(dim);
-  for (std::size_t v = 0; v < views; ++v) {
-    for (float& x : d) x = u(rng);
-    memory.Add(v + 1, "c" + std::to_string(v % 10), d);
+// A memory of `views` descriptors of 1280 values (MobileNet-v2's feature), about half of them zero
+// like the pooled ReLU features. Built once per size and precision (1M float32 views are 5 GB).
+InstanceMemory& Memory(std::size_t views, DescriptorPrecision precision) {
+  static std::map<std::pair<std::size_t, DescriptorPrecision>, std::unique_ptr<InstanceMemory>>
+      memories;
+  auto& m = memories[{views, precision}];
+  if (!m) {
+    constexpr std::size_t kDim = 1280;
+    m = std::make_unique<InstanceMemory>(kDim, DistanceKind::kChiSquared,
+                                         SearchOptions{precision, 1});
+    std::uint64_t x = 88172645463325252ull;  // xorshift: filling 1.28e9 values must be quick
+    m->Reserve(views);  // as orthonetd's start-up does (huge pages for the matrix)
+    std::vector<float> d(kDim);
+    for (std::size_t v = 0; v < views; ++v) {
+      for (float& f : d) {
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        f = (x & 1) ? static_cast<float>((x >> 40) & 0xffff) / 10000.0f : 0.0f;
+      }
+      m->Add(v + 1, "c" + std::to_string(v % 10), d);
+    }
   }
-  for (float& x : d) x = u(rng);
-  for (auto _ : state) benchmark::DoNotOptimize(memory.Classify(d, 3, 0));
-  state.counters["views"] = static_cast<double>(views);
+  return *m;
 }
-BENCHMARK(BM_NearestViewChi2)->Arg(4000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// Exact chi-squared nearest-view classification: args views, precision (0 = float32,
+// 1 = float16), scan threads.
+void BM_NearestViewChi2(benchmark::State& state) {
+  const auto views = static_cast<std::size_t>(state.range(0));
+  const DescriptorPrecision precision =
+      state.range(1) ? DescriptorPrecision::kFloat16 : DescriptorPrecision::kFloat32;
+  InstanceMemory& base = Memory(views, precision);
+  base.set_search_threads(static_cast<std::size_t>(state.range(2)));
+  std::vector<float> q(base.dimension());
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> u(0, 6);
+  for (float& f : q) f = u(rng);
+  for (auto _ : state) benchmark::DoNotOptimize(base.Classify(q, 3, 0));
+  state.counters["views"] = static_cast<double>(views);
+  state.counters["bytes_per_view"] = static_cast<double>(base.descriptor_bytes_per_view());
+  state.counters["GB/s"] = benchmark::Counter(
+      static_cast<double>(views * base.descriptor_bytes_per_view()),
+      benchmark::Counter::kIsIterationInvariantRate, benchmark::Counter::kIs1000);
+}
+BENCHMARK(BM_NearestViewChi2)
+    ->ArgNames({"views", "f16", "threads"})
+    ->ArgsProduct({{1000, 10000, 100000, 1000000}, {0, 1}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace orthonet

@@ -37,6 +37,8 @@ options:
   --normalize LIST       descriptor normalisation before the distance: none, l1, l2, sqrt (default none)
   --distance LIST        chi2, js, l2, cosine (default chi2)
   --k LIST               neighbours that vote (default 1)
+  --precision P          train descriptors held as float32 (default) or float16, like the
+                         daemon's memory_precision
   --limit-per-class N    at most N train and N test objects per category (default all)
   --threads N            loading threads for weight-free encoders (default 2)
   --json                 print the result as JSON
@@ -49,6 +51,9 @@ constexpr const char* kUsageTail = R"( offline only:
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
+  --export-descriptors FILE
+                         write the pooled train and test descriptors (first --pooling) to FILE
+                         (input of orthonet_index_benchmark)
   --dump-views DIR       also write the three view images of the first test object of each
                          category to DIR as PNG (what the CNN sees)
 )";
@@ -88,6 +93,8 @@ int OfflineCommand(int argc, char** argv) {
         dump_dir = value();
       else if (a == "--cache")
         options.cache_path = value();
+      else if (a == "--export-descriptors")
+        options.export_path = value();
       else if (a == "--augment-signs")
         options.augment_signs = true;
       else if (a == "--frame-signs") {
@@ -118,6 +125,11 @@ int OfflineCommand(int argc, char** argv) {
       } else if (a == "--k") {
         options.ks.clear();
         for (const auto& p : SplitList(value())) options.ks.push_back(std::stoul(p));
+      } else if (a == "--precision") {
+        const std::string p = value();
+        auto x = ParsePrecision(p);
+        if (!x) throw std::invalid_argument("precision must be float32 or float16, not " + p);
+        options.precision = *x;
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
       else if (a == "--threads")
@@ -181,6 +193,7 @@ int OfflineCommand(int argc, char** argv) {
     j["test"] = r->test;
     j["skipped"] = r->skipped;
     j["categories"] = r->categories;
+    j["precision"] = PrecisionName(options.precision);
     j["ms_per_object"] = {{"load", t.load},    {"frame", t.frame}, {"render", t.render},
                           {"cnn", t.cnn},      {"pool", t.pool},   {"encode", t.encode},
                           {"search", t.search}};

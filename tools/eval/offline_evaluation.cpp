@@ -187,6 +187,35 @@ bool ReadCache(const std::string& path, const std::string& fingerprint,
   return static_cast<bool>(in);
 }
 
+// Export: "orthonet-descriptors 1\n", then u64 count; per row: u8 split (0 train, 1 test),
+// u64 category length, category, u64 dimension, float32 values. Objects that failed are left out.
+Status ExportDescriptors(const std::string& path, const std::vector<ManifestEntry>& train,
+                         const std::vector<std::vector<float>>& train_d,
+                         const std::vector<ManifestEntry>& test,
+                         const std::vector<std::vector<float>>& test_d) {
+  std::ofstream out(path, std::ios::binary);
+  out << "orthonet-descriptors 1\n";
+  std::uint64_t count = 0;
+  for (const auto* set : {&train_d, &test_d}) {
+    for (const auto& d : *set) count += d.empty() ? 0 : 1;
+  }
+  out.write(reinterpret_cast<const char*>(&count), 8);
+  auto row = [&](std::uint8_t split, const std::string& category, const std::vector<float>& d) {
+    if (d.empty()) return;
+    const std::uint64_t n = category.size(), dim = d.size();
+    out.write(reinterpret_cast<const char*>(&split), 1);
+    out.write(reinterpret_cast<const char*>(&n), 8);
+    out.write(category.data(), static_cast<std::streamsize>(n));
+    out.write(reinterpret_cast<const char*>(&dim), 8);
+    out.write(reinterpret_cast<const char*>(d.data()), static_cast<std::streamsize>(dim * 4));
+  };
+  for (std::size_t i = 0; i < train.size(); ++i) row(0, train[i].category, train_d[i]);
+  for (std::size_t i = 0; i < test.size(); ++i) row(1, test[i].category, test_d[i]);
+  out.close();
+  if (!out) return Internal("cannot write " + path);
+  return Status::Ok();
+}
+
 }  // namespace
 
 const char* NormalizationName(Normalization n) {
@@ -274,12 +303,20 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       train_d.push_back(e.ok && !per_frame ? descriptor(e) : std::vector<float>{});
     }
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
+    if (!options.export_path.empty() && pooling == poolings.front()) {
+      if (Status s = ExportDescriptors(options.export_path, train, train_d, test, test_d);
+          !s.ok()) {
+        return s;
+      }
+    }
     for (Normalization norm : options.normalizations) {
       for (DistanceKind distance : options.distances) {
         // Query descriptors define the size (augmented train rows hold four frames' views).
         std::size_t dim = 0;
         for (std::size_t i = 0; i < test.size() && dim == 0; ++i) dim = test_d[i].size();
-        InstanceMemory memory(dim ? dim : encoder.dimension(), distance);
+        SearchOptions search;
+        search.precision = options.precision;
+        InstanceMemory memory(dim ? dim : encoder.dimension(), distance, search);
         std::size_t stored = 0;
         for (std::size_t i = 0; i < train.size(); ++i) {
           if (!train_enc[i].ok) continue;

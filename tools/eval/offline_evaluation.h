@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "manifest.h"
+#include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/pooling.h"
@@ -25,12 +26,18 @@ struct OfflineOptions {
   std::vector<Normalization> normalizations = {Normalization::kNone};
   std::vector<DistanceKind> distances = {DistanceKind::kChiSquared};
   std::vector<std::size_t> ks = {1};
+  // How the memory holds the train descriptors (float16: what the daemon's memory_precision does).
+  DescriptorPrecision precision = DescriptorPrecision::kFloat32;
   std::size_t limit_per_class = 0;  // 0 = all
   unsigned threads = 2;             // loading/framing threads (the CNN has its own threads)
   bool progress = true;             // progress on stderr
   // If set: the encoded features of every object are kept in this file and reused by later runs
   // with the same encoder fingerprint (so a new grid of pooling/distance/k costs no CNN pass).
   std::string cache_path;
+  // If set: the pooled descriptors of the first pooling of the grid (train and test, before any
+  // normalisation) are written to this file (format: ExportDescriptors in the .cpp), e.g. for
+  // orthonet_index_benchmark.
+  std::string export_path;
   // Store every train object under all four sign choices of its frame (4 views per object).
   bool augment_signs = false;
   AxisSignRule sign_rule = AxisSignRule::kPearsonPerAxis;  // object frame (CNN encoder)

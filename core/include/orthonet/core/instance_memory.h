@@ -1,7 +1,8 @@
 // InstanceMemory: the in-RAM instance-based category model (paper section IV). A category is the
 // set of its stored views; a query is classified by its nearest view. Descriptors live in one
-// contiguous matrix so that a scan is cache friendly. Not thread safe: the owner serialises writes
-// and may share reads (see server/learned_memory.h).
+// contiguous matrix (DescriptorMatrix, float32 or float16); one exact scan per query computes every
+// distance, split over threads when the memory is large. Not thread safe: the owner serialises
+// writes and may share reads (see server/learned_memory.h).
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 
 namespace orthonet {
@@ -29,15 +31,33 @@ struct Classification {
   std::vector<Neighbour> candidates;  // best view per category, nearest first, at most top_k
 };
 
+struct SearchOptions {
+  DescriptorPrecision precision = DescriptorPrecision::kFloat32;
+  // Threads of one scan; 0 = one per hardware thread. A scan is split only when it is large
+  // enough (kParallelScanValues) that starting threads costs far less than it saves.
+  std::size_t threads = 1;
+};
+
 class InstanceMemory {
  public:
-  InstanceMemory(std::size_t dimension, DistanceKind distance);
+  // Below this many stored values (views x dimension, ~1.6k views of 1280) a scan stays on the
+  // caller's thread.
+  static constexpr std::size_t kParallelScanValues = std::size_t{1} << 21;
+
+  InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options = {});
 
   std::size_t dimension() const { return dim_; }
   DistanceKind distance_kind() const { return distance_; }
   std::size_t num_views() const { return view_ids_.size(); }
   std::size_t num_categories() const;
+  const SearchOptions& search_options() const { return options_; }
+  // 0 = one per hardware thread.
+  void set_search_threads(std::size_t threads);
+  // RAM held per stored view by the descriptor matrix (the rest is a few ids and indices).
+  std::size_t descriptor_bytes_per_view() const { return matrix_.bytes_per_row(); }
 
+  // Room for `views` views in total, so that loading a known count does not regrow the matrix.
+  void Reserve(std::size_t views);
   // Adds a view. The descriptor must have dimension() floats and the id must be new.
   void Add(std::uint64_t view_id, std::string_view category, std::span<const float> descriptor);
   // Removes one view; false if the id is unknown.
@@ -63,7 +83,8 @@ class InstanceMemory {
  private:
   std::size_t dim_;
   DistanceKind distance_;
-  std::vector<float> matrix_;                // num_views x dim_, row major
+  SearchOptions options_;
+  DescriptorMatrix matrix_;                  // num_views x dim_, row major
   std::vector<std::uint64_t> view_ids_;      // row -> view id
   std::vector<std::uint32_t> row_category_;  // row -> category index
   std::vector<std::string> category_names_;  // index -> name (kept when emptied)
@@ -72,6 +93,8 @@ class InstanceMemory {
   std::unordered_map<std::uint64_t, std::size_t> row_of_view_;
 
   void RemoveRow(std::size_t row);
+  // Distance from the query to every stored view, by row.
+  std::vector<float> ScanDistances(std::span<const float> query) const;
 };
 
 }  // namespace orthonet

@@ -1,0 +1,55 @@
+// DescriptorMatrix: the stored views' descriptors as one contiguous row-major block, in float32 or
+// float16. A nearest-view scan reads every row once, so it is bound by memory bandwidth: float16
+// halves both the RAM per view and the scan time (measured in orthonet_stage_benchmark), at a
+// precision of ~3 significant digits (accuracy impact in docs/results/performance.md).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "orthonet/core/distance.h"
+
+namespace orthonet {
+
+enum class DescriptorPrecision { kFloat32, kFloat16 };
+
+const char* PrecisionName(DescriptorPrecision precision);
+std::optional<DescriptorPrecision> ParsePrecision(std::string_view name);
+
+class DescriptorMatrix {
+ public:
+  DescriptorMatrix(std::size_t dimension, DescriptorPrecision precision);
+
+  std::size_t dimension() const { return dim_; }
+  DescriptorPrecision precision() const { return precision_; }
+  std::size_t rows() const { return rows_; }
+  std::size_t bytes_per_row() const;
+
+  // Room for `rows` rows in total (start-up knows the count: no regrowth copies).
+  void Reserve(std::size_t rows);
+  // Appends a row of dimension() values (rounded to the nearest half in float16).
+  void Append(std::span<const float> descriptor);
+  // Overwrites row `to` with row `from` (swap-with-last removal).
+  void CopyRow(std::size_t from, std::size_t to);
+  void PopBack();
+  void Clear();
+  // Row r as floats (what the scan compares against).
+  std::vector<float> Row(std::size_t r) const;
+
+  // out[r - begin] = distance(query, row r) for r in [begin, end).
+  void Distances(DistanceKind kind, std::span<const float> query, std::size_t begin,
+                 std::size_t end, float* out) const;
+
+ private:
+  std::size_t dim_;
+  DescriptorPrecision precision_;
+  std::size_t rows_ = 0;
+  std::vector<float> f32_;
+  std::vector<std::uint16_t> f16_;
+};
+
+}  // namespace orthonet

@@ -1,0 +1,244 @@
+// Approximate nearest-view search at 100k-1M views: hnswlib's HNSW graph (Debian libhnswlib-dev)
+// against orthonet's exact chi-squared scan, on descriptors derived from real ones.
+//
+// Chi-squared is not a metric hnswlib knows, but it is tied to the Hellinger distance: with
+// h(p,q) = sum (sqrt p - sqrt q)^2, one has h <= 2 chi2 <= 2 h (per bin: (p-q)^2/(p+q) =
+// (sqrt p - sqrt q)^2 (1 + 2 sqrt(pq)/(p+q))). So the index is built in L2 over sqrt(descriptor),
+// asked for `candidates` neighbours, and those are re-ranked by the exact chi-squared.
+//
+// Data: the real pooled MobileNet-v2 descriptors of ModelNet10 (orthonet-eval offline
+// --export-descriptors). A memory of N views repeats the 3,991 train descriptors, each copy but
+// the first with multiplicative log-normal noise (sigma, per value; zeros stay zero), standing in
+// for many views of the same objects; the queries are the 908 real test descriptors.
+// Reported per ef: recall@1 (the re-ranked first answer has the exact nearest distance), category
+// agreement with the exact 1-NN, and ms per query; plus build time and the exact scan's time.
+//
+// Run: orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv --encoder cnn
+//        --pooling max --export-descriptors /tmp/mn10.desc
+//      orthonet_index_benchmark --descriptors /tmp/mn10.desc --views 100000
+#include <hnswlib/hnswlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "orthonet/core/distance.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+struct Rows {
+  std::size_t dim = 0;
+  std::vector<float> values;  // row major
+  std::vector<std::string> category;
+  std::size_t size() const { return category.size(); }
+  const float* row(std::size_t i) const { return values.data() + i * dim; }
+};
+
+bool ReadExport(const std::string& path, Rows& train, Rows& test) {
+  std::ifstream in(path, std::ios::binary);
+  std::string magic;
+  if (!std::getline(in, magic) || magic != "orthonet-descriptors 1") return false;
+  std::uint64_t count = 0;
+  in.read(reinterpret_cast<char*>(&count), 8);
+  for (std::uint64_t i = 0; i < count && in; ++i) {
+    std::uint8_t split = 0;
+    std::uint64_t n = 0, dim = 0;
+    in.read(reinterpret_cast<char*>(&split), 1);
+    in.read(reinterpret_cast<char*>(&n), 8);
+    if (!in || n > 4096) return false;
+    std::string category(n, '\0');
+    in.read(category.data(), static_cast<std::streamsize>(n));
+    in.read(reinterpret_cast<char*>(&dim), 8);
+    if (!in || dim == 0 || dim > (1u << 16)) return false;
+    Rows& into = split == 0 ? train : test;
+    if (into.dim == 0) into.dim = dim;
+    if (into.dim != dim) return false;
+    const std::size_t at = into.values.size();
+    into.values.resize(at + dim);
+    in.read(reinterpret_cast<char*>(into.values.data() + at),
+            static_cast<std::streamsize>(dim * 4));
+    into.category.push_back(std::move(category));
+  }
+  return static_cast<bool>(in) && train.size() > 0 && test.size() > 0 && train.dim == test.dim;
+}
+
+std::vector<std::size_t> ParseList(const std::string& s) {
+  std::vector<std::size_t> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stoul(item));
+  return out;
+}
+
+template <typename Fn>
+void ParallelFor(std::size_t n, unsigned threads, Fn fn) {
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < threads; ++t) {
+    pool.emplace_back([&, t] {
+      for (std::size_t i = t; i < n; i += threads) fn(i);
+    });
+  }
+  for (auto& th : pool) th.join();
+}
+
+int Usage(const char* why) {
+  std::cerr << "orthonet_index_benchmark: " << why << R"(
+usage: orthonet_index_benchmark --descriptors FILE [options]
+  --views N          views in the memory (default 100000)
+  --sigma S          log-normal noise of the copies (default 0.25)
+  --m M              HNSW links per node (default 16)
+  --ef-construction E (default 100)
+  --ef LIST          search breadths to try (default 16,32,64,128,256)
+  --candidates K     neighbours taken from the index and re-ranked by chi2 (default: ef)
+  --threads T        build and exact-scan threads (default: hardware threads)
+)";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path;
+  std::size_t views = 100000, m = 16, ef_construction = 100, candidates = 0;
+  double sigma = 0.25;
+  std::vector<std::size_t> efs = {16, 32, 64, 128, 256};
+  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--descriptors")
+        path = value();
+      else if (a == "--views")
+        views = std::stoul(value());
+      else if (a == "--sigma")
+        sigma = std::stod(value());
+      else if (a == "--m")
+        m = std::stoul(value());
+      else if (a == "--ef-construction")
+        ef_construction = std::stoul(value());
+      else if (a == "--ef")
+        efs = ParseList(value());
+      else if (a == "--candidates")
+        candidates = std::stoul(value());
+      else if (a == "--threads")
+        threads = static_cast<unsigned>(std::stoul(value()));
+      else if (a == "--help")
+        return Usage("help") - 2;
+      else
+        throw std::invalid_argument("unknown option " + a);
+    }
+  } catch (const std::exception& e) {
+    return Usage(e.what());
+  }
+  if (path.empty()) return Usage("--descriptors is required");
+  Rows train, test;
+  if (!ReadExport(path, train, test)) return Usage(("cannot read " + path).c_str());
+  const std::size_t dim = train.dim;
+
+  // The memory: copies of the train descriptors; copy 0 of each is the real one.
+  Rows memory;
+  memory.dim = dim;
+  memory.values.resize(views * dim);
+  memory.category.resize(views);
+  ParallelFor(threads, threads, [&](std::size_t t) {
+    std::mt19937 rng(static_cast<unsigned>(17 + t));
+    std::normal_distribution<float> noise(0.0f, static_cast<float>(sigma));
+    for (std::size_t v = t; v < views; v += threads) {
+      const std::size_t source = v % train.size();
+      const float* src = train.row(source);
+      float* dst = memory.values.data() + v * dim;
+      for (std::size_t i = 0; i < dim; ++i) {
+        dst[i] = v < train.size() ? src[i] : src[i] * std::exp(noise(rng));
+      }
+      memory.category[v] = train.category[source];
+    }
+  });
+
+  // Exact answers: the chi-squared scan orthonet runs, split over the threads.
+  std::vector<float> exact_d(test.size());
+  std::vector<std::size_t> exact_id(test.size());
+  auto t0 = Clock::now();
+  for (std::size_t q = 0; q < test.size(); ++q) {
+    std::vector<float> best(threads, INFINITY);
+    std::vector<std::size_t> arg(threads, 0);
+    ParallelFor(threads, threads, [&](std::size_t t) {
+      const std::size_t begin = views * t / threads, end = views * (t + 1) / threads;
+      for (std::size_t v = begin; v < end; ++v) {
+        const float d = orthonet::ChiSquaredDistance(test.row(q), memory.row(v), dim);
+        if (d < best[t]) best[t] = d, arg[t] = v;
+      }
+    });
+    const auto w =
+        static_cast<std::size_t>(std::min_element(best.begin(), best.end()) - best.begin());
+    exact_d[q] = best[w];
+    exact_id[q] = arg[w];
+  }
+  const double exact_ms = Ms(Clock::now() - t0) / static_cast<double>(test.size());
+  std::size_t exact_right = 0;
+  for (std::size_t q = 0; q < test.size(); ++q) {
+    exact_right += memory.category[exact_id[q]] == test.category[q];
+  }
+
+  // The index, over sqrt(descriptor) in L2.
+  hnswlib::L2Space space(dim);
+  t0 = Clock::now();
+  hnswlib::HierarchicalNSW<float> index(&space, views, m, ef_construction, 100);
+  ParallelFor(views, threads, [&](std::size_t v) {
+    std::vector<float> root(dim);
+    for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, memory.row(v)[i]));
+    index.addPoint(root.data(), v, /*replace_deleted=*/false);
+  });
+  const double build_s = Ms(Clock::now() - t0) / 1000.0;
+
+  std::cout << std::fixed;
+  std::cout << "memory " << views << " views x " << dim << " (" << train.size()
+            << " real train descriptors, copies with log-normal noise sigma " << sigma << "), "
+            << test.size() << " real test queries, " << threads << " threads\n";
+  std::cout << "exact chi2 scan: " << std::setprecision(2) << exact_ms
+            << " ms/query, category accuracy " << std::setprecision(4)
+            << static_cast<double>(exact_right) / static_cast<double>(test.size()) << "\n";
+  std::cout << "HNSW (L2 over sqrt, M " << m << ", ef_construction " << ef_construction
+            << ") built in " << std::setprecision(1) << build_s << " s\n";
+  std::cout << "   ef  candidates  recall@1  same-category  accuracy  ms/query (index + re-rank)\n";
+  for (std::size_t ef : efs) {
+    index.setEf(ef);
+    const std::size_t k = candidates ? candidates : ef;
+    std::size_t hits = 0, agree = 0, right = 0;
+    t0 = Clock::now();
+    for (std::size_t q = 0; q < test.size(); ++q) {
+      std::vector<float> root(dim);
+      for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, test.row(q)[i]));
+      auto found = index.searchKnn(root.data(), k);
+      float best = INFINITY;
+      std::size_t arg = 0;
+      for (; !found.empty(); found.pop()) {
+        const std::size_t v = found.top().second;
+        const float d = orthonet::ChiSquaredDistance(test.row(q), memory.row(v), dim);
+        if (d < best) best = d, arg = v;
+      }
+      hits += best <= exact_d[q];
+      agree += memory.category[arg] == memory.category[exact_id[q]];
+      right += memory.category[arg] == test.category[q];
+    }
+    const double ms = Ms(Clock::now() - t0) / static_cast<double>(test.size());
+    const double n = static_cast<double>(test.size());
+    std::cout << std::setw(5) << ef << std::setw(12) << k << std::setprecision(4) << std::setw(10)
+              << hits / n << std::setw(15) << agree / n << std::setw(10) << right / n
+              << std::setprecision(2) << std::setw(10) << ms << "\n";
+  }
+  return 0;
+}
