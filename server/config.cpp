@@ -212,17 +212,19 @@ const std::vector<Option>& Options() {
        "descriptors in RAM: float32 (exact) or float16 (half the RAM and scan time; the "
        "database keeps float32)",
        [](ServerConfig& c, const std::string& v) {
-         if (!ParsePrecision(v))
-           return InvalidArgument("memory_precision must be float32 or float16");
-         c.memory_precision = v;
+         const std::optional<DescriptorPrecision> p = ParsePrecision(v);
+         if (!p) return InvalidArgument("memory_precision must be float32 or float16");
+         c.memory_precision = PrecisionName(*p);
          return Status::Ok();
        },
        [](const ServerConfig& c) { return c.memory_precision; }},
       {"search_threads",
        "threads of one nearest-view scan when the memory is large (over ~1.6k views of 1280 "
-       "values); 0 = one per hardware thread",
+       "values); 0 = one per hardware thread; at most 256",
        [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("search_threads", v, c.search_threads);
+         if (Status s = ParseNumber("search_threads", v, c.search_threads); !s.ok()) return s;
+         if (c.search_threads > 256) return InvalidArgument("search_threads must be at most 256");
+         return Status::Ok();
        },
        [](const ServerConfig& c) { return Str(c.search_threads); }},
       {"min_points", "fewest points accepted per view",

@@ -43,7 +43,17 @@ if [ "${1:-}" = "--sanitize" ]; then
   cmake --build build-tsan -j "$jobs" --target orthonet_core_tests orthonet_storage_tests \
     orthonetd orthonet_integration_tests orthonet_operations_tests orthonet_stress
   rm -f build-tsan/tsan-report.*
-  tsan() { "$@" || { cat build-tsan/tsan-report.* 2>/dev/null; echo "FAILED under TSan: $1"; exit 1; }; }
+  # A suite fails on its exit status, and also on any report left behind: a daemon that a test
+  # kills (SIGKILL) may have stopped on a race the test never noticed.
+  tsan() {
+    local status=0
+    "$@" || status=$?
+    if [ "$status" -ne 0 ] || compgen -G 'build-tsan/tsan-report.*' >/dev/null; then
+      cat build-tsan/tsan-report.* 2>/dev/null || true
+      echo "FAILED under TSan: $1 (exit status $status)"
+      exit 1
+    fi
+  }
   tsan build-tsan/tests/core/orthonet_core_tests
   tsan build-tsan/tests/storage/orthonet_storage_tests
   tsan build-tsan/tests/integration/orthonet_integration_tests

@@ -55,7 +55,7 @@ __attribute__((target("f16c"))) std::uint16_t HardwareHalf(float x) {
 }
 
 TEST(HalfFloat, MatchesTheCpusConversion) {
-  if (!__builtin_cpu_supports("f16c")) GTEST_SKIP() << "no F16C on this CPU";
+  if (!kernels::VectorKernelsActive()) GTEST_SKIP() << "no AVX2/FMA/F16C on this CPU";
   std::mt19937 rng(7);
   std::uniform_int_distribution<std::uint32_t> any;
   for (int i = 0; i < 2'000'000; ++i) {
@@ -89,6 +89,7 @@ std::vector<float> Random(std::mt19937& rng, std::size_t n, float zero_fraction)
 }
 
 TEST(DistanceKernels, VectorKernelsEqualThePortableOnes) {
+  if (!kernels::VectorKernelsActive()) GTEST_SKIP() << "no AVX2/FMA/F16C: the portable kernels run";
   std::mt19937 rng(3);
   for (std::size_t n : {0u, 1u, 7u, 8u, 15u, 16u, 17u, 33u, 1280u, 3840u}) {
     const std::vector<float> p = Random(rng, n, 0.4f), q = Random(rng, n, 0.4f);
@@ -101,17 +102,27 @@ TEST(DistanceKernels, VectorKernelsEqualThePortableOnes) {
     EXPECT_NEAR(kernels::ChiSquaredF16(p.data(), qh.data(), n), half_reference,
                 1e-5 * (1 + half_reference))
         << n;
-    // Half storage moves the distance by well under a percent.
-    EXPECT_NEAR(half_reference, reference, 2e-3 * (1 + reference)) << n;
+  }
+}
+
+TEST(DistanceKernels, HalfStorageMovesTheDistanceByWellUnderAPercent) {
+  std::mt19937 rng(4);
+  for (std::size_t n : {1u, 17u, 1280u, 3840u}) {
+    const std::vector<float> p = Random(rng, n, 0.4f), q = Random(rng, n, 0.4f);
+    std::vector<std::uint16_t> qh(n);
+    for (std::size_t i = 0; i < n; ++i) qh[i] = FloatToHalf(q[i]);
+    const float exact = kernels::ChiSquaredF32(p.data(), q.data(), n);
+    EXPECT_NEAR(kernels::ChiSquaredF16(p.data(), qh.data(), n), exact, 2e-3 * (1 + exact)) << n;
   }
 }
 
 TEST(DistanceKernels, EmptyBinsAndNaNContributeNothing) {
   std::vector<float> p(40, 0.0f), q(40, 0.0f);
   EXPECT_EQ(kernels::ChiSquaredF32(p.data(), q.data(), p.size()), 0.0f);
-  p[3] = 2;   // (2-0)^2/2 = 2
-  q[20] = 4;  // (0-4)^2/4 = 4
-  q[39] = std::numeric_limits<float>::quiet_NaN();
+  p[3] = 2;                                         // (2-0)^2/2 = 2
+  q[20] = 4;                                        // (0-4)^2/4 = 4
+  q[10] = std::numeric_limits<float>::quiet_NaN();  // in the vector part (first 32 values)
+  q[39] = std::numeric_limits<float>::quiet_NaN();  // in the scalar tail
   EXPECT_FLOAT_EQ(kernels::ChiSquaredF32(p.data(), q.data(), p.size()), 3.0f);
   EXPECT_FLOAT_EQ(kernels::ChiSquaredF32Portable(p.data(), q.data(), p.size()), 3.0f);
 }
@@ -198,11 +209,18 @@ TEST(InstanceMemoryScan, Float16MemoryFindsTheSameNeighbours) {
   EXPECT_EQ(a[0].view_id, 700u);
   EXPECT_EQ(b[0].view_id, 700u);
   EXPECT_NEAR(a[0].distance, b[0].distance, 2e-3 * (1 + a[0].distance));
-  // Removal keeps the half matrix consistent (swap with the last row).
+  // Removal keeps the half matrix consistent: removing view 1 moves the last row (view 2000)
+  // into its place, and view 2000 must still be found at its own descriptor.
+  std::vector<float> last;
+  for (int v = 701; v <= 2000; ++v) last = Random(again, 1280, 0.5f);
   ASSERT_TRUE(f16.RemoveView(1));
+  const std::vector<Neighbour> moved = f16.Nearest(last, 1);
+  EXPECT_EQ(moved[0].view_id, 2000u);
+  EXPECT_LT(moved[0].distance, 1e-2);
   EXPECT_EQ(f16.Nearest(target, 1)[0].view_id, 700u);
   EXPECT_EQ(f16.RemoveCategory("c5"), f32.RemoveCategory("c5"));  // view 700 is in c3
   EXPECT_EQ(f16.Nearest(target, 1)[0].view_id, 700u);
+  EXPECT_EQ(f16.Nearest(last, 1)[0].view_id, 2000u);  // 2000 % 17 = 11, not removed
 }
 
 TEST(InstanceMemoryScan, ZeroThreadsMeansOnePerHardwareThread) {

@@ -66,7 +66,8 @@ TEST(Config, RefusesBadValues) {
   EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
   EXPECT_THAT(Parse({"--memory-precision", "int8"}).status().message(),
               HasSubstr("float32 or float16"));
-  EXPECT_EQ(Parse({"--memory-precision", "float16"})->config.memory_precision, "float16");
+  EXPECT_EQ(Parse({"--memory-precision", "f16"})->config.memory_precision, "float16");
+  EXPECT_THAT(Parse({"--search-threads", "100000"}).status().message(), HasSubstr("at most 256"));
   EXPECT_THAT(Parse({"--bogus", "1"}).status().message(), HasSubstr("unknown option"));
   EXPECT_THAT(Parse({"--listen"}).status().message(), HasSubstr("needs a value"));
 }

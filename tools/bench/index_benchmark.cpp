@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
       else if (a == "--candidates")
         candidates = std::stoul(value());
       else if (a == "--threads")
-        threads = static_cast<unsigned>(std::stoul(value()));
+        threads = std::max(1u, static_cast<unsigned>(std::stoul(value())));
       else if (a == "--help")
         return Usage("help") - 2;
       else

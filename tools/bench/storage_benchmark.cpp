@@ -91,7 +91,7 @@ const std::string& HundredThousandViews() {
     std::vector<NewView> batch;
     for (std::size_t v = 0; v < 100'000; v += batch.size()) {
       batch.clear();
-      for (int i = 0; i < 64; ++i) batch.push_back(RandomView(rng));
+      for (std::size_t i = 0; i < 64 && v + i < 100'000; ++i) batch.push_back(RandomView(rng));
       if (!db->InsertViews("c" + std::to_string(v % 50), ViewSource::kTeach, "bench", batch,
                            "bench", "")
                .ok()) {
@@ -120,7 +120,8 @@ void BM_StartupLoad100kViews(benchmark::State& state) {
     views = memory.num_views();
     bytes_per_view = memory.descriptor_bytes_per_view();
     db.reset();  // SQLite's page cache is not the memory's
-    resident = ResidentBytes() - before;
+    // The first iteration only: later ones reuse memory the allocator kept from the previous.
+    if (resident == 0) resident = ResidentBytes() - before;
   }
   state.counters["views"] = static_cast<double>(views);
   state.counters["disk_bytes_per_view"] =
