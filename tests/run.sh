@@ -23,7 +23,9 @@ phase "tests"
 if [ "${1:-}" = "--sanitize" ]; then
   # Optimised (-O2 -g) like the release build, so the accuracy tests stay fast; only our code is
   # instrumented (PCL, OpenCV and gRPC come from Debian as they are).
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_SANITIZE=ON >/dev/null
+  # The benchmarks are not tests: build/ has them, the sanitizer trees skip them (CI time).
+  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_SANITIZE=ON \
+    -DORTHONET_BUILD_BENCHMARKS=OFF >/dev/null
   cmake --build build-asan -j "$jobs"
   phase "sanitizer build"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
