@@ -111,8 +111,12 @@ std::vector<float> DescriptorMatrix::Row(std::size_t r) const {
             f32_.begin() + static_cast<std::ptrdiff_t>((r + 1) * dim_)};
   }
   std::vector<float> out(dim_);
-  for (std::size_t i = 0; i < dim_; ++i) out[i] = HalfToFloat(f16_[r * dim_ + i]);
+  DecodeHalfRow(r, out.data());
   return out;
+}
+
+void DescriptorMatrix::DecodeHalfRow(std::size_t r, float* out) const {
+  for (std::size_t i = 0; i < dim_; ++i) out[i] = HalfToFloat(f16_[r * dim_ + i]);
 }
 
 void DescriptorMatrix::Distances(DistanceKind kind, std::span<const float> query, std::size_t begin,
@@ -138,7 +142,7 @@ void DescriptorMatrix::Distances(DistanceKind kind, std::span<const float> query
   }
   std::vector<float> row(dim_);
   for (std::size_t r = begin; r < end; ++r) {
-    for (std::size_t i = 0; i < dim_; ++i) row[i] = HalfToFloat(f16_[r * dim_ + i]);
+    DecodeHalfRow(r, row.data());
     out[r - begin] = ComputeDistance(kind, q, row.data(), dim_);
   }
 }

@@ -45,6 +45,9 @@ class DescriptorMatrix {
                  std::size_t end, float* out) const;
 
  private:
+  // Row r of the float16 block as floats (dimension() of them into out).
+  void DecodeHalfRow(std::size_t r, float* out) const;
+
   std::size_t dim_;
   DescriptorPrecision precision_;
   std::size_t rows_ = 0;
