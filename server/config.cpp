@@ -55,6 +55,15 @@ const std::vector<Option>& Options() {
                    &ServerConfig::listen),
       StringOption("database", "SQLite file holding the learned memory (created if missing)",
                    &ServerConfig::database),
+      {"read_only",
+       "true: serve an existing memory without ever writing to it (Recognize and the read "
+       "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
+       [](ServerConfig& c, const std::string& v) {
+         if (v != "true" && v != "false") return InvalidArgument("read_only must be true or false");
+         c.read_only = v == "true";
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return std::string(c.read_only ? "true" : "false"); }},
       {"log_level", "trace, debug, info, warn, error or off",
        [](ServerConfig& c, const std::string& v) {
          static const char* levels[] = {"trace", "debug", "info", "warn", "error", "off"};

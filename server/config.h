@@ -18,6 +18,9 @@ namespace orthonet {
 struct ServerConfig {
   std::string listen = "127.0.0.1:50051";
   std::string database = "orthonet.db";
+  // Open the database read-only: recognise from a frozen memory (a read-only mount, a memory
+  // shipped with the robot) and refuse every write. Without it an unwritable file is refused.
+  bool read_only = false;
   std::string log_level = "info";
   EncoderSettings encoder;
   std::string distance = "chi2";

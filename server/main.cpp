@@ -39,7 +39,11 @@ Opened Open(const ServerConfig& config) {
     o.exit_code = 2;
     return o;
   }
-  StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database);
+  DatabaseOptions db_options;
+  db_options.read_only = config.read_only;
+  // A read-only memory must exist already: never create it.
+  db_options.create = !config.read_only;
+  StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database, db_options);
   if (!db.ok()) {
     log::Error(db.status().message());
     o.exit_code = 1;
@@ -131,6 +135,10 @@ int Run(const ServerConfig& config) {
   Database* db = opened.db.get();
   log::Info("database " + config.database + " (schema " + std::to_string(db->schema_version()) +
             "), encoder " + encoder->fingerprint());
+  if (db->read_only()) {
+    log::Warn("read_only = true: " + config.database +
+              " is served read-only; Teach, Correct and every change are refused");
+  }
 
   AccessControl access;
   if (!config.tokens_file.empty()) {

@@ -234,6 +234,7 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
                                           v1::TeachResponse* resp) {
   RpcScope rpc("Teach", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "Teach"); !a.ok()) return rpc.Done(a);
+  if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
   if (!memory_.load()) return rpc.Done(kLoading);
   if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
   if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
@@ -280,6 +281,7 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
                                             v1::CorrectResponse* resp) {
   RpcScope rpc("Correct", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "Correct"); !a.ok()) return rpc.Done(a);
+  if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
   if (!memory_.load()) return rpc.Done(kLoading);
   if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
   if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
@@ -352,6 +354,7 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_memory_precision(PrecisionName(memory->search_options().precision));
   resp->set_descriptor_ram_bytes(counts.views * memory->descriptor_bytes_per_view());
   resp->set_search_threads(static_cast<std::uint32_t>(memory->search_options().threads));
+  resp->set_read_only(db_.read_only());
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -385,6 +388,7 @@ grpc::Status RecognizerService::ForgetCategoryImpl(grpc::ServerContext* ctx,
                                                    v1::ForgetCategoryResponse* resp) {
   RpcScope rpc("ForgetCategory", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "ForgetCategory"); !a.ok()) return rpc.Done(a);
+  if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
   LearnedMemory* memory = memory_.load();
   if (!memory) return rpc.Done(kLoading);
   if (Status s = CheckExistingLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
@@ -402,6 +406,7 @@ grpc::Status RecognizerService::DeleteViewImpl(grpc::ServerContext* ctx,
                                                v1::DeleteViewResponse* resp) {
   RpcScope rpc("DeleteView", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "DeleteView"); !a.ok()) return rpc.Done(a);
+  if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
   LearnedMemory* memory = memory_.load();
   if (!memory) return rpc.Done(kLoading);
   if (req->view_id() == 0) {
@@ -424,6 +429,7 @@ grpc::Status RecognizerService::RenameCategoryImpl(grpc::ServerContext* ctx,
                                                    v1::RenameCategoryResponse* resp) {
   RpcScope rpc("RenameCategory", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "RenameCategory"); !a.ok()) return rpc.Done(a);
+  if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
   LearnedMemory* memory = memory_.load();
   if (!memory) return rpc.Done(kLoading);
   if (Status s = CheckExistingLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));

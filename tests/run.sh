@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Runs the whole test suite: builds build/ if needed and runs ctest there. With --sanitize it also
 # builds build-asan/ with AddressSanitizer + UndefinedBehaviorSanitizer and runs the suite again,
-# and build-tsan/ with ThreadSanitizer for the core and storage suites and the daemon's
-# concurrency suites (orthonetd itself instrumented).
+# and build-tsan/ with ThreadSanitizer for the core, storage and daemon suites (orthonetd itself
+# instrumented).
 #
 #   tests/run.sh              unit, storage, accuracy, integration, deploy and reflection-client tests
-#   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core, storage and the daemon's
-#                             integration, operations and stress suites under TSan,
-#                             then a short libFuzzer run (what CI runs)
+#   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core, storage and the
+#                             daemon suites under TSan, valgrind on the unit suites, then a
+#                             short libFuzzer run (what CI runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
@@ -21,29 +21,38 @@ ctest --test-dir build --output-on-failure -j "$jobs"
 phase "tests"
 
 if [ "${1:-}" = "--sanitize" ]; then
-  # Optimised (-O2 -g) like the release build, so the accuracy tests stay fast; only our code is
-  # instrumented (PCL, OpenCV and gRPC come from Debian as they are).
+  # -O1 -g, the sanitizers' recommended level (compiles ~30% faster than -O2; the tests' heavy
+  # work is in Debian's uninstrumented OpenCV anyway); only our code is instrumented (PCL,
+  # OpenCV and gRPC come from Debian as they are).
   # The benchmarks are not tests: build/ has them, the sanitizer trees skip them (CI time).
-  cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_SANITIZE=ON \
-    -DORTHONET_BUILD_BENCHMARKS=OFF >/dev/null
+  sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g"
+    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g" -DORTHONET_BUILD_BENCHMARKS=OFF)
+  cmake -S . -B build-asan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_SANITIZE=ON >/dev/null
   cmake --build build-asan -j "$jobs"
   phase "sanitizer build"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs"
   phase "tests under ASan+UBSan"
   # ThreadSanitizer on core (the CNN batching queue with the real network, the threaded scan),
-  # storage, and the daemon under concurrent clients: orthonetd is built instrumented and the
-  # integration, operations (many clients, two daemons on one file, backup under load) and stress
-  # suites drive it. Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
+  # storage, and the daemon: orthonetd is built instrumented and every daemon suite drives it
+  # (integration, operations: many clients, two daemons on one file, backup under load; limits,
+  # security, open-ended; stress, overload: 64 clients on the real CNN; crash campaign, disk
+  # full, the bad-input catalogue). Not the read-only suite: its daemon runs as "nobody", which
+  # may not write the reports to build-tsan/ (and it has no concurrency of its own). Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
   # tests/tsan.supp says what is suppressed and why, and ignore_noninstrumented_modules=1 stops
   # TSan from checking libc calls made from inside those libraries (their own hand-offs are
   # invisible to it). Our code's reads and writes are checked everywhere.
   # Reports go to build-tsan/tsan-report.PID (the daemons' too: their temp folders are removed
   # by the tests) and are printed when a suite fails.
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
-  cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_TSAN=ON >/dev/null
+  cmake -S . -B build-tsan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_TSAN=ON >/dev/null
+  daemon_suites=(integration/orthonet_integration_tests integration/orthonet_operations_tests
+    integration/orthonet_limits_tests integration/orthonet_security_tests
+    integration/orthonet_open_ended_tests reliability/orthonet_stress reliability/orthonet_overload
+    reliability/orthonet_crash_campaign reliability/orthonet_disk_full
+    reliability/orthonet_bad_input_catalogue)
   cmake --build build-tsan -j "$jobs" --target orthonet_core_tests orthonet_storage_tests \
-    orthonetd orthonet_integration_tests orthonet_operations_tests orthonet_stress
+    orthonetd "${daemon_suites[@]##*/}"
   rm -f build-tsan/tsan-report.*
   # A suite fails on its exit status, and also on any report left behind: a daemon that a test
   # kills (SIGKILL) may have stopped on a race the test never noticed.
@@ -58,10 +67,8 @@ if [ "${1:-}" = "--sanitize" ]; then
   }
   tsan build-tsan/tests/core/orthonet_core_tests
   tsan build-tsan/tests/storage/orthonet_storage_tests
-  tsan build-tsan/tests/integration/orthonet_integration_tests
-  tsan build-tsan/tests/integration/orthonet_operations_tests
-  tsan build-tsan/tests/reliability/orthonet_stress
-  phase "core, storage and daemon concurrency tests under TSan"
+  for suite in "${daemon_suites[@]}"; do tsan "build-tsan/tests/$suite"; done
+  phase "core, storage and daemon tests under TSan"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
   # valgrind and run under ASan above instead).
   vg() { valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \

@@ -4,6 +4,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <sstream>
@@ -188,38 +190,50 @@ const char* ViewSourceName(ViewSource source) {
   return source == ViewSource::kTeach ? "teach" : "correct";
 }
 
+namespace {
+
+// What to do about a memory this process may read but not write.
+std::string NotWritable(const std::string& path, const std::string& why) {
+  return path + " cannot be written by orthonetd (uid " + std::to_string(::geteuid()) +
+         "): " + why +
+         ". Teaching needs write access to the file and to its folder (SQLite keeps " + path +
+         "-wal and " + path +
+         "-shm beside it): give the service's user that access, or set read_only = true to serve "
+         "recognition from this memory without teaching; the file was left untouched";
+}
+
+// An SQLite URI for a file name (RFC 3986: '%', '?' and '#' escaped) with query parameters.
+std::string FileUri(const std::string& path, const std::string& query) {
+  std::string uri = "file:";
+  for (char c : path) {
+    if (c == '%' || c == '?' || c == '#') {
+      char hex[4];
+      std::snprintf(hex, sizeof hex, "%%%02X", static_cast<unsigned char>(c));
+      uri += hex;
+    } else {
+      uri += c;
+    }
+  }
+  return uri + "?" + query;
+}
+
+}  // namespace
+
 StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
                                                    const DatabaseOptions& options) {
-  sqlite3* raw = nullptr;
+  if (options.read_only) return OpenReadOnly(path, options);
   const int flags =
       SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0) | SQLITE_OPEN_FULLMUTEX;
-  if (sqlite3_open_v2(path.c_str(), &raw, flags, nullptr) != SQLITE_OK) {
-    std::string msg = raw ? sqlite3_errmsg(raw) : "out of memory";
-    sqlite3_close(raw);
-    return FailedPrecondition("cannot open database " + path + ": " + msg);
+  StatusOr<std::unique_ptr<Database>> connected = Connect(path, path, flags, false, options);
+  if (!connected.ok()) return connected.status();
+  std::unique_ptr<Database> db = std::move(connected).value();
+  sqlite3* raw = db->db_;
+  // SQLite silently opens a file it may not write read-only; a daemon that cannot learn must
+  // say so at start-up, not at the first Teach.
+  if (sqlite3_db_readonly(raw, "main") == 1) {
+    return FailedPrecondition(NotWritable(path, "the file is read-only for this user"));
   }
-  std::unique_ptr<Database> db(new Database(path, raw));
-  sqlite3_busy_timeout(raw, options.busy_timeout_ms);
-  sqlite3_extended_result_codes(raw, 0);
-
-  // Identify the file before anything writes to it.
-  {
-    Stmt q(raw, "SELECT count(*) FROM sqlite_master");
-    if (!q.prepared() || q.Step() != SQLITE_ROW) {
-      return FailedPrecondition(path + " is not a usable SQLite database (" + sqlite3_errmsg(raw) +
-                                "); the file was left untouched");
-    }
-    const std::int64_t objects = q.Int(0);
-    Stmt a(raw, "PRAGMA application_id");
-    a.Step();
-    const std::int64_t app = a.Int(0);
-    if (objects > 0 && app != kApplicationId) {
-      return FailedPrecondition(path +
-                                " is an SQLite database but not an orthonet memory "
-                                "(application_id " +
-                                std::to_string(app) + "); the file was left untouched");
-    }
-  }
+  if (Status s = db->Identify(); !s.ok()) return s;
   if (Status s = Exec(raw, "PRAGMA journal_mode=WAL", "cannot enable WAL"); !s.ok()) return s;
   // FULL: the WAL is fsynced at every commit, so an acknowledged write survives power loss.
   if (Status s = Exec(raw, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON", "pragmas"); !s.ok()) {
@@ -227,6 +241,114 @@ StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
   }
   if (Status s = db->Migrate(); !s.ok()) return s;
   return db;
+}
+
+StatusOr<std::unique_ptr<Database>> Database::OpenReadOnly(const std::string& path,
+                                                           const DatabaseOptions& options) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    return FailedPrecondition("read_only: " + path + " does not exist (" + std::strerror(errno) +
+                              "); a read-only memory must have been taught before");
+  }
+  // A WAL database is read through its -shm index, which SQLite creates beside the file; in a
+  // folder this process may not write, the file can only be read as immutable, which is exact
+  // only when no -wal file holds commits that are not in the main file yet.
+  const int flags = SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_FULLMUTEX;
+  for (const char* query : {"mode=ro", "mode=ro&immutable=1"}) {
+    const bool immutable = std::strstr(query, "immutable") != nullptr;
+    if (immutable && FileSize(path + "-wal") > 0) {
+      return FailedPrecondition(
+          path + "-wal holds commits that are not in " + path +
+          " yet, and this process cannot create " + path +
+          "-shm to read them (the folder is read-only for uid " + std::to_string(::geteuid()) +
+          "): stop every writer of the file cleanly (that merges the log), or make the folder "
+          "writable; the file was left untouched");
+    }
+    StatusOr<std::unique_ptr<Database>> connected =
+        Connect(path, FileUri(path, query), flags, true, options);
+    if (!connected.ok()) return connected.status();
+    std::unique_ptr<Database> db = std::move(connected).value();
+    Status s = db->Identify();
+    const int code = sqlite3_errcode(db->db_);
+    if (!s.ok() && !immutable && (code == SQLITE_READONLY || code == SQLITE_CANTOPEN)) continue;
+    if (!s.ok()) return s;
+    if (Status c = db->CheckSchema(); !c.ok()) return c;
+    return db;
+  }
+  return Internal("unreachable");
+}
+
+StatusOr<std::unique_ptr<Database>> Database::Connect(const std::string& path,
+                                                      const std::string& name, int flags,
+                                                      bool read_only,
+                                                      const DatabaseOptions& options) {
+  sqlite3* raw = nullptr;
+  if (sqlite3_open_v2(name.c_str(), &raw, flags, nullptr) != SQLITE_OK) {
+    std::string msg = raw ? sqlite3_errmsg(raw) : "out of memory";
+    sqlite3_close(raw);
+    return FailedPrecondition("cannot open database " + path + (read_only ? " read-only: " : ": ") +
+                              msg);
+  }
+  std::unique_ptr<Database> db(new Database(path, raw, read_only));
+  sqlite3_busy_timeout(raw, options.busy_timeout_ms);
+  sqlite3_extended_result_codes(raw, 0);
+  return db;
+}
+
+// Refuses a file that is not an orthonet memory, before anything writes to it.
+Status Database::Identify() const {
+  Stmt q(db_, "SELECT count(*) FROM sqlite_master");
+  if (!q.prepared() || q.Step() != SQLITE_ROW) {
+    if (!read_only_ && sqlite3_errcode(db_) == SQLITE_READONLY) {
+      return FailedPrecondition(
+          NotWritable(path_, std::string("SQLite cannot create its files beside it (") +
+                                 sqlite3_errmsg(db_) + "); the folder is read-only for this user"));
+    }
+    return FailedPrecondition(path_ + " is not a usable SQLite database (" + sqlite3_errmsg(db_) +
+                              "); the file was left untouched");
+  }
+  const std::int64_t objects = q.Int(0);
+  Stmt a(db_, "PRAGMA application_id");
+  a.Step();
+  const std::int64_t app = a.Int(0);
+  if (objects > 0 && app != kApplicationId) {
+    return FailedPrecondition(path_ +
+                              " is an SQLite database but not an orthonet memory "
+                              "(application_id " +
+                              std::to_string(app) + "); the file was left untouched");
+  }
+  if (read_only_ && objects == 0) {
+    return FailedPrecondition("read_only: " + path_ +
+                              " is empty, not an orthonet memory; a read-only memory must have "
+                              "been taught before");
+  }
+  return Status::Ok();
+}
+
+// A read-only memory is never migrated: its schema must be the one this build writes.
+Status Database::CheckSchema() {
+  int version = 0;
+  {
+    Stmt t(db_, "SELECT version FROM orthonet_schema");
+    if (t.Step() != SQLITE_ROW) return FailedPrecondition(path_ + ": schema version row missing");
+    version = static_cast<int>(t.Int(0));
+  }
+  if (version != kSchemaVersion) {
+    return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
+                              " and this orthonetd uses " + std::to_string(kSchemaVersion) +
+                              "; a read-only memory is never migrated: open it once without "
+                              "read_only (or use a matching orthonetd)");
+  }
+  schema_version_ = version;
+  return Status::Ok();
+}
+
+Status Database::CheckWritable() const {
+  if (!read_only_) return Status::Ok();
+  return FailedPrecondition(
+      "this memory is read-only (orthonetd runs with read_only = true on " + path_ +
+      "): it recognises but does not learn; restart orthonetd without read_only, on a writable "
+      "file, to teach, correct or change it");
 }
 
 Database::~Database() { sqlite3_close_v2(db_); }
@@ -270,6 +392,7 @@ StatusOr<InsertResult> Database::InsertViews(std::string_view category, ViewSour
                                              std::string_view encoder,
                                              std::span<const NewView> views,
                                              std::string_view client, std::string_view request_id) {
+  if (Status w = CheckWritable(); !w.ok()) return w;
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   if (Status s = tx.Begin(); !s.ok()) return s;
@@ -375,6 +498,7 @@ StatusOr<std::uint64_t> Database::Reencode(
     std::string_view encoder,
     const std::function<StatusOr<std::vector<float>>(const RawView&)>& encode,
     const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+  if (Status w = CheckWritable(); !w.ok()) return w;
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   if (Status s = tx.Begin(); !s.ok()) return s;
@@ -462,6 +586,7 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> Database::GetCatego
 }
 
 StatusOr<std::uint64_t> Database::DeleteCategory(std::string_view category) {
+  if (Status w = CheckWritable(); !w.ok()) return w;
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   if (Status s = tx.Begin(); !s.ok()) return s;
@@ -482,6 +607,7 @@ StatusOr<std::uint64_t> Database::DeleteCategory(std::string_view category) {
 }
 
 StatusOr<DeletedView> Database::DeleteView(std::uint64_t view_id) {
+  if (Status w = CheckWritable(); !w.ok()) return w;
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   if (Status s = tx.Begin(); !s.ok()) return s;
@@ -512,6 +638,7 @@ StatusOr<DeletedView> Database::DeleteView(std::uint64_t view_id) {
 }
 
 StatusOr<RenameResult> Database::RenameCategory(std::string_view from, std::string_view to) {
+  if (Status w = CheckWritable(); !w.ok()) return w;
   if (from == to) return InvalidArgument("'" + std::string(from) + "' is already its name");
   std::lock_guard lock(mu_);
   Transaction tx(db_);

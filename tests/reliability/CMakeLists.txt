@@ -9,3 +9,6 @@ orthonet_daemon_test(orthonet_stress stress_test.cpp orthonet_client orthonet_ev
 orthonet_daemon_test(orthonet_overload overload_test.cpp orthonet_client orthonet_evaluation)
 # A full disk (file size limit): clear Teach errors, RAM = disk, Recognize keeps working.
 orthonet_daemon_test(orthonet_disk_full disk_full_test.cpp orthonet_client orthonet_evaluation)
+# A memory the daemon may not write: refused at start-up, or served with read_only = true.
+orthonet_daemon_test(orthonet_read_only_database read_only_database_test.cpp orthonet_client
+  orthonet_evaluation)

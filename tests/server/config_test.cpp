@@ -68,6 +68,9 @@ TEST(Config, RefusesBadValues) {
               HasSubstr("float32 or float16"));
   EXPECT_EQ(Parse({"--memory-precision", "f16"})->config.memory_precision, "float16");
   EXPECT_THAT(Parse({"--search-threads", "100000"}).status().message(), HasSubstr("at most 256"));
+  EXPECT_THAT(Parse({"--read-only", "yes"}).status().message(), HasSubstr("true or false"));
+  EXPECT_TRUE(Parse({"--read-only", "true"})->config.read_only);
+  EXPECT_FALSE(Parse({})->config.read_only);
   EXPECT_THAT(Parse({"--bogus", "1"}).status().message(), HasSubstr("unknown option"));
   EXPECT_THAT(Parse({"--listen"}).status().message(), HasSubstr("needs a value"));
 }

@@ -9,8 +9,8 @@
 #include <fstream>
 #include <thread>
 
-#include "test_dir.h"
 #include "orthonet/storage/database.h"
+#include "test_dir.h"
 
 namespace orthonet {
 namespace {
@@ -168,6 +168,65 @@ TEST_F(DatabaseTest, RefusesANewerSchema) {
   auto db = Database::Open(path_);
   EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
   EXPECT_THAT(db.status().message(), ::testing::HasSubstr("newer"));
+}
+
+TEST_F(DatabaseTest, ReadOnlyReadsEverythingRefusesEveryWriteAndNeverChangesTheFile) {
+  std::uint64_t view_id = 0;
+  {
+    auto db = Database::Open(path_);
+    ASSERT_TRUE(db.ok());
+    view_id = (*db)
+                  ->InsertViews("box", ViewSource::kTeach, "enc/1", std::vector{View(0.5f)}, "", "")
+                  ->view_ids[0];
+  }
+  const auto before = fs::last_write_time(path_);
+  const auto size = fs::file_size(path_);
+  DatabaseOptions options;
+  options.read_only = true;
+  auto db = Database::Open(path_, options);
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  EXPECT_TRUE((*db)->read_only());
+  EXPECT_EQ((*db)->schema_version(), Database::kSchemaVersion);
+  EXPECT_EQ(*(*db)->CountViews(), 1u);
+  std::vector<LoadedView> loaded;
+  ASSERT_TRUE((*db)->ForEachView([&](LoadedView&& v) { loaded.push_back(std::move(v)); }).ok());
+  ASSERT_EQ(loaded.size(), 1u);
+  EXPECT_EQ(loaded[0].descriptor, View(0.5f).descriptor);
+
+  const std::vector<Status> writes = {
+      (*db)
+          ->InsertViews("new", ViewSource::kTeach, "enc/1", std::vector{View(0.1f)}, "", "")
+          .status(),
+      (*db)->DeleteCategory("box").status(),
+      (*db)->DeleteView(view_id).status(),
+      (*db)->RenameCategory("box", "crate").status(),
+      (*db)
+          ->Reencode("enc/2", [](const RawView&) { return StatusOr<std::vector<float>>({1.f}); })
+          .status(),
+  };
+  for (const Status& s : writes) {
+    EXPECT_EQ(s.code(), StatusCode::kFailedPrecondition) << s.ToString();
+    EXPECT_THAT(s.message(), ::testing::HasSubstr("read-only"));
+  }
+  EXPECT_EQ(*(*db)->CountViews(), 1u);
+  std::move(db).value().reset();  // closed before the file is compared
+  EXPECT_EQ(fs::last_write_time(path_), before);
+  EXPECT_EQ(fs::file_size(path_), size);
+}
+
+TEST_F(DatabaseTest, ReadOnlyNeitherCreatesNorMigrates) {
+  DatabaseOptions options;
+  options.read_only = true;
+  auto missing = Database::Open(path_, options);
+  EXPECT_EQ(missing.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(missing.status().message(), ::testing::HasSubstr("does not exist"));
+  EXPECT_FALSE(fs::exists(path_));
+  // An empty SQLite file is not a memory to serve.
+  { std::ofstream(path_).flush(); }
+  auto empty = Database::Open(path_, options);
+  EXPECT_EQ(empty.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(empty.status().message(), ::testing::HasSubstr("is empty"));
+  EXPECT_EQ(fs::file_size(path_), 0u);
 }
 
 TEST_F(DatabaseTest, ReencodeReplacesEveryDescriptorOrNone) {

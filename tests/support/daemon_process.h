@@ -4,6 +4,7 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <grp.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -47,6 +48,11 @@ class DaemonProcess {
 
   // No file the next Start()ed daemon writes may grow beyond this many bytes (0 = no limit).
   void SetFileSizeLimit(rlim_t bytes) { file_size_limit_ = bytes; }
+  // The next Start()ed daemon runs as this user and group (needs root; 0 = as the test itself).
+  void SetUser(uid_t uid, gid_t gid) {
+    uid_ = uid;
+    gid_ = gid;
+  }
 
   // Starts orthonetd; extra arguments are appended to the command line.
   void Start(const std::vector<std::string>& extra = {}) {
@@ -64,6 +70,11 @@ class DaemonProcess {
       const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
       ::dup2(fd, 1);
       ::dup2(fd, 2);
+      // After the log is open: the unprivileged daemon need not be able to create it.
+      if (uid_ != 0 &&
+          (::setgroups(0, nullptr) != 0 || ::setgid(gid_) != 0 || ::setuid(uid_) != 0)) {
+        ::_exit(126);
+      }
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
@@ -144,6 +155,8 @@ class DaemonProcess {
   std::string binary_, database_, log_;
   int port_ = 0;
   rlim_t file_size_limit_ = 0;
+  uid_t uid_ = 0;
+  gid_t gid_ = 0;
   pid_t pid_ = -1;
   int exit_status_ = 0;
 };

@@ -10,8 +10,10 @@
 // --export-descriptors). A memory of N views repeats the 3,991 train descriptors, each copy but
 // the first with multiplicative log-normal noise (sigma, per value; zeros stay zero), standing in
 // for many views of the same objects; the queries are the 908 real test descriptors.
-// Reported per ef: recall@1 (the re-ranked first answer has the exact nearest distance), category
-// agreement with the exact 1-NN, and ms per query; plus build time and the exact scan's time.
+// Reported per ef: recall@1 (the re-ranked first answer has the exact nearest distance), within 1%
+// (its distance is at most 1.01 x the exact nearest), category agreement with the exact 1-NN,
+// and ms per query; plus build time, the exact scan's time, and how many views lie within 1% of
+// each query's nearest distance (near-ties: noisy copies of one object crowd that shell).
 //
 // Run: orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv --encoder cnn
 //        --pooling max --export-descriptors /tmp/mn10.desc
@@ -168,17 +170,23 @@ int main(int argc, char** argv) {
     }
   });
 
-  // Exact answers: the chi-squared scan orthonet runs, split over the threads.
+  // Exact answers: the chi-squared scan orthonet runs, split over the threads. Also counted (not
+  // timed): the views within 1% of the nearest distance, i.e. how many near-ties an index must
+  // tell apart to return the very nearest view.
   std::vector<float> exact_d(test.size());
   std::vector<std::size_t> exact_id(test.size());
-  auto t0 = Clock::now();
+  std::vector<std::size_t> near_ties(test.size());
+  std::vector<float> all(views);
+  double exact_total_ms = 0;
   for (std::size_t q = 0; q < test.size(); ++q) {
     std::vector<float> best(threads, INFINITY);
     std::vector<std::size_t> arg(threads, 0);
+    const auto t0 = Clock::now();
     ParallelFor(threads, threads, [&](std::size_t t) {
       const std::size_t begin = views * t / threads, end = views * (t + 1) / threads;
       for (std::size_t v = begin; v < end; ++v) {
         const float d = orthonet::ChiSquaredDistance(test.row(q), memory.row(v), dim);
+        all[v] = d;
         if (d < best[t]) best[t] = d, arg[t] = v;
       }
     });
@@ -186,8 +194,13 @@ int main(int argc, char** argv) {
         static_cast<std::size_t>(std::min_element(best.begin(), best.end()) - best.begin());
     exact_d[q] = best[w];
     exact_id[q] = arg[w];
+    exact_total_ms += Ms(Clock::now() - t0);
+    near_ties[q] = static_cast<std::size_t>(
+        std::count_if(all.begin(), all.end(), [&](float d) { return d <= 1.01f * exact_d[q]; }));
   }
-  const double exact_ms = Ms(Clock::now() - t0) / static_cast<double>(test.size());
+  const double exact_ms = exact_total_ms / static_cast<double>(test.size());
+  std::vector<std::size_t> ties_sorted = near_ties;
+  std::sort(ties_sorted.begin(), ties_sorted.end());
   std::size_t exact_right = 0;
   for (std::size_t q = 0; q < test.size(); ++q) {
     exact_right += memory.category[exact_id[q]] == test.category[q];
@@ -195,7 +208,7 @@ int main(int argc, char** argv) {
 
   // The index, over sqrt(descriptor) in L2.
   hnswlib::L2Space space(dim);
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   hnswlib::HierarchicalNSW<float> index(&space, views, m, ef_construction, 100);
   ParallelFor(views, threads, [&](std::size_t v) {
     std::vector<float> root(dim);
@@ -211,13 +224,17 @@ int main(int argc, char** argv) {
   std::cout << "exact chi2 scan: " << std::setprecision(2) << exact_ms
             << " ms/query, category accuracy " << std::setprecision(4)
             << static_cast<double>(exact_right) / static_cast<double>(test.size()) << "\n";
+  std::cout << "views within 1% of the nearest distance, per query: median "
+            << ties_sorted[ties_sorted.size() / 2] << ", 90th percentile "
+            << ties_sorted[ties_sorted.size() * 9 / 10] << ", max " << ties_sorted.back() << "\n";
   std::cout << "HNSW (L2 over sqrt, M " << m << ", ef_construction " << ef_construction
             << ") built in " << std::setprecision(1) << build_s << " s\n";
-  std::cout << "   ef  candidates  recall@1  same-category  accuracy  ms/query (index + re-rank)\n";
+  std::cout << "   ef  candidates  recall@1  within-1%  same-category  accuracy  ms/query (index + "
+               "re-rank)\n";
   for (std::size_t ef : efs) {
     index.setEf(ef);
     const std::size_t k = candidates ? candidates : ef;
-    std::size_t hits = 0, agree = 0, right = 0;
+    std::size_t hits = 0, close = 0, agree = 0, right = 0;
     t0 = Clock::now();
     for (std::size_t q = 0; q < test.size(); ++q) {
       std::vector<float> root(dim);
@@ -231,14 +248,15 @@ int main(int argc, char** argv) {
         if (d < best) best = d, arg = v;
       }
       hits += best <= exact_d[q];
+      close += best <= 1.01f * exact_d[q];
       agree += memory.category[arg] == memory.category[exact_id[q]];
       right += memory.category[arg] == test.category[q];
     }
     const double ms = Ms(Clock::now() - t0) / static_cast<double>(test.size());
     const double n = static_cast<double>(test.size());
     std::cout << std::setw(5) << ef << std::setw(12) << k << std::setprecision(4) << std::setw(10)
-              << hits / n << std::setw(15) << agree / n << std::setw(10) << right / n
-              << std::setprecision(2) << std::setw(10) << ms << "\n";
+              << hits / n << std::setw(11) << close / n << std::setw(15) << agree / n
+              << std::setw(10) << right / n << std::setprecision(2) << std::setw(10) << ms << "\n";
   }
   return 0;
 }

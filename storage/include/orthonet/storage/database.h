@@ -97,6 +97,9 @@ struct DatabaseOptions {
   int busy_timeout_ms = 5000;
   // Create the file if it does not exist.
   bool create = true;
+  // Serve an existing memory without ever writing to it (a frozen memory, a read-only mount):
+  // every write fails with FAILED_PRECONDITION, the file is never modified, no schema migration.
+  bool read_only = false;
 };
 
 class Database {
@@ -105,7 +108,8 @@ class Database {
   static constexpr int kSchemaVersion = 1;
 
   // Opens (and creates or migrates) the database. Fails with FAILED_PRECONDITION, leaving the file
-  // untouched, when the file is not an orthonet database or comes from a newer orthonet.
+  // untouched, when the file is not an orthonet database, comes from a newer orthonet, or (unless
+  // options.read_only) cannot be written by this process.
   static StatusOr<std::unique_ptr<Database>> Open(const std::string& path,
                                                   const DatabaseOptions& options = {});
   ~Database();
@@ -114,6 +118,10 @@ class Database {
 
   const std::string& path() const { return path_; }
   int schema_version() const { return schema_version_; }
+  bool read_only() const { return read_only_; }
+  // FAILED_PRECONDITION naming the file when it was opened read-only, OK otherwise; every write
+  // checks it first.
+  Status CheckWritable() const;
 
   // Stores views under a category (created if new) in one transaction. With a non-empty
   // request_id that was seen before, nothing is written and the first result is returned.
@@ -163,11 +171,22 @@ class Database {
   std::uint64_t FileBytes() const;
 
  private:
-  Database(std::string path, sqlite3* db) : path_(std::move(path)), db_(db) {}
+  Database(std::string path, sqlite3* db, bool read_only)
+      : path_(std::move(path)), db_(db), read_only_(read_only) {}
+  // One SQLite connection to `name` (the path, or a file: URI for it) with this class's settings.
+  static StatusOr<std::unique_ptr<Database>> Connect(const std::string& path,
+                                                     const std::string& name, int flags,
+                                                     bool read_only,
+                                                     const DatabaseOptions& options);
+  static StatusOr<std::unique_ptr<Database>> OpenReadOnly(const std::string& path,
+                                                          const DatabaseOptions& options);
+  Status Identify() const;
   Status Migrate();
+  Status CheckSchema();
 
   std::string path_;
   sqlite3* db_;
+  bool read_only_ = false;
   int schema_version_ = 0;
   mutable std::mutex mu_;
 };
