@@ -299,7 +299,8 @@ StatusOr<std::unique_ptr<Database>> Database::Connect(const std::string& path,
 Status Database::Identify() const {
   Stmt q(db_, "SELECT count(*) FROM sqlite_master");
   if (!q.prepared() || q.Step() != SQLITE_ROW) {
-    if (!read_only_ && sqlite3_errcode(db_) == SQLITE_READONLY) {
+    const int code = sqlite3_errcode(db_);
+    if (!read_only_ && (code == SQLITE_READONLY || code == SQLITE_CANTOPEN)) {
       return FailedPrecondition(
           NotWritable(path_, std::string("SQLite cannot create its files beside it (") +
                                  sqlite3_errmsg(db_) + "); the folder is read-only for this user"));

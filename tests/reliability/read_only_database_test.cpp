@@ -106,6 +106,22 @@ TEST_F(ReadOnlyDatabase, WithoutReadOnlyTheDaemonRefusesToStartAndSaysWhatToFix)
   ExpectUntouched();
 }
 
+// The file itself is the daemon's to write, its folder is not: SQLite cannot create the -wal and
+// -shm files it needs, which must read as a permission problem, not as a corrupt file.
+TEST_F(ReadOnlyDatabase, AFolderTheDaemonMayNotWriteIsNamedAsTheProblem) {
+  ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
+  fs::permissions(db_, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
+                           fs::perms::others_read);
+  if (::geteuid() == 0) ASSERT_EQ(::chown(db_.c_str(), kNobody, kNobody), 0);
+  daemon_->Start();
+  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
+  const std::string log = daemon_->Log();
+  std::cout << log.substr(log.rfind("[error]")) << "\n";
+  EXPECT_NE(log.find("the folder is read-only for this user"), std::string::npos) << log;
+  EXPECT_EQ(log.find("not a usable SQLite database"), std::string::npos) << log;
+  ExpectUntouched();
+}
+
 TEST_F(ReadOnlyDatabase, ReadOnlyServesRecognitionRefusesEveryWriteAndNeverTouchesTheFile) {
   ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
   daemon_->Start({"--read-only", "true"});

@@ -12,8 +12,10 @@
 // for many views of the same objects; the queries are the 908 real test descriptors.
 // Reported per ef: recall@1 (the re-ranked first answer has the exact nearest distance), within 1%
 // (its distance is at most 1.01 x the exact nearest), category agreement with the exact 1-NN,
-// and ms per query; plus build time, the exact scan's time, and how many views lie within 1% of
-// each query's nearest distance (near-ties: noisy copies of one object crowd that shell).
+// the mean number of answers the index returned (fewer than asked: the reachable part of the
+// graph is smaller), and ms per query; plus build time, the exact scan's time, and how many views
+// lie within 1% of each query's nearest distance (near-ties: noisy copies of one object crowd that
+// shell).
 //
 // Run: orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv --encoder cnn
 //        --pooling max --export-descriptors /tmp/mn10.desc
@@ -229,17 +231,20 @@ int main(int argc, char** argv) {
             << ties_sorted[ties_sorted.size() * 9 / 10] << ", max " << ties_sorted.back() << "\n";
   std::cout << "HNSW (L2 over sqrt, M " << m << ", ef_construction " << ef_construction
             << ") built in " << std::setprecision(1) << build_s << " s\n";
-  std::cout << "   ef  candidates  recall@1  within-1%  same-category  accuracy  ms/query (index + "
-               "re-rank)\n";
+  std::cout
+      << "   ef  candidates  returned  recall@1  within-1%  same-category  accuracy  ms/query "
+         "(index + re-rank)\n";
   for (std::size_t ef : efs) {
     index.setEf(ef);
     const std::size_t k = candidates ? candidates : ef;
-    std::size_t hits = 0, close = 0, agree = 0, right = 0;
+    std::size_t hits = 0, close = 0, agree = 0, right = 0, returned = 0;
     t0 = Clock::now();
     for (std::size_t q = 0; q < test.size(); ++q) {
       std::vector<float> root(dim);
       for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, test.row(q)[i]));
       auto found = index.searchKnn(root.data(), k);
+      // Fewer than k answers: the part of the graph the search can reach holds fewer than k views.
+      returned += found.size();
       float best = INFINITY;
       std::size_t arg = 0;
       for (; !found.empty(); found.pop()) {
@@ -254,7 +259,8 @@ int main(int argc, char** argv) {
     }
     const double ms = Ms(Clock::now() - t0) / static_cast<double>(test.size());
     const double n = static_cast<double>(test.size());
-    std::cout << std::setw(5) << ef << std::setw(12) << k << std::setprecision(4) << std::setw(10)
+    std::cout << std::setw(5) << ef << std::setw(12) << k << std::setprecision(1) << std::setw(10)
+              << static_cast<double>(returned) / n << std::setprecision(4) << std::setw(10)
               << hits / n << std::setw(11) << close / n << std::setw(15) << agree / n
               << std::setw(10) << right / n << std::setprecision(2) << std::setw(10) << ms << "\n";
   }

@@ -100,7 +100,7 @@ def accuracy_and_index(tools, index_views):
         for views in [v for v in index_views.split(",") if v]:
             runs.append((views, subprocess.run(
                 [os.path.join(tools, "bench/orthonet_index_benchmark"), "--descriptors", desc,
-                 "--views", views, "--ef", "32,64,128,256,512"],
+                 "--views", views, "--ef", "32,64,128,256,512,2048"],
                 cwd=ROOT, check=True, capture_output=True, text=True).stdout))
     return accuracy, runs
 
@@ -145,7 +145,10 @@ def index_section(runs):
           "within a factor 2 of chi2 either way), its `ef` candidates re-ranked by the exact "
           "chi2. Memory: the 3,991 real max-pooled ModelNet10 train descriptors, repeated with "
           "log-normal noise to N views; queries: the 908 real test descriptors. recall@1 = the "
-          "answer has the exact nearest distance; accuracy = its category is the query's.", ""]
+          "answer has the exact nearest distance; within-1% = at most 1.01 x it; accuracy = its "
+          "category is the query's; returned = answers the index gave per query (fewer than "
+          "asked: the part of the graph the search could reach was smaller). The near-ties line "
+          "counts the views within 1% of each query's nearest distance.", ""]
     for views, out in runs:
         md += [f"### {int(views):,} views", "", "```", out.strip(), "```", ""]
     return md
