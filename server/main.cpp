@@ -139,6 +139,11 @@ int Run(const ServerConfig& config) {
     log::Warn("read_only = true: " + config.database +
               " is served read-only; Teach, Correct and every change are refused");
   }
+  if (db->immutable()) {
+    log::Warn(config.database +
+              " is read as immutable (this user may not write its folder, so SQLite cannot keep "
+              "its -shm index): the file must not change while orthonetd serves it");
+  }
 
   AccessControl access;
   if (!config.tokens_file.empty()) {

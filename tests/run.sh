@@ -22,7 +22,8 @@ phase "tests"
 
 if [ "${1:-}" = "--sanitize" ]; then
   # -O1 -g, the sanitizers' recommended level (compiles ~30% faster than -O2; the tests' heavy
-  # work is in Debian's uninstrumented OpenCV anyway); only our code is instrumented (PCL,
+  # work is in Debian's uninstrumented OpenCV anyway), and without -DNDEBUG: assertions (ours,
+  # Eigen's) are checked there too; only our code is instrumented (PCL,
   # OpenCV and gRPC come from Debian as they are).
   # The benchmarks are not tests: build/ has them, the sanitizer trees skip them (CI time).
   sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g"

@@ -1,5 +1,6 @@
 #include "orthonet/storage/database.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -217,6 +218,14 @@ std::string FileUri(const std::string& path, const std::string& query) {
   return uri + "?" + query;
 }
 
+// Whether this process (its effective uid) may create files beside `path`, as SQLite must.
+bool FolderWritable(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  const std::string folder =
+      slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  return ::faccessat(AT_FDCWD, folder.c_str(), W_OK, AT_EACCESS) == 0;
+}
+
 }  // namespace
 
 StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
@@ -234,7 +243,16 @@ StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path,
     return FailedPrecondition(NotWritable(path, "the file is read-only for this user"));
   }
   if (Status s = db->Identify(); !s.ok()) return s;
-  if (Status s = Exec(raw, "PRAGMA journal_mode=WAL", "cannot enable WAL"); !s.ok()) return s;
+  if (Status s = Exec(raw, "PRAGMA journal_mode=WAL", "cannot enable WAL"); !s.ok()) {
+    // A file in rollback mode (copied, restored) needs to create its -wal beside it.
+    const int code = sqlite3_errcode(raw);
+    if ((code == SQLITE_READONLY || code == SQLITE_CANTOPEN) && !FolderWritable(path)) {
+      return FailedPrecondition(NotWritable(path, "SQLite cannot create its files beside it (" +
+                                                      s.message() +
+                                                      "); the folder is read-only for this user"));
+    }
+    return s;
+  }
   // FULL: the WAL is fsynced at every commit, so an acknowledged write survives power loss.
   if (Status s = Exec(raw, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON", "pragmas"); !s.ok()) {
     return s;
@@ -250,9 +268,17 @@ StatusOr<std::unique_ptr<Database>> Database::OpenReadOnly(const std::string& pa
     return FailedPrecondition("read_only: " + path + " does not exist (" + std::strerror(errno) +
                               "); a read-only memory must have been taught before");
   }
-  // A WAL database is read through its -shm index, which SQLite creates beside the file; in a
-  // folder this process may not write, the file can only be read as immutable, which is exact
-  // only when no -wal file holds commits that are not in the main file yet.
+  // An interrupted write in rollback mode: only a writer may roll it back, and an immutable
+  // reader would ignore the journal and read the half-written pages.
+  if (FileSize(path + "-journal") > 0) {
+    return FailedPrecondition(path + "-journal holds an interrupted write: open " + path +
+                              " once without read_only so that SQLite rolls it back; the file "
+                              "was left untouched");
+  }
+  // A WAL database is read through its -shm index, which SQLite creates beside the file (and
+  // leaves there: a read-only connection cannot remove it). In a folder this process may not
+  // write, the file can only be read as immutable (no locks, no -wal), which is exact only when
+  // no -wal file holds commits that are not in the main file yet and nobody changes the file.
   const int flags = SQLITE_OPEN_READONLY | SQLITE_OPEN_URI | SQLITE_OPEN_FULLMUTEX;
   for (const char* query : {"mode=ro", "mode=ro&immutable=1"}) {
     const bool immutable = std::strstr(query, "immutable") != nullptr;
@@ -270,8 +296,12 @@ StatusOr<std::unique_ptr<Database>> Database::OpenReadOnly(const std::string& pa
     std::unique_ptr<Database> db = std::move(connected).value();
     Status s = db->Identify();
     const int code = sqlite3_errcode(db->db_);
-    if (!s.ok() && !immutable && (code == SQLITE_READONLY || code == SQLITE_CANTOPEN)) continue;
+    if (!s.ok() && !immutable && (code == SQLITE_READONLY || code == SQLITE_CANTOPEN) &&
+        !FolderWritable(path)) {
+      continue;
+    }
     if (!s.ok()) return s;
+    db->immutable_ = immutable;
     if (Status c = db->CheckSchema(); !c.ok()) return c;
     return db;
   }
@@ -289,7 +319,7 @@ StatusOr<std::unique_ptr<Database>> Database::Connect(const std::string& path,
     return FailedPrecondition("cannot open database " + path + (read_only ? " read-only: " : ": ") +
                               msg);
   }
-  std::unique_ptr<Database> db(new Database(path, raw, read_only));
+  std::unique_ptr<Database> db(new Database(path, name, raw, read_only));
   sqlite3_busy_timeout(raw, options.busy_timeout_ms);
   sqlite3_extended_result_codes(raw, 0);
   return db;
@@ -300,7 +330,8 @@ Status Database::Identify() const {
   Stmt q(db_, "SELECT count(*) FROM sqlite_master");
   if (!q.prepared() || q.Step() != SQLITE_ROW) {
     const int code = sqlite3_errcode(db_);
-    if (!read_only_ && (code == SQLITE_READONLY || code == SQLITE_CANTOPEN)) {
+    if (!read_only_ && (code == SQLITE_READONLY || code == SQLITE_CANTOPEN) &&
+        !FolderWritable(path_)) {
       return FailedPrecondition(
           NotWritable(path_, std::string("SQLite cannot create its files beside it (") +
                                  sqlite3_errmsg(db_) + "); the folder is read-only for this user"));
@@ -333,6 +364,11 @@ Status Database::CheckSchema() {
     Stmt t(db_, "SELECT version FROM orthonet_schema");
     if (t.Step() != SQLITE_ROW) return FailedPrecondition(path_ + ": schema version row missing");
     version = static_cast<int>(t.Int(0));
+  }
+  if (version > kSchemaVersion) {
+    return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
+                              ", newer than this orthonetd understands (" +
+                              std::to_string(kSchemaVersion) + "); upgrade orthonetd");
   }
   if (version != kSchemaVersion) {
     return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
@@ -717,7 +753,10 @@ StatusOr<std::uint64_t> Database::Backup(const std::string& destination) const {
                          " exists already; choose a new name (backups never overwrite)");
   }
   sqlite3* reader = nullptr;
-  if (sqlite3_open_v2(path_.c_str(), &reader, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+  // The way this connection was opened (an immutable read-only memory cannot be read otherwise).
+  const int flags = SQLITE_OPEN_READONLY | (read_only_ ? SQLITE_OPEN_URI : 0);
+  if (sqlite3_open_v2(read_only_ ? open_name_.c_str() : path_.c_str(), &reader, flags, nullptr) !=
+      SQLITE_OK) {
     std::string msg = reader ? sqlite3_errmsg(reader) : "out of memory";
     sqlite3_close(reader);
     return Internal("cannot open " + path_ + " for the backup: " + msg);

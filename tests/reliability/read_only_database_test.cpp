@@ -53,9 +53,12 @@ class ReadOnlyDatabase : public ::testing::Test {
   void TeachThenFreeze() {
     daemon_->Start();
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-    Client c(daemon_->target());
-    for (int i = 0; i < 3; ++i) {
-      ASSERT_TRUE(c.Teach("object-" + std::to_string(i), {objects_[i]}).ok());
+    {
+      // Closed before the stop: gRPC's shutdown waits for connected clients (up to 5 s).
+      Client c(daemon_->target());
+      for (int i = 0; i < 3; ++i) {
+        ASSERT_TRUE(c.Teach("object-" + std::to_string(i), {objects_[i]}).ok());
+      }
     }
     ASSERT_EQ(daemon_->Stop(), 0);
     Freeze();
@@ -69,6 +72,12 @@ class ReadOnlyDatabase : public ::testing::Test {
     if (::geteuid() == 0) daemon_->SetUser(kNobody, kNobody);
     frozen_bytes_ = FileBytes(db_);
   }
+  // Only the file is read-only; the folder is everyone's to write (SQLite may create its -wal
+  // and -shm there).
+  void FreezeFileOnly() {
+    Freeze();
+    fs::permissions(data_, fs::perms::all);
+  }
   void MakeWritable() {
     std::error_code ec;
     fs::permissions(data_,
@@ -81,9 +90,10 @@ class ReadOnlyDatabase : public ::testing::Test {
                     ec);
     daemon_->SetUser(0, 0);
   }
-  // Nothing was written: same bytes, and SQLite left no -wal or -shm behind.
-  void ExpectUntouched() {
+  // Nothing was written: same bytes, and (unless the folder is writable) no -wal or -shm.
+  void ExpectUntouched(bool folder_frozen = true) {
     EXPECT_EQ(FileBytes(db_), frozen_bytes_) << "the read-only memory's file changed";
+    if (!folder_frozen) return;
     EXPECT_FALSE(fs::exists(db_.string() + "-wal"));
     EXPECT_FALSE(fs::exists(db_.string() + "-shm"));
   }
@@ -106,6 +116,43 @@ TEST_F(ReadOnlyDatabase, WithoutReadOnlyTheDaemonRefusesToStartAndSaysWhatToFix)
   ExpectUntouched();
 }
 
+// The folder is writable, the file is not: SQLite would open it read-only without a word.
+TEST_F(ReadOnlyDatabase, AFileTheDaemonMayNotWriteIsNamedAsTheProblem) {
+  ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
+  FreezeFileOnly();
+  daemon_->Start();
+  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
+  const std::string log = daemon_->Log();
+  EXPECT_NE(log.find("the file is read-only for this user"), std::string::npos) << log;
+  EXPECT_NE(log.find("read_only = true"), std::string::npos) << log;
+  ExpectUntouched();
+}
+
+// The same with read_only = true: a normal read-only connection (not immutable), the file's bytes
+// never change; SQLite may leave its -wal/-shm in the writable folder.
+TEST_F(ReadOnlyDatabase, ReadOnlyInAWritableFolderServesAndNeverChangesTheFile) {
+  ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
+  FreezeFileOnly();
+  daemon_->Start({"--read-only", "true"});
+  ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+  {
+    Client c(daemon_->target());
+    auto r = c.Recognize(objects_[1]);
+    ASSERT_TRUE(r.ok()) << r.status.error_message();
+    EXPECT_EQ(r.response.category(), "object-1");
+    EXPECT_EQ(c.Teach("new", {objects_[4]}).status.error_code(),
+              grpc::StatusCode::FAILED_PRECONDITION);
+    auto info = c.GetMemoryInfo();
+    EXPECT_TRUE(info.response.read_only());
+    EXPECT_EQ(info.response.views(), 3u);
+    auto backup = c.Backup("copy.db");
+    EXPECT_TRUE(backup.ok()) << backup.status.error_message();
+  }
+  ASSERT_EQ(daemon_->Stop(), 0);
+  EXPECT_EQ(daemon_->Log().find("read as immutable"), std::string::npos) << daemon_->Log();
+  ExpectUntouched(/*folder_frozen=*/false);
+}
+
 // The file itself is the daemon's to write, its folder is not: SQLite cannot create the -wal and
 // -shm files it needs, which must read as a permission problem, not as a corrupt file.
 TEST_F(ReadOnlyDatabase, AFolderTheDaemonMayNotWriteIsNamedAsTheProblem) {
@@ -124,7 +171,10 @@ TEST_F(ReadOnlyDatabase, AFolderTheDaemonMayNotWriteIsNamedAsTheProblem) {
 
 TEST_F(ReadOnlyDatabase, ReadOnlyServesRecognitionRefusesEveryWriteAndNeverTouchesTheFile) {
   ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
-  daemon_->Start({"--read-only", "true"});
+  const fs::path backups = dir_ / "backups";
+  fs::create_directories(backups);
+  fs::permissions(backups, fs::perms::all);
+  daemon_->Start({"--read-only", "true", "--backup-dir", backups.string()});
   ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
   Client c(daemon_->target());
 
@@ -162,6 +212,12 @@ TEST_F(ReadOnlyDatabase, ReadOnlyServesRecognitionRefusesEveryWriteAndNeverTouch
         << what << ": " << status.error_message();
   }
   std::cout << "Teach on a read-only memory: " << writes[0].second.error_message() << "\n";
+  EXPECT_NE(daemon_->Log().find("read as immutable"), std::string::npos) << daemon_->Log();
+
+  // A backup is a read: it works on the immutable memory too.
+  auto backup = c.Backup("copy.db");
+  ASSERT_TRUE(backup.ok()) << backup.status.error_message();
+  EXPECT_GT(fs::file_size(backups / "copy.db"), 0u);
 
   // Still serving the same memory.
   EXPECT_TRUE(daemon_->Running());

@@ -119,6 +119,9 @@ class Database {
   const std::string& path() const { return path_; }
   int schema_version() const { return schema_version_; }
   bool read_only() const { return read_only_; }
+  // Read-only and opened immutable (the folder is not writable for this process, so SQLite cannot
+  // keep its -shm index): no locks, changes by other processes are not seen.
+  bool immutable() const { return immutable_; }
   // FAILED_PRECONDITION naming the file when it was opened read-only, OK otherwise; every write
   // checks it first.
   Status CheckWritable() const;
@@ -171,8 +174,8 @@ class Database {
   std::uint64_t FileBytes() const;
 
  private:
-  Database(std::string path, sqlite3* db, bool read_only)
-      : path_(std::move(path)), db_(db), read_only_(read_only) {}
+  Database(std::string path, std::string open_name, sqlite3* db, bool read_only)
+      : path_(std::move(path)), open_name_(std::move(open_name)), db_(db), read_only_(read_only) {}
   // One SQLite connection to `name` (the path, or a file: URI for it) with this class's settings.
   static StatusOr<std::unique_ptr<Database>> Connect(const std::string& path,
                                                      const std::string& name, int flags,
@@ -185,8 +188,11 @@ class Database {
   Status CheckSchema();
 
   std::string path_;
+  // What sqlite3_open_v2 was given: the path, or a file: URI for it (read-only mode).
+  std::string open_name_;
   sqlite3* db_;
   bool read_only_ = false;
+  bool immutable_ = false;
   int schema_version_ = 0;
   mutable std::mutex mu_;
 };
