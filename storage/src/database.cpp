@@ -357,19 +357,29 @@ Status Database::Identify() const {
   return Status::Ok();
 }
 
-// A read-only memory is never migrated: its schema must be the one this build writes.
-Status Database::CheckSchema() {
+// The schema version the file holds (0 for a new file); refuses one newer than this build.
+StatusOr<int> Database::StoredSchemaVersion() const {
   int version = 0;
-  {
-    Stmt t(db_, "SELECT version FROM orthonet_schema");
-    if (t.Step() != SQLITE_ROW) return FailedPrecondition(path_ + ": schema version row missing");
-    version = static_cast<int>(t.Int(0));
+  Stmt t(db_, "SELECT count(*) FROM sqlite_master WHERE type='table' AND name='orthonet_schema'");
+  t.Step();
+  if (t.Int(0) > 0) {
+    Stmt v(db_, "SELECT version FROM orthonet_schema");
+    if (v.Step() != SQLITE_ROW) return FailedPrecondition(path_ + ": schema version row missing");
+    version = static_cast<int>(v.Int(0));
   }
   if (version > kSchemaVersion) {
     return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
                               ", newer than this orthonetd understands (" +
                               std::to_string(kSchemaVersion) + "); upgrade orthonetd");
   }
+  return version;
+}
+
+// A read-only memory is never migrated: its schema must be the one this build writes.
+Status Database::CheckSchema() {
+  StatusOr<int> stored = StoredSchemaVersion();
+  if (!stored.ok()) return stored.status();
+  const int version = *stored;
   if (version != kSchemaVersion) {
     return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
                               " and this orthonetd uses " + std::to_string(kSchemaVersion) +
@@ -394,21 +404,9 @@ Status Database::Migrate() {
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   if (Status s = tx.Begin(); !s.ok()) return s;
-  int version = 0;
-  {
-    Stmt t(db_, "SELECT count(*) FROM sqlite_master WHERE type='table' AND name='orthonet_schema'");
-    t.Step();
-    if (t.Int(0) > 0) {
-      Stmt v(db_, "SELECT version FROM orthonet_schema");
-      if (v.Step() != SQLITE_ROW) return FailedPrecondition(path_ + ": schema version row missing");
-      version = static_cast<int>(v.Int(0));
-    }
-  }
-  if (version > kSchemaVersion) {
-    return FailedPrecondition(path_ + " has schema version " + std::to_string(version) +
-                              ", newer than this orthonetd understands (" +
-                              std::to_string(kSchemaVersion) + "); upgrade orthonetd");
-  }
+  StatusOr<int> stored = StoredSchemaVersion();
+  if (!stored.ok()) return stored.status();
+  const int version = *stored;
   for (int v = version; v < kSchemaVersion; ++v) {
     if (Status s = Exec(db_, kMigrations[v], "schema migration"); !s.ok()) return s;
   }

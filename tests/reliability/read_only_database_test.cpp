@@ -104,6 +104,13 @@ class ReadOnlyDatabase : public ::testing::Test {
     EXPECT_FALSE(fs::exists(db_.string() + "-shm"));
   }
 
+  // Starts the daemon, expects it to refuse (exit status 1) and returns its log.
+  std::string StartRefused(const std::vector<std::string>& extra = {}) {
+    daemon_->Start(extra);
+    EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
+    return daemon_->Log();
+  }
+
   std::vector<v1::PointCloud> objects_;
   fs::path dir_, data_, db_;
   std::unique_ptr<testing::DaemonProcess> daemon_;
@@ -112,9 +119,7 @@ class ReadOnlyDatabase : public ::testing::Test {
 
 TEST_F(ReadOnlyDatabase, WithoutReadOnlyTheDaemonRefusesToStartAndSaysWhatToFix) {
   ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
-  daemon_->Start();
-  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
-  const std::string log = daemon_->Log();
+  const std::string log = StartRefused();
   std::cout << log.substr(log.rfind("[error]")) << "\n";
   EXPECT_NE(log.find("cannot be written by orthonetd"), std::string::npos) << log;
   EXPECT_NE(log.find("read_only = true"), std::string::npos) << log;
@@ -126,9 +131,7 @@ TEST_F(ReadOnlyDatabase, WithoutReadOnlyTheDaemonRefusesToStartAndSaysWhatToFix)
 TEST_F(ReadOnlyDatabase, AFileTheDaemonMayNotWriteIsNamedAsTheProblem) {
   ASSERT_NO_FATAL_FAILURE(TeachThenFreeze());
   FreezeFileOnly();
-  daemon_->Start();
-  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
-  const std::string log = daemon_->Log();
+  const std::string log = StartRefused();
   EXPECT_NE(log.find("the file is read-only for this user"), std::string::npos) << log;
   EXPECT_NE(log.find("read_only = true"), std::string::npos) << log;
   ExpectUntouched();
@@ -166,9 +169,7 @@ TEST_F(ReadOnlyDatabase, AFolderTheDaemonMayNotWriteIsNamedAsTheProblem) {
   fs::permissions(db_, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
                            fs::perms::others_read);
   if (::geteuid() == 0) ASSERT_EQ(::chown(db_.c_str(), kNobody, kNobody), 0);
-  daemon_->Start();
-  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
-  const std::string log = daemon_->Log();
+  const std::string log = StartRefused();
   std::cout << log.substr(log.rfind("[error]")) << "\n";
   EXPECT_NE(log.find("the folder is read-only for this user"), std::string::npos) << log;
   EXPECT_EQ(log.find("not a usable SQLite database"), std::string::npos) << log;
@@ -250,9 +251,8 @@ TEST_F(ReadOnlyDatabase, ReadOnlyServesRecognitionRefusesEveryWriteAndNeverTouch
 }
 
 TEST_F(ReadOnlyDatabase, ReadOnlyNeverCreatesAMissingMemory) {
-  daemon_->Start({"--read-only", "true"});
-  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
-  EXPECT_NE(daemon_->Log().find("does not exist"), std::string::npos) << daemon_->Log();
+  const std::string log = StartRefused({"--read-only", "true"});
+  EXPECT_NE(log.find("does not exist"), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(db_));
 }
 
@@ -271,9 +271,8 @@ TEST_F(ReadOnlyDatabase, ReadOnlyRefusesAWalItCannotRead) {
   fs::remove(db_.string() + "-shm");
   const std::string wal = FileBytes(db_.string() + "-wal");
   Freeze();
-  daemon_->Start({"--read-only", "true"});
-  EXPECT_EQ(daemon_->WaitExit(), 1) << daemon_->Log();
-  EXPECT_NE(daemon_->Log().find("-wal holds commits"), std::string::npos) << daemon_->Log();
+  const std::string log = StartRefused({"--read-only", "true"});
+  EXPECT_NE(log.find("-wal holds commits"), std::string::npos) << log;
   EXPECT_EQ(FileBytes(db_), frozen_bytes_);
   EXPECT_EQ(FileBytes(db_.string() + "-wal"), wal);
 

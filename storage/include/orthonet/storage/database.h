@@ -184,6 +184,7 @@ class Database {
   static StatusOr<std::unique_ptr<Database>> OpenReadOnly(const std::string& path,
                                                           const DatabaseOptions& options);
   Status Identify() const;
+  StatusOr<int> StoredSchemaVersion() const;
   Status Migrate();
   Status CheckSchema();
 
