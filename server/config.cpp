@@ -56,7 +56,7 @@ const std::vector<Option>& Options() {
       StringOption("database", "SQLite file holding the learned memory (created if missing)",
                    &ServerConfig::database),
       {"read_only",
-       "true: serve an existing memory without ever writing to it (Recognize and the read "
+       "true: serve an existing memory without ever writing the file (Recognize and the read "
        "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
        [](ServerConfig& c, const std::string& v) {
          if (v != "true" && v != "false") return InvalidArgument("read_only must be true or false");
