@@ -279,6 +279,13 @@ const std::vector<Option>& Options() {
          return ParseNumber("sync_interval_ms", v, c.sync_interval_ms);
        },
        [](const ServerConfig& c) { return Str(c.sync_interval_ms); }},
+      {"shutdown_grace_ms",
+       "on SIGTERM/SIGINT, how long calls already running may take to finish before they are "
+       "cancelled, in ms (new calls get UNAVAILABLE at once; idle connections do not wait)",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseNumber("shutdown_grace_ms", v, c.shutdown_grace_ms);
+       },
+       [](const ServerConfig& c) { return Str(c.shutdown_grace_ms); }},
       StringOption("backup_dir", "folder the Backup RPC writes into (empty: the database's folder)",
                    &ServerConfig::backup_dir),
       StringOption(

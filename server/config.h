@@ -50,6 +50,9 @@ struct ServerConfig {
   std::uint32_t recent_views_ttl_seconds = 900;
   // How often to look for commits of other processes sharing the database file (0 = never).
   std::uint32_t sync_interval_ms = 500;
+  // On SIGTERM/SIGINT, how long the calls already running may take to finish before they are
+  // cancelled. Idle client connections do not hold the shutdown up.
+  std::uint32_t shutdown_grace_ms = 5000;
   // Backup writes its copies here; empty = the database's folder.
   std::string backup_dir;
   // Bearer tokens with roles ("recognize" / "manage" TOKEN per line); empty = no authorization.

@@ -128,6 +128,29 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const Serve
   return grpc::SslServerCredentials(options);
 }
 
+// Health turns NOT_SERVING and new orthonet calls get UNAVAILABLE; the calls already running get
+// `grace` to finish (a Teach in progress commits and its OK goes out). gRPC's own Shutdown would
+// also wait its whole deadline for clients that merely keep a channel open (robots do), so it is
+// called only once our handlers are done, with a short deadline for what gRPC itself still sends
+// (a health Watch's NOT_SERVING, a reflection answer); then it cancels and closes the rest.
+void StopServing(grpc::Server& server, grpc::HealthCheckServiceInterface& health,
+                 RecognizerService& service, std::chrono::milliseconds grace) {
+  health.SetServingStatus(false);
+  service.StopAccepting();
+  const std::size_t running = service.handlers_running();
+  const auto t0 = std::chrono::steady_clock::now();
+  if (service.WaitForHandlers(t0 + grace)) {
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    log::Info("the " + std::to_string(running) + " calls in progress finished after " +
+              std::to_string(static_cast<int>(ms)) + " ms; closing connections");
+  } else {
+    log::Warn(std::to_string(service.handlers_running()) + " calls still running after " +
+              std::to_string(grace.count()) + " ms (shutdown_grace_ms); cancelling them");
+  }
+  server.Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+}
+
 int Run(const ServerConfig& config) {
   Opened opened = Open(config);
   if (opened.exit_code != 0) return opened.exit_code;
@@ -255,8 +278,7 @@ int Run(const ServerConfig& config) {
       log::Info(std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") +
                 ", shutting down");
       systemd::NotifyStopping();
-      health->SetServingStatus(false);
-      server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+      StopServing(*server, *health, service, std::chrono::milliseconds(config.shutdown_grace_ms));
       return;
     }
   });

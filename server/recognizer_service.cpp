@@ -3,6 +3,7 @@
 #include <chrono>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 
 #include "orthonet/core/batching_encoder.h"
 #include "orthonet/core/category_label.h"
@@ -66,6 +67,9 @@ class RpcScope {
 
 const grpc::Status kLoading(grpc::StatusCode::UNAVAILABLE,
                             "orthonetd is still loading its memory; retry shortly");
+const grpc::Status kShuttingDown(grpc::StatusCode::UNAVAILABLE,
+                                 "orthonetd is shutting down; retry once it is back (nothing of "
+                                 "this request was applied)");
 
 // The client name stored with a view: the "orthonet-client" metadata if sent, else the peer.
 std::string ClientName(const grpc::ServerContext* ctx) {
@@ -523,11 +527,16 @@ grpc::Status RecognizerService::GetStatsImpl(grpc::ServerContext* ctx, const v1:
 }
 
 // An exception escaping a handler would end the daemon for every client: each RPC is guarded, and
-// whatever slipped through becomes INTERNAL with nothing applied beyond what was committed.
-namespace {
-
+// whatever slipped through becomes INTERNAL with nothing applied beyond what was committed. The
+// handler also holds a pass of the shutdown gate while it runs; once shutdown began it is refused.
 template <typename F>
-grpc::Status Guarded(const char* method, F&& body) {
+grpc::Status RecognizerService::Guarded(const char* method, grpc::ServerContext* ctx, F&& body) {
+  std::optional<RequestGate::Pass> pass = gate_.Enter();
+  if (!pass) {
+    log::Rpc(method, ctx->peer(), "UNAVAILABLE", 0.0, kShuttingDown.error_message());
+    stats_.Record(method, "UNAVAILABLE", 0.0);
+    return kShuttingDown;
+  }
   try {
     return body();
   } catch (const std::exception& e) {
@@ -539,67 +548,73 @@ grpc::Status Guarded(const char* method, F&& body) {
   }
 }
 
-}  // namespace
+void RecognizerService::StopAccepting() { gate_.Close(); }
+
+bool RecognizerService::WaitForHandlers(std::chrono::steady_clock::time_point deadline) {
+  return gate_.WaitIdle(deadline);
+}
+
+std::size_t RecognizerService::handlers_running() const { return gate_.in_flight(); }
 
 grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx, const v1::RecognizeRequest* req,
                                           v1::RecognizeResponse* resp) {
-  return Guarded("Recognize", [&] { return RecognizeImpl(ctx, req, resp); });
+  return Guarded("Recognize", ctx, [&] { return RecognizeImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::Teach(grpc::ServerContext* ctx, const v1::TeachRequest* req,
                                       v1::TeachResponse* resp) {
-  return Guarded("Teach", [&] { return TeachImpl(ctx, req, resp); });
+  return Guarded("Teach", ctx, [&] { return TeachImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::Correct(grpc::ServerContext* ctx, const v1::CorrectRequest* req,
                                         v1::CorrectResponse* resp) {
-  return Guarded("Correct", [&] { return CorrectImpl(ctx, req, resp); });
+  return Guarded("Correct", ctx, [&] { return CorrectImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::ListCategories(grpc::ServerContext* ctx,
                                                const v1::ListCategoriesRequest* req,
                                                v1::ListCategoriesResponse* resp) {
-  return Guarded("ListCategories", [&] { return ListCategoriesImpl(ctx, req, resp); });
+  return Guarded("ListCategories", ctx, [&] { return ListCategoriesImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
                                               const v1::GetMemoryInfoRequest* req,
                                               v1::GetMemoryInfoResponse* resp) {
-  return Guarded("GetMemoryInfo", [&] { return GetMemoryInfoImpl(ctx, req, resp); });
+  return Guarded("GetMemoryInfo", ctx, [&] { return GetMemoryInfoImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::GetCategory(grpc::ServerContext* ctx,
                                             const v1::GetCategoryRequest* req,
                                             v1::GetCategoryResponse* resp) {
-  return Guarded("GetCategory", [&] { return GetCategoryImpl(ctx, req, resp); });
+  return Guarded("GetCategory", ctx, [&] { return GetCategoryImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::ForgetCategory(grpc::ServerContext* ctx,
                                                const v1::ForgetCategoryRequest* req,
                                                v1::ForgetCategoryResponse* resp) {
-  return Guarded("ForgetCategory", [&] { return ForgetCategoryImpl(ctx, req, resp); });
+  return Guarded("ForgetCategory", ctx, [&] { return ForgetCategoryImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::DeleteView(grpc::ServerContext* ctx,
                                            const v1::DeleteViewRequest* req,
                                            v1::DeleteViewResponse* resp) {
-  return Guarded("DeleteView", [&] { return DeleteViewImpl(ctx, req, resp); });
+  return Guarded("DeleteView", ctx, [&] { return DeleteViewImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::RenameCategory(grpc::ServerContext* ctx,
                                                const v1::RenameCategoryRequest* req,
                                                v1::RenameCategoryResponse* resp) {
-  return Guarded("RenameCategory", [&] { return RenameCategoryImpl(ctx, req, resp); });
+  return Guarded("RenameCategory", ctx, [&] { return RenameCategoryImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::Backup(grpc::ServerContext* ctx, const v1::BackupRequest* req,
                                        v1::BackupResponse* resp) {
-  return Guarded("Backup", [&] { return BackupImpl(ctx, req, resp); });
+  return Guarded("Backup", ctx, [&] { return BackupImpl(ctx, req, resp); });
 }
 
 grpc::Status RecognizerService::GetStats(grpc::ServerContext* ctx, const v1::GetStatsRequest* req,
                                          v1::GetStatsResponse* resp) {
-  return Guarded("GetStats", [&] { return GetStatsImpl(ctx, req, resp); });
+  return Guarded("GetStats", ctx, [&] { return GetStatsImpl(ctx, req, resp); });
 }
 
 }  // namespace orthonet

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <mutex>
 
@@ -13,6 +14,7 @@
 #include "orthonet/core/encoder.h"
 #include "orthonet/v1/orthonet.grpc.pb.h"
 #include "recent_views.h"
+#include "request_gate.h"
 #include "rpc_stats.h"
 
 namespace orthonet {
@@ -26,6 +28,12 @@ class RecognizerService final : public v1::Recognizer::Service {
   void SetMemory(LearnedMemory* memory) { memory_.store(memory); }
   // Replaces the tokens (SIGHUP re-reads the tokens file); calls in flight keep the old ones.
   void SetAccess(AccessControl access);
+  // Shutdown, first step: from now on new calls answer UNAVAILABLE; the running ones go on.
+  void StopAccepting();
+  // Waits until the handlers still running are done (their answers sent) or `deadline` passes;
+  // true if none is left.
+  bool WaitForHandlers(std::chrono::steady_clock::time_point deadline);
+  std::size_t handlers_running() const;
 
   grpc::Status Recognize(grpc::ServerContext* ctx, const v1::RecognizeRequest* req,
                          v1::RecognizeResponse* resp) override;
@@ -51,7 +59,10 @@ class RecognizerService final : public v1::Recognizer::Service {
                         v1::GetStatsResponse* resp) override;
 
  private:
-  // The handlers; the public overrides call them inside an exception guard.
+  // The handlers; the public overrides call them inside an exception guard that also holds a
+  // pass of the shutdown gate.
+  template <typename F>
+  grpc::Status Guarded(const char* method, grpc::ServerContext* ctx, F&& body);
   grpc::Status RecognizeImpl(grpc::ServerContext* ctx, const v1::RecognizeRequest* req,
                              v1::RecognizeResponse* resp);
   grpc::Status TeachImpl(grpc::ServerContext* ctx, const v1::TeachRequest* req,
@@ -109,6 +120,7 @@ class RecognizerService final : public v1::Recognizer::Service {
   mutable std::mutex access_mu_;
   std::shared_ptr<const AccessControl> access_;
   RpcStats stats_;
+  RequestGate gate_;
 };
 
 }  // namespace orthonet

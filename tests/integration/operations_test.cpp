@@ -1,7 +1,7 @@
 // Operating orthonetd on a robot PC, through the real binary: two daemons sharing one database
 // file see each other's edits; Backup takes a consistent copy while a client keeps teaching and
 // the copy serves as a memory; systemd's notify protocol (READY, STOPPING, WATCHDOG) on a real
-// notification socket.
+// notification socket; SIGTERM with clients connected (idle, or teaching).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
@@ -15,6 +15,7 @@
 #include "daemon_process.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
+#include "orthonet/v1/status_code_name.h"
 #include "shared_data.h"
 #include "test_dir.h"
 
@@ -306,6 +307,102 @@ TEST_F(OperationsTest, TellsSystemdReadyWatchdogAndStopping) {
   got = notify.ReadUntil("STOPPING=1", std::chrono::seconds(5));
   EXPECT_THAT(got, HasSubstr("STOPPING=1"));
   EXPECT_EQ(daemons_[d]->WaitExit(), 0);
+}
+
+// Robots keep their channel open between calls. gRPC's Shutdown waits its whole deadline for
+// such connections, so a restart used to cost the full grace period; the daemon now closes them
+// as soon as its own calls are done. With a 60 s grace, only that makes it exit within 30 s.
+TEST_F(OperationsTest, SigtermWithAnIdleClientConnectedDoesNotWaitForIt) {
+  const std::size_t d = Start(db_, {"--shutdown-grace-ms", "60000"});
+  ASSERT_TRUE(clients_[d]->Teach("mug", {Pcd(0)}).ok());  // connected, and now idle
+  const auto t0 = Clock::now();
+  ::kill(daemons_[d]->pid(), SIGTERM);
+  EXPECT_EQ(daemons_[d]->WaitExit(std::chrono::seconds(30)), 0)
+      << "orthonetd waited for a client that had nothing in flight";
+  std::cout << "stopped " << std::chrono::duration<double>(Clock::now() - t0).count()
+            << " s after SIGTERM with an idle client connected\n";
+  EXPECT_THAT(daemons_[d]->Log(), HasSubstr("calls in progress finished after"));
+  // The client still holds its channel; the daemon is back on the same file with the view.
+  daemons_[d]->Start();
+  ASSERT_TRUE(daemons_[d]->WaitServing());
+  Client again(daemons_[d]->target());
+  auto r = again.Recognize(Pcd(0));
+  ASSERT_TRUE(r.ok()) << r.status.error_message();
+  EXPECT_EQ(r.response.category(), "mug");
+}
+
+// SIGTERM while clients teach: the calls already running finish (their OK is on disk after the
+// restart); later ones get UNAVAILABLE from the daemon, or CANCELLED from gRPC when they were
+// still in transit as it closed — neither stored anything, and a retry with the same request_id
+// after the restart stores the view exactly once. The exit is clean.
+TEST_F(OperationsTest, SigtermLetsRunningTeachesFinishAndRefusesLaterOnes) {
+  const std::size_t d = Start(db_);
+  constexpr int kClients = 4;
+  struct Teacher {
+    std::size_t acked = 0;
+    std::string refusal, failed_request_id;
+    std::size_t failed_object = 0;
+  };
+  std::vector<Teacher> teachers(kClients);
+  std::atomic<int> acked{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kClients; ++t) {
+    threads.emplace_back([&, t] {
+      Client c(daemons_[d]->target(), ClientOptions{.client_name = "teacher"});
+      for (int i = 0;; ++i) {
+        const std::size_t object = (t * 7 + i) % objects_.size();
+        const std::string id = "t" + std::to_string(t) + "-" + std::to_string(i);
+        auto r = c.Teach("obj" + std::to_string(t), {Pcd(object)}, id);
+        if (!r.ok()) {  // the daemon is going away: this teacher stops
+          teachers[t].refusal = std::string(v1::StatusCodeName(r.status.error_code())) + ": " +
+                                r.status.error_message();
+          teachers[t].failed_request_id = id;
+          teachers[t].failed_object = object;
+          return;
+        }
+        teachers[t].acked += r.response.view_ids_size();
+        ++acked;
+      }
+    });
+  }
+  ASSERT_TRUE(WaitFor([&] { return acked.load() >= 40; }, std::chrono::milliseconds(60000)));
+  ::kill(daemons_[d]->pid(), SIGTERM);
+  EXPECT_EQ(daemons_[d]->WaitExit(std::chrono::seconds(30)), 0);
+  for (auto& th : threads) th.join();
+  const std::string log = daemons_[d]->Log();
+  const std::size_t at = log.find("received SIGTERM");
+  const std::size_t done = log.find("calls in progress finished after");
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_NE(done, std::string::npos) << "the running calls did not finish within the grace";
+  std::cout << log.substr(done, log.find('\n', done) - done) << "\n";
+  for (int t = 0; t < kClients; ++t) {
+    std::cout << "teacher " << t << ": " << teachers[t].acked << " acknowledged, stopped on "
+              << teachers[t].refusal << "\n";
+    EXPECT_THAT(teachers[t].refusal, ::testing::AnyOf(::testing::StartsWith("UNAVAILABLE"),
+                                                      ::testing::StartsWith("CANCELLED")));
+  }
+
+  daemons_[d]->Start();
+  ASSERT_TRUE(daemons_[d]->WaitServing()) << daemons_[d]->Log();
+  Client after(daemons_[d]->target());
+  auto views_of = [&](int t) {
+    auto cat = after.GetCategory("obj" + std::to_string(t));
+    return cat.ok() ? std::size_t{cat.response.category().views()} : std::size_t{0};
+  };
+  std::size_t total = 0;
+  for (int t = 0; t < kClients; ++t) {
+    EXPECT_EQ(views_of(t), teachers[t].acked) << "teacher " << t;
+    total += teachers[t].acked;
+  }
+  std::cout << total << " acknowledged views, all on disk after the restart, nothing more\n";
+  for (int t = 0; t < kClients; ++t) {
+    for (int attempt = 0; attempt < 2; ++attempt) {  // the second one is answered from the first
+      auto r = after.Teach("obj" + std::to_string(t), {Pcd(teachers[t].failed_object)},
+                           teachers[t].failed_request_id);
+      ASSERT_TRUE(r.ok()) << r.status.error_message();
+    }
+    EXPECT_EQ(views_of(t), teachers[t].acked + 1) << "teacher " << t;
+  }
 }
 
 }  // namespace
