@@ -12,6 +12,7 @@ add_library(orthonet_core
   src/distance.cpp
   src/distance_kernels.cpp
   src/descriptor_matrix.cpp
+  src/cluster_index.cpp
   src/instance_memory.cpp
   src/pcd_decoder.cpp
   src/category_label.cpp

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "orthonet/core/descriptor_matrix.h"
+#include "orthonet/core/instance_memory.h"
 
 namespace orthonet {
 namespace {
@@ -236,6 +237,25 @@ const std::vector<Option>& Options() {
          return Status::Ok();
        },
        [](const ServerConfig& c) { return Str(c.search_threads); }},
+      {"search_index",
+       "exact (every query against every stored view) or clusters (an inverted file of about "
+       "sqrt(views) lists, built at start-up once the memory holds 20000 views: approximate, "
+       "for very large memories; see README)",
+       [](ServerConfig& c, const std::string& v) {
+         if (!ParseSearchIndex(v)) return InvalidArgument("search_index must be exact or clusters");
+         c.search_index = v;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return c.search_index; }},
+      {"index_probe", "lists of the cluster index a query scans (search_index = clusters)",
+       [](ServerConfig& c, const std::string& v) {
+         if (Status s = ParseNumber("index_probe", v, c.index_probe); !s.ok()) return s;
+         if (c.index_probe < 1 || c.index_probe > 65536) {
+           return InvalidArgument("index_probe must be between 1 and 65536");
+         }
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return Str(c.index_probe); }},
       {"min_points", "fewest points accepted per view",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("min_points", v, c.limits.min_points);

@@ -34,6 +34,11 @@ struct ServerConfig {
   std::string memory_precision = "float32";
   // Threads of one nearest-view scan over a large memory; 0 = one per hardware thread.
   std::uint32_t search_threads = 0;
+  // "exact": every query is compared with every stored view; "clusters": once the memory holds
+  // 20,000 views or more at start-up, an inverted file (core/cluster_index.h) and a query scans
+  // the index_probe lists nearest to it — approximate, for very large memories.
+  std::string search_index = "exact";
+  std::uint32_t index_probe = 32;
   ValidationLimits limits;
   std::uint32_t max_views_per_request = 64;
   std::uint32_t max_message_bytes = 64u << 20;

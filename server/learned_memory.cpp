@@ -23,6 +23,7 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const
   if (!version.ok()) return version.status();
   memory->data_version_ = *version;
   if (Status s = memory->ReadAll(memory->memory_, false, nullptr); !s.ok()) return s;
+  memory->memory_.BuildIndex();
   return memory;
 }
 
@@ -62,6 +63,7 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
   InstanceMemory fresh(memory_.dimension(), memory_.distance_kind(), memory_.search_options());
   std::size_t skipped = 0;
   if (Status s = ReadAll(fresh, true, &skipped); !s.ok()) return s;
+  fresh.BuildIndex();
   memory_ = std::move(fresh);
   data_version_ = *version;
   skipped_ = skipped;
@@ -116,6 +118,11 @@ Classification LearnedMemory::Classify(std::span<const float> query, std::size_t
 SearchOptions LearnedMemory::search_options() const {
   std::shared_lock lock(mu_);
   return memory_.search_options();
+}
+
+std::size_t LearnedMemory::index_lists() const {
+  std::shared_lock lock(mu_);
+  return memory_.index_lists();
 }
 
 std::size_t LearnedMemory::descriptor_bytes_per_view() const {

@@ -44,11 +44,14 @@ class LearnedMemory {
   // Under the shared lock: RefreshIfChanged replaces the whole RAM index.
   SearchOptions search_options() const;
   std::size_t descriptor_bytes_per_view() const;
+  // Lists of the cluster index (search_index = clusters on a large memory); 0 = exact scan.
+  std::size_t index_lists() const;
 
   // Another process sharing the database file (e.g. a teaching UI's daemon) may commit at any
   // time; SQLite's data_version tells. If it changed since the last load, the RAM index is rebuilt
-  // from disk (under the exclusive lock, so no write of ours can slip between). Returns whether it
-  // reloaded. Views of another encoder are skipped (and counted in skipped_views).
+  // from disk (under the exclusive lock, so no write of ours can slip between), the cluster index
+  // too when there is one. Returns whether it reloaded. Views of another encoder are skipped (and
+  // counted in skipped_views).
   StatusOr<bool> RefreshIfChanged();
   std::size_t skipped_views() const;
   const std::string& fingerprint() const { return fingerprint_; }

@@ -226,6 +226,8 @@ int Run(const ServerConfig& config) {
   search.precision =
       ParsePrecision(config.memory_precision).value_or(DescriptorPrecision::kFloat32);
   search.threads = config.search_threads;
+  search.index = ParseSearchIndex(config.search_index).value_or(SearchIndex::kExact);
+  search.index_probe = config.index_probe;
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
       *db, *encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared), search);
   if (!memory.ok()) {
@@ -240,6 +242,15 @@ int Run(const ServerConfig& config) {
             std::to_string(counts.views) + " views in " + std::to_string(static_cast<int>(ms)) +
             " ms (descriptors in RAM as " + PrecisionName((*memory)->search_options().precision) +
             ", " + std::to_string((*memory)->descriptor_bytes_per_view()) + " bytes per view)");
+  if (search.index == SearchIndex::kClusters) {
+    const std::size_t lists = (*memory)->index_lists();
+    log::Info(lists > 0 ? "search_index = clusters: " + std::to_string(lists) +
+                              " lists, a query scans the " + std::to_string(config.index_probe) +
+                              " nearest (approximate)"
+                        : "search_index = clusters: the memory holds fewer than " +
+                              std::to_string(InstanceMemory::kIndexMinViews) +
+                              " views, every query is compared with every view");
+  }
   service.SetMemory(memory->get());
   health->SetServingStatus(true);
   log::Info("serving");

@@ -359,6 +359,9 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_descriptor_ram_bytes(counts.views * memory->descriptor_bytes_per_view());
   resp->set_search_threads(static_cast<std::uint32_t>(memory->search_options().threads));
   resp->set_read_only(db_.read_only());
+  resp->set_search_index(SearchIndexName(memory->search_options().index));
+  resp->set_index_lists(static_cast<std::uint32_t>(memory->index_lists()));
+  resp->set_index_probe(static_cast<std::uint32_t>(memory->search_options().index_probe));
   return rpc.Done(grpc::Status::OK);
 }
 

@@ -1,12 +1,23 @@
 #include "orthonet/core/instance_memory.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <system_error>
 #include <thread>
 
 namespace orthonet {
+
+const char* SearchIndexName(SearchIndex index) {
+  return index == SearchIndex::kClusters ? "clusters" : "exact";
+}
+
+std::optional<SearchIndex> ParseSearchIndex(std::string_view name) {
+  if (name == "exact") return SearchIndex::kExact;
+  if (name == "clusters") return SearchIndex::kClusters;
+  return std::nullopt;
+}
 
 InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options)
     : dim_(dimension),
@@ -51,12 +62,27 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
   view_ids_.push_back(view_id);
   row_category_.push_back(it->second);
   ++category_counts_[it->second];
+  if (index_) index_->Add(matrix_.rows(), descriptor);
   matrix_.Append(descriptor);
+}
+
+bool InstanceMemory::BuildIndex() {
+  index_.reset();
+  const std::size_t views = num_views();
+  if (options_.index != SearchIndex::kClusters || views < kIndexMinViews) return false;
+  // The usual inverted-file rule: about sqrt(views) lists, a power of two.
+  const auto lists = std::size_t{1}
+                     << static_cast<int>(std::lround(std::log2(std::sqrt(double(views)))));
+  auto index = std::make_unique<ClusterIndex>(dim_, distance_, matrix_.precision());
+  index->Build(matrix_, {.lists = lists, .threads = options_.threads});
+  index_ = std::move(index);
+  return true;
 }
 
 void InstanceMemory::RemoveRow(std::size_t row) {
   // Swap with the last row: O(dim) removal, order of rows does not matter for search.
   const std::size_t last = view_ids_.size() - 1;
+  if (index_) index_->RemoveBySwapWithLast(row);
   --category_counts_[row_category_[row]];
   row_of_view_.erase(view_ids_[row]);
   if (row != last) {
@@ -114,6 +140,7 @@ std::size_t InstanceMemory::RenameCategory(std::string_view from, std::string_vi
 }
 
 void InstanceMemory::Clear() {
+  index_.reset();
   matrix_.Clear();
   view_ids_.clear();
   row_category_.clear();
@@ -156,12 +183,23 @@ std::vector<float> InstanceMemory::ScanDistances(std::span<const float> query) c
   return d;
 }
 
+template <typename Fn>
+void InstanceMemory::VisitDistances(std::span<const float> query, Fn&& fn) const {
+  if (index_) {
+    const std::vector<IndexHit> hits =
+        index_->Search(query, options_.index_probe, 0, nullptr, options_.threads);
+    for (const IndexHit& h : hits) fn(std::size_t{h.row}, h.distance);
+    if (!hits.empty()) return;  // else the probed lists were emptied by removals: scan all
+  }
+  const std::vector<float> dist = ScanDistances(query);
+  for (std::size_t row = 0; row < dist.size(); ++row) fn(row, dist[row]);
+}
+
 std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std::size_t k) const {
   if (query.size() != dim_) return {};
-  const std::vector<float> dist = ScanDistances(query);
   std::vector<std::pair<float, std::size_t>> d;
-  d.reserve(dist.size());
-  for (std::size_t row = 0; row < dist.size(); ++row) d.emplace_back(dist[row], row);
+  d.reserve(view_ids_.size());
+  VisitDistances(query, [&](std::size_t row, float dist) { d.emplace_back(dist, row); });
   k = std::min(k, d.size());
   std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   std::vector<Neighbour> out;
@@ -177,19 +215,20 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   Classification out;
   if (view_ids_.empty() || query.size() != dim_) return out;
 
-  // Best view per category from one scan.
-  const std::vector<float> dist = ScanDistances(query);
+  // Best view per category from one scan; the k nearest views are kept for the vote.
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> best(category_names_.size(), kInf);
   std::vector<std::size_t> best_row(category_names_.size(), 0);
-  for (std::size_t row = 0; row < view_ids_.size(); ++row) {
-    const float d = dist[row];
+  std::vector<std::pair<float, std::uint32_t>> nearest;
+  if (neighbours > 1) nearest.reserve(view_ids_.size());
+  VisitDistances(query, [&](std::size_t row, float d) {
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;
       best_row[c] = row;
     }
-  }
+    if (neighbours > 1) nearest.emplace_back(d, c);
+  });
   std::vector<std::uint32_t> ranked;
   for (std::uint32_t c = 0; c < best.size(); ++c) {
     if (best[c] < kInf) ranked.push_back(c);
@@ -200,11 +239,6 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   });
   if (neighbours > 1) {
     // Majority of the k nearest views moves its category to the front.
-    std::vector<std::pair<float, std::uint32_t>> nearest;
-    nearest.reserve(dist.size());
-    for (std::size_t row = 0; row < view_ids_.size(); ++row) {
-      nearest.emplace_back(dist[row], row_category_[row]);
-    }
     const std::size_t k = std::min(neighbours, nearest.size());
     std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(k),
                       nearest.end());

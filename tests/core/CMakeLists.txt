@@ -7,6 +7,7 @@ add_executable(orthonet_core_tests
   validation_test.cpp
   instance_memory_test.cpp
   descriptor_matrix_test.cpp
+  cluster_index_test.cpp
   pcd_decoder_test.cpp
   cnn_encoder_test.cpp
   batching_encoder_test.cpp)

@@ -1,6 +1,9 @@
 // The instance-based classifier: nearest view wins, per-category candidates, unknown threshold,
-// confidence, removal.
+// confidence, removal; the same answers through the cluster index.
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
 
 #include "orthonet/core/instance_memory.h"
 
@@ -116,6 +119,127 @@ TEST(InstanceMemory, RejectsWrongDimensionAndDuplicateIds) {
   EXPECT_THROW(m.Add(1, "mug", std::vector<float>{1, 0}), std::invalid_argument);
   m.Add(1, "mug", H(1, 0, 0));
   EXPECT_THROW(m.Add(1, "box", H(0, 1, 0)), std::invalid_argument);
+}
+
+// A memory large enough for the cluster index: `objects` objects of 3 categories, `views` noisy
+// views each (multiplicative noise, as views of one object differ), 16 values per view.
+struct ViewSet {
+  std::vector<std::vector<float>> descriptors;
+  std::vector<std::string> categories;
+};
+ViewSet ManyViews(std::size_t objects, std::size_t views, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> value(0.0f, 1.0f);
+  std::normal_distribution<float> noise(0.0f, 0.15f);
+  ViewSet out;
+  std::vector<std::vector<float>> centres(objects, std::vector<float>(16));
+  for (auto& c : centres) {
+    for (float& v : c) v = value(rng);
+  }
+  for (std::size_t v = 0; v < views; ++v) {
+    for (std::size_t o = 0; o < objects; ++o) {
+      std::vector<float> d(16);
+      for (std::size_t i = 0; i < 16; ++i) d[i] = centres[o][i] * std::exp(noise(rng));
+      out.descriptors.push_back(std::move(d));
+      out.categories.push_back("cat" + std::to_string(o % 3));
+    }
+  }
+  return out;
+}
+
+void Fill(InstanceMemory& m, const ViewSet& set) {
+  for (std::size_t i = 0; i < set.descriptors.size(); ++i) {
+    m.Add(i + 1, set.categories[i], set.descriptors[i]);
+  }
+}
+
+TEST(InstanceMemory, ClusterIndexOnlyForLargeMemoriesAndWhenAskedFor) {
+  const ViewSet small = ManyViews(50, 100, 1);  // 5,000 views
+  InstanceMemory m(16, DistanceKind::kChiSquared,
+                   {.index = SearchIndex::kClusters, .index_probe = 4});
+  Fill(m, small);
+  EXPECT_FALSE(m.BuildIndex());
+  EXPECT_EQ(m.index_lists(), 0u);
+  const ViewSet large = ManyViews(250, 100, 2);  // 25,000 views
+  InstanceMemory exact(16, DistanceKind::kChiSquared);
+  Fill(exact, large);
+  EXPECT_FALSE(exact.BuildIndex());  // SearchIndex::kExact
+  InstanceMemory clustered(16, DistanceKind::kChiSquared, {.index = SearchIndex::kClusters});
+  Fill(clustered, large);
+  EXPECT_TRUE(clustered.BuildIndex());
+  EXPECT_EQ(clustered.index_lists(), 128u);  // 2^round(log2(sqrt(25000)))
+  EXPECT_EQ(clustered.descriptor_bytes_per_view(), 2 * exact.descriptor_bytes_per_view());
+}
+
+TEST(InstanceMemory, ClusterIndexAnswersLikeTheExactScan) {
+  const ViewSet memory = ManyViews(250, 100, 3);
+  // Queries: one more view of each stored object (same centres, fresh noise), and points far
+  // from every object (other centres), where the index has no cluster to go by.
+  ViewSet queries = ManyViews(250, 101, 3);
+  queries.descriptors.erase(queries.descriptors.begin(), queries.descriptors.begin() + 25000);
+  const ViewSet strangers = ManyViews(250, 1, 4);
+  queries.descriptors.insert(queries.descriptors.end(), strangers.descriptors.begin(),
+                             strangers.descriptors.end());
+  InstanceMemory exact(16, DistanceKind::kChiSquared);
+  Fill(exact, memory);
+  // Probing every list compares every view: the very same answers.
+  InstanceMemory all(16, DistanceKind::kChiSquared,
+                     {.threads = 2, .index = SearchIndex::kClusters, .index_probe = 1u << 20});
+  Fill(all, memory);
+  ASSERT_TRUE(all.BuildIndex());
+  // Probing 8 of 128 lists: the nearest view is found for nearly every query.
+  InstanceMemory few(16, DistanceKind::kChiSquared,
+                     {.index = SearchIndex::kClusters, .index_probe = 8});
+  Fill(few, memory);
+  ASSERT_TRUE(few.BuildIndex());
+  std::size_t same_nearest = 0, same_nearest_stranger = 0;
+  for (std::size_t i = 0; i < queries.descriptors.size(); ++i) {
+    const auto& q = queries.descriptors[i];
+    const Classification e = exact.Classify(q, 3, 0, 1);
+    const Classification a = all.Classify(q, 3, 0, 1);
+    EXPECT_EQ(a.category, e.category);
+    EXPECT_FLOAT_EQ(a.distance, e.distance);
+    EXPECT_FLOAT_EQ(a.confidence, e.confidence);
+    ASSERT_EQ(a.candidates.size(), e.candidates.size());
+    EXPECT_EQ(a.candidates[0].view_id, e.candidates[0].view_id);
+    EXPECT_EQ(all.Classify(q, 3, 0, 5).category, exact.Classify(q, 3, 0, 5).category);
+    EXPECT_EQ(all.Nearest(q, 4)[3].view_id, exact.Nearest(q, 4)[3].view_id);
+    const bool found = few.Classify(q, 1, 0, 1).candidates[0].view_id == e.candidates[0].view_id;
+    (i < 250 ? same_nearest : same_nearest_stranger) += found;
+  }
+  std::cout << "8 of " << few.index_lists() << " lists: nearest view found for " << same_nearest
+            << " of 250 new views of stored objects, " << same_nearest_stranger
+            << " of 250 points far from all\n";
+  EXPECT_GE(same_nearest, 245u);           // measured: see the line above
+  EXPECT_GE(same_nearest_stranger, 200u);  // no cluster to go by: a harder case
+}
+
+TEST(InstanceMemory, ClusterIndexFollowsTeachForgetRenameAndDelete) {
+  const ViewSet memory = ManyViews(250, 90, 5);
+  InstanceMemory exact(16, DistanceKind::kChiSquared);
+  InstanceMemory indexed(16, DistanceKind::kChiSquared,
+                         {.index = SearchIndex::kClusters, .index_probe = 1u << 20});
+  Fill(exact, memory);
+  Fill(indexed, memory);
+  ASSERT_TRUE(indexed.BuildIndex());
+  const ViewSet later = ManyViews(20, 30, 6);
+  for (std::size_t i = 0; i < later.descriptors.size(); ++i) {
+    exact.Add(100000 + i, "new", later.descriptors[i]);
+    indexed.Add(100000 + i, "new", later.descriptors[i]);
+  }
+  for (std::uint64_t id = 1; id <= 22500; id += 7) {
+    ASSERT_EQ(exact.RemoveView(id), indexed.RemoveView(id));
+  }
+  EXPECT_EQ(exact.RemoveCategory("cat1"), indexed.RemoveCategory("cat1"));
+  EXPECT_EQ(exact.RenameCategory("cat2", "cat0"), indexed.RenameCategory("cat2", "cat0"));
+  ASSERT_EQ(exact.num_views(), indexed.num_views());
+  for (const auto& q : ManyViews(30, 1, 7).descriptors) {
+    const Classification e = exact.Classify(q, 2, 0, 1);
+    const Classification a = indexed.Classify(q, 2, 0, 1);
+    EXPECT_EQ(a.category, e.category);
+    EXPECT_FLOAT_EQ(a.distance, e.distance);
+    EXPECT_EQ(a.candidates[0].view_id, e.candidates[0].view_id);
+  }
 }
 
 }  // namespace

@@ -5,10 +5,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
+#include <random>
 
 #include "daemon_process.h"
 #include "manifest.h"
@@ -154,6 +157,66 @@ TEST_F(DaemonTest, TeachRecognizeRestartSameAnswers) {
   EXPECT_EQ(info.response.views(), 80u);
   EXPECT_EQ(info.response.encoder(), "good");
   EXPECT_GT(info.response.database_bytes(), 0u);
+}
+
+// A memory past the cluster index's threshold (20,000 views), taught over gRPC as synthetic
+// 48-point clouds (ellipsoids of 100 shapes, each view a fresh sample of the surface), then
+// served with search_index = clusters: the index is built at start-up, a taught view is found
+// again at distance 0 under its category, a view taught later is filed and found too, and
+// forgetting a category reaches the index.
+TEST_F(DaemonTest, ClusterIndexServesALargeMemory) {
+  StartDaemon({"--max-views-per-request", "200"});
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  std::vector<std::array<float, 3>> radii(100);
+  for (auto& r : radii)
+    r = {1.0f + 0.9f * unit(rng), 0.6f + 0.4f * unit(rng), 0.3f + 0.2f * unit(rng)};
+  auto view_of = [&](std::size_t shape) {
+    v1::PointCloud c;
+    for (int p = 0; p < 48; ++p) {
+      float x = unit(rng), y = unit(rng), z = unit(rng);
+      const float n = std::sqrt(x * x + y * y + z * z) + 1e-6f;
+      c.add_xyz(radii[shape][0] * x / n);
+      c.add_xyz(radii[shape][1] * y / n);
+      c.add_xyz(radii[shape][2] * z / n);
+    }
+    return c;
+  };
+  std::vector<std::pair<std::size_t, v1::PointCloud>> kept;  // (shape, view) to recognise later
+  for (std::size_t shape = 0; shape < radii.size(); ++shape) {
+    std::vector<v1::PointCloud> views;
+    for (int v = 0; v < 200; ++v) views.push_back(view_of(shape));
+    kept.emplace_back(shape, views[0]);
+    auto r = client_->Teach("shape" + std::to_string(shape), views);
+    ASSERT_TRUE(r.ok()) << r.status.error_message();
+  }
+  ASSERT_EQ(StopDaemon(), 0);
+  StartDaemon({"--search-index", "clusters", "--index-probe", "8"});
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 20000u);
+  EXPECT_EQ(info.response.search_index(), "clusters");
+  EXPECT_EQ(info.response.index_lists(), 128u);  // 2^round(log2(sqrt(20000)))
+  EXPECT_EQ(info.response.index_probe(), 8u);
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 20000u * info.response.descriptor_size() * 8);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("search_index = clusters: 128 lists"));
+  for (const auto& [shape, view] : kept) {
+    auto r = client_->Recognize(view);
+    ASSERT_TRUE(r.ok()) << r.status.error_message();
+    EXPECT_EQ(r.response.category(), "shape" + std::to_string(shape));
+    EXPECT_EQ(r.response.distance(), 0.0f);
+  }
+  const v1::PointCloud later = view_of(7);
+  ASSERT_TRUE(client_->Teach("late", {later}).ok());
+  auto r = client_->Recognize(later);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.response.category(), "late");
+  EXPECT_EQ(r.response.distance(), 0.0f);
+  ASSERT_TRUE(client_->ForgetCategory("late").ok());
+  r = client_->Recognize(later);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NE(r.response.category(), "late");
+  EXPECT_GT(r.response.distance(), 0.0f);
 }
 
 // The same memory held as float16 in RAM: half the descriptor bytes, the same answers within

@@ -68,6 +68,12 @@ TEST(Config, RefusesBadValues) {
               HasSubstr("float32 or float16"));
   EXPECT_EQ(Parse({"--memory-precision", "f16"})->config.memory_precision, "float16");
   EXPECT_THAT(Parse({"--search-threads", "100000"}).status().message(), HasSubstr("at most 256"));
+  EXPECT_EQ(Parse({})->config.search_index, "exact");
+  EXPECT_EQ(Parse({"--search-index", "clusters"})->config.search_index, "clusters");
+  EXPECT_THAT(Parse({"--search-index", "hnsw"}).status().message(), HasSubstr("exact or clusters"));
+  EXPECT_EQ(Parse({"--index-probe", "64"})->config.index_probe, 64u);
+  EXPECT_THAT(Parse({"--index-probe", "0"}).status().message(), HasSubstr("between 1 and"));
+  EXPECT_EQ(Parse({"--shutdown-grace-ms", "250"})->config.shutdown_grace_ms, 250u);
   EXPECT_THAT(Parse({"--read-only", "yes"}).status().message(), HasSubstr("true or false"));
   EXPECT_TRUE(Parse({"--read-only", "true"})->config.read_only);
   EXPECT_FALSE(Parse({})->config.read_only);

@@ -1,5 +1,7 @@
-// Approximate nearest-view search at 100k-1M views: hnswlib's HNSW graph (Debian libhnswlib-dev)
-// against orthonet's exact chi-squared scan, on descriptors derived from real ones.
+// Approximate nearest-view search at 100k-1M views against orthonet's exact chi-squared scan, on
+// descriptors derived from real ones: hnswlib's HNSW graph (Debian libhnswlib-dev), and orthonet's
+// own inverted file (core/cluster_index.h: k-means lists under chi2, the nearest `probe` lists
+// scanned exactly).
 //
 // Chi-squared is not a metric hnswlib knows, but it is tied to the Hellinger distance: with
 // h(p,q) = sum (sqrt p - sqrt q)^2, one has h <= 2 chi2 <= 2 h (per bin: (p-q)^2/(p+q) =
@@ -13,9 +15,9 @@
 // Reported per ef: recall@1 (the re-ranked first answer has the exact nearest distance), within 1%
 // (its distance is at most 1.01 x the exact nearest), category agreement with the exact 1-NN,
 // the mean number of answers the index returned (fewer than asked: the reachable part of the
-// graph is smaller), and ms per query; plus build time, the exact scan's time, and how many views
-// lie within 1% of each query's nearest distance (near-ties: noisy copies of one object crowd that
-// shell).
+// graph is smaller; for the inverted file: the views scanned), and ms per query (all threads);
+// plus build time, the exact scan's time, and how many views lie within 1% of each query's
+// nearest distance (near-ties: noisy copies of one object crowd that shell).
 //
 // Run: orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv --encoder cnn
 //        --pooling max --export-descriptors /tmp/mn10.desc
@@ -34,6 +36,8 @@
 #include <thread>
 #include <vector>
 
+#include "orthonet/core/cluster_index.h"
+#include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 
 namespace {
@@ -95,6 +99,25 @@ void ParallelFor(std::size_t n, unsigned threads, Fn fn) {
   for (auto& th : pool) th.join();
 }
 
+// An index's answers against the exact ones, over all queries.
+struct Tally {
+  std::size_t hits = 0, close = 0, agree = 0, right = 0;
+  void Count(float best, float exact_best, const std::string& answer,
+             const std::string& exact_answer, const std::string& truth) {
+    hits += best <= exact_best;
+    close += best <= 1.01f * exact_best;
+    agree += answer == exact_answer;
+    right += answer == truth;
+  }
+  // recall@1, within 1%, same category as the exact answer, accuracy, ms per query.
+  void Print(double n, double ms) const {
+    std::cout << std::setprecision(4) << std::setw(10) << static_cast<double>(hits) / n
+              << std::setw(11) << static_cast<double>(close) / n << std::setw(15)
+              << static_cast<double>(agree) / n << std::setw(10) << static_cast<double>(right) / n
+              << std::setprecision(2) << std::setw(10) << ms << "\n";
+  }
+};
+
 int Usage(const char* why) {
   std::cerr << "orthonet_index_benchmark: " << why << R"(
 usage: orthonet_index_benchmark --descriptors FILE [options]
@@ -104,6 +127,9 @@ usage: orthonet_index_benchmark --descriptors FILE [options]
   --ef-construction E (default 100)
   --ef LIST          search breadths to try (default 16,32,64,128,256)
   --candidates K     neighbours taken from the index and re-ranked by chi2 (default: ef)
+  --index LIST       which indexes: hnsw, ivf or hnsw,ivf (default)
+  --lists N          inverted-file lists (default 1024)
+  --probe LIST       lists scanned per query (default 1,2,4,8,16,32)
   --threads T        build and exact-scan threads (default: hardware threads)
 )";
   return 2;
@@ -116,6 +142,9 @@ int main(int argc, char** argv) {
   std::size_t views = 100000, m = 16, ef_construction = 100, candidates = 0;
   double sigma = 0.25;
   std::vector<std::size_t> efs = {16, 32, 64, 128, 256};
+  std::vector<std::size_t> probes = {1, 2, 4, 8, 16, 32};
+  std::size_t lists = 1024;
+  bool run_hnsw = true, run_ivf = true;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   try {
     for (int i = 1; i < argc; ++i) {
@@ -138,6 +167,15 @@ int main(int argc, char** argv) {
         efs = ParseList(value());
       else if (a == "--candidates")
         candidates = std::stoul(value());
+      else if (a == "--index") {
+        const std::string v = value();
+        run_hnsw = v.find("hnsw") != std::string::npos;
+        run_ivf = v.find("ivf") != std::string::npos;
+        if (!run_hnsw && !run_ivf) throw std::invalid_argument("--index: hnsw and/or ivf");
+      } else if (a == "--lists")
+        lists = std::stoul(value());
+      else if (a == "--probe")
+        probes = ParseList(value());
       else if (a == "--threads")
         threads = std::max(1u, static_cast<unsigned>(std::stoul(value())));
       else if (a == "--help")
@@ -153,24 +191,37 @@ int main(int argc, char** argv) {
   if (!ReadExport(path, train, test)) return Usage(("cannot read " + path).c_str());
   const std::size_t dim = train.dim;
 
-  // The memory: copies of the train descriptors; copy 0 of each is the real one.
-  Rows memory;
-  memory.dim = dim;
-  memory.values.resize(views * dim);
-  memory.category.resize(views);
-  ParallelFor(threads, threads, [&](std::size_t t) {
-    std::mt19937 rng(static_cast<unsigned>(17 + t));
-    std::normal_distribution<float> noise(0.0f, static_cast<float>(sigma));
-    for (std::size_t v = t; v < views; v += threads) {
-      const std::size_t source = v % train.size();
-      const float* src = train.row(source);
-      float* dst = memory.values.data() + v * dim;
-      for (std::size_t i = 0; i < dim; ++i) {
-        dst[i] = v < train.size() ? src[i] : src[i] * std::exp(noise(rng));
+  // The memory: copies of the train descriptors; copy 0 of each is the real one. Held the way
+  // orthonetd holds it (a float32 DescriptorMatrix), made in blocks of rows on all threads.
+  orthonet::DescriptorMatrix memory(dim, orthonet::DescriptorPrecision::kFloat32);
+  memory.Reserve(views);
+  std::vector<std::string> memory_category(views);
+  constexpr std::size_t kBlock = 8192;
+  for (std::size_t block = 0; block * kBlock < views; ++block) {
+    const std::size_t first = block * kBlock, count = std::min(kBlock, views - first);
+    std::vector<float> rows(count * dim);
+    ParallelFor(threads, threads, [&](std::size_t t) {
+      std::mt19937 rng(static_cast<unsigned>(17 + block * threads + t));
+      std::normal_distribution<float> noise(0.0f, static_cast<float>(sigma));
+      for (std::size_t r = t; r < count; r += threads) {
+        const std::size_t v = first + r, source = v % train.size();
+        const float* src = train.row(source);
+        for (std::size_t i = 0; i < dim; ++i) {
+          rows[r * dim + i] = v < train.size() ? src[i] : src[i] * std::exp(noise(rng));
+        }
       }
-      memory.category[v] = train.category[source];
+    });
+    for (std::size_t r = 0; r < count; ++r) {
+      memory.Append(std::span<const float>(rows.data() + r * dim, dim));
+      memory_category[first + r] = train.category[(first + r) % train.size()];
     }
-  });
+  }
+  const auto chi2 = orthonet::DistanceKind::kChiSquared;
+  auto distance_to = [&](const float* query, std::size_t v) {
+    float d = 0;
+    memory.Distances(chi2, std::span<const float>(query, dim), v, v + 1, &d);
+    return d;
+  };
 
   // Exact answers: the chi-squared scan orthonet runs, split over the threads. Also counted (not
   // timed): the views within 1% of the nearest distance, i.e. how many near-ties an index must
@@ -186,10 +237,10 @@ int main(int argc, char** argv) {
     const auto t0 = Clock::now();
     ParallelFor(threads, threads, [&](std::size_t t) {
       const std::size_t begin = views * t / threads, end = views * (t + 1) / threads;
+      memory.Distances(chi2, std::span<const float>(test.row(q), dim), begin, end,
+                       all.data() + begin);
       for (std::size_t v = begin; v < end; ++v) {
-        const float d = orthonet::ChiSquaredDistance(test.row(q), memory.row(v), dim);
-        all[v] = d;
-        if (d < best[t]) best[t] = d, arg[t] = v;
+        if (all[v] < best[t]) best[t] = all[v], arg[t] = v;
       }
     });
     const auto w =
@@ -205,19 +256,8 @@ int main(int argc, char** argv) {
   std::sort(ties_sorted.begin(), ties_sorted.end());
   std::size_t exact_right = 0;
   for (std::size_t q = 0; q < test.size(); ++q) {
-    exact_right += memory.category[exact_id[q]] == test.category[q];
+    exact_right += memory_category[exact_id[q]] == test.category[q];
   }
-
-  // The index, over sqrt(descriptor) in L2.
-  hnswlib::L2Space space(dim);
-  auto t0 = Clock::now();
-  hnswlib::HierarchicalNSW<float> index(&space, views, m, ef_construction, 100);
-  ParallelFor(views, threads, [&](std::size_t v) {
-    std::vector<float> root(dim);
-    for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, memory.row(v)[i]));
-    index.addPoint(root.data(), v, /*replace_deleted=*/false);
-  });
-  const double build_s = Ms(Clock::now() - t0) / 1000.0;
 
   std::cout << std::fixed;
   std::cout << "memory " << views << " views x " << dim << " (" << train.size()
@@ -229,40 +269,83 @@ int main(int argc, char** argv) {
   std::cout << "views within 1% of the nearest distance, per query: median "
             << ties_sorted[ties_sorted.size() / 2] << ", 90th percentile "
             << ties_sorted[ties_sorted.size() * 9 / 10] << ", max " << ties_sorted.back() << "\n";
-  std::cout << "HNSW (L2 over sqrt, M " << m << ", ef_construction " << ef_construction
-            << ") built in " << std::setprecision(1) << build_s << " s\n";
-  std::cout
-      << "   ef  candidates  returned  recall@1  within-1%  same-category  accuracy  ms/query "
-         "(index + re-rank)\n";
-  for (std::size_t ef : efs) {
-    index.setEf(ef);
-    const std::size_t k = candidates ? candidates : ef;
-    std::size_t hits = 0, close = 0, agree = 0, right = 0, returned = 0;
-    t0 = Clock::now();
-    for (std::size_t q = 0; q < test.size(); ++q) {
+  if (run_hnsw) {
+    // The HNSW index, over sqrt(descriptor) in L2.
+    hnswlib::L2Space space(dim);
+    auto t0 = Clock::now();
+    hnswlib::HierarchicalNSW<float> index(&space, views, m, ef_construction, 100);
+    ParallelFor(views, threads, [&](std::size_t v) {
       std::vector<float> root(dim);
-      for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, test.row(q)[i]));
-      auto found = index.searchKnn(root.data(), k);
-      // Fewer than k answers: the part of the graph the search can reach holds fewer than k views.
-      returned += found.size();
-      float best = INFINITY;
-      std::size_t arg = 0;
-      for (; !found.empty(); found.pop()) {
-        const std::size_t v = found.top().second;
-        const float d = orthonet::ChiSquaredDistance(test.row(q), memory.row(v), dim);
-        if (d < best) best = d, arg = v;
+      const std::vector<float> row = memory.Row(v);
+      for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, row[i]));
+      index.addPoint(root.data(), v, /*replace_deleted=*/false);
+    });
+    const double build_s = Ms(Clock::now() - t0) / 1000.0;
+
+    std::cout << "HNSW (L2 over sqrt, M " << m << ", ef_construction " << ef_construction
+              << ") built in " << std::setprecision(1) << build_s << " s\n";
+    std::cout
+        << "   ef  candidates  returned  recall@1  within-1%  same-category  accuracy  ms/query "
+           "(index + re-rank)\n";
+    for (std::size_t ef : efs) {
+      index.setEf(ef);
+      const std::size_t k = candidates ? candidates : ef;
+      Tally tally;
+      std::size_t returned = 0;
+      t0 = Clock::now();
+      for (std::size_t q = 0; q < test.size(); ++q) {
+        std::vector<float> root(dim);
+        for (std::size_t i = 0; i < dim; ++i) root[i] = std::sqrt(std::max(0.0f, test.row(q)[i]));
+        auto found = index.searchKnn(root.data(), k);
+        // Fewer than k answers: the part of the graph the search can reach holds fewer than k
+        // views.
+        returned += found.size();
+        float best = INFINITY;
+        std::size_t arg = 0;
+        for (; !found.empty(); found.pop()) {
+          const std::size_t v = found.top().second;
+          const float d = distance_to(test.row(q), v);
+          if (d < best) best = d, arg = v;
+        }
+        tally.Count(best, exact_d[q], memory_category[arg], memory_category[exact_id[q]],
+                    test.category[q]);
       }
-      hits += best <= exact_d[q];
-      close += best <= 1.01f * exact_d[q];
-      agree += memory.category[arg] == memory.category[exact_id[q]];
-      right += memory.category[arg] == test.category[q];
+      const double n = static_cast<double>(test.size());
+      std::cout << std::setw(5) << ef << std::setw(12) << k << std::setprecision(1) << std::setw(10)
+                << static_cast<double>(returned) / n;
+      tally.Print(n, Ms(Clock::now() - t0) / n);
     }
-    const double ms = Ms(Clock::now() - t0) / static_cast<double>(test.size());
-    const double n = static_cast<double>(test.size());
-    std::cout << std::setw(5) << ef << std::setw(12) << k << std::setprecision(1) << std::setw(10)
-              << static_cast<double>(returned) / n << std::setprecision(4) << std::setw(10)
-              << hits / n << std::setw(11) << close / n << std::setw(15) << agree / n
-              << std::setw(10) << right / n << std::setprecision(2) << std::setw(10) << ms << "\n";
+  }
+  if (run_ivf) {
+    orthonet::ClusterIndex ivf(dim, chi2);
+    auto t0 = Clock::now();
+    ivf.Build(memory, orthonet::ClusterIndexOptions{.lists = lists, .threads = threads});
+    const double build_s = Ms(Clock::now() - t0) / 1000.0;
+    std::cout << std::setprecision(1) << "inverted file (k-means under chi2, " << ivf.lists()
+              << " lists of " << ivf.smallest_list() << " to " << ivf.largest_list()
+              << " views) built in " << build_s << " s\n";
+    std::cout << "probe   scanned  recall@1  within-1%  same-category  accuracy  ms/query "
+                 "(centroids + exact scan of the lists, threads as above)\n";
+    for (std::size_t probe : probes) {
+      Tally tally;
+      std::size_t scanned = 0;
+      t0 = Clock::now();
+      for (std::size_t q = 0; q < test.size(); ++q) {
+        const std::span<const float> query(test.row(q), dim);
+        std::size_t compared = 0;
+        const std::vector<orthonet::IndexHit> found =
+            ivf.Search(query, probe, 1, &compared, threads);
+        scanned += compared;
+        const float best = found.empty() ? INFINITY : found[0].distance;
+        const std::size_t arg = found.empty() ? 0 : found[0].row;
+        tally.Count(best, exact_d[q], memory_category[arg], memory_category[exact_id[q]],
+                    test.category[q]);
+      }
+      const double n = static_cast<double>(test.size());
+      std::cout << std::setw(5) << probe << std::setprecision(0) << std::setw(10)
+                << static_cast<double>(scanned) / n;
+      tally.Print(n, Ms(Clock::now() - t0) / n);
+    }
   }
   return 0;
 }

@@ -3,17 +3,20 @@
 benchmark (Google Benchmark; exact nearest-view search at 1k-1M views, float32/float16, 1-2
 threads), the storage benchmark (durable commit, start-up with 100k views, bytes per view), the
 gRPC load generator against a fresh `orthonetd --encoder cnn`, ModelNet10 accuracy with float16
-RAM, and the HNSW index against the exact scan at 100k and 1M views (orthonet_index_benchmark).
+RAM, and two approximate indexes (hnswlib's HNSW graph, orthonet's inverted file) against the
+exact scan at 100k and 1M views (orthonet_index_benchmark).
 
 usage: tools/bench/performance_report.py [--build DIR] [--seconds S] [--index-views LIST]
 
-Takes about 25 minutes on 2 cores (the CNN features of ModelNet10 are computed once, ~2 min; the
-1M-view HNSW build ~10 min) and up to ~12 GB of RAM (1M views of 1280 floats, twice).
+Takes about 30 minutes on 2 cores (the CNN features of ModelNet10 are computed once, ~2 min; the
+1M-view HNSW build ~3-4 min, the inverted file's ~2 min, the exact answers to compare with ~2 min)
+and up to ~12 GB of RAM (1M views of 1280 floats, twice).
 
 Numbers depend on the machine and on what else runs: the page states the machine it came from.
 """
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -31,7 +34,7 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--seconds", default="6", help="per client count of the load generator")
     ap.add_argument("--index-views", default="100000,1000000",
-                    help="memory sizes for the HNSW evaluation (empty: skip it)")
+                    help="memory sizes for the index evaluation (empty: skip it)")
     a = ap.parse_args()
     tools = os.path.join(a.build, "tools")
     stage = subprocess.run([os.path.join(a.build, "tools/bench/orthonet_stage_benchmark"),
@@ -100,9 +103,16 @@ def accuracy_and_index(tools, index_views):
         for views in [v for v in index_views.split(",") if v]:
             runs.append((views, subprocess.run(
                 [os.path.join(tools, "bench/orthonet_index_benchmark"), "--descriptors", desc,
-                 "--views", views, "--ef", "32,64,128,256,512,2048"],
+                 "--views", views, "--ef", "32,64,128,256,512,2048",
+                 "--lists", str(ivf_lists(int(views))), "--probe", "4,8,16,24,32,48,64"],
                 cwd=ROOT, check=True, capture_output=True, text=True).stdout))
     return accuracy, runs
+
+
+def ivf_lists(views):
+    """Inverted-file lists for a memory size: the power of two nearest sqrt(views) (the usual
+    rule: 256 at 100k, 1024 at 1M)."""
+    return 1 << round(math.log2(math.sqrt(views)))
 
 
 def storage_section(storage):
@@ -140,14 +150,18 @@ def accuracy_section(accuracy):
 def index_section(runs):
     if not runs:
         return []
-    md = ["## Approximate search: HNSW against the exact scan (`orthonet_index_benchmark`)", "",
-          "hnswlib (Debian libhnswlib-dev) in L2 over sqrt(descriptor) (the Hellinger distance, "
-          "within a factor 2 of chi2 either way), its `ef` candidates re-ranked by the exact "
-          "chi2. Memory: the 3,991 real max-pooled ModelNet10 train descriptors, repeated with "
-          "log-normal noise to N views; queries: the 908 real test descriptors. recall@1 = the "
-          "answer has the exact nearest distance; within-1% = at most 1.01 x it; accuracy = its "
-          "category is the query's; returned = answers the index gave per query (fewer than "
-          "asked: the part of the graph the search could reach was smaller). The near-ties line "
+    md = ["## Approximate search: HNSW and an inverted file against the exact scan "
+          "(`orthonet_index_benchmark`)", "",
+          "HNSW: hnswlib (Debian libhnswlib-dev) in L2 over sqrt(descriptor) (the Hellinger "
+          "distance, within a factor 2 of chi2 either way), its `ef` candidates re-ranked by the "
+          "exact chi2. Inverted file: `core/cluster_index.h`, k-means under chi2 into about "
+          "sqrt(N) lists (256 at 100k, 1024 at 1M), each list's descriptors contiguous; a query ranks the centroids and scans the "
+          "`probe` nearest lists exactly (both threads). Memory: the 3,991 real max-pooled "
+          "ModelNet10 train descriptors, repeated with log-normal noise to N views; queries: the "
+          "908 real test descriptors. recall@1 = the answer has the exact nearest distance; "
+          "within-1% = at most 1.01 x it; accuracy = its category is the query's; returned = "
+          "answers HNSW gave per query (fewer than asked: the part of the graph the search could "
+          "reach was smaller); scanned = views the inverted file compared. The near-ties line "
           "counts the views within 1% of each query's nearest distance.", ""]
     for views, out in runs:
         md += [f"### {int(views):,} views", "", "```", out.strip(), "```", ""]

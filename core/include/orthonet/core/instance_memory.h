@@ -6,12 +6,15 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <unordered_map>
 #include <vector>
 
+#include "orthonet/core/cluster_index.h"
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 
@@ -31,11 +34,24 @@ struct Classification {
   std::vector<Neighbour> candidates;  // best view per category, nearest first, at most top_k
 };
 
+enum class SearchIndex {
+  kExact,     // every query is compared with every stored view
+  kClusters,  // an inverted file (ClusterIndex) once the memory is large: approximate
+};
+
+const char* SearchIndexName(SearchIndex index);
+std::optional<SearchIndex> ParseSearchIndex(std::string_view name);
+
 struct SearchOptions {
   DescriptorPrecision precision = DescriptorPrecision::kFloat32;
   // Threads of one scan; 0 = one per hardware thread. A scan is split only when it is large
   // enough (kParallelScanValues) that starting threads costs far less than it saves.
   std::size_t threads = 1;
+  // kClusters: BuildIndex() groups the views into about sqrt(views) lists (k-means under the
+  // memory's distance) and a query scans the `index_probe` lists nearest to it. Below
+  // kIndexMinViews views the scan stays exact (it takes a few ms there anyway).
+  SearchIndex index = SearchIndex::kExact;
+  std::size_t index_probe = 32;
 };
 
 class InstanceMemory {
@@ -43,6 +59,8 @@ class InstanceMemory {
   // Below this many stored values (views x dimension, ~1.6k views of 1280) a scan stays on the
   // caller's thread.
   static constexpr std::size_t kParallelScanValues = std::size_t{1} << 21;
+  // The fewest views for which SearchIndex::kClusters builds its index.
+  static constexpr std::size_t kIndexMinViews = 20000;
 
   InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options = {});
 
@@ -53,8 +71,19 @@ class InstanceMemory {
   const SearchOptions& search_options() const { return options_; }
   // 0 = one per hardware thread.
   void set_search_threads(std::size_t threads);
-  // RAM held per stored view by the descriptor matrix (the rest is a few ids and indices).
-  std::size_t descriptor_bytes_per_view() const { return matrix_.bytes_per_row(); }
+  // RAM held per stored view by the descriptors (the rest is a few ids and indices); twice the
+  // matrix's row when the cluster index keeps its own contiguous copy.
+  std::size_t descriptor_bytes_per_view() const {
+    return matrix_.bytes_per_row() * (index_ ? 2 : 1);
+  }
+
+  // With SearchIndex::kClusters and at least kIndexMinViews views: (re)learns the cluster index
+  // from the views stored now (seconds to minutes: ~100 s at 1M views of 1280 values on two
+  // cores). Views added later are filed under the nearest existing list. Returns whether an
+  // index is in use.
+  bool BuildIndex();
+  // Lists of the cluster index in use (0: the scan is exact).
+  std::size_t index_lists() const { return index_ ? index_->lists() : 0; }
 
   // Room for `views` views in total, so that loading a known count does not regrow the matrix.
   void Reserve(std::size_t views);
@@ -95,6 +124,12 @@ class InstanceMemory {
   void RemoveRow(std::size_t row);
   // Distance from the query to every stored view, by row.
   std::vector<float> ScanDistances(std::span<const float> query) const;
+  // Calls fn(row, distance) for the views the search compares: all of them, or those of the
+  // probed lists when the cluster index is in use.
+  template <typename Fn>
+  void VisitDistances(std::span<const float> query, Fn&& fn) const;
+
+  std::unique_ptr<ClusterIndex> index_;  // null: exact scan
 };
 
 }  // namespace orthonet
