@@ -1,6 +1,7 @@
-// Housekeeping: one background thread of orthonetd that (a) picks up what other processes sharing
-// the database file committed (LearnedMemory::RefreshIfChanged), and (b) pings the systemd
-// watchdog, but only after it got the memory's lock, so a deadlocked daemon is restarted.
+// Housekeeping: orthonetd's background threads. One picks up what other processes sharing the
+// database file committed (LearnedMemory::RefreshIfChanged); the other pings the systemd watchdog,
+// but only after it got the memory's lock, so a deadlocked daemon is restarted. Separate threads,
+// so that a long reload (a large memory with its cluster index) does not starve the watchdog.
 #pragma once
 
 #include <chrono>
@@ -23,7 +24,10 @@ class Housekeeping {
   Housekeeping& operator=(const Housekeeping&) = delete;
 
  private:
-  void Loop();
+  // Calls work() every `tick` until the destructor runs.
+  void Every(std::chrono::microseconds tick, void (Housekeeping::*work)());
+  void Sync();
+  void PingWatchdog();
 
   LearnedMemory& memory_;
   std::chrono::milliseconds sync_interval_;
@@ -31,7 +35,7 @@ class Housekeeping {
   std::mutex mu_;
   std::condition_variable wake_;
   bool stop_ = false;
-  std::thread thread_;
+  std::thread sync_thread_, watchdog_thread_;
 };
 
 }  // namespace orthonet

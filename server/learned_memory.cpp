@@ -50,24 +50,45 @@ Status LearnedMemory::ReadAll(InstanceMemory& into, bool skip_foreign, std::size
 }
 
 StatusOr<bool> LearnedMemory::RefreshIfChanged() {
-  StatusOr<std::int64_t> version = db_.DataVersion();
-  if (!version.ok()) return version.status();
-  {
-    std::shared_lock lock(mu_);
-    if (*version == data_version_) return false;
+  // Read (and index) the memory without holding the lock: a large memory takes long (minutes
+  // with the cluster index at 1M views), and recognition goes on meanwhile. The copy is installed
+  // only if nothing was committed while it was read, by us (writes_) or by another process
+  // (data_version); after three such misses it is read under the exclusive lock, so that no
+  // write can slip between.
+  for (int attempt = 0;; ++attempt) {
+    const bool locked_read = attempt == 3;
+    std::unique_lock exclusive(mu_, std::defer_lock);
+    if (locked_read) exclusive.lock();
+    StatusOr<std::int64_t> version = db_.DataVersion();
+    if (!version.ok()) return version.status();
+    std::uint64_t writes = 0;
+    std::size_t dim = 0;
+    DistanceKind kind{};
+    SearchOptions options;
+    {
+      std::shared_lock shared(mu_, std::defer_lock);
+      if (!locked_read) shared.lock();
+      if (*version == data_version_) return false;
+      writes = writes_;
+      dim = memory_.dimension();
+      kind = memory_.distance_kind();
+      options = memory_.search_options();
+    }
+    InstanceMemory fresh(dim, kind, options);
+    std::size_t skipped = 0;
+    if (Status s = ReadAll(fresh, true, &skipped); !s.ok()) return s;
+    fresh.BuildIndex();
+    if (!locked_read) {
+      exclusive.lock();
+      StatusOr<std::int64_t> now = db_.DataVersion();
+      if (!now.ok()) return now.status();
+      if (*now != *version || writes_ != writes) continue;  // something slipped in: again
+    }
+    memory_ = std::move(fresh);
+    data_version_ = *version;
+    skipped_ = skipped;
+    return true;
   }
-  std::unique_lock lock(mu_);
-  // Read the version again under the lock: what is loaded now is at least this new.
-  version = db_.DataVersion();
-  if (!version.ok()) return version.status();
-  InstanceMemory fresh(memory_.dimension(), memory_.distance_kind(), memory_.search_options());
-  std::size_t skipped = 0;
-  if (Status s = ReadAll(fresh, true, &skipped); !s.ok()) return s;
-  fresh.BuildIndex();
-  memory_ = std::move(fresh);
-  data_version_ = *version;
-  skipped_ = skipped;
-  return true;
 }
 
 std::size_t LearnedMemory::skipped_views() const {
@@ -82,6 +103,7 @@ StatusOr<InsertResult> LearnedMemory::Store(std::string_view category, ViewSourc
   StatusOr<InsertResult> r =
       db_.InsertViews(category, source, fingerprint_, views, client, request_id);
   if (!r.ok() || r->replayed) return r;
+  ++writes_;
   for (std::size_t i = 0; i < views.size(); ++i) {
     memory_.Add(r->view_ids[i], category, views[i].descriptor);
   }
@@ -91,21 +113,30 @@ StatusOr<InsertResult> LearnedMemory::Store(std::string_view category, ViewSourc
 StatusOr<std::uint64_t> LearnedMemory::ForgetCategory(std::string_view category) {
   std::unique_lock lock(mu_);
   StatusOr<std::uint64_t> r = db_.DeleteCategory(category);
-  if (r.ok()) memory_.RemoveCategory(category);
+  if (r.ok()) {
+    ++writes_;
+    memory_.RemoveCategory(category);
+  }
   return r;
 }
 
 StatusOr<DeletedView> LearnedMemory::DeleteView(std::uint64_t view_id) {
   std::unique_lock lock(mu_);
   StatusOr<DeletedView> r = db_.DeleteView(view_id);
-  if (r.ok()) memory_.RemoveView(view_id);
+  if (r.ok()) {
+    ++writes_;
+    memory_.RemoveView(view_id);
+  }
   return r;
 }
 
 StatusOr<RenameResult> LearnedMemory::RenameCategory(std::string_view from, std::string_view to) {
   std::unique_lock lock(mu_);
   StatusOr<RenameResult> r = db_.RenameCategory(from, to);
-  if (r.ok()) memory_.RenameCategory(from, to);
+  if (r.ok()) {
+    ++writes_;
+    memory_.RenameCategory(from, to);
+  }
   return r;
 }
 

@@ -49,9 +49,10 @@ class LearnedMemory {
 
   // Another process sharing the database file (e.g. a teaching UI's daemon) may commit at any
   // time; SQLite's data_version tells. If it changed since the last load, the RAM index is rebuilt
-  // from disk (under the exclusive lock, so no write of ours can slip between), the cluster index
-  // too when there is one. Returns whether it reloaded. Views of another encoder are skipped (and
-  // counted in skipped_views).
+  // from disk, the cluster index too when there is one: first without the lock (recognition goes
+  // on), installed if nothing was committed meanwhile, else read again under the exclusive lock so
+  // that no write can slip between. Returns whether it reloaded. Views of another encoder are
+  // skipped (and counted in skipped_views).
   StatusOr<bool> RefreshIfChanged();
   std::size_t skipped_views() const;
   const std::string& fingerprint() const { return fingerprint_; }
@@ -68,6 +69,7 @@ class LearnedMemory {
   mutable std::shared_mutex mu_;
   InstanceMemory memory_;
   std::int64_t data_version_ = 0;  // of the last load
+  std::uint64_t writes_ = 0;       // our own committed changes, counted under the lock
   std::size_t skipped_ = 0;
 };
 

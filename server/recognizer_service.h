@@ -30,8 +30,8 @@ class RecognizerService final : public v1::Recognizer::Service {
   void SetAccess(AccessControl access);
   // Shutdown, first step: from now on new calls answer UNAVAILABLE; the running ones go on.
   void StopAccepting();
-  // Waits until the handlers still running are done (their answers sent) or `deadline` passes;
-  // true if none is left.
+  // Waits until the handlers still running have returned (gRPC then sends their answers, within
+  // the short deadline main.cpp gives Shutdown) or `deadline` passes; true if none is left.
   bool WaitForHandlers(std::chrono::steady_clock::time_point deadline);
   std::size_t handlers_running() const;
 

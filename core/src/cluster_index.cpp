@@ -72,6 +72,11 @@ std::vector<std::size_t> ClusterIndex::NearestLists(const float* query, std::siz
 void ClusterIndex::Build(const DescriptorMatrix& rows, const ClusterIndexOptions& options) {
   if (rows.dimension() != dim_) throw std::invalid_argument("ClusterIndex: dimension mismatch");
   const std::size_t n = rows.rows();
+  centroids_.clear();
+  lists_.clear();
+  list_of_row_.clear();
+  slot_of_row_.clear();
+  if (n == 0) return;  // nothing to learn from: no lists (Add refuses, Search finds nothing)
   const std::size_t threads =
       options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   const std::size_t k = std::max<std::size_t>(1, std::min(options.lists, n));
@@ -159,6 +164,7 @@ void ClusterIndex::Add(std::size_t row, std::span<const float> descriptor) {
 }
 
 void ClusterIndex::RemoveBySwapWithLast(std::size_t row) {
+  if (row >= rows()) throw std::out_of_range("ClusterIndex::RemoveBySwapWithLast: no such row");
   const std::size_t last = rows() - 1;
   // Unfile `row`: its slot takes the last entry of its list.
   List& list = lists_[list_of_row_[row]];
@@ -184,6 +190,7 @@ void ClusterIndex::RemoveBySwapWithLast(std::size_t row) {
 std::vector<IndexHit> ClusterIndex::Search(std::span<const float> query, std::size_t probe,
                                            std::size_t k, std::size_t* scanned,
                                            std::size_t threads) const {
+  if (query.size() != dim_) throw std::invalid_argument("ClusterIndex::Search: dimension mismatch");
   const std::vector<std::size_t> probed =
       lists_.empty() ? std::vector<std::size_t>{} : NearestLists(query.data(), probe, true);
   std::size_t compared = 0;

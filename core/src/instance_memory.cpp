@@ -62,8 +62,14 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
   view_ids_.push_back(view_id);
   row_category_.push_back(it->second);
   ++category_counts_[it->second];
-  if (index_) index_->Add(matrix_.rows(), descriptor);
   matrix_.Append(descriptor);
+  if (index_) {
+    try {
+      index_->Add(matrix_.rows() - 1, descriptor);
+    } catch (const std::exception&) {
+      index_.reset();  // out of memory mid-way: the exact scan is slower but never wrong
+    }
+  }
 }
 
 bool InstanceMemory::BuildIndex() {
@@ -189,7 +195,7 @@ void InstanceMemory::VisitDistances(std::span<const float> query, Fn&& fn) const
     const std::vector<IndexHit> hits =
         index_->Search(query, options_.index_probe, 0, nullptr, options_.threads);
     for (const IndexHit& h : hits) fn(std::size_t{h.row}, h.distance);
-    if (!hits.empty()) return;  // else the probed lists were emptied by removals: scan all
+    if (!hits.empty()) return;  // else every list is empty (so is the memory)
   }
   const std::vector<float> dist = ScanDistances(query);
   for (std::size_t row = 0; row < dist.size(); ++row) fn(row, dist[row]);

@@ -365,10 +365,12 @@ TEST_F(OperationsTest, SigtermLetsRunningTeachesFinishAndRefusesLaterOnes) {
       }
     });
   }
-  ASSERT_TRUE(WaitFor([&] { return acked.load() >= 40; }, std::chrono::milliseconds(60000)));
-  ::kill(daemons_[d]->pid(), SIGTERM);
+  const bool teaching =
+      WaitFor([&] { return acked.load() >= 40; }, std::chrono::milliseconds(60000)).has_value();
+  ::kill(daemons_[d]->pid(), SIGTERM);  // also ends the teachers if they never got going
   EXPECT_EQ(daemons_[d]->WaitExit(std::chrono::seconds(30)), 0);
   for (auto& th : threads) th.join();
+  ASSERT_TRUE(teaching) << "fewer than 40 Teaches acknowledged in 60 s";
   const std::string log = daemons_[d]->Log();
   const std::size_t at = log.find("received SIGTERM");
   const std::size_t done = log.find("calls in progress finished after");
