@@ -11,7 +11,8 @@ add_executable(orthonetd
   access_control.cpp
   rpc_stats.cpp
   systemd_notify.cpp
-  request_gate.cpp)
+  request_gate.cpp
+  health_service.cpp)
 # sd_notify for Type=notify and the watchdog (Debian libsystemd-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)

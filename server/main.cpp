@@ -1,7 +1,6 @@
 // orthonetd: wires config, storage, core and the gRPC service together.
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
-#include <grpcpp/health_check_service_interface.h>
 
 #include <chrono>
 #include <csignal>
@@ -12,7 +11,7 @@
 #include <thread>
 
 #include "config.h"
-#include "grpc/health/v1/health.pb.h"
+#include "health_service.h"
 #include "housekeeping.h"
 #include "learned_memory.h"
 #include "orthonet/core/batching_encoder.h"
@@ -133,9 +132,9 @@ StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const Serve
 // also wait its whole deadline for clients that merely keep a channel open (robots do), so it is
 // called only once our handlers are done, with a short deadline for what gRPC itself still sends
 // (a health Watch's NOT_SERVING, a reflection answer); then it cancels and closes the rest.
-void StopServing(grpc::Server& server, grpc::HealthCheckServiceInterface& health,
-                 RecognizerService& service, std::chrono::milliseconds grace) {
-  health.SetServingStatus(false);
+void StopServing(grpc::Server& server, HealthService& health, RecognizerService& service,
+                 std::chrono::milliseconds grace) {
+  health.Shutdown();
   service.StopAccepting();
   const std::size_t running = service.handlers_running();
   const auto t0 = std::chrono::steady_clock::now();
@@ -196,9 +195,7 @@ int Run(const ServerConfig& config) {
               " objects per forward, " + std::to_string(config.cnn_queue_objects) + " may wait");
   }
   RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
-  // Referencing the health messages links their descriptors in, so reflection can describe them.
-  (void)grpc::health::v1::HealthCheckRequest::descriptor();
-  grpc::EnableDefaultHealthCheckService(true);
+  HealthService health;  // NOT_SERVING until the memory is loaded
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
@@ -210,13 +207,12 @@ int Run(const ServerConfig& config) {
     builder.SetResourceQuota(quota);
   }
   builder.RegisterService(&service);
+  builder.RegisterService(&health);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server) {
     log::Error("cannot listen on " + config.listen + " (address in use or not allowed?)");
     return 1;
   }
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  health->SetServingStatus(false);
   log::Info("listening on " + config.listen +
             (port > 0 ? " (port " + std::to_string(port) + ")" : ""));
 
@@ -232,7 +228,8 @@ int Run(const ServerConfig& config) {
       *db, *encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared), search);
   if (!memory.ok()) {
     log::Error(memory.status().message());
-    server->Shutdown();
+    health.Shutdown();
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
     return 1;
   }
   const double ms =
@@ -252,7 +249,7 @@ int Run(const ServerConfig& config) {
                               " views, every query is compared with every view");
   }
   service.SetMemory(memory->get());
-  health->SetServingStatus(true);
+  health.Set(true);
   log::Info("serving");
   systemd::NotifyReady("serving " + std::to_string(counts.views) + " views of " +
                        std::to_string(counts.categories) + " categories on " + config.listen);
@@ -262,7 +259,7 @@ int Run(const ServerConfig& config) {
 
   // SIGTERM/SIGINT/SIGHUP were blocked in main(); this thread waits for them. SIGHUP re-reads
   // the tokens file (a bad file keeps the old tokens); the others stop the server.
-  std::thread signals([&server, health, &service, &config] {
+  std::thread signals([&server, &health, &service, &config] {
     sigset_t set;
     sigemptyset(&set);
     sigaddset(&set, SIGTERM);
@@ -289,7 +286,7 @@ int Run(const ServerConfig& config) {
       log::Info(std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") +
                 ", shutting down");
       systemd::NotifyStopping();
-      StopServing(*server, *health, service, std::chrono::milliseconds(config.shutdown_grace_ms));
+      StopServing(*server, health, service, std::chrono::milliseconds(config.shutdown_grace_ms));
       return;
     }
   });

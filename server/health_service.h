@@ -1,0 +1,37 @@
+// HealthService: grpc.health.v1.Health for orthonetd. gRPC's built-in health service starts out
+// SERVING and can only be told otherwise once the server runs, so a client polling it at start-up
+// could see SERVING before the memory was loaded (seen under ThreadSanitizer: the first Recognize
+// then got "still loading"). This one is NOT_SERVING until Set(true). The overall status ("")
+// and "orthonet.v1.Recognizer" are the same; other names are unknown.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+
+namespace orthonet {
+
+class HealthService final : public grpc::health::v1::Health::Service {
+ public:
+  void Set(bool serving);
+  // NOT_SERVING for good; every Watch stream sends it and ends.
+  void Shutdown();
+
+  grpc::Status Check(grpc::ServerContext* ctx, const grpc::health::v1::HealthCheckRequest* req,
+                     grpc::health::v1::HealthCheckResponse* resp) override;
+  grpc::Status Watch(grpc::ServerContext* ctx, const grpc::health::v1::HealthCheckRequest* req,
+                     grpc::ServerWriter<grpc::health::v1::HealthCheckResponse>* writer) override;
+
+ private:
+  static bool Known(const std::string& service);
+
+  std::mutex mu_;
+  std::condition_variable changed_;
+  bool serving_ = false;
+  bool shut_down_ = false;
+  std::uint64_t version_ = 0;  // bumped on every change, so watchers notice
+};
+
+}  // namespace orthonet
