@@ -1,33 +1,22 @@
 #include "orthonet/core/cluster_index.h"
 
+#include "run_on_threads.h"
+
 #include <algorithm>
 #include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
-#include <system_error>
 #include <thread>
 
 namespace orthonet {
 namespace {
 
-// Runs fn(begin, end, thread) over [0, n) split into `threads` contiguous parts.
+// Runs fn(begin, end) over [0, n) split into up to `threads` contiguous parts.
 template <typename Fn>
 void ParallelRanges(std::size_t n, std::size_t threads, Fn fn) {
   threads = std::max<std::size_t>(1, std::min(threads, n));
-  if (threads == 1) {
-    fn(std::size_t{0}, n, std::size_t{0});
-    return;
-  }
-  std::vector<std::jthread> pool;
-  for (std::size_t t = 0; t < threads; ++t) {
-    auto part = [&fn, n, threads, t] { fn(n * t / threads, n * (t + 1) / threads, t); };
-    try {
-      pool.emplace_back(part);
-    } catch (const std::system_error&) {
-      part();  // no thread to be had (process limit): the same result, later
-    }
-  }
+  RunOnThreads(threads, [&](std::size_t t) { fn(n * t / threads, n * (t + 1) / threads); });
 }
 
 bool ByDistance(const IndexHit& a, const IndexHit& b) {
@@ -52,13 +41,22 @@ std::size_t ClusterIndex::largest_list() const {
   return n;
 }
 
-std::vector<std::size_t> ClusterIndex::NearestLists(const float* query, std::size_t k,
-                                                    bool skip_empty) const {
+std::uint32_t ClusterIndex::NearestCentroid(const float* v) const {
+  std::uint32_t best = 0;
+  float best_d = std::numeric_limits<float>::infinity();
+  for (std::size_t c = 0; c < lists_.size(); ++c) {
+    const float d = ComputeDistance(distance_, v, centroids_.data() + c * dim_, dim_);
+    if (d < best_d) best_d = d, best = static_cast<std::uint32_t>(c);
+  }
+  return best;
+}
+
+std::vector<std::size_t> ClusterIndex::NearestLists(const float* query, std::size_t k) const {
   const std::size_t n = lists_.size();
   std::vector<float> d(n);
   std::vector<std::size_t> order;
   for (std::size_t c = 0; c < n; ++c) {
-    if (skip_empty && lists_[c].rows.empty()) continue;  // emptied by removals: nothing to scan
+    if (lists_[c].rows.empty()) continue;  // emptied by removals: nothing to scan
     d[c] = ComputeDistance(distance_, query, centroids_.data() + c * dim_, dim_);
     order.push_back(c);
   }
@@ -97,18 +95,9 @@ void ClusterIndex::Build(const DescriptorMatrix& rows, const ClusterIndexOptions
   for (std::size_t c = 0; c < k; ++c) lists_.push_back({DescriptorMatrix(dim_, precision_), {}});
 
   std::vector<std::uint32_t> assignment(sample.size());
-  auto nearest_centroid = [&](const float* v) {
-    std::uint32_t best = 0;
-    float best_d = std::numeric_limits<float>::infinity();
-    for (std::size_t c = 0; c < k; ++c) {
-      const float d = ComputeDistance(distance_, v, centroids_.data() + c * dim_, dim_);
-      if (d < best_d) best_d = d, best = static_cast<std::uint32_t>(c);
-    }
-    return best;
-  };
   for (std::size_t it = 0; it < options.iterations && n > k; ++it) {
-    ParallelRanges(sample.size(), threads, [&](std::size_t b, std::size_t e, std::size_t) {
-      for (std::size_t s = b; s < e; ++s) assignment[s] = nearest_centroid(&data[s * dim_]);
+    ParallelRanges(sample.size(), threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t s = b; s < e; ++s) assignment[s] = NearestCentroid(&data[s * dim_]);
     });
     // New centroid = mean of its members; an empty list takes a random sample row, so every
     // list stays in use.
@@ -132,11 +121,11 @@ void ClusterIndex::Build(const DescriptorMatrix& rows, const ClusterIndexOptions
 
   // Every row under its nearest centroid.
   list_of_row_.assign(n, 0);
-  ParallelRanges(n, threads, [&](std::size_t b, std::size_t e, std::size_t) {
+  ParallelRanges(n, threads, [&](std::size_t b, std::size_t e) {
     std::vector<float> r;
     for (std::size_t row = b; row < e; ++row) {
       r = rows.Row(row);
-      list_of_row_[row] = nearest_centroid(r.data());
+      list_of_row_[row] = NearestCentroid(r.data());
     }
   });
   std::vector<std::size_t> members(k, 0);
@@ -156,7 +145,7 @@ void ClusterIndex::Add(std::size_t row, std::span<const float> descriptor) {
   if (row != rows() || descriptor.size() != dim_ || lists_.empty()) {
     throw std::invalid_argument("ClusterIndex::Add: not the next row, or no lists built");
   }
-  const auto list = static_cast<std::uint32_t>(NearestLists(descriptor.data(), 1, false).front());
+  const std::uint32_t list = NearestCentroid(descriptor.data());
   list_of_row_.push_back(list);
   slot_of_row_.push_back(static_cast<std::uint32_t>(lists_[list].rows.size()));
   lists_[list].rows.push_back(static_cast<std::uint32_t>(row));
@@ -192,7 +181,7 @@ std::vector<IndexHit> ClusterIndex::Search(std::span<const float> query, std::si
                                            std::size_t threads) const {
   if (query.size() != dim_) throw std::invalid_argument("ClusterIndex::Search: dimension mismatch");
   const std::vector<std::size_t> probed =
-      lists_.empty() ? std::vector<std::size_t>{} : NearestLists(query.data(), probe, true);
+      lists_.empty() ? std::vector<std::size_t>{} : NearestLists(query.data(), probe);
   std::size_t compared = 0;
   for (std::size_t l : probed) compared += lists_[l].rows.size();
   if (scanned) *scanned = compared;
@@ -216,20 +205,7 @@ std::vector<IndexHit> ClusterIndex::Search(std::span<const float> query, std::si
       }
     }
   };
-  if (threads == 1) {
-    scan(0);
-  } else {
-    std::vector<std::jthread> pool;
-    for (std::size_t t = 1; t < threads; ++t) {
-      try {
-        pool.emplace_back(scan, t);
-      } catch (const std::system_error&) {
-        scan(t);  // no thread to be had (process limit): the same answer, later
-      }
-    }
-    scan(0);
-    pool.clear();  // joins
-  }
+  RunOnThreads(threads, scan);
   std::vector<IndexHit> hits = std::move(best[0]);
   for (std::size_t t = 1; t < threads; ++t) hits.insert(hits.end(), best[t].begin(), best[t].end());
   if (k == 0) return hits;

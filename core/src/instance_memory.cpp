@@ -1,10 +1,11 @@
 #include "orthonet/core/instance_memory.h"
 
+#include "run_on_threads.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
-#include <system_error>
 #include <thread>
 
 namespace orthonet {
@@ -171,21 +172,10 @@ std::vector<float> InstanceMemory::ScanDistances(std::span<const float> query) c
     return d;
   }
   // Contiguous slices, one per thread; the caller's thread takes the first.
-  std::vector<std::jthread> helpers;
-  helpers.reserve(threads - 1);
-  for (std::size_t t = 1; t < threads; ++t) {
+  RunOnThreads(threads, [&](std::size_t t) {
     const std::size_t begin = rows * t / threads, end = rows * (t + 1) / threads;
-    auto slice = [&, begin, end] {
-      matrix_.Distances(distance_, query, begin, end, d.data() + begin);
-    };
-    try {
-      helpers.emplace_back(slice);
-    } catch (const std::system_error&) {
-      slice();  // no thread to be had (process limit): the answer is the same, only later
-    }
-  }
-  matrix_.Distances(distance_, query, 0, rows / threads, d.data());
-  helpers.clear();  // joins
+    matrix_.Distances(distance_, query, begin, end, d.data() + begin);
+  });
   return d;
 }
 

@@ -66,9 +66,10 @@ class ClusterIndex {
     DescriptorMatrix descriptors;
     std::vector<std::uint32_t> rows;  // slot -> row of the memory
   };
-  // The k lists whose centroids are nearest the query, nearest first; skip_empty leaves out
-  // lists that removals emptied.
-  std::vector<std::size_t> NearestLists(const float* query, std::size_t k, bool skip_empty) const;
+  // The list whose centroid is nearest to v (where Build and Add file a view).
+  std::uint32_t NearestCentroid(const float* v) const;
+  // The k non-empty lists whose centroids are nearest the query, nearest first.
+  std::vector<std::size_t> NearestLists(const float* query, std::size_t k) const;
   void File(std::uint32_t list, std::uint32_t row, std::span<const float> descriptor);
 
   std::size_t dim_;
