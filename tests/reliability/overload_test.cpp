@@ -135,13 +135,15 @@ TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) 
 TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   Start({"--cnn-batch-objects", "1"});  // one object per forward: a queue forms quickly
   Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(30)});
-  Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(20)});
+  // 50 ms: long enough to reach the queue even under ThreadSanitizer (with 20 ms the call once
+  // expired in transport, so the daemon never saw it), far short of six forwards.
+  Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(50)});
   std::vector<std::thread> busy;
   std::atomic<int> ok{0};
   for (int i = 0; i < 6; ++i) {
     busy.emplace_back([&] { ok += patient.Recognize(objects_[0]).ok(); });
   }
-  // Behind six forwards of well over 3 ms each, a 20 ms deadline cannot be met.
+  // Behind six forwards of ~20 ms each (more under sanitizers), a 50 ms deadline cannot be met.
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
   auto late = hurried.Recognize(objects_[1]);
   for (auto& t : busy) t.join();
