@@ -239,8 +239,8 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return Str(c.search_threads); }},
       {"search_index",
        "exact (every query against every stored view) or clusters (an inverted file of about "
-       "sqrt(views) lists, built at start-up once the memory holds 20000 views: approximate, "
-       "for very large memories; see README)",
+       "sqrt(views) lists, built at start-up and at each reload once the memory holds 20000 views: "
+       "approximate, for very large memories; see README)",
        [](ServerConfig& c, const std::string& v) {
          if (!ParseSearchIndex(v)) return InvalidArgument("search_index must be exact or clusters");
          c.search_index = v;

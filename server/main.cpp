@@ -191,8 +191,18 @@ int Run(const ServerConfig& config) {
         *encoder, BatchingOptions{.max_batch_objects = config.cnn_batch_objects,
                                   .max_wait = std::chrono::microseconds(config.cnn_batch_wait_us),
                                   .max_queued_objects = config.cnn_queue_objects});
+    const auto warm_start = std::chrono::steady_clock::now();
+    if (Status warm = batching->WarmUp(config.cnn_batch_objects); !warm.ok()) {
+      log::Error("CNN warm-up: " + warm.message());
+      return 1;
+    }
     log::Info("CNN batching: up to " + std::to_string(config.cnn_batch_objects) +
-              " objects per forward, " + std::to_string(config.cnn_queue_objects) + " may wait");
+              " objects per forward, " + std::to_string(config.cnn_queue_objects) +
+              " may wait; networks ready in " +
+              std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                 std::chrono::steady_clock::now() - warm_start)
+                                 .count()) +
+              " ms");
   }
   RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
   HealthService health;  // NOT_SERVING until the memory is loaded

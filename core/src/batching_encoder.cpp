@@ -6,7 +6,7 @@
 namespace orthonet {
 
 struct BatchingEncoder::Job {
-  std::span<const PreparedObject* const> objects;
+  std::vector<const StagedObject*> objects;
   Deadline deadline;
   std::promise<StatusOr<std::vector<Descriptor>>> result;
 };
@@ -46,7 +46,18 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::EncodeBatchBefore(
 
 StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
     std::span<const PreparedObject* const> objects, Deadline deadline, Arrival* arrival) const {
-  Job job{objects, deadline, {}};
+  // The objects' own part of the work (the CNN's rendering) runs here, on the caller's thread,
+  // while the encoder works on an earlier batch; the queue holds what only it can do.
+  std::vector<std::unique_ptr<StagedObject>> staged;
+  staged.reserve(objects.size());
+  Job job{{}, deadline, {}};
+  job.objects.reserve(objects.size());
+  for (const PreparedObject* object : objects) {
+    StatusOr<std::unique_ptr<StagedObject>> s = inner_.Stage(*object);
+    if (!s.ok()) return s.status();
+    staged.push_back(std::move(s).value());
+    job.objects.push_back(staged.back().get());
+  }
   std::future<StatusOr<std::vector<Descriptor>>> result = job.result.get_future();
   {
     std::lock_guard lock(mu_);
@@ -156,15 +167,15 @@ void BatchingEncoder::Work() {
 
 void BatchingEncoder::Run(const std::vector<Job*>& jobs) const {
   if (jobs.size() == 1) {
-    jobs.front()->result.set_value(inner_.EncodeBatch(jobs.front()->objects));
+    jobs.front()->result.set_value(inner_.EncodeStaged(jobs.front()->objects));
     return;
   }
-  std::vector<const PreparedObject*> all;
+  std::vector<const StagedObject*> all;
   for (const Job* job : jobs) all.insert(all.end(), job->objects.begin(), job->objects.end());
-  StatusOr<std::vector<Descriptor>> descriptors = inner_.EncodeBatch(all);
+  StatusOr<std::vector<Descriptor>> descriptors = inner_.EncodeStaged(all);
   if (!descriptors.ok()) {
     // One caller's failure must not become everyone's: encode each job on its own.
-    for (Job* job : jobs) job->result.set_value(inner_.EncodeBatch(job->objects));
+    for (Job* job : jobs) job->result.set_value(inner_.EncodeStaged(job->objects));
     return;
   }
   auto next = std::make_move_iterator(descriptors->begin());

@@ -2,6 +2,7 @@
 
 #include <openssl/evp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -55,6 +56,23 @@ StatusOr<cv::dnn::Net> ReadNet(const std::vector<uchar>& model, const std::strin
 // batch size gets a network of its own, up to this many; further sizes share the 3-image one.
 constexpr std::size_t kMaxNetsBySize = 16;
 constexpr std::size_t kImagesPerObject = 3;
+
+// Objects go through the network in chunks of 1, 2, 4 or 8 (a batch of 7 runs as 4 + 2 + 1), so
+// that a few networks serve every batch, each already planned (WarmUp) before the first request.
+// Larger chunks would cost memory and gain nothing here: per image, a forward of 3 images and
+// one of 24 take within 1% of each other (orthonet_stage_benchmark, BM_CnnForwardBatch).
+constexpr std::size_t kLargestChunkObjects = 8;
+
+std::size_t ChunkObjects(std::size_t remaining) {
+  std::size_t chunk = 1;
+  while (chunk * 2 <= std::min(remaining, kLargestChunkObjects)) chunk *= 2;
+  return chunk;
+}
+
+// What Stage leaves for the shared forward: the object's three view images.
+struct RenderedViews final : StagedObject {
+  std::array<cv::Mat, 3> images;
+};
 
 }  // namespace
 
@@ -187,25 +205,63 @@ StatusOr<Descriptor> CnnEncoder::Encode(const PreparedObject& object) const {
 
 StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeBatch(
     std::span<const PreparedObject* const> objects) const {
-  std::vector<cv::Mat> images;
-  images.reserve(objects.size() * 3);
+  std::vector<std::unique_ptr<StagedObject>> staged;
+  std::vector<const StagedObject*> views;
+  staged.reserve(objects.size());
+  views.reserve(objects.size());
   for (const PreparedObject* o : objects) {
-    for (cv::Mat& m : Render(*o)) images.push_back(std::move(m));
+    StatusOr<std::unique_ptr<StagedObject>> s = Stage(*o);
+    if (!s.ok()) return s.status();
+    staged.push_back(std::move(s).value());
+    views.push_back(staged.back().get());
   }
-  StatusOr<cv::Mat> features = Forward(images, options_.feature_output);
-  if (!features.ok()) return features.status();
-  const std::size_t dim = options_.feature_dim;
+  return EncodeStaged(views);
+}
+
+StatusOr<std::unique_ptr<StagedObject>> CnnEncoder::Stage(const PreparedObject& object) const {
+  auto staged = std::make_unique<RenderedViews>();
+  staged->images = Render(object);
+  return std::unique_ptr<StagedObject>(std::move(staged));
+}
+
+StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeStaged(
+    std::span<const StagedObject* const> objects) const {
   std::vector<Descriptor> out;
   out.reserve(objects.size());
-  for (std::size_t i = 0; i < objects.size(); ++i) {
-    const float* row = features->ptr<float>(static_cast<int>(3 * i));
-    Descriptor d = Pool(options_.pooling, std::span<const float>(row, 3 * dim), dim);
-    for (float v : d) {
-      if (!std::isfinite(v)) return Internal("CNN produced a non-finite feature");
+  std::vector<cv::Mat> images;
+  for (std::size_t done = 0; done < objects.size();) {
+    const std::size_t chunk = ChunkObjects(objects.size() - done);
+    images.clear();
+    for (std::size_t i = done; i < done + chunk; ++i) {
+      const auto* rendered = dynamic_cast<const RenderedViews*>(objects[i]);
+      if (!rendered) return Internal("an object staged by another encoder");
+      images.insert(images.end(), rendered->images.begin(), rendered->images.end());
     }
-    out.push_back(std::move(d));
+    StatusOr<cv::Mat> features = Forward(images, options_.feature_output);
+    if (!features.ok()) return features.status();
+    const std::size_t dim = options_.feature_dim;
+    for (std::size_t i = 0; i < chunk; ++i) {
+      const float* row = features->ptr<float>(static_cast<int>(kImagesPerObject * i));
+      Descriptor d = Pool(options_.pooling, std::span<const float>(row, 3 * dim), dim);
+      for (float v : d) {
+        if (!std::isfinite(v)) return Internal("CNN produced a non-finite feature");
+      }
+      out.push_back(std::move(d));
+    }
+    done += chunk;
   }
   return out;
+}
+
+Status CnnEncoder::WarmUp(std::size_t objects) const {
+  const int side = options_.render.resolution;
+  const cv::Mat blank(side, side, CV_8U, cv::Scalar(255));
+  for (std::size_t chunk = 1; chunk <= std::min(objects, kLargestChunkObjects); chunk *= 2) {
+    StatusOr<cv::Mat> f =
+        Forward(std::vector<cv::Mat>(kImagesPerObject * chunk, blank), options_.feature_output);
+    if (!f.ok()) return f.status();
+  }
+  return Status::Ok();
 }
 
 }  // namespace orthonet

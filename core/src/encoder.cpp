@@ -2,6 +2,16 @@
 
 namespace orthonet {
 
+namespace {
+
+// The default Stage: nothing done yet, only where the object is.
+struct UnstagedObject final : StagedObject {
+  explicit UnstagedObject(const PreparedObject& o) : object(&o) {}
+  const PreparedObject* object;
+};
+
+}  // namespace
+
 StatusOr<std::vector<Descriptor>> Encoder::EncodeBatch(
     std::span<const PreparedObject* const> objects) const {
   std::vector<Descriptor> out;
@@ -18,5 +28,23 @@ StatusOr<std::vector<Descriptor>> Encoder::EncodeBatchBefore(
     std::span<const PreparedObject* const> objects, Deadline /*deadline*/) const {
   return EncodeBatch(objects);
 }
+
+StatusOr<std::unique_ptr<StagedObject>> Encoder::Stage(const PreparedObject& object) const {
+  return std::unique_ptr<StagedObject>(std::make_unique<UnstagedObject>(object));
+}
+
+StatusOr<std::vector<Descriptor>> Encoder::EncodeStaged(
+    std::span<const StagedObject* const> objects) const {
+  std::vector<const PreparedObject*> prepared;
+  prepared.reserve(objects.size());
+  for (const StagedObject* staged : objects) {
+    const auto* unstaged = dynamic_cast<const UnstagedObject*>(staged);
+    if (!unstaged) return Internal("an object staged by another encoder");
+    prepared.push_back(unstaged->object);
+  }
+  return EncodeBatch(prepared);
+}
+
+Status Encoder::WarmUp(std::size_t /*objects*/) const { return Status::Ok(); }
 
 }  // namespace orthonet

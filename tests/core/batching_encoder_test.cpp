@@ -251,6 +251,47 @@ TEST(BatchingEncoder, ABatchWaitsForAnnouncedCallersButNeverForALoneOne) {
   EXPECT_EQ(inner.batches(), (std::vector<std::size_t>{1, 1, 2}));
 }
 
+// Records on which thread each part of the work ran.
+class ThreadRecordingEncoder final : public Encoder {
+ public:
+  std::string name() const override { return "threads"; }
+  std::string fingerprint() const override { return "threads/v1"; }
+  std::size_t dimension() const override { return 1; }
+  float default_unknown_distance() const override { return 0; }
+  StatusOr<Descriptor> Encode(const PreparedObject& o) const override {
+    return Descriptor{static_cast<float>(o.cloud.size())};
+  }
+  StatusOr<std::unique_ptr<StagedObject>> Stage(const PreparedObject& o) const override {
+    std::lock_guard lock(mu_);
+    staged_on_.push_back(std::this_thread::get_id());
+    return Encoder::Stage(o);
+  }
+  StatusOr<std::vector<Descriptor>> EncodeStaged(
+      std::span<const StagedObject* const> objects) const override {
+    {
+      std::lock_guard lock(mu_);
+      encoded_on_.push_back(std::this_thread::get_id());
+    }
+    return Encoder::EncodeStaged(objects);
+  }
+  mutable std::mutex mu_;
+  mutable std::vector<std::thread::id> staged_on_, encoded_on_;
+};
+
+TEST(BatchingEncoder, ObjectsAreStagedOnTheCallersThreadAndEncodedOnTheWorkers) {
+  ThreadRecordingEncoder inner;
+  BatchingEncoder e(inner, {});
+  const PreparedObject a = ObjectWithPoints(5), b = ObjectWithPoints(6);
+  const PreparedObject* both[] = {&a, &b};
+  StatusOr<std::vector<Descriptor>> d = e.EncodeBatch(both);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  EXPECT_EQ(*d, (std::vector<Descriptor>{{5}, {6}}));
+  std::lock_guard lock(inner.mu_);
+  EXPECT_EQ(inner.staged_on_, (std::vector<std::thread::id>(2, std::this_thread::get_id())));
+  ASSERT_EQ(inner.encoded_on_.size(), 1u);  // one batch, on the worker thread
+  EXPECT_NE(inner.encoded_on_.front(), std::this_thread::get_id());
+}
+
 TEST(BatchingEncoder, EightThreadsSharingTheRealCnnGetTheirOwnDescriptors) {
   CnnOptions options;
   options.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");

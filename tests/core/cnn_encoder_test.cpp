@@ -7,6 +7,7 @@
 
 #include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/distance.h"
+#include "orthonet/core/good_descriptor.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "shared_data.h"
 #include "transforms.h"
@@ -73,6 +74,69 @@ TEST(CnnEncoder, BatchOfThreeEqualsThreeSingleForwards) {
   EXPECT_GT(cv::norm(batch->row(0), batch->row(1), cv::NORM_L2), 1.0);
 }
 
+// Largest |a - b| over the largest |b|: batched and single forwards differ only by float
+// rounding in the convolutions.
+double RelativeDifference(const Descriptor& a, const Descriptor& b) {
+  double diff = 0, scale = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    diff = std::max(diff, static_cast<double>(std::abs(a[i] - b[i])));
+    scale = std::max(scale, static_cast<double>(std::abs(b[i])));
+  }
+  return diff / scale;
+}
+
+TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
+  auto enc = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(enc);
+  ASSERT_TRUE(enc->WarmUp(8).ok());
+  std::vector<PreparedObject> objects;
+  for (const char* rel :
+       {"chair/test/chair_0890.pcd", "table/test/table_0393.pcd", "monitor/test/monitor_0466.pcd",
+        "toilet/test/toilet_0345.pcd", "sofa/test/sofa_0681.pcd", "bed/train/bed_0001.pcd",
+        "chair/train/chair_0001.pcd"}) {
+    objects.push_back(Prepare(rel));
+  }
+  std::vector<const PreparedObject*> batch;
+  std::vector<std::unique_ptr<StagedObject>> staged;
+  std::vector<const StagedObject*> staged_batch;
+  for (const PreparedObject& o : objects) {
+    batch.push_back(&o);
+    staged.push_back(enc->Stage(o).value());
+    staged_batch.push_back(staged.back().get());
+  }
+  // 7 objects run as forwards of 4, 2 and 1 (12, 6 and 3 images): each answer must still be in
+  // its object's place, whether the views were rendered by EncodeBatch or staged beforehand.
+  StatusOr<std::vector<Descriptor>> together = enc->EncodeBatch(batch);
+  StatusOr<std::vector<Descriptor>> from_staged = enc->EncodeStaged(staged_batch);
+  ASSERT_TRUE(together.ok() && from_staged.ok());
+  ASSERT_EQ(together->size(), objects.size());
+  ASSERT_EQ(from_staged->size(), objects.size());
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const Descriptor alone = enc->Encode(objects[i]).value();
+    EXPECT_LT(RelativeDifference((*together)[i], alone), 1e-3) << "object " << i;
+    EXPECT_LT(RelativeDifference((*from_staged)[i], alone), 1e-3) << "object " << i;
+  }
+  // Neighbours in the batch are different objects, so a shifted answer would show.
+  EXPECT_GT(RelativeDifference((*together)[0], (*together)[1]), 0.05);
+}
+
+TEST(CnnEncoder, RefusesAnObjectStagedByAnotherEncoder) {
+  auto enc = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(enc);
+  const PreparedObject chair = Prepare("chair/test/chair_0890.pcd");
+  const GoodEncoder good{GoodOptions{}};
+  std::unique_ptr<StagedObject> foreign = good.Stage(chair).value();
+  const StagedObject* one[] = {foreign.get()};
+  EXPECT_EQ(enc->EncodeStaged(one).status().code(), StatusCode::kInternal);
+  // The other way round too: GOOD's default EncodeStaged knows only its own.
+  std::unique_ptr<StagedObject> rendered = enc->Stage(chair).value();
+  const StagedObject* mine[] = {rendered.get()};
+  EXPECT_EQ(good.EncodeStaged(mine).status().code(), StatusCode::kInternal);
+  // And its own staged object gives its Encode.
+  const StagedObject* own[] = {foreign.get()};
+  EXPECT_EQ(good.EncodeStaged(own).value().front(), good.Encode(chair).value());
+}
+
 int Top1(const CnnEncoder& enc, const std::string& image) {
   const cv::Mat img = cv::imread(testing::SharedPath("models/testdata/" + image), cv::IMREAD_COLOR);
   EXPECT_FALSE(img.empty()) << image;
@@ -122,8 +186,8 @@ TEST(CnnEncoder, TransformedObjectStaysFarCloserToItselfThanToOthers) {
     float nearest_other = 1e30f;
     for (std::size_t j = 0; j < base.size(); ++j) {
       if (j != i) {
-        nearest_other =
-            std::min(nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), base[i].size()));
+        nearest_other = std::min(
+            nearest_other, ChiSquaredDistance(base[i].data(), base[j].data(), base[i].size()));
       }
     }
     for (int trial = 0; trial < 3; ++trial) {

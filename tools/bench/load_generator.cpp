@@ -30,7 +30,8 @@ channel, sending Recognize (and, with --teach-fraction, Teach of one view) for -
 prints requests/s and latency percentiles. If the daemon's memory is empty it first teaches
 --memory-per-class train objects per category. With --model it also measures, in this process,
 the raw CNN forward of 3 views (batch 3, what one Recognize needs) and the batched CNN throughput
-(--cnn-batch objects per forward) right before each client count, and prints the ratios.
+(--cnn-batch objects per forward) right before and right after each client count, and prints
+the ratios.
 
 options:
   --target HOST:PORT     the daemon (start it with --encoder cnn to measure the CNN path)
@@ -154,9 +155,9 @@ int main(int argc, char** argv) {
             << info.response.views() << " views; " << queries.size() << " query clouds; "
             << std::thread::hardware_concurrency() << " hardware threads here\n";
 
-  // In-process CNN reference, measured right before each client count's load (the daemon is idle
-  // then), so that each row's ratios compare numbers taken within seconds of each other on this
-  // shared, noisy machine.
+  // In-process CNN reference, measured right before and right after each client count's load
+  // (the daemon is idle then), so that each row's ratios compare numbers taken within seconds of
+  // the load on this shared, noisy machine, and a slowdown during the row shows on both sides.
   std::unique_ptr<CnnEncoder> cnn;
   std::vector<cv::Mat> three, many;
   if (!model.empty()) {
@@ -175,9 +176,8 @@ int main(int argc, char** argv) {
     three.assign(views.begin(), views.end());
     for (std::size_t k = 0; k < cnn_batch; ++k) many.insert(many.end(), views.begin(), views.end());
   }
-  // Median ms of the 3-view forward, and objects/s of the batched forward.
-  auto reference = [&]() -> std::pair<double, double> {
-    std::vector<double> t3, tb;
+  // Adds ms of 15 3-view forwards to t3 and of 5 batched forwards to tb.
+  auto reference = [&](std::vector<double>& t3, std::vector<double>& tb) {
     for (int k = 0; k < 15; ++k) {
       const auto t0 = Clock::now();
       (void)cnn->Forward(three, cnn->options().feature_output);
@@ -188,21 +188,22 @@ int main(int argc, char** argv) {
       (void)cnn->Forward(many, cnn->options().feature_output);
       tb.push_back(Ms(Clock::now() - t0));
     }
-    return {Percentile(t3, 0.5), 1000.0 * static_cast<double>(cnn_batch) / Percentile(tb, 0.5)};
   };
   if (cnn) {
-    reference();  // warm-up: both batch sizes allocate their networks
+    std::vector<double> t3, tb;
+    reference(t3, tb);  // warm-up: both batch sizes allocate their networks
     std::cout << "raw CNN reference per row, in this process: the 3-view forward at " << resolution
-              << " px (median of 15) and a batch of " << cnn_batch
-              << " objects (median of 5), measured just before the row's load\n";
+              << " px (median of 30) and a batch of " << cnn_batch
+              << " objects (median of 10), measured half just before and half just after the "
+                 "row's load\n";
   }
 
   std::cout << std::fixed
             << "\nclients  mix            requests   req/s     p50 ms   p95 ms   p99 ms  errors"
             << (cnn ? "   CNN3 ms  batch obj/s  p50/CNN3  thrpt/batchedCNN" : "") << "\n";
   for (std::size_t n : clients) {
-    const auto [cnn3_ms, batched_objects_per_s] =
-        cnn ? reference() : std::pair<double, double>{0, 0};
+    std::vector<double> t3, tb;
+    if (cnn) reference(t3, tb);
     std::vector<std::vector<Sample>> samples(n);
     std::atomic<std::size_t> taught{0};
     const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
@@ -237,6 +238,10 @@ int main(int argc, char** argv) {
         errors += !x.ok;
       }
     }
+    if (cnn) reference(t3, tb);
+    const double cnn3_ms = cnn ? Percentile(t3, 0.5) : 0;
+    const double batched_objects_per_s =
+        cnn ? 1000.0 * static_cast<double>(cnn_batch) / Percentile(tb, 0.5) : 0;
     const double rps = static_cast<double>(ms.size()) / elapsed;
     const double p50 = Percentile(ms, 0.5);
     std::ostringstream mix;

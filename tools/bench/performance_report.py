@@ -67,10 +67,11 @@ def main():
         md.append(f"| {b['name']} | {b['real_time'] * unit:.3f} | {b['cpu_time'] * unit:.3f} |")
     md += ["", "## gRPC load (`orthonet-bench` against `orthonetd --encoder cnn`)", "",
            "Each client count runs for " + a.seconds + " s with its own channels; the raw CNN "
-           "figures are measured in the load generator's own process right before each row's load "
-           "(the daemon idle). The daemon batches the CNN across requests (defaults "
+           "figures are measured in the load generator's own process, half right before and half right "
+           "after each row's load (the daemon idle). The daemon batches the CNN across requests (defaults "
            "`cnn_batch_objects = 8`, `cnn_batch_wait_us = 10000`); its `CNN queue` line (GetStats) "
-           "covers the whole run, including the initial teaching.", "",
+           "covers the whole run, including the initial teaching. The daemon renders each request's "
+           "views on the request's thread and runs the network in chunks of 1, 2, 4 or 8 objects.", "",
            "```", load.strip(), "```", "",
            "Ratios: `p50/CNN3` is a Recognize's median latency over the raw forward of its 3 views "
            "(target <= 1.10); `thrpt/batchedCNN` is the Recognize throughput over the batched CNN "

@@ -48,6 +48,12 @@ class CnnEncoder final : public Encoder {
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(
       std::span<const PreparedObject* const> objects) const override;
+  // Stage renders the three views (the caller's thread); EncodeStaged runs the network on them.
+  StatusOr<std::unique_ptr<StagedObject>> Stage(const PreparedObject& object) const override;
+  StatusOr<std::vector<Descriptor>> EncodeStaged(
+      std::span<const StagedObject* const> objects) const override;
+  // Plans the networks for chunks of up to `objects` objects (see the .cpp) and runs each once.
+  Status WarmUp(std::size_t objects) const override;
 
   // The network on a batch of 8-bit images (1 or 3 channels, any size; resized to the input
   // size). Returns one row per image of the named output (e.g. "feature" or "output" logits).

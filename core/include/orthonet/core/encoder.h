@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -13,6 +14,13 @@
 namespace orthonet {
 
 using Descriptor = std::vector<float>;
+
+// An object with the part of its encoding done that needs nothing shared (a CNN's three view
+// images), made by Encoder::Stage and only meaningful to the encoder that made it.
+class StagedObject {
+ public:
+  virtual ~StagedObject() = default;
+};
 
 class Encoder {
  public:
@@ -40,6 +48,19 @@ class Encoder {
   using Deadline = std::chrono::steady_clock::time_point;
   virtual StatusOr<std::vector<Descriptor>> EncodeBatchBefore(
       std::span<const PreparedObject* const> objects, Deadline deadline) const;
+
+  // Encoding in two parts, for an encoder shared through a queue (BatchingEncoder): Stage does
+  // one object's own work on the caller's thread, while the shared part runs someone else's
+  // batch; EncodeStaged does the shared part for many staged objects at once. EncodeBatch gives
+  // the same numbers. The defaults stage nothing (the staged object points at `object`, which
+  // must outlive it) and EncodeStaged calls EncodeBatch.
+  virtual StatusOr<std::unique_ptr<StagedObject>> Stage(const PreparedObject& object) const;
+  virtual StatusOr<std::vector<Descriptor>> EncodeStaged(
+      std::span<const StagedObject* const> objects) const;
+
+  // Gets ready for batches of up to `objects` objects, so that the first requests do not pay
+  // for it (the CNN builds and runs its network at each batch size it will use). Default: none.
+  virtual Status WarmUp(std::size_t objects) const;
 };
 
 }  // namespace orthonet
