@@ -5,6 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <fstream>
+#include <future>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -191,19 +192,25 @@ int Run(const ServerConfig& config) {
         *encoder, BatchingOptions{.max_batch_objects = config.cnn_batch_objects,
                                   .max_wait = std::chrono::microseconds(config.cnn_batch_wait_us),
                                   .max_queued_objects = config.cnn_queue_objects});
-    const auto warm_start = std::chrono::steady_clock::now();
-    if (Status warm = batching->WarmUp(config.cnn_batch_objects); !warm.ok()) {
-      log::Error("CNN warm-up: " + warm.message());
-      return 1;
-    }
     log::Info("CNN batching: up to " + std::to_string(config.cnn_batch_objects) +
-              " objects per forward, " + std::to_string(config.cnn_queue_objects) +
-              " may wait; networks ready in " +
-              std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                 std::chrono::steady_clock::now() - warm_start)
-                                 .count()) +
-              " ms");
+              " objects per forward, " + std::to_string(config.cnn_queue_objects) + " may wait");
   }
+  // The networks for every batch size are planned while the memory loads (below), on their
+  // own thread: start-up costs the longer of the two, not their sum.
+  std::future<Status> warm_up = std::async(std::launch::async, [&batching, &config] {
+    if (!batching) return Status::Ok();
+    const auto start = std::chrono::steady_clock::now();
+    Status s = batching->WarmUp(config.cnn_batch_objects);
+    if (s.ok()) {
+      log::Info("CNN networks for batches of up to " + std::to_string(config.cnn_batch_objects) +
+                " objects ready in " +
+                std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                   std::chrono::steady_clock::now() - start)
+                                   .count()) +
+                " ms");
+    }
+    return s;
+  });
   RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
   HealthService health;  // NOT_SERVING until the memory is loaded
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -257,6 +264,12 @@ int Run(const ServerConfig& config) {
                         : "search_index = clusters: the memory holds fewer than " +
                               std::to_string(InstanceMemory::kIndexMinViews) +
                               " views, every query is compared with every view");
+  }
+  if (Status warm = warm_up.get(); !warm.ok()) {
+    log::Error("CNN warm-up: " + warm.message());
+    health.Shutdown();
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+    return 1;
   }
   service.SetMemory(memory->get());
   health.Set(true);
