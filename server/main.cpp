@@ -2,6 +2,7 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <fstream>
@@ -193,23 +194,30 @@ int Run(const ServerConfig& config) {
                                   .max_wait = std::chrono::microseconds(config.cnn_batch_wait_us),
                                   .max_queued_objects = config.cnn_queue_objects});
     log::Info("CNN batching: up to " + std::to_string(config.cnn_batch_objects) +
-              " objects per forward, " + std::to_string(config.cnn_queue_objects) + " may wait");
+              " objects per batch, " + std::to_string(config.cnn_queue_objects) + " may wait");
   }
-  // The networks for every batch size are planned while the memory loads (below), on their
-  // own thread: start-up costs the longer of the two, not their sum.
-  std::future<Status> warm_up = std::async(std::launch::async, [&batching, &config] {
-    if (!batching) return Status::Ok();
+  // The networks for every chunk size a batch or a request can need are planned on their own
+  // thread, beside the memory's loading and the first requests (which wait at most for the one
+  // being planned, as they would at its first use), so start-up does not wait for them.
+  const std::size_t largest_batch =
+      std::max<std::size_t>(config.cnn_batch_objects, config.max_views_per_request);
+  std::future<void> warm_up = std::async(std::launch::async, [encoder, largest_batch] {
     const auto start = std::chrono::steady_clock::now();
-    Status s = batching->WarmUp(config.cnn_batch_objects);
-    if (s.ok()) {
-      log::Info("CNN networks for batches of up to " + std::to_string(config.cnn_batch_objects) +
-                " objects ready in " +
+    Status s = Status::Ok();
+    try {
+      s = encoder->WarmUp(largest_batch);
+    } catch (const std::exception& e) {
+      s = Internal(e.what());
+    }
+    if (!s.ok()) {
+      log::Warn("CNN warm-up failed (each batch size is planned at its first use): " + s.message());
+    } else if (encoder->name() == "cnn") {
+      log::Info("CNN networks planned in " +
                 std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
                                    std::chrono::steady_clock::now() - start)
                                    .count()) +
                 " ms");
     }
-    return s;
   });
   RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
   HealthService health;  // NOT_SERVING until the memory is loaded
@@ -264,12 +272,6 @@ int Run(const ServerConfig& config) {
                         : "search_index = clusters: the memory holds fewer than " +
                               std::to_string(InstanceMemory::kIndexMinViews) +
                               " views, every query is compared with every view");
-  }
-  if (Status warm = warm_up.get(); !warm.ok()) {
-    log::Error("CNN warm-up: " + warm.message());
-    health.Shutdown();
-    server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
-    return 1;
   }
   service.SetMemory(memory->get());
   health.Set(true);

@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
       if (r.response.has_encoder_queue()) {
         const auto& q = r.response.encoder_queue();
         std::cout << "CNN queue: " << q.objects() << " objects in " << q.batches()
-                  << " forwards (largest " << q.largest_batch() << " of at most "
+                  << " batches (largest " << q.largest_batch() << " of at most "
                   << q.max_batch_objects() << "), " << q.queued_objects() << " waiting, "
                   << q.rejected_objects() << " refused when full, " << q.expired_objects()
                   << " past their deadline\n";

@@ -46,6 +46,12 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::EncodeBatchBefore(
 
 StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
     std::span<const PreparedObject* const> objects, Deadline deadline, Arrival* arrival) const {
+  {
+    // Refused at once, before the work of staging (checked again when the objects join).
+    std::lock_guard lock(mu_);
+    if (stop_) return Unavailable("the encoder is shutting down");
+    if (Status room = RoomLocked(objects.size()); !room.ok()) return room;
+  }
   // The objects' own part of the work (the CNN's rendering) runs here, on the caller's thread,
   // while the encoder works on an earlier batch; the queue holds what only it can do.
   std::vector<std::unique_ptr<StagedObject>> staged;

@@ -69,8 +69,10 @@ std::size_t ChunkObjects(std::size_t remaining) {
   return chunk;
 }
 
-// What Stage leaves for the shared forward: the object's three view images.
+// What Stage leaves for the shared forward: the object's three view images, and which encoder
+// rendered them (another one may render differently).
 struct RenderedViews final : StagedObject {
+  const CnnEncoder* by = nullptr;
   std::array<cv::Mat, 3> images;
 };
 
@@ -169,9 +171,9 @@ cv::Mat CnnEncoder::Blob(const std::vector<cv::Mat>& images) const {
 StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
                                       const std::string& output) const {
   if (images.empty()) return InvalidArgument("no images to run through the CNN");
-  const cv::Mat blob = Blob(images);
   cv::Mat out;
   try {
+    const cv::Mat blob = Blob(images);
     std::lock_guard lock(mu_);
     cv::dnn::Net& net = NetFor(images.size());
     net.setInput(blob);
@@ -180,6 +182,13 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
     return Internal("CNN forward failed: " + std::string(e.what()));
   }
   return out.reshape(1, static_cast<int>(images.size()));
+}
+
+std::vector<std::size_t> CnnEncoder::NetworkBatchSizes() const {
+  std::lock_guard lock(mu_);
+  std::vector<std::size_t> sizes;
+  for (const auto& [images, net] : nets_by_size_) sizes.push_back(images);
+  return sizes;
 }
 
 cv::dnn::Net& CnnEncoder::NetFor(std::size_t images) const {
@@ -220,6 +229,7 @@ StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeBatch(
 
 StatusOr<std::unique_ptr<StagedObject>> CnnEncoder::Stage(const PreparedObject& object) const {
   auto staged = std::make_unique<RenderedViews>();
+  staged->by = this;
   staged->images = Render(object);
   return std::unique_ptr<StagedObject>(std::move(staged));
 }
@@ -234,7 +244,7 @@ StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeStaged(
     images.clear();
     for (std::size_t i = done; i < done + chunk; ++i) {
       const auto* rendered = dynamic_cast<const RenderedViews*>(objects[i]);
-      if (!rendered) return Internal("an object staged by another encoder");
+      if (!rendered || rendered->by != this) return Internal("an object staged by another encoder");
       images.insert(images.end(), rendered->images.begin(), rendered->images.end());
     }
     StatusOr<cv::Mat> features = Forward(images, options_.feature_output);

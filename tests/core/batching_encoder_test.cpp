@@ -42,6 +42,11 @@ class GatedEncoder final : public Encoder {
     }
     return Encoder::EncodeBatch(objects);
   }
+  StatusOr<std::unique_ptr<StagedObject>> Stage(const PreparedObject& o) const override {
+    ++staged_;
+    return Encoder::Stage(o);
+  }
+  std::size_t staged() const { return staged_; }
 
   void Open() {
     std::lock_guard lock(mu_);
@@ -64,6 +69,7 @@ class GatedEncoder final : public Encoder {
   mutable std::condition_variable open_cv_, entered_cv_;
   mutable std::vector<std::size_t> batches_;
   mutable std::size_t entered_ = 0;
+  mutable std::atomic<std::size_t> staged_{0};
   bool open_ = false;
 };
 
@@ -161,6 +167,7 @@ TEST(BatchingEncoder, AFullQueueAnswersResourceExhaustedAtOnce) {
   EXPECT_NE(refused.status().message().find("retry with backoff"), std::string::npos)
       << refused.status().message();
   EXPECT_EQ(e.counters().rejected, 1u);
+  EXPECT_EQ(inner.staged(), 3u);  // the refused object was not staged (rendered) first
   inner.Open();
   EXPECT_TRUE(busy.get().ok());
   EXPECT_TRUE(a.get().ok());

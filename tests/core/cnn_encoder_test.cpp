@@ -88,7 +88,7 @@ double RelativeDifference(const Descriptor& a, const Descriptor& b) {
 TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
   auto enc = LoadOrDie(DefaultOptions());
   ASSERT_TRUE(enc);
-  ASSERT_TRUE(enc->WarmUp(8).ok());
+  EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3}));  // Load's own forward
   std::vector<PreparedObject> objects;
   for (const char* rel :
        {"chair/test/chair_0890.pcd", "table/test/table_0393.pcd", "monitor/test/monitor_0466.pcd",
@@ -109,6 +109,8 @@ TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
   StatusOr<std::vector<Descriptor>> together = enc->EncodeBatch(batch);
   StatusOr<std::vector<Descriptor>> from_staged = enc->EncodeStaged(staged_batch);
   ASSERT_TRUE(together.ok() && from_staged.ok());
+  // The chunks' networks, and no 21-image one.
+  EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12}));
   ASSERT_EQ(together->size(), objects.size());
   ASSERT_EQ(from_staged->size(), objects.size());
   for (std::size_t i = 0; i < objects.size(); ++i) {
@@ -120,10 +122,27 @@ TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
   EXPECT_GT(RelativeDifference((*together)[0], (*together)[1]), 0.05);
 }
 
+TEST(CnnEncoder, WarmUpPlansTheNetworkOfEveryChunkSize) {
+  auto enc = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(enc);
+  ASSERT_TRUE(enc->WarmUp(5).ok());  // chunks of 1, 2 and 4 objects
+  EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12}));
+  ASSERT_TRUE(enc->WarmUp(64).ok());  // never chunks above 8 objects
+  EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12, 24}));
+}
+
 TEST(CnnEncoder, RefusesAnObjectStagedByAnotherEncoder) {
   auto enc = LoadOrDie(DefaultOptions());
   ASSERT_TRUE(enc);
   const PreparedObject chair = Prepare("chair/test/chair_0890.pcd");
+  // Another CNN encoder may render differently (here: depth images).
+  CnnOptions depth = DefaultOptions();
+  depth.render.kind = ImageKind::kDepth;
+  auto other = LoadOrDie(depth);
+  ASSERT_TRUE(other);
+  std::unique_ptr<StagedObject> by_other = other->Stage(chair).value();
+  const StagedObject* theirs[] = {by_other.get()};
+  EXPECT_EQ(enc->EncodeStaged(theirs).status().code(), StatusCode::kInternal);
   const GoodEncoder good{GoodOptions{}};
   std::unique_ptr<StagedObject> foreign = good.Stage(chair).value();
   const StagedObject* one[] = {foreign.get()};

@@ -112,7 +112,7 @@ TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) 
   const auto& q = stats.response.encoder_queue();
   std::cout << kClients << " clients for " << seconds << " s: " << total << " requests, "
             << codes["OK"] << " served; CNN queue " << q.objects() << " objects in " << q.batches()
-            << " forwards (largest " << q.largest_batch() << "), " << q.rejected_objects()
+            << " batches (largest " << q.largest_batch() << "), " << q.rejected_objects()
             << " refused; daemon RSS " << rss_before / 1024 << " MiB before, peak " << peak / 1024
             << " MiB\n";
   EXPECT_GT(codes["OK"], 0u);

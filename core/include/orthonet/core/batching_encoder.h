@@ -36,7 +36,7 @@ struct BatchingOptions {
 };
 
 struct BatchingCounters {
-  std::uint64_t batches = 0;      // inner EncodeBatch calls
+  std::uint64_t batches = 0;      // inner EncodeStaged calls (one or more forwards each)
   std::uint64_t objects = 0;      // objects encoded
   std::uint64_t rejected = 0;     // objects refused because the queue was full
   std::uint64_t expired = 0;      // objects dropped because their deadline passed in the queue

@@ -61,6 +61,8 @@ class CnnEncoder final : public Encoder {
   // The three view images of an object, as the network sees them (before normalisation).
   std::array<cv::Mat, 3> Render(const PreparedObject& object) const;
   const CnnOptions& options() const { return options_; }
+  // Images per batch of each network planned so far (one network per batch size), ascending.
+  std::vector<std::size_t> NetworkBatchSizes() const;
   // sha256 of the model file, hex.
   const std::string& model_sha256() const { return model_sha256_; }
 
