@@ -201,24 +201,28 @@ int Run(const ServerConfig& config) {
   // being planned, as they would at its first use), so start-up does not wait for them.
   const std::size_t largest_batch =
       std::max<std::size_t>(config.cnn_batch_objects, config.max_views_per_request);
-  std::future<void> warm_up = std::async(std::launch::async, [encoder, largest_batch] {
-    const auto start = std::chrono::steady_clock::now();
-    Status s = Status::Ok();
-    try {
-      s = encoder->WarmUp(largest_batch);
-    } catch (const std::exception& e) {
-      s = Internal(e.what());
-    }
-    if (!s.ok()) {
-      log::Warn("CNN warm-up failed (each batch size is planned at its first use): " + s.message());
-    } else if (encoder->name() == "cnn") {
+  std::future<void> warm_up;
+  if (config.encoder.kind == "cnn") {
+    warm_up = std::async(std::launch::async, [encoder, largest_batch] {
+      const auto start = std::chrono::steady_clock::now();
+      Status s = Status::Ok();
+      try {
+        s = encoder->WarmUp(largest_batch);
+      } catch (const std::exception& e) {
+        s = Internal(e.what());
+      }
+      if (!s.ok()) {
+        log::Warn("CNN warm-up failed (each batch size is planned at its first use): " +
+                  s.message());
+        return;
+      }
       log::Info("CNN networks planned in " +
                 std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
                                    std::chrono::steady_clock::now() - start)
                                    .count()) +
                 " ms");
-    }
-  });
+    });
+  }
   RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
   HealthService health;  // NOT_SERVING until the memory is loaded
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();

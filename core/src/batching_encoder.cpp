@@ -6,7 +6,7 @@
 namespace orthonet {
 
 struct BatchingEncoder::Job {
-  std::vector<const StagedObject*> objects;
+  std::span<const StagedObject* const> objects;
   Deadline deadline;
   std::promise<StatusOr<std::vector<Descriptor>>> result;
 };
@@ -54,16 +54,9 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
   }
   // The objects' own part of the work (the CNN's rendering) runs here, on the caller's thread,
   // while the encoder works on an earlier batch; the queue holds what only it can do.
-  std::vector<std::unique_ptr<StagedObject>> staged;
-  staged.reserve(objects.size());
-  Job job{{}, deadline, {}};
-  job.objects.reserve(objects.size());
-  for (const PreparedObject* object : objects) {
-    StatusOr<std::unique_ptr<StagedObject>> s = inner_.Stage(*object);
-    if (!s.ok()) return s.status();
-    staged.push_back(std::move(s).value());
-    job.objects.push_back(staged.back().get());
-  }
+  StatusOr<StagedBatch> staged = StageAll(inner_, objects);
+  if (!staged.ok()) return staged.status();
+  Job job{staged->objects, deadline, {}};
   std::future<StatusOr<std::vector<Descriptor>>> result = job.result.get_future();
   {
     std::lock_guard lock(mu_);

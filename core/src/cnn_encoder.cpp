@@ -214,17 +214,9 @@ StatusOr<Descriptor> CnnEncoder::Encode(const PreparedObject& object) const {
 
 StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeBatch(
     std::span<const PreparedObject* const> objects) const {
-  std::vector<std::unique_ptr<StagedObject>> staged;
-  std::vector<const StagedObject*> views;
-  staged.reserve(objects.size());
-  views.reserve(objects.size());
-  for (const PreparedObject* o : objects) {
-    StatusOr<std::unique_ptr<StagedObject>> s = Stage(*o);
-    if (!s.ok()) return s.status();
-    staged.push_back(std::move(s).value());
-    views.push_back(staged.back().get());
-  }
-  return EncodeStaged(views);
+  StatusOr<StagedBatch> staged = StageAll(*this, objects);
+  if (!staged.ok()) return staged.status();
+  return EncodeStaged(staged->objects);
 }
 
 StatusOr<std::unique_ptr<StagedObject>> CnnEncoder::Stage(const PreparedObject& object) const {
@@ -266,7 +258,8 @@ StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeStaged(
 Status CnnEncoder::WarmUp(std::size_t objects) const {
   const int side = options_.render.resolution;
   const cv::Mat blank(side, side, CV_8U, cv::Scalar(255));
-  for (std::size_t chunk = 1; chunk <= std::min(objects, kLargestChunkObjects); chunk *= 2) {
+  // Load already ran the one-object (3-image) network.
+  for (std::size_t chunk = 2; chunk <= std::min(objects, kLargestChunkObjects); chunk *= 2) {
     StatusOr<cv::Mat> f =
         Forward(std::vector<cv::Mat>(kImagesPerObject * chunk, blank), options_.feature_output);
     if (!f.ok()) return f.status();

@@ -47,4 +47,18 @@ StatusOr<std::vector<Descriptor>> Encoder::EncodeStaged(
 
 Status Encoder::WarmUp(std::size_t /*objects*/) const { return Status::Ok(); }
 
+StatusOr<StagedBatch> StageAll(const Encoder& encoder,
+                               std::span<const PreparedObject* const> objects) {
+  StagedBatch batch;
+  batch.owned.reserve(objects.size());
+  batch.objects.reserve(objects.size());
+  for (const PreparedObject* object : objects) {
+    StatusOr<std::unique_ptr<StagedObject>> s = encoder.Stage(*object);
+    if (!s.ok()) return s.status();
+    batch.owned.push_back(std::move(s).value());
+    batch.objects.push_back(batch.owned.back().get());
+  }
+  return batch;
+}
+
 }  // namespace orthonet

@@ -19,18 +19,29 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// An object's "descriptor" is its point count, so every answer can be traced to its object.
-// While the gate is closed, EncodeBatch blocks, which lets a test fill the queue behind it.
-class GatedEncoder final : public Encoder {
+// An object's "descriptor" is its point count, so every answer can be traced to its object;
+// an object of kPoison points fails.
+class PointCountEncoder : public Encoder {
  public:
-  std::string name() const override { return "gated"; }
-  std::string fingerprint() const override { return "gated/v1"; }
+  explicit PointCountEncoder(std::string name) : name_(std::move(name)) {}
+  std::string name() const override { return name_; }
+  std::string fingerprint() const override { return name_ + "/v1"; }
   std::size_t dimension() const override { return 1; }
   float default_unknown_distance() const override { return 0; }
   StatusOr<Descriptor> Encode(const PreparedObject& o) const override {
     if (o.cloud.size() == kPoison) return InvalidArgument("poisoned object");
     return Descriptor{static_cast<float>(o.cloud.size())};
   }
+  static constexpr std::size_t kPoison = 999;
+
+ private:
+  std::string name_;
+};
+
+// While the gate is closed, EncodeBatch blocks, which lets a test fill the queue behind it.
+class GatedEncoder final : public PointCountEncoder {
+ public:
+  GatedEncoder() : PointCountEncoder("gated") {}
   StatusOr<std::vector<Descriptor>> EncodeBatch(
       std::span<const PreparedObject* const> objects) const override {
     {
@@ -61,8 +72,6 @@ class GatedEncoder final : public Encoder {
     std::lock_guard lock(mu_);
     return batches_;
   }
-
-  static constexpr std::size_t kPoison = 999;
 
  private:
   mutable std::mutex mu_;
@@ -259,15 +268,9 @@ TEST(BatchingEncoder, ABatchWaitsForAnnouncedCallersButNeverForALoneOne) {
 }
 
 // Records on which thread each part of the work ran.
-class ThreadRecordingEncoder final : public Encoder {
+class ThreadRecordingEncoder final : public PointCountEncoder {
  public:
-  std::string name() const override { return "threads"; }
-  std::string fingerprint() const override { return "threads/v1"; }
-  std::size_t dimension() const override { return 1; }
-  float default_unknown_distance() const override { return 0; }
-  StatusOr<Descriptor> Encode(const PreparedObject& o) const override {
-    return Descriptor{static_cast<float>(o.cloud.size())};
-  }
+  ThreadRecordingEncoder() : PointCountEncoder("threads") {}
   StatusOr<std::unique_ptr<StagedObject>> Stage(const PreparedObject& o) const override {
     std::lock_guard lock(mu_);
     staged_on_.push_back(std::this_thread::get_id());

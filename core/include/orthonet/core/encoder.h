@@ -63,4 +63,12 @@ class Encoder {
   virtual Status WarmUp(std::size_t objects) const;
 };
 
+// Objects staged by one encoder (owned), with the pointers its EncodeStaged takes, in order.
+struct StagedBatch {
+  std::vector<std::unique_ptr<StagedObject>> owned;
+  std::vector<const StagedObject*> objects;
+};
+StatusOr<StagedBatch> StageAll(const Encoder& encoder,
+                               std::span<const PreparedObject* const> objects);
+
 }  // namespace orthonet
