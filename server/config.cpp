@@ -168,7 +168,8 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return Str(c.encoder.cnn.threads); }},
       {"cnn_batch_objects",
-       "most objects (3 images each) in one CNN forward, gathered from concurrent requests; "
+       "most objects (3 images each) in one CNN batch, gathered from concurrent requests (run in "
+       "forwards of 1, 2, 4 or 8 objects); "
        "0 = no cross-request batching",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("cnn_batch_objects", v, c.cnn_batch_objects);
