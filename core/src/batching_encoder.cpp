@@ -66,6 +66,13 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
     }
     if (objects.empty()) return std::vector<Descriptor>{};
     if (stop_) return Unavailable("the encoder is shutting down");
+    // A caller whose deadline passed while its views were rendered is not worth a place in the
+    // queue either; counted as expired like those dropped at their turn.
+    if (deadline <= std::chrono::steady_clock::now()) {
+      counters_.expired += objects.size();
+      return DeadlineExceeded(
+          "the caller's deadline passed before its objects reached the encoder");
+    }
     if (Status room = RoomLocked(objects.size()); !room.ok()) return room;
     queue_.push_back(&job);
     queued_objects_ += objects.size();

@@ -88,6 +88,14 @@ PreparedObject ObjectWithPoints(std::size_t n) {
   return o;
 }
 
+// One caller whose batch holds the encoder (behind the closed gate) until the test opens it.
+std::future<StatusOr<Descriptor>> Occupy(const BatchingEncoder& e, const GatedEncoder& inner,
+                                         const PreparedObject& o) {
+  auto busy = std::async(std::launch::async, [&e, &o] { return e.Encode(o); });
+  inner.WaitEntered(1);
+  return busy;
+}
+
 // Waits until the encoder has `n` objects queued (the callers' threads are running).
 void WaitQueued(const BatchingEncoder& e, std::size_t n) {
   while (e.counters().queued < n) std::this_thread::sleep_for(1ms);
@@ -131,8 +139,7 @@ TEST(BatchingEncoder, BatchesNeverExceedTheLimitAndKeepRequestsWhole) {
   GatedEncoder inner;
   BatchingEncoder e(inner, {.max_batch_objects = 4});
   PreparedObject first = ObjectWithPoints(1);
-  auto busy = std::async(std::launch::async, [&] { return e.Encode(first); });
-  inner.WaitEntered(1);
+  auto busy = Occupy(e, inner, first);
   // Requests of 3, 2, 2 and 1 objects: 3 fits, 3+2 does not; then 2+2; then 1.
   std::vector<std::vector<PreparedObject>> requests;
   for (std::size_t n : {3, 2, 2, 1}) {
@@ -166,8 +173,7 @@ TEST(BatchingEncoder, AFullQueueAnswersResourceExhaustedAtOnce) {
   GatedEncoder inner;
   BatchingEncoder e(inner, {.max_batch_objects = 8, .max_queued_objects = 2});
   PreparedObject o = ObjectWithPoints(5);
-  auto busy = std::async(std::launch::async, [&] { return e.Encode(o); });
-  inner.WaitEntered(1);
+  auto busy = Occupy(e, inner, o);
   auto a = std::async(std::launch::async, [&] { return e.Encode(o); });
   auto b = std::async(std::launch::async, [&] { return e.Encode(o); });
   WaitQueued(e, 2);
@@ -184,23 +190,32 @@ TEST(BatchingEncoder, AFullQueueAnswersResourceExhaustedAtOnce) {
   EXPECT_TRUE(e.Encode(o).ok());  // served again once the queue drained
 }
 
-TEST(BatchingEncoder, WorkWhoseDeadlinePassedInTheQueueIsDroppedUnencoded) {
+TEST(BatchingEncoder, WorkWhoseDeadlinePassesBeforeItsTurnIsDroppedUnencoded) {
   GatedEncoder inner;
   BatchingEncoder e(inner, {});
   PreparedObject o = ObjectWithPoints(5);
-  auto busy = std::async(std::launch::async, [&] { return e.Encode(o); });
-  inner.WaitEntered(1);
+  auto busy = Occupy(e, inner, o);
   const PreparedObject* one[] = {&o};
-  auto late = std::async(std::launch::async, [&] {
+  // Passed while the object was staged (the CNN's rendering, slow on a loaded machine): the
+  // caller hears so at once, not after the batch ahead, and takes no place in the queue.
+  auto staged_late = std::async(std::launch::async, [&] {
+    return e.EncodeBatchBefore(one, std::chrono::steady_clock::now() - 1ms);
+  });
+  ASSERT_EQ(staged_late.wait_for(10s), std::future_status::ready);
+  EXPECT_EQ(staged_late.get().status().code(), StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(e.counters().expired, 1u);
+  EXPECT_EQ(e.counters().queued, 0u);
+  // Passes while the object waits in the queue: dropped when its turn comes.
+  auto queued_late = std::async(std::launch::async, [&] {
     return e.EncodeBatchBefore(one, std::chrono::steady_clock::now() + 20ms);
   });
   WaitQueued(e, 1);
   std::this_thread::sleep_for(40ms);
   inner.Open();
   EXPECT_TRUE(busy.get().ok());
-  EXPECT_EQ(late.get().status().code(), StatusCode::kDeadlineExceeded);
-  EXPECT_EQ(e.counters().expired, 1u);
-  EXPECT_EQ(inner.batches(), std::vector<std::size_t>{1});  // the late object never ran
+  EXPECT_EQ(queued_late.get().status().code(), StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(e.counters().expired, 2u);
+  EXPECT_EQ(inner.batches(), std::vector<std::size_t>{1});  // neither late object ran
 }
 
 TEST(BatchingEncoder, OneCallersBadObjectFailsOnlyThatCaller) {
@@ -208,8 +223,7 @@ TEST(BatchingEncoder, OneCallersBadObjectFailsOnlyThatCaller) {
   BatchingEncoder e(inner, {});
   PreparedObject good = ObjectWithPoints(4);
   PreparedObject bad = ObjectWithPoints(GatedEncoder::kPoison);
-  auto busy = std::async(std::launch::async, [&] { return e.Encode(good); });
-  inner.WaitEntered(1);
+  auto busy = Occupy(e, inner, good);
   auto a = std::async(std::launch::async, [&] { return e.Encode(good); });
   WaitQueued(e, 1);
   auto b = std::async(std::launch::async, [&] { return e.Encode(bad); });

@@ -133,32 +133,48 @@ TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) 
 }
 
 TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
-  Start({"--cnn-batch-objects", "1"});  // one object per forward: a queue forms quickly
-  Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(30)});
-  // 50 ms: long enough to reach the queue even under ThreadSanitizer (with 20 ms the call once
-  // expired in transport, so the daemon never saw it), far short of six forwards.
-  Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(50)});
+  // One object per forward, so a queue forms quickly; room for all the patient callers.
+  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "32"});
+  // The warm-up's forwards (started beside start-up) would share the cores with the calls below.
+  for (int i = 0; i < 600 && daemon_->Log().find("CNN networks planned") == std::string::npos;
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_NE(daemon_->Log().find("CNN networks planned"), std::string::npos) << daemon_->Log();
+  Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(60)});
   std::vector<std::thread> busy;
   std::atomic<int> ok{0};
-  for (int i = 0; i < 6; ++i) {
+  constexpr int kPatient = 24;
+  for (int i = 0; i < kPatient; ++i) {
     busy.emplace_back([&] { ok += patient.Recognize(objects_[0]).ok(); });
   }
-  // Behind six forwards of ~20 ms each (more under sanitizers), a 50 ms deadline cannot be met.
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  // The hurried call goes once at least 12 objects wait: 12 forwards of >= 20 ms each are
+  // far more than its 100 ms, which is still long enough to reach the queue on a loaded machine
+  // under ThreadSanitizer (with 20 ms a call once expired in transport, unseen by the daemon).
+  std::uint64_t queued = 0;
+  for (int i = 0; i < 3000 && queued < 12; ++i) {
+    auto stats = patient.GetStats();
+    ASSERT_TRUE(stats.ok());
+    queued = stats.response.encoder_queue().queued_objects();
+    if (queued < 12) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_GE(queued, 12u);
+  Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(100)});
   auto late = hurried.Recognize(objects_[1]);
   for (auto& t : busy) t.join();
   EXPECT_EQ(late.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
-  EXPECT_EQ(ok.load(), 6);
+  EXPECT_EQ(ok.load(), kPatient);
   // The daemon noticed too: its queue dropped the object when its turn came, instead of
-  // computing an answer nobody waits for. (The turn comes right after the last forward.)
-  std::uint64_t expired = 0;
-  for (int i = 0; i < 100 && expired == 0; ++i) {
+  // computing an answer nobody waits for. (Its turn may come after the last patient's answer.)
+  v1::EncoderQueueStats q;
+  for (int i = 0; i < 100 && q.expired_objects() == 0; ++i) {
     auto stats = patient.GetStats();
     ASSERT_TRUE(stats.ok());
-    expired = stats.response.encoder_queue().expired_objects();
-    if (expired == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    q = stats.response.encoder_queue();
+    if (q.expired_objects() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  EXPECT_EQ(expired, 1u) << daemon_->Log();
+  EXPECT_EQ(q.expired_objects(), 1u) << daemon_->Log();
+  EXPECT_EQ(q.objects(), kPatient + 1u);  // the patients' and the Teach's: not the hurried one
   EXPECT_TRUE(patient.Recognize(objects_[1]).ok());
 }
 

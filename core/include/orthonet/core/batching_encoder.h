@@ -39,7 +39,7 @@ struct BatchingCounters {
   std::uint64_t batches = 0;      // inner EncodeStaged calls (one or more forwards each)
   std::uint64_t objects = 0;      // objects encoded
   std::uint64_t rejected = 0;     // objects refused because the queue was full
-  std::uint64_t expired = 0;      // objects dropped because their deadline passed in the queue
+  std::uint64_t expired = 0;      // dropped unencoded: deadline passed before their turn
   std::size_t largest_batch = 0;  // objects
   std::size_t queued = 0;         // objects waiting now
 };
