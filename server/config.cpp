@@ -115,7 +115,8 @@ const std::vector<Option>& Options() {
          return Status::Ok();
        },
        [](const ServerConfig& c) { return c.encoder.cnn.model_path; }},
-      {"cnn_feature_output", "name of the model's pooled-feature output",
+      {"cnn_feature_output",
+       "name of the model's feature output (a spatial map is averaged over its positions)",
        [](ServerConfig& c, const std::string& v) {
          c.encoder.cnn.feature_output = v;
          return Status::Ok();

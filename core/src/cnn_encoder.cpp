@@ -117,6 +117,10 @@ CnnEncoder::CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Ne
      << "/mean=" << options_.mean[0] << "," << options_.mean[1] << "," << options_.mean[2]
      << "/std=" << options_.std[0] << "," << options_.std[1] << "," << options_.std[2]
      << "/render=" << DescribeRender(options_.render) << "/pool=" << PoolingName(options_.pooling);
+  // Only a map output is pooled spatially; the default (avg) keeps older fingerprints valid.
+  if (options_.map_pooling == MapPooling::kMax) os << "/map=max";
+  if (options_.map_pooling == MapPooling::kGem) os << "/map=gem" << options_.gem_power;
+  if (options_.map_pooling == MapPooling::kNone) os << "/map=none";
   fingerprint_ = os.str();
 }
 
@@ -181,7 +185,40 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
   } catch (const cv::Exception& e) {
     return Internal("CNN forward failed: " + std::string(e.what()));
   }
+  // A spatial map [N, C, h, w] (e.g. the last conv before the model's own average pooling).
+  if (out.dims == 4 && out.size[2] * out.size[3] > 1 && options_.map_pooling != MapPooling::kNone) {
+    return PoolMap(out);
+  }
   return out.reshape(1, static_cast<int>(images.size()));
+}
+
+cv::Mat CnnEncoder::PoolMap(const cv::Mat& map) const {
+  const int n = map.size[0], c = map.size[1], hw = map.size[2] * map.size[3];
+  cv::Mat rows(n, c, CV_32F);
+  const float p = options_.gem_power;
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < c; ++k) {
+      const float* v = map.ptr<float>(i, k);
+      float r = 0;
+      switch (options_.map_pooling) {
+        case MapPooling::kAvg:
+          for (int j = 0; j < hw; ++j) r += v[j];
+          r /= static_cast<float>(hw);
+          break;
+        case MapPooling::kMax:
+          r = *std::max_element(v, v + hw);
+          break;
+        case MapPooling::kGem:
+          for (int j = 0; j < hw; ++j) r += std::pow(std::max(v[j], 0.0f), p);
+          r = std::pow(r / static_cast<float>(hw), 1.0f / p);
+          break;
+        case MapPooling::kNone:  // Forward keeps such a map whole
+          break;
+      }
+      rows.at<float>(i, k) = r;
+    }
+  }
+  return rows;
 }
 
 std::vector<std::size_t> CnnEncoder::NetworkBatchSizes() const {

@@ -14,11 +14,12 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
   return object;
 }
 
-PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y) {
+PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y,
+                               bool mirror) {
   PreparedObject out;
   out.cloud = object.cloud;
   out.frame = object.frame;
-  const double sx = flip_x ? -1 : 1, sy = flip_y ? -1 : 1, sz = sx * sy;
+  const double sx = flip_x ? -1 : 1, sy = flip_y ? -1 : 1, sz = sx * sy * (mirror ? -1 : 1);
   out.frame.axes.col(0) *= sx;
   out.frame.axes.col(1) *= sy;
   out.frame.axes.col(2) *= sz;

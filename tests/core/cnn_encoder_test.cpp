@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
+#include <numeric>
 #include <opencv2/imgcodecs.hpp>
 
 #include "orthonet/core/cnn_encoder.h"
@@ -72,6 +74,47 @@ TEST(CnnEncoder, BatchOfThreeEqualsThreeSingleForwards) {
   }
   // The three views see different things.
   EXPECT_GT(cv::norm(batch->row(0), batch->row(1), cv::NORM_L2), 1.0);
+}
+
+TEST(CnnEncoder, ASpatialMapOutputIsPooledAsConfigured) {
+  // The last 1x1 conv's map (1280 x 5 x 5 at 150 px) is what the model's "feature" averages.
+  const std::string map = "onnx_node!Conv_95_relu6";
+  auto reference = LoadOrDie(DefaultOptions());
+  ASSERT_TRUE(reference);
+  const std::array<cv::Mat, 3> views = reference->Render(Prepare("chair/test/chair_0890.pcd"));
+  const std::vector<cv::Mat> images(views.begin(), views.end());
+  StatusOr<cv::Mat> feature = reference->Forward(images, "feature");
+  ASSERT_TRUE(feature.ok());
+  std::map<MapPooling, cv::Mat> pooled;
+  for (MapPooling p : {MapPooling::kAvg, MapPooling::kMax, MapPooling::kGem, MapPooling::kNone}) {
+    CnnOptions o = DefaultOptions();
+    o.feature_output = map;
+    o.map_pooling = p;
+    o.feature_dim = p == MapPooling::kNone ? 1280 * 25 : 1280;
+    auto enc = LoadOrDie(o);
+    ASSERT_TRUE(enc);
+    StatusOr<cv::Mat> f = enc->Forward(images, map);
+    ASSERT_TRUE(f.ok()) << f.status().ToString();
+    ASSERT_EQ(f->rows, 3);
+    ASSERT_EQ(static_cast<std::size_t>(f->cols), o.feature_dim);
+    pooled[p] = *f;
+  }
+  EXPECT_LT(cv::norm(pooled[MapPooling::kAvg], *feature, cv::NORM_INF), 1e-4);
+  // Per channel: avg <= generalised mean (p = 3) <= max, and not all equal.
+  cv::Mat below = pooled[MapPooling::kAvg] > pooled[MapPooling::kGem] + 1e-5f;
+  cv::Mat above = pooled[MapPooling::kGem] > pooled[MapPooling::kMax] + 1e-5f;
+  EXPECT_EQ(cv::countNonZero(below), 0);
+  EXPECT_EQ(cv::countNonZero(above), 0);
+  EXPECT_GT(cv::norm(pooled[MapPooling::kMax], pooled[MapPooling::kAvg], cv::NORM_INF), 0.1);
+  // Unpooled: channel-major 5 x 5 positions; their mean is the feature again.
+  const cv::Mat flat = pooled[MapPooling::kNone];
+  for (int c : {0, 639, 1279}) {
+    for (int v = 0; v < 3; ++v) {
+      const float* pos = flat.ptr<float>(v) + c * 25;
+      const float mean = std::accumulate(pos, pos + 25, 0.0f) / 25;
+      EXPECT_NEAR(mean, feature->at<float>(v, c), 1e-4) << "view " << v << " channel " << c;
+    }
+  }
 }
 
 // Largest |a - b| over the largest |b|: batched and single forwards differ only by float

@@ -119,9 +119,10 @@ TEST(SignRules, EveryRuleGivesARightHandedFrameOnThePrincipalAxes) {
 TEST(SignRules, FlippedFramesStayConsistentWithTheirPoints) {
   StatusOr<PreparedObject> o = PrepareObject(Load("chair/test/chair_0890.pcd"), ValidationLimits{});
   ASSERT_TRUE(o.ok());
-  for (int variant = 1; variant < 4; ++variant) {
-    const PreparedObject f = WithFlippedAxes(*o, variant & 1, variant & 2);
-    EXPECT_NEAR(f.frame.axes.determinant(), 1.0, 1e-9);
+  // Variants 4-7 are the mirror images (Z negated as well): left-handed frames.
+  for (int variant = 1; variant < 8; ++variant) {
+    const PreparedObject f = WithFlippedAxes(*o, variant & 1, variant & 2, variant & 4);
+    EXPECT_NEAR(f.frame.axes.determinant(), variant & 4 ? -1.0 : 1.0, 1e-9);
     EXPECT_TRUE(f.frame.size().isApprox(o->frame.size(), 1e-9));
     for (std::size_t i = 0; i < f.local.size(); i += 97) {
       EXPECT_LT((f.frame.ToLocal(f.cloud.points[i]).cast<float>() - f.local[i]).norm(), 1e-3f);

@@ -13,6 +13,9 @@ const char* const kEncoderFlagsUsage = R"( GOOD:
  CNN:
   --model FILE           ONNX backbone (default ../shared/models/mobilenetv2-12-int8-dequant-f32.onnx)
   --feature-output NAME  pooled-feature output (default feature); --feature-dim N (default 1280)
+  --map-pooling P        an output that is a spatial map [N,C,h,w] becomes C values by avg
+                         (default), max or gemP (generalised mean, e.g. gem3), or stays whole
+                         with none (then --feature-dim is C*h*w)
   --resolution PX        projection image side = network input (default 150)
   --image KIND           density (default), depth or occupancy
   --splat R              point disc radius, fraction of the image side (default 0.03)
@@ -58,6 +61,20 @@ bool ParseEncoderFlag(const std::string& a, const std::function<std::string()>& 
     settings.cnn.feature_output = value();
   } else if (a == "--feature-dim") {
     settings.cnn.feature_dim = std::stoul(value());
+  } else if (a == "--map-pooling") {
+    const std::string v = value();
+    if (v == "avg") {
+      settings.cnn.map_pooling = MapPooling::kAvg;
+    } else if (v == "max") {
+      settings.cnn.map_pooling = MapPooling::kMax;
+    } else if (v == "none") {
+      settings.cnn.map_pooling = MapPooling::kNone;
+    } else if (v.rfind("gem", 0) == 0) {
+      settings.cnn.map_pooling = MapPooling::kGem;
+      if (v.size() > 3) settings.cnn.gem_power = std::stof(v.substr(3));
+    } else {
+      throw std::invalid_argument("--map-pooling: avg, max or gemP (e.g. gem3)");
+    }
   } else if (a == "--resolution") {
     settings.cnn.render.resolution = std::stoi(value());
   } else if (a == "--image") {

@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import subprocess
+import shlex
 import sys
 import time
 
@@ -54,6 +55,19 @@ RUNS["cnn_density_150_paper_signs"] = ["--encoder", "cnn", "--image", "density",
 RUNS["cnn_density_150_augmented"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
                                      "--normalize", "none,sqrt", "--distance", "chi2,cosine", "--k", "1,3",
                                      "--augment-signs"]
+# What is taken from the network: the last 1x1 conv's 1280 x 5 x 5 map pooled otherwise than the
+# model's average, an earlier layer, or the map kept whole (positions are meaningful in the
+# object's frame).
+MAP = ["--encoder", "cnn", "--image", "density", "--feature-output"]
+RUNS["cnn_density_150_map_max"] = MAP + ["onnx_node!Conv_95_relu6", "--map-pooling", "max", "--pooling", "max,concat"]
+RUNS["cnn_density_150_map_gem3"] = MAP + ["onnx_node!Conv_95_relu6", "--map-pooling", "gem3", "--pooling", "max,concat"]
+RUNS["cnn_density_150_layer92"] = MAP + ["onnx_node!Conv_92_relu6", "--feature-dim", "960", "--pooling", "max,concat"]
+RUNS["cnn_density_150_map_none94"] = MAP + ["onnx_node!Conv_94", "--map-pooling", "none", "--feature-dim", "8000",
+                                            "--pooling", "concat", "--distance", "l2,cosine"]
+RUNS["cnn_density_150_map_none95"] = MAP + ["onnx_node!Conv_95_relu6", "--map-pooling", "none", "--feature-dim", "32000",
+                                            "--pooling", "max,concat", "--distance", "chi2,cosine"]
+RUNS["cnn_density_150_mirrored"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max", "--normalize", "none,sqrt",
+                                    "--distance", "chi2", "--k", "1,3", "--augment-mirror"]
 # Runs that only re-pool or re-measure the same images share one feature cache.
 CACHE_DIR = os.environ.get("ORTHONET_EVAL_CACHE", "/tmp/orthonet-eval-cache")
 CACHE = {"cnn_depth_150": "depth150", "cnn_depth_150_grid": "depth150", "cnn_depth_150_js": "depth150"}
@@ -71,7 +85,7 @@ def run(name, args, rerun):
     t0 = time.time()
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
     data = json.loads(out)
-    data["command"] = "build/tools/eval/orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv " + " ".join(args)
+    data["command"] = "build/tools/eval/orthonet-eval offline --manifest ../shared/datasets/modelnet10/manifest.csv " + " ".join(shlex.quote(x) for x in args)
     data["wall_seconds"] = round(time.time() - t0, 1)
     json.dump(data, open(path, "w"), indent=1)
     return data
@@ -185,6 +199,39 @@ def write_report(res):
                   "| pooling | normalise | distance | k | AIA / ACA |", "| --- | --- | --- | --- | --- |"]
         for r in sorted(a["results"], key=lambda r: -r["aia"]):
             lines.append(f"| {r['pooling']} | {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} |")
+        lines.append("")
+
+    layers = [("cnn_density_150", "`feature` (the model's average of the 1280 x 5 x 5 map)"),
+              ("cnn_density_150_map_max", "the same map, spatial max"),
+              ("cnn_density_150_map_gem3", "the same map, generalised mean p = 3"),
+              ("cnn_density_150_layer92", "the 960 x 5 x 5 expansion before it (`Conv_92_relu6`), average"),
+              ("cnn_density_150_map_none94", "the 320 x 5 x 5 projection (`Conv_94`) kept whole, 8,000 values"),
+              ("cnn_density_150_map_none95", "the 1280 x 5 x 5 map kept whole, 32,000 values")]
+    if any(res.get(n) for n, _ in layers[1:]):
+        lines += ["## What is taken from the network (density, 150 px, 1-NN)", "",
+                  "The output layer and its spatial pooling (`--feature-output`, `--map-pooling`); the best",
+                  "of the distances each run tried.", "",
+                  "| feature | max | concat |", "| --- | --- | --- |"]
+        for name, label in layers:
+            d = res.get(name)
+            if not d:
+                continue
+            cells = []
+            for p in ["max", "concat"]:
+                rs = [r for r in d["results"] if r["pooling"] == p and r["normalize"] == "none" and r["k"] == 1]
+                r = max(rs, key=lambda r: r["aia"], default=None)
+                cells.append(f"{fmt(r)} ({r['distance']})" if r else "-")
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append("")
+
+    m = res.get("cnn_density_150_mirrored")
+    if m:
+        lines += ["## Memory under the four sign choices and their mirror images (density, 150 px, max)", "",
+                  "Eight views per train object (`--augment-mirror`): the four right-handed frames and the",
+                  "four left-handed ones, i.e. also the object's mirror image.", "",
+                  "| normalise | distance | k | AIA / ACA |", "| --- | --- | --- | --- |"]
+        for r in sorted(m["results"], key=lambda r: -r["aia"]):
+            lines.append(f"| {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} |")
         lines.append("")
 
     lines += ["## Weight-free peers in the same harness (1-NN)", "", "| descriptor | distance | AIA / ACA | ms / object |",

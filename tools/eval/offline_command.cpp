@@ -48,6 +48,7 @@ options:
 constexpr const char* kUsageTail = R"( offline only:
   --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
   --augment-signs        store each train object under all four sign choices of its frame
+  --augment-mirror       and under the four of its mirror image (eight per object)
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
@@ -97,6 +98,8 @@ int OfflineCommand(int argc, char** argv) {
         options.export_path = value();
       else if (a == "--augment-signs")
         options.augment_signs = true;
+      else if (a == "--augment-mirror")
+        options.augment_signs = options.augment_mirror = true;
       else if (a == "--frame-signs") {
         StatusOr<AxisSignRule> r = ParseAxisSignRule(value());
         check(r.status());

@@ -27,7 +27,7 @@ struct Encoded {
 };
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
-               Encoded& e, bool augment, AxisSignRule rule) {
+               Encoded& e, int variants, AxisSignRule rule) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
   const auto t1 = Clock::now();
@@ -40,9 +40,9 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
   if (!object.ok()) return;
   if (cnn) {
     std::vector<cv::Mat> images;
-    for (int variant = 0; variant < (augment ? 4 : 1); ++variant) {
-      const std::array<cv::Mat, 3> views =
-          cnn->Render(variant == 0 ? *object : WithFlippedAxes(*object, variant & 1, variant & 2));
+    for (int variant = 0; variant < variants; ++variant) {
+      const std::array<cv::Mat, 3> views = cnn->Render(
+          variant == 0 ? *object : WithFlippedAxes(*object, variant & 1, variant & 2, variant & 4));
       images.insert(images.end(), views.begin(), views.end());
     }
     const auto t3 = Clock::now();
@@ -64,7 +64,7 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
 // Frames and images in parallel; the CNN forward itself is serialised inside the encoder and uses
 // OpenCV's own threads.
 std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const Encoder& encoder,
-                               const OfflineOptions& options, const char* what, bool augment) {
+                               const OfflineOptions& options, const char* what, int variants) {
   const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
   std::vector<Encoded> out(entries.size());
   std::atomic<std::size_t> next{0}, done{0};
@@ -72,7 +72,7 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   const auto start = Clock::now();
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
-      EncodeOne(entries[i], encoder, cnn, out[i], augment, options.sign_rule);
+      EncodeOne(entries[i], encoder, cnn, out[i], variants, options.sign_rule);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -263,14 +263,15 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   };
 
   std::vector<Encoded> train_enc, test_enc;
-  const std::string key = encoder.fingerprint() + (cnn ? "/views" : "") +
-                          (options.augment_signs ? "/augmented" : "") +
-                          "/frame=" + AxisSignRuleName(options.sign_rule);
+  const std::string key =
+      encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
+      (options.augment_mirror ? "/mirrored" : "") + "/frame=" + AxisSignRuleName(options.sign_rule);
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {
-    train_enc = EncodeAll(train, encoder, options, "train", options.augment_signs);
-    test_enc = EncodeAll(test, encoder, options, "test", false);
+    const int variants = options.augment_signs ? (options.augment_mirror ? 8 : 4) : 1;
+    train_enc = EncodeAll(train, encoder, options, "train", variants);
+    test_enc = EncodeAll(test, encoder, options, "test", 1);
     if (!options.cache_path.empty()) {
       WriteCache(options.cache_path + ".train", key, train, train_enc);
       WriteCache(options.cache_path + ".test", key, test, test_enc);
@@ -325,7 +326,7 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
             const std::size_t per = 3 * view_dim;
             for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
               std::span<const float> views(train_enc[i].features.data() + v * per, per);
-              memory.Add(4 * i + v + 1, train[i].category,
+              memory.Add(8 * i + v + 1, train[i].category,
                          Normalize(Pool(pooling, views, view_dim), norm));
             }
           } else {

@@ -40,6 +40,7 @@ struct OfflineOptions {
   std::string export_path;
   // Store every train object under all four sign choices of its frame (4 views per object).
   bool augment_signs = false;
+  bool augment_mirror = false;  // with augment_signs: also the four mirror images
   AxisSignRule sign_rule = AxisSignRule::kPearsonPerAxis;  // object frame (CNN encoder)
 };
 

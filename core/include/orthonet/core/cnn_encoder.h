@@ -18,12 +18,19 @@
 
 namespace orthonet {
 
+// How a feature_output that is a spatial map [N, C, h, w] becomes C values per image, or stays
+// whole (kNone: C*h*w values, channel-major). Measured on ModelNet10 (docs/results/modelnet10.md):
+// none of them beats the model's own average-pooled `feature` beyond one standard error.
+enum class MapPooling { kAvg, kMax, kGem, kNone };
+
 struct CnnOptions {
   std::string model_path;                  // ONNX file
-  std::string feature_output = "feature";  // name of the pooled-feature output
+  std::string feature_output = "feature";  // name of the feature output (or of a spatial map)
   std::size_t feature_dim = 1280;
-  bool rgb = true;              // network expects RGB channel order (torchvision)
-  float scale = 1.0f / 255.0f;  // pixel scale before mean/std
+  MapPooling map_pooling = MapPooling::kAvg;  // only for a map output
+  float gem_power = 3.0f;                     // generalised mean: (mean x^p)^(1/p)
+  bool rgb = true;                            // network expects RGB channel order (torchvision)
+  float scale = 1.0f / 255.0f;                // pixel scale before mean/std
   std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
   std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
   int threads = 0;  // cv::setNumThreads; 0 = leave OpenCV's default
@@ -69,6 +76,8 @@ class CnnEncoder final : public Encoder {
  private:
   CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Net net, std::string sha);
   cv::Mat Blob(const std::vector<cv::Mat>& images) const;
+  // One row of C values per image of a [N, C, h, w] output, by options_.map_pooling.
+  cv::Mat PoolMap(const cv::Mat& map) const;
   // The network kept for batches of `images` images (caller holds mu_).
   cv::dnn::Net& NetFor(std::size_t images) const;
 

@@ -22,7 +22,9 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
 
 // The same object in one of the other three right-handed frames with the same principal axes:
 // X and/or Y negated, Z = X x Y. Used to store views under every sign choice, so that a query
-// whose sign step went the other way still finds its match.
-PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y);
+// whose sign step went the other way still finds its match. `mirror` also negates Z: the
+// object's mirror image (a left-handed frame), for objects that come in both hands.
+PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y,
+                               bool mirror = false);
 
 }  // namespace orthonet
