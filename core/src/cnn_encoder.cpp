@@ -78,6 +78,45 @@ struct RenderedViews final : StagedObject {
 
 }  // namespace
 
+std::string MapPoolingName(MapPooling pooling, float gem_power) {
+  switch (pooling) {
+    case MapPooling::kAvg:
+      return "avg";
+    case MapPooling::kMax:
+      return "max";
+    case MapPooling::kGem: {
+      std::ostringstream os;
+      os << "gem" << gem_power;
+      return os.str();
+    }
+    case MapPooling::kNone:
+      return "none";
+  }
+  return "?";
+}
+
+StatusOr<MapPooling> ParseMapPooling(const std::string& name, float& gem_power) {
+  if (name == "avg") return MapPooling::kAvg;
+  if (name == "max") return MapPooling::kMax;
+  if (name == "none") return MapPooling::kNone;
+  if (name.rfind("gem", 0) == 0) {
+    if (name.size() > 3) {
+      std::size_t used = 0;
+      float p = 0;
+      try {
+        p = std::stof(name.substr(3), &used);
+      } catch (const std::exception&) {
+      }
+      if (used != name.size() - 3 || !(p > 0)) {
+        return InvalidArgument("map pooling '" + name + "': gem<p> needs a power > 0, e.g. gem3");
+      }
+      gem_power = p;
+    }
+    return MapPooling::kGem;
+  }
+  return InvalidArgument("map pooling '" + name + "': avg, max, gem<p> (e.g. gem3) or none");
+}
+
 StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options) {
   if (options.model_path.empty()) return InvalidArgument("cnn encoder needs a model path");
   // The bytes that are hashed are the bytes that are loaded.
@@ -118,9 +157,9 @@ CnnEncoder::CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Ne
      << "/std=" << options_.std[0] << "," << options_.std[1] << "," << options_.std[2]
      << "/render=" << DescribeRender(options_.render) << "/pool=" << PoolingName(options_.pooling);
   // Only a map output is pooled spatially; the default (avg) keeps older fingerprints valid.
-  if (options_.map_pooling == MapPooling::kMax) os << "/map=max";
-  if (options_.map_pooling == MapPooling::kGem) os << "/map=gem" << options_.gem_power;
-  if (options_.map_pooling == MapPooling::kNone) os << "/map=none";
+  if (options_.map_pooling != MapPooling::kAvg) {
+    os << "/map=" << MapPoolingName(options_.map_pooling, options_.gem_power);
+  }
   fingerprint_ = os.str();
 }
 

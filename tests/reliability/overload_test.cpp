@@ -151,14 +151,21 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   // The hurried call goes once at least 12 objects wait: 12 forwards of >= 20 ms each are
   // far more than its 100 ms, which is still long enough to reach the queue on a loaded machine
   // under ThreadSanitizer (with 20 ms a call once expired in transport, unseen by the daemon).
-  std::uint64_t queued = 0;
-  for (int i = 0; i < 3000 && queued < 12; ++i) {
-    auto stats = patient.GetStats();
-    ASSERT_TRUE(stats.ok());
-    queued = stats.response.encoder_queue().queued_objects();
-    if (queued < 12) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ASSERT_GE(queued, 12u);
+  // The queue's counters once `done` holds for them, or after `tries` polls `pause` apart.
+  auto queue_when = [&](auto done, int tries, std::chrono::milliseconds pause) {
+    v1::EncoderQueueStats q;
+    for (int i = 0; i < tries; ++i) {
+      auto stats = patient.GetStats();
+      EXPECT_TRUE(stats.ok()) << stats.status.error_message();
+      q = stats.response.encoder_queue();
+      if (done(q)) break;
+      std::this_thread::sleep_for(pause);
+    }
+    return q;
+  };
+  const auto waiting = queue_when([](const auto& q) { return q.queued_objects() >= 12; }, 3000,
+                                  std::chrono::milliseconds(5));
+  ASSERT_GE(waiting.queued_objects(), 12u);
   Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(100)});
   auto late = hurried.Recognize(objects_[1]);
   for (auto& t : busy) t.join();
@@ -166,13 +173,8 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   EXPECT_EQ(ok.load(), kPatient);
   // The daemon noticed too: its queue dropped the object when its turn came, instead of
   // computing an answer nobody waits for. (Its turn may come after the last patient's answer.)
-  v1::EncoderQueueStats q;
-  for (int i = 0; i < 100 && q.expired_objects() == 0; ++i) {
-    auto stats = patient.GetStats();
-    ASSERT_TRUE(stats.ok());
-    q = stats.response.encoder_queue();
-    if (q.expired_objects() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  const auto q = queue_when([](const auto& q) { return q.expired_objects() > 0; }, 100,
+                            std::chrono::milliseconds(50));
   EXPECT_EQ(q.expired_objects(), 1u) << daemon_->Log();
   EXPECT_EQ(q.objects(), kPatient + 1u);  // the patients' and the Teach's: not the hurried one
   EXPECT_TRUE(patient.Recognize(objects_[1]).ok());

@@ -62,19 +62,9 @@ bool ParseEncoderFlag(const std::string& a, const std::function<std::string()>& 
   } else if (a == "--feature-dim") {
     settings.cnn.feature_dim = std::stoul(value());
   } else if (a == "--map-pooling") {
-    const std::string v = value();
-    if (v == "avg") {
-      settings.cnn.map_pooling = MapPooling::kAvg;
-    } else if (v == "max") {
-      settings.cnn.map_pooling = MapPooling::kMax;
-    } else if (v == "none") {
-      settings.cnn.map_pooling = MapPooling::kNone;
-    } else if (v.rfind("gem", 0) == 0) {
-      settings.cnn.map_pooling = MapPooling::kGem;
-      if (v.size() > 3) settings.cnn.gem_power = std::stof(v.substr(3));
-    } else {
-      throw std::invalid_argument("--map-pooling: avg, max or gemP (e.g. gem3)");
-    }
+    StatusOr<MapPooling> p = ParseMapPooling(value(), settings.cnn.gem_power);
+    check(p.status());
+    settings.cnn.map_pooling = *p;
   } else if (a == "--resolution") {
     settings.cnn.render.resolution = std::stoi(value());
   } else if (a == "--image") {

@@ -22,6 +22,9 @@ namespace orthonet {
 // whole (kNone: C*h*w values, channel-major). Measured on ModelNet10 (docs/results/modelnet10.md):
 // none of them beats the model's own average-pooled `feature` beyond one standard error.
 enum class MapPooling { kAvg, kMax, kGem, kNone };
+// "avg", "max", "gem<p>" (e.g. gem3) or "none"; Parse sets gem_power from "gem<p>".
+std::string MapPoolingName(MapPooling pooling, float gem_power);
+StatusOr<MapPooling> ParseMapPooling(const std::string& name, float& gem_power);
 
 struct CnnOptions {
   std::string model_path;                  // ONNX file
