@@ -177,9 +177,9 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return Str(c.cnn_batch_objects); }},
       {"cnn_batch_wait_us",
-       "how long a CNN batch may wait for requests on their way (still being decoded, or as "
-       "many as the last batch held), in us; never for a lone request; 0 = batch only what is "
-       "already waiting",
+       "how long a CNN batch may wait for requests on their way (still being decoded, or from "
+       "the clients that were there when the last batch ended), in us; not for a lone client; "
+       "0 = batch only what is already waiting",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("cnn_batch_wait_us", v, c.cnn_batch_wait_us);
        },
@@ -221,8 +221,8 @@ const std::vector<Option>& Options() {
          return c.unknown_distance ? Str(*c.unknown_distance) : std::string("auto");
        }},
       {"memory_precision",
-       "descriptors in RAM: float32 (exact) or float16 (half the RAM and scan time; the "
-       "database keeps float32)",
+       "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
+       "or float32; the database keeps float32 either way",
        [](ServerConfig& c, const std::string& v) {
          const std::optional<DescriptorPrecision> p = ParsePrecision(v);
          if (!p) return InvalidArgument("memory_precision must be float32 or float16");

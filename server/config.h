@@ -29,9 +29,10 @@ struct ServerConfig {
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;
-  // How the learned descriptors are held in RAM for the nearest-view scan: float32 (exact) or
-  // float16 (half the RAM and scan time). The database always keeps float32.
-  std::string memory_precision = "float32";
+  // How the learned descriptors are held in RAM for the nearest-view scan: float16 (half the RAM
+  // and faster scans; queries are rounded alike, ModelNet10's answers are unchanged) or
+  // float32. The database always keeps float32, so switching back loses nothing.
+  std::string memory_precision = "float16";
   // Threads of one nearest-view scan over a large memory; 0 = one per hardware thread.
   std::uint32_t search_threads = 0;
   // "exact": every query is compared with every stored view; "clusters": once the memory holds

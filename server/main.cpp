@@ -249,7 +249,7 @@ int Run(const ServerConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
   SearchOptions search;
   search.precision =
-      ParsePrecision(config.memory_precision).value_or(DescriptorPrecision::kFloat32);
+      ParsePrecision(config.memory_precision).value_or(DescriptorPrecision::kFloat16);
   search.threads = config.search_threads;
   search.index = ParseSearchIndex(config.search_index).value_or(SearchIndex::kExact);
   search.index_probe = config.index_probe;

@@ -525,6 +525,7 @@ grpc::Status RecognizerService::GetStatsImpl(grpc::ServerContext* ctx, const v1:
     q->set_queued_objects(c.queued);
     q->set_max_batch_objects(queue->options().max_batch_objects);
     q->set_max_queued_objects(queue->options().max_queued_objects);
+    q->set_busy_microseconds(c.busy_us);
   }
   return rpc.Done(grpc::Status::OK);
 }

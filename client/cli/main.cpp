@@ -292,7 +292,8 @@ int main(int argc, char** argv) {
                   << " batches (largest " << q.largest_batch() << " of at most "
                   << q.max_batch_objects() << "), " << q.queued_objects() << " waiting, "
                   << q.rejected_objects() << " refused when full, " << q.expired_objects()
-                  << " past their deadline\n";
+                  << " past their deadline; network busy "
+                  << static_cast<double>(q.busy_microseconds()) / 1e6 << " s\n";
       }
     }
   } else if (a.command == "backup") {

@@ -126,13 +126,16 @@ void BatchingEncoder::Work() {
     wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
     if (stop_) return;
     // Wait (bounded) for callers that are on their way, rather than start a smaller batch and
-    // make them wait a whole forward: those that announced themselves, and as many requests as
-    // the last batch held (the clients it answered are likely sending their next ones).
+    // make them wait a whole forward: those that announced themselves, and the clients that were
+    // here when the last batch ended (those it answered are likely sending their next requests).
+    // Counting those that queued meanwhile matters: with two clients taking turns, a batch of
+    // one ends with the other one waiting, and waiting for the first one's next request makes
+    // a batch of two (44 ms for both instead of 27 ms each here) rather than one each forever.
     if (options_.max_wait.count() > 0) {
       // From the moment the encoder is free: the first caller may already have waited a forward.
       wake_.wait_until(lock, std::chrono::steady_clock::now() + options_.max_wait, [this] {
         return stop_ || queued_objects_ >= options_.max_batch_objects ||
-               (options_.adaptive_wait && expected_ == 0 && queue_.size() >= last_batch_jobs_);
+               (options_.adaptive_wait && expected_ == 0 && queue_.size() >= next_batch_jobs_);
       });
       if (stop_) return;
     }
@@ -156,7 +159,6 @@ void BatchingEncoder::Work() {
     }
     for (Job* job : expired) counters_.expired += job->objects.size();
     if (!batch.empty()) {
-      last_batch_jobs_ = batch.size();
       ++counters_.batches;
       counters_.objects += objects;
       counters_.largest_batch = std::max(counters_.largest_batch, objects);
@@ -166,30 +168,49 @@ void BatchingEncoder::Work() {
       job->result.set_value(DeadlineExceeded(
           "the caller's deadline passed while its objects waited for the encoder"));
     }
-    if (!batch.empty()) Run(batch);
+    if (batch.empty()) {
+      lock.lock();
+      continue;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<StatusOr<std::vector<Descriptor>>> results = Run(batch);
+    const auto took = std::chrono::steady_clock::now() - start;
+    lock.lock();
+    counters_.busy_us += static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(took).count());
+    // Counted before the answers go out: a caller that gets its answer and is back at once must
+    // not be counted twice (a lone caller would wait for itself).
+    next_batch_jobs_ = batch.size() + queue_.size();
+    lock.unlock();
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      batch[i]->result.set_value(std::move(results[i]));
+    }
     lock.lock();
   }
 }
 
-void BatchingEncoder::Run(const std::vector<Job*>& jobs) const {
+std::vector<StatusOr<std::vector<Descriptor>>> BatchingEncoder::Run(
+    const std::vector<Job*>& jobs) const {
+  std::vector<StatusOr<std::vector<Descriptor>>> results;
   if (jobs.size() == 1) {
-    jobs.front()->result.set_value(inner_.EncodeStaged(jobs.front()->objects));
-    return;
+    results.push_back(inner_.EncodeStaged(jobs.front()->objects));
+    return results;
   }
   std::vector<const StagedObject*> all;
   for (const Job* job : jobs) all.insert(all.end(), job->objects.begin(), job->objects.end());
   StatusOr<std::vector<Descriptor>> descriptors = inner_.EncodeStaged(all);
   if (!descriptors.ok()) {
     // One caller's failure must not become everyone's: encode each job on its own.
-    for (Job* job : jobs) job->result.set_value(inner_.EncodeStaged(job->objects));
-    return;
+    for (const Job* job : jobs) results.push_back(inner_.EncodeStaged(job->objects));
+    return results;
   }
   auto next = std::make_move_iterator(descriptors->begin());
-  for (Job* job : jobs) {
+  for (const Job* job : jobs) {
     std::vector<Descriptor> mine(next, next + static_cast<std::ptrdiff_t>(job->objects.size()));
     next += static_cast<std::ptrdiff_t>(job->objects.size());
-    job->result.set_value(std::move(mine));
+    results.push_back(std::move(mine));
   }
+  return results;
 }
 
 }  // namespace orthonet

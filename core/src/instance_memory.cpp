@@ -1,5 +1,6 @@
 #include "orthonet/core/instance_memory.h"
 
+#include "orthonet/core/half_float.h"
 #include "run_on_threads.h"
 
 #include <algorithm>
@@ -181,6 +182,14 @@ std::vector<float> InstanceMemory::ScanDistances(std::span<const float> query) c
 
 template <typename Fn>
 void InstanceMemory::VisitDistances(std::span<const float> query, Fn&& fn) const {
+  // A float16 memory compares the query at the precision it keeps the views: a view taught from
+  // the same cloud is then at distance 0, and both sides of every distance are rounded alike.
+  std::vector<float> rounded;
+  if (options_.precision == DescriptorPrecision::kFloat16) {
+    rounded.reserve(query.size());
+    for (float v : query) rounded.push_back(HalfToFloat(FloatToHalf(v)));
+    query = rounded;
+  }
   if (index_) {
     const std::vector<IndexHit> hits =
         index_->Search(query, options_.index_probe, 0, nullptr, options_.threads);

@@ -34,4 +34,21 @@ PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool f
   return out;
 }
 
+PreparedObject WithSwappedAxes(const PreparedObject& object) {
+  PreparedObject out;
+  out.cloud = object.cloud;
+  out.frame = object.frame;
+  out.frame.axes.col(0) = object.frame.axes.col(1);
+  out.frame.axes.col(1) = object.frame.axes.col(0);
+  out.frame.axes.col(2) = -object.frame.axes.col(2);
+  std::swap(out.frame.eigenvalues.x(), out.frame.eigenvalues.y());  // each stays with its axis
+  auto swap = [](const Eigen::Vector3d& v) { return Eigen::Vector3d(v.y(), v.x(), -v.z()); };
+  const Eigen::Vector3d a = swap(object.frame.box_min), b = swap(object.frame.box_max);
+  out.frame.box_min = a.cwiseMin(b);
+  out.frame.box_max = a.cwiseMax(b);
+  out.local.reserve(object.local.size());
+  for (const auto& p : object.local) out.local.emplace_back(p.y(), p.x(), -p.z());
+  return out;
+}
+
 }  // namespace orthonet

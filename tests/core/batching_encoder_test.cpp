@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <future>
+#include <optional>
 #include <thread>
 
 #include "orthonet/core/cnn_encoder.h"
@@ -250,6 +251,51 @@ TEST(BatchingEncoder, WaitingForCompanyGathersABatchFromCallersThatArriveApart) 
   for (auto& a : answers) EXPECT_TRUE(a.get().ok());
   // The first caller waited (up to 2 s) until the batch was full, then all three ran together.
   EXPECT_EQ(inner.batches(), std::vector<std::size_t>{3});
+}
+
+// Two clients taking turns: while A's object is in the encoder, B's queues; when A's batch
+// ends, the next one waits for A's next request (its client sends one as soon as it has its
+// answer) instead of taking B alone, so the two share forwards from then on.
+TEST(BatchingEncoder, TwoClientsTakingTurnsShareTheNextBatch) {
+  GatedEncoder inner;
+  BatchingEncoder e(inner, {.max_batch_objects = 8, .max_wait = 2s});
+  const PreparedObject a1 = ObjectWithPoints(1), a2 = ObjectWithPoints(2), b = ObjectWithPoints(3);
+  auto client_a = std::async(std::launch::async, [&] {
+    StatusOr<Descriptor> first = e.Encode(a1);
+    if (!first.ok() || *first != Descriptor{1}) return first;
+    std::this_thread::sleep_for(20ms);  // the client's turn-around, well inside the 2 s wait
+    return e.Encode(a2);
+  });
+  inner.WaitEntered(1);
+  auto client_b = std::async(std::launch::async, [&] { return e.Encode(b); });
+  WaitQueued(e, 1);
+  inner.Open();
+  StatusOr<Descriptor> da = client_a.get(), db = client_b.get();
+  ASSERT_TRUE(da.ok() && db.ok());
+  EXPECT_EQ(*da, Descriptor{2});
+  EXPECT_EQ(*db, Descriptor{3});
+  EXPECT_EQ(inner.batches(), (std::vector<std::size_t>{1, 2}));
+}
+
+// A lone caller that sends its next object the moment it has its answer is not company for
+// itself: with an hour's wait, any batch that waited for it would stall this loop.
+TEST(BatchingEncoder, ACallerBackAtOnceNeverWaitsForItself) {
+  GatedEncoder inner;
+  inner.Open();
+  std::optional<BatchingEncoder> e(std::in_place, inner,
+                                   BatchingOptions{.max_batch_objects = 8, .max_wait = 3600s});
+  auto loop = std::async(std::launch::async, [&] {
+    for (int i = 0; i < 300; ++i) {
+      if (!e->Encode(ObjectWithPoints(1)).ok()) return i;
+    }
+    return 300;
+  });
+  if (loop.wait_for(60s) != std::future_status::ready) {
+    e.reset();  // answers the stalled caller (UNAVAILABLE) so the test can end
+    FAIL() << "a lone caller waited for company after " << loop.get() << " objects";
+  }
+  EXPECT_EQ(loop.get(), 300);
+  EXPECT_EQ(inner.batches(), std::vector<std::size_t>(300, 1));
 }
 
 TEST(BatchingEncoder, ABatchWaitsForAnnouncedCallersButNeverForALoneOne) {

@@ -131,5 +131,23 @@ TEST(SignRules, FlippedFramesStayConsistentWithTheirPoints) {
   }
 }
 
+TEST(SignRules, SwappedFramesStayRightHandedAndConsistentWithTheirPoints) {
+  StatusOr<PreparedObject> o = PrepareObject(Load("chair/test/chair_0890.pcd"), ValidationLimits{});
+  ASSERT_TRUE(o.ok());
+  const PreparedObject s = WithSwappedAxes(*o);
+  EXPECT_NEAR(s.frame.axes.determinant(), 1.0, 1e-9);
+  EXPECT_TRUE(s.frame.axes.col(0).isApprox(o->frame.axes.col(1), 1e-12));
+  EXPECT_TRUE(s.frame.axes.col(1).isApprox(o->frame.axes.col(0), 1e-12));
+  EXPECT_DOUBLE_EQ(s.frame.eigenvalues.x(), o->frame.eigenvalues.y());
+  EXPECT_NEAR(s.frame.size().x(), o->frame.size().y(), 1e-9);
+  EXPECT_NEAR(s.frame.size().z(), o->frame.size().z(), 1e-9);
+  EXPECT_NEAR(s.frame.largest_edge(), o->frame.largest_edge(), 1e-9);
+  for (std::size_t i = 0; i < s.local.size(); i += 97) {
+    EXPECT_LT((s.frame.ToLocal(s.cloud.points[i]).cast<float>() - s.local[i]).norm(), 1e-3f);
+    EXPECT_TRUE((s.local[i].array() >= s.frame.box_min.cast<float>().array() - 1e-3f).all());
+    EXPECT_TRUE((s.local[i].array() <= s.frame.box_max.cast<float>().array() + 1e-3f).all());
+  }
+}
+
 }  // namespace
 }  // namespace orthonet

@@ -198,7 +198,8 @@ TEST_F(DaemonTest, ClusterIndexServesALargeMemory) {
   EXPECT_EQ(info.response.search_index(), "clusters");
   EXPECT_EQ(info.response.index_lists(), 128u);  // 2^round(log2(sqrt(20000)))
   EXPECT_EQ(info.response.index_probe(), 8u);
-  EXPECT_EQ(info.response.descriptor_ram_bytes(), 20000u * info.response.descriptor_size() * 8);
+  // float16 (2 bytes a value), twice: the memory's rows and the index's own contiguous lists.
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 20000u * info.response.descriptor_size() * 4);
   EXPECT_THAT(daemon_->Log(), HasSubstr("search_index = clusters: 128 lists"));
   for (const auto& [shape, view] : kept) {
     auto r = client_->Recognize(view);
@@ -219,10 +220,11 @@ TEST_F(DaemonTest, ClusterIndexServesALargeMemory) {
   EXPECT_GT(r.response.distance(), 0.0f);
 }
 
-// The same memory held as float16 in RAM: half the descriptor bytes, the same answers within
-// half-float rounding, and a restart as float32 reads the exact float32 the database kept.
+// The same memory held as float32 and as float16 (the default) in RAM: half the descriptor
+// bytes, the same answers within half-float rounding, and a restart as float32 reads the exact
+// float32 the database kept.
 TEST_F(DaemonTest, Float16MemoryGivesTheFloat32AnswersAtHalfTheRam) {
-  StartDaemon();
+  StartDaemon({"--memory-precision", "float32"});
   TeachInBatches("chair", Objects("chair", "train", 20));
   TeachInBatches("table", Objects("table", "train", 20));
   std::vector<ManifestEntry> queries = Objects("chair", "test", 10);
@@ -236,7 +238,7 @@ TEST_F(DaemonTest, Float16MemoryGivesTheFloat32AnswersAtHalfTheRam) {
   EXPECT_GE(info.response.search_threads(), 1u);
 
   ASSERT_EQ(StopDaemon(), 0);
-  StartDaemon({"--memory-precision", "float16", "--search-threads", "2"});
+  StartDaemon({"--search-threads", "2"});
   info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.memory_precision(), "float16");
@@ -250,18 +252,20 @@ TEST_F(DaemonTest, Float16MemoryGivesTheFloat32AnswersAtHalfTheRam) {
   }
 
   ASSERT_EQ(StopDaemon(), 0);
-  StartDaemon();  // float32 again: the database kept float32, so the exact answers come back
+  // float32 again: the database kept float32, so the exact answers come back.
+  StartDaemon({"--memory-precision", "float32"});
   EXPECT_EQ(RecognizeAll(queries), exact);
 
-  // A view taught into a float16 memory is found again at (almost) zero distance.
+  // A view taught into a float16 memory is found again at distance 0: the query is rounded to
+  // float16 like the stored view.
   ASSERT_EQ(StopDaemon(), 0);
-  StartDaemon({"--memory-precision", "float16"});
+  StartDaemon();
   auto taught = client_->Teach("chair", {Pcd(queries[0])});
   ASSERT_TRUE(taught.ok()) << taught.status.error_message();
   auto again = client_->Recognize(Pcd(queries[0]));
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again.response.category(), "chair");
-  EXPECT_LT(again.response.distance(), 1e-3);
+  EXPECT_EQ(again.response.distance(), 0.0f);
 }
 
 TEST_F(DaemonTest, AcknowledgedTeachSurvivesSigkill) {

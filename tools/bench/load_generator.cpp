@@ -7,6 +7,7 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -31,7 +32,8 @@ prints requests/s and latency percentiles. If the daemon's memory is empty it fi
 --memory-per-class train objects per category. With --model it also measures, in this process,
 the raw CNN forward of 3 views (batch 3, what one Recognize needs) and the batched CNN throughput
 (--cnn-batch objects per forward) right before and right after each client count, and prints
-the ratios.
+the ratios. Against a daemon with a CNN queue it also prints, from GetStats around each row, the
+objects per batch, the share of the row's time the network ran, and that time per object.
 
 options:
   --target HOST:PORT     the daemon (start it with --encoder cnn to measure the CNN path)
@@ -198,12 +200,22 @@ int main(int argc, char** argv) {
                  "row's load\n";
   }
 
+  // The daemon's CNN queue counters (GetStats), read around each row: how many objects each
+  // batch took, how busy the network was, and what an object cost inside the daemon.
+  auto queue_stats = [&]() -> std::optional<v1::EncoderQueueStats> {
+    auto r = setup.GetStats();
+    if (!r.ok() || !r.response.has_encoder_queue()) return std::nullopt;
+    return r.response.encoder_queue();
+  };
+  const bool daemon_queue = queue_stats().has_value();
   std::cout << std::fixed
             << "\nclients  mix            requests   req/s     p50 ms   p95 ms   p99 ms  errors"
-            << (cnn ? "   CNN3 ms  batch obj/s  p50/CNN3  thrpt/batchedCNN" : "") << "\n";
+            << (cnn ? "   CNN3 ms  batch obj/s  p50/CNN3  thrpt/batchedCNN" : "")
+            << (daemon_queue ? "  obj/batch      busy  daemon ms/obj  p50/net" : "") << "\n";
   for (std::size_t n : clients) {
     std::vector<double> t3, tb;
     if (cnn) reference(t3, tb);
+    const std::optional<v1::EncoderQueueStats> q0 = queue_stats();
     std::vector<std::vector<Sample>> samples(n);
     std::atomic<std::size_t> taught{0};
     const auto deadline = Clock::now() + std::chrono::duration<double>(seconds);
@@ -230,6 +242,7 @@ int main(int argc, char** argv) {
     }
     for (auto& th : threads) th.join();
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    const std::optional<v1::EncoderQueueStats> q1 = queue_stats();
     std::vector<double> ms;
     std::size_t errors = 0;
     for (const auto& s : samples) {
@@ -258,7 +271,23 @@ int main(int argc, char** argv) {
                 << batched_objects_per_s << std::setw(10) << std::setprecision(2) << p50 / cnn3_ms
                 << std::setw(12) << rps / batched_objects_per_s;
     }
+    if (q0 && q1 && q1->objects() > q0->objects()) {
+      const double objects = static_cast<double>(q1->objects() - q0->objects());
+      const double busy_ms =
+          static_cast<double>(q1->busy_microseconds() - q0->busy_microseconds()) / 1e3;
+      const double batches = static_cast<double>(q1->batches() - q0->batches());
+      std::cout << std::setw(9) << std::setprecision(2) << objects / batches << std::setw(10)
+                << busy_ms / (1e3 * elapsed) << std::setw(15) << busy_ms / objects << std::setw(9)
+                << p50 / (busy_ms / batches);
+    }
     std::cout << "\n";
+  }
+  if (daemon_queue) {
+    std::cout
+        << "\nthe daemon's CNN queue during each row (GetStats): obj/batch = objects per batch it "
+           "took, busy = share of the row's time the network was running, daemon ms/obj = "
+           "that time per object, p50/net = the p50 latency over the network's time per batch "
+           "(with 1 client: a Recognize over its own forward, measured in the same requests)\n";
   }
   // Leave the daemon as found, as far as this tool changed it.
   if (teach_fraction > 0) (void)setup.ForgetCategory("bench-taught");

@@ -71,6 +71,17 @@ void BM_ProjectAndRender(benchmark::State& state) {
 }
 BENCHMARK(BM_ProjectAndRender)->Arg(150)->Arg(224);
 
+// The same with the daemon's default image (point density, cnn_image = density).
+void BM_ProjectAndRenderDensity(benchmark::State& state) {
+  RenderOptions o;
+  o.kind = ImageKind::kDensity;
+  o.resolution = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(RenderViews(ProjectOrthographic(Chair().local, Chair().frame), o));
+  }
+}
+BENCHMARK(BM_ProjectAndRenderDensity)->Arg(150);
+
 // The physical floor of a Recognize: the raw CNN forward of the 3 views (batch of 3).
 void BM_CnnForward3Views(benchmark::State& state) {
   const CnnEncoder& cnn = Cnn(static_cast<int>(state.range(0)));

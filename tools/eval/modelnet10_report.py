@@ -68,6 +68,11 @@ RUNS["cnn_density_150_map_none95"] = MAP + ["onnx_node!Conv_95_relu6", "--map-po
                                             "--pooling", "max,concat", "--distance", "chi2,cosine"]
 RUNS["cnn_density_150_mirrored"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max", "--normalize", "none,sqrt",
                                     "--distance", "chi2", "--k", "1,3", "--augment-mirror"]
+# The four sign choices and the four with the first two axes swapped (PCA's order of two close
+# eigenvalues, e.g. square tables, cubic night stands).
+RUNS["cnn_density_150_swapped"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
+                                   "--normalize", "sqrt", "--distance", "chi2,cosine", "--k", "1,3,5",
+                                   "--augment-swaps"]
 # Runs that only re-pool or re-measure the same images share one feature cache.
 CACHE_DIR = os.environ.get("ORTHONET_EVAL_CACHE", "/tmp/orthonet-eval-cache")
 CACHE = {"cnn_depth_150": "depth150", "cnn_depth_150_grid": "depth150", "cnn_depth_150_js": "depth150"}
@@ -232,6 +237,22 @@ def write_report(res):
                   "| normalise | distance | k | AIA / ACA |", "| --- | --- | --- | --- |"]
         for r in sorted(m["results"], key=lambda r: -r["aia"]):
             lines.append(f"| {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} |")
+        lines.append("")
+
+    w = res.get("cnn_density_150_swapped")
+    if w:
+        lines += ["## Memory under the four sign choices and with X and Y swapped (density, 150 px)", "",
+                  "Eight views per train object (`--augment-swaps`): the four right-handed frames on the",
+                  "principal axes and the four with the first two axes traded (X' = Y, Y' = X, Z' = -Z), the",
+                  "frame PCA gives when the two largest eigenvalues are close enough for noise to swap them.",
+                  "Against the four sign choices alone (above; k = 5 was not run there) the gain is within one",
+                  "standard error; desk and night stand stay the weak classes.", "",
+                  "| pooling | normalise | distance | k | AIA / ACA | desk | night stand |",
+                  "| --- | --- | --- | --- | --- | --- | --- |"]
+        for r in sorted(w["results"], key=lambda r: -r["aia"]):
+            pc = r.get("per_class", {})
+            lines.append(f"| {r['pooling']} | {r['normalize']} | {r['distance']} | {r['k']} | {fmt(r)} | "
+                         f"{pc.get('desk', 0):.2f} | {pc.get('night_stand', 0):.2f} |")
         lines.append("")
 
     lines += ["## Weight-free peers in the same harness (1-NN)", "", "| descriptor | distance | AIA / ACA | ms / object |",

@@ -37,8 +37,8 @@ options:
   --normalize LIST       descriptor normalisation before the distance: none, l1, l2, sqrt (default none)
   --distance LIST        chi2, js, l2, cosine (default chi2)
   --k LIST               neighbours that vote (default 1)
-  --precision P          train descriptors held as float32 (default) or float16, like the
-                         daemon's memory_precision
+  --precision P          train descriptors held as float32 (default) or float16 (queries
+                         rounded alike), like the daemon's memory_precision (default float16)
   --limit-per-class N    at most N train and N test objects per category (default all)
   --threads N            loading threads for weight-free encoders (default 2)
   --json                 print the result as JSON
@@ -49,6 +49,8 @@ constexpr const char* kUsageTail = R"( offline only:
   --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
   --augment-signs        store each train object under all four sign choices of its frame
   --augment-mirror       and under the four of its mirror image (eight per object)
+  --augment-swaps        and under the four with its first two axes swapped (eight per object;
+                         not with --augment-mirror)
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
@@ -100,6 +102,8 @@ int OfflineCommand(int argc, char** argv) {
         options.augment_signs = true;
       else if (a == "--augment-mirror")
         options.augment_signs = options.augment_mirror = true;
+      else if (a == "--augment-swaps")
+        options.augment_signs = options.augment_swaps = true;
       else if (a == "--frame-signs") {
         StatusOr<AxisSignRule> r = ParseAxisSignRule(value());
         check(r.status());
@@ -151,6 +155,9 @@ int OfflineCommand(int argc, char** argv) {
     return Usage(e.what());
   }
   if (manifest_path.empty()) return Usage("--manifest is required");
+  if (options.augment_mirror && options.augment_swaps) {
+    return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
+  }
   if (options.poolings.empty() || options.distances.empty() || options.ks.empty() ||
       options.normalizations.empty()) {
     return Usage("empty list");

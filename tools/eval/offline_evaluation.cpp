@@ -27,7 +27,7 @@ struct Encoded {
 };
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
-               Encoded& e, int variants, AxisSignRule rule) {
+               Encoded& e, int variants, bool swap_axes, AxisSignRule rule) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
   const auto t1 = Clock::now();
@@ -41,8 +41,12 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
   if (cnn) {
     std::vector<cv::Mat> images;
     for (int variant = 0; variant < variants; ++variant) {
+      // Variants 4-7 are the mirror images, or with swap_axes the frames with X and Y swapped.
+      const bool upper = variant & 4;
       const std::array<cv::Mat, 3> views = cnn->Render(
-          variant == 0 ? *object : WithFlippedAxes(*object, variant & 1, variant & 2, variant & 4));
+          variant == 0         ? *object
+          : swap_axes && upper ? WithFlippedAxes(WithSwappedAxes(*object), variant & 1, variant & 2)
+                               : WithFlippedAxes(*object, variant & 1, variant & 2, upper));
       images.insert(images.end(), views.begin(), views.end());
     }
     const auto t3 = Clock::now();
@@ -72,7 +76,8 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   const auto start = Clock::now();
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
-      EncodeOne(entries[i], encoder, cnn, out[i], variants, options.sign_rule);
+      EncodeOne(entries[i], encoder, cnn, out[i], variants, options.augment_swaps,
+                options.sign_rule);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -265,11 +270,13 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   std::vector<Encoded> train_enc, test_enc;
   const std::string key =
       encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
-      (options.augment_mirror ? "/mirrored" : "") + "/frame=" + AxisSignRuleName(options.sign_rule);
+      (options.augment_mirror ? "/mirrored" : "") + (options.augment_swaps ? "/swapped" : "") +
+      "/frame=" + AxisSignRuleName(options.sign_rule);
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {
-    const int variants = options.augment_signs ? (options.augment_mirror ? 8 : 4) : 1;
+    const int variants =
+        options.augment_signs ? (options.augment_mirror || options.augment_swaps ? 8 : 4) : 1;
     train_enc = EncodeAll(train, encoder, options, "train", variants);
     test_enc = EncodeAll(test, encoder, options, "test", 1);
     if (!options.cache_path.empty()) {

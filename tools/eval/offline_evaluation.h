@@ -41,6 +41,7 @@ struct OfflineOptions {
   // Store every train object under all four sign choices of its frame (4 views per object).
   bool augment_signs = false;
   bool augment_mirror = false;  // with augment_signs: also the four mirror images
+  bool augment_swaps = false;   // with augment_signs: also the four with X and Y swapped
   AxisSignRule sign_rule = AxisSignRule::kPearsonPerAxis;  // object frame (CNN encoder)
 };
 

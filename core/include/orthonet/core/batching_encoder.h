@@ -2,11 +2,11 @@
 // queue their objects; one worker thread takes everything that is waiting (up to
 // max_batch_objects) and runs it through the inner encoder as one batch, so that while one batch
 // is in the network the next one gathers, and 8 clients cost close to one batched forward.
-// A batch may wait (max_wait) for callers that are on their way (announced, or as many as the
-// last batch held), never for a lone caller. The queue is bounded: a caller who finds it
-// full gets RESOURCE_EXHAUSTED at once, and work whose caller's deadline passed in the queue is
-// dropped (DEADLINE_EXCEEDED) before it costs a forward. The same numbers come out as from the
-// inner encoder alone (a batch is only a batch).
+// A batch may wait (max_wait) for callers that are on their way (announced, or the clients that
+// were there when the last batch ended), not for a lone caller. The queue is bounded: a caller
+// who finds it full gets RESOURCE_EXHAUSTED at once, and work whose caller's deadline passed in
+// the queue is dropped (DEADLINE_EXCEEDED) before it costs a forward. The same numbers come out as
+// from the inner encoder alone (a batch is only a batch).
 #pragma once
 
 #include <chrono>
@@ -28,8 +28,9 @@ struct BatchingOptions {
   // is already waiting when the encoder becomes free.
   std::chrono::microseconds max_wait{0};
   // Wait only for callers that announced themselves (Arrival) and have not submitted yet, and
-  // until as many requests wait as the last batch held, so a lone caller is never delayed;
-  // false = always wait max_wait for a full batch.
+  // until as many requests wait as there were callers when the last batch ended (its own and
+  // those queued meanwhile), so a lone caller is not delayed; false = always wait max_wait for
+  // a full batch.
   bool adaptive_wait = true;
   // Most objects waiting (not counting the batch being encoded); beyond it RESOURCE_EXHAUSTED.
   std::size_t max_queued_objects = 64;
@@ -42,6 +43,9 @@ struct BatchingCounters {
   std::uint64_t expired = 0;      // dropped unencoded: deadline passed before their turn
   std::size_t largest_batch = 0;  // objects
   std::size_t queued = 0;         // objects waiting now
+  // Wall time spent in the inner encoder (the CNN forwards): over a span of time, its share of
+  // that span says whether the network was kept busy, and busy / objects what an object cost.
+  std::uint64_t busy_us = 0;
 };
 
 class BatchingEncoder final : public Encoder {
@@ -98,8 +102,8 @@ class BatchingEncoder final : public Encoder {
   struct Job;
   void Work();
   Status RoomLocked(std::size_t objects) const;
-  // Encodes the jobs as one inner batch and answers each (outside the lock).
-  void Run(const std::vector<Job*>& jobs) const;
+  // Encodes the jobs as one inner batch (outside the lock): each job's answer, in order.
+  std::vector<StatusOr<std::vector<Descriptor>>> Run(const std::vector<Job*>& jobs) const;
 
   const Encoder& inner_;
   BatchingOptions options_;
@@ -108,7 +112,8 @@ class BatchingEncoder final : public Encoder {
   mutable std::deque<Job*> queue_;  // jobs live on their callers' stacks
   mutable std::size_t queued_objects_ = 0;
   mutable std::size_t expected_ = 0;  // announced Arrivals not yet withdrawn
-  std::size_t last_batch_jobs_ = 1;
+  // Callers present when the last batch ended: its own and those that queued meanwhile.
+  std::size_t next_batch_jobs_ = 1;
   mutable BatchingCounters counters_;
   bool stop_ = false;
   std::thread worker_;

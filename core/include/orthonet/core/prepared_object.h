@@ -27,4 +27,9 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
 PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y,
                                bool mirror = false);
 
+// The same object in the right-handed frame whose first two axes trade places (X' = Y, Y' = X,
+// Z' = -Z): the frame PCA gives when the two largest eigenvalues are close enough for noise to
+// swap their order (square tables, cubic night stands).
+PreparedObject WithSwappedAxes(const PreparedObject& object);
+
 }  // namespace orthonet
