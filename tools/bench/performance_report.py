@@ -75,7 +75,14 @@ def main():
            "```", load.strip(), "```", "",
            "Ratios: `p50/CNN3` is a Recognize's median latency over the raw forward of its 3 views "
            "(target <= 1.10); `thrpt/batchedCNN` is the Recognize throughput over the batched CNN "
-           "throughput (target >= 0.9 with 8 clients).", ""]
+           "throughput (target >= 0.9 with 8 clients). The last four columns come from the daemon's "
+           "GetStats read right before and after each row: objects per batch, `busy` = the share of "
+           "the row's time the network was running, the network's time per object, and `p50/net` = "
+           "the p50 over the network's mean time per batch. With one client, `p50/net` compares a "
+           "Recognize with its own forward in the same requests, so it does not move when the "
+           "machine's speed changes between the reference and the row (this shared VM's CNN time "
+           "varies by 20-40% within minutes); 1 - `busy` is then the share of each request spent "
+           "outside the network.", ""]
     md += storage_section(storage)
     md += accuracy_section(accuracy)
     md += index_section(index_runs)
@@ -139,7 +146,8 @@ def accuracy_section(accuracy):
     md = ["## float16 in RAM: accuracy on ModelNet10", "",
           "`orthonet-eval offline --encoder cnn --pooling max,concat --precision P` on the same "
           "CNN features (full split, 1-NN, chi2): the memory holds the train descriptors as "
-          "float32 or float16 (what `memory_precision` does in the daemon).", "",
+          "float32 or float16, the query rounded to float16 as well (what `memory_precision` does in "
+          "the daemon; float16 is its default).", "",
           "| precision | pooling | AIA | ACA | correct |", "| --- | --- | --- | --- | --- |"]
     for precision, run in accuracy.items():
         for r in run["results"]:
