@@ -53,7 +53,7 @@ RUNS["cnn_density_150_solver_signs"] = ["--encoder", "cnn", "--image", "density"
 RUNS["cnn_density_150_paper_signs"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
                                        "--distance", "chi2", "--frame-signs", "paper-product"]
 RUNS["cnn_density_150_augmented"] = ["--encoder", "cnn", "--image", "density", "--pooling", "max,concat",
-                                     "--normalize", "none,sqrt", "--distance", "chi2,cosine", "--k", "1,3",
+                                     "--normalize", "none,sqrt", "--distance", "chi2,cosine", "--k", "1,3,5",
                                      "--augment-signs"]
 # What is taken from the network: the last 1x1 conv's 1280 x 5 x 5 map pooled otherwise than the
 # model's average, an earlier layer, or the map kept whole (positions are meaningful in the
@@ -245,8 +245,9 @@ def write_report(res):
                   "Eight views per train object (`--augment-swaps`): the four right-handed frames on the",
                   "principal axes and the four with the first two axes traded (X' = Y, Y' = X, Z' = -Z), the",
                   "frame PCA gives when the two largest eigenvalues are close enough for noise to swap them.",
-                  "Against the four sign choices alone (above; k = 5 was not run there) the gain is within one",
-                  "standard error; desk and night stand stay the weak classes.", "",
+                  "Against the four sign choices alone with the same k (above) nothing is gained: 0.8491 at",
+                  "k = 5 both ways, within one standard error elsewhere; desk and night stand stay the weak",
+                  "classes.", "",
                   "| pooling | normalise | distance | k | AIA / ACA | desk | night stand |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
         for r in sorted(w["results"], key=lambda r: -r["aia"]):
