@@ -19,6 +19,7 @@ add_library(orthonet_core
   src/encoder_factory.cpp
   src/view_renderer.cpp
   src/pooling.cpp
+  src/vote_rule.cpp
   src/cnn_encoder.cpp
   src/vfh_encoder.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

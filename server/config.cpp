@@ -197,13 +197,23 @@ const std::vector<Option>& Options() {
          return Status::Ok();
        },
        [](const ServerConfig& c) { return c.distance; }},
-      {"neighbours", "1 = the nearest view decides (paper); k > 1 = the k nearest views vote",
+      {"neighbours",
+       "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by vote_rule",
        [](ServerConfig& c, const std::string& v) {
          if (Status s = ParseNumber("neighbours", v, c.neighbours); !s.ok()) return s;
          if (c.neighbours == 0) return InvalidArgument("neighbours must be at least 1");
          return Status::Ok();
        },
        [](const ServerConfig& c) { return Str(c.neighbours); }},
+      {"vote_rule",
+       "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
+       "whose own k nearest views are nearest on average)",
+       [](ServerConfig& c, const std::string& v) {
+         if (StatusOr<VoteRule> r = ParseVoteRule(v); !r.ok()) return r.status();
+         c.vote_rule = v;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return c.vote_rule; }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
        "calibrated default (GOOD 0.6; cnn chi2 with max pooling 200, avg 110, concat 770)",

@@ -24,8 +24,11 @@ struct ServerConfig {
   std::string log_level = "info";
   EncoderSettings encoder;
   std::string distance = "chi2";
-  // 1 = the paper's nearest-view rule; k > 1 = the k nearest views vote.
+  // 1 = the paper's nearest-view rule; k > 1 = the k nearest views decide, by vote_rule.
   std::uint32_t neighbours = 1;
+  // With neighbours > 1: "majority" (the k nearest views vote) or "local-mean" (the category
+  // whose own k nearest views are nearest on average wins; core/vote_rule.h).
+  std::string vote_rule = "majority";
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;

@@ -141,9 +141,10 @@ StatusOr<RenameResult> LearnedMemory::RenameCategory(std::string_view from, std:
 }
 
 Classification LearnedMemory::Classify(std::span<const float> query, std::size_t top_k,
-                                       float unknown_distance, std::size_t neighbours) const {
+                                       float unknown_distance, std::size_t neighbours,
+                                       VoteRule rule) const {
   std::shared_lock lock(mu_);
-  return memory_.Classify(query, top_k, unknown_distance, neighbours);
+  return memory_.Classify(query, top_k, unknown_distance, neighbours, rule);
 }
 
 SearchOptions LearnedMemory::search_options() const {

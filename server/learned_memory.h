@@ -39,7 +39,7 @@ class LearnedMemory {
   StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to);
 
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
-                          std::size_t neighbours) const;
+                          std::size_t neighbours, VoteRule rule) const;
   MemoryCounts Counts() const;
   // Under the shared lock: RefreshIfChanged replaces the whole RAM index.
   SearchOptions search_options() const;

@@ -194,7 +194,8 @@ grpc::Status RecognizerService::RecognizeImpl(grpc::ServerContext* ctx,
 
   const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
   const Classification c =
-      memory->Classify(enc->view->descriptor, top_k, unknown_distance_, config_.neighbours);
+      memory->Classify(enc->view->descriptor, top_k, unknown_distance_, config_.neighbours,
+                       ParseVoteRule(config_.vote_rule).value());
   resp->set_category(c.category);
   resp->set_known(c.known);
   resp->set_distance(c.distance);
@@ -354,6 +355,7 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_recent_views_ttl_seconds(config_.recent_views_ttl_seconds);
   resp->set_version(ORTHONET_VERSION);
   resp->set_neighbours(config_.neighbours);
+  resp->set_vote_rule(config_.vote_rule);
   resp->set_backup_dir(backup_dir_);
   resp->set_memory_precision(PrecisionName(memory->search_options().precision));
   resp->set_descriptor_ram_bytes(counts.views * memory->descriptor_bytes_per_view());

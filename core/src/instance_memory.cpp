@@ -216,33 +216,44 @@ std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std
 }
 
 Classification InstanceMemory::Classify(std::span<const float> query, std::size_t top_k,
-                                        float unknown_distance, std::size_t neighbours) const {
+                                        float unknown_distance, std::size_t neighbours,
+                                        VoteRule rule) const {
   Classification out;
   if (view_ids_.empty() || query.size() != dim_) return out;
 
-  // Best view per category from one scan; the k nearest views are kept for the vote.
+  // Best view per category from one scan; the k nearest views are kept for the vote, or the k
+  // nearest of each category for the local mean.
   constexpr float kInf = std::numeric_limits<float>::infinity();
+  const bool majority = neighbours > 1 && rule == VoteRule::kMajority;
+  const bool local_mean = neighbours > 1 && rule == VoteRule::kLocalMean;
   std::vector<float> best(category_names_.size(), kInf);
   std::vector<std::size_t> best_row(category_names_.size(), 0);
   std::vector<std::pair<float, std::uint32_t>> nearest;
-  if (neighbours > 1) nearest.reserve(view_ids_.size());
+  if (majority) nearest.reserve(view_ids_.size());
+  LocalMeanScores means(local_mean ? category_names_.size() : 0, neighbours);
   VisitDistances(query, [&](std::size_t row, float d) {
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;
       best_row[c] = row;
     }
-    if (neighbours > 1) nearest.emplace_back(d, c);
+    if (majority) nearest.emplace_back(d, c);
+    if (local_mean) means.Add(d, c);
   });
+  // The score that ranks categories: the nearest view, or the local mean.
+  std::vector<float> score = best;
+  if (local_mean) {
+    for (std::uint32_t c = 0; c < score.size(); ++c) score[c] = means.Score(c);
+  }
   std::vector<std::uint32_t> ranked;
   for (std::uint32_t c = 0; c < best.size(); ++c) {
     if (best[c] < kInf) ranked.push_back(c);
   }
   // Ties broken by name so that answers do not depend on insertion order.
   std::sort(ranked.begin(), ranked.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return best[a] != best[b] ? best[a] < best[b] : category_names_[a] < category_names_[b];
+    return score[a] != score[b] ? score[a] < score[b] : category_names_[a] < category_names_[b];
   });
-  if (neighbours > 1) {
+  if (majority) {
     // Majority of the k nearest views moves its category to the front.
     const std::size_t k = std::min(neighbours, nearest.size());
     std::partial_sort(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(k),
@@ -277,11 +288,13 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   out.known = !thresholded || d1 <= unknown_distance;
   if (!out.known) return out;
   out.category = category_names_[ranked[0]];
-  const float d2 = ranked.size() > 1 ? best[ranked[1]] : (thresholded ? unknown_distance : kInf);
+  // Confidence compares the scores the answer was ranked by (the nearest views by default).
+  const float s1 = score[ranked[0]];
+  const float d2 = ranked.size() > 1 ? score[ranked[1]] : (thresholded ? unknown_distance : kInf);
   if (d2 == kInf) {
     out.confidence = 1.0f;
   } else if (d2 > 0) {
-    out.confidence = std::clamp(1.0f - d1 / d2, 0.0f, 1.0f);
+    out.confidence = std::clamp(1.0f - s1 / d2, 0.0f, 1.0f);
   }
   return out;
 }

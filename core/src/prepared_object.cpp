@@ -14,41 +14,39 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
   return object;
 }
 
-PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y,
-                               bool mirror) {
+namespace {
+
+// The same object in the frame whose local coordinates are m times the old ones, for a signed
+// axis permutation m (sign flips, axis swaps): axes, eigenvalues, box and points move together.
+PreparedObject WithAxesMapped(const PreparedObject& object, const Eigen::Matrix3d& m) {
   PreparedObject out;
   out.cloud = object.cloud;
   out.frame = object.frame;
-  const double sx = flip_x ? -1 : 1, sy = flip_y ? -1 : 1, sz = sx * sy * (mirror ? -1 : 1);
-  out.frame.axes.col(0) *= sx;
-  out.frame.axes.col(1) *= sy;
-  out.frame.axes.col(2) *= sz;
-  const Eigen::Vector3d s(sx, sy, sz);
-  const Eigen::Vector3d a = object.frame.box_min.cwiseProduct(s),
-                        b = object.frame.box_max.cwiseProduct(s);
+  out.frame.axes = object.frame.axes * m.transpose();  // world = axes * p = axes * m^T * p'
+  out.frame.eigenvalues = m.cwiseAbs() * object.frame.eigenvalues;  // each stays with its axis
+  const Eigen::Vector3d a = m * object.frame.box_min, b = m * object.frame.box_max;
   out.frame.box_min = a.cwiseMin(b);
   out.frame.box_max = a.cwiseMax(b);
+  const Eigen::Matrix3f mf = m.cast<float>();
   out.local.reserve(object.local.size());
-  const Eigen::Vector3f sf = s.cast<float>();
-  for (const auto& p : object.local) out.local.push_back(p.cwiseProduct(sf));
+  for (const auto& p : object.local) out.local.push_back(mf * p);
   return out;
 }
 
+}  // namespace
+
+PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool flip_y,
+                               bool mirror) {
+  const double sx = flip_x ? -1 : 1, sy = flip_y ? -1 : 1, sz = sx * sy * (mirror ? -1 : 1);
+  return WithAxesMapped(object, Eigen::Vector3d(sx, sy, sz).asDiagonal().toDenseMatrix());
+}
+
 PreparedObject WithSwappedAxes(const PreparedObject& object) {
-  PreparedObject out;
-  out.cloud = object.cloud;
-  out.frame = object.frame;
-  out.frame.axes.col(0) = object.frame.axes.col(1);
-  out.frame.axes.col(1) = object.frame.axes.col(0);
-  out.frame.axes.col(2) = -object.frame.axes.col(2);
-  std::swap(out.frame.eigenvalues.x(), out.frame.eigenvalues.y());  // each stays with its axis
-  auto swap = [](const Eigen::Vector3d& v) { return Eigen::Vector3d(v.y(), v.x(), -v.z()); };
-  const Eigen::Vector3d a = swap(object.frame.box_min), b = swap(object.frame.box_max);
-  out.frame.box_min = a.cwiseMin(b);
-  out.frame.box_max = a.cwiseMax(b);
-  out.local.reserve(object.local.size());
-  for (const auto& p : object.local) out.local.emplace_back(p.y(), p.x(), -p.z());
-  return out;
+  Eigen::Matrix3d m;
+  m << 0, 1, 0,  // X' = Y
+      1, 0, 0,   // Y' = X
+      0, 0, -1;  // Z' = -Z keeps the frame right-handed
+  return WithAxesMapped(object, m);
 }
 
 }  // namespace orthonet

@@ -32,6 +32,33 @@ TEST(OfflineAccuracy, GoodOnTheFullOfficialSplit) {
   EXPECT_GE(r->configs[0].aca, 0.73);
 }
 
+// Leave-one-out on train never lets an object find itself (that would be AIA 1.0 at k = 1), and
+// the two vote rules agree at k = 1, where both are the nearest-view rule.
+TEST(OfflineAccuracy, LeaveOneOutOnTrainAndTheLocalMeanVote) {
+  GoodEncoder good{GoodOptions{}};
+  OfflineOptions o;
+  o.progress = false;
+  o.ks = {1, 3};
+  o.votes = {VoteRule::kMajority, VoteRule::kLocalMean};
+  o.leave_one_out = true;
+  StatusOr<OfflineResult> r = RunOffline(ModelNet10(), good, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->configs.size(), 4u);  // majority k 1, 3; local-mean k 1, 3
+  const ConfigResult &m1 = r->configs[0], &m3 = r->configs[1], &l1 = r->configs[2],
+                     &l3 = r->configs[3];
+  EXPECT_EQ(m3.vote, "majority");
+  EXPECT_EQ(l3.vote, "local-mean");
+  EXPECT_EQ(l3.k, 3u);
+  EXPECT_EQ(m1.correct, l1.correct);
+  EXPECT_EQ(m1.loo_aia, l1.loo_aia);
+  // Measured: leave-one-out AIA 0.8494 (k = 1), 0.8454 (majority 3), 0.8474 (local mean 3); test
+  // AIA 0.7654, 0.7511, 0.7676.
+  EXPECT_GT(m1.loo_aia, 0.82);
+  EXPECT_LT(m1.loo_aia, 0.95);
+  EXPECT_GE(l3.aia, 0.74);
+  EXPECT_NE(m3.correct, l3.correct);  // the rules differ once k > 1
+}
+
 TEST(OfflineAccuracy, MobileNetOnTwentyObjectsPerCategory) {
   CnnOptions c;
   c.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");

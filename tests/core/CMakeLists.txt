@@ -6,6 +6,7 @@ add_executable(orthonet_core_tests
   distance_test.cpp
   validation_test.cpp
   instance_memory_test.cpp
+  vote_rule_test.cpp
   descriptor_matrix_test.cpp
   cluster_index_test.cpp
   pcd_decoder_test.cpp

@@ -147,6 +147,14 @@ TEST(SignRules, SwappedFramesStayRightHandedAndConsistentWithTheirPoints) {
     EXPECT_TRUE((s.local[i].array() >= s.frame.box_min.cast<float>().array() - 1e-3f).all());
     EXPECT_TRUE((s.local[i].array() <= s.frame.box_max.cast<float>().array() + 1e-3f).all());
   }
+  // The points are moved exactly (a signed permutation, no rounding): the rendered images, and so
+  // the stored features, do not depend on how the mapping is computed.
+  const PreparedObject f = WithFlippedAxes(*o, true, false);
+  for (std::size_t i = 0; i < s.local.size(); ++i) {
+    const Eigen::Vector3f& p = o->local[i];
+    ASSERT_EQ(s.local[i], Eigen::Vector3f(p.y(), p.x(), -p.z())) << i;
+    ASSERT_EQ(f.local[i], Eigen::Vector3f(-p.x(), p.y(), -p.z())) << i;
+  }
 }
 
 }  // namespace

@@ -159,6 +159,39 @@ TEST_F(DaemonTest, TeachRecognizeRestartSameAnswers) {
   EXPECT_GT(info.response.database_bytes(), 0u);
 }
 
+// vote_rule = local-mean reaches Recognize: a taught cloud is still found at distance 0 under its
+// category, but its confidence now compares category means (its own category's mean over its 3
+// nearest views is above 0), where the nearest-view rule gives exactly 1 - 0 / d2 = 1.
+TEST_F(DaemonTest, LocalMeanVoteRuleDecidesRecognize) {
+  StartDaemon();
+  const auto chairs = Objects("chair", "train", 20), tables = Objects("table", "train", 20);
+  TeachInBatches("chair", chairs);
+  TeachInBatches("table", tables);
+  auto nearest = client_->Recognize(Pcd(chairs[3]));
+  ASSERT_TRUE(nearest.ok()) << nearest.status.error_message();
+  EXPECT_EQ(nearest.response.category(), "chair");
+  EXPECT_EQ(nearest.response.confidence(), 1.0f);
+
+  ASSERT_EQ(StopDaemon(), 0);
+  StartDaemon({"--neighbours", "3", "--vote-rule", "local-mean"});
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.neighbours(), 3u);
+  EXPECT_EQ(info.response.vote_rule(), "local-mean");
+  auto mean = client_->Recognize(Pcd(chairs[3]));
+  ASSERT_TRUE(mean.ok()) << mean.status.error_message();
+  EXPECT_EQ(mean.response.category(), "chair");
+  EXPECT_EQ(mean.response.distance(), 0.0f);  // still the winner's nearest view
+  EXPECT_GT(mean.response.confidence(), 0.0f);
+  EXPECT_LT(mean.response.confidence(), 1.0f);
+  const auto queries = Objects("table", "test", 20);
+  int correct = 0;
+  for (const Answer& a : RecognizeAll(queries)) correct += a.category == "table";
+  std::cout << "local-mean, k = 3: " << correct << "/20 test tables\n";
+  // Measured 19/20 with 20 taught views per category; the floor catches a broken rule, not noise.
+  EXPECT_GE(correct, 16) << correct << "/20 tables";
+}
+
 // A memory past the cluster index's threshold (20,000 views), taught over gRPC as synthetic
 // 48-point clouds (ellipsoids of 100 shapes, each view a fresh sample of the surface), then
 // served with search_index = clusters: the index is built at start-up, a taught view is found

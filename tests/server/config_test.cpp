@@ -33,6 +33,7 @@ TEST(Config, DefaultsNeedNoFile) {
   EXPECT_EQ(cl->config.encoder.kind, "good");
   EXPECT_FALSE(cl->config.unknown_distance.has_value());  // auto
   EXPECT_EQ(cl->config.neighbours, 1u);
+  EXPECT_EQ(cl->config.vote_rule, "majority");
 }
 
 TEST(Config, FlagsOverrideTheFileWhateverTheirOrder) {
@@ -62,6 +63,8 @@ TEST(Config, RefusesBadValues) {
   EXPECT_FALSE(Parse({"--good-bins", "abc"}).ok());
   EXPECT_FALSE(Parse({"--distance", "manhattan"}).ok());
   EXPECT_FALSE(Parse({"--neighbours", "0"}).ok());
+  EXPECT_THAT(Parse({"--vote-rule", "mean"}).status().message(), HasSubstr("majority, local-mean"));
+  EXPECT_EQ(Parse({"--vote-rule", "local-mean"})->config.vote_rule, "local-mean");
   EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
   EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
   EXPECT_THAT(Parse({"--memory-precision", "int8"}).status().message(),
@@ -83,7 +86,8 @@ TEST(Config, RefusesBadValues) {
 
 TEST(Config, HelpListsEveryKeyAndDescribeRoundTrips) {
   const std::string help = HelpText();
-  StatusOr<CommandLine> cl = Parse({"--cnn-image", "depth", "--neighbours", "3"});
+  StatusOr<CommandLine> cl =
+      Parse({"--cnn-image", "depth", "--neighbours", "3", "--vote-rule", "local-mean"});
   ASSERT_TRUE(cl.ok());
   const std::string described = DescribeConfig(cl->config);
   // Every described key is documented in --help (as a flag) and re-parses to the same config.

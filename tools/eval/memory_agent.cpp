@@ -48,7 +48,9 @@ StatusOr<std::string> MemoryAgent::Recognize(std::size_t object) {
     it = queries_.emplace(object, std::move(d).value()).first;
   }
   last_object_ = object;
-  return memory_.Classify(it->second, 1, settings_.unknown_distance, settings_.neighbours).category;
+  return memory_
+      .Classify(it->second, 1, settings_.unknown_distance, settings_.neighbours, settings_.vote)
+      .category;
 }
 
 Status MemoryAgent::Correct(const std::string& category, std::size_t object) {

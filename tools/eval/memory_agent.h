@@ -18,6 +18,7 @@ struct MemoryAgentSettings {
   DistanceKind distance = DistanceKind::kChiSquared;
   float unknown_distance = 0;  // <= 0: never "unknown"
   std::size_t neighbours = 1;
+  VoteRule vote = VoteRule::kMajority;
   ValidationLimits limits;
 };
 

@@ -23,8 +23,9 @@ namespace {
 constexpr const char* kUsageHead = R"(usage: orthonet-eval offline --manifest FILE [options]
 
 Offline protocol (paper V-A): every 'train' row of the manifest is stored as one view of its
-category; every 'test' row is classified by its nearest stored view (k = 1) or by a majority vote
-of its k nearest views (ties: smaller summed distance). Prints instance accuracy
+category; every 'test' row is classified by its nearest stored view (k = 1), by a majority vote
+of its k nearest views (ties: smaller summed distance) or by the local mean (the category whose
+own k nearest views are nearest on average). Prints instance accuracy
 AIA = correct / test, class accuracy ACA = mean of the per-category accuracies, per-category
 accuracy, the confusion matrix (rows: true, columns: predicted), nearest-view distance percentiles
 and the mean time per object of each stage. Lists (a,b,c) evaluate every combination on the same
@@ -32,11 +33,15 @@ features: the objects are encoded once.
 
 options:
   --manifest FILE        CSV with columns path, category, split
-  --encoder NAME         good (default) or cnn
+  --encoder NAME         good (default), cnn or vfh
   --pooling LIST         cnn view pooling: max, avg, concat (default concat)
   --normalize LIST       descriptor normalisation before the distance: none, l1, l2, sqrt (default none)
   --distance LIST        chi2, js, l2, cosine (default chi2)
-  --k LIST               neighbours that vote (default 1)
+  --k LIST               neighbours that vote (default 1); with --augment-* k counts train
+                         objects, each at its nearest stored frame
+  --vote LIST            majority (default) or local-mean, as the daemon's vote_rule
+  --leave-one-out        also score every configuration by leave-one-out on the train split and
+                         name the one that scores best there: a choice that never sees test
   --precision P          train descriptors held as float32 (default) or float16 (queries
                          rounded alike), like the daemon's memory_precision (default float16)
   --limit-per-class N    at most N train and N test objects per category (default all)
@@ -62,6 +67,15 @@ constexpr const char* kUsageTail = R"( offline only:
 )";
 
 void PrintUsage(std::ostream& out) { out << kUsageHead << kEncoderFlagsUsage << kUsageTail; }
+
+// The configuration with the best leave-one-out AIA (the first of equals); null if not run.
+const ConfigResult* ChosenByLeaveOneOut(const OfflineResult& r) {
+  const ConfigResult* best = nullptr;
+  for (const ConfigResult& c : r.configs) {
+    if (c.loo_aia >= 0 && (!best || c.loo_aia > best->loo_aia)) best = &c;
+  }
+  return best;
+}
 
 int Usage(const std::string& e) {
   std::cerr << "orthonet-eval offline: " << e << "\n\n";
@@ -132,6 +146,15 @@ int OfflineCommand(int argc, char** argv) {
       } else if (a == "--k") {
         options.ks.clear();
         for (const auto& p : SplitList(value())) options.ks.push_back(std::stoul(p));
+      } else if (a == "--vote") {
+        options.votes.clear();
+        for (const auto& p : SplitList(value())) {
+          StatusOr<VoteRule> x = ParseVoteRule(p);
+          check(x.status());
+          options.votes.push_back(*x);
+        }
+      } else if (a == "--leave-one-out") {
+        options.leave_one_out = true;
       } else if (a == "--precision") {
         const std::string p = value();
         auto x = ParsePrecision(p);
@@ -159,7 +182,7 @@ int OfflineCommand(int argc, char** argv) {
     return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
   }
   if (options.poolings.empty() || options.distances.empty() || options.ks.empty() ||
-      options.normalizations.empty()) {
+      options.normalizations.empty() || options.votes.empty()) {
     return Usage("empty list");
   }
   // The encoder computes the view features once; pooling is applied by the evaluation.
@@ -212,6 +235,7 @@ int OfflineCommand(int argc, char** argv) {
           {{"pooling", c.pooling},
            {"normalize", c.normalization},
            {"distance", c.distance},
+           {"vote", c.vote},
            {"k", c.k},
            {"aia", c.aia},
            {"aca", c.aca},
@@ -222,6 +246,12 @@ int OfflineCommand(int argc, char** argv) {
            {"search_ms", c.search_ms},
            {"nearest_distance",
             {{"p50", c.nn_p50}, {"p95", c.nn_p95}, {"p99", c.nn_p99}, {"max", c.nn_max}}}});
+      if (c.loo_aia >= 0) {
+        j["results"].back()["leave_one_out"] = {{"aia", c.loo_aia}, {"aca", c.loo_aca}};
+      }
+    }
+    if (const ConfigResult* chosen = ChosenByLeaveOneOut(*r)) {
+      j["chosen_by_leave_one_out"] = chosen - r->configs.data();
     }
     std::cout << j.dump(2) << "\n";
     return 0;
@@ -229,17 +259,28 @@ int OfflineCommand(int argc, char** argv) {
   std::cout << std::fixed << std::setprecision(4) << "encoder   " << r->encoder << "\nmemory    "
             << r->train << " train views\nqueries   " << r->test << " test objects (" << r->skipped
             << " objects skipped)\n\n";
-  std::cout << "pooling  normalize  distance  k    AIA     ACA     search ms\n";
+  const bool loo = options.leave_one_out;
+  std::cout << "pooling  normalize  distance  vote        k    AIA     ACA     search ms"
+            << (loo ? "  LOO AIA  LOO ACA" : "") << "\n";
   for (const ConfigResult& c : r->configs) {
     std::cout << std::left << std::setw(9) << c.pooling << std::setw(11) << c.normalization
-              << std::setw(10) << c.distance << std::setw(3) << c.k << "  " << c.aia << "  "
-              << c.aca << "  " << std::setprecision(2) << c.search_ms << std::setprecision(4)
-              << "\n";
+              << std::setw(10) << c.distance << std::setw(12) << c.vote << std::setw(3) << c.k
+              << "  " << c.aia << "  " << c.aca << "  " << std::setw(9) << std::setprecision(2)
+              << c.search_ms << std::setprecision(4);
+    if (loo) std::cout << "  " << c.loo_aia << "   " << c.loo_aca;
+    std::cout << "\n";
+  }
+  if (const ConfigResult* chosen = ChosenByLeaveOneOut(*r)) {
+    std::cout << "\nchosen by leave-one-out on train (" << chosen->pooling << ", "
+              << chosen->normalization << ", " << chosen->distance << ", " << chosen->vote
+              << ", k=" << chosen->k << "): LOO AIA " << chosen->loo_aia << ", test AIA "
+              << chosen->aia << " (" << chosen->correct << "/" << chosen->test << "), ACA "
+              << chosen->aca << "\n";
   }
   const ConfigResult& c = r->configs.front();
   std::cout << "\nfirst configuration (" << c.pooling << ", " << c.normalization << ", "
-            << c.distance << ", k=" << c.k << "): AIA " << c.aia << " (" << c.correct << "/"
-            << c.test << "), ACA " << c.aca << "\nper category:\n";
+            << c.distance << ", " << c.vote << ", k=" << c.k << "): AIA " << c.aia << " ("
+            << c.correct << "/" << c.test << "), ACA " << c.aca << "\nper category:\n";
   for (const auto& [cat, acc] : c.per_class) {
     std::cout << "  " << std::left << std::setw(14) << cat << acc << "\n";
   }

@@ -6,8 +6,11 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <thread>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/instance_memory.h"
@@ -118,22 +121,116 @@ std::vector<float> Normalize(std::vector<float> v, Normalization n) {
   return v;
 }
 
-std::string Vote(const std::vector<Neighbour>& nn) {
-  // Majority of the k nearest; ties go to the category with the smaller summed distance.
-  std::map<std::string, std::pair<int, double>> votes;
-  for (const Neighbour& n : nn) {
-    votes[n.category].first += 1;
-    votes[n.category].second += n.distance;
+// Memory rows of train object i have ids kRowsPerObject * i + 1 + frame (up to eight frames).
+constexpr std::size_t kRowsPerObject = 8;
+
+// One query's train objects, nearest first: (distance of the object's nearest frame, category
+// index). Only the max_k nearest of each category are kept: all that any vote up to max_k reads.
+struct RankedObjects {
+  std::vector<std::pair<float, std::uint32_t>> objects;
+};
+
+// Ranks the train objects for every non-empty query, in parallel (the memory is only read). With
+// `own`, query i never sees train object own[i] (leave-one-out). With `took`, the daemon's search
+// (Classify, nearest view) is timed per query.
+std::vector<RankedObjects> RankAll(const InstanceMemory& memory,
+                                   const std::vector<std::vector<float>>& queries,
+                                   const std::vector<std::size_t>* own, std::size_t max_k,
+                                   unsigned threads, std::vector<double>* took,
+                                   const std::vector<std::string>& categories) {
+  std::unordered_map<std::string, std::uint32_t> category_index;
+  for (std::uint32_t c = 0; c < categories.size(); ++c) category_index[categories[c]] = c;
+  std::vector<RankedObjects> out(queries.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i; (i = next++) < queries.size();) {
+      if (queries[i].empty()) continue;
+      if (took) {
+        const auto t0 = Clock::now();
+        (void)memory.Classify(queries[i], 1, 0);
+        (*took)[i] = Ms(Clock::now() - t0);
+      }
+      std::unordered_set<std::uint64_t> seen;
+      std::vector<std::size_t> per_category(categories.size(), 0);
+      for (const Neighbour& n : memory.Nearest(queries[i], memory.num_views())) {
+        const std::uint64_t object = (n.view_id - 1) / kRowsPerObject;
+        if (own && object == (*own)[i]) continue;
+        if (!seen.insert(object).second) continue;  // a farther frame of an object already ranked
+        const std::uint32_t c = category_index.at(n.category);
+        if (per_category[c]++ < max_k) out[i].objects.emplace_back(n.distance, c);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < std::max(1u, threads); ++t) pool.emplace_back(work);
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+// The category a query's ranked objects vote for; -1 for an empty memory. Ties: majority -> the
+// smaller summed distance, then the first name; local mean -> the first name.
+int Predict(const RankedObjects& ranked, VoteRule vote, std::size_t k, std::size_t categories) {
+  const auto& objects = ranked.objects;
+  if (objects.empty()) return -1;
+  int best = -1;
+  if (vote == VoteRule::kLocalMean) {
+    LocalMeanScores scores(categories, k);
+    for (const auto& [d, c] : objects) scores.Add(d, c);
+    float best_score = std::numeric_limits<float>::infinity();
+    for (std::uint32_t c = 0; c < categories; ++c) {
+      if (scores.Score(c) < best_score) {
+        best_score = scores.Score(c);
+        best = static_cast<int>(c);
+      }
+    }
+    return best;
   }
-  std::string best;
-  std::pair<int, double> b{-1, 0};
-  for (const auto& [c, v] : votes) {
-    if (v.first > b.first || (v.first == b.first && v.second < b.second)) {
-      best = c;
-      b = v;
+  std::vector<std::pair<int, double>> votes(categories, {0, 0.0});
+  for (std::size_t i = 0; i < std::min(k, objects.size()); ++i) {
+    votes[objects[i].second].first += 1;
+    votes[objects[i].second].second += objects[i].first;
+  }
+  for (std::size_t c = 0; c < categories; ++c) {
+    if (votes[c].first == 0) continue;
+    if (best < 0 || votes[c].first > votes[best].first ||
+        (votes[c].first == votes[best].first && votes[c].second < votes[best].second)) {
+      best = static_cast<int>(c);
     }
   }
   return best;
+}
+
+// Accuracy of one vote rule and k over ranked queries whose true category index is truth[i]
+// (-1: the query could not be encoded and is not counted).
+void Score(const std::vector<RankedObjects>& ranked, const std::vector<int>& truth, VoteRule vote,
+           std::size_t k, std::size_t nc, const std::vector<std::string>& categories, double& aia,
+           double& aca, std::size_t& correct, std::size_t& tested,
+           std::map<std::string, double>* per_class, std::vector<std::vector<int>>* confusion) {
+  std::vector<int> total(nc, 0), right(nc, 0);
+  if (confusion) confusion->assign(nc, std::vector<int>(nc, 0));
+  correct = tested = 0;
+  for (std::size_t i = 0; i < ranked.size(); ++i) {
+    if (truth[i] < 0) continue;
+    const int t = truth[i], p = Predict(ranked[i], vote, k, nc);
+    ++tested;
+    ++total[t];
+    if (confusion && p >= 0) ++(*confusion)[t][p];
+    if (t == p) {
+      ++correct;
+      ++right[t];
+    }
+  }
+  aia = tested ? static_cast<double>(correct) / static_cast<double>(tested) : 0;
+  double sum = 0;
+  int classes = 0;
+  for (std::size_t t = 0; t < nc; ++t) {
+    if (total[t] == 0) continue;
+    const double a = static_cast<double>(right[t]) / total[t];
+    if (per_class) (*per_class)[categories[t]] = a;
+    sum += a;
+    ++classes;
+  }
+  aca = classes ? sum / classes : 0;
 }
 
 // Feature cache: fingerprint, then per object: path, ok, feature count, features, stage times.
@@ -293,6 +390,7 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   std::vector<Pooling> poolings = options.poolings;
   if (!cnn) poolings = {Pooling::kConcat};  // a plain descriptor is used as it is
   const std::size_t view_dim = cnn ? cnn->options().feature_dim : 0;
+  const std::size_t max_k = *std::max_element(options.ks.begin(), options.ks.end());
   double pool_ms = 0;
   std::size_t pooled = 0;
   for (Pooling pooling : poolings) {
@@ -328,90 +426,97 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
         std::size_t stored = 0;
         for (std::size_t i = 0; i < train.size(); ++i) {
           if (!train_enc[i].ok) continue;
-          if (options.augment_signs && cnn) {
-            // Four frames per object: pool each variant's three views separately.
+          if (per_frame) {
+            // Several frames per object: pool each variant's three views separately.
             const std::size_t per = 3 * view_dim;
             for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
               std::span<const float> views(train_enc[i].features.data() + v * per, per);
-              memory.Add(8 * i + v + 1, train[i].category,
+              memory.Add(kRowsPerObject * i + v + 1, train[i].category,
                          Normalize(Pool(pooling, views, view_dim), norm));
             }
           } else {
-            memory.Add(i + 1, train[i].category, Normalize(train_d[i], norm));
+            memory.Add(kRowsPerObject * i + 1, train[i].category, Normalize(train_d[i], norm));
           }
           ++stored;
         }
         r.train = stored;
+        // The query descriptors: the test objects, and with leave-one-out the train objects in
+        // their own (first) frame.
         std::vector<std::vector<float>> queries(test.size());
         for (std::size_t i = 0; i < test.size(); ++i) {
           if (test_enc[i].ok) queries[i] = Normalize(test_d[i], norm);
         }
-        for (std::size_t k : options.ks) {
-          ConfigResult c;
-          c.pooling = cnn ? PoolingName(pooling) : "-";
-          c.normalization = NormalizationName(norm);
-          c.distance = DistanceName(distance);
-          c.k = k;
-          const std::size_t nc = r.categories.size();
-          c.confusion.assign(nc, std::vector<int>(nc, 0));
-          std::vector<int> total(nc, 0), right(nc, 0);
-          std::vector<float> nn_d;
-          // Queries in parallel (the memory is only read); timing is per query, summed.
-          std::vector<std::vector<Neighbour>> found(test.size());
-          std::vector<double> took(test.size(), 0);
-          {
-            std::atomic<std::size_t> next{0};
-            auto work = [&] {
-              for (std::size_t i; (i = next++) < test.size();) {
-                if (!test_enc[i].ok) continue;
-                const auto t0 = Clock::now();
-                found[i] = memory.Nearest(queries[i], k);
-                took[i] = Ms(Clock::now() - t0);
-              }
-            };
-            std::vector<std::thread> pool;
-            for (unsigned t = 0; t < std::max(1u, options.threads); ++t) pool.emplace_back(work);
-            for (auto& t : pool) t.join();
+        std::vector<std::vector<float>> loo_queries;
+        if (options.leave_one_out) {
+          loo_queries.resize(train.size());
+          for (std::size_t i = 0; i < train.size(); ++i) {
+            if (!train_enc[i].ok) continue;
+            std::span<const float> views(train_enc[i].features);
+            if (per_frame) views = views.first(3 * view_dim);
+            loo_queries[i] = Normalize(cnn ? Pool(pooling, views, view_dim) : train_d[i], norm);
           }
-          double search = 0;
-          for (std::size_t i = 0; i < test.size(); ++i) {
-            if (!test_enc[i].ok) continue;
-            search += took[i];
-            const std::vector<Neighbour>& nn = found[i];
-            const std::string predicted = Vote(nn);
-            nn_d.push_back(nn.empty() ? 0 : nn[0].distance);
-            const std::size_t t = index_of(test[i].category), p = index_of(predicted);
-            ++c.test;
-            ++total[t];
-            if (p < nc) ++c.confusion[t][p];
-            if (t == p) {
-              ++c.correct;
-              ++right[t];
+        }
+        // Every query's ranked objects, computed once for all k and vote rules. The daemon's own
+        // search (Classify) is timed on the test queries.
+        std::vector<double> took(test.size(), 0);
+        const std::vector<RankedObjects> ranked_test =
+            RankAll(memory, queries, nullptr, max_k, options.threads, &took, r.categories);
+        std::vector<RankedObjects> ranked_loo;
+        if (options.leave_one_out) {
+          std::vector<std::size_t> own(train.size());
+          for (std::size_t i = 0; i < train.size(); ++i) own[i] = i;
+          ranked_loo =
+              RankAll(memory, loo_queries, &own, max_k, options.threads, nullptr, r.categories);
+        }
+        double search_sum = 0;
+        std::size_t searched = 0;
+        for (std::size_t i = 0; i < test.size(); ++i) {
+          if (!test_enc[i].ok) continue;
+          search_sum += took[i];
+          ++searched;
+        }
+        for (VoteRule vote : options.votes) {
+          for (std::size_t k : options.ks) {
+            ConfigResult c;
+            c.pooling = cnn ? PoolingName(pooling) : "-";
+            c.normalization = NormalizationName(norm);
+            c.distance = DistanceName(distance);
+            c.vote = VoteRuleName(vote);
+            c.k = k;
+            const std::size_t nc = r.categories.size();
+            std::vector<int> truth(test.size(), -1);
+            for (std::size_t i = 0; i < test.size(); ++i) {
+              if (test_enc[i].ok) truth[i] = static_cast<int>(index_of(test[i].category));
             }
+            Score(ranked_test, truth, vote, k, nc, r.categories, c.aia, c.aca, c.correct, c.test,
+                  &c.per_class, &c.confusion);
+            if (options.leave_one_out) {
+              std::vector<int> loo_truth(train.size(), -1);
+              for (std::size_t i = 0; i < train.size(); ++i) {
+                if (train_enc[i].ok) loo_truth[i] = static_cast<int>(index_of(train[i].category));
+              }
+              std::size_t correct = 0, n = 0;
+              Score(ranked_loo, loo_truth, vote, k, nc, r.categories, c.loo_aia, c.loo_aca, correct,
+                    n, nullptr, nullptr);
+            }
+            std::vector<float> nn_d;
+            for (const RankedObjects& ro : ranked_test) {
+              if (!ro.objects.empty()) nn_d.push_back(ro.objects.front().first);
+            }
+            std::sort(nn_d.begin(), nn_d.end());
+            auto pct = [&](double q) {
+              return nn_d.empty() ? 0.0
+                                  : nn_d[std::min(nn_d.size() - 1,
+                                                  static_cast<std::size_t>(q * nn_d.size()))];
+            };
+            c.nn_p50 = pct(0.5);
+            c.nn_p95 = pct(0.95);
+            c.nn_p99 = pct(0.99);
+            c.nn_max = nn_d.empty() ? 0 : nn_d.back();
+            c.search_ms = searched ? search_sum / static_cast<double>(searched) : 0;
+            r.test = c.test;
+            r.configs.push_back(std::move(c));
           }
-          c.aia = c.test ? static_cast<double>(c.correct) / static_cast<double>(c.test) : 0;
-          double sum = 0;
-          int classes = 0;
-          for (std::size_t t = 0; t < nc; ++t) {
-            if (total[t] == 0) continue;
-            c.per_class[r.categories[t]] = static_cast<double>(right[t]) / total[t];
-            sum += c.per_class[r.categories[t]];
-            ++classes;
-          }
-          c.aca = classes ? sum / classes : 0;
-          std::sort(nn_d.begin(), nn_d.end());
-          auto pct = [&](double q) {
-            return nn_d.empty()
-                       ? 0.0
-                       : nn_d[std::min(nn_d.size() - 1, static_cast<std::size_t>(q * nn_d.size()))];
-          };
-          c.nn_p50 = pct(0.5);
-          c.nn_p95 = pct(0.95);
-          c.nn_p99 = pct(0.99);
-          c.nn_max = nn_d.empty() ? 0 : nn_d.back();
-          c.search_ms = c.test ? search / c.test : 0;
-          r.test = c.test;
-          r.configs.push_back(std::move(c));
         }
       }
     }

@@ -1,7 +1,7 @@
 // Offline evaluation (paper section V-A): the train split becomes the memory, every test object is
 // classified by its nearest stored view(s); instance and class accuracy, confusion, time per stage.
-// Objects are encoded once; every combination of pooling (CNN only), normalisation, distance and k
-// is then evaluated on the same features, so a grid costs one CNN pass.
+// Objects are encoded once; every combination of pooling (CNN only), normalisation, distance, vote
+// rule and k is then evaluated on the same features, so a grid costs one CNN pass.
 #pragma once
 
 #include <map>
@@ -14,6 +14,7 @@
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/pooling.h"
 #include "orthonet/core/reference_frame.h"
+#include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
 
@@ -26,6 +27,12 @@ struct OfflineOptions {
   std::vector<Normalization> normalizations = {Normalization::kNone};
   std::vector<DistanceKind> distances = {DistanceKind::kChiSquared};
   std::vector<std::size_t> ks = {1};
+  // With an augmented memory k counts train objects, not frames: each object is ranked by its
+  // nearest frame.
+  std::vector<VoteRule> votes = {VoteRule::kMajority};
+  // Also score every configuration by leave-one-out on the train split (each train object, in its
+  // own frame, against all the others): a choice among configurations that never looks at test.
+  bool leave_one_out = false;
   // How the memory holds the train descriptors (float16: what the daemon's memory_precision does).
   DescriptorPrecision precision = DescriptorPrecision::kFloat32;
   std::size_t limit_per_class = 0;  // 0 = all
@@ -50,8 +57,9 @@ struct StageTimes {  // mean ms per object
 };
 
 struct ConfigResult {
-  std::string pooling, normalization, distance;
+  std::string pooling, normalization, distance, vote;
   std::size_t k = 1;
+  double loo_aia = -1, loo_aca = -1;  // leave-one-out on train; -1 when not run
   std::size_t test = 0, correct = 0;
   double aia = 0;  // instance accuracy: correct / test
   double aca = 0;  // mean over categories of per-category accuracy

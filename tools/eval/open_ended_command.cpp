@@ -44,6 +44,7 @@ options:
   --limit-per-class N      pool: at most the first N objects of each category (default all)
   --distance NAME          in-process: chi2 (default), js, l2, cosine
   --neighbours K           in-process: views that vote (default 1, the paper's rule)
+  --vote RULE              in-process, with K > 1: majority (default) or local-mean
   --unknown-distance D     in-process: auto (the encoder's calibrated default, as orthonetd),
                            0 (never unknown) or a distance
   --json                   print the result as JSON (with the iteration trace of experiment 1)
@@ -74,6 +75,7 @@ struct Run {
   std::size_t neighbours = 1;
   double threshold = 0;
   std::vector<ExperimentResult> experiments;
+  std::string vote = "majority";
 };
 
 struct Stat {
@@ -175,6 +177,10 @@ int OpenEndedCommand(int argc, char** argv) {
         memory_settings.distance = *kind;
       } else if (a == "--neighbours") {
         memory_settings.neighbours = std::stoul(value());
+      } else if (a == "--vote") {
+        StatusOr<VoteRule> rule = ParseVoteRule(value());
+        if (!rule.ok()) throw std::invalid_argument(rule.status().message());
+        memory_settings.vote = *rule;
       } else if (a == "--unknown-distance") {
         const std::string d = value();
         if (d != "auto") unknown_distance = std::stof(d);
@@ -278,7 +284,8 @@ int OpenEndedCommand(int argc, char** argv) {
              m.unknown_distance(),
              m.neighbours(),
              0,
-             {}};
+             {},
+             m.vote_rule().empty() ? "majority" : m.vote_rule()};
     DaemonAgent agent(pool, client, erase);
     if (Status s = run_all(agent, base); !s.ok()) {
       std::cerr << "orthonet-eval: " << s.message() << "\n";
@@ -303,7 +310,8 @@ int OpenEndedCommand(int argc, char** argv) {
                ms.unknown_distance,
                ms.neighbours,
                0,
-               {}};
+               {},
+               VoteRuleName(ms.vote)};
       MemoryAgent agent(pool, **encoder, ms);
       if (Status s = run_all(agent, base); !s.ok()) {
         std::cerr << "orthonet-eval: " << s.message() << "\n";
@@ -328,7 +336,8 @@ int OpenEndedCommand(int argc, char** argv) {
       nlohmann::json jr = {{"method", r.method},         {"agent", r.agent},
                            {"encoder", r.encoder},       {"fingerprint", r.fingerprint},
                            {"distance", r.distance},     {"unknown_distance", r.unknown_distance},
-                           {"neighbours", r.neighbours}, {"threshold", r.threshold}};
+                           {"neighbours", r.neighbours}, {"vote", r.vote},
+                           {"threshold", r.threshold}};
       for (const auto& [name, field] : kMetrics) {
         const Stat s = Summarise(r.experiments, field);
         jr["summary"][name] = {{"mean", s.mean}, {"std", s.std}};
@@ -352,8 +361,9 @@ int OpenEndedCommand(int argc, char** argv) {
             << protocol.window_factor << "n, give up after " << protocol.give_up
             << " iterations\n\n";
   for (const Run& r : runs) {
-    std::cout << r.method << " (" << r.agent << ", " << r.fingerprint << ", " << r.distance
-              << ", unknown beyond " << r.unknown_distance << ", tau " << r.threshold << ")\n"
+    std::cout << r.method << " (" << r.agent << ", " << r.fingerprint << ", " << r.distance;
+    if (r.neighbours > 1) std::cout << ", " << r.vote << " of " << r.neighbours;
+    std::cout << ", unknown beyond " << r.unknown_distance << ", tau " << r.threshold << ")\n"
               << "  exp  seed    QCI  ALC    AIC    GCA    APA  seconds  stop\n";
     for (std::size_t e = 0; e < r.experiments.size(); ++e) {
       const ExperimentResult& x = r.experiments[e];

@@ -106,13 +106,15 @@ def main():
     raw = os.path.join(a.out, "raw")
     os.makedirs(raw, exist_ok=True)
     paths = {k: os.path.join(raw, f"open_ended_{k}.json")
-             for k in ("methods", "tau", "grpc_good", "grpc_cnn")}
+             for k in ("methods", "tau", "grpc_good", "grpc_cnn", "vote")}
     if a.run:
         ev = os.path.join(a.build, "tools/eval/orthonet-eval")
         run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "good,cnn,vfh",
              "--experiments", "10", "--json"], paths["methods"])
         run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "cnn", "--threshold",
              "0.7,0.8,0.9", "--experiments", "10", "--json"], paths["tau"])
+        run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "good,cnn", "--neighbours", "3",
+             "--vote", "local-mean", "--experiments", "10", "--json"], paths["vote"])
         run_over_grpc(a.build, [], paths["grpc_good"])
         run_over_grpc(a.build, ["--encoder", "cnn", "--cnn-model", MODEL], paths["grpc_cnn"])
     data = {k: json.load(open(p)) for k, p in paths.items() if os.path.exists(p)}
@@ -185,6 +187,24 @@ def main():
                   "experiments (experiment 1 carries the encoding cost); over gRPC the daemon "
                   "encodes every request. Same machine (2 cores), sequential runs.\n")
 
+    if "vote" in data:
+        md.append("## Local-mean vote of 3 (orthonetd `neighbours = 3`, `vote_rule = local-mean`)\n")
+        md.append("The same experiments with each category scored by the mean distance of its own 3 "
+                  "nearest stored views (all of them while it has fewer) instead of the nearest view "
+                  "(docs/results/modelnet10.md: the rule that leave-one-out on ModelNet10's train "
+                  "split picks for the CNN).\n")
+        md.append("| method | vote | QCI | ALC | AIC | GCA | APA | stop reasons |")
+        md.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        by_enc = {r["encoder"]: r for r in methods}
+        for r in data["vote"]["runs"]:
+            for x, vote in ((by_enc.get(r["encoder"]), "nearest view"), (r, "local mean of 3")):
+                if not x:
+                    continue
+                s = x["summary"]
+                md.append(f"| {x['method']} | {vote} | {fmt(s['qci'], 1)} | {fmt(s['alc'], 1)} | "
+                          f"{fmt(s['aic'])} | {fmt(s['gca'], 3)} | {fmt(s['apa'], 3)} | {reasons(x)} |")
+        md.append("")
+
     if "tau" in data:
         md.append("## Protocol threshold sweep (paper Table 5), OrthographicNet-MobileNet-v2\n")
         md.append("| tau | QCI | ALC | AIC | GCA | APA | stop reasons | paper (RGB-D): QCI, ALC, AIC, GCA, APA |")
@@ -214,15 +234,18 @@ def main():
               "category introduction (red, named); global classification accuracy against the "
               "number of learned categories; learned categories against iterations; stored "
               "instances per category (3 taught + the corrected ones).\n")
+    plots = True
     for r in methods:
         name = "open_ended_" + r["encoder"] + ".png"
-        try:
-            plot_fig7(r, os.path.join(a.out, name))
+        if plots:
+            try:
+                plot_fig7(r, os.path.join(a.out, name))
+            except ImportError:
+                print("matplotlib missing (apt-get install python3-matplotlib): plots not redrawn",
+                      file=sys.stderr)
+                plots = False
+        if os.path.exists(os.path.join(a.out, name)):
             md.append(f"![{r['method']}]({name})\n")
-        except ImportError:
-            print("matplotlib missing (apt-get install python3-matplotlib): no plots",
-                  file=sys.stderr)
-            break
 
     md.append("## Definitions\n")
     md.append("```\n" + proto["definitions"] + "\n```\n")
@@ -230,6 +253,7 @@ def main():
     md.append("```sh\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn,vfh\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder cnn --threshold 0.7,0.8,0.9\n"
+              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn --neighbours 3 --vote local-mean\n"
               "build/server/orthonetd --listen 127.0.0.1:50061 --database /tmp/eval.db --encoder cnn &\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --target 127.0.0.1:50061\n"
               "tools/eval/open_ended_report.py            # this page, from the JSON\n"

@@ -17,6 +17,7 @@
 #include "orthonet/core/cluster_index.h"
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
+#include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
 
@@ -103,11 +104,14 @@ class InstanceMemory {
   // The k nearest stored views (any category), nearest first.
   std::vector<Neighbour> Nearest(std::span<const float> query, std::size_t k) const;
 
-  // Nearest-neighbour classification. unknown_distance <= 0 disables the unknown answer.
-  // neighbours = 1 is the paper's rule (the nearest view decides); with k > 1 the k nearest views
-  // vote (ties: smaller summed distance), and the winner is reported with its own nearest view.
+  // Nearest-neighbour classification. unknown_distance <= 0 disables the unknown answer; it is
+  // compared with the winner's nearest view. neighbours = 1 is the paper's rule (the nearest view
+  // decides, under either rule). With k > 1 and kMajority the k nearest views vote (ties: smaller
+  // summed distance); with kLocalMean the category whose own k nearest views are nearest on
+  // average wins, candidates are ranked by that mean and the confidence compares the two best
+  // means. Each candidate is reported with its own nearest view.
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
-                          std::size_t neighbours = 1) const;
+                          std::size_t neighbours = 1, VoteRule rule = VoteRule::kMajority) const;
 
  private:
   std::size_t dim_;

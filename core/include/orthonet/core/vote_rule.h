@@ -1,0 +1,43 @@
+// How the nearest stored views decide a category when more than one of them counts.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "orthonet/core/status.h"
+
+namespace orthonet {
+
+enum class VoteRule {
+  // The k nearest views vote, one vote each; ties go to the smaller summed distance. k = 1 is the
+  // paper's nearest-view rule.
+  kMajority,
+  // Local mean (Mitani & Hamamoto 2006): each category is scored by the mean distance of its own
+  // k nearest views (all of them when it has fewer) and the smallest score wins. Unlike a
+  // majority, a category with a few very close views is not outvoted by a crowded neighbour
+  // category; ModelNet10 results in docs/results/modelnet10.md.
+  kLocalMean,
+};
+
+const char* VoteRuleName(VoteRule rule);
+StatusOr<VoteRule> ParseVoteRule(const std::string& name);
+
+// Streaming local-mean score: offered (distance, category) pairs in any order, it keeps the k
+// smallest distances of each category. Memory is categories x k floats.
+class LocalMeanScores {
+ public:
+  LocalMeanScores(std::size_t categories, std::size_t k);
+  void Add(float distance, std::uint32_t category);
+  // Mean of the category's kept distances; +infinity if it was never offered.
+  float Score(std::uint32_t category) const;
+  std::size_t categories() const { return counts_.size(); }
+
+ private:
+  std::size_t k_;
+  std::vector<float> kept_;            // categories x k, each row sorted ascending
+  std::vector<std::uint32_t> counts_;  // kept per category (<= k)
+};
+
+}  // namespace orthonet
