@@ -241,10 +241,12 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
     if (local_mean) means.Add(d, c);
   });
   // The score that ranks categories: the nearest view, or the local mean.
-  std::vector<float> score = best;
+  std::vector<float> mean_score;
   if (local_mean) {
-    for (std::uint32_t c = 0; c < score.size(); ++c) score[c] = means.Score(c);
+    mean_score.resize(best.size());
+    for (std::uint32_t c = 0; c < mean_score.size(); ++c) mean_score[c] = means.Score(c);
   }
+  const std::vector<float>& score = local_mean ? mean_score : best;
   std::vector<std::uint32_t> ranked;
   for (std::uint32_t c = 0; c < best.size(); ++c) {
     if (best[c] < kInf) ranked.push_back(c);

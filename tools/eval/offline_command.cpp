@@ -68,6 +68,18 @@ constexpr const char* kUsageTail = R"( offline only:
 
 void PrintUsage(std::ostream& out) { out << kUsageHead << kEncoderFlagsUsage << kUsageTail; }
 
+// A comma-separated list, each item through a StatusOr parser; a bad item throws its message.
+template <typename T>
+std::vector<T> ParseEach(const std::string& list, StatusOr<T> (*parse)(const std::string&)) {
+  std::vector<T> out;
+  for (const std::string& item : SplitList(list)) {
+    StatusOr<T> x = parse(item);
+    if (!x.ok()) throw std::invalid_argument(x.status().message());
+    out.push_back(*x);
+  }
+  return out;
+}
+
 // The configuration with the best leave-one-out AIA (the first of equals); null if not run.
 const ConfigResult* ChosenByLeaveOneOut(const OfflineResult& r) {
   const ConfigResult* best = nullptr;
@@ -123,19 +135,9 @@ int OfflineCommand(int argc, char** argv) {
         check(r.status());
         options.sign_rule = *r;
       } else if (a == "--pooling") {
-        options.poolings.clear();
-        for (const auto& p : SplitList(value())) {
-          StatusOr<Pooling> x = ParsePooling(p);
-          check(x.status());
-          options.poolings.push_back(*x);
-        }
+        options.poolings = ParseEach(value(), ParsePooling);
       } else if (a == "--normalize") {
-        options.normalizations.clear();
-        for (const auto& p : SplitList(value())) {
-          StatusOr<Normalization> x = ParseNormalization(p);
-          check(x.status());
-          options.normalizations.push_back(*x);
-        }
+        options.normalizations = ParseEach(value(), ParseNormalization);
       } else if (a == "--distance") {
         options.distances.clear();
         for (const auto& p : SplitList(value())) {
@@ -147,12 +149,7 @@ int OfflineCommand(int argc, char** argv) {
         options.ks.clear();
         for (const auto& p : SplitList(value())) options.ks.push_back(std::stoul(p));
       } else if (a == "--vote") {
-        options.votes.clear();
-        for (const auto& p : SplitList(value())) {
-          StatusOr<VoteRule> x = ParseVoteRule(p);
-          check(x.status());
-          options.votes.push_back(*x);
-        }
+        options.votes = ParseEach(value(), ParseVoteRule);
       } else if (a == "--leave-one-out") {
         options.leave_one_out = true;
       } else if (a == "--precision") {

@@ -131,12 +131,12 @@ struct RankedObjects {
 };
 
 // Ranks the train objects for every non-empty query, in parallel (the memory is only read). With
-// `own`, query i never sees train object own[i] (leave-one-out). With `took`, the daemon's search
-// (Classify, nearest view) is timed per query.
+// leave_one_out, query i is train object i and never sees itself. With `took`, the daemon's
+// search (Classify, nearest view) is timed per query.
 std::vector<RankedObjects> RankAll(const InstanceMemory& memory,
                                    const std::vector<std::vector<float>>& queries,
-                                   const std::vector<std::size_t>* own, std::size_t max_k,
-                                   unsigned threads, std::vector<double>* took,
+                                   bool leave_one_out, std::size_t max_k, unsigned threads,
+                                   std::vector<double>* took,
                                    const std::vector<std::string>& categories) {
   std::unordered_map<std::string, std::uint32_t> category_index;
   for (std::uint32_t c = 0; c < categories.size(); ++c) category_index[categories[c]] = c;
@@ -154,7 +154,7 @@ std::vector<RankedObjects> RankAll(const InstanceMemory& memory,
       std::vector<std::size_t> per_category(categories.size(), 0);
       for (const Neighbour& n : memory.Nearest(queries[i], memory.num_views())) {
         const std::uint64_t object = (n.view_id - 1) / kRowsPerObject;
-        if (own && object == (*own)[i]) continue;
+        if (leave_one_out && object == i) continue;
         if (!seen.insert(object).second) continue;  // a farther frame of an object already ranked
         const std::uint32_t c = category_index.at(n.category);
         if (per_category[c]++ < max_k) out[i].objects.emplace_back(n.distance, c);
@@ -391,6 +391,17 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   if (!cnn) poolings = {Pooling::kConcat};  // a plain descriptor is used as it is
   const std::size_t view_dim = cnn ? cnn->options().feature_dim : 0;
   const std::size_t max_k = *std::max_element(options.ks.begin(), options.ks.end());
+  // True category index of each object; -1 where it could not be encoded (not scored).
+  const std::size_t nc = r.categories.size();
+  auto truth_of = [&](const std::vector<ManifestEntry>& entries, const std::vector<Encoded>& enc) {
+    std::vector<int> truth(entries.size(), -1);
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      if (enc[i].ok) truth[i] = static_cast<int>(index_of(entries[i].category));
+    }
+    return truth;
+  };
+  const std::vector<int> test_truth = truth_of(test, test_enc),
+                         train_truth = truth_of(train, train_enc);
   double pool_ms = 0;
   std::size_t pooled = 0;
   for (Pooling pooling : poolings) {
@@ -460,13 +471,11 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
         // search (Classify) is timed on the test queries.
         std::vector<double> took(test.size(), 0);
         const std::vector<RankedObjects> ranked_test =
-            RankAll(memory, queries, nullptr, max_k, options.threads, &took, r.categories);
+            RankAll(memory, queries, false, max_k, options.threads, &took, r.categories);
         std::vector<RankedObjects> ranked_loo;
         if (options.leave_one_out) {
-          std::vector<std::size_t> own(train.size());
-          for (std::size_t i = 0; i < train.size(); ++i) own[i] = i;
           ranked_loo =
-              RankAll(memory, loo_queries, &own, max_k, options.threads, nullptr, r.categories);
+              RankAll(memory, loo_queries, true, max_k, options.threads, nullptr, r.categories);
         }
         double search_sum = 0;
         std::size_t searched = 0;
@@ -475,6 +484,17 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
           search_sum += took[i];
           ++searched;
         }
+        // The nearest-object distances do not depend on the vote or k.
+        std::vector<float> nn_d;
+        for (const RankedObjects& ro : ranked_test) {
+          if (!ro.objects.empty()) nn_d.push_back(ro.objects.front().first);
+        }
+        std::sort(nn_d.begin(), nn_d.end());
+        auto pct = [&](double q) {
+          return nn_d.empty()
+                     ? 0.0
+                     : nn_d[std::min(nn_d.size() - 1, static_cast<std::size_t>(q * nn_d.size()))];
+        };
         for (VoteRule vote : options.votes) {
           for (std::size_t k : options.ks) {
             ConfigResult c;
@@ -483,32 +503,13 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
             c.distance = DistanceName(distance);
             c.vote = VoteRuleName(vote);
             c.k = k;
-            const std::size_t nc = r.categories.size();
-            std::vector<int> truth(test.size(), -1);
-            for (std::size_t i = 0; i < test.size(); ++i) {
-              if (test_enc[i].ok) truth[i] = static_cast<int>(index_of(test[i].category));
-            }
-            Score(ranked_test, truth, vote, k, nc, r.categories, c.aia, c.aca, c.correct, c.test,
-                  &c.per_class, &c.confusion);
+            Score(ranked_test, test_truth, vote, k, nc, r.categories, c.aia, c.aca, c.correct,
+                  c.test, &c.per_class, &c.confusion);
             if (options.leave_one_out) {
-              std::vector<int> loo_truth(train.size(), -1);
-              for (std::size_t i = 0; i < train.size(); ++i) {
-                if (train_enc[i].ok) loo_truth[i] = static_cast<int>(index_of(train[i].category));
-              }
               std::size_t correct = 0, n = 0;
-              Score(ranked_loo, loo_truth, vote, k, nc, r.categories, c.loo_aia, c.loo_aca, correct,
-                    n, nullptr, nullptr);
+              Score(ranked_loo, train_truth, vote, k, nc, r.categories, c.loo_aia, c.loo_aca,
+                    correct, n, nullptr, nullptr);
             }
-            std::vector<float> nn_d;
-            for (const RankedObjects& ro : ranked_test) {
-              if (!ro.objects.empty()) nn_d.push_back(ro.objects.front().first);
-            }
-            std::sort(nn_d.begin(), nn_d.end());
-            auto pct = [&](double q) {
-              return nn_d.empty() ? 0.0
-                                  : nn_d[std::min(nn_d.size() - 1,
-                                                  static_cast<std::size_t>(q * nn_d.size()))];
-            };
             c.nn_p50 = pct(0.5);
             c.nn_p95 = pct(0.95);
             c.nn_p99 = pct(0.99);
