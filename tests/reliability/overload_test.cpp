@@ -6,7 +6,9 @@
 // Clients back off 50 ms after a refusal; ORTHONET_OVERLOAD_NO_BACKOFF=1 makes them hammer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -134,7 +136,7 @@ TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) 
 
 TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   // One object per forward, so a queue forms quickly; room for all the patient callers.
-  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "32"});
+  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "48"});
   // The warm-up's forwards (started beside start-up) would share the cores with the calls below.
   for (int i = 0; i < 600 && daemon_->Log().find("CNN networks planned") == std::string::npos;
        ++i) {
@@ -142,41 +144,85 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   }
   ASSERT_NE(daemon_->Log().find("CNN networks planned"), std::string::npos) << daemon_->Log();
   Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(60)});
-  std::vector<std::thread> busy;
-  std::atomic<int> ok{0};
-  constexpr int kPatient = 24;
-  for (int i = 0; i < kPatient; ++i) {
-    busy.emplace_back([&] { ok += patient.Recognize(objects_[0]).ok(); });
-  }
-  // The hurried call goes once at least 12 objects wait: 12 forwards of >= 20 ms each are
-  // far more than its 100 ms, which is still long enough to reach the queue on a loaded machine
-  // under ThreadSanitizer (with 20 ms a call once expired in transport, unseen by the daemon).
-  // The queue's counters once `done` holds for them, or after `tries` polls `pause` apart.
-  auto queue_when = [&](auto done, int tries, std::chrono::milliseconds pause) {
+  // The queue's counters once `until` holds for them, or after `tries` polls `pause` apart.
+  auto queue_when = [&](auto until, int tries, std::chrono::milliseconds pause) {
     v1::EncoderQueueStats q;
     for (int i = 0; i < tries; ++i) {
       auto stats = patient.GetStats();
       EXPECT_TRUE(stats.ok()) << stats.status.error_message();
       q = stats.response.encoder_queue();
-      if (done(q)) break;
+      if (until(q)) break;
       std::this_thread::sleep_for(pause);
     }
     return q;
   };
-  const auto waiting = queue_when([](const auto& q) { return q.queued_objects() >= 12; }, 3000,
-                                  std::chrono::milliseconds(5));
-  ASSERT_GE(waiting.queued_objects(), 12u);
-  Client hurried(daemon_->target(), ClientOptions{.timeout = std::chrono::milliseconds(100)});
-  auto late = hurried.Recognize(objects_[1]);
+  using Ms = std::chrono::duration<double, std::milli>;
+  // The hurried call's deadline must outlast its own handling (parsing, the frame, rendering:
+  // slow under ThreadSanitizer, slower on a busy machine) and fall well short of the wait
+  // behind the queue; both are measured here, now, rather than assumed: three calls alone, and
+  // the encoder's time on each; the slowest handling against the fastest forward.
+  double handling_ms = 1, forward_ms = 1e9;
+  for (int i = 0; i < 3; ++i) {
+    const auto idle = queue_when([](const auto&) { return true; }, 1, {});
+    const auto start = Clock::now();
+    ASSERT_TRUE(patient.Recognize(objects_[1]).ok());
+    const double alone_ms = Ms(Clock::now() - start).count();
+    const auto after = queue_when([](const auto&) { return true; }, 1, {});
+    ASSERT_EQ(after.batches(), idle.batches() + 1);
+    const double forward = (after.busy_microseconds() - idle.busy_microseconds()) / 1000.0;
+    forward_ms = std::min(forward_ms, forward);
+    handling_ms = std::max(handling_ms, alone_ms - forward);
+  }
+  const auto deadline =
+      std::chrono::milliseconds(static_cast<int>(std::max(3 * handling_ms, 50.0)));
+  // Waiting behind `need` objects takes at least twice that deadline (and 12 at least, as the
+  // measurement is of three calls on a shared machine).
+  const auto need = std::max<std::uint64_t>(
+      12, static_cast<std::uint64_t>(std::ceil(2 * deadline.count() / forward_ms)));
+  constexpr int kPatient = 44;  // within max_rpc_threads (64) with room for the polls
+  std::cout << "a Recognize's handling " << handling_ms << " ms, forward " << forward_ms
+            << " ms: hurried deadline " << deadline.count() << " ms, sent behind >= " << need
+            << " queued objects\n";
+  ASSERT_LE(need, kPatient - 8u) << "this machine's forwards are too fast for its handling";
+  // Connected before it is needed: a channel's first connect counts against its call's deadline.
+  Client hurried(daemon_->target(), ClientOptions{.timeout = deadline});
+  ASSERT_TRUE(hurried.WaitForConnected(std::chrono::seconds(30)));
+  std::vector<std::thread> busy;
+  std::atomic<int> ok{0};
+  for (int i = 0; i < kPatient; ++i) {
+    busy.emplace_back([&] { ok += patient.Recognize(objects_[0]).ok(); });
+  }
+  // It may still expire before it reaches the queue (a slow moment of a shared machine), which
+  // the daemon counts as nothing; so it is sent again while enough still wait, up to three
+  // times, until the daemon has dropped one from its queue. Every one must fail, each is dropped
+  // or never arrived, and none may cost a forward.
+  int hurried_calls = 0;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const auto waiting = queue_when([&](const auto& q) { return q.queued_objects() >= need; }, 3000,
+                                    std::chrono::milliseconds(5));
+    if (waiting.queued_objects() < need) break;
+    auto late = hurried.Recognize(objects_[1]);
+    ++hurried_calls;
+    EXPECT_EQ(late.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+    // The daemon drops the object when its turn comes, instead of computing an answer nobody
+    // waits for; its turn comes after the patients' ahead of it (twice their forwards allowed).
+    const int polls = static_cast<int>(2 * (waiting.queued_objects() + 1) * forward_ms / 50) + 20;
+    const auto q = queue_when([](const auto& q) { return q.expired_objects() > 0; }, polls,
+                              std::chrono::milliseconds(50));
+    if (q.expired_objects() > 0) break;
+  }
   for (auto& t : busy) t.join();
-  EXPECT_EQ(late.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_GE(hurried_calls, 1) << "the queue never held " << need << " objects";
   EXPECT_EQ(ok.load(), kPatient);
-  // The daemon noticed too: its queue dropped the object when its turn came, instead of
-  // computing an answer nobody waits for. (Its turn may come after the last patient's answer.)
+  // (Its turn may come after the last patient's answer.)
   const auto q = queue_when([](const auto& q) { return q.expired_objects() > 0; }, 100,
                             std::chrono::milliseconds(50));
-  EXPECT_EQ(q.expired_objects(), 1u) << daemon_->Log();
-  EXPECT_EQ(q.objects(), kPatient + 1u);  // the patients' and the Teach's: not the hurried one
+  std::cout << hurried_calls << " hurried call(s), " << q.expired_objects()
+            << " dropped in the queue, " << q.objects() << " objects forwarded\n";
+  EXPECT_GE(q.expired_objects(), 1u) << daemon_->Log();
+  EXPECT_LE(q.expired_objects(), static_cast<std::uint64_t>(hurried_calls));
+  // The Teach's, the lone calls' and the patients': no hurried one.
+  EXPECT_EQ(q.objects(), kPatient + 4u);
   EXPECT_TRUE(patient.Recognize(objects_[1]).ok());
 }
 
