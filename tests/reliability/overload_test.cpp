@@ -135,15 +135,16 @@ TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) 
 }
 
 TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
-  // One object per forward, so a queue forms quickly; room for all the patient callers.
-  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "48"});
+  // The queue is made of a few long jobs (Teach requests of 16 views: one job, one forward
+  // each), so that it holds seconds of work with a handful of RPC threads busy; room for them.
+  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "256"});
   // The warm-up's forwards (started beside start-up) would share the cores with the calls below.
   for (int i = 0; i < 600 && daemon_->Log().find("CNN networks planned") == std::string::npos;
        ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_NE(daemon_->Log().find("CNN networks planned"), std::string::npos) << daemon_->Log();
-  Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(60)});
+  Client patient(daemon_->target(), ClientOptions{.timeout = std::chrono::seconds(120)});
   // The queue's counters once `until` holds for them, or after `tries` polls `pause` apart.
   auto queue_when = [&](auto until, int tries, std::chrono::milliseconds pause) {
     v1::EncoderQueueStats q;
@@ -157,10 +158,11 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
     return q;
   };
   using Ms = std::chrono::duration<double, std::milli>;
-  // The hurried call's deadline must outlast its own handling (parsing, the frame, rendering:
-  // slow under ThreadSanitizer, slower on a busy machine) and fall well short of the wait
-  // behind the queue; both are measured here, now, rather than assumed: three calls alone, and
-  // the encoder's time on each; the slowest handling against the fastest forward.
+  // The hurried call's deadline must outlast its way to the queue (gRPC's dispatch, parsing, the
+  // frame, rendering: slow under the sanitizers, slower still beside another test; a 50 ms
+  // deadline once expired before any handler saw the call) and fall well short of the wait
+  // behind the queue. Both are measured here, now: three calls alone, and the encoder's time on
+  // each; the slowest handling against the fastest forward.
   double handling_ms = 1, forward_ms = 1e9;
   for (int i = 0; i < 3; ++i) {
     const auto idle = queue_when([](const auto&) { return true; }, 1, {});
@@ -174,28 +176,26 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
     handling_ms = std::max(handling_ms, alone_ms - forward);
   }
   const auto deadline =
-      std::chrono::milliseconds(static_cast<int>(std::max(3 * handling_ms, 50.0)));
-  // Waiting behind `need` objects takes at least twice that deadline (and 12 at least, as the
-  // measurement is of three calls on a shared machine).
-  const auto need = std::max<std::uint64_t>(
-      12, static_cast<std::uint64_t>(std::ceil(2 * deadline.count() / forward_ms)));
-  constexpr int kPatient = 44;  // within max_rpc_threads (64) with room for the polls
+      std::chrono::milliseconds(static_cast<int>(std::max(10 * handling_ms, 1000.0)));
+  // Waiting behind `need` objects takes at least twice that deadline.
+  const auto need = static_cast<std::uint64_t>(std::ceil(2 * deadline.count() / forward_ms));
+  constexpr int kPatients = 10, kViews = 16;
   std::cout << "a Recognize's handling " << handling_ms << " ms, forward " << forward_ms
             << " ms: hurried deadline " << deadline.count() << " ms, sent behind >= " << need
             << " queued objects\n";
-  ASSERT_LE(need, kPatient - 8u) << "this machine's forwards are too fast for its handling";
+  ASSERT_LE(need, (kPatients - 2u) * kViews) << "forwards too fast for this deadline";
   // Connected before it is needed: a channel's first connect counts against its call's deadline.
   Client hurried(daemon_->target(), ClientOptions{.timeout = deadline});
   ASSERT_TRUE(hurried.WaitForConnected(std::chrono::seconds(30)));
   std::vector<std::thread> busy;
   std::atomic<int> ok{0};
-  for (int i = 0; i < kPatient; ++i) {
-    busy.emplace_back([&] { ok += patient.Recognize(objects_[0]).ok(); });
+  const std::vector<v1::PointCloud> views(kViews, objects_[0]);
+  for (int i = 0; i < kPatients; ++i) {
+    busy.emplace_back([&] { ok += patient.Teach("first", views).ok(); });
   }
-  // It may still expire before it reaches the queue (a slow moment of a shared machine), which
-  // the daemon counts as nothing; so it is sent again while enough still wait, up to three
-  // times, until the daemon has dropped one from its queue. Every one must fail, each is dropped
-  // or never arrived, and none may cost a forward.
+  // Should it still expire before it reaches the queue, the daemon counts nothing; so it is sent
+  // again while enough still wait, up to three times, until the daemon has dropped one from its
+  // queue. Every one must fail, each is dropped or never arrived, and none may cost a forward.
   int hurried_calls = 0;
   for (int attempt = 0; attempt < 3; ++attempt) {
     const auto waiting = queue_when([&](const auto& q) { return q.queued_objects() >= need; }, 3000,
@@ -205,7 +205,7 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
     ++hurried_calls;
     EXPECT_EQ(late.status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
     // The daemon drops the object when its turn comes, instead of computing an answer nobody
-    // waits for; its turn comes after the patients' ahead of it (twice their forwards allowed).
+    // waits for; its turn comes after the work ahead of it (twice its forwards allowed).
     const int polls = static_cast<int>(2 * (waiting.queued_objects() + 1) * forward_ms / 50) + 20;
     const auto q = queue_when([](const auto& q) { return q.expired_objects() > 0; }, polls,
                               std::chrono::milliseconds(50));
@@ -213,7 +213,7 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   }
   for (auto& t : busy) t.join();
   EXPECT_GE(hurried_calls, 1) << "the queue never held " << need << " objects";
-  EXPECT_EQ(ok.load(), kPatient);
+  EXPECT_EQ(ok.load(), kPatients);
   // (Its turn may come after the last patient's answer.)
   const auto q = queue_when([](const auto& q) { return q.expired_objects() > 0; }, 100,
                             std::chrono::milliseconds(50));
@@ -221,8 +221,8 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
             << " dropped in the queue, " << q.objects() << " objects forwarded\n";
   EXPECT_GE(q.expired_objects(), 1u) << daemon_->Log();
   EXPECT_LE(q.expired_objects(), static_cast<std::uint64_t>(hurried_calls));
-  // The Teach's, the lone calls' and the patients': no hurried one.
-  EXPECT_EQ(q.objects(), kPatient + 4u);
+  // The first Teach's, the lone calls' and the patients': no hurried one.
+  EXPECT_EQ(q.objects(), 1u + 3u + kPatients * kViews);
   EXPECT_TRUE(patient.Recognize(objects_[1]).ok());
 }
 
