@@ -198,22 +198,39 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return c.distance; }},
       {"neighbours",
-       "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by vote_rule",
+       "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by vote_rule; "
+       "auto = the encoder's measured best (cnn 3, good and vfh 1)",
        [](ServerConfig& c, const std::string& v) {
-         if (Status s = ParseNumber("neighbours", v, c.neighbours); !s.ok()) return s;
-         if (c.neighbours == 0) return InvalidArgument("neighbours must be at least 1");
+         if (v == "auto") {
+           c.neighbours.reset();
+           return Status::Ok();
+         }
+         std::uint32_t k = 0;
+         if (Status s = ParseNumber("neighbours", v, k); !s.ok()) return s;
+         if (k == 0) return InvalidArgument("neighbours must be at least 1 (or auto)");
+         c.neighbours = k;
          return Status::Ok();
        },
-       [](const ServerConfig& c) { return Str(c.neighbours); }},
+       [](const ServerConfig& c) {
+         return c.neighbours ? Str(*c.neighbours) : std::string("auto");
+       }},
       {"vote_rule",
        "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
-       "whose own k nearest views are nearest on average)",
+       "whose own k nearest views are nearest on average); auto = the encoder's (cnn "
+       "local-mean, good and vfh majority)",
        [](ServerConfig& c, const std::string& v) {
-         if (StatusOr<VoteRule> r = ParseVoteRule(v); !r.ok()) return r.status();
-         c.vote_rule = v;
+         if (v == "auto") {
+           c.vote_rule.reset();
+           return Status::Ok();
+         }
+         StatusOr<VoteRule> r = ParseVoteRule(v);
+         if (!r.ok()) return r.status();
+         c.vote_rule = *r;
          return Status::Ok();
        },
-       [](const ServerConfig& c) { return c.vote_rule; }},
+       [](const ServerConfig& c) {
+         return c.vote_rule ? std::string(VoteRuleName(*c.vote_rule)) : std::string("auto");
+       }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
        "calibrated default (GOOD 0.6; cnn chi2 with max pooling 200, avg 110, concat 770)",

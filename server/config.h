@@ -12,6 +12,7 @@
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/status.h"
 #include "orthonet/core/validation.h"
+#include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
 
@@ -24,11 +25,13 @@ struct ServerConfig {
   std::string log_level = "info";
   EncoderSettings encoder;
   std::string distance = "chi2";
-  // 1 = the paper's nearest-view rule; k > 1 = the k nearest views decide, by vote_rule.
-  std::uint32_t neighbours = 1;
-  // With neighbours > 1: "majority" (the k nearest views vote) or "local-mean" (the category
-  // whose own k nearest views are nearest on average wins; core/vote_rule.h).
-  std::string vote_rule = "majority";
+  // Nearest views that decide: 1 = the paper's nearest-view rule; k > 1 = the k nearest, by
+  // vote_rule. Unset ("auto"): the encoder's measured best (Encoder::default_neighbour_rule).
+  std::optional<std::uint32_t> neighbours;
+  // With neighbours > 1: majority (the k nearest views vote) or local-mean (the category whose
+  // own k nearest views are nearest on average wins; core/vote_rule.h). Unset ("auto"): the
+  // encoder's.
+  std::optional<VoteRule> vote_rule;
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;

@@ -29,6 +29,7 @@ class PointCountEncoder : public Encoder {
   std::string fingerprint() const override { return name_ + "/v1"; }
   std::size_t dimension() const override { return 1; }
   float default_unknown_distance() const override { return 0; }
+  NeighbourRule default_neighbour_rule() const override { return {5, VoteRule::kLocalMean}; }
   StatusOr<Descriptor> Encode(const PreparedObject& o) const override {
     if (o.cloud.size() == kPoison) return InvalidArgument("poisoned object");
     return Descriptor{static_cast<float>(o.cloud.size())};
@@ -111,6 +112,9 @@ TEST(BatchingEncoder, ALoneCallerIsEncodedAtOnceWithTheInnerEncodersAnswer) {
   EXPECT_EQ(*d, Descriptor{7});
   EXPECT_EQ(inner.batches(), std::vector<std::size_t>{1});
   EXPECT_EQ(e.fingerprint(), "gated/v1");
+  // The daemon's "auto" neighbour rule comes through the queue from the encoder inside it.
+  EXPECT_EQ(e.default_neighbour_rule().neighbours, 5u);
+  EXPECT_EQ(e.default_neighbour_rule().vote, VoteRule::kLocalMean);
 }
 
 TEST(BatchingEncoder, CallersArrivingWhileTheEncoderIsBusyShareTheNextBatch) {

@@ -50,8 +50,12 @@ class OpenEndedDaemonTest : public ::testing::Test {
 
   // Runs `experiments` experiments on both agents and checks they agree in every detail.
   void ExpectIdentical(const Encoder& encoder, std::size_t experiments) {
+    // The daemon's defaults are "auto": the encoder's unknown distance and neighbour rule.
+    const NeighbourRule rule = encoder.default_neighbour_rule();
     MemoryAgent local(pool_, encoder,
-                      MemoryAgentSettings{.unknown_distance = encoder.default_unknown_distance()});
+                      MemoryAgentSettings{.unknown_distance = encoder.default_unknown_distance(),
+                                          .neighbours = rule.neighbours,
+                                          .vote = rule.vote});
     DaemonAgent remote(pool_, *client_, /*may_clear_existing_memory=*/false);
     ProtocolOptions options;
     options.seed = 7;
@@ -96,6 +100,11 @@ TEST_F(OpenEndedDaemonTest, GoodInProcessAndOverGrpcGiveTheSameRun) {
   Start({});
   auto encoder = MakeEncoder(EncoderSettings{});
   ASSERT_TRUE(encoder.ok());
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  // neighbours and vote_rule left at auto: GOOD's rule is the paper's nearest view.
+  EXPECT_EQ(info.response.neighbours(), 1u);
+  EXPECT_EQ(info.response.vote_rule(), "majority");
   ExpectIdentical(**encoder, 3);
 }
 
@@ -110,6 +119,9 @@ TEST_F(OpenEndedDaemonTest, MobileNetInProcessAndOverGrpcGiveTheSameRun) {
   auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   ASSERT_EQ(info.response.encoder_fingerprint(), (*encoder)->fingerprint());
+  // neighbours and vote_rule left at auto: the CNN's measured best, the local mean of 3.
+  EXPECT_EQ(info.response.neighbours(), 3u);
+  EXPECT_EQ(info.response.vote_rule(), "local-mean");
   ExpectIdentical(**encoder, 2);
 }
 

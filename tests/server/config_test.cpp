@@ -32,8 +32,8 @@ TEST(Config, DefaultsNeedNoFile) {
   EXPECT_EQ(cl->config.listen, "127.0.0.1:50051");
   EXPECT_EQ(cl->config.encoder.kind, "good");
   EXPECT_FALSE(cl->config.unknown_distance.has_value());  // auto
-  EXPECT_EQ(cl->config.neighbours, 1u);
-  EXPECT_EQ(cl->config.vote_rule, "majority");
+  EXPECT_FALSE(cl->config.neighbours.has_value());        // auto: the encoder's
+  EXPECT_FALSE(cl->config.vote_rule.has_value());
 }
 
 TEST(Config, FlagsOverrideTheFileWhateverTheirOrder) {
@@ -64,7 +64,10 @@ TEST(Config, RefusesBadValues) {
   EXPECT_FALSE(Parse({"--distance", "manhattan"}).ok());
   EXPECT_FALSE(Parse({"--neighbours", "0"}).ok());
   EXPECT_THAT(Parse({"--vote-rule", "mean"}).status().message(), HasSubstr("majority, local-mean"));
-  EXPECT_EQ(Parse({"--vote-rule", "local-mean"})->config.vote_rule, "local-mean");
+  EXPECT_EQ(Parse({"--vote-rule", "local-mean"})->config.vote_rule, VoteRule::kLocalMean);
+  EXPECT_EQ(Parse({"--neighbours", "3"})->config.neighbours, 3u);
+  EXPECT_FALSE(Parse({"--neighbours", "3", "--neighbours", "auto"})->config.neighbours);
+  EXPECT_FALSE(Parse({"--vote-rule", "majority", "--vote-rule", "auto"})->config.vote_rule);
   EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
   EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
   EXPECT_THAT(Parse({"--memory-precision", "int8"}).status().message(),

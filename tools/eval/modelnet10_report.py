@@ -168,9 +168,11 @@ def write_report(res):
                   f"were tried on it): AIA {r['aia']:.4f} / ACA {r['aca']:.4f} (`{n}`, pooling {r['pooling']},",
                   f"normalisation {r['normalize']}, {r['distance']}, {r.get('vote', 'majority')} vote, k = {r['k']}).",
                   "The paper's 0.8856 (MobileNet-v2, max pooling, 150 px, 1-NN, its own point sampling and fp32",
-                  "weights) is not reached on these 1,024-point clouds. The daemon's CNN defaults are the best",
-                  "1-NN configuration that needs no extra storage (density images, concatenated views); the",
-                  "local-mean vote is offered as `neighbours = 3`, `vote_rule = local-mean`.", ""]
+                  "weights) is not reached on these 1,024-point clouds. The daemon's CNN defaults are what",
+                  "leave-one-out picks among the settings it offers (no square-root normalisation, one frame",
+                  "per view): density images, concatenated views, chi2 and the local mean of 3 (`neighbours`",
+                  "and `vote_rule` = `auto`): 0.8458 / 0.8387, the vote table's `concat, none, chi2` row (the",
+                  "nearest view: 0.8260 / 0.8190). For GOOD leave-one-out picks the nearest view.", ""]
     # Fig. 4 style ablation.
     lines += ["## Resolution x pooling (depth images, inverted, splat 0.03, chi2)", "",
               "| resolution | max | avg | concat | ms / object (frame + render + CNN + pool + search) | CNN ms |",

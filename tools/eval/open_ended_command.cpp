@@ -43,8 +43,10 @@ options:
                            the teacher stops (default 100)
   --limit-per-class N      pool: at most the first N objects of each category (default all)
   --distance NAME          in-process: chi2 (default), js, l2, cosine
-  --neighbours K           in-process: views that vote (default 1, the paper's rule)
-  --vote RULE              in-process, with K > 1: majority (default) or local-mean
+  --neighbours K           in-process: nearest views that decide; auto (default) = the
+                           encoder's, as orthonetd (cnn 3, good and vfh 1: the paper's rule)
+  --vote RULE              in-process, with K > 1: majority or local-mean; auto (default) = the
+                           encoder's, as orthonetd (cnn local-mean, good and vfh majority)
   --unknown-distance D     in-process: auto (the encoder's calibrated default, as orthonetd),
                            0 (never unknown) or a distance
   --json                   print the result as JSON (with the iteration trace of experiment 1)
@@ -139,6 +141,11 @@ int OpenEndedCommand(int argc, char** argv) {
   std::size_t experiments = 10, limit_per_class = 0;
   MemoryAgentSettings memory_settings;
   std::optional<float> unknown_distance;  // empty = auto
+  // Unset: the encoder's (as orthonetd's "auto"). Not std::optional: GCC 12 sees it as maybe
+  // uninitialised at -O2.
+  std::size_t neighbours = 0;  // 0 = auto
+  VoteRule vote = VoteRule::kMajority;
+  bool vote_auto = true;
   bool json = false, trace_all = false, quiet = false, erase = false;
   try {
     for (int i = 2; i < argc; ++i) {
@@ -176,11 +183,20 @@ int OpenEndedCommand(int argc, char** argv) {
         if (!kind) throw std::invalid_argument("unknown distance " + d);
         memory_settings.distance = *kind;
       } else if (a == "--neighbours") {
-        memory_settings.neighbours = std::stoul(value());
+        const std::string k = value();
+        neighbours = 0;
+        if (k != "auto") {
+          neighbours = std::stoul(k);
+          if (neighbours == 0) return Usage("--neighbours must be positive (or auto)");
+        }
       } else if (a == "--vote") {
-        StatusOr<VoteRule> rule = ParseVoteRule(value());
-        if (!rule.ok()) throw std::invalid_argument(rule.status().message());
-        memory_settings.vote = *rule;
+        const std::string v = value();
+        vote_auto = v == "auto";
+        if (!vote_auto) {
+          StatusOr<VoteRule> rule = ParseVoteRule(v);
+          if (!rule.ok()) throw std::invalid_argument(rule.status().message());
+          vote = *rule;
+        }
       } else if (a == "--unknown-distance") {
         const std::string d = value();
         if (d != "auto") unknown_distance = std::stof(d);
@@ -207,7 +223,6 @@ int OpenEndedCommand(int argc, char** argv) {
   if (protocol.initial_instances == 0 || protocol.window_factor == 0) {
     return Usage("--initial-instances and --window-factor must be positive");
   }
-  if (memory_settings.neighbours == 0) return Usage("--neighbours must be positive");
 
   StatusOr<std::vector<ManifestEntry>> manifest = ReadManifest(manifest_path);
   if (!manifest.ok()) {
@@ -302,6 +317,9 @@ int OpenEndedCommand(int argc, char** argv) {
       }
       MemoryAgentSettings ms = memory_settings;
       ms.unknown_distance = unknown_distance.value_or((*encoder)->default_unknown_distance());
+      const NeighbourRule rule = (*encoder)->default_neighbour_rule();
+      ms.neighbours = neighbours > 0 ? neighbours : rule.neighbours;
+      ms.vote = vote_auto ? rule.vote : vote;
       Run base{MethodName(kind),
                "in-process",
                kind,

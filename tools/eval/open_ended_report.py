@@ -109,14 +109,17 @@ def main():
              for k in ("methods", "tau", "grpc_good", "grpc_cnn", "vote")}
     if a.run:
         ev = os.path.join(a.build, "tools/eval/orthonet-eval")
+        # The paper's nearest view, named: the tool's default follows the encoder (as orthonetd's
+        # neighbours = auto), which is the local mean of 3 for the CNN (the "vote" run).
         run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "good,cnn,vfh",
-             "--experiments", "10", "--json"], paths["methods"])
+             "--neighbours", "1", "--experiments", "10", "--json"], paths["methods"])
         run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "cnn", "--threshold",
-             "0.7,0.8,0.9", "--experiments", "10", "--json"], paths["tau"])
+             "0.7,0.8,0.9", "--neighbours", "1", "--experiments", "10", "--json"], paths["tau"])
         run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "good,cnn", "--neighbours", "3",
              "--vote", "local-mean", "--experiments", "10", "--json"], paths["vote"])
-        run_over_grpc(a.build, [], paths["grpc_good"])
-        run_over_grpc(a.build, ["--encoder", "cnn", "--cnn-model", MODEL], paths["grpc_cnn"])
+        run_over_grpc(a.build, ["--neighbours", "1"], paths["grpc_good"])
+        run_over_grpc(a.build, ["--encoder", "cnn", "--cnn-model", MODEL, "--neighbours", "1"],
+                      paths["grpc_cnn"])
     data = {k: json.load(open(p)) for k, p in paths.items() if os.path.exists(p)}
     methods = data["methods"]["runs"]
     proto = data["methods"]["protocol"]
@@ -159,8 +162,10 @@ def main():
     md.append("Descriptors: GOOD 5 bins per-axis sign rule (orthonetd's default encoder); "
               "OrthographicNet = MobileNet-v2 on the three density projections at 150 px with "
               "concatenated view features (orthonetd's `cnn` default, see modelnet10.md); VFH "
-              "from PCL. All with chi-squared 1-NN and the encoder's calibrated unknown distance "
-              "(an \"unknown\" answer counts as wrong and is corrected), as orthonetd answers.\n")
+              "from PCL. All with chi-squared 1-NN (the paper's nearest view; orthonetd's default "
+              "for the CNN is the local mean of 3, below) and the encoder's calibrated unknown "
+              "distance (an \"unknown\" answer counts as wrong and is corrected), as orthonetd "
+              "answers.\n")
 
     if "grpc_good" in data or "grpc_cnn" in data:
         md.append("## In process vs over gRPC\n")
@@ -188,7 +193,7 @@ def main():
                   "encodes every request. Same machine (2 cores), sequential runs.\n")
 
     if "vote" in data:
-        md.append("## Local-mean vote of 3 (orthonetd `neighbours = 3`, `vote_rule = local-mean`)\n")
+        md.append("## Local-mean vote of 3 (orthonetd's default for `cnn`: `neighbours`, `vote_rule` = `auto`)\n")
         md.append("The same experiments with each category scored by the mean distance of its own 3 "
                   "nearest stored views (all of them while it has fewer) instead of the nearest view "
                   "(docs/results/modelnet10.md: the rule that leave-one-out on ModelNet10's train "
@@ -251,10 +256,10 @@ def main():
     md.append("```\n" + proto["definitions"] + "\n```\n")
     md.append("## Reproduce\n")
     md.append("```sh\n"
-              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn,vfh\n"
-              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder cnn --threshold 0.7,0.8,0.9\n"
+              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn,vfh --neighbours 1\n"
+              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder cnn --threshold 0.7,0.8,0.9 --neighbours 1\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn --neighbours 3 --vote local-mean\n"
-              "build/server/orthonetd --listen 127.0.0.1:50061 --database /tmp/eval.db --encoder cnn &\n"
+              "build/server/orthonetd --listen 127.0.0.1:50061 --database /tmp/eval.db --encoder cnn --neighbours 1 &\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --target 127.0.0.1:50061\n"
               "tools/eval/open_ended_report.py            # this page, from the JSON\n"
               "```\n")

@@ -61,6 +61,7 @@ class BatchingEncoder final : public Encoder {
   std::string fingerprint() const override { return inner_.fingerprint(); }
   std::size_t dimension() const override { return inner_.dimension(); }
   float default_unknown_distance() const override { return inner_.default_unknown_distance(); }
+  NeighbourRule default_neighbour_rule() const override { return inner_.default_neighbour_rule(); }
 
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(

@@ -10,6 +10,7 @@
 
 #include "orthonet/core/prepared_object.h"
 #include "orthonet/core/status.h"
+#include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
 
@@ -36,6 +37,9 @@ class Encoder {
   // measured on ModelNet10 as about 1.5 x the largest nearest-view distance of a test object to
   // the full training memory, so that known kinds of objects are never called unknown.
   virtual float default_unknown_distance() const = 0;
+  // The classification rule measured best for these descriptors (the daemon's default neighbours
+  // and vote_rule; docs/results/modelnet10.md): by leave-one-out on ModelNet10's train split.
+  virtual NeighbourRule default_neighbour_rule() const = 0;
 
   virtual StatusOr<Descriptor> Encode(const PreparedObject& object) const = 0;
 

@@ -50,6 +50,8 @@ class GoodEncoder final : public Encoder {
   std::size_t dimension() const override;
   // orthonet-eval offline on ModelNet10 (5 bins): nearest-view chi2 p99 0.30, max 0.40.
   float default_unknown_distance() const override { return 0.6f; }
+  // Leave-one-out on train picks the nearest view (0.8494; the local mean of 3: 0.8474).
+  NeighbourRule default_neighbour_rule() const override { return {}; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
 
  private:

@@ -21,6 +21,8 @@ class VfhEncoder final : public Encoder {
   std::string fingerprint() const override;
   std::size_t dimension() const override { return 308; }
   float default_unknown_distance() const override { return 0; }
+  // Not measured beyond 1-NN: the paper's nearest view.
+  NeighbourRule default_neighbour_rule() const override { return {}; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
 
  private:

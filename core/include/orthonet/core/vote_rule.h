@@ -21,6 +21,13 @@ enum class VoteRule {
   kLocalMean,
 };
 
+// How many nearest stored views decide a category, and how (InstanceMemory::Classify's
+// neighbours and rule). The default is the paper's: the nearest view alone.
+struct NeighbourRule {
+  std::size_t neighbours = 1;
+  VoteRule vote = VoteRule::kMajority;
+};
+
 const char* VoteRuleName(VoteRule rule);
 StatusOr<VoteRule> ParseVoteRule(const std::string& name);
 
