@@ -40,6 +40,25 @@ std::string Str(const T& v) {
   return os.str();
 }
 
+// A key that also takes "auto" (left unset: the encoder's default); other values go through
+// parse(text, value).
+template <typename T, typename Parse>
+Status ParseAutoOr(const std::string& text, std::optional<T>& out, Parse parse) {
+  if (text == "auto") {
+    out.reset();
+    return Status::Ok();
+  }
+  T value{};
+  if (Status s = parse(text, value); !s.ok()) return s;
+  out = value;
+  return Status::Ok();
+}
+
+template <typename T, typename Show>
+std::string AutoOr(const std::optional<T>& value, Show show) {
+  return value ? std::string(show(*value)) : std::string("auto");
+}
+
 // A key whose value is taken as it is.
 Option StringOption(const char* key, const char* help, std::string ServerConfig::*member) {
   return {key, help,
@@ -201,52 +220,35 @@ const std::vector<Option>& Options() {
        "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by vote_rule; "
        "auto = the encoder's measured best (cnn 3, good and vfh 1)",
        [](ServerConfig& c, const std::string& v) {
-         if (v == "auto") {
-           c.neighbours.reset();
+         return ParseAutoOr(v, c.neighbours, [](const std::string& t, std::uint32_t& k) {
+           if (Status s = ParseNumber("neighbours", t, k); !s.ok()) return s;
+           if (k == 0) return InvalidArgument("neighbours must be at least 1 (or auto)");
            return Status::Ok();
-         }
-         std::uint32_t k = 0;
-         if (Status s = ParseNumber("neighbours", v, k); !s.ok()) return s;
-         if (k == 0) return InvalidArgument("neighbours must be at least 1 (or auto)");
-         c.neighbours = k;
-         return Status::Ok();
+         });
        },
-       [](const ServerConfig& c) {
-         return c.neighbours ? Str(*c.neighbours) : std::string("auto");
-       }},
+       [](const ServerConfig& c) { return AutoOr(c.neighbours, Str<std::uint32_t>); }},
       {"vote_rule",
        "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
        "whose own k nearest views are nearest on average); auto = the encoder's (cnn "
        "local-mean, good and vfh majority)",
        [](ServerConfig& c, const std::string& v) {
-         if (v == "auto") {
-           c.vote_rule.reset();
+         return ParseAutoOr(v, c.vote_rule, [](const std::string& t, VoteRule& rule) {
+           StatusOr<VoteRule> r = ParseVoteRule(t);
+           if (!r.ok()) return r.status();
+           rule = *r;
            return Status::Ok();
-         }
-         StatusOr<VoteRule> r = ParseVoteRule(v);
-         if (!r.ok()) return r.status();
-         c.vote_rule = *r;
-         return Status::Ok();
+         });
        },
-       [](const ServerConfig& c) {
-         return c.vote_rule ? std::string(VoteRuleName(*c.vote_rule)) : std::string("auto");
-       }},
+       [](const ServerConfig& c) { return AutoOr(c.vote_rule, VoteRuleName); }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
        "calibrated default (GOOD 0.6; cnn chi2 with max pooling 200, avg 110, concat 770)",
        [](ServerConfig& c, const std::string& v) {
-         if (v == "auto") {
-           c.unknown_distance.reset();
-           return Status::Ok();
-         }
-         float d = 0;
-         if (Status s = ParseNumber("unknown_distance", v, d); !s.ok()) return s;
-         c.unknown_distance = d;
-         return Status::Ok();
+         return ParseAutoOr(v, c.unknown_distance, [](const std::string& t, float& d) {
+           return ParseNumber("unknown_distance", t, d);
+         });
        },
-       [](const ServerConfig& c) {
-         return c.unknown_distance ? Str(*c.unknown_distance) : std::string("auto");
-       }},
+       [](const ServerConfig& c) { return AutoOr(c.unknown_distance, Str<float>); }},
       {"memory_precision",
        "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
        "or float32; the database keeps float32 either way",

@@ -101,6 +101,14 @@ Status CheckRequestId(const std::string& id) {
   return Status::Ok();
 }
 
+// config's neighbours and vote_rule; "auto" (unset) takes the encoder's.
+NeighbourRule ResolveNeighbourRule(const ServerConfig& config, const Encoder& encoder) {
+  NeighbourRule rule = encoder.default_neighbour_rule();
+  if (config.neighbours) rule.neighbours = *config.neighbours;
+  if (config.vote_rule) rule.vote = *config.vote_rule;
+  return rule;
+}
+
 }  // namespace
 
 RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& encoder,
@@ -111,8 +119,7 @@ RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& 
       db_(db),
       distance_(ParseDistance(config.distance).value_or(DistanceKind::kChiSquared)),
       unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
-      neighbours_(config.neighbours.value_or(encoder.default_neighbour_rule().neighbours)),
-      vote_rule_(config.vote_rule.value_or(encoder.default_neighbour_rule().vote)),
+      rule_(ResolveNeighbourRule(config, encoder)),
       recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)),
       backup_dir_(!config.backup_dir.empty()
                       ? config.backup_dir
@@ -195,8 +202,8 @@ grpc::Status RecognizerService::RecognizeImpl(grpc::ServerContext* ctx,
   if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
 
   const std::size_t top_k = req->top_k() == 0 ? 3 : req->top_k();
-  const Classification c =
-      memory->Classify(enc->view->descriptor, top_k, unknown_distance_, neighbours_, vote_rule_);
+  const Classification c = memory->Classify(enc->view->descriptor, top_k, unknown_distance_,
+                                            rule_.neighbours, rule_.vote);
   resp->set_category(c.category);
   resp->set_known(c.known);
   resp->set_distance(c.distance);
@@ -355,8 +362,8 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_recent_views_capacity(config_.recent_views);
   resp->set_recent_views_ttl_seconds(config_.recent_views_ttl_seconds);
   resp->set_version(ORTHONET_VERSION);
-  resp->set_neighbours(static_cast<std::uint32_t>(neighbours_));
-  resp->set_vote_rule(VoteRuleName(vote_rule_));
+  resp->set_neighbours(static_cast<std::uint32_t>(rule_.neighbours));
+  resp->set_vote_rule(VoteRuleName(rule_.vote));
   resp->set_backup_dir(backup_dir_);
   resp->set_memory_precision(PrecisionName(memory->search_options().precision));
   resp->set_descriptor_ram_bytes(counts.views * memory->descriptor_bytes_per_view());

@@ -113,9 +113,7 @@ class RecognizerService final : public v1::Recognizer::Service {
   Database& db_;
   DistanceKind distance_;
   float unknown_distance_;
-  // config's neighbours and vote_rule, "auto" resolved by the encoder.
-  std::size_t neighbours_;
-  VoteRule vote_rule_;
+  NeighbourRule rule_;  // config's neighbours and vote_rule, "auto" resolved by the encoder
   std::atomic<LearnedMemory*> memory_{nullptr};
   RecentViews recent_;
   std::string backup_dir_;
