@@ -42,10 +42,30 @@ grpc::Status HealthService::Check(grpc::ServerContext*,
   return grpc::Status::OK;
 }
 
+bool HealthService::WaitWatchersDone(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(mu_);
+  return changed_.wait_until(lock, deadline, [this] { return watching_ == 0; });
+}
+
 grpc::Status HealthService::Watch(grpc::ServerContext* ctx,
                                   const grpc::health::v1::HealthCheckRequest* req,
                                   grpc::ServerWriter<HealthCheckResponse>* writer) {
-  const bool known = Known(req->service());
+  {
+    std::lock_guard lock(mu_);
+    ++watching_;
+  }
+  const grpc::Status status = WatchUntilDone(ctx, req->service(), writer);
+  {
+    std::lock_guard lock(mu_);
+    --watching_;
+  }
+  changed_.notify_all();
+  return status;
+}
+
+grpc::Status HealthService::WatchUntilDone(grpc::ServerContext* ctx, const std::string& service,
+                                           grpc::ServerWriter<HealthCheckResponse>* writer) {
+  const bool known = Known(service);
   std::unique_lock lock(mu_);
   std::uint64_t sent = version_ + 1;  // differs: the first status goes out at once
   for (;;) {

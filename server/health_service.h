@@ -5,6 +5,7 @@
 // and "orthonet.v1.Recognizer" are the same; other names are unknown.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -18,6 +19,9 @@ class HealthService final : public grpc::health::v1::Health::Service {
   void Set(bool serving);
   // NOT_SERVING for good; every Watch stream sends it and ends.
   void Shutdown();
+  // After Shutdown: waits (until `deadline`) for every Watch stream to have sent its last status
+  // and ended, so that gRPC's Shutdown does not cancel a NOT_SERVING still on its way.
+  bool WaitWatchersDone(std::chrono::steady_clock::time_point deadline);
 
   grpc::Status Check(grpc::ServerContext* ctx, const grpc::health::v1::HealthCheckRequest* req,
                      grpc::health::v1::HealthCheckResponse* resp) override;
@@ -26,12 +30,15 @@ class HealthService final : public grpc::health::v1::Health::Service {
 
  private:
   static bool Known(const std::string& service);
+  grpc::Status WatchUntilDone(grpc::ServerContext* ctx, const std::string& service,
+                              grpc::ServerWriter<grpc::health::v1::HealthCheckResponse>* writer);
 
   std::mutex mu_;
   std::condition_variable changed_;
   bool serving_ = false;
   bool shut_down_ = false;
   std::uint64_t version_ = 0;  // bumped on every change, so watchers notice
+  std::size_t watching_ = 0;   // Watch streams not yet ended
 };
 
 }  // namespace orthonet

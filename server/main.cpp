@@ -149,6 +149,8 @@ void StopServing(grpc::Server& server, HealthService& health, RecognizerService&
     log::Warn(std::to_string(service.handlers_running()) + " calls still running after " +
               std::to_string(grace.count()) + " ms (shutdown_grace_ms); cancelling them");
   }
+  // Health Watch streams send NOT_SERVING and end on their own; give them a moment to.
+  health.WaitWatchersDone(std::chrono::steady_clock::now() + std::chrono::seconds(1));
   server.Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
 }
 
