@@ -164,6 +164,21 @@ const std::vector<Option>& Options() {
          return ParseNumber("cnn_splat", v, c.encoder.cnn.render.splat_radius);
        },
        [](const ServerConfig& c) { return Str(c.encoder.cnn.render.splat_radius); }},
+      {"cnn_margin",
+       "blank border on each side of the object, fraction of the image side (0 to 0.4)",
+       [](ServerConfig& c, const std::string& v) {
+         float margin = 0;
+         if (Status s = ParseNumber("cnn_margin", v, margin); !s.ok()) return s;
+         if (!(margin >= 0.0f && margin <= 0.4f)) {
+           return InvalidArgument(
+               "cnn_margin must be between 0 and 0.4 (a fraction of the image "
+               "side), got " +
+               v);
+         }
+         c.encoder.cnn.render.margin = margin;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.margin); }},
       {"cnn_invert", "true: white background (default), false: black",
        [](ServerConfig& c, const std::string& v) {
          if (v != "true" && v != "false")
@@ -242,7 +257,7 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return AutoOr(c.vote_rule, VoteRuleName); }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
-       "calibrated default (GOOD 0.6; cnn chi2 with max pooling 200, avg 110, concat 770)",
+       "calibrated default (GOOD 0.6; cnn chi2 with max pooling 170, avg 100, concat 620)",
        [](ServerConfig& c, const std::string& v) {
          return ParseAutoOr(v, c.unknown_distance, [](const std::string& t, float& d) {
            return ParseNumber("unknown_distance", t, d);

@@ -126,6 +126,11 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   if (options.render.resolution < 16 || options.render.resolution > 1024) {
     return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
   }
+  if (!(options.render.margin >= 0.0f && options.render.margin <= 0.4f)) {
+    return InvalidArgument(
+        "CNN image margin must be between 0 and 0.4 (a fraction of the image "
+        "side left blank on each side of the object)");
+  }
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
   if (!net.ok()) return net.status();
   if (options.threads > 0) cv::setNumThreads(options.threads);
@@ -166,16 +171,17 @@ CnnEncoder::CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Ne
 float CnnEncoder::default_unknown_distance() const {
   if (options_.unknown_distance >= 0) return options_.unknown_distance;
   // 1.5 x the largest nearest-view chi2 distance of a ModelNet10 test object to the full train
-  // memory (MobileNet-v2, 150 px; docs/results/raw/cnn_depth_150.json, cnn_density_150.json):
-  // max pooling 136 / 142 (depth / density), avg 73 / 76, concat 514 / 484. Raw features are not
-  // normalised, so the scale depends on the pooling.
+  // memory (MobileNet-v2, 150 px, density images, margin 0.24;
+  // docs/results/raw/cnn_density_150_margin.json): max pooling 112, avg 66, concat 416. Raw
+  // features are not normalised, so the scale depends on the pooling. (With the 2-pixel margin
+  // it was 142, 76 and 484: the blank border brings every view's features closer.)
   switch (options_.pooling) {
     case Pooling::kMax:
-      return 200.0f;
+      return 170.0f;
     case Pooling::kAvg:
-      return 110.0f;
+      return 100.0f;
     case Pooling::kConcat:
-      return 770.0f;
+      return 620.0f;
   }
   return 0;
 }

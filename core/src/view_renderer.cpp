@@ -26,18 +26,23 @@ StatusOr<ImageKind> ParseImageKind(const std::string& name) {
   return InvalidArgument("unknown image kind '" + name + "' (use depth, density or occupancy)");
 }
 
+int MarginPixels(const RenderOptions& o) {
+  return static_cast<int>(std::lround(std::clamp(o.margin, 0.0f, 0.5f) * o.resolution));
+}
+
 std::string DescribeRender(const RenderOptions& o) {
   std::ostringstream os;
   os << ImageKindName(o.kind) << "/px=" << o.resolution << "/splat=" << o.splat_radius
-     << "/margin=" << o.margin_pixels << (o.invert ? "/inverted" : "")
+     << "/margin=" << o.margin << (o.invert ? "/inverted" : "")
      << (o.stretch_depth && o.kind == ImageKind::kDepth ? "/stretched" : "");
   return os.str();
 }
 
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& o) {
   const int n = o.resolution;
+  const int margin = MarginPixels(o);
   const int radius = std::max(0, static_cast<int>(std::lround(o.splat_radius * n)));
-  const float span = static_cast<float>(n - 1 - 2 * o.margin_pixels);
+  const float span = static_cast<float>(std::max(0, n - 1 - 2 * margin));
   // The disc as one run of pixels per row: half[dy + radius] is the largest |dx| with
   // dx^2 + dy^2 <= radius^2, so a point paints contiguous, clipped row spans (no per-pixel test).
   std::vector<int> half(static_cast<std::size_t>(2 * radius + 1));
@@ -53,8 +58,8 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
     cv::Mat acc(n, n, CV_32F, cv::Scalar(depth ? 2.0f : 0.0f));
     for (const ProjectedPoint& p : views.views[v]) {
       // Image rows grow downwards; v grows upwards on the plane.
-      const int cx = o.margin_pixels + static_cast<int>(std::lround(p.u * span));
-      const int cy = o.margin_pixels + static_cast<int>(std::lround((1.0f - p.v) * span));
+      const int cx = margin + static_cast<int>(std::lround(p.u * span));
+      const int cy = margin + static_cast<int>(std::lround((1.0f - p.v) * span));
       for (int dy = -radius; dy <= radius; ++dy) {
         const int y = cy + dy;
         if (y < 0 || y >= n) continue;

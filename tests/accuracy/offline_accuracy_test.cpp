@@ -71,9 +71,10 @@ TEST(OfflineAccuracy, MobileNetOnTwentyObjectsPerCategory) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->train, 200u);
   EXPECT_EQ(r->test, 200u);
-  // Measured: AIA 0.685 with the default configuration (density images, 150 px, concatenated
-  // views, chi2; 0.655 with the paper's depth images and max pooling).
-  EXPECT_GE(r->configs[0].aia, 0.62);
+  // Measured: AIA 0.740 with the default configuration (density images, 150 px, a 0.24 margin,
+  // concatenated views, chi2); 0.685 with the former 2-pixel margin, 0.655 with the paper's depth
+  // images and max pooling. The floor sits above 0.685 so that losing the margin fails.
+  EXPECT_GE(r->configs[0].aia, 0.71);
 }
 
 }  // namespace

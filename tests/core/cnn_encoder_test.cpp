@@ -57,6 +57,13 @@ TEST(CnnEncoder, RejectsAMissingModelAndAWrongFeatureSize) {
   o = DefaultOptions();
   o.feature_dim = 1000;
   EXPECT_EQ(CnnEncoder::Load(o).status().code(), StatusCode::kInvalidArgument);
+  for (float margin : {-0.1f, 0.45f}) {
+    o = DefaultOptions();
+    o.render.margin = margin;
+    StatusOr<std::unique_ptr<CnnEncoder>> bad = CnnEncoder::Load(o);
+    EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument) << margin;
+    EXPECT_NE(bad.status().message().find("between 0 and 0.4"), std::string::npos);
+  }
 }
 
 TEST(CnnEncoder, BatchOfThreeEqualsThreeSingleForwards) {

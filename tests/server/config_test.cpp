@@ -69,6 +69,8 @@ TEST(Config, RefusesBadValues) {
   EXPECT_FALSE(Parse({"--neighbours", "3", "--neighbours", "auto"})->config.neighbours);
   EXPECT_FALSE(Parse({"--vote-rule", "majority", "--vote-rule", "auto"})->config.vote_rule);
   EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
+  EXPECT_FLOAT_EQ(Parse({"--cnn-margin", "0.1"})->config.encoder.cnn.render.margin, 0.1f);
+  EXPECT_THAT(Parse({"--cnn-margin", "0.5"}).status().message(), HasSubstr("between 0 and 0.4"));
   EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
   EXPECT_THAT(Parse({"--memory-precision", "int8"}).status().message(),
               HasSubstr("float32 or float16"));

@@ -20,6 +20,8 @@ const char* const kEncoderFlagsUsage = R"( GOOD:
   --image KIND           density (default), depth or occupancy
   --splat R              point disc radius, fraction of the image side (default 0.03)
   --no-invert            black background instead of white
+  --margin F             blank border on each side of the object, fraction of the image side
+                         (default 0.24)
   --stretch-depth        depth images: visible depth range of each view spread over the grey range
   --cnn-threads N        OpenCV threads (default: OpenCV's choice)
 )";
@@ -75,6 +77,8 @@ bool ParseEncoderFlag(const std::string& a, const std::function<std::string()>& 
     settings.cnn.render.splat_radius = std::stof(value());
   } else if (a == "--stretch-depth") {
     settings.cnn.render.stretch_depth = true;
+  } else if (a == "--margin") {
+    settings.cnn.render.margin = std::stof(value());
   } else if (a == "--no-invert") {
     settings.cnn.render.invert = false;
   } else if (a == "--cnn-threads") {

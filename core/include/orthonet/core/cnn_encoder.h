@@ -56,8 +56,8 @@ class CnnEncoder final : public Encoder {
   std::size_t dimension() const override;
   float default_unknown_distance() const override;
   // The local mean of 3: leave-one-out on train picks it for both poolings measured (density
-  // images, chi2; test AIA with concat 0.8458 against 0.8260 for the nearest view, max 0.8381
-  // against 0.8161).
+  // images with the default 0.24 margin, chi2; test AIA with concat 0.8601 against 0.8425 for
+  // the nearest view, max 0.8546 against 0.8227).
   NeighbourRule default_neighbour_rule() const override { return {3, VoteRule::kLocalMean}; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(

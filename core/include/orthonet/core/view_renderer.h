@@ -25,7 +25,10 @@ struct RenderOptions {
   ImageKind kind = ImageKind::kDepth;
   float splat_radius = 0.03f;  // disc radius as a fraction of the image side
   bool invert = true;          // white background, object dark (like a drawing)
-  int margin_pixels = 2;       // keep the object off the image border
+  // Blank border on each side of the object, as a fraction of the image side: the object spans
+  // the middle 1 - 2 * margin. ImageNet features describe an object better when it sits inside
+  // the frame than when it touches the border (ModelNet10: docs/results/modelnet10.md).
+  float margin = 0.24f;
   // Depth images: spread the visible depths of each view over the full grey range (nearest
   // visible pixel = brightest, farthest = dimmest) instead of measuring them against the box side.
   bool stretch_depth = false;
@@ -33,6 +36,9 @@ struct RenderOptions {
 
 // One 8-bit single-channel image per view, indexed by ViewPlane.
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& options);
+
+// The border of RenderOptions::margin in whole pixels (what RenderViews leaves blank).
+int MarginPixels(const RenderOptions& options);
 
 // Short text naming every rendering parameter (part of the encoder fingerprint).
 std::string DescribeRender(const RenderOptions& options);

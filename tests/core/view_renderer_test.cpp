@@ -1,0 +1,75 @@
+// The projection images: where the object lands in the frame and what the border holds.
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include "orthonet/core/view_renderer.h"
+
+namespace orthonet {
+namespace {
+
+// A front view whose points cover the whole plane, u and v in [0, 1].
+OrthographicViews PlaneFilledWithPoints(int per_side) {
+  OrthographicViews views;
+  for (int i = 0; i <= per_side; ++i) {
+    for (int j = 0; j <= per_side; ++j) {
+      const float u = static_cast<float>(i) / per_side, v = static_cast<float>(j) / per_side;
+      for (auto& view : views.views) view.push_back({u, v, 0.0f});
+    }
+  }
+  views.side = 1;
+  return views;
+}
+
+// Columns (or rows) that hold any object pixel: the first and the last.
+std::pair<int, int> ObjectSpan(const cv::Mat& image, bool columns) {
+  cv::Mat reduced;
+  cv::reduce(image, reduced, columns ? 0 : 1, cv::REDUCE_MIN, CV_8U);  // object is dark
+  int first = -1, last = -1;
+  for (int i = 0; i < static_cast<int>(reduced.total()); ++i) {
+    if (reduced.at<std::uint8_t>(i) < 255) {
+      if (first < 0) first = i;
+      last = i;
+    }
+  }
+  return {first, last};
+}
+
+TEST(ViewRenderer, MarginLeavesABlankBorderOfThatFractionOfTheSide) {
+  RenderOptions o;
+  o.resolution = 150;
+  o.splat_radius = 0;  // one pixel per point: the span is exactly the plane's
+  o.kind = ImageKind::kOccupancy;
+  const OrthographicViews views = PlaneFilledWithPoints(60);
+  for (float margin : {0.0f, 0.1f, 0.24f}) {
+    o.margin = margin;
+    const int border = MarginPixels(o);
+    EXPECT_EQ(border, static_cast<int>(std::lround(margin * 150)));
+    for (const cv::Mat& image : RenderViews(views, o)) {
+      for (bool columns : {true, false}) {
+        const auto [first, last] = ObjectSpan(image, columns);
+        EXPECT_EQ(first, border) << "margin " << margin;
+        EXPECT_EQ(last, 149 - border) << "margin " << margin;
+      }
+    }
+  }
+}
+
+TEST(ViewRenderer, DiscsAtTheEdgeOfThePlaneReachIntoTheMarginByTheirRadius) {
+  RenderOptions o;
+  o.resolution = 150;
+  o.splat_radius = 0.03f;  // 5 px (rounded from 4.5)
+  o.margin = 0.24f;        // 36 px
+  const auto [first, last] = ObjectSpan(RenderViews(PlaneFilledWithPoints(30), o)[0], true);
+  EXPECT_EQ(first, 36 - 5);
+  EXPECT_EQ(last, 149 - 36 + 5);
+}
+
+TEST(ViewRenderer, DescriptionNamesTheMargin) {
+  RenderOptions a, b;
+  b.margin = a.margin + 0.05f;
+  EXPECT_NE(DescribeRender(a), DescribeRender(b));  // part of the encoder fingerprint
+}
+
+}  // namespace
+}  // namespace orthonet
