@@ -101,7 +101,8 @@ MARGINS = ["0.0133333", "0.08", "0.16", "0.2", "0.24", "0.32"]
 for margin in MARGINS:
     RUNS[f"cnn_density_150_margin{margin}"] = MARGIN_GRID + ["--margin", margin]
 # With the memory under the four sign choices of each train object's frame too.
-RUNS["cnn_density_150_margin0.24_augmented"] = MARGIN_GRID + ["--margin", "0.24", "--augment-signs"]
+RUNS["cnn_density_150_margin0.24_augmented"] = MARGIN_GRID + ["--normalize", "none,sqrt", "--margin", "0.24",
+                                                              "--augment-signs"]
 # The Fig. 4 ablation for the best image type: density, default margin.
 for px in RESOLUTIONS:
     RUNS[f"cnn_density_{px}_margin"] = ["--encoder", "cnn", "--image", "density", "--resolution", str(px),
@@ -112,7 +113,7 @@ CACHE_DIR = os.environ.get("ORTHONET_EVAL_CACHE", "/tmp/orthonet-eval-cache")
 CACHE = {"cnn_depth_150": "depth150", "cnn_depth_150_grid": "depth150", "cnn_depth_150_js": "depth150",
          "cnn_density_150_vote": "density150", "cnn_density_150_augmented_vote": "augmented150",
          "cnn_density_150_swapped_vote": "swapped150", "cnn_density_150_margin0.24": "density150margin",
-         "cnn_density_150_margin": "density150margin"}
+         "cnn_density_150_margin": "density150margin", "cnn_density_150_margin0.24_augmented": "augmented150margin"}
 
 
 def run(name, args, rerun):
@@ -265,8 +266,9 @@ def write_report(res):
             c = a["results"][a["chosen_by_leave_one_out"]]
             lines += ["", "With the memory under all four sign choices of each train object's frame as well",
                       f"(`--augment-signs`, margin 0.24, k counting objects), leave-one-out chooses {c['pooling']},",
-                      f"{c['vote']}, k = {c['k']} ({c['leave_one_out']['aia']:.4f}): test {fmt(c)}; the nearest",
-                      f"view with concatenated views gives {fmt(pick(a, pooling='concat', vote='majority', k=1))}."]
+                      f"normalisation {c['normalize']}, {c['vote']}, k = {c['k']} ({c['leave_one_out']['aia']:.4f}):",
+                      f"test {fmt(c)}; the nearest view with concatenated views gives "
+                      f"{fmt(pick(a, pooling='concat', normalize='none', vote='majority', k=1))}."]
         lines.append("")
 
     # Fig. 4 style ablation, for the best image type (density, default margin), then the paper's depth.
