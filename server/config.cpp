@@ -8,6 +8,7 @@
 
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/instance_memory.h"
+#include "orthonet/core/view_renderer.h"
 
 namespace orthonet {
 namespace {
@@ -169,12 +170,7 @@ const std::vector<Option>& Options() {
        [](ServerConfig& c, const std::string& v) {
          float margin = 0;
          if (Status s = ParseNumber("cnn_margin", v, margin); !s.ok()) return s;
-         if (!(margin >= 0.0f && margin <= 0.4f)) {
-           return InvalidArgument(
-               "cnn_margin must be between 0 and 0.4 (a fraction of the image "
-               "side), got " +
-               v);
-         }
+         if (Status s = CheckMargin(margin, "cnn_margin"); !s.ok()) return s;
          c.encoder.cnn.render.margin = margin;
          return Status::Ok();
        },

@@ -126,11 +126,7 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   if (options.render.resolution < 16 || options.render.resolution > 1024) {
     return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
   }
-  if (!(options.render.margin >= 0.0f && options.render.margin <= 0.4f)) {
-    return InvalidArgument(
-        "CNN image margin must be between 0 and 0.4 (a fraction of the image "
-        "side left blank on each side of the object)");
-  }
+  if (Status s = CheckMargin(options.render.margin); !s.ok()) return s;
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
   if (!net.ok()) return net.status();
   if (options.threads > 0) cv::setNumThreads(options.threads);

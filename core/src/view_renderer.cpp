@@ -26,6 +26,14 @@ StatusOr<ImageKind> ParseImageKind(const std::string& name) {
   return InvalidArgument("unknown image kind '" + name + "' (use depth, density or occupancy)");
 }
 
+Status CheckMargin(float margin, const std::string& what) {
+  if (margin >= 0.0f && margin <= kMaxMargin) return Status::Ok();
+  std::ostringstream os;
+  os << what << " must be between 0 and " << kMaxMargin
+     << " (a fraction of the image side left blank on each side of the object), got " << margin;
+  return InvalidArgument(os.str());
+}
+
 int MarginPixels(const RenderOptions& o) {
   return static_cast<int>(std::lround(std::clamp(o.margin, 0.0f, 0.5f) * o.resolution));
 }

@@ -8,7 +8,7 @@
 namespace orthonet {
 namespace {
 
-// A front view whose points cover the whole plane, u and v in [0, 1].
+// Three views whose points cover the whole plane, u and v in [0, 1].
 OrthographicViews PlaneFilledWithPoints(int per_side) {
   OrthographicViews views;
   for (int i = 0; i <= per_side; ++i) {

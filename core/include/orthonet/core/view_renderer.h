@@ -37,6 +37,11 @@ struct RenderOptions {
 // One 8-bit single-channel image per view, indexed by ViewPlane.
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& options);
 
+// The widest RenderOptions::margin accepted: the object keeps at least a fifth of the side.
+inline constexpr float kMaxMargin = 0.4f;
+// OK for a margin in [0, kMaxMargin]; otherwise says what is accepted, naming the setting `what`.
+Status CheckMargin(float margin, const std::string& what = "image margin");
+
 // The border of RenderOptions::margin in whole pixels (what RenderViews leaves blank).
 int MarginPixels(const RenderOptions& options);
 
