@@ -6,6 +6,7 @@ add_library(orthonet_core
   src/reference_frame.cpp
   src/projection.cpp
   src/prepared_object.cpp
+  src/stored_frames.cpp
   src/encoder.cpp
   src/batching_encoder.cpp
   src/good_descriptor.cpp

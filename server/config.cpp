@@ -215,7 +215,9 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return Str(c.cnn_batch_wait_us); }},
       {"cnn_queue_objects",
-       "most objects waiting for the CNN; a request that finds more gets RESOURCE_EXHAUSTED",
+       "most objects waiting for the CNN (a Recognize is one, a Teach one per view and stored "
+       "frame: 4 per view with stored_frames = all-signs); a request that would exceed it gets "
+       "RESOURCE_EXHAUSTED, one larger than it is admitted only when none is waiting",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("cnn_queue_objects", v, c.cnn_queue_objects);
        },
@@ -251,6 +253,20 @@ const std::vector<Option>& Options() {
          });
        },
        [](const ServerConfig& c) { return AutoOr(c.vote_rule, VoteRuleName); }},
+      {"stored_frames",
+       "frames each taught view is stored under: object (its own, the paper's) or all-signs "
+       "(all four sign choices of its axes, so a query whose sign step went the other way still "
+       "matches; 4x the CNN work per taught view and 4x the descriptors); auto = the encoder's "
+       "(cnn all-signs, good and vfh object); changing it needs --reencode",
+       [](ServerConfig& c, const std::string& v) {
+         return ParseAutoOr(v, c.stored_frames, [](const std::string& t, StoredFrames& f) {
+           const std::optional<StoredFrames> parsed = ParseStoredFrames(t);
+           if (!parsed) return InvalidArgument("stored_frames must be object, all-signs or auto");
+           f = *parsed;
+           return Status::Ok();
+         });
+       },
+       [](const ServerConfig& c) { return AutoOr(c.stored_frames, StoredFramesName); }},
       {"unknown_distance",
        "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
        "calibrated default (GOOD 0.6; cnn chi2 with max pooling 170, avg 100, concat 620)",
@@ -271,8 +287,8 @@ const std::vector<Option>& Options() {
        },
        [](const ServerConfig& c) { return c.memory_precision; }},
       {"search_threads",
-       "threads of one nearest-view scan when the memory is large (over ~1.6k views of 1280 "
-       "values); 0 = one per hardware thread; at most 256",
+       "threads of one nearest-view scan when the memory is large (over ~1.6k descriptors of "
+       "1280 values: views x stored frames); 0 = one per hardware thread; at most 256",
        [](ServerConfig& c, const std::string& v) {
          if (Status s = ParseNumber("search_threads", v, c.search_threads); !s.ok()) return s;
          if (c.search_threads > 256) return InvalidArgument("search_threads must be at most 256");
@@ -281,8 +297,8 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return Str(c.search_threads); }},
       {"search_index",
        "exact (every query against every stored view) or clusters (an inverted file of about "
-       "sqrt(views) lists, built at start-up and at each reload once the memory holds 20000 views: "
-       "approximate, for very large memories; see README)",
+       "sqrt(descriptors) lists, built at start-up and at each reload once the memory holds 20000 "
+       "descriptors, views x stored frames: approximate, for very large memories; see README)",
        [](ServerConfig& c, const std::string& v) {
          if (!ParseSearchIndex(v)) return InvalidArgument("search_index must be exact or clusters");
          c.search_index = v;

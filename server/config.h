@@ -11,6 +11,7 @@
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/status.h"
+#include "orthonet/core/stored_frames.h"
 #include "orthonet/core/validation.h"
 #include "orthonet/core/vote_rule.h"
 
@@ -32,6 +33,11 @@ struct ServerConfig {
   // own k nearest views are nearest on average wins; core/vote_rule.h). Unset ("auto"): the
   // encoder's.
   std::optional<VoteRule> vote_rule;
+  // The frames each taught view is stored under (core/stored_frames.h): object (its own, the
+  // paper's memory) or all-signs (all four sign choices of its axes; 4x the CNN work per taught
+  // view and 4x the descriptors). Unset ("auto"): the encoder's (cnn all-signs, others object).
+  // A memory is written under one setting; changing it needs --reencode.
+  std::optional<StoredFrames> stored_frames;
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;
@@ -42,8 +48,9 @@ struct ServerConfig {
   // Threads of one nearest-view scan over a large memory; 0 = one per hardware thread.
   std::uint32_t search_threads = 0;
   // "exact": every query is compared with every stored view; "clusters": once the memory holds
-  // 20,000 views or more at start-up, an inverted file (core/cluster_index.h) and a query scans
-  // the index_probe lists nearest to it — approximate, for very large memories.
+  // 20,000 descriptors (views x stored frames) or more at start-up, an inverted file
+  // (core/cluster_index.h) and a query scans the index_probe lists nearest to it — approximate,
+  // for very large memories.
   std::string search_index = "exact";
   std::uint32_t index_probe = 32;
   ValidationLimits limits;
@@ -57,7 +64,9 @@ struct ServerConfig {
   // how many objects may wait before new requests get RESOURCE_EXHAUSTED.
   std::uint32_t cnn_batch_objects = 8;
   std::uint32_t cnn_batch_wait_us = 10000;
-  std::uint32_t cnn_queue_objects = 64;
+  // A Teach counts one object per view and stored frame: 256 admits a full Teach of 64 views
+  // stored under all four signs (a request larger than the bound waits for an empty queue).
+  std::uint32_t cnn_queue_objects = 256;
   std::uint32_t recent_views = 4096;
   std::uint32_t recent_views_ttl_seconds = 900;
   // How often to look for commits of other processes sharing the database file (0 = never).

@@ -5,20 +5,23 @@
 namespace orthonet {
 
 StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const Encoder& encoder,
+                                                             StoredFrames frames,
                                                              DistanceKind distance,
                                                              SearchOptions search) {
+  const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames);
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();
   for (const auto& [fingerprint, n] : *counts) {
-    if (fingerprint != encoder.fingerprint()) {
+    if (fingerprint != expected) {
       return FailedPrecondition(
           db.path() + " holds " + std::to_string(n) + " views encoded with '" + fingerprint +
-          "' but this daemon is configured with '" + encoder.fingerprint() +
-          "'; start it with the settings that wrote the memory, or use a new database file");
+          "' but this daemon is configured with '" + expected +
+          "'; start it with the settings that wrote the memory, re-encode the memory with "
+          "--reencode, or use a new database file");
     }
   }
   std::unique_ptr<LearnedMemory> memory(
-      new LearnedMemory(db, encoder.fingerprint(), encoder.dimension(), distance, search));
+      new LearnedMemory(db, expected, frames, encoder.dimension(), distance, search));
   StatusOr<std::int64_t> version = db.DataVersion();
   if (!version.ok()) return version.status();
   memory->data_version_ = *version;
@@ -32,15 +35,16 @@ Status LearnedMemory::ReadAll(InstanceMemory& into, bool skip_foreign, std::size
   Status bad = Status::Ok();
   Status s = db_.ForEachView([&](LoadedView&& v) {
     if (!bad.ok()) return;
-    if (v.encoder != fingerprint_ || v.descriptor.size() != into.dimension()) {
+    const std::size_t values = into.dimension() * into.frames();
+    if (v.encoder != fingerprint_ || v.descriptor.size() != values) {
       if (skip_foreign && skipped) {
         ++*skipped;
         return;
       }
       bad = FailedPrecondition("view " + std::to_string(v.id) + " has a descriptor of " +
                                std::to_string(v.descriptor.size()) + " values by '" + v.encoder +
-                               "', expected " + std::to_string(into.dimension()) + " by '" +
-                               fingerprint_ + "'");
+                               "', expected " + std::to_string(values) + " by '" + fingerprint_ +
+                               "'");
       return;
     }
     into.Add(v.id, v.category, v.descriptor);
@@ -74,7 +78,7 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
       kind = memory_.distance_kind();
       options = memory_.search_options();
     }
-    InstanceMemory fresh(dim, kind, options);
+    InstanceMemory fresh(dim, kind, options, FrameCount(frames_));
     std::size_t skipped = 0;
     if (Status s = ReadAll(fresh, true, &skipped); !s.ok()) return s;
     fresh.BuildIndex();

@@ -24,9 +24,10 @@ struct MemoryCounts {
 class LearnedMemory {
  public:
   // Loads every stored view. Fails with FAILED_PRECONDITION when the database holds descriptors of
-  // another encoder (descriptors of different encoders are never compared).
+  // another encoder or stored under other frames (MemoryFingerprint: descriptors of different
+  // encoders are never compared).
   static StatusOr<std::unique_ptr<LearnedMemory>> Load(Database& db, const Encoder& encoder,
-                                                       DistanceKind distance,
+                                                       StoredFrames frames, DistanceKind distance,
                                                        SearchOptions search = {});
 
   StatusOr<InsertResult> Store(std::string_view category, ViewSource source,
@@ -55,17 +56,24 @@ class LearnedMemory {
   // skipped (and counted in skipped_views).
   StatusOr<bool> RefreshIfChanged();
   std::size_t skipped_views() const;
+  // MemoryFingerprint(encoder, frames): what every view of this memory carries.
   const std::string& fingerprint() const { return fingerprint_; }
+  StoredFrames frames() const { return frames_; }
 
  private:
-  LearnedMemory(Database& db, std::string fingerprint, std::size_t dim, DistanceKind distance,
-                SearchOptions search)
-      : db_(db), fingerprint_(std::move(fingerprint)), memory_(dim, distance, search) {}
-  // Fills `into` from disk; views of another encoder are skipped when skip_foreign, else an error.
+  LearnedMemory(Database& db, std::string fingerprint, StoredFrames frames, std::size_t dim,
+                DistanceKind distance, SearchOptions search)
+      : db_(db),
+        fingerprint_(std::move(fingerprint)),
+        frames_(frames),
+        memory_(dim, distance, search, FrameCount(frames)) {}
+  // Fills `into` from disk; views of another fingerprint (encoder or stored frames) are skipped
+  // when skip_foreign, else an error.
   Status ReadAll(InstanceMemory& into, bool skip_foreign, std::size_t* skipped) const;
 
   Database& db_;
   std::string fingerprint_;
+  StoredFrames frames_;
   mutable std::shared_mutex mu_;
   InstanceMemory memory_;
   std::int64_t data_version_ = 0;  // of the last load

@@ -55,26 +55,39 @@ Opened Open(const ServerConfig& config) {
   return o;
 }
 
+// config stored_frames; "auto" (unset) takes the encoder's.
+StoredFrames ResolveStoredFrames(const ServerConfig& config, const Encoder& encoder) {
+  return config.stored_frames.value_or(encoder.default_stored_frames());
+}
+
 // --reencode: every stored view gets a new descriptor from its raw cloud, in one transaction.
 int Reencode(const ServerConfig& config) {
   Opened opened = Open(config);
   if (opened.exit_code != 0) return opened.exit_code;
   Encoder* encoder = opened.encoder.get();
   Database* db = opened.db.get();
-  log::Info("re-encoding " + config.database + " with " + encoder->fingerprint());
+  const StoredFrames frames = ResolveStoredFrames(config, *encoder);
+  const std::string fingerprint = MemoryFingerprint(encoder->fingerprint(), frames);
+  log::Info("re-encoding " + config.database + " with " + fingerprint);
   // Views were validated when taught; only what the frame itself needs is required now.
   ValidationLimits relaxed = config.limits;
   relaxed.min_points = 3;
   relaxed.max_points = std::numeric_limits<std::size_t>::max();
   const auto t0 = std::chrono::steady_clock::now();
   StatusOr<std::uint64_t> n = db->Reencode(
-      encoder->fingerprint(),
+      fingerprint,
       [&](const RawView& raw) -> StatusOr<std::vector<float>> {
         PointCloud cloud = CloudFromXyz(raw.xyz.data(), raw.xyz.size());
         cloud.frame_id = raw.frame_id;
         StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed);
         if (!object.ok()) return object.status();
-        return encoder->Encode(*object);
+        const PreparedObject* one[] = {&*object};
+        StatusOr<std::vector<Descriptor>> d =
+            EncodeForMemory(one, frames, [&](std::span<const PreparedObject* const> objects) {
+              return encoder->EncodeBatch(objects);
+            });
+        if (!d.ok()) return d.status();
+        return std::move(d->front());
       },
       [](std::uint64_t done, std::uint64_t total) {
         if (done % 500 == 0 || done == total) {
@@ -159,8 +172,11 @@ int Run(const ServerConfig& config) {
   if (opened.exit_code != 0) return opened.exit_code;
   Encoder* encoder = opened.encoder.get();
   Database* db = opened.db.get();
+  const StoredFrames frames = ResolveStoredFrames(config, *encoder);
   log::Info("database " + config.database + " (schema " + std::to_string(db->schema_version()) +
-            "), encoder " + encoder->fingerprint());
+            "), encoder " + encoder->fingerprint() + ", taught views stored under " +
+            (frames == StoredFrames::kAllSigns ? "all four sign choices of their frame"
+                                               : "their own frame"));
   if (db->read_only()) {
     log::Warn("read_only = true: " + config.database +
               " is served read-only; Teach, Correct and every change are refused");
@@ -256,7 +272,8 @@ int Run(const ServerConfig& config) {
   search.index = ParseSearchIndex(config.search_index).value_or(SearchIndex::kExact);
   search.index_probe = config.index_probe;
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
-      *db, *encoder, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared), search);
+      *db, *encoder, frames, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared),
+      search);
   if (!memory.ok()) {
     log::Error(memory.status().message());
     health.Shutdown();
@@ -276,8 +293,9 @@ int Run(const ServerConfig& config) {
                               " lists, a query scans the " + std::to_string(config.index_probe) +
                               " nearest (approximate)"
                         : "search_index = clusters: the memory holds fewer than " +
-                              std::to_string(InstanceMemory::kIndexMinViews) +
-                              " views, every query is compared with every view");
+                              std::to_string(InstanceMemory::kIndexMinDescriptors) +
+                              " descriptors (views x stored frames), every query is compared "
+                              "with every view");
   }
   service.SetMemory(memory->get());
   health.Set(true);

@@ -176,6 +176,14 @@ StatusOr<std::vector<Descriptor>> RecognizerService::EncodeForCaller(
   return encoder_.EncodeBatchBefore(objects, deadline);
 }
 
+StatusOr<std::vector<Descriptor>> RecognizerService::EncodeToStore(
+    const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
+    std::span<const PreparedObject* const> objects, StoredFrames frames) const {
+  return EncodeForMemory(objects, frames, [&](std::span<const PreparedObject* const> all) {
+    return EncodeForCaller(ctx, arrival, all);
+  });
+}
+
 StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
     const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
     const v1::PointCloud& msg) const {
@@ -248,7 +256,8 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
   RpcScope rpc("Teach", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "Teach"); !a.ok()) return rpc.Done(a);
   if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
-  if (!memory_.load()) return rpc.Done(kLoading);
+  LearnedMemory* memory = memory_.load();
+  if (!memory) return rpc.Done(kLoading);
   if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
   if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
   if (req->views_size() == 0) {
@@ -261,8 +270,10 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
                          " per Teach, split them over several calls"});
   }
   // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
-  // forward for all views).
-  if (Status room = RoomInQueue(static_cast<std::size_t>(req->views_size())); !room.ok()) {
+  // forward for all views, in all their stored frames).
+  const StoredFrames frames = memory->frames();
+  if (Status room = RoomInQueue(static_cast<std::size_t>(req->views_size()) * FrameCount(frames));
+      !room.ok()) {
     return rpc.Done(ToGrpc(room));
   }
   BatchingEncoder::Arrival arrival(queue_);
@@ -279,7 +290,7 @@ grpc::Status RecognizerService::TeachImpl(grpc::ServerContext* ctx, const v1::Te
   }
   std::vector<const PreparedObject*> batch;
   for (const PreparedObject& o : objects) batch.push_back(&o);
-  StatusOr<std::vector<Descriptor>> descriptors = EncodeForCaller(ctx, arrival, batch);
+  StatusOr<std::vector<Descriptor>> descriptors = EncodeToStore(ctx, arrival, batch, frames);
   if (!descriptors.ok()) return rpc.Done(ToGrpc(descriptors.status()));
   std::vector<NewView> views;
   views.reserve(objects.size());
@@ -295,9 +306,11 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
   RpcScope rpc("Correct", ctx, stats_);
   if (grpc::Status a = Allow(ctx, Role::kManage, "Correct"); !a.ok()) return rpc.Done(a);
   if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
-  if (!memory_.load()) return rpc.Done(kLoading);
+  LearnedMemory* memory = memory_.load();
+  if (!memory) return rpc.Done(kLoading);
   if (Status s = ValidateCategoryLabel(req->category()); !s.ok()) return rpc.Done(ToGrpc(s));
   if (Status s = CheckRequestId(req->request_id()); !s.ok()) return rpc.Done(ToGrpc(s));
+  const StoredFrames frames = memory->frames();
   const bool has_cloud =
       req->has_cloud() && (req->cloud().xyz_size() > 0 || !req->cloud().pcd().empty());
   std::vector<NewView> views;
@@ -315,7 +328,25 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
     return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT,
                      "give the view_id of a recent Recognize or the object's cloud"});
   }
-  if (views.empty()) {
+  if (frames != StoredFrames::kObject) {
+    // The view is stored under every frame: a recent view holds only its query frame's
+    // descriptor, so its cloud (validated by its Recognize) is framed again, the same way.
+    if (Status room = RoomInQueue(FrameCount(frames)); !room.ok()) return rpc.Done(ToGrpc(room));
+    BatchingEncoder::Arrival arrival(queue_);
+    StatusOr<PreparedObject> object =
+        views.empty()
+            ? PrepareCloud(req->cloud())
+            : PrepareObject(CloudFromXyz(views[0].xyz.data(), views[0].xyz.size()), config_.limits);
+    if (!object.ok()) return rpc.Done(ToGrpc(object.status()));
+    const PreparedObject* one[] = {&*object};
+    StatusOr<std::vector<Descriptor>> d = EncodeToStore(ctx, arrival, one, frames);
+    if (!d.ok()) return rpc.Done(ToGrpc(d.status()));
+    if (views.empty()) {
+      views.push_back(std::move(*MakeView(*object, std::move(d->front()))));
+    } else {
+      views[0].descriptor = std::move(d->front());
+    }
+  } else if (views.empty()) {
     BatchingEncoder::Arrival arrival(queue_);
     StatusOr<Encoded> enc = EncodeCloud(ctx, arrival, req->cloud());
     if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
@@ -349,7 +380,8 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_categories(counts.categories);
   resp->set_views(counts.views);
   resp->set_encoder(encoder_.name());
-  resp->set_encoder_fingerprint(encoder_.fingerprint());
+  resp->set_encoder_fingerprint(memory->fingerprint());
+  resp->set_stored_frames(StoredFramesName(memory->frames()));
   resp->set_descriptor_size(static_cast<std::uint32_t>(encoder_.dimension()));
   resp->set_distance(DistanceName(distance_));
   resp->set_unknown_distance(unknown_distance_);

@@ -21,11 +21,14 @@ std::optional<SearchIndex> ParseSearchIndex(std::string_view name) {
   return std::nullopt;
 }
 
-InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options)
+InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options,
+                               std::size_t frames)
     : dim_(dimension),
+      frames_(frames),
       distance_(distance),
       options_(options),
       matrix_(dimension, options.precision) {
+  if (frames_ == 0) throw std::invalid_argument("a stored view needs at least one frame");
   set_search_threads(options.threads);
 }
 
@@ -39,17 +42,17 @@ std::size_t InstanceMemory::num_categories() const {
 }
 
 void InstanceMemory::Reserve(std::size_t views) {
-  matrix_.Reserve(views);
-  view_ids_.reserve(views);
-  row_category_.reserve(views);
+  matrix_.Reserve(views * frames_);
+  view_ids_.reserve(views * frames_);
+  row_category_.reserve(views * frames_);
   row_of_view_.reserve(views);
 }
 
 void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
                          std::span<const float> descriptor) {
-  if (descriptor.size() != dim_) {
+  if (descriptor.size() != dim_ * frames_) {
     throw std::invalid_argument("descriptor has " + std::to_string(descriptor.size()) +
-                                " values, memory expects " + std::to_string(dim_));
+                                " values, memory expects " + std::to_string(dim_ * frames_));
   }
   if (row_of_view_.count(view_id) != 0) {
     throw std::invalid_argument("view " + std::to_string(view_id) + " is already in memory");
@@ -60,54 +63,72 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
     category_names_.emplace_back(category);
     category_counts_.push_back(0);
   }
-  row_of_view_[view_id] = view_ids_.size();
-  view_ids_.push_back(view_id);
-  row_category_.push_back(it->second);
-  ++category_counts_[it->second];
-  matrix_.Append(descriptor);
-  if (index_) {
-    try {
-      index_->Add(matrix_.rows() - 1, descriptor);
-    } catch (const std::exception&) {
-      index_.reset();  // out of memory mid-way: the exact scan is slower but never wrong
+  const std::size_t first = view_ids_.size();
+  try {
+    for (std::size_t f = 0; f < frames_; ++f) {
+      const std::span<const float> frame = descriptor.subspan(f * dim_, dim_);
+      view_ids_.push_back(view_id);
+      row_category_.push_back(it->second);
+      matrix_.Append(frame);
+      if (index_) {
+        try {
+          index_->Add(matrix_.rows() - 1, frame);
+        } catch (const std::exception&) {
+          index_.reset();  // out of memory mid-way: the exact scan is slower but never wrong
+        }
+      }
     }
+    row_of_view_[view_id] = first;
+  } catch (...) {
+    // Out of memory with some of the frames stored: none stay, so every view stays whole.
+    view_ids_.resize(first);
+    row_category_.resize(first);
+    while (matrix_.rows() > first) matrix_.PopBack();
+    index_.reset();
+    throw;
   }
+  ++category_counts_[it->second];
 }
 
 bool InstanceMemory::BuildIndex() {
   index_.reset();
-  const std::size_t views = num_views();
-  if (options_.index != SearchIndex::kClusters || views < kIndexMinViews) return false;
-  // The usual inverted-file rule: about sqrt(views) lists, a power of two.
+  // The index files descriptors (rows), so a memory of four frames per view counts four.
+  const std::size_t rows = view_ids_.size();
+  if (options_.index != SearchIndex::kClusters || rows < kIndexMinDescriptors) return false;
+  // The usual inverted-file rule: about sqrt(rows) lists, a power of two.
   const auto lists = std::size_t{1}
-                     << static_cast<int>(std::lround(std::log2(std::sqrt(double(views)))));
+                     << static_cast<int>(std::lround(std::log2(std::sqrt(double(rows)))));
   auto index = std::make_unique<ClusterIndex>(dim_, distance_, matrix_.precision());
   index->Build(matrix_, {.lists = lists, .threads = options_.threads});
   index_ = std::move(index);
   return true;
 }
 
-void InstanceMemory::RemoveRow(std::size_t row) {
-  // Swap with the last row: O(dim) removal, order of rows does not matter for search.
-  const std::size_t last = view_ids_.size() - 1;
-  if (index_) index_->RemoveBySwapWithLast(row);
-  --category_counts_[row_category_[row]];
-  row_of_view_.erase(view_ids_[row]);
-  if (row != last) {
-    matrix_.CopyRow(last, row);
-    view_ids_[row] = view_ids_[last];
-    row_category_[row] = row_category_[last];
-    row_of_view_[view_ids_[row]] = row;
+void InstanceMemory::RemoveViewAt(std::size_t first) {
+  --category_counts_[row_category_[first]];
+  row_of_view_.erase(view_ids_[first]);
+  // Each row swaps with the last one, last frame first: the last view's frame f lands on this
+  // view's frame f, so views stay whole and in frame order. O(frames x dim); the order of views
+  // does not matter for search.
+  for (std::size_t f = frames_; f-- > 0;) {
+    const std::size_t row = first + f, last = view_ids_.size() - 1;
+    if (index_) index_->RemoveBySwapWithLast(row);
+    if (row != last) {
+      matrix_.CopyRow(last, row);
+      view_ids_[row] = view_ids_[last];
+      row_category_[row] = row_category_[last];
+    }
+    view_ids_.pop_back();
+    row_category_.pop_back();
+    matrix_.PopBack();
   }
-  view_ids_.pop_back();
-  row_category_.pop_back();
-  matrix_.PopBack();
+  if (first < view_ids_.size()) row_of_view_[view_ids_[first]] = first;  // the view moved here
 }
 
 bool InstanceMemory::RemoveView(std::uint64_t view_id) {
   auto it = row_of_view_.find(view_id);
   if (it == row_of_view_.end()) return false;
-  RemoveRow(it->second);
+  RemoveViewAt(it->second);
   return true;
 }
 
@@ -116,9 +137,11 @@ std::size_t InstanceMemory::RemoveCategory(std::string_view category) {
   if (it == category_index_.end()) return 0;
   const std::uint32_t index = it->second;
   std::size_t removed = 0;
-  for (std::size_t row = view_ids_.size(); row-- > 0;) {
-    if (row_category_[row] == index) {
-      RemoveRow(row);
+  // From the end, so that the view moved into a freed place has been looked at already.
+  for (std::size_t end = view_ids_.size(); end >= frames_; end -= frames_) {
+    const std::size_t first = end - frames_;
+    if (row_category_[first] == index) {
+      RemoveViewAt(first);
       ++removed;
     }
   }
@@ -135,13 +158,14 @@ std::size_t InstanceMemory::RenameCategory(std::string_view from, std::string_vi
     category_names_.emplace_back(to);
     category_counts_.push_back(0);
   }
-  std::size_t moved = 0;
+  std::size_t moved = 0;  // rows
   for (std::uint32_t& c : row_category_) {
     if (c == source) {
       c = target->second;
       ++moved;
     }
   }
+  moved /= frames_;
   category_counts_[target->second] += moved;
   category_counts_[source] = 0;
   return moved;
@@ -200,11 +224,37 @@ void InstanceMemory::VisitDistances(std::span<const float> query, Fn&& fn) const
   for (std::size_t row = 0; row < dist.size(); ++row) fn(row, dist[row]);
 }
 
+template <typename Fn>
+void InstanceMemory::VisitViewDistances(std::span<const float> query, Fn&& fn) const {
+  if (frames_ == 1) {
+    VisitDistances(query, fn);
+    return;
+  }
+  // Each view's nearest frame, views in row order (as the exact scan gives them). The exact scan
+  // gives every row; the cluster index only the rows of its probed lists (of a view, some frames
+  // may be there and others not), in its own order.
+  if (!index_) {
+    std::vector<float> by_view(num_views(), std::numeric_limits<float>::infinity());
+    VisitDistances(query, [&](std::size_t row, float d) {
+      float& v = by_view[row / frames_];
+      v = std::min(v, d);
+    });
+    for (std::size_t v = 0; v < by_view.size(); ++v) fn(v * frames_, by_view[v]);
+    return;
+  }
+  std::vector<std::pair<std::size_t, float>> hits;  // (view, distance)
+  VisitDistances(query, [&](std::size_t row, float d) { hits.emplace_back(row / frames_, d); });
+  std::sort(hits.begin(), hits.end());
+  for (std::size_t i = 0; i < hits.size(); ++i) {
+    if (i == 0 || hits[i].first != hits[i - 1].first) fn(hits[i].first * frames_, hits[i].second);
+  }
+}
+
 std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std::size_t k) const {
   if (query.size() != dim_) return {};
   std::vector<std::pair<float, std::size_t>> d;
-  d.reserve(view_ids_.size());
-  VisitDistances(query, [&](std::size_t row, float dist) { d.emplace_back(dist, row); });
+  d.reserve(num_views());
+  VisitViewDistances(query, [&](std::size_t row, float dist) { d.emplace_back(dist, row); });
   k = std::min(k, d.size());
   std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   std::vector<Neighbour> out;
@@ -229,9 +279,9 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   std::vector<float> best(category_names_.size(), kInf);
   std::vector<std::size_t> best_row(category_names_.size(), 0);
   std::vector<std::pair<float, std::uint32_t>> nearest;
-  if (majority) nearest.reserve(view_ids_.size());
+  if (majority) nearest.reserve(num_views());
   LocalMeanScores means(local_mean ? category_names_.size() : 0, neighbours);
-  VisitDistances(query, [&](std::size_t row, float d) {
+  VisitViewDistances(query, [&](std::size_t row, float d) {
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;

@@ -12,7 +12,8 @@ add_executable(orthonet_core_tests
   cluster_index_test.cpp
   pcd_decoder_test.cpp
   cnn_encoder_test.cpp
-  batching_encoder_test.cpp)
+  batching_encoder_test.cpp
+  stored_frames_test.cpp)
 target_link_libraries(orthonet_core_tests PRIVATE
   orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
 gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60)

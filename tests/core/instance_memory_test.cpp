@@ -2,9 +2,11 @@
 // confidence, removal; the same answers through the cluster index.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
+#include "orthonet/core/distance.h"
 #include "orthonet/core/instance_memory.h"
 
 namespace orthonet {
@@ -267,6 +269,111 @@ TEST(InstanceMemory, ClusterIndexFollowsTeachForgetRenameAndDelete) {
     EXPECT_FLOAT_EQ(a.distance, e.distance);
     EXPECT_EQ(a.candidates[0].view_id, e.candidates[0].view_id);
   }
+}
+
+// Stored frames (core/stored_frames.h): a view of several descriptors is as near as its nearest
+// one and counts once, in the view counts and in every vote.
+TEST(InstanceMemory, AViewsFramesCountOnceAndTheNearestFrameDecides) {
+  InstanceMemory m(3, DistanceKind::kChiSquared, {}, 4);
+  EXPECT_EQ(m.frames(), 4u);
+  EXPECT_THROW(m.Add(1, "mug", H(1, 0, 0)), std::invalid_argument);  // one frame of four
+  auto four = [](std::vector<float> a, std::vector<float> b, std::vector<float> c,
+                 std::vector<float> d) {
+    a.insert(a.end(), b.begin(), b.end());
+    a.insert(a.end(), c.begin(), c.end());
+    a.insert(a.end(), d.begin(), d.end());
+    return a;
+  };
+  // The mug's view has all four frames close to the query; each box view has one.
+  m.Add(1, "mug", four(H(1, 0.1f, 0), H(1, 0.12f, 0), H(1, 0.14f, 0), H(1, 0.16f, 0)));
+  m.Add(2, "box", four(H(0, 0, 1), H(1, 0.2f, 0), H(0, 1, 1), H(0, 1, 0)));
+  m.Add(3, "box", four(H(1, 0.25f, 0), H(0, 0, 1), H(0, 1, 1), H(0, 1, 0)));
+  EXPECT_EQ(m.num_views(), 3u);
+  EXPECT_EQ(m.CategoryViews("mug"), 1u);
+  EXPECT_EQ(m.CategoryViews("box"), 2u);
+  const std::vector<float> query = H(1, 0.1f, 0);
+  const Classification nearest = m.Classify(query, 2, 0);
+  EXPECT_EQ(nearest.category, "mug");
+  EXPECT_FLOAT_EQ(nearest.distance, 0);
+  EXPECT_EQ(nearest.candidates[1].view_id, 2u);  // its second frame
+  const std::vector<float> box_frame = H(1, 0.2f, 0);
+  EXPECT_FLOAT_EQ(nearest.candidates[1].distance,
+                  ChiSquaredDistance(query.data(), box_frame.data(), 3));
+  // Three nearest views: mug, box, box. Were frames views, the mug's four would take every vote.
+  EXPECT_EQ(m.Classify(query, 2, 0, 3, VoteRule::kMajority).category, "box");
+  const std::vector<Neighbour> three = m.Nearest(query, 3);
+  ASSERT_EQ(three.size(), 3u);
+  EXPECT_EQ(three[0].view_id, 1u);
+  EXPECT_EQ(three[1].view_id, 2u);
+  EXPECT_EQ(three[2].view_id, 3u);
+  EXPECT_EQ(m.descriptor_bytes_per_view(),
+            4 * InstanceMemory(3, DistanceKind::kChiSquared).descriptor_bytes_per_view());
+}
+
+// A memory of four frames per view answers like a one-frame memory holding every frame as a view
+// of its own (id 4 x view + frame), through additions, removals, renames and the cluster index.
+TEST(InstanceMemory, FramesAnswerLikeTheirFramesStoredAsViews) {
+  const ViewSet set = ManyViews(250, 96, 8);  // 24,000 descriptors: 6,000 views of 4 frames
+  InstanceMemory flat(16, DistanceKind::kChiSquared);
+  InstanceMemory framed(16, DistanceKind::kChiSquared, {}, 4);
+  InstanceMemory indexed(16, DistanceKind::kChiSquared,
+                         {.index = SearchIndex::kClusters, .index_probe = 1u << 20}, 4);
+  const std::size_t views = set.descriptors.size() / 4;
+  for (std::size_t v = 0; v < views; ++v) {
+    std::vector<float> all;
+    for (std::size_t f = 0; f < 4; ++f) {
+      const std::vector<float>& d = set.descriptors[4 * v + f];
+      flat.Add(4 * v + f, set.categories[4 * v], d);
+      all.insert(all.end(), d.begin(), d.end());
+    }
+    framed.Add(v, set.categories[4 * v], all);
+    indexed.Add(v, set.categories[4 * v], all);
+  }
+  ASSERT_TRUE(indexed.BuildIndex());  // it files descriptors: 24,000 of them
+  EXPECT_EQ(framed.num_views(), views);
+  auto same = [&](const std::string& when) {
+    ASSERT_EQ(flat.num_views(), 4 * framed.num_views()) << when;
+    ASSERT_EQ(indexed.num_views(), framed.num_views()) << when;
+    for (const auto& q : ManyViews(40, 1, 9).descriptors) {
+      const Classification f = flat.Classify(q, 3, 0, 1);
+      for (const InstanceMemory* m : {&framed, &indexed}) {
+        const Classification c = m->Classify(q, 3, 0, 1);
+        EXPECT_EQ(c.category, f.category) << when;
+        EXPECT_FLOAT_EQ(c.distance, f.distance) << when;
+        ASSERT_EQ(c.candidates.size(), f.candidates.size()) << when;
+        for (std::size_t i = 0; i < c.candidates.size(); ++i) {
+          EXPECT_EQ(c.candidates[i].view_id, f.candidates[i].view_id / 4) << when;
+        }
+        const std::vector<Neighbour> near = m->Nearest(q, 5);
+        ASSERT_EQ(near.size(), 5u);
+        std::vector<std::uint64_t> distinct;  // the flat memory's 5 nearest distinct views
+        for (const Neighbour& n : flat.Nearest(q, 20)) {
+          if (std::find(distinct.begin(), distinct.end(), n.view_id / 4) == distinct.end()) {
+            distinct.push_back(n.view_id / 4);
+          }
+        }
+        ASSERT_GE(distinct.size(), 5u);
+        for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(near[i].view_id, distinct[i]) << when;
+      }
+    }
+  };
+  same("as filled");
+  for (std::uint64_t v = 0; v < views; v += 7) {
+    bool removed = framed.RemoveView(v);
+    EXPECT_EQ(indexed.RemoveView(v), removed);
+    for (std::uint64_t f = 0; f < 4; ++f) EXPECT_EQ(flat.RemoveView(4 * v + f), removed);
+  }
+  EXPECT_FALSE(framed.RemoveView(0));
+  same("after removing every 7th view");
+  const std::size_t removed = framed.RemoveCategory("cat1");
+  EXPECT_EQ(indexed.RemoveCategory("cat1"), removed);
+  EXPECT_EQ(flat.RemoveCategory("cat1"), 4 * removed);
+  EXPECT_EQ(framed.CategoryViews("cat1"), 0u);
+  const std::size_t moved = framed.RenameCategory("cat2", "cat0");
+  EXPECT_EQ(indexed.RenameCategory("cat2", "cat0"), moved);
+  EXPECT_EQ(flat.RenameCategory("cat2", "cat0"), 4 * moved);
+  EXPECT_EQ(framed.CategoryViews("cat0"), framed.num_views());
+  same("after forgetting cat1 and merging cat2 into cat0");
 }
 
 }  // namespace

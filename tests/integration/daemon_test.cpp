@@ -574,5 +574,66 @@ TEST_F(DaemonTest, ReencodeMakesTheMemoryUsableWithNewEncoderSettings) {
   EXPECT_EQ(r.response.distance(), 0.0f);
 }
 
+// The CNN's default stores every taught and corrected view under the four sign choices of its
+// frame; the memory is written under that setting, and switching it needs --reencode.
+TEST_F(DaemonTest, CnnStoresEveryViewUnderAllFourSignsAndSwitchingNeedsReencode) {
+  const std::vector<std::string> cnn = {
+      "--encoder",          "cnn",
+      "--cnn-model",        testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx"),
+      "--unknown-distance", "0"};
+  StartDaemon(cnn);
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.stored_frames(), "all-signs");
+  EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("/frames=all-signs"));
+  const auto chair = Objects("chair", "train", 1)[0], table = Objects("table", "train", 1)[0];
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(chair)}).ok());
+  // A Correct by view_id stores the recent view under all four frames too.
+  auto wrong = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(wrong.ok());
+  EXPECT_EQ(wrong.response.category(), "chair");  // the only category
+  auto corrected = client_->CorrectView(wrong.response.view_id(), "table");
+  ASSERT_TRUE(corrected.ok()) << corrected.status.error_message();
+  info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 2u);  // a view counts once, whatever its frames
+  // Four float16 descriptors per view.
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 2u * 4 * info.response.descriptor_size() * 2);
+  for (const auto& [e, category] : {std::pair{chair, "chair"}, {table, "table"}}) {
+    auto r = client_->Recognize(Pcd(e));
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r.response.category(), category);
+    EXPECT_EQ(r.response.distance(), 0.0f);
+  }
+  auto listed = client_->GetCategory("table");
+  ASSERT_TRUE(listed.ok());
+  ASSERT_EQ(listed.response.views_size(), 1);
+  EXPECT_THAT(listed.response.views(0).encoder_fingerprint(), HasSubstr("/frames=all-signs"));
+  ASSERT_EQ(StopDaemon(), 0);
+
+  // The paper's one-frame memory is another layout: refused, with the way out.
+  std::vector<std::string> object = cnn;
+  object.insert(object.end(), {"--stored-frames", "object"});
+  daemon_->Start(object);
+  EXPECT_EQ(daemon_->WaitExit(), 1);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("/frames=all-signs'"));
+  EXPECT_THAT(daemon_->Log(), HasSubstr("--reencode"));
+  std::vector<std::string> reencode = object;
+  reencode.push_back("--reencode");
+  daemon_->Start(reencode);
+  ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
+  EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 2 views"));
+  StartDaemon(object);
+  info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.stored_frames(), "object");
+  EXPECT_THAT(info.response.encoder_fingerprint(), ::testing::Not(HasSubstr("/frames=")));
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 2u * info.response.descriptor_size() * 2);
+  auto r = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.response.category(), "table");
+  EXPECT_EQ(r.response.distance(), 0.0f);
+}
+
 }  // namespace
 }  // namespace orthonet

@@ -55,7 +55,8 @@ class OpenEndedDaemonTest : public ::testing::Test {
     MemoryAgent local(pool_, encoder,
                       MemoryAgentSettings{.unknown_distance = encoder.default_unknown_distance(),
                                           .neighbours = rule.neighbours,
-                                          .vote = rule.vote});
+                                          .vote = rule.vote,
+                                          .frames = encoder.default_stored_frames()});
     DaemonAgent remote(pool_, *client_, /*may_clear_existing_memory=*/false);
     ProtocolOptions options;
     options.seed = 7;
@@ -118,7 +119,10 @@ TEST_F(OpenEndedDaemonTest, MobileNetInProcessAndOverGrpcGiveTheSameRun) {
   ASSERT_TRUE(encoder.ok()) << encoder.status().ToString();
   auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
-  ASSERT_EQ(info.response.encoder_fingerprint(), (*encoder)->fingerprint());
+  // stored_frames left at auto: the CNN's views are stored under all four sign choices.
+  EXPECT_EQ(info.response.stored_frames(), "all-signs");
+  ASSERT_EQ(info.response.encoder_fingerprint(),
+            MemoryFingerprint((*encoder)->fingerprint(), StoredFrames::kAllSigns));
   // neighbours and vote_rule left at auto: the CNN's measured best, the local mean of 3.
   EXPECT_EQ(info.response.neighbours(), 3u);
   EXPECT_EQ(info.response.vote_rule(), "local-mean");

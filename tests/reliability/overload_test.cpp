@@ -137,7 +137,8 @@ TEST_F(Overload, SixtyFourClientsGetServedOrToldToBackOffAndMemoryStaysBounded) 
 TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   // The queue is made of a few long jobs (Teach requests of 16 views: one job, one forward
   // each), so that it holds seconds of work with a handful of RPC threads busy; room for them.
-  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "256"});
+  // One frame per stored view, so that a taught view is one queued object (all-signs: four).
+  Start({"--cnn-batch-objects", "1", "--cnn-queue-objects", "256", "--stored-frames", "object"});
   // The warm-up's forwards (started beside start-up) would share the cores with the calls below.
   for (int i = 0; i < 600 && daemon_->Log().find("CNN networks planned") == std::string::npos;
        ++i) {

@@ -34,6 +34,7 @@ TEST(Config, DefaultsNeedNoFile) {
   EXPECT_FALSE(cl->config.unknown_distance.has_value());  // auto
   EXPECT_FALSE(cl->config.neighbours.has_value());        // auto: the encoder's
   EXPECT_FALSE(cl->config.vote_rule.has_value());
+  EXPECT_FALSE(cl->config.stored_frames.has_value());  // auto: the encoder's
 }
 
 TEST(Config, FlagsOverrideTheFileWhateverTheirOrder) {
@@ -68,6 +69,12 @@ TEST(Config, RefusesBadValues) {
   EXPECT_EQ(Parse({"--neighbours", "3"})->config.neighbours, 3u);
   EXPECT_FALSE(Parse({"--neighbours", "3", "--neighbours", "auto"})->config.neighbours);
   EXPECT_FALSE(Parse({"--vote-rule", "majority", "--vote-rule", "auto"})->config.vote_rule);
+  EXPECT_EQ(Parse({"--stored-frames", "all-signs"})->config.stored_frames, StoredFrames::kAllSigns);
+  EXPECT_EQ(Parse({"--stored-frames", "object"})->config.stored_frames, StoredFrames::kObject);
+  EXPECT_FALSE(
+      Parse({"--stored-frames", "object", "--stored-frames", "auto"})->config.stored_frames);
+  EXPECT_THAT(Parse({"--stored-frames", "four"}).status().message(),
+              HasSubstr("stored_frames must be object, all-signs or auto"));
   EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
   EXPECT_FLOAT_EQ(Parse({"--cnn-margin", "0.1"})->config.encoder.cnn.render.margin, 0.1f);
   EXPECT_THAT(Parse({"--cnn-margin", "0.5"}).status().message(), HasSubstr("between 0 and 0.4"));

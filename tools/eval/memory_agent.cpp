@@ -9,12 +9,19 @@ MemoryAgent::MemoryAgent(const InstancePool& pool, const Encoder& encoder,
     : pool_(pool),
       encoder_(encoder),
       settings_(settings),
-      memory_(encoder.dimension(), settings.distance) {}
+      memory_(encoder.dimension(), settings.distance, {}, FrameCount(settings.frames)) {}
 
 StatusOr<PreparedObject> MemoryAgent::Prepare(std::size_t object) const {
   StatusOr<PointCloud> cloud = LoadPcdFile(pool_.entries.at(object).path);
   if (!cloud.ok()) return cloud.status();
   return PrepareObject(std::move(cloud).value(), settings_.limits);
+}
+
+StatusOr<std::vector<Descriptor>> MemoryAgent::Store(
+    std::span<const PreparedObject* const> objects) const {
+  return EncodeForMemory(
+      objects, settings_.frames,
+      [&](std::span<const PreparedObject* const> all) { return encoder_.EncodeBatch(all); });
 }
 
 Status MemoryAgent::Reset() {
@@ -32,7 +39,7 @@ Status MemoryAgent::Teach(const std::string& category, std::span<const std::size
   }
   std::vector<const PreparedObject*> batch;
   for (const PreparedObject& p : prepared) batch.push_back(&p);
-  StatusOr<std::vector<Descriptor>> d = encoder_.EncodeBatch(batch);
+  StatusOr<std::vector<Descriptor>> d = Store(batch);
   if (!d.ok()) return d.status();
   for (const Descriptor& x : *d) memory_.Add(next_view_id_++, category, x);
   return Status::Ok();
@@ -57,7 +64,17 @@ Status MemoryAgent::Correct(const std::string& category, std::size_t object) {
   if (object != last_object_) {
     return FailedPrecondition("Correct must follow the Recognize of the same object");
   }
-  memory_.Add(next_view_id_++, category, queries_.at(object));
+  if (settings_.frames == StoredFrames::kObject) {
+    memory_.Add(next_view_id_++, category, queries_.at(object));
+    return Status::Ok();
+  }
+  // As the daemon does with a recent view: framed again, and encoded under every stored frame.
+  StatusOr<PreparedObject> p = Prepare(object);
+  if (!p.ok()) return p.status();
+  const PreparedObject* one[] = {&*p};
+  StatusOr<std::vector<Descriptor>> d = Store(one);
+  if (!d.ok()) return d.status();
+  memory_.Add(next_view_id_++, category, d->front());
   return Status::Ok();
 }
 

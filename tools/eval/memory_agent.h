@@ -1,7 +1,7 @@
 // MemoryAgent: the open-ended agent in process: core's encoder and InstanceMemory, doing what
 // orthonetd does for each RPC (Teach encodes its views as one batch, Recognize encodes one object,
-// Correct stores the descriptor of the last Recognize), so that the same seed gives the same
-// answers as a live daemon with the same settings.
+// Correct stores the last Recognize's object, under every stored frame), so that the same seed
+// gives the same answers as a live daemon with the same settings.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +19,8 @@ struct MemoryAgentSettings {
   float unknown_distance = 0;  // <= 0: never "unknown"
   std::size_t neighbours = 1;
   VoteRule vote = VoteRule::kMajority;
+  // Frames each taught or corrected view is stored under (the daemon's stored_frames).
+  StoredFrames frames = StoredFrames::kObject;
   ValidationLimits limits;
 };
 
@@ -33,6 +35,8 @@ class MemoryAgent final : public OpenEndedAgent {
 
  private:
   StatusOr<PreparedObject> Prepare(std::size_t object) const;
+  // The descriptors to store for `objects`, under every stored frame.
+  StatusOr<std::vector<Descriptor>> Store(std::span<const PreparedObject* const> objects) const;
 
   const InstancePool& pool_;
   const Encoder& encoder_;

@@ -229,14 +229,18 @@ def write_report(res):
                   "The paper's 0.8856 (MobileNet-v2, max pooling, 150 px, 1-NN, its own point sampling and fp32",
                   "weights) is not reached on these 1,024-point clouds."]
     dm = res.get("cnn_density_150_margin0.24")
-    if dm:
+    da = res.get("cnn_density_150_margin0.24_augmented")
+    if dm and da:
         lm3 = pick(dm, pooling="concat", vote="local-mean", k=3)
         nn1 = pick(dm, pooling="concat", vote="majority", k=1)
+        alm3 = pick(da, pooling="concat", normalize="none", vote="local-mean", k=3)
         lines += ["The daemon's CNN defaults are what leave-one-out picks among the settings it offers (no",
-                  "square-root normalisation, one frame per view): density images with a blank border of 0.24",
-                  "of the side around the object, concatenated views, chi2 and the local mean of 3",
-                  f"(`neighbours` and `vote_rule` = `auto`): {fmt(lm3)} (the nearest view: {fmt(nn1)}).",
-                  "For GOOD leave-one-out picks the nearest view."]
+                  "square-root normalisation): density images with a blank border of 0.24 of the side around",
+                  "the object, concatenated views, chi2, the local mean of 3 (`neighbours` and `vote_rule` =",
+                  "`auto`), and every taught view stored under the four sign choices of its frame",
+                  f"(`stored_frames` = `auto`, the `--augment-signs` run below): {fmt(alm3)}. With one frame",
+                  f"per view: {fmt(lm3)} (the nearest view: {fmt(nn1)}). A live daemon gives the same numbers",
+                  "(`tools/eval/daemon_offline.py`, README). For GOOD leave-one-out picks the nearest view."]
     lines.append("")
     margin_runs = [(m, res.get(f"cnn_density_150_margin{m}")) for m in MARGINS]
     if any(d for _, d in margin_runs):

@@ -53,6 +53,7 @@ options:
 constexpr const char* kUsageTail = R"( offline only:
   --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
   --augment-signs        store each train object under all four sign choices of its frame
+                         (what orthonetd's stored_frames = all-signs, the CNN's default, does)
   --augment-mirror       and under the four of its mirror image (eight per object)
   --augment-swaps        and under the four with its first two axes swapped (eight per object;
                          not with --augment-mirror)

@@ -47,6 +47,9 @@ options:
                            encoder's, as orthonetd (cnn 3, good and vfh 1: the paper's rule)
   --vote RULE              in-process, with K > 1: majority or local-mean; auto (default) = the
                            encoder's, as orthonetd (cnn local-mean, good and vfh majority)
+  --stored-frames F        in-process: object (each taught view in its own frame) or all-signs
+                           (under all four sign choices of its axes); auto (default) = the
+                           encoder's, as orthonetd (cnn all-signs, good and vfh object)
   --unknown-distance D     in-process: auto (the encoder's calibrated default, as orthonetd),
                            0 (never unknown) or a distance
   --json                   print the result as JSON (with the iteration trace of experiment 1)
@@ -78,6 +81,7 @@ struct Run {
   double threshold = 0;
   std::vector<ExperimentResult> experiments;
   std::string vote = "majority";
+  std::string frames = "object";
 };
 
 struct Stat {
@@ -146,6 +150,8 @@ int OpenEndedCommand(int argc, char** argv) {
   std::size_t neighbours = 0;  // 0 = auto
   VoteRule vote = VoteRule::kMajority;
   bool vote_auto = true;
+  StoredFrames frames = StoredFrames::kObject;
+  bool frames_auto = true;
   bool json = false, trace_all = false, quiet = false, erase = false;
   try {
     for (int i = 2; i < argc; ++i) {
@@ -196,6 +202,14 @@ int OpenEndedCommand(int argc, char** argv) {
           StatusOr<VoteRule> rule = ParseVoteRule(v);
           if (!rule.ok()) throw std::invalid_argument(rule.status().message());
           vote = *rule;
+        }
+      } else if (a == "--stored-frames") {
+        const std::string f = value();
+        frames_auto = f == "auto";
+        if (!frames_auto) {
+          const std::optional<StoredFrames> parsed = ParseStoredFrames(f);
+          if (!parsed) return Usage("--stored-frames must be object, all-signs or auto");
+          frames = *parsed;
         }
       } else if (a == "--unknown-distance") {
         const std::string d = value();
@@ -300,7 +314,8 @@ int OpenEndedCommand(int argc, char** argv) {
              m.neighbours(),
              0,
              {},
-             m.vote_rule().empty() ? "majority" : m.vote_rule()};
+             m.vote_rule().empty() ? "majority" : m.vote_rule(),
+             m.stored_frames().empty() ? "object" : m.stored_frames()};
     DaemonAgent agent(pool, client, erase);
     if (Status s = run_all(agent, base); !s.ok()) {
       std::cerr << "orthonet-eval: " << s.message() << "\n";
@@ -320,16 +335,18 @@ int OpenEndedCommand(int argc, char** argv) {
       const NeighbourRule rule = (*encoder)->default_neighbour_rule();
       ms.neighbours = neighbours > 0 ? neighbours : rule.neighbours;
       ms.vote = vote_auto ? rule.vote : vote;
+      ms.frames = frames_auto ? (*encoder)->default_stored_frames() : frames;
       Run base{MethodName(kind),
                "in-process",
                kind,
-               (*encoder)->fingerprint(),
+               MemoryFingerprint((*encoder)->fingerprint(), ms.frames),
                DistanceName(ms.distance),
                ms.unknown_distance,
                ms.neighbours,
                0,
                {},
-               VoteRuleName(ms.vote)};
+               VoteRuleName(ms.vote),
+               StoredFramesName(ms.frames)};
       MemoryAgent agent(pool, **encoder, ms);
       if (Status s = run_all(agent, base); !s.ok()) {
         std::cerr << "orthonet-eval: " << s.message() << "\n";
@@ -355,7 +372,7 @@ int OpenEndedCommand(int argc, char** argv) {
                            {"encoder", r.encoder},       {"fingerprint", r.fingerprint},
                            {"distance", r.distance},     {"unknown_distance", r.unknown_distance},
                            {"neighbours", r.neighbours}, {"vote", r.vote},
-                           {"threshold", r.threshold}};
+                           {"stored_frames", r.frames},  {"threshold", r.threshold}};
       for (const auto& [name, field] : kMetrics) {
         const Stat s = Summarise(r.experiments, field);
         jr["summary"][name] = {{"mean", s.mean}, {"std", s.std}};
@@ -381,6 +398,7 @@ int OpenEndedCommand(int argc, char** argv) {
   for (const Run& r : runs) {
     std::cout << r.method << " (" << r.agent << ", " << r.fingerprint << ", " << r.distance;
     if (r.neighbours > 1) std::cout << ", " << r.vote << " of " << r.neighbours;
+    if (r.frames != "object") std::cout << ", stored under " << r.frames;
     std::cout << ", unknown beyond " << r.unknown_distance << ", tau " << r.threshold << ")\n"
               << "  exp  seed    QCI  ALC    AIC    GCA    APA  seconds  stop\n";
     for (std::size_t e = 0; e < r.experiments.size(); ++e) {

@@ -5,7 +5,8 @@ usage:
   tools/eval/open_ended_report.py [--run] [--build DIR] [--out DIR]
 
 With --run, the evaluations are run first (in process: GOOD, OrthographicNet-MobileNet-v2 and VFH
-at tau 0.67, the tau sweep 0.7/0.8/0.9 for OrthographicNet; then the same protocol over gRPC
+at tau 0.67, the tau sweep 0.7/0.8/0.9 for OrthographicNet, the local mean of 3, OrthographicNet
+with the paper's one-frame memory (--stored-frames object); then the same protocol over gRPC
 against a fresh orthonetd for GOOD and OrthographicNet) and their JSON is written to
 docs/results/raw/open_ended_*.json. Without it, the committed JSON is read. Plots need
 python3-matplotlib (Debian package).
@@ -106,7 +107,7 @@ def main():
     raw = os.path.join(a.out, "raw")
     os.makedirs(raw, exist_ok=True)
     paths = {k: os.path.join(raw, f"open_ended_{k}.json")
-             for k in ("methods", "tau", "grpc_good", "grpc_cnn", "vote")}
+             for k in ("methods", "tau", "grpc_good", "grpc_cnn", "vote", "frames", "frames_vote")}
     if a.run:
         ev = os.path.join(a.build, "tools/eval/orthonet-eval")
         # The paper's nearest view, named: the tool's default follows the encoder (as orthonetd's
@@ -117,6 +118,13 @@ def main():
              "0.7,0.8,0.9", "--neighbours", "1", "--experiments", "10", "--json"], paths["tau"])
         run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "good,cnn", "--neighbours", "3",
              "--vote", "local-mean", "--experiments", "10", "--json"], paths["vote"])
+        # The paper's memory (each view in its own frame only) against the CNN's default, which
+        # stores every view under all four sign choices (stored_frames = auto).
+        run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "cnn", "--stored-frames",
+             "object", "--neighbours", "1", "--experiments", "10", "--json"], paths["frames"])
+        run([ev, "open-ended", "--manifest", MANIFEST, "--encoder", "cnn", "--stored-frames",
+             "object", "--neighbours", "3", "--vote", "local-mean", "--experiments", "10",
+             "--json"], paths["frames_vote"])
         run_over_grpc(a.build, ["--neighbours", "1"], paths["grpc_good"])
         run_over_grpc(a.build, ["--encoder", "cnn", "--cnn-model", MODEL, "--neighbours", "1"],
                       paths["grpc_cnn"])
@@ -161,7 +169,8 @@ def main():
               "scale; GCA, APA and AIC are.\n")
     md.append("Descriptors: GOOD 5 bins per-axis sign rule (orthonetd's default encoder); "
               "OrthographicNet = MobileNet-v2 on the three density projections at 150 px with "
-              "concatenated view features (orthonetd's `cnn` default, see modelnet10.md); VFH "
+              "concatenated view features, every taught and corrected view stored under all four "
+              "sign choices of its frame (orthonetd's `cnn` defaults, see modelnet10.md); VFH "
               "from PCL. All with chi-squared 1-NN (the paper's nearest view; orthonetd's default "
               "for the CNN is the local mean of 3, below) and the encoder's calibrated unknown "
               "distance (an \"unknown\" answer counts as wrong and is corrected), as orthonetd "
@@ -208,6 +217,28 @@ def main():
                 s = x["summary"]
                 md.append(f"| {x['method']} | {vote} | {fmt(s['qci'], 1)} | {fmt(s['alc'], 1)} | "
                           f"{fmt(s['aic'])} | {fmt(s['gca'], 3)} | {fmt(s['apa'], 3)} | {reasons(x)} |")
+        md.append("")
+
+    if "frames" in data:
+        md.append("## Stored frames (orthonetd's default for `cnn`: `stored_frames` = `auto`, all four signs)\n")
+        md.append("The same experiments with the paper's memory, each taught or corrected view in its "
+                  "own frame only (`--stored-frames object`), against the default, where it is stored "
+                  "under all four sign choices of its axes and a query matches it by the nearest of "
+                  "its four descriptors (core/stored_frames.h).\n")
+        md.append("| rule | stored frames | QCI | ALC | AIC | GCA | APA | stop reasons | s / experiment |")
+        md.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        cnn_runs = [("nearest view", [r for r in methods if r["encoder"] == "cnn"],
+                     data["frames"]["runs"]),
+                    ("local mean of 3", [r for r in data.get("vote", {}).get("runs", [])
+                                         if r["encoder"] == "cnn"],
+                     data.get("frames_vote", {}).get("runs", []))]
+        for rule, signs, own in cnn_runs:
+            for runs_ in (own, signs):
+                for x in runs_:
+                    s = x["summary"]
+                    md.append(f"| {rule} | {x.get('stored_frames', 'object')} | {fmt(s['qci'], 1)} | "
+                              f"{fmt(s['alc'], 1)} | {fmt(s['aic'])} | {fmt(s['gca'], 3)} | "
+                              f"{fmt(s['apa'], 3)} | {reasons(x)} | {fmt(s['seconds'], 1)} |")
         md.append("")
 
     if "tau" in data:
@@ -259,6 +290,8 @@ def main():
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn,vfh --neighbours 1\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder cnn --threshold 0.7,0.8,0.9 --neighbours 1\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder good,cnn --neighbours 3 --vote local-mean\n"
+              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder cnn --stored-frames object --neighbours 1\n"
+              f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --encoder cnn --stored-frames object --neighbours 3 --vote local-mean\n"
               "build/server/orthonetd --listen 127.0.0.1:50061 --database /tmp/eval.db --encoder cnn --neighbours 1 &\n"
               f"build/tools/eval/orthonet-eval open-ended --manifest {MANIFEST} --target 127.0.0.1:50061\n"
               "tools/eval/open_ended_report.py            # this page, from the JSON\n"

@@ -62,6 +62,7 @@ class BatchingEncoder final : public Encoder {
   std::size_t dimension() const override { return inner_.dimension(); }
   float default_unknown_distance() const override { return inner_.default_unknown_distance(); }
   NeighbourRule default_neighbour_rule() const override { return inner_.default_neighbour_rule(); }
+  StoredFrames default_stored_frames() const override { return inner_.default_stored_frames(); }
 
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(

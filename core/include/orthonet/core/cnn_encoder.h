@@ -59,6 +59,7 @@ class CnnEncoder final : public Encoder {
   // images with the default 0.24 margin, chi2; test AIA with concat 0.8601 against 0.8425 for
   // the nearest view, max 0.8546 against 0.8227).
   NeighbourRule default_neighbour_rule() const override { return {3, VoteRule::kLocalMean}; }
+  StoredFrames default_stored_frames() const override { return StoredFrames::kAllSigns; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(
       std::span<const PreparedObject* const> objects) const override;

@@ -10,6 +10,7 @@
 
 #include "orthonet/core/prepared_object.h"
 #include "orthonet/core/status.h"
+#include "orthonet/core/stored_frames.h"
 #include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
@@ -40,6 +41,10 @@ class Encoder {
   // The classification rule measured best for these descriptors (the daemon's default neighbours
   // and vote_rule; docs/results/modelnet10.md): by leave-one-out on ModelNet10's train split.
   virtual NeighbourRule default_neighbour_rule() const = 0;
+  // The frames a taught view is measured best stored under (the daemon's default stored_frames):
+  // all four sign choices for the CNN, whose images mirror with the frame; the object's own frame
+  // for the others (GOOD finds its own frame; VFH was not measured with more).
+  virtual StoredFrames default_stored_frames() const { return StoredFrames::kObject; }
 
   virtual StatusOr<Descriptor> Encode(const PreparedObject& object) const = 0;
 

@@ -50,24 +50,30 @@ struct SearchOptions {
   std::size_t threads = 1;
   // kClusters: BuildIndex() groups the views into about sqrt(views) lists (k-means under the
   // memory's distance) and a query scans the `index_probe` lists nearest to it. Below
-  // kIndexMinViews views the scan stays exact (it takes a few ms there anyway).
+  // kIndexMinDescriptors descriptors the scan stays exact (it takes a few ms there anyway).
   SearchIndex index = SearchIndex::kExact;
   std::size_t index_probe = 32;
 };
 
 class InstanceMemory {
  public:
-  // Below this many stored values (views x dimension, ~1.6k views of 1280) a scan stays on the
-  // caller's thread.
+  // Below this many stored values (descriptors x dimension, ~1.6k descriptors of 1280) a scan
+  // stays on the caller's thread.
   static constexpr std::size_t kParallelScanValues = std::size_t{1} << 21;
-  // The fewest views for which SearchIndex::kClusters builds its index.
-  static constexpr std::size_t kIndexMinViews = 20000;
+  // The fewest stored descriptors (views x frames) for which SearchIndex::kClusters builds its
+  // index.
+  static constexpr std::size_t kIndexMinDescriptors = 20000;
 
-  InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options = {});
+  // `frames`: descriptors per stored view (StoredFrames: 1, or 4 for all sign choices). A view
+  // is as near to a query as the nearest of its descriptors, and counts once in every vote.
+  InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options = {},
+                 std::size_t frames = 1);
 
+  // Values of one descriptor: a query has this many, a stored view frames() times as many.
   std::size_t dimension() const { return dim_; }
+  std::size_t frames() const { return frames_; }
   DistanceKind distance_kind() const { return distance_; }
-  std::size_t num_views() const { return view_ids_.size(); }
+  std::size_t num_views() const { return view_ids_.size() / frames_; }
   std::size_t num_categories() const;
   const SearchOptions& search_options() const { return options_; }
   // 0 = one per hardware thread.
@@ -75,12 +81,12 @@ class InstanceMemory {
   // RAM held per stored view by the descriptors (the rest is a few ids and indices); twice the
   // matrix's row when the cluster index keeps its own contiguous copy.
   std::size_t descriptor_bytes_per_view() const {
-    return matrix_.bytes_per_row() * (index_ ? 2 : 1);
+    return matrix_.bytes_per_row() * frames_ * (index_ ? 2 : 1);
   }
 
-  // With SearchIndex::kClusters and at least kIndexMinViews views: (re)learns the cluster index
-  // from the views stored now (seconds to minutes: ~100 s at 1M views of 1280 values on two
-  // cores). Views added later are filed under the nearest existing list. Returns whether an
+  // With SearchIndex::kClusters and at least kIndexMinDescriptors descriptors: (re)learns the
+  // cluster index from the views stored now (seconds to minutes: ~100 s at 1M views of 1280 values
+  // on two cores). Views added later are filed under the nearest existing list. Returns whether an
   // index is in use.
   bool BuildIndex();
   // Lists of the cluster index in use (0: the scan is exact).
@@ -88,7 +94,8 @@ class InstanceMemory {
 
   // Room for `views` views in total, so that loading a known count does not regrow the matrix.
   void Reserve(std::size_t views);
-  // Adds a view. The descriptor must have dimension() floats and the id must be new.
+  // Adds a view. The descriptor must have frames() x dimension() floats (its frames one after the
+  // other) and the id must be new.
   void Add(std::uint64_t view_id, std::string_view category, std::span<const float> descriptor);
   // Removes one view; false if the id is unknown.
   bool RemoveView(std::uint64_t view_id);
@@ -115,23 +122,31 @@ class InstanceMemory {
 
  private:
   std::size_t dim_;
+  std::size_t frames_;
   DistanceKind distance_;
   SearchOptions options_;
-  DescriptorMatrix matrix_;                  // num_views x dim_, row major
-  std::vector<std::uint64_t> view_ids_;      // row -> view id
-  std::vector<std::uint32_t> row_category_;  // row -> category index
-  std::vector<std::string> category_names_;  // index -> name (kept when emptied)
-  std::vector<std::size_t> category_counts_;
+  // One row per descriptor: a view's frames_ rows are adjacent, its first row a multiple of
+  // frames_.
+  DescriptorMatrix matrix_;                   // rows x dim_, row major
+  std::vector<std::uint64_t> view_ids_;       // row -> view id
+  std::vector<std::uint32_t> row_category_;   // row -> category index
+  std::vector<std::string> category_names_;   // index -> name (kept when emptied)
+  std::vector<std::size_t> category_counts_;  // views
   std::unordered_map<std::string, std::uint32_t> category_index_;
-  std::unordered_map<std::uint64_t, std::size_t> row_of_view_;
+  std::unordered_map<std::uint64_t, std::size_t> row_of_view_;  // view id -> its first row
 
-  void RemoveRow(std::size_t row);
-  // Distance from the query to every stored view, by row.
+  // Removes the view whose first row is `first`; the last view's rows take its place.
+  void RemoveViewAt(std::size_t first);
+  // Distance from the query to every stored descriptor, by row.
   std::vector<float> ScanDistances(std::span<const float> query) const;
-  // Calls fn(row, distance) for the views the search compares: all of them, or those of the
-  // probed lists when the cluster index is in use.
+  // Calls fn(row, distance) for the descriptors the search compares: all of them, or those of
+  // the probed lists when the cluster index is in use.
   template <typename Fn>
   void VisitDistances(std::span<const float> query, Fn&& fn) const;
+  // Calls fn(first row, distance) once for each view the search compares, with the distance of
+  // its nearest descriptor.
+  template <typename Fn>
+  void VisitViewDistances(std::span<const float> query, Fn&& fn) const;
 
   std::unique_ptr<ClusterIndex> index_;  // null: exact scan
 };

@@ -1,0 +1,52 @@
+// StoredFrames: the frames a taught view is stored under. The sign step of the reference frame
+// (Pearson correlation of the XoZ and YoZ projections, paper section III-A) is close to a coin
+// toss for objects whose projections are nearly symmetric, and two objects of one category often
+// end up in frames that differ by a sign: then their projections are mirrored and a CNN finds them
+// far apart. Storing each taught view under all four sign choices of its principal axes lets a
+// query match in whichever frame its own sign step picked (ModelNet10, MobileNet-v2: test AIA
+// 0.8601 -> 0.8711, docs/results/modelnet10.md). A query is still encoded once, in its own frame;
+// a stored view costs four encodings and four descriptors.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/status.h"
+
+namespace orthonet {
+
+using Descriptor = std::vector<float>;  // as in encoder.h, which includes this file
+
+enum class StoredFrames {
+  kObject,    // the object's own frame only (the paper's memory)
+  kAllSigns,  // its frame and the three others with X and/or Y negated (Z = X x Y)
+};
+
+const char* StoredFramesName(StoredFrames frames);  // "object", "all-signs"
+std::optional<StoredFrames> ParseStoredFrames(std::string_view name);
+// Descriptors per stored view: 1 or 4.
+std::size_t FrameCount(StoredFrames frames);
+
+// The fingerprint stored with every view of a memory: the encoder's, plus the frames when a view
+// holds more than one, so that a daemon never loads views laid out for another setting.
+std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames);
+
+// The object in each frame it is stored under: its own frame first, then X, Y, and both negated.
+std::vector<PreparedObject> FramesToStore(const PreparedObject& object, StoredFrames frames);
+
+// What encodes a batch of objects (an Encoder's EncodeBatch, or a queue in front of it).
+using EncodeObjects =
+    std::function<StatusOr<std::vector<Descriptor>>(std::span<const PreparedObject* const>)>;
+
+// The descriptors to store for `objects`: per object, its FrameCount(frames) descriptors one after
+// the other (FramesToStore order), all encoded in one call of `encode`.
+StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
+                                                  StoredFrames frames, const EncodeObjects& encode);
+
+}  // namespace orthonet

@@ -1,0 +1,65 @@
+#include "orthonet/core/stored_frames.h"
+
+namespace orthonet {
+
+const char* StoredFramesName(StoredFrames frames) {
+  return frames == StoredFrames::kAllSigns ? "all-signs" : "object";
+}
+
+std::optional<StoredFrames> ParseStoredFrames(std::string_view name) {
+  if (name == "object") return StoredFrames::kObject;
+  if (name == "all-signs") return StoredFrames::kAllSigns;
+  return std::nullopt;
+}
+
+std::size_t FrameCount(StoredFrames frames) { return frames == StoredFrames::kAllSigns ? 4 : 1; }
+
+std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames) {
+  std::string out(encoder_fingerprint);
+  // The paper's layout keeps the bare encoder fingerprint, so memories written before stored
+  // frames existed stay valid.
+  if (frames != StoredFrames::kObject) out += std::string("/frames=") + StoredFramesName(frames);
+  return out;
+}
+
+std::vector<PreparedObject> FramesToStore(const PreparedObject& object, StoredFrames frames) {
+  std::vector<PreparedObject> out;
+  out.push_back(object);
+  if (frames == StoredFrames::kAllSigns) {
+    out.push_back(WithFlippedAxes(object, true, false));
+    out.push_back(WithFlippedAxes(object, false, true));
+    out.push_back(WithFlippedAxes(object, true, true));
+  }
+  return out;
+}
+
+StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
+                                                  StoredFrames frames,
+                                                  const EncodeObjects& encode) {
+  if (frames == StoredFrames::kObject) return encode(objects);
+  const std::size_t per = FrameCount(frames);
+  std::vector<PreparedObject> variants;
+  variants.reserve(objects.size() * per);
+  for (const PreparedObject* o : objects) {
+    for (PreparedObject& v : FramesToStore(*o, frames)) variants.push_back(std::move(v));
+  }
+  std::vector<const PreparedObject*> batch;
+  batch.reserve(variants.size());
+  for (const PreparedObject& v : variants) batch.push_back(&v);
+  StatusOr<std::vector<Descriptor>> encoded = encode(batch);
+  if (!encoded.ok()) return encoded.status();
+  if (encoded->size() != batch.size()) {
+    return Internal("the encoder returned " + std::to_string(encoded->size()) +
+                    " descriptors for " + std::to_string(batch.size()) + " frames");
+  }
+  std::vector<Descriptor> out(objects.size());
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    for (std::size_t f = 0; f < per; ++f) {
+      const Descriptor& d = (*encoded)[i * per + f];
+      out[i].insert(out[i].end(), d.begin(), d.end());
+    }
+  }
+  return out;
+}
+
+}  // namespace orthonet
