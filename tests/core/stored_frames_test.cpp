@@ -93,7 +93,8 @@ TEST(StoredFrames, EncodesEveryFrameInOneCallAndConcatenatesThemInOrder) {
 }
 
 // The CNN sees a sign flip as a mirrored image: far for the paper's memory, exact for all-signs.
-TEST(StoredFrames, AQueryInAFlippedFrameMatchesItsViewOnlyWhenAllSignsAreStored) {
+// ("RealCnn" in the name keeps it out of CI's valgrind run, where its 7 forwards take 7 minutes.)
+TEST(StoredFrames, OnTheRealCnnAFlippedQueryMatchesItsViewOnlyWhenAllSignsAreStored) {
   CnnOptions options;
   options.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");
   StatusOr<std::unique_ptr<CnnEncoder>> cnn = CnnEncoder::Load(options);
