@@ -82,10 +82,7 @@ int Reencode(const ServerConfig& config) {
         StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed);
         if (!object.ok()) return object.status();
         const PreparedObject* one[] = {&*object};
-        StatusOr<std::vector<Descriptor>> d =
-            EncodeForMemory(one, frames, [&](std::span<const PreparedObject* const> objects) {
-              return encoder->EncodeBatch(objects);
-            });
+        StatusOr<std::vector<Descriptor>> d = EncodeForMemory(one, frames, *encoder);
         if (!d.ok()) return d.status();
         return std::move(d->front());
       },

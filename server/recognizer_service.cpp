@@ -313,11 +313,10 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
   const StoredFrames frames = memory->frames();
   const bool has_cloud =
       req->has_cloud() && (req->cloud().xyz_size() > 0 || !req->cloud().pcd().empty());
-  std::vector<NewView> views;
+  std::shared_ptr<const NewView> recent;
   if (!req->view_id().empty()) {
-    if (std::shared_ptr<const NewView> cached = recent_.Get(req->view_id())) {
-      views.push_back(*cached);
-    } else if (!has_cloud) {
+    recent = recent_.Get(req->view_id());
+    if (!recent && !has_cloud) {
       return rpc.Done(
           {grpc::StatusCode::NOT_FOUND, "view_id '" + req->view_id() +
                                             "' is unknown or has expired (recent views are kept " +
@@ -328,29 +327,27 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
     return rpc.Done({grpc::StatusCode::INVALID_ARGUMENT,
                      "give the view_id of a recent Recognize or the object's cloud"});
   }
-  if (frames != StoredFrames::kObject) {
-    // The view is stored under every frame: a recent view holds only its query frame's
-    // descriptor, so its cloud (validated by its Recognize) is framed again, the same way.
+  std::vector<NewView> views;
+  if (recent && frames == StoredFrames::kObject) {
+    views.push_back(*recent);  // its Recognize encoded it in its own frame: what is stored
+  } else {
+    // A recent view holds only its own frame's descriptor; under more stored frames its cloud
+    // (validated by its Recognize) is framed again the same way and encoded in all of them.
     if (Status room = RoomInQueue(FrameCount(frames)); !room.ok()) return rpc.Done(ToGrpc(room));
     BatchingEncoder::Arrival arrival(queue_);
     StatusOr<PreparedObject> object =
-        views.empty()
-            ? PrepareCloud(req->cloud())
-            : PrepareObject(CloudFromXyz(views[0].xyz.data(), views[0].xyz.size()), config_.limits);
+        recent ? PrepareObject(CloudFromXyz(recent->xyz.data(), recent->xyz.size()), config_.limits)
+               : PrepareCloud(req->cloud());
     if (!object.ok()) return rpc.Done(ToGrpc(object.status()));
     const PreparedObject* one[] = {&*object};
     StatusOr<std::vector<Descriptor>> d = EncodeToStore(ctx, arrival, one, frames);
     if (!d.ok()) return rpc.Done(ToGrpc(d.status()));
-    if (views.empty()) {
-      views.push_back(std::move(*MakeView(*object, std::move(d->front()))));
-    } else {
+    if (recent) {
+      views.push_back(*recent);  // keeps its xyz, colours and frame_id
       views[0].descriptor = std::move(d->front());
+    } else {
+      views.push_back(std::move(*MakeView(*object, std::move(d->front()))));
     }
-  } else if (views.empty()) {
-    BatchingEncoder::Arrival arrival(queue_);
-    StatusOr<Encoded> enc = EncodeCloud(ctx, arrival, req->cloud());
-    if (!enc.ok()) return rpc.Done(ToGrpc(enc.status()));
-    views.push_back(std::move(*enc->view));
   }
   return rpc.Done(StoreViews(ctx, req->category(), ViewSource::kCorrect, std::move(views),
                              req->request_id(), resp, &rpc.detail));

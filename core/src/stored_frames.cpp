@@ -1,5 +1,7 @@
 #include "orthonet/core/stored_frames.h"
 
+#include "orthonet/core/encoder.h"
+
 namespace orthonet {
 
 const char* StoredFramesName(StoredFrames frames) {
@@ -60,6 +62,13 @@ StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject
     }
   }
   return out;
+}
+
+StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
+                                                  StoredFrames frames, const Encoder& encoder) {
+  return EncodeForMemory(objects, frames, [&](std::span<const PreparedObject* const> all) {
+    return encoder.EncodeBatch(all);
+  });
 }
 
 }  // namespace orthonet

@@ -101,16 +101,13 @@ TEST(StoredFrames, OnTheRealCnnAFlippedQueryMatchesItsViewOnlyWhenAllSignsAreSto
   ASSERT_TRUE(cnn.ok()) << cnn.status().ToString();
   EXPECT_EQ((*cnn)->default_stored_frames(), StoredFrames::kAllSigns);
   const Encoder& encoder = **cnn;
-  const EncodeObjects encode = [&](std::span<const PreparedObject* const> batch) {
-    return encoder.EncodeBatch(batch);
-  };
   const PreparedObject taught = Prepare("chair/test/chair_0890.pcd");
   const PreparedObject other = Prepare("chair/test/chair_0891.pcd");
   const PreparedObject* views[] = {&taught, &other};
   InstanceMemory object(encoder.dimension(), DistanceKind::kChiSquared);
   InstanceMemory all(encoder.dimension(), DistanceKind::kChiSquared, {}, 4);
-  StatusOr<std::vector<Descriptor>> one = EncodeForMemory(views, StoredFrames::kObject, encode);
-  StatusOr<std::vector<Descriptor>> four = EncodeForMemory(views, StoredFrames::kAllSigns, encode);
+  StatusOr<std::vector<Descriptor>> one = EncodeForMemory(views, StoredFrames::kObject, encoder);
+  StatusOr<std::vector<Descriptor>> four = EncodeForMemory(views, StoredFrames::kAllSigns, encoder);
   ASSERT_TRUE(one.ok() && four.ok());
   for (std::uint64_t v = 0; v < 2; ++v) {
     object.Add(v + 1, "chair", (*one)[v]);

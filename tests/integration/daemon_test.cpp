@@ -594,12 +594,15 @@ TEST_F(DaemonTest, CnnStoresEveryViewUnderAllFourSignsAndSwitchingNeedsReencode)
   EXPECT_EQ(wrong.response.category(), "chair");  // the only category
   auto corrected = client_->CorrectView(wrong.response.view_id(), "table");
   ASSERT_TRUE(corrected.ok()) << corrected.status.error_message();
+  // So does a Correct that sends the cloud.
+  const auto bed = Objects("bed", "train", 1)[0];
+  ASSERT_TRUE(client_->CorrectCloud(Pcd(bed), "bed").ok());
   info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
-  EXPECT_EQ(info.response.views(), 2u);  // a view counts once, whatever its frames
+  EXPECT_EQ(info.response.views(), 3u);  // a view counts once, whatever its frames
   // Four float16 descriptors per view.
-  EXPECT_EQ(info.response.descriptor_ram_bytes(), 2u * 4 * info.response.descriptor_size() * 2);
-  for (const auto& [e, category] : {std::pair{chair, "chair"}, {table, "table"}}) {
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 3u * 4 * info.response.descriptor_size() * 2);
+  for (const auto& [e, category] : {std::pair{chair, "chair"}, {table, "table"}, {bed, "bed"}}) {
     auto r = client_->Recognize(Pcd(e));
     ASSERT_TRUE(r.ok());
     EXPECT_EQ(r.response.category(), category);
@@ -622,13 +625,13 @@ TEST_F(DaemonTest, CnnStoresEveryViewUnderAllFourSignsAndSwitchingNeedsReencode)
   reencode.push_back("--reencode");
   daemon_->Start(reencode);
   ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
-  EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 2 views"));
+  EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 3 views"));
   StartDaemon(object);
   info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.stored_frames(), "object");
   EXPECT_THAT(info.response.encoder_fingerprint(), ::testing::Not(HasSubstr("/frames=")));
-  EXPECT_EQ(info.response.descriptor_ram_bytes(), 2u * info.response.descriptor_size() * 2);
+  EXPECT_EQ(info.response.descriptor_ram_bytes(), 3u * info.response.descriptor_size() * 2);
   auto r = client_->Recognize(Pcd(table));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r.response.category(), "table");

@@ -19,9 +19,7 @@ StatusOr<PreparedObject> MemoryAgent::Prepare(std::size_t object) const {
 
 StatusOr<std::vector<Descriptor>> MemoryAgent::Store(
     std::span<const PreparedObject* const> objects) const {
-  return EncodeForMemory(
-      objects, settings_.frames,
-      [&](std::span<const PreparedObject* const> all) { return encoder_.EncodeBatch(all); });
+  return EncodeForMemory(objects, settings_.frames, encoder_);
 }
 
 Status MemoryAgent::Reset() {

@@ -22,6 +22,7 @@
 namespace orthonet {
 
 using Descriptor = std::vector<float>;  // as in encoder.h, which includes this file
+class Encoder;
 
 enum class StoredFrames {
   kObject,    // the object's own frame only (the paper's memory)
@@ -48,5 +49,8 @@ using EncodeObjects =
 // the other (FramesToStore order), all encoded in one call of `encode`.
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
                                                   StoredFrames frames, const EncodeObjects& encode);
+// The same through `encoder`'s EncodeBatch.
+StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
+                                                  StoredFrames frames, const Encoder& encoder);
 
 }  // namespace orthonet
