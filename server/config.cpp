@@ -152,7 +152,7 @@ const std::vector<Option>& Options() {
          return ParseNumber("cnn_input", v, c.encoder.cnn.render.resolution);
        },
        [](const ServerConfig& c) { return Str(c.encoder.cnn.render.resolution); }},
-      {"cnn_image", "projection image: density (best measured), depth or occupancy",
+      {"cnn_image", "projection image: density (best measured), depth, occupancy or composite",
        [](ServerConfig& c, const std::string& v) {
          StatusOr<ImageKind> k = ParseImageKind(v);
          if (!k.ok()) return k.status();

@@ -15,15 +15,19 @@ const char* ImageKindName(ImageKind kind) {
       return "density";
     case ImageKind::kOccupancy:
       return "occupancy";
+    case ImageKind::kComposite:
+      return "composite";
   }
   return "?";
 }
 
 StatusOr<ImageKind> ParseImageKind(const std::string& name) {
-  for (ImageKind k : {ImageKind::kDepth, ImageKind::kDensity, ImageKind::kOccupancy}) {
+  for (ImageKind k :
+       {ImageKind::kDepth, ImageKind::kDensity, ImageKind::kOccupancy, ImageKind::kComposite}) {
     if (name == ImageKindName(k)) return k;
   }
-  return InvalidArgument("unknown image kind '" + name + "' (use depth, density or occupancy)");
+  return InvalidArgument("unknown image kind '" + name +
+                         "' (use depth, density, occupancy or composite)");
 }
 
 Status CheckMargin(float margin, const std::string& what) {
@@ -42,11 +46,22 @@ std::string DescribeRender(const RenderOptions& o) {
   std::ostringstream os;
   os << ImageKindName(o.kind) << "/px=" << o.resolution << "/splat=" << o.splat_radius
      << "/margin=" << o.margin << (o.invert ? "/inverted" : "")
-     << (o.stretch_depth && o.kind == ImageKind::kDepth ? "/stretched" : "");
+     << (o.stretch_depth && o.kind != ImageKind::kDensity && o.kind != ImageKind::kOccupancy
+             ? "/stretched"
+             : "");
   return os.str();
 }
 
-std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& o) {
+namespace {
+
+// What the splatted points leave in one view's pixels: the nearest and the farthest depth seen
+// (2 / -1 where no point fell) and the number of points. Only the buffers a kind reads are filled.
+struct ViewBuffers {
+  cv::Mat near, far, count;
+};
+
+ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions& o, bool depths,
+                  bool counts) {
   const int n = o.resolution;
   const int margin = MarginPixels(o);
   const int radius = std::max(0, static_cast<int>(std::lround(o.splat_radius * n)));
@@ -59,90 +74,145 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
     while ((w + 1) * (w + 1) + dy * dy <= radius * radius) ++w;
     half[static_cast<std::size_t>(dy + radius)] = w;
   }
-  const bool depth = o.kind == ImageKind::kDepth;
+  ViewBuffers b;
+  if (depths) {
+    b.near = cv::Mat(n, n, CV_32F, cv::Scalar(2.0f));
+    b.far = cv::Mat(n, n, CV_32F, cv::Scalar(-1.0f));
+  }
+  if (counts) b.count = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
+  for (const ProjectedPoint& p : points) {
+    // Image rows grow downwards; v grows upwards on the plane.
+    const int cx = margin + static_cast<int>(std::lround(p.u * span));
+    const int cy = margin + static_cast<int>(std::lround((1.0f - p.v) * span));
+    for (int dy = -radius; dy <= radius; ++dy) {
+      const int y = cy + dy;
+      if (y < 0 || y >= n) continue;
+      const int w = half[static_cast<std::size_t>(dy + radius)];
+      const int x0 = std::max(cx - w, 0), x1 = std::min(cx + w, n - 1);
+      if (depths) {
+        float* nr = b.near.ptr<float>(y);
+        float* fr = b.far.ptr<float>(y);
+        for (int x = x0; x <= x1; ++x) {
+          nr[x] = std::min(nr[x], p.depth);
+          fr[x] = std::max(fr[x], p.depth);
+        }
+      }
+      if (counts) {
+        float* c = b.count.ptr<float>(y);
+        for (int x = x0; x <= x1; ++x) c[x] += 1.0f;
+      }
+    }
+  }
+  return b;
+}
+
+// 0 = background, 1 = strongest; then inverted if asked and scaled to a grey level.
+std::uint8_t Grey(float value, bool invert) {
+  if (invert) value = 1.0f - value;
+  return static_cast<std::uint8_t>(std::lround(value * 255.0f));
+}
+
+// Depth image of a depth buffer (near or far): near faces bright, and the far end of the object
+// stays visibly above the background.
+cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o) {
+  const int n = depth.rows;
+  float lo = 0, scale = 1;  // depth -> [0, 1]
+  if (o.stretch_depth) {
+    float seen_lo = 1, seen_hi = 0;
+    for (int y = 0; y < n; ++y) {
+      const float* a = depth.ptr<float>(y);
+      for (int x = 0; x < n; ++x) {
+        if (a[x] >= 0.0f && a[x] <= 1.0f) {
+          seen_lo = std::min(seen_lo, a[x]);
+          seen_hi = std::max(seen_hi, a[x]);
+        }
+      }
+    }
+    if (seen_hi > seen_lo) {
+      lo = seen_lo;
+      scale = 1.0f / (seen_hi - seen_lo);
+    }
+  }
+  cv::Mat img(n, n, CV_8U);
+  for (int y = 0; y < n; ++y) {
+    const float* a = depth.ptr<float>(y);
+    std::uint8_t* px = img.ptr<std::uint8_t>(y);
+    for (int x = 0; x < n; ++x) {
+      const bool seen = a[x] >= 0.0f && a[x] <= 1.0f;
+      px[x] =
+          Grey(seen ? 1.0f - 0.75f * std::clamp((a[x] - lo) * scale, 0.0f, 1.0f) : 0.0f, o.invert);
+    }
+  }
+  return img;
+}
+
+// Density image: log of the count against the view's largest count, any point at least a quarter.
+cv::Mat DensityImage(const cv::Mat& count, const RenderOptions& o) {
+  const int n = count.rows;
+  double mx = 0;
+  cv::minMaxLoc(count, nullptr, &mx);
+  const float max_count = static_cast<float>(std::max(1.0, mx));
+  auto density = [&](float c) {
+    return c > 0 ? 0.25f + 0.75f * std::log1p(c) / std::log1p(max_count) : 0.0f;
+  };
+  // Counts are whole numbers: one log per distinct count instead of one per pixel.
+  std::vector<std::uint8_t> by_count;
+  if (max_count <= 65536) {
+    by_count.resize(static_cast<std::size_t>(max_count) + 1);
+    for (std::size_t c = 0; c < by_count.size(); ++c) {
+      by_count[c] = Grey(density(static_cast<float>(c)), o.invert);
+    }
+  }
+  cv::Mat img(n, n, CV_8U);
+  for (int y = 0; y < n; ++y) {
+    const float* a = count.ptr<float>(y);
+    std::uint8_t* px = img.ptr<std::uint8_t>(y);
+    for (int x = 0; x < n; ++x) {
+      px[x] = by_count.empty() ? Grey(density(a[x]), o.invert)
+                               : by_count[static_cast<std::size_t>(a[x])];
+    }
+  }
+  return img;
+}
+
+cv::Mat OccupancyImage(const cv::Mat& count, const RenderOptions& o) {
+  const int n = count.rows;
+  cv::Mat img(n, n, CV_8U);
+  for (int y = 0; y < n; ++y) {
+    const float* a = count.ptr<float>(y);
+    std::uint8_t* px = img.ptr<std::uint8_t>(y);
+    for (int x = 0; x < n; ++x) px[x] = Grey(a[x] > 0 ? 1.0f : 0.0f, o.invert);
+  }
+  return img;
+}
+
+}  // namespace
+
+std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& o) {
+  const bool depths = o.kind == ImageKind::kDepth || o.kind == ImageKind::kComposite;
+  const bool counts = o.kind != ImageKind::kDepth;
   std::array<cv::Mat, 3> out;
   for (int v = 0; v < 3; ++v) {
-    // value: depth buffer (smaller = nearer) or a count.
-    cv::Mat acc(n, n, CV_32F, cv::Scalar(depth ? 2.0f : 0.0f));
-    for (const ProjectedPoint& p : views.views[v]) {
-      // Image rows grow downwards; v grows upwards on the plane.
-      const int cx = margin + static_cast<int>(std::lround(p.u * span));
-      const int cy = margin + static_cast<int>(std::lround((1.0f - p.v) * span));
-      for (int dy = -radius; dy <= radius; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= n) continue;
-        const int w = half[static_cast<std::size_t>(dy + radius)];
-        const int x0 = std::max(cx - w, 0), x1 = std::min(cx + w, n - 1);
-        float* row = acc.ptr<float>(y);
-        if (depth) {
-          for (int x = x0; x <= x1; ++x) row[x] = std::min(row[x], p.depth);
-        } else {
-          for (int x = x0; x <= x1; ++x) row[x] += 1.0f;
-        }
+    const ViewBuffers b = Splat(views.views[v], o, depths, counts);
+    switch (o.kind) {
+      case ImageKind::kDepth:
+        out[v] = DepthImage(b.near, o);
+        break;
+      case ImageKind::kDensity:
+        out[v] = DensityImage(b.count, o);
+        break;
+      case ImageKind::kOccupancy:
+        out[v] = OccupancyImage(b.count, o);
+        break;
+      case ImageKind::kComposite: {
+        // OpenCV's channel order is B, G, R: red = density, green = nearest depth, blue =
+        // farthest depth (so thickness along the view shows as a difference of two channels).
+        cv::Mat far = DepthImage(b.far, o);
+        cv::Mat nearest = DepthImage(b.near, o);
+        cv::merge(std::vector<cv::Mat>{far, nearest, DensityImage(b.count, o)}, out[v]);
+        break;
       }
     }
-    cv::Mat img(n, n, CV_8U);
-    float depth_lo = 0, depth_scale = 1;  // depth -> [0, 1]
-    if (depth && o.stretch_depth) {
-      float lo = 1, hi = 0;
-      for (int y = 0; y < n; ++y) {
-        const float* a = acc.ptr<float>(y);
-        for (int x = 0; x < n; ++x) {
-          if (a[x] <= 1.0f) {
-            lo = std::min(lo, a[x]);
-            hi = std::max(hi, a[x]);
-          }
-        }
-      }
-      if (hi > lo) {
-        depth_lo = lo;
-        depth_scale = 1.0f / (hi - lo);
-      }
-    }
-    // 0 = background, 1 = strongest; then inverted if asked and scaled to a grey level.
-    auto grey = [&](float value) {
-      if (o.invert) value = 1.0f - value;
-      return static_cast<std::uint8_t>(std::lround(value * 255.0f));
-    };
-    float max_count = 1;
-    if (o.kind == ImageKind::kDensity) {
-      double mx = 0;
-      cv::minMaxLoc(acc, nullptr, &mx);
-      max_count = static_cast<float>(std::max(1.0, mx));
-    }
-    auto density = [&](float count) {
-      return count > 0 ? 0.25f + 0.75f * std::log1p(count) / std::log1p(max_count) : 0.0f;
-    };
-    // Counts are whole numbers: one log per distinct count instead of one per pixel.
-    std::vector<std::uint8_t> by_count;
-    if (o.kind == ImageKind::kDensity && max_count <= 65536) {
-      by_count.resize(static_cast<std::size_t>(max_count) + 1);
-      for (std::size_t c = 0; c < by_count.size(); ++c) {
-        by_count[c] = grey(density(static_cast<float>(c)));
-      }
-    }
-    for (int y = 0; y < n; ++y) {
-      const float* a = acc.ptr<float>(y);
-      std::uint8_t* px = img.ptr<std::uint8_t>(y);
-      for (int x = 0; x < n; ++x) {
-        switch (o.kind) {
-          case ImageKind::kDepth:
-            // Near faces bright; the far end of the object stays visibly above the background.
-            px[x] = grey(a[x] <= 1.0f ? 1.0f - 0.75f * std::clamp((a[x] - depth_lo) * depth_scale,
-                                                                  0.0f, 1.0f)
-                                      : 0.0f);
-            break;
-          case ImageKind::kDensity:
-            px[x] =
-                by_count.empty() ? grey(density(a[x])) : by_count[static_cast<std::size_t>(a[x])];
-            break;
-          case ImageKind::kOccupancy:
-            px[x] = grey(a[x] > 0 ? 1.0f : 0.0f);
-            break;
-        }
-      }
-    }
-    out[v] = img;
   }
   return out;
 }

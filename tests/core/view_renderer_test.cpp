@@ -65,6 +65,47 @@ TEST(ViewRenderer, DiscsAtTheEdgeOfThePlaneReachIntoTheMarginByTheirRadius) {
   EXPECT_EQ(last, 149 - 36 + 5);
 }
 
+// Two layers of points over the same square of each plane: one at depth 0.2, one at depth 0.8.
+OrthographicViews TwoLayers() {
+  OrthographicViews views;
+  for (int i = 0; i <= 20; ++i) {
+    for (int j = 0; j <= 20; ++j) {
+      const float u = 0.25f + 0.025f * i, v = 0.25f + 0.025f * j;
+      for (auto& view : views.views) {
+        view.push_back({u, v, 0.2f});
+        view.push_back({u, v, 0.8f});
+      }
+    }
+  }
+  views.side = 1;
+  return views;
+}
+
+TEST(ViewRenderer, CompositeHoldsDensityAndTheNearestAndFarthestDepthAsItsChannels) {
+  RenderOptions o;
+  const OrthographicViews views = TwoLayers();
+  o.kind = ImageKind::kDensity;
+  const std::array<cv::Mat, 3> density = RenderViews(views, o);
+  o.kind = ImageKind::kDepth;
+  const std::array<cv::Mat, 3> depth = RenderViews(views, o);
+  o.kind = ImageKind::kComposite;
+  const std::array<cv::Mat, 3> composite = RenderViews(views, o);
+  for (int v = 0; v < 3; ++v) {
+    ASSERT_EQ(composite[v].type(), CV_8UC3);
+    std::vector<cv::Mat> bgr;
+    cv::split(composite[v], bgr);
+    EXPECT_EQ(cv::norm(bgr[2], density[v], cv::NORM_INF), 0.0) << "red is the density image";
+    EXPECT_EQ(cv::norm(bgr[1], depth[v], cv::NORM_INF), 0.0) << "green is the depth image";
+    // Inverted grey: the nearest layer (0.2) is darker than the farthest (0.8) in the middle,
+    // and the background is white in every channel.
+    const int mid = o.resolution / 2;
+    EXPECT_LT(bgr[1].at<std::uint8_t>(mid, mid), bgr[0].at<std::uint8_t>(mid, mid));
+    EXPECT_EQ(bgr[1].at<std::uint8_t>(mid, mid), std::lround((1.0f - (1.0f - 0.75f * 0.2f)) * 255));
+    EXPECT_EQ(bgr[0].at<std::uint8_t>(mid, mid), std::lround((1.0f - (1.0f - 0.75f * 0.8f)) * 255));
+    for (const cv::Mat& channel : bgr) EXPECT_EQ(channel.at<std::uint8_t>(0, 0), 255);
+  }
+}
+
 TEST(ViewRenderer, DescriptionNamesTheMargin) {
   RenderOptions a, b;
   b.margin = a.margin + 0.05f;

@@ -17,7 +17,7 @@ const char* const kEncoderFlagsUsage = R"( GOOD:
                          (default), max or gemP (generalised mean, e.g. gem3), or stays whole
                          with none (then --feature-dim is C*h*w)
   --resolution PX        projection image side = network input (default 150)
-  --image KIND           density (default), depth or occupancy
+  --image KIND           density (default), depth, occupancy or composite
   --splat R              point disc radius, fraction of the image side (default 0.03)
   --no-invert            black background instead of white
   --margin F             blank border on each side of the object, fraction of the image side

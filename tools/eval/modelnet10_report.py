@@ -103,6 +103,9 @@ for margin in MARGINS:
 # With the memory under the four sign choices of each train object's frame too.
 RUNS["cnn_density_150_margin0.24_augmented"] = MARGIN_GRID + ["--normalize", "none,sqrt", "--margin", "0.24",
                                                               "--augment-signs"]
+# The other image types with the default margin, on the same grid.
+for kind in ["depth", "composite"]:
+    RUNS[f"cnn_{kind}_150_margin0.24"] = [kind if a == "density" else a for a in MARGIN_GRID] + ["--margin", "0.24"]
 # The Fig. 4 ablation for the best image type: density, default margin.
 for px in RESOLUTIONS:
     RUNS[f"cnn_density_{px}_margin"] = ["--encoder", "cnn", "--image", "density", "--resolution", str(px),
@@ -169,6 +172,17 @@ def main():
 
 def fmt(r):
     return f"{r['aia']:.4f} / {r['aca']:.4f}" if r else "-"
+
+
+def vote_grid_cells(d):
+    """The cells of one run of the vote-rule grid: mean leave-one-out, the configuration leave-one-out
+    chooses and its test score, then the nearest view (max, concat) and the local mean of 3 (concat)."""
+    c = d["results"][d["chosen_by_leave_one_out"]]
+    mean_loo = sum(r["leave_one_out"]["aia"] for r in d["results"]) / len(d["results"])
+    return (f"{mean_loo:.4f} | {c['pooling']}, {c['vote']}, k = {c['k']} ({c['leave_one_out']['aia']:.4f}) | "
+            f"{fmt(c)} | {fmt(pick(d, pooling='max', vote='majority', k=1))} | "
+            f"{fmt(pick(d, pooling='concat', vote='majority', k=1))} | "
+            f"{fmt(pick(d, pooling='concat', vote='local-mean', k=3))}")
 
 
 def ablation_table(res, name_pattern, lines, heading):
@@ -257,14 +271,8 @@ def write_report(res):
         for m, d in margin_runs:
             if not d:
                 continue
-            c = d["results"][d["chosen_by_leave_one_out"]]
-            mean_loo = sum(r["leave_one_out"]["aia"] for r in d["results"]) / len(d["results"])
             span = 150 - 2 * round(float(m) * 150)
-            lines.append(f"| {m} | {span} | {mean_loo:.4f} | {c['pooling']}, {c['vote']}, k = {c['k']} "
-                         f"({c['leave_one_out']['aia']:.4f}) | {fmt(c)} | "
-                         f"{fmt(pick(d, pooling='max', vote='majority', k=1))} | "
-                         f"{fmt(pick(d, pooling='concat', vote='majority', k=1))} | "
-                         f"{fmt(pick(d, pooling='concat', vote='local-mean', k=3))} |")
+            lines.append(f"| {m} | {span} | {vote_grid_cells(d)} |")
         a = res.get("cnn_density_150_margin0.24_augmented")
         if a:
             c = a["results"][a["chosen_by_leave_one_out"]]
@@ -273,6 +281,20 @@ def write_report(res):
                       f"normalisation {c['normalize']}, {c['vote']}, k = {c['k']} ({c['leave_one_out']['aia']:.4f}):",
                       f"test {fmt(c)}; the nearest view with concatenated views gives "
                       f"{fmt(pick(a, pooling='concat', normalize='none', vote='majority', k=1))}."]
+        lines.append("")
+
+    kinds = {"density": "cnn_density_150_margin0.24", "depth": "cnn_depth_150_margin0.24",
+             "composite: density, nearest and farthest depth as red, green, blue": "cnn_composite_150_margin0.24"}
+    if all(res.get(n) for n in kinds.values()):
+        lines += ["## Image types with the margin (150 px, margin 0.24, chi2)", "",
+                  "The same grid as the margin table. Depth alone loses on both splits. As two channels of a",
+                  "composite image (`--image composite`, still one forward per view) it moves the chosen rule's",
+                  "leave-one-out by +0.003 (13 train objects) and its test by -0.011, and the paper's rule (max,",
+                  "1-NN) by +0.012 on test: within noise either way, so density stays the default.", "",
+                  "| image | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | 1-NN max | "
+                  "1-NN concat | local mean of 3, concat |", "| --- | --- | --- | --- | --- | --- | --- |"]
+        for label, name in kinds.items():
+            lines.append(f"| {label} | {vote_grid_cells(res[name])} |")
         lines.append("")
 
     # Fig. 4 style ablation, for the best image type (density, default margin), then the paper's depth.

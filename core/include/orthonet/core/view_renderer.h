@@ -16,6 +16,7 @@ enum class ImageKind {
   kDepth,      // nearest point's distance to the plane: near = bright
   kDensity,    // number of points per pixel (log-scaled)
   kOccupancy,  // 1 where any point falls
+  kComposite,  // three channels: density (red), nearest depth (green), farthest depth (blue)
 };
 const char* ImageKindName(ImageKind kind);
 StatusOr<ImageKind> ParseImageKind(const std::string& name);
@@ -34,7 +35,7 @@ struct RenderOptions {
   bool stretch_depth = false;
 };
 
-// One 8-bit single-channel image per view, indexed by ViewPlane.
+// One 8-bit image per view, indexed by ViewPlane: one channel, three (BGR) for kComposite.
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& options);
 
 // The widest RenderOptions::margin accepted: the object keeps at least a fifth of the side.
