@@ -28,7 +28,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)good.Encode(*object);
   RenderOptions render;
   render.resolution = 32;
-  render.kind = (size & 1) ? ImageKind::kDepth : ImageKind::kDensity;
+  constexpr ImageKind kKinds[] = {ImageKind::kDepth, ImageKind::kDensity, ImageKind::kOccupancy,
+                                  ImageKind::kComposite};
+  render.kind = kKinds[size % 4];
   const std::array<cv::Mat, 3> views =
       RenderViews(ProjectOrthographic(object->local, object->frame), render);
   for (const cv::Mat& v : views) {
