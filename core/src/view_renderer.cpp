@@ -112,9 +112,14 @@ std::uint8_t Grey(float value, bool invert) {
   return static_cast<std::uint8_t>(std::lround(value * 255.0f));
 }
 
-// Depth image of a depth buffer (near or far): near faces bright, and the far end of the object
-// stays visibly above the background.
-cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o) {
+// Depth image of the nearest (`nearest`) or the farthest depth buffer: near faces bright, and the
+// far end of the object stays visibly above the background.
+cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o, bool nearest) {
+  // Depths are measured from the box face in float and stray a hair outside [0, 1] (the face's own
+  // points sit at about -1e-8), so a pixel is told from the background by the buffer's sentinel:
+  // the nearest buffer keeps the rule its image always had (at most 1; its background is 2), the
+  // farthest takes anything above its background of -1.
+  auto seen = [nearest](float a) { return nearest ? a <= 1.0f : a > -0.5f; };
   const int n = depth.rows;
   float lo = 0, scale = 1;  // depth -> [0, 1]
   if (o.stretch_depth) {
@@ -122,7 +127,7 @@ cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o) {
     for (int y = 0; y < n; ++y) {
       const float* a = depth.ptr<float>(y);
       for (int x = 0; x < n; ++x) {
-        if (a[x] >= 0.0f && a[x] <= 1.0f) {
+        if (seen(a[x])) {
           seen_lo = std::min(seen_lo, a[x]);
           seen_hi = std::max(seen_hi, a[x]);
         }
@@ -138,9 +143,8 @@ cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o) {
     const float* a = depth.ptr<float>(y);
     std::uint8_t* px = img.ptr<std::uint8_t>(y);
     for (int x = 0; x < n; ++x) {
-      const bool seen = a[x] >= 0.0f && a[x] <= 1.0f;
-      px[x] =
-          Grey(seen ? 1.0f - 0.75f * std::clamp((a[x] - lo) * scale, 0.0f, 1.0f) : 0.0f, o.invert);
+      px[x] = Grey(seen(a[x]) ? 1.0f - 0.75f * std::clamp((a[x] - lo) * scale, 0.0f, 1.0f) : 0.0f,
+                   o.invert);
     }
   }
   return img;
@@ -196,7 +200,7 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
     const ViewBuffers b = Splat(views.views[v], o, depths, counts);
     switch (o.kind) {
       case ImageKind::kDepth:
-        out[v] = DepthImage(b.near, o);
+        out[v] = DepthImage(b.near, o, /*nearest=*/true);
         break;
       case ImageKind::kDensity:
         out[v] = DensityImage(b.count, o);
@@ -207,8 +211,8 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
       case ImageKind::kComposite: {
         // OpenCV's channel order is B, G, R: red = density, green = nearest depth, blue =
         // farthest depth (so thickness along the view shows as a difference of two channels).
-        cv::Mat far = DepthImage(b.far, o);
-        cv::Mat nearest = DepthImage(b.near, o);
+        cv::Mat far = DepthImage(b.far, o, /*nearest=*/false);
+        cv::Mat nearest = DepthImage(b.near, o, /*nearest=*/true);
         cv::merge(std::vector<cv::Mat>{far, nearest, DensityImage(b.count, o)}, out[v]);
         break;
       }

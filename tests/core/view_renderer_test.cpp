@@ -106,6 +106,26 @@ TEST(ViewRenderer, CompositeHoldsDensityAndTheNearestAndFarthestDepthAsItsChanne
   }
 }
 
+// The projection measures depth from the box face in float: the face's own points can land a hair
+// below 0. They are the nearest surface and must show, in every image that draws depth.
+TEST(ViewRenderer, PointsAHairInFrontOfTheBoxFaceAreDrawn) {
+  OrthographicViews views;
+  for (auto& view : views.views) view.push_back({0.5f, 0.5f, -1e-8f});
+  views.side = 1;
+  RenderOptions o;
+  const int mid = o.resolution / 2;
+  for (ImageKind kind : {ImageKind::kDepth, ImageKind::kComposite}) {
+    o.kind = kind;
+    for (const cv::Mat& image : RenderViews(views, o)) {
+      std::vector<cv::Mat> channels;
+      cv::split(image, channels);
+      for (const cv::Mat& c : channels) {
+        EXPECT_EQ(c.at<std::uint8_t>(mid, mid), 0) << ImageKindName(kind) << ": nearest = black";
+      }
+    }
+  }
+}
+
 TEST(ViewRenderer, DescriptionNamesTheMargin) {
   RenderOptions a, b;
   b.margin = a.margin + 0.05f;
