@@ -42,13 +42,20 @@ int MarginPixels(const RenderOptions& o) {
   return static_cast<int>(std::lround(std::clamp(o.margin, 0.0f, 0.5f) * o.resolution));
 }
 
+namespace {
+
+// Kinds whose images draw depth, the ones that stretch_depth changes.
+bool DrawsDepth(ImageKind kind) {
+  return kind == ImageKind::kDepth || kind == ImageKind::kComposite;
+}
+
+}  // namespace
+
 std::string DescribeRender(const RenderOptions& o) {
   std::ostringstream os;
   os << ImageKindName(o.kind) << "/px=" << o.resolution << "/splat=" << o.splat_radius
      << "/margin=" << o.margin << (o.invert ? "/inverted" : "")
-     << (o.stretch_depth && o.kind != ImageKind::kDensity && o.kind != ImageKind::kOccupancy
-             ? "/stretched"
-             : "");
+     << (o.stretch_depth && DrawsDepth(o.kind) ? "/stretched" : "");
   return os.str();
 }
 
@@ -60,8 +67,8 @@ struct ViewBuffers {
   cv::Mat near, far, count;
 };
 
-ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions& o, bool depths,
-                  bool counts) {
+ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions& o, bool nearest,
+                  bool farthest, bool counts) {
   const int n = o.resolution;
   const int margin = MarginPixels(o);
   const int radius = std::max(0, static_cast<int>(std::lround(o.splat_radius * n)));
@@ -75,10 +82,8 @@ ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions
     half[static_cast<std::size_t>(dy + radius)] = w;
   }
   ViewBuffers b;
-  if (depths) {
-    b.near = cv::Mat(n, n, CV_32F, cv::Scalar(2.0f));
-    b.far = cv::Mat(n, n, CV_32F, cv::Scalar(-1.0f));
-  }
+  if (nearest) b.near = cv::Mat(n, n, CV_32F, cv::Scalar(2.0f));
+  if (farthest) b.far = cv::Mat(n, n, CV_32F, cv::Scalar(-1.0f));
   if (counts) b.count = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
   for (const ProjectedPoint& p : points) {
     // Image rows grow downwards; v grows upwards on the plane.
@@ -89,13 +94,13 @@ ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions
       if (y < 0 || y >= n) continue;
       const int w = half[static_cast<std::size_t>(dy + radius)];
       const int x0 = std::max(cx - w, 0), x1 = std::min(cx + w, n - 1);
-      if (depths) {
+      if (nearest) {
         float* nr = b.near.ptr<float>(y);
+        for (int x = x0; x <= x1; ++x) nr[x] = std::min(nr[x], p.depth);
+      }
+      if (farthest) {
         float* fr = b.far.ptr<float>(y);
-        for (int x = x0; x <= x1; ++x) {
-          nr[x] = std::min(nr[x], p.depth);
-          fr[x] = std::max(fr[x], p.depth);
-        }
+        for (int x = x0; x <= x1; ++x) fr[x] = std::max(fr[x], p.depth);
       }
       if (counts) {
         float* c = b.count.ptr<float>(y);
@@ -193,11 +198,11 @@ cv::Mat OccupancyImage(const cv::Mat& count, const RenderOptions& o) {
 }  // namespace
 
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& o) {
-  const bool depths = o.kind == ImageKind::kDepth || o.kind == ImageKind::kComposite;
-  const bool counts = o.kind != ImageKind::kDepth;
+  const bool composite = o.kind == ImageKind::kComposite;
   std::array<cv::Mat, 3> out;
   for (int v = 0; v < 3; ++v) {
-    const ViewBuffers b = Splat(views.views[v], o, depths, counts);
+    const ViewBuffers b =
+        Splat(views.views[v], o, DrawsDepth(o.kind), composite, o.kind != ImageKind::kDepth);
     switch (o.kind) {
       case ImageKind::kDepth:
         out[v] = DepthImage(b.near, o, /*nearest=*/true);
