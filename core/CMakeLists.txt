@@ -5,6 +5,7 @@ add_library(orthonet_core
   src/validation.cpp
   src/reference_frame.cpp
   src/projection.cpp
+  src/point_normals.cpp
   src/prepared_object.cpp
   src/stored_frames.cpp
   src/encoder.cpp

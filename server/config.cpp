@@ -152,7 +152,8 @@ const std::vector<Option>& Options() {
          return ParseNumber("cnn_input", v, c.encoder.cnn.render.resolution);
        },
        [](const ServerConfig& c) { return Str(c.encoder.cnn.render.resolution); }},
-      {"cnn_image", "projection image: density (best measured), depth, occupancy or composite",
+      {"cnn_image",
+       "projection image: density (best measured), depth, occupancy, composite or shaded",
        [](ServerConfig& c, const std::string& v) {
          StatusOr<ImageKind> k = ParseImageKind(v);
          if (!k.ok()) return k.status();
@@ -160,6 +161,16 @@ const std::vector<Option>& Options() {
          return Status::Ok();
        },
        [](const ServerConfig& c) { return std::string(ImageKindName(c.encoder.cnn.render.kind)); }},
+      {"cnn_normal_neighbours",
+       "shaded images: the nearest points whose spread gives each point's normal (3 to 1024)",
+       [](ServerConfig& c, const std::string& v) {
+         int k = 0;
+         if (Status s = ParseNumber("cnn_normal_neighbours", v, k); !s.ok()) return s;
+         if (Status s = CheckNormalNeighbours(k, "cnn_normal_neighbours"); !s.ok()) return s;
+         c.encoder.cnn.render.normal_neighbours = k;
+         return Status::Ok();
+       },
+       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.normal_neighbours); }},
       {"cnn_splat", "point disc radius, fraction of the image side",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("cnn_splat", v, c.encoder.cnn.render.splat_radius);

@@ -12,6 +12,7 @@
 #include <optional>
 #include <sstream>
 
+#include "orthonet/core/point_normals.h"
 #include "orthonet/core/projection.h"
 
 namespace orthonet {
@@ -280,7 +281,12 @@ cv::dnn::Net& CnnEncoder::NetFor(std::size_t images) const {
 }
 
 std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {
-  return RenderViews(ProjectOrthographic(object.local, object.frame), options_.render);
+  const RenderOptions& render = options_.render;
+  if (!NeedsNormals(render.kind))
+    return RenderViews(ProjectOrthographic(object.local, object.frame), render);
+  const std::vector<Eigen::Vector3f> normals =
+      EstimateNormals(object.local, render.normal_neighbours);
+  return RenderViews(ProjectOrthographic(object.local, object.frame, normals), render);
 }
 
 StatusOr<Descriptor> CnnEncoder::Encode(const PreparedObject& object) const {

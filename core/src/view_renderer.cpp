@@ -17,17 +17,19 @@ const char* ImageKindName(ImageKind kind) {
       return "occupancy";
     case ImageKind::kComposite:
       return "composite";
+    case ImageKind::kShaded:
+      return "shaded";
   }
   return "?";
 }
 
 StatusOr<ImageKind> ParseImageKind(const std::string& name) {
-  for (ImageKind k :
-       {ImageKind::kDepth, ImageKind::kDensity, ImageKind::kOccupancy, ImageKind::kComposite}) {
+  for (ImageKind k : {ImageKind::kDepth, ImageKind::kDensity, ImageKind::kOccupancy,
+                      ImageKind::kComposite, ImageKind::kShaded}) {
     if (name == ImageKindName(k)) return k;
   }
   return InvalidArgument("unknown image kind '" + name +
-                         "' (use depth, density, occupancy or composite)");
+                         "' (use depth, density, occupancy, composite or shaded)");
 }
 
 Status CheckMargin(float margin, const std::string& what) {
@@ -35,6 +37,14 @@ Status CheckMargin(float margin, const std::string& what) {
   std::ostringstream os;
   os << what << " must be between 0 and " << kMaxMargin
      << " (a fraction of the image side left blank on each side of the object), got " << margin;
+  return InvalidArgument(os.str());
+}
+
+Status CheckNormalNeighbours(int neighbours, const std::string& what) {
+  if (neighbours >= kMinNormalNeighbours && neighbours <= kMaxNormalNeighbours) return Status::Ok();
+  std::ostringstream os;
+  os << what << " must be between " << kMinNormalNeighbours << " and " << kMaxNormalNeighbours
+     << " (the nearest points whose spread gives each point's normal), got " << neighbours;
   return InvalidArgument(os.str());
 }
 
@@ -51,24 +61,42 @@ bool DrawsDepth(ImageKind kind) {
 
 }  // namespace
 
+bool NeedsNormals(ImageKind kind) { return kind == ImageKind::kShaded; }
+
 std::string DescribeRender(const RenderOptions& o) {
   std::ostringstream os;
   os << ImageKindName(o.kind) << "/px=" << o.resolution << "/splat=" << o.splat_radius
      << "/margin=" << o.margin << (o.invert ? "/inverted" : "")
      << (o.stretch_depth && DrawsDepth(o.kind) ? "/stretched" : "");
+  if (NeedsNormals(o.kind)) os << "/normals=" << o.normal_neighbours;
   return os.str();
 }
 
 namespace {
 
 // What the splatted points leave in one view's pixels: the nearest and the farthest depth seen
-// (2 / -1 where no point fell) and the number of points. Only the buffers a kind reads are filled.
+// (2 / -1 where no point fell), the nearest point's shade and the number of points. Only the
+// buffers a kind reads are filled.
 struct ViewBuffers {
-  cv::Mat near, far, count;
+  cv::Mat near, far, shade, count;
 };
 
-ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions& o, bool nearest,
-                  bool farthest, bool counts) {
+struct Buffers {
+  bool nearest = false, farthest = false, shades = false, counts = false;
+};
+
+Buffers BuffersOf(ImageKind kind) {
+  Buffers b;
+  b.shades = kind == ImageKind::kShaded;
+  b.nearest = DrawsDepth(kind) || b.shades;  // the shade is the nearest point's
+  b.farthest = kind == ImageKind::kComposite;
+  b.counts =
+      kind == ImageKind::kDensity || kind == ImageKind::kOccupancy || kind == ImageKind::kComposite;
+  return b;
+}
+
+ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions& o,
+                  const Buffers& want) {
   const int n = o.resolution;
   const int margin = MarginPixels(o);
   const int radius = std::max(0, static_cast<int>(std::lround(o.splat_radius * n)));
@@ -82,9 +110,10 @@ ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions
     half[static_cast<std::size_t>(dy + radius)] = w;
   }
   ViewBuffers b;
-  if (nearest) b.near = cv::Mat(n, n, CV_32F, cv::Scalar(2.0f));
-  if (farthest) b.far = cv::Mat(n, n, CV_32F, cv::Scalar(-1.0f));
-  if (counts) b.count = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
+  if (want.nearest) b.near = cv::Mat(n, n, CV_32F, cv::Scalar(2.0f));
+  if (want.farthest) b.far = cv::Mat(n, n, CV_32F, cv::Scalar(-1.0f));
+  if (want.shades) b.shade = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
+  if (want.counts) b.count = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
   for (const ProjectedPoint& p : points) {
     // Image rows grow downwards; v grows upwards on the plane.
     const int cx = margin + static_cast<int>(std::lround(p.u * span));
@@ -94,15 +123,24 @@ ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions
       if (y < 0 || y >= n) continue;
       const int w = half[static_cast<std::size_t>(dy + radius)];
       const int x0 = std::max(cx - w, 0), x1 = std::min(cx + w, n - 1);
-      if (nearest) {
+      if (want.shades) {
+        float* nr = b.near.ptr<float>(y);
+        float* sh = b.shade.ptr<float>(y);
+        for (int x = x0; x <= x1; ++x) {
+          if (p.depth < nr[x]) {
+            nr[x] = p.depth;
+            sh[x] = p.shade;
+          }
+        }
+      } else if (want.nearest) {
         float* nr = b.near.ptr<float>(y);
         for (int x = x0; x <= x1; ++x) nr[x] = std::min(nr[x], p.depth);
       }
-      if (farthest) {
+      if (want.farthest) {
         float* fr = b.far.ptr<float>(y);
         for (int x = x0; x <= x1; ++x) fr[x] = std::max(fr[x], p.depth);
       }
-      if (counts) {
+      if (want.counts) {
         float* c = b.count.ptr<float>(y);
         for (int x = x0; x <= x1; ++x) c[x] += 1.0f;
       }
@@ -184,6 +222,20 @@ cv::Mat DensityImage(const cv::Mat& count, const RenderOptions& o) {
   return img;
 }
 
+// Shaded image: the nearest point's shade where any point fell, the surface that faces the
+// observer strongest, and any point at least a quarter (as density's single point).
+cv::Mat ShadedImage(const cv::Mat& nearest, const cv::Mat& shade, const RenderOptions& o) {
+  const int n = nearest.rows;
+  cv::Mat img(n, n, CV_8U);
+  for (int y = 0; y < n; ++y) {
+    const float* d = nearest.ptr<float>(y);
+    const float* a = shade.ptr<float>(y);
+    std::uint8_t* px = img.ptr<std::uint8_t>(y);
+    for (int x = 0; x < n; ++x) px[x] = Grey(d[x] <= 1.0f ? 0.25f + 0.75f * a[x] : 0.0f, o.invert);
+  }
+  return img;
+}
+
 cv::Mat OccupancyImage(const cv::Mat& count, const RenderOptions& o) {
   const int n = count.rows;
   cv::Mat img(n, n, CV_8U);
@@ -198,11 +250,10 @@ cv::Mat OccupancyImage(const cv::Mat& count, const RenderOptions& o) {
 }  // namespace
 
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& o) {
-  const bool composite = o.kind == ImageKind::kComposite;
+  const Buffers want = BuffersOf(o.kind);
   std::array<cv::Mat, 3> out;
   for (int v = 0; v < 3; ++v) {
-    const ViewBuffers b =
-        Splat(views.views[v], o, DrawsDepth(o.kind), composite, o.kind != ImageKind::kDepth);
+    const ViewBuffers b = Splat(views.views[v], o, want);
     switch (o.kind) {
       case ImageKind::kDepth:
         out[v] = DepthImage(b.near, o, /*nearest=*/true);
@@ -212,6 +263,9 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
         break;
       case ImageKind::kOccupancy:
         out[v] = OccupancyImage(b.count, o);
+        break;
+      case ImageKind::kShaded:
+        out[v] = ShadedImage(b.near, b.shade, o);
         break;
       case ImageKind::kComposite: {
         // OpenCV's channel order is B, G, R: red = density, green = nearest depth, blue =

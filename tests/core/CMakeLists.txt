@@ -3,6 +3,7 @@ add_executable(orthonet_core_tests
   good_invariance_test.cpp
   reference_frame_test.cpp
   projection_test.cpp
+  point_normals_test.cpp
   view_renderer_test.cpp
   distance_test.cpp
   validation_test.cpp

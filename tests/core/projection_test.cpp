@@ -94,5 +94,28 @@ TEST(Projection, ScaleInvariant) {
   }
 }
 
+TEST(Projection, ShadeIsTheNormalsCosineWithEachViewDirection) {
+  const PointCloud box = SolidBox(4, 2, 1, 4);
+  StatusOr<ReferenceFrame> f = ComputeReferenceFrame(box);
+  ASSERT_TRUE(f.ok());
+  const std::vector<Eigen::Vector3f> local = ToLocalPoints(box, *f);
+  // Front looks along Y, top along Z, right-side along X; the sign of a normal does not matter.
+  std::vector<Eigen::Vector3f> normals(local.size(), Eigen::Vector3f(0.6f, -0.8f, 0.0f));
+  normals[0] = Eigen::Vector3f::Zero();  // a point without a normal
+  const OrthographicViews views = ProjectOrthographic(local, *f, normals);
+  const float expected[] = {0.8f, 0.0f, 0.6f};  // front, top, right-side
+  for (ViewPlane v : kAllViews) {
+    ASSERT_EQ(views[v].size(), local.size());
+    EXPECT_EQ(views[v][0].shade, 1.0f) << ViewPlaneName(v) << ": drawn as if it faced the view";
+    for (std::size_t i = 1; i < local.size(); ++i) {
+      EXPECT_NEAR(views[v][i].shade, expected[static_cast<int>(v)], 1e-6) << ViewPlaneName(v);
+    }
+  }
+  const OrthographicViews plain = ProjectOrthographic(local, *f);
+  for (ViewPlane v : kAllViews) {  // without normals every point faces the observer
+    for (const auto& p : plain[v]) EXPECT_EQ(p.shade, 1.0f);
+  }
+}
+
 }  // namespace
 }  // namespace orthonet

@@ -106,6 +106,37 @@ TEST(ViewRenderer, CompositeHoldsDensityAndTheNearestAndFarthestDepthAsItsChanne
   }
 }
 
+// Whichever order the points come in, a pixel takes the shade of the nearest point on it.
+TEST(ViewRenderer, ShadedImageShowsTheNearestPointsShade) {
+  OrthographicViews near_first, far_first;
+  for (int i = 0; i <= 20; ++i) {
+    for (int j = 0; j <= 20; ++j) {
+      const float u = 0.25f + 0.025f * i, v = 0.25f + 0.025f * j;
+      const ProjectedPoint near{u, v, 0.2f, 0.2f}, far{u, v, 0.8f, 1.0f};
+      for (auto& view : near_first.views) {
+        view.push_back(near);
+        view.push_back(far);
+      }
+      for (auto& view : far_first.views) {
+        view.push_back(far);
+        view.push_back(near);
+      }
+    }
+  }
+  RenderOptions o;
+  o.kind = ImageKind::kShaded;
+  const int mid = o.resolution / 2;
+  // Inverted grey of 0.25 + 0.75 x shade: the background white, a surface seen edge-on light grey.
+  const auto grey = [](float shade) { return std::lround((1.0f - (0.25f + 0.75f * shade)) * 255); };
+  for (const OrthographicViews* views : {&near_first, &far_first}) {
+    for (const cv::Mat& image : RenderViews(*views, o)) {
+      ASSERT_EQ(image.type(), CV_8UC1);
+      EXPECT_EQ(image.at<std::uint8_t>(mid, mid), grey(0.2f));
+      EXPECT_EQ(image.at<std::uint8_t>(0, 0), 255);
+    }
+  }
+}
+
 // The projection measures depth from the box face in float: the face's own points can land a hair
 // below 0. They are the nearest surface and must show, in every image that draws depth.
 TEST(ViewRenderer, PointsAHairInFrontOfTheBoxFaceAreDrawn) {
@@ -114,7 +145,7 @@ TEST(ViewRenderer, PointsAHairInFrontOfTheBoxFaceAreDrawn) {
   views.side = 1;
   RenderOptions o;
   const int mid = o.resolution / 2;
-  for (ImageKind kind : {ImageKind::kDepth, ImageKind::kComposite}) {
+  for (ImageKind kind : {ImageKind::kDepth, ImageKind::kComposite, ImageKind::kShaded}) {
     o.kind = kind;
     for (const cv::Mat& image : RenderViews(views, o)) {
       std::vector<cv::Mat> channels;
@@ -130,6 +161,14 @@ TEST(ViewRenderer, DescriptionNamesTheMargin) {
   RenderOptions a, b;
   b.margin = a.margin + 0.05f;
   EXPECT_NE(DescribeRender(a), DescribeRender(b));  // part of the encoder fingerprint
+}
+
+TEST(ViewRenderer, DescriptionNamesTheNormalNeighboursOfShadedImagesOnly) {
+  RenderOptions a, b;
+  b.normal_neighbours = a.normal_neighbours + 8;
+  EXPECT_EQ(DescribeRender(a), DescribeRender(b)) << "density images read no normals";
+  a.kind = b.kind = ImageKind::kShaded;
+  EXPECT_NE(DescribeRender(a), DescribeRender(b));
 }
 
 }  // namespace

@@ -6,10 +6,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
 #include <string>
 
 #include "orthonet/core/category_label.h"
 #include "orthonet/core/good_descriptor.h"
+#include "orthonet/core/point_normals.h"
 #include "orthonet/core/prepared_object.h"
 #include "orthonet/core/projection.h"
 #include "orthonet/core/view_renderer.h"
@@ -29,10 +31,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   RenderOptions render;
   render.resolution = 32;
   constexpr ImageKind kKinds[] = {ImageKind::kDepth, ImageKind::kDensity, ImageKind::kOccupancy,
-                                  ImageKind::kComposite};
-  render.kind = kKinds[size % 4];
+                                  ImageKind::kComposite, ImageKind::kShaded};
+  render.kind = kKinds[size % std::size(kKinds)];
+  std::vector<Eigen::Vector3f> normals;
+  if (NeedsNormals(render.kind)) normals = EstimateNormals(object->local, render.normal_neighbours);
   const std::array<cv::Mat, 3> views =
-      RenderViews(ProjectOrthographic(object->local, object->frame), render);
+      RenderViews(ProjectOrthographic(object->local, object->frame, normals), render);
   for (const cv::Mat& v : views) {
     if (v.rows != 32 || v.cols != 32) __builtin_trap();
   }

@@ -78,6 +78,11 @@ TEST(Config, RefusesBadValues) {
   EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
   EXPECT_FLOAT_EQ(Parse({"--cnn-margin", "0.1"})->config.encoder.cnn.render.margin, 0.1f);
   EXPECT_THAT(Parse({"--cnn-margin", "0.5"}).status().message(), HasSubstr("between 0 and 0.4"));
+  EXPECT_EQ(Parse({"--cnn-image", "shaded", "--cnn-normal-neighbours", "32"})
+                ->config.encoder.cnn.render.normal_neighbours,
+            32);
+  EXPECT_THAT(Parse({"--cnn-normal-neighbours", "2"}).status().message(),
+              HasSubstr("between 3 and 1024"));
   EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
   EXPECT_THAT(Parse({"--memory-precision", "int8"}).status().message(),
               HasSubstr("float32 or float16"));

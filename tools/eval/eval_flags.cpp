@@ -17,7 +17,8 @@ const char* const kEncoderFlagsUsage = R"( GOOD:
                          (default), max or gemP (generalised mean, e.g. gem3), or stays whole
                          with none (then --feature-dim is C*h*w)
   --resolution PX        projection image side = network input (default 150)
-  --image KIND           density (default), depth, occupancy or composite
+  --image KIND           density (default), depth, occupancy, composite or shaded
+  --normal-neighbours K  shaded images: points whose spread gives each normal (default 64)
   --splat R              point disc radius, fraction of the image side (default 0.03)
   --no-invert            black background instead of white
   --margin F             blank border on each side of the object, fraction of the image side
@@ -73,6 +74,9 @@ bool ParseEncoderFlag(const std::string& a, const std::function<std::string()>& 
     StatusOr<ImageKind> k = ParseImageKind(value());
     check(k.status());
     settings.cnn.render.kind = *k;
+  } else if (a == "--normal-neighbours") {
+    settings.cnn.render.normal_neighbours = std::stoi(value());
+    check(CheckNormalNeighbours(settings.cnn.render.normal_neighbours, "--normal-neighbours"));
   } else if (a == "--splat") {
     settings.cnn.render.splat_radius = std::stof(value());
   } else if (a == "--stretch-depth") {

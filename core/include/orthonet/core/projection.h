@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 #include <vector>
 
 #include "orthonet/core/reference_frame.h"
@@ -19,11 +20,14 @@ inline constexpr std::array<ViewPlane, 3> kAllViews = {ViewPlane::kFront, ViewPl
 const char* ViewPlaneName(ViewPlane view);
 
 // One point on a projection plane. u, v in [0, 1] across the square plane (0.5 = box centre);
-// depth in [0, 1] is the distance from the plane (0 = the face nearest the observer).
+// depth in [0, 1] is the distance from the plane (0 = the face nearest the observer); shade in
+// [0, 1] is |cos| of the angle between the point's surface normal and the view direction (1 where
+// the surface faces the observer or where no normals were given or the point has none).
 struct ProjectedPoint {
   float u;
   float v;
   float depth;
+  float shade = 1.0f;
 };
 
 struct OrthographicViews {
@@ -34,8 +38,10 @@ struct OrthographicViews {
   }
 };
 
-// Projects object-frame points (ToLocalPoints) onto the three planes.
+// Projects object-frame points (ToLocalPoints) onto the three planes. `normals`, empty or one per
+// point in the same frame (EstimateNormals), give each projected point its shade.
 OrthographicViews ProjectOrthographic(const std::vector<Eigen::Vector3f>& local,
-                                      const ReferenceFrame& frame);
+                                      const ReferenceFrame& frame,
+                                      std::span<const Eigen::Vector3f> normals = {});
 
 }  // namespace orthonet

@@ -17,7 +17,10 @@ enum class ImageKind {
   kDensity,    // number of points per pixel (log-scaled)
   kOccupancy,  // 1 where any point falls
   kComposite,  // three channels: density (red), nearest depth (green), farthest depth (blue)
+  kShaded,  // the nearest point's |cos| between surface normal and view direction (needs normals)
 };
+// Whether the kind reads point normals (ProjectOrthographic's `normals`).
+bool NeedsNormals(ImageKind kind);
 const char* ImageKindName(ImageKind kind);
 StatusOr<ImageKind> ParseImageKind(const std::string& name);
 
@@ -33,6 +36,9 @@ struct RenderOptions {
   // Depth images: spread the visible depths of each view over the full grey range (nearest
   // visible pixel = brightest, farthest = dimmest) instead of measuring them against the box side.
   bool stretch_depth = false;
+  // Shaded images: the points whose spread gives each point's normal (EstimateNormals). The best
+  // of 16, 32 and 64 on ModelNet10 by leave-one-out (docs/results/modelnet10.md).
+  int normal_neighbours = 64;
 };
 
 // One 8-bit image per view, indexed by ViewPlane: one channel, three (BGR) for kComposite.
@@ -42,6 +48,11 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
 inline constexpr float kMaxMargin = 0.4f;
 // OK for a margin in [0, kMaxMargin]; otherwise says what is accepted, naming the setting `what`.
 Status CheckMargin(float margin, const std::string& what = "image margin");
+
+// The accepted RenderOptions::normal_neighbours: a normal needs 3 points, a cloud rarely holds more
+// than a thousand around one point. OK inside; otherwise says what is accepted, naming `what`.
+inline constexpr int kMinNormalNeighbours = 3, kMaxNormalNeighbours = 1024;
+Status CheckNormalNeighbours(int neighbours, const std::string& what = "normal neighbours");
 
 // The border of RenderOptions::margin in whole pixels (what RenderViews leaves blank).
 int MarginPixels(const RenderOptions& options);
