@@ -108,6 +108,19 @@ for kind in ["depth", "composite"]:
     RUNS[f"cnn_{kind}_150_margin0.24"] = [kind if a == "density" else a for a in MARGIN_GRID] + ["--margin", "0.24"]
 RUNS["cnn_composite_150_margin0.24_augmented"] = RUNS["cnn_composite_150_margin0.24"] + ["--normalize", "none,sqrt",
                                                                                      "--augment-signs"]
+# Shaded images (the nearest point's |cos| between its normal and the view) with normals from 16,
+# 32 and 64 neighbours.
+NORMAL_NEIGHBOURS = ["16", "32", "64"]
+for k in NORMAL_NEIGHBOURS:
+    RUNS[f"cnn_shaded_150_margin0.24_normals{k}"] = [("shaded" if a == "density" else a) for a in MARGIN_GRID] + \
+        ["--margin", "0.24", "--normal-neighbours", k]
+# The disc radius again, now that the object spans only the middle of the image (margin 0.24): the
+# same grid, and the best by leave-one-out with the four sign choices in memory.
+SPLATS = ["0.015", "0.02", "0.04", "0.05", "0.06"]
+for splat in SPLATS:
+    RUNS[f"cnn_density_150_margin0.24_splat{splat}"] = MARGIN_GRID + ["--margin", "0.24", "--splat", splat]
+RUNS["cnn_density_150_margin0.24_splat0.04_augmented"] = RUNS["cnn_density_150_margin0.24_augmented"] + \
+    ["--splat", "0.04"]
 # The Fig. 4 ablation for the best image type: density, default margin.
 for px in RESOLUTIONS:
     RUNS[f"cnn_density_{px}_margin"] = ["--encoder", "cnn", "--image", "density", "--resolution", str(px),
@@ -293,7 +306,9 @@ def write_report(res):
         lines.append("")
 
     kinds = {"density": "cnn_density_150_margin0.24", "depth": "cnn_depth_150_margin0.24",
-             "composite: density, nearest and farthest depth as red, green, blue": "cnn_composite_150_margin0.24"}
+             "composite: density, nearest and farthest depth as red, green, blue": "cnn_composite_150_margin0.24",
+             **{f"shaded, normals from {k} neighbours": f"cnn_shaded_150_margin0.24_normals{k}"
+                for k in NORMAL_NEIGHBOURS}}
     if all(res.get(n) for n in kinds.values()):
         den, com = res["cnn_density_150_margin0.24"], res["cnn_composite_150_margin0.24"]
         cd, cc = (d["results"][d["chosen_by_leave_one_out"]] for d in (den, com))
@@ -313,11 +328,52 @@ def write_report(res):
                       f"leave-one-out picks {r['pooling']}, normalisation {r['normalize']}, {r['vote']}, k = {r['k']} "
                       f"({r['leave_one_out']['aia']:.4f}): test {fmt(r)},",
                       f"against density's {rd['leave_one_out']['aia']:.4f} and {fmt(rd)}."]
-        lines += ["Train and test disagree: density, the better on test, stays the default (see the summary).", "",
-                  "| image | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | 1-NN max | "
+        lines += ["Train and test disagree: density, the better on test, stays the default (see the summary).", ""]
+        shaded = [res[n] for n in kinds.values() if n.startswith("cnn_shaded")]
+        best = max(shaded, key=lambda d: d["results"][d["chosen_by_leave_one_out"]]["leave_one_out"]["aia"])
+        cb = best["results"][best["chosen_by_leave_one_out"]]
+        lines += ["A shaded image (`--image shaded`) draws each pixel as the nearest point's |cos| between its",
+                  "surface normal and the view direction, as a lit surface looks to a camera. The normals",
+                  "come from the spread of each point's nearest neighbours (`--normal-neighbours`). On these",
+                  "1,024-point clouds it loses to density on both splits with any neighbourhood tried:",
+                  f"its best, {cb['leave_one_out']['aia']:.4f} by leave-one-out and {fmt(cb)} on test, is",
+                  f"{cd['leave_one_out']['aia'] - cb['leave_one_out']['aia']:.4f} and {cd['aia'] - cb['aia']:.4f} "
+                  "below density's. By leave-one-out, wider neighbourhoods (smoother normals) score",
+                  "better: " + ", ".join(f"{k} neighbours {d['results'][d['chosen_by_leave_one_out']]['leave_one_out']['aia']:.4f}"
+                                         for k, d in zip(NORMAL_NEIGHBOURS, shaded)) + ".",
+                  "Rendering also costs more, because the normals need a k-d tree search per point.", ""]
+        lines += ["| image | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | 1-NN max | "
                   "1-NN concat | local mean of 3, concat |", "| --- | --- | --- | --- | --- | --- | --- |"]
         for label, name in kinds.items():
             lines.append(f"| {label} | {vote_grid_cells(res[name])} |")
+        lines.append("")
+
+    splat_runs = [(s, res.get(f"cnn_density_150_margin0.24_splat{s}")) for s in SPLATS]
+    splat_runs.append(("0.03", res.get("cnn_density_150_margin0.24")))
+    if all(d for _, d in splat_runs):
+        splat_runs.sort(key=lambda r: float(r[0]))
+        lines += ["## Disc radius with the margin (density, 150 px, margin 0.24, chi2)", "",
+                  "`--splat`: each point's disc radius as a fraction of the image side. The radius was",
+                  "chosen when the object filled the image. With the 0.24 margin the object spans only",
+                  "the middle 78 pixels, so each disc covers about twice as much of the object. The table",
+                  "uses the same grid as the margin table, and 0.03 is the default. The disc radius in",
+                  "pixels is rounded as the renderer rounds it.", "",
+                  "| splat | disc radius px | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | "
+                  "1-NN max | 1-NN concat | local mean of 3, concat |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for s, d in splat_runs:
+            lines.append(f"| {s} | {int(float(s) * 150 + 0.5)} | {vote_grid_cells(d)} |")  # lround, as the renderer
+        a4, a3 = res.get("cnn_density_150_margin0.24_splat0.04_augmented"), res.get("cnn_density_150_margin0.24_augmented")
+        if a4 and a3:
+            c4, c3 = (d["results"][d["chosen_by_leave_one_out"]] for d in (a4, a3))
+            gain = c4["leave_one_out"]["aia"] - c3["leave_one_out"]["aia"]
+            lines += ["", "With the four sign choices in memory (`--augment-signs`), leave-one-out at splat 0.04 picks",
+                      f"{c4['pooling']}, normalisation {c4['normalize']}, {c4['vote']}, k = {c4['k']} "
+                      f"({c4['leave_one_out']['aia']:.4f}): test {fmt(c4)}. At 0.03 its choice gives",
+                      f"{c3['leave_one_out']['aia']:.4f} and {fmt(c3)}. The rule for changing the",
+                      "default was set before this run: leave-one-out must gain more than 0.002 (8 train objects).",
+                      f"It gained {gain:+.4f}, so the default "
+                      + ("moves to 0.04." if gain > 0.002 else "stays at 0.03.")]
         lines.append("")
 
     # Fig. 4 style ablation, for the best image type (density, default margin), then the paper's depth.
