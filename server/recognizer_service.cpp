@@ -178,10 +178,14 @@ StatusOr<std::vector<Descriptor>> RecognizerService::EncodeForCaller(
 
 StatusOr<std::vector<Descriptor>> RecognizerService::EncodeToStore(
     const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
-    std::span<const PreparedObject* const> objects, StoredFrames frames) const {
-  return EncodeForMemory(objects, frames, [&](std::span<const PreparedObject* const> all) {
-    return EncodeForCaller(ctx, arrival, all);
-  });
+    std::span<const PreparedObject* const> objects, StoredFrames frames,
+    std::span<const Descriptor* const> own) const {
+  return EncodeForMemory(
+      objects, frames,
+      [&](std::span<const PreparedObject* const> all) {
+        return EncodeForCaller(ctx, arrival, all);
+      },
+      own);
 }
 
 StatusOr<RecognizerService::Encoded> RecognizerService::EncodeCloud(
@@ -332,19 +336,20 @@ grpc::Status RecognizerService::CorrectImpl(grpc::ServerContext* ctx, const v1::
     views.push_back(*recent);  // its Recognize encoded it in its own frame: what is stored
   } else {
     // A recent view holds only its own frame's descriptor; under more stored frames its cloud
-    // (validated by its Recognize) is framed again the same way and encoded in all of them.
-    if (Status room = RoomInQueue(FrameCount(frames)); !room.ok()) return rpc.Done(ToGrpc(room));
+    // (validated by its Recognize) is framed again the same way and encoded in the other frames.
+    const std::size_t encodes = FrameCount(frames) - (recent ? 1 : 0);
+    if (Status room = RoomInQueue(encodes); !room.ok()) return rpc.Done(ToGrpc(room));
     BatchingEncoder::Arrival arrival(queue_);
     StatusOr<PreparedObject> object =
         recent ? PrepareObject(CloudFromXyz(recent->xyz.data(), recent->xyz.size()), config_.limits)
                : PrepareCloud(req->cloud());
     if (!object.ok()) return rpc.Done(ToGrpc(object.status()));
     const PreparedObject* one[] = {&*object};
-    StatusOr<std::vector<Descriptor>> d = EncodeToStore(ctx, arrival, one, frames);
+    const Descriptor* own[] = {recent ? &recent->descriptor : nullptr};
+    StatusOr<std::vector<Descriptor>> d = EncodeToStore(ctx, arrival, one, frames, own);
     if (!d.ok()) return rpc.Done(ToGrpc(d.status()));
-    if (recent) {
-      views.push_back(*recent);  // keeps its xyz, colours and frame_id
-      views[0].descriptor = std::move(d->front());
+    if (recent) {  // its xyz, colours and frame_id, with the descriptors of every frame
+      views.push_back(NewView{std::move(d->front()), recent->xyz, recent->rgb, recent->frame_id});
     } else {
       views.push_back(std::move(*MakeView(*object, std::move(d->front()))));
     }

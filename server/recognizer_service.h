@@ -103,11 +103,12 @@ class RecognizerService final : public v1::Recognizer::Service {
       const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
       std::span<const PreparedObject* const> objects) const;
   // The descriptors to store for `objects`: each under every frame of the memory's
-  // stored_frames, all in one EncodeForCaller.
-  StatusOr<std::vector<Descriptor>> EncodeToStore(const grpc::ServerContext* ctx,
-                                                  BatchingEncoder::Arrival& arrival,
-                                                  std::span<const PreparedObject* const> objects,
-                                                  StoredFrames frames) const;
+  // stored_frames, all in one EncodeForCaller; `own` as EncodeForMemory's (descriptors already
+  // encoded in an object's own frame are not encoded again).
+  StatusOr<std::vector<Descriptor>> EncodeToStore(
+      const grpc::ServerContext* ctx, BatchingEncoder::Arrival& arrival,
+      std::span<const PreparedObject* const> objects, StoredFrames frames,
+      std::span<const Descriptor* const> own = {}) const;
   template <typename Response>
   grpc::Status StoreViews(grpc::ServerContext* ctx, const std::string& category, ViewSource source,
                           std::vector<NewView> views, const std::string& request_id, Response* resp,

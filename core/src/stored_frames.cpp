@@ -1,5 +1,7 @@
 #include "orthonet/core/stored_frames.h"
 
+#include <algorithm>
+
 #include "orthonet/core/encoder.h"
 
 namespace orthonet {
@@ -36,28 +38,42 @@ std::vector<PreparedObject> FramesToStore(const PreparedObject& object, StoredFr
 }
 
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
-                                                  StoredFrames frames,
-                                                  const EncodeObjects& encode) {
-  if (frames == StoredFrames::kObject) return encode(objects);
+                                                  StoredFrames frames, const EncodeObjects& encode,
+                                                  std::span<const Descriptor* const> own) {
+  if (!own.empty() && own.size() != objects.size()) {
+    return Internal("EncodeForMemory: " + std::to_string(own.size()) +
+                    " own-frame descriptors for " + std::to_string(objects.size()) + " objects");
+  }
+  auto known = [&](std::size_t i) { return own.empty() ? nullptr : own[i]; };
+  const bool any_known = std::any_of(own.begin(), own.end(), [](const Descriptor* d) { return d; });
+  if (frames == StoredFrames::kObject && !any_known) return encode(objects);
   const std::size_t per = FrameCount(frames);
+  // Every frame of every object that has no descriptor yet, in the order they are stored.
   std::vector<PreparedObject> variants;
   variants.reserve(objects.size() * per);
-  for (const PreparedObject* o : objects) {
-    for (PreparedObject& v : FramesToStore(*o, frames)) variants.push_back(std::move(v));
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    std::vector<PreparedObject> all = FramesToStore(*objects[i], frames);
+    for (std::size_t f = known(i) ? 1 : 0; f < all.size(); ++f)
+      variants.push_back(std::move(all[f]));
   }
   std::vector<const PreparedObject*> batch;
   batch.reserve(variants.size());
   for (const PreparedObject& v : variants) batch.push_back(&v);
-  StatusOr<std::vector<Descriptor>> encoded = encode(batch);
-  if (!encoded.ok()) return encoded.status();
-  if (encoded->size() != batch.size()) {
-    return Internal("the encoder returned " + std::to_string(encoded->size()) +
-                    " descriptors for " + std::to_string(batch.size()) + " frames");
+  std::vector<Descriptor> encoded;
+  if (!batch.empty()) {
+    StatusOr<std::vector<Descriptor>> e = encode(batch);
+    if (!e.ok()) return e.status();
+    encoded = std::move(e).value();
+  }
+  if (encoded.size() != batch.size()) {
+    return Internal("the encoder returned " + std::to_string(encoded.size()) + " descriptors for " +
+                    std::to_string(batch.size()) + " frames");
   }
   std::vector<Descriptor> out(objects.size());
+  std::size_t next = 0;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     for (std::size_t f = 0; f < per; ++f) {
-      const Descriptor& d = (*encoded)[i * per + f];
+      const Descriptor& d = f == 0 && known(i) ? *known(i) : encoded[next++];
       out[i].insert(out[i].end(), d.begin(), d.end());
     }
   }

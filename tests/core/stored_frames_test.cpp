@@ -51,25 +51,30 @@ TEST(StoredFrames, TheObjectsOwnFrameFirstThenXYAndBothNegated) {
   }
 }
 
-TEST(StoredFrames, EncodesEveryFrameInOneCallAndConcatenatesThemInOrder) {
-  const PreparedObject a = Prepare("chair/test/chair_0890.pcd");
-  const PreparedObject b = Prepare("bed/test/bed_0516.pcd");
-  const PreparedObject* objects[] = {&a, &b};
-  std::size_t calls = 0;
-  // A stand-in encoder: the signs of the frame's X and Y axes, then the object's point count.
-  const EncodeObjects encode = [&](std::span<const PreparedObject* const> batch) {
-    ++calls;
+// A stand-in encoder: per object, the signs of its frame's X and Y axes against `reference`'s,
+// then its point count. Each call's batch size is appended to `batches`.
+EncodeObjects SignsAndSize(const PreparedObject& reference, std::vector<std::size_t>& batches) {
+  return [&reference, &batches](std::span<const PreparedObject* const> batch) {
+    batches.push_back(batch.size());
     std::vector<Descriptor> out;
     for (const PreparedObject* o : batch) {
-      out.push_back({static_cast<float>(o->frame.axes.col(0).dot(a.frame.axes.col(0)) > 0),
-                     static_cast<float>(o->frame.axes.col(1).dot(a.frame.axes.col(1)) > 0),
+      out.push_back({static_cast<float>(o->frame.axes.col(0).dot(reference.frame.axes.col(0)) > 0),
+                     static_cast<float>(o->frame.axes.col(1).dot(reference.frame.axes.col(1)) > 0),
                      static_cast<float>(o->cloud.size())});
     }
     return StatusOr<std::vector<Descriptor>>(std::move(out));
   };
+}
+
+TEST(StoredFrames, EncodesEveryFrameInOneCallAndConcatenatesThemInOrder) {
+  const PreparedObject a = Prepare("chair/test/chair_0890.pcd");
+  const PreparedObject b = Prepare("bed/test/bed_0516.pcd");
+  const PreparedObject* objects[] = {&a, &b};
+  std::vector<std::size_t> batches;
+  const EncodeObjects encode = SignsAndSize(a, batches);
   StatusOr<std::vector<Descriptor>> d = EncodeForMemory(objects, StoredFrames::kAllSigns, encode);
   ASSERT_TRUE(d.ok()) << d.status().ToString();
-  EXPECT_EQ(calls, 1u);
+  EXPECT_EQ(batches, std::vector<std::size_t>{8});
   ASSERT_EQ(d->size(), 2u);
   const float n = static_cast<float>(a.cloud.size());
   EXPECT_EQ((*d)[0], (Descriptor{1, 1, n, 0, 1, n, 1, 0, n, 0, 0, n}));
@@ -89,6 +94,36 @@ TEST(StoredFrames, EncodesEveryFrameInOneCallAndConcatenatesThemInOrder) {
     return StatusOr<std::vector<Descriptor>>(std::vector<Descriptor>(1, Descriptor{1}));
   };
   EXPECT_EQ(EncodeForMemory(objects, StoredFrames::kAllSigns, short_answer).status().code(),
+            StatusCode::kInternal);
+}
+
+// A descriptor already encoded in an object's own frame (a Recognize's recent view) is stored as
+// it is: only the other frames reach the encoder.
+TEST(StoredFrames, AKnownOwnFrameDescriptorIsKeptAndOnlyTheOtherFramesAreEncoded) {
+  const PreparedObject a = Prepare("chair/test/chair_0890.pcd");
+  const PreparedObject b = Prepare("bed/test/bed_0516.pcd");
+  const PreparedObject* objects[] = {&a, &b};
+  std::vector<std::size_t> batches;
+  const EncodeObjects encode = SignsAndSize(a, batches);
+  const Descriptor cached = {7, 7, 7};
+  const Descriptor* own[] = {&cached, nullptr};
+  StatusOr<std::vector<Descriptor>> d =
+      EncodeForMemory(objects, StoredFrames::kAllSigns, encode, own);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  EXPECT_EQ(batches, std::vector<std::size_t>{7}) << "3 frames of a, 4 of b, in one call";
+  const float n = static_cast<float>(a.cloud.size());
+  EXPECT_EQ((*d)[0], (Descriptor{7, 7, 7, 0, 1, n, 1, 0, n, 0, 0, n}));
+  EXPECT_EQ((*d)[1].size(), 12u);
+  EXPECT_EQ((*d)[1][2], static_cast<float>(b.cloud.size()));
+  // One frame, every descriptor known: nothing to encode, and the encoder is not called.
+  batches.clear();
+  const Descriptor* both[] = {&cached, &cached};
+  d = EncodeForMemory(objects, StoredFrames::kObject, encode, both);
+  ASSERT_TRUE(d.ok());
+  EXPECT_TRUE(batches.empty());
+  EXPECT_EQ((*d)[1], cached);
+  const Descriptor* one[] = {&cached};  // one per object, or none
+  EXPECT_EQ(EncodeForMemory(objects, StoredFrames::kAllSigns, encode, one).status().code(),
             StatusCode::kInternal);
 }
 

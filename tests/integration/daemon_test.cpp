@@ -587,16 +587,29 @@ TEST_F(DaemonTest, CnnStoresEveryViewUnderAllFourSignsAndSwitchingNeedsReencode)
   EXPECT_EQ(info.response.stored_frames(), "all-signs");
   EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("/frames=all-signs"));
   const auto chair = Objects("chair", "train", 1)[0], table = Objects("table", "train", 1)[0];
+  // Objects through the CNN so far (GetStats counts them in the queue in front of it).
+  auto encoded = [&] {
+    auto stats = client_->GetStats();
+    EXPECT_TRUE(stats.ok());
+    return stats.response.encoder_queue().objects();
+  };
+  std::uint64_t before = encoded();
   ASSERT_TRUE(client_->Teach("chair", {Pcd(chair)}).ok());
-  // A Correct by view_id stores the recent view under all four frames too.
+  EXPECT_EQ(encoded() - before, 4u) << "a taught view is encoded in its four frames";
+  // A Correct by view_id stores the recent view under all four frames too; its own frame's
+  // descriptor is the one its Recognize computed, so only the other three are encoded.
   auto wrong = client_->Recognize(Pcd(table));
   ASSERT_TRUE(wrong.ok());
   EXPECT_EQ(wrong.response.category(), "chair");  // the only category
+  before = encoded();
   auto corrected = client_->CorrectView(wrong.response.view_id(), "table");
   ASSERT_TRUE(corrected.ok()) << corrected.status.error_message();
-  // So does a Correct that sends the cloud.
+  EXPECT_EQ(encoded() - before, 3u);
+  // So does a Correct that sends the cloud, all four frames encoded.
   const auto bed = Objects("bed", "train", 1)[0];
+  before = encoded();
   ASSERT_TRUE(client_->CorrectCloud(Pcd(bed), "bed").ok());
+  EXPECT_EQ(encoded() - before, 4u);
   info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.views(), 3u);  // a view counts once, whatever its frames

@@ -46,9 +46,13 @@ using EncodeObjects =
     std::function<StatusOr<std::vector<Descriptor>>(std::span<const PreparedObject* const>)>;
 
 // The descriptors to store for `objects`: per object, its FrameCount(frames) descriptors one after
-// the other (FramesToStore order), all encoded in one call of `encode`.
+// the other (FramesToStore order), all encoded in one call of `encode` (none when nothing is left
+// to encode). `own`, empty or one per object, may hold a descriptor already encoded in an object's
+// own frame (nullptr where none, as for a Recognize's recent view): it is stored as it is, and only
+// the other frames are encoded.
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
-                                                  StoredFrames frames, const EncodeObjects& encode);
+                                                  StoredFrames frames, const EncodeObjects& encode,
+                                                  std::span<const Descriptor* const> own = {});
 // The same through `encoder`'s EncodeBatch.
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
                                                   StoredFrames frames, const Encoder& encoder);
