@@ -227,7 +227,8 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return Str(c.cnn_batch_wait_us); }},
       {"cnn_queue_objects",
        "most objects waiting for the CNN (a Recognize is one, a Teach one per view and stored "
-       "frame: 4 per view with stored_frames = all-signs); a request that would exceed it gets "
+       "frame: 4 per view with stored_frames = all-signs, 3 for a Correct of a recent view); a "
+       "request that would exceed it gets "
        "RESOURCE_EXHAUSTED, one larger than it is admitted only when none is waiting",
        [](ServerConfig& c, const std::string& v) {
          return ParseNumber("cnn_queue_objects", v, c.cnn_queue_objects);

@@ -128,6 +128,7 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
     return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
   }
   if (Status s = CheckMargin(options.render.margin); !s.ok()) return s;
+  if (Status s = CheckNormalNeighbours(options.render.normal_neighbours); !s.ok()) return s;
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
   if (!net.ok()) return net.status();
   if (options.threads > 0) cv::setNumThreads(options.threads);

@@ -1,6 +1,7 @@
 #include "orthonet/core/projection.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace orthonet {
@@ -30,6 +31,7 @@ OrthographicViews ProjectOrthographic(const std::vector<Eigen::Vector3f>& local,
   auto unit = [&](double value, int axis) {  // plane coordinate in [0, 1], centred on the box
     return static_cast<float>(std::clamp(0.5 + (value - c(axis)) * inv, 0.0, 1.0));
   };
+  assert(normals.empty() || normals.size() == local.size());
   const bool shaded = !normals.empty() && normals.size() == local.size();
   // A point without a normal (the zero vector) is drawn as if it faced the observer.
   auto shade = [&](std::size_t i, int axis) {

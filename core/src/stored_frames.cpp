@@ -81,10 +81,11 @@ StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject
 }
 
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
-                                                  StoredFrames frames, const Encoder& encoder) {
-  return EncodeForMemory(objects, frames, [&](std::span<const PreparedObject* const> all) {
-    return encoder.EncodeBatch(all);
-  });
+                                                  StoredFrames frames, const Encoder& encoder,
+                                                  std::span<const Descriptor* const> own) {
+  return EncodeForMemory(
+      objects, frames,
+      [&](std::span<const PreparedObject* const> all) { return encoder.EncodeBatch(all); }, own);
 }
 
 }  // namespace orthonet

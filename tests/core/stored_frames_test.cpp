@@ -51,16 +51,20 @@ TEST(StoredFrames, TheObjectsOwnFrameFirstThenXYAndBothNegated) {
   }
 }
 
+// Tells objects apart in a stand-in descriptor: the x of the first point (a frame changes the
+// object-frame points, not the cloud).
+float Marker(const PreparedObject& o) { return o.cloud.points.front().x(); }
+
 // A stand-in encoder: per object, the signs of its frame's X and Y axes against `reference`'s,
-// then its point count. Each call's batch size is appended to `batches`.
-EncodeObjects SignsAndSize(const PreparedObject& reference, std::vector<std::size_t>& batches) {
+// then its Marker. Each call's batch size is appended to `batches`.
+EncodeObjects SignsAndMarker(const PreparedObject& reference, std::vector<std::size_t>& batches) {
   return [&reference, &batches](std::span<const PreparedObject* const> batch) {
     batches.push_back(batch.size());
     std::vector<Descriptor> out;
     for (const PreparedObject* o : batch) {
       out.push_back({static_cast<float>(o->frame.axes.col(0).dot(reference.frame.axes.col(0)) > 0),
                      static_cast<float>(o->frame.axes.col(1).dot(reference.frame.axes.col(1)) > 0),
-                     static_cast<float>(o->cloud.size())});
+                     Marker(*o)});
     }
     return StatusOr<std::vector<Descriptor>>(std::move(out));
   };
@@ -71,15 +75,16 @@ TEST(StoredFrames, EncodesEveryFrameInOneCallAndConcatenatesThemInOrder) {
   const PreparedObject b = Prepare("bed/test/bed_0516.pcd");
   const PreparedObject* objects[] = {&a, &b};
   std::vector<std::size_t> batches;
-  const EncodeObjects encode = SignsAndSize(a, batches);
+  const EncodeObjects encode = SignsAndMarker(a, batches);
   StatusOr<std::vector<Descriptor>> d = EncodeForMemory(objects, StoredFrames::kAllSigns, encode);
   ASSERT_TRUE(d.ok()) << d.status().ToString();
   EXPECT_EQ(batches, std::vector<std::size_t>{8});
   ASSERT_EQ(d->size(), 2u);
-  const float n = static_cast<float>(a.cloud.size());
+  const float n = Marker(a);
+  ASSERT_NE(n, Marker(b));
   EXPECT_EQ((*d)[0], (Descriptor{1, 1, n, 0, 1, n, 1, 0, n, 0, 0, n}));
   EXPECT_EQ((*d)[1].size(), 12u);
-  EXPECT_EQ((*d)[1][2], static_cast<float>(b.cloud.size()));
+  EXPECT_EQ((*d)[1][2], Marker(b));
   // One frame: the encoder's own answer.
   d = EncodeForMemory(objects, StoredFrames::kObject, encode);
   ASSERT_TRUE(d.ok());
@@ -104,17 +109,36 @@ TEST(StoredFrames, AKnownOwnFrameDescriptorIsKeptAndOnlyTheOtherFramesAreEncoded
   const PreparedObject b = Prepare("bed/test/bed_0516.pcd");
   const PreparedObject* objects[] = {&a, &b};
   std::vector<std::size_t> batches;
-  const EncodeObjects encode = SignsAndSize(a, batches);
+  const EncodeObjects encode = SignsAndMarker(a, batches);
   const Descriptor cached = {7, 7, 7};
   const Descriptor* own[] = {&cached, nullptr};
   StatusOr<std::vector<Descriptor>> d =
       EncodeForMemory(objects, StoredFrames::kAllSigns, encode, own);
   ASSERT_TRUE(d.ok()) << d.status().ToString();
   EXPECT_EQ(batches, std::vector<std::size_t>{7}) << "3 frames of a, 4 of b, in one call";
-  const float n = static_cast<float>(a.cloud.size());
+  const float n = Marker(a), m = Marker(b);
+  ASSERT_NE(n, m);
   EXPECT_EQ((*d)[0], (Descriptor{7, 7, 7, 0, 1, n, 1, 0, n, 0, 0, n}));
-  EXPECT_EQ((*d)[1].size(), 12u);
-  EXPECT_EQ((*d)[1][2], static_cast<float>(b.cloud.size()));
+  ASSERT_EQ((*d)[1].size(), 12u);
+  EXPECT_EQ((*d)[1][2], m);
+  EXPECT_EQ((*d)[1][11], m);
+  // The known descriptor on the second object.
+  batches.clear();
+  const Descriptor* second[] = {nullptr, &cached};
+  d = EncodeForMemory(objects, StoredFrames::kAllSigns, encode, second);
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(batches, std::vector<std::size_t>{7});
+  EXPECT_EQ((*d)[0], (Descriptor{1, 1, n, 0, 1, n, 1, 0, n, 0, 0, n}));
+  ASSERT_EQ((*d)[1].size(), 12u);
+  EXPECT_EQ(Descriptor((*d)[1].begin(), (*d)[1].begin() + 3), cached);
+  EXPECT_EQ((*d)[1][5], m);
+  // One frame: only the object without a descriptor is encoded.
+  batches.clear();
+  d = EncodeForMemory(objects, StoredFrames::kObject, encode, second);
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(batches, std::vector<std::size_t>{1});
+  EXPECT_EQ((*d)[0], (Descriptor{1, 1, n}));
+  EXPECT_EQ((*d)[1], cached);
   // One frame, every descriptor known: nothing to encode, and the encoder is not called.
   batches.clear();
   const Descriptor* both[] = {&cached, &cached};

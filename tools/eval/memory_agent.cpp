@@ -17,9 +17,9 @@ StatusOr<PreparedObject> MemoryAgent::Prepare(std::size_t object) const {
   return PrepareObject(std::move(cloud).value(), settings_.limits);
 }
 
-StatusOr<std::vector<Descriptor>> MemoryAgent::Store(
-    std::span<const PreparedObject* const> objects) const {
-  return EncodeForMemory(objects, settings_.frames, encoder_);
+StatusOr<std::vector<Descriptor>> MemoryAgent::Store(std::span<const PreparedObject* const> objects,
+                                                     std::span<const Descriptor* const> own) const {
+  return EncodeForMemory(objects, settings_.frames, encoder_, own);
 }
 
 Status MemoryAgent::Reset() {
@@ -66,11 +66,13 @@ Status MemoryAgent::Correct(const std::string& category, std::size_t object) {
     memory_.Add(next_view_id_++, category, queries_.at(object));
     return Status::Ok();
   }
-  // As the daemon does with a recent view: framed again, and encoded under every stored frame.
+  // As the daemon does with a recent view: framed again, its Recognize's descriptor kept for its
+  // own frame, and encoded under the other stored frames.
   StatusOr<PreparedObject> p = Prepare(object);
   if (!p.ok()) return p.status();
   const PreparedObject* one[] = {&*p};
-  StatusOr<std::vector<Descriptor>> d = Store(one);
+  const Descriptor* own[] = {&queries_.at(object)};
+  StatusOr<std::vector<Descriptor>> d = Store(one, own);
   if (!d.ok()) return d.status();
   memory_.Add(next_view_id_++, category, d->front());
   return Status::Ok();

@@ -36,7 +36,8 @@ class MemoryAgent final : public OpenEndedAgent {
  private:
   StatusOr<PreparedObject> Prepare(std::size_t object) const;
   // The descriptors to store for `objects`, under every stored frame.
-  StatusOr<std::vector<Descriptor>> Store(std::span<const PreparedObject* const> objects) const;
+  StatusOr<std::vector<Descriptor>> Store(std::span<const PreparedObject* const> objects,
+                                          std::span<const Descriptor* const> own = {}) const;
 
   const InstancePool& pool_;
   const Encoder& encoder_;

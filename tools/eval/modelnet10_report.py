@@ -330,18 +330,25 @@ def write_report(res):
                       f"against density's {rd['leave_one_out']['aia']:.4f} and {fmt(rd)}."]
         lines += ["Train and test disagree: density, the better on test, stays the default (see the summary).", ""]
         shaded = [res[n] for n in kinds.values() if n.startswith("cnn_shaded")]
-        best = max(shaded, key=lambda d: d["results"][d["chosen_by_leave_one_out"]]["leave_one_out"]["aia"])
-        cb = best["results"][best["chosen_by_leave_one_out"]]
+        chosen = [d["results"][d["chosen_by_leave_one_out"]] for d in shaded]
+        cb = max(chosen, key=lambda c: c["leave_one_out"]["aia"])
+        below = all(c["leave_one_out"]["aia"] < cd["leave_one_out"]["aia"] and c["aia"] < cd["aia"] for c in chosen)
+        loos = [c["leave_one_out"]["aia"] for c in chosen]
+        rising = all(x < y for x, y in zip(loos, loos[1:]))
+        render = ", ".join(f"{d['ms_per_object']['render']:.1f}" for d in shaded)
         lines += ["A shaded image (`--image shaded`) draws each pixel as the nearest point's |cos| between its",
                   "surface normal and the view direction, as a lit surface looks to a camera. The normals",
                   "come from the spread of each point's nearest neighbours (`--normal-neighbours`). On these",
-                  "1,024-point clouds it loses to density on both splits with any neighbourhood tried:",
-                  f"its best, {cb['leave_one_out']['aia']:.4f} by leave-one-out and {fmt(cb)} on test, is",
-                  f"{cd['leave_one_out']['aia'] - cb['leave_one_out']['aia']:.4f} and {cd['aia'] - cb['aia']:.4f} "
-                  "below density's. By leave-one-out, wider neighbourhoods (smoother normals) score",
-                  "better: " + ", ".join(f"{k} neighbours {d['results'][d['chosen_by_leave_one_out']]['leave_one_out']['aia']:.4f}"
-                                         for k, d in zip(NORMAL_NEIGHBOURS, shaded)) + ".",
-                  "Rendering also costs more, because the normals need a k-d tree search per point.", ""]
+                  "1,024-point clouds " + ("it loses to density on both splits with every neighbourhood tried. "
+                                           if below else "it does not lose to density everywhere. ") +
+                  f"Leave-one-out's pick scores {cb['leave_one_out']['aia']:.4f} by leave-one-out and {fmt(cb)} on test;",
+                  f"density's pick scores {cd['leave_one_out']['aia'] - cb['leave_one_out']['aia']:.4f} and "
+                  f"{cd['aia'] - cb['aia']:.4f} " + ("more" if below else "more (a negative number: less)") +
+                  ". By leave-one-out: "
+                  + ", ".join(f"{k} neighbours {x:.4f}" for k, x in zip(NORMAL_NEIGHBOURS, loos)) +
+                  (" (wider neighbourhoods, smoother normals, score better)." if rising else "."),
+                  f"Rendering costs {render} ms per object (density: {den['ms_per_object']['render']:.1f}), "
+                  "because each point's normal needs a k-d tree search.", ""]
         lines += ["| image | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | 1-NN max | "
                   "1-NN concat | local mean of 3, concat |", "| --- | --- | --- | --- | --- | --- | --- |"]
         for label, name in kinds.items():
@@ -355,7 +362,7 @@ def write_report(res):
         lines += ["## Disc radius with the margin (density, 150 px, margin 0.24, chi2)", "",
                   "`--splat`: each point's disc radius as a fraction of the image side. The radius was",
                   "chosen when the object filled the image. With the 0.24 margin the object spans only",
-                  "the middle 78 pixels, so each disc covers about twice as much of the object. The table",
+                  f"the middle {150 - 2 * int(0.24 * 150 + 0.5)} pixels, so each disc covers about twice as much of the object. The table",
                   "uses the same grid as the margin table, and 0.03 is the default. The disc radius in",
                   "pixels is rounded as the renderer rounds it.", "",
                   "| splat | disc radius px | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | "
@@ -371,7 +378,7 @@ def write_report(res):
                       f"{c4['pooling']}, normalisation {c4['normalize']}, {c4['vote']}, k = {c4['k']} "
                       f"({c4['leave_one_out']['aia']:.4f}): test {fmt(c4)}. At 0.03 its choice gives",
                       f"{c3['leave_one_out']['aia']:.4f} and {fmt(c3)}. The rule for changing the",
-                      "default was set before this run: leave-one-out must gain more than 0.002 (8 train objects).",
+                      f"default was set before this run: leave-one-out must gain more than 0.002 ({round(0.002 * 3991)} train objects).",
                       f"It gained {gain:+.4f}, so the default "
                       + ("moves to 0.04." if gain > 0.002 else "stays at 0.03.")]
         lines.append("")

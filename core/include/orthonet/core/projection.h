@@ -39,7 +39,8 @@ struct OrthographicViews {
 };
 
 // Projects object-frame points (ToLocalPoints) onto the three planes. `normals`, empty or one per
-// point in the same frame (EstimateNormals), give each projected point its shade.
+// point in the same frame (EstimateNormals), give each projected point its shade (any other
+// count is a caller's bug: asserted, and ignored in release builds).
 OrthographicViews ProjectOrthographic(const std::vector<Eigen::Vector3f>& local,
                                       const ReferenceFrame& frame,
                                       std::span<const Eigen::Vector3f> normals = {});

@@ -48,13 +48,14 @@ using EncodeObjects =
 // The descriptors to store for `objects`: per object, its FrameCount(frames) descriptors one after
 // the other (FramesToStore order), all encoded in one call of `encode` (none when nothing is left
 // to encode). `own`, empty or one per object, may hold a descriptor already encoded in an object's
-// own frame (nullptr where none, as for a Recognize's recent view): it is stored as it is, and only
-// the other frames are encoded.
+// own frame (a Recognize's recent view has one; nullptr where none, as for a cloud sent along): it
+// is stored as it is, and only the other frames are encoded.
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
                                                   StoredFrames frames, const EncodeObjects& encode,
                                                   std::span<const Descriptor* const> own = {});
 // The same through `encoder`'s EncodeBatch.
 StatusOr<std::vector<Descriptor>> EncodeForMemory(std::span<const PreparedObject* const> objects,
-                                                  StoredFrames frames, const Encoder& encoder);
+                                                  StoredFrames frames, const Encoder& encoder,
+                                                  std::span<const Descriptor* const> own = {});
 
 }  // namespace orthonet
