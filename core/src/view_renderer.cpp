@@ -81,6 +81,15 @@ struct ViewBuffers {
   cv::Mat near, far, shade, count;
 };
 
+// The depth buffers' backgrounds, and whether a pixel holds a point. Depths are measured from the
+// box face in float and stray a hair outside [0, 1] (the face's own points sit at about -1e-8), so
+// a pixel is told from the background by the buffer's sentinel, not by the range: the nearest
+// buffer takes anything up to 1 (its background is 2), the farthest anything above -0.5 (its
+// background is -1).
+constexpr float kNearBackground = 2.0f, kFarBackground = -1.0f;
+bool NearSeen(float depth) { return depth <= 1.0f; }
+bool FarSeen(float depth) { return depth > -0.5f; }
+
 struct Buffers {
   bool nearest = false, farthest = false, shades = false, counts = false;
 };
@@ -110,8 +119,8 @@ ViewBuffers Splat(const std::vector<ProjectedPoint>& points, const RenderOptions
     half[static_cast<std::size_t>(dy + radius)] = w;
   }
   ViewBuffers b;
-  if (want.nearest) b.near = cv::Mat(n, n, CV_32F, cv::Scalar(2.0f));
-  if (want.farthest) b.far = cv::Mat(n, n, CV_32F, cv::Scalar(-1.0f));
+  if (want.nearest) b.near = cv::Mat(n, n, CV_32F, cv::Scalar(kNearBackground));
+  if (want.farthest) b.far = cv::Mat(n, n, CV_32F, cv::Scalar(kFarBackground));
   if (want.shades) b.shade = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
   if (want.counts) b.count = cv::Mat(n, n, CV_32F, cv::Scalar(0.0f));
   for (const ProjectedPoint& p : points) {
@@ -158,11 +167,7 @@ std::uint8_t Grey(float value, bool invert) {
 // Depth image of the nearest (`nearest`) or the farthest depth buffer: near faces bright, and the
 // far end of the object stays visibly above the background.
 cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o, bool nearest) {
-  // Depths are measured from the box face in float and stray a hair outside [0, 1] (the face's own
-  // points sit at about -1e-8), so a pixel is told from the background by the buffer's sentinel:
-  // the nearest buffer keeps the rule its image always had (at most 1; its background is 2), the
-  // farthest takes anything above its background of -1.
-  auto seen = [nearest](float a) { return nearest ? a <= 1.0f : a > -0.5f; };
+  auto seen = [nearest](float a) { return nearest ? NearSeen(a) : FarSeen(a); };
   const int n = depth.rows;
   float lo = 0, scale = 1;  // depth -> [0, 1]
   if (o.stretch_depth) {
@@ -231,7 +236,8 @@ cv::Mat ShadedImage(const cv::Mat& nearest, const cv::Mat& shade, const RenderOp
     const float* d = nearest.ptr<float>(y);
     const float* a = shade.ptr<float>(y);
     std::uint8_t* px = img.ptr<std::uint8_t>(y);
-    for (int x = 0; x < n; ++x) px[x] = Grey(d[x] <= 1.0f ? 0.25f + 0.75f * a[x] : 0.0f, o.invert);
+    for (int x = 0; x < n; ++x)
+      px[x] = Grey(NearSeen(d[x]) ? 0.25f + 0.75f * a[x] : 0.0f, o.invert);
   }
   return img;
 }
