@@ -121,6 +121,14 @@ for splat in SPLATS:
     RUNS[f"cnn_density_150_margin0.24_splat{splat}"] = MARGIN_GRID + ["--margin", "0.24", "--splat", splat]
 RUNS["cnn_density_150_margin0.24_splat0.04_augmented"] = RUNS["cnn_density_150_margin0.24_augmented"] + \
     ["--splat", "0.04"]
+# How accuracy depends on the clouds' density: every object thinned to 512 and 256 of its 1,024
+# points (--points), with the default disc and with discs grown so that the points cover about as
+# much of the image as 1,024 points do (radius in pixels times sqrt(1024 / N): 7 and 10 px, not 5).
+POINTS = [("512", "0.047"), ("256", "0.067")]
+for points, splat in POINTS:
+    RUNS[f"cnn_density_150_margin0.24_points{points}"] = MARGIN_GRID + ["--margin", "0.24", "--points", points]
+    RUNS[f"cnn_density_150_margin0.24_points{points}_splat{splat}"] = MARGIN_GRID + [
+        "--margin", "0.24", "--points", points, "--splat", splat]
 # The Fig. 4 ablation for the best image type: density, default margin.
 for px in RESOLUTIONS:
     RUNS[f"cnn_density_{px}_margin"] = ["--encoder", "cnn", "--image", "density", "--resolution", str(px),
@@ -381,6 +389,38 @@ def write_report(res):
                       f"default was set before this run: leave-one-out must gain more than 0.002 ({round(0.002 * 3991)} train objects).",
                       f"It gained {gain:+.4f}, so the default "
                       + ("moves to 0.04." if gain > 0.002 else "stays at 0.03.")]
+        lines.append("")
+
+    point_runs = [("1024", "0.03", res.get("cnn_density_150_margin0.24"))]
+    for points, splat in POINTS:
+        point_runs += [(points, "0.03", res.get(f"cnn_density_150_margin0.24_points{points}")),
+                       (points, splat, res.get(f"cnn_density_150_margin0.24_points{points}_splat{splat}"))]
+    if all(d for _, _, d in point_runs):
+        def chosen(d):
+            return d["results"][d["chosen_by_leave_one_out"]]
+        best = {}  # per point count: the better disc by leave-one-out, as a user would tune it
+        for points, _, d in point_runs:
+            if points not in best or chosen(d)["leave_one_out"]["aia"] > chosen(best[points])["leave_one_out"]["aia"]:
+                best[points] = d
+        counts = sorted(best, key=int, reverse=True)
+        steps = [(a, b, chosen(best[a])["aia"] - chosen(best[b])["aia"],
+                  chosen(best[a])["leave_one_out"]["aia"] - chosen(best[b])["leave_one_out"]["aia"])
+                 for a, b in zip(counts, counts[1:])]
+        lines += ["## Points per object (density, 150 px, margin 0.24, chi2)", "",
+                  "`--points N` thins every object to N of its 1,024 points before anything else (a random",
+                  "subset: the shared clouds store their points in random order). The second row of each",
+                  "count grows the disc so that the points cover about as much of the image as 1,024 do",
+                  "(radius times the square root of 1024 / N). Same grid as the margin table. With the",
+                  "better disc of each count by leave-one-out, each halving of the points costs the chosen rule:", ""]
+        lines += [f"- {a} to {b} points: {dt:.4f} on test, {dl:.4f} by leave-one-out" for a, b, dt, dl in steps]
+        lines += ["", "The shared data cannot show the other direction: no object has more than 1,024 points.",
+                  "The paper's clouds came from its own sampling of the ModelNet meshes, and it does not",
+                  "say how many points they have.", "",
+                  "| points | splat | disc radius px | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | "
+                  "1-NN max | 1-NN concat | local mean of 3, concat |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for points, splat, d in point_runs:
+            lines.append(f"| {points} | {splat} | {int(float(splat) * 150 + 0.5)} | {vote_grid_cells(d)} |")
         lines.append("")
 
     # Fig. 4 style ablation, for the best image type (density, default margin), then the paper's depth.

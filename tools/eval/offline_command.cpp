@@ -13,6 +13,7 @@
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "orthonet/core/prepared_object.h"
+#include "orthonet/core/validation.h"
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -57,6 +58,9 @@ constexpr const char* kUsageTail = R"( offline only:
   --augment-mirror       and under the four of its mirror image (eight per object)
   --augment-swaps        and under the four with its first two axes swapped (eight per object;
                          not with --augment-mirror)
+  --points N             thin every object with more than N points to N of them, spread evenly
+                         over its point order (the shared clouds are in random order, so a
+                         random subset): how accuracy depends on the cloud's density
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
@@ -158,6 +162,13 @@ int OfflineCommand(int argc, char** argv) {
         auto x = ParsePrecision(p);
         if (!x) throw std::invalid_argument("precision must be float32 or float16, not " + p);
         options.precision = *x;
+      } else if (a == "--points") {
+        options.points_per_object = std::stoul(value());
+        if (const std::size_t least = ValidationLimits{}.min_points;
+            options.points_per_object < least) {
+          throw std::invalid_argument("--points must be at least " + std::to_string(least) +
+                                      " (fewer are refused as an object)");
+        }
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
       else if (a == "--threads")
@@ -202,7 +213,10 @@ int OfflineCommand(int argc, char** argv) {
     for (const ManifestEntry& e : SelectEntries(*manifest, "test", 1)) {
       StatusOr<PointCloud> cloud = LoadPcdFile(e.path);
       if (!cloud.ok()) continue;
-      StatusOr<PreparedObject> object = PrepareObject(std::move(cloud).value(), ValidationLimits{});
+      PointCloud points = std::move(cloud).value();
+      if (options.points_per_object)
+        points = ThinCloud(std::move(points), options.points_per_object);
+      StatusOr<PreparedObject> object = PrepareObject(std::move(points), ValidationLimits{});
       if (!object.ok()) continue;
       const auto views = cnn->Render(*object);
       for (ViewPlane v : kAllViews) {
@@ -221,6 +235,7 @@ int OfflineCommand(int argc, char** argv) {
     nlohmann::json j;
     j["encoder"] = r->encoder;
     j["train"] = r->train;
+    if (options.points_per_object) j["points_per_object"] = options.points_per_object;
     j["test"] = r->test;
     j["skipped"] = r->skipped;
     j["categories"] = r->categories;
@@ -256,7 +271,11 @@ int OfflineCommand(int argc, char** argv) {
   }
   std::cout << std::fixed << std::setprecision(4) << "encoder   " << r->encoder << "\nmemory    "
             << r->train << " train views\nqueries   " << r->test << " test objects (" << r->skipped
-            << " objects skipped)\n\n";
+            << " objects skipped)\n";
+  if (options.points_per_object) {
+    std::cout << "points    objects thinned to at most " << options.points_per_object << "\n";
+  }
+  std::cout << "\n";
   const bool loo = options.leave_one_out;
   std::cout << "pooling  normalize  distance  vote        k    AIA     ACA     search ms"
             << (loo ? "  LOO AIA  LOO ACA" : "") << "\n";

@@ -30,14 +30,16 @@ struct Encoded {
 };
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
-               Encoded& e, int variants, bool swap_axes, AxisSignRule rule) {
+               Encoded& e, int variants, bool swap_axes, AxisSignRule rule,
+               std::size_t points_per_object) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
   const auto t1 = Clock::now();
   e.load = Ms(t1 - t0);
   if (!cloud.ok()) return;
-  StatusOr<PreparedObject> object =
-      PrepareObject(std::move(cloud).value(), ValidationLimits{}, rule);
+  PointCloud points = std::move(cloud).value();
+  if (points_per_object > 0) points = ThinCloud(std::move(points), points_per_object);
+  StatusOr<PreparedObject> object = PrepareObject(std::move(points), ValidationLimits{}, rule);
   const auto t2 = Clock::now();
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
@@ -80,7 +82,7 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
       EncodeOne(entries[i], encoder, cnn, out[i], variants, options.augment_swaps,
-                options.sign_rule);
+                options.sign_rule, options.points_per_object);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -320,6 +322,21 @@ Status ExportDescriptors(const std::string& path, const std::vector<ManifestEntr
 
 }  // namespace
 
+PointCloud ThinCloud(PointCloud cloud, std::size_t count) {
+  const std::size_t size = cloud.size();
+  if (size <= count) return cloud;
+  PointCloud out;
+  out.frame_id = cloud.frame_id;
+  out.points.reserve(count);
+  if (!cloud.rgb.empty()) out.rgb.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::size_t from = i * size / count;  // strictly increasing, < size
+    out.points.push_back(cloud.points[from]);
+    if (!cloud.rgb.empty()) out.rgb.push_back(cloud.rgb[from]);
+  }
+  return out;
+}
+
 const char* NormalizationName(Normalization n) {
   switch (n) {
     case Normalization::kNone:
@@ -368,7 +385,8 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   const std::string key =
       encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
       (options.augment_mirror ? "/mirrored" : "") + (options.augment_swaps ? "/swapped" : "") +
-      "/frame=" + AxisSignRuleName(options.sign_rule);
+      "/frame=" + AxisSignRuleName(options.sign_rule) +
+      (options.points_per_object ? "/points=" + std::to_string(options.points_per_object) : "");
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {

@@ -50,7 +50,15 @@ struct OfflineOptions {
   bool augment_mirror = false;  // with augment_signs: also the four mirror images
   bool augment_swaps = false;   // with augment_signs: also the four with X and Y swapped
   AxisSignRule sign_rule = AxisSignRule::kPearsonPerAxis;  // object frame (CNN encoder)
+  // 0: every object as stored. Otherwise objects with more points are thinned to this many
+  // (ThinCloud) before anything else, to measure how accuracy depends on the cloud's density.
+  std::size_t points_per_object = 0;
 };
+
+// Keeps `count` of the cloud's points, spread evenly over its point order (index i * size / count):
+// a uniform random subset when, as in the shared ModelNet10, the points are stored in random
+// order. A cloud of at most `count` points is returned as it is.
+PointCloud ThinCloud(PointCloud cloud, std::size_t count);
 
 struct StageTimes {  // mean ms per object
   double load = 0, frame = 0, render = 0, cnn = 0, pool = 0, encode = 0, search = 0;
