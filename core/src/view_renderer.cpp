@@ -75,8 +75,8 @@ std::string DescribeRender(const RenderOptions& o) {
 namespace {
 
 // What the splatted points leave in one view's pixels: the nearest and the farthest depth seen
-// (2 / -1 where no point fell), the nearest point's shade and the number of points. Only the
-// buffers a kind reads are filled.
+// (kNearBackground / kFarBackground, below, where no point fell), the nearest point's shade and the
+// number of points. Only the buffers a kind reads are filled.
 struct ViewBuffers {
   cv::Mat near, far, shade, count;
 };
@@ -89,6 +89,8 @@ struct ViewBuffers {
 constexpr float kNearBackground = 2.0f, kFarBackground = -1.0f;
 bool NearSeen(float depth) { return depth <= 1.0f; }
 bool FarSeen(float depth) { return depth > -0.5f; }
+static_assert(kNearBackground > 1.0f && kFarBackground < -0.5f,
+              "a background must never look seen");
 
 struct Buffers {
   bool nearest = false, farthest = false, shades = false, counts = false;

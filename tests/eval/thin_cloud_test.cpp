@@ -16,6 +16,16 @@ PointCloud Numbered(std::size_t n, bool colours) {
   return cloud;
 }
 
+void ExpectSameCloud(const PointCloud& got, const PointCloud& want) {
+  EXPECT_EQ(got.frame_id, want.frame_id);
+  ASSERT_EQ(got.points.size(), want.points.size());
+  ASSERT_EQ(got.rgb.size(), want.rgb.size());
+  for (std::size_t i = 0; i < want.points.size(); ++i) {
+    EXPECT_EQ(got.points[i], want.points[i]) << i;
+  }
+  for (std::size_t i = 0; i < want.rgb.size(); ++i) EXPECT_EQ(got.rgb[i], want.rgb[i]) << i;
+}
+
 TEST(ThinCloud, KeepsPointsSpreadEvenlyOverTheOrderWithTheirColours) {
   const PointCloud thin = ThinCloud(Numbered(10, /*colours=*/true), 4);
   ASSERT_EQ(thin.size(), 4u);
@@ -37,8 +47,15 @@ TEST(ThinCloud, TakesEveryOtherPointOfTheSharedCloudsWhenHalving) {
 }
 
 TEST(ThinCloud, LeavesACloudOfAtMostTheCountAsItIs) {
-  EXPECT_EQ(ThinCloud(Numbered(7, true), 7).size(), 7u);
-  EXPECT_EQ(ThinCloud(Numbered(7, true), 100).size(), 7u);
+  ExpectSameCloud(ThinCloud(Numbered(7, true), 7), Numbered(7, true));
+  ExpectSameCloud(ThinCloud(Numbered(7, true), 100), Numbered(7, true));
+}
+
+TEST(ThinCloud, LeavesACloudWhoseColoursDoNotMatchItsPointsForValidationToRefuse) {
+  PointCloud odd = Numbered(10, true);
+  odd.rgb.pop_back();
+  ExpectSameCloud(ThinCloud(odd, 4), odd);
+  ExpectSameCloud(ThinCloud(Numbered(10, true), 0), Numbered(10, true));
 }
 
 }  // namespace

@@ -240,9 +240,11 @@ def write_report(res):
              "jobs ran on it (builds, other evaluations): read them as rough; `orthonet_stage_benchmark` has",
              "clean per-stage numbers.",
              ""]
-    best = max(((n, r) for n, d in res.items() if n.startswith("cnn") for r in d["results"]),
+    # Runs on thinned clouds (--points) measure the data, not a configuration: they do not compete.
+    candidates = {n: d for n, d in res.items() if "_points" not in n}
+    best = max(((n, r) for n, d in candidates.items() if n.startswith("cnn") for r in d["results"]),
                key=lambda x: x[1]["aia"], default=None)
-    chosen = {n: d["results"][d["chosen_by_leave_one_out"]] for n, d in res.items()
+    chosen = {n: d["results"][d["chosen_by_leave_one_out"]] for n, d in candidates.items()
               if "chosen_by_leave_one_out" in d}
     if chosen:
         n, r = max(chosen.items(), key=lambda x: x[1]["leave_one_out"]["aia"])
@@ -263,7 +265,7 @@ def write_report(res):
         lines += [f"Best of everything measured, read off the test split itself (optimistic: many configurations",
                   f"were tried on it): AIA {r['aia']:.4f} / ACA {r['aca']:.4f} (`{n}`, pooling {r['pooling']},",
                   f"normalisation {r['normalize']}, {r['distance']}, {r.get('vote', 'majority')} vote, k = {r['k']}).",
-                  "The paper's 0.8856 (MobileNet-v2, max pooling, 150 px, 1-NN, its own point sampling and fp32",
+                  "The paper's 0.8856 (MobileNet-v2, max pooling, 150 px, 1-NN, its own point clouds and fp32",
                   "weights) is not reached on these 1,024-point clouds."]
     dm = res.get("cnn_density_150_margin0.24")
     da = res.get("cnn_density_150_margin0.24_augmented")
@@ -409,13 +411,15 @@ def write_report(res):
         lines += ["## Points per object (density, 150 px, margin 0.24, chi2)", "",
                   "`--points N` thins every object to N of its 1,024 points before anything else (a random",
                   "subset: the shared clouds store their points in random order). The second row of each",
-                  "count grows the disc so that the points cover about as much of the image as 1,024 do",
-                  "(radius times the square root of 1024 / N). Same grid as the margin table. With the",
+                  "count grows the disc so that the points cover roughly as much of the image as 1,024 do",
+                  "(radius times the square root of 1024 / N, rounded to whole pixels). Same grid as the margin table. With the",
                   "better disc of each count by leave-one-out, each halving of the points costs the chosen rule:", ""]
         lines += [f"- {a} to {b} points: {dt:.4f} on test, {dl:.4f} by leave-one-out" for a, b, dt, dl in steps]
         lines += ["", "The shared data cannot show the other direction: no object has more than 1,024 points.",
-                  "The paper's clouds came from its own sampling of the ModelNet meshes, and it does not",
-                  "say how many points they have.", "",
+                  "The paper does not say how it turned the ModelNet meshes into point clouds, nor how",
+                  "many points they have. The shared clouds are Poisson-disk samples (evenly spread, see the",
+                  "dataset's README); a random subset of them is less even, so the loss mixes fewer points",
+                  "with a less even spread.", "",
                   "| points | splat | disc radius px | mean leave-one-out | chosen by leave-one-out | its test AIA / ACA | "
                   "1-NN max | 1-NN concat | local mean of 3, concat |",
                   "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

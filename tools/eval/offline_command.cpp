@@ -163,11 +163,14 @@ int OfflineCommand(int argc, char** argv) {
         if (!x) throw std::invalid_argument("precision must be float32 or float16, not " + p);
         options.precision = *x;
       } else if (a == "--points") {
-        options.points_per_object = std::stoul(value());
-        if (const std::size_t least = ValidationLimits{}.min_points;
-            options.points_per_object < least) {
-          throw std::invalid_argument("--points must be at least " + std::to_string(least) +
-                                      " (fewer are refused as an object)");
+        const std::string v = value();
+        const std::size_t least = ValidationLimits{}.min_points;
+        // stoul would take "-5" (wrapped around) and "512abc"; only whole numbers (up to nine
+        // digits, more than any cloud the daemon accepts) do.
+        if (v.empty() || v.size() > 9 || v.find_first_not_of("0123456789") != std::string::npos ||
+            (options.points_per_object = std::stoul(v)) < least) {
+          throw std::invalid_argument("--points must be a whole number of at least " +
+                                      std::to_string(least) + " (fewer are refused as an object)");
         }
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
@@ -216,7 +219,8 @@ int OfflineCommand(int argc, char** argv) {
       PointCloud points = std::move(cloud).value();
       if (options.points_per_object)
         points = ThinCloud(std::move(points), options.points_per_object);
-      StatusOr<PreparedObject> object = PrepareObject(std::move(points), ValidationLimits{});
+      StatusOr<PreparedObject> object =
+          PrepareObject(std::move(points), ValidationLimits{}, options.sign_rule);
       if (!object.ok()) continue;
       const auto views = cnn->Render(*object);
       for (ViewPlane v : kAllViews) {

@@ -324,7 +324,8 @@ Status ExportDescriptors(const std::string& path, const std::vector<ManifestEntr
 
 PointCloud ThinCloud(PointCloud cloud, std::size_t count) {
   const std::size_t size = cloud.size();
-  if (size <= count) return cloud;
+  // A cloud whose colours do not match its points is left for validation to refuse, not hidden.
+  if (size <= count || count == 0 || (!cloud.rgb.empty() && cloud.rgb.size() != size)) return cloud;
   PointCloud out;
   out.frame_id = cloud.frame_id;
   out.points.reserve(count);

@@ -57,7 +57,8 @@ struct OfflineOptions {
 
 // Keeps `count` of the cloud's points, spread evenly over its point order (index i * size / count):
 // a uniform random subset when, as in the shared ModelNet10, the points are stored in random
-// order. A cloud of at most `count` points is returned as it is.
+// order. A cloud of at most `count` points, a `count` of 0 and a cloud whose colours do not match
+// its points (which validation refuses) are returned as they are.
 PointCloud ThinCloud(PointCloud cloud, std::size_t count);
 
 struct StageTimes {  // mean ms per object
