@@ -66,7 +66,8 @@ constexpr const char* kUsageTail = R"( offline only:
                          CNN pass)
   --export-descriptors FILE
                          write the pooled train and test descriptors (first --pooling) to FILE
-                         (input of orthonet_index_benchmark)
+                         (input of orthonet_index_benchmark); with --augment-* one train row
+                         per stored frame, as the memory holds them
   --dump-views DIR       also write the three view images of the first test object of each
                          category to DIR as PNG (what the CNN sees)
 )";

@@ -440,7 +440,23 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
     }
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     if (!options.export_path.empty() && pooling == poolings.front()) {
-      if (Status s = ExportDescriptors(options.export_path, train, train_d, test, test_d);
+      // An augmented memory is exported as it is searched: one train row per stored frame.
+      std::vector<ManifestEntry> rows;
+      std::vector<std::vector<float>> rows_d;
+      if (per_frame) {
+        const std::size_t per = 3 * view_dim;
+        for (std::size_t i = 0; i < train.size(); ++i) {
+          if (!train_enc[i].ok) continue;
+          for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
+            rows.push_back(train[i]);
+            rows_d.push_back(
+                Pool(pooling, std::span<const float>(train_enc[i].features).subspan(v * per, per),
+                     view_dim));
+          }
+        }
+      }
+      if (Status s = ExportDescriptors(options.export_path, per_frame ? rows : train,
+                                       per_frame ? rows_d : train_d, test, test_d);
           !s.ok()) {
         return s;
       }

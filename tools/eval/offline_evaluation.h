@@ -43,7 +43,7 @@ struct OfflineOptions {
   std::string cache_path;
   // If set: the pooled descriptors of the first pooling of the grid (train and test, before any
   // normalisation) are written to this file (format: ExportDescriptors in the .cpp), e.g. for
-  // orthonet_index_benchmark.
+  // orthonet_index_benchmark. An augmented memory is written one train row per stored frame.
   std::string export_path;
   // Store every train object under all four sign choices of its frame (4 views per object).
   bool augment_signs = false;
