@@ -217,11 +217,9 @@ int OfflineCommand(int argc, char** argv) {
     for (const ManifestEntry& e : SelectEntries(*manifest, "test", 1)) {
       StatusOr<PointCloud> cloud = LoadPcdFile(e.path);
       if (!cloud.ok()) continue;
-      PointCloud points = std::move(cloud).value();
-      if (options.points_per_object)
-        points = ThinCloud(std::move(points), options.points_per_object);
       StatusOr<PreparedObject> object =
-          PrepareObject(std::move(points), ValidationLimits{}, options.sign_rule);
+          PrepareObject(ThinCloud(std::move(cloud).value(), options.points_per_object),
+                        ValidationLimits{}, options.sign_rule);
       if (!object.ok()) continue;
       const auto views = cnn->Render(*object);
       for (ViewPlane v : kAllViews) {

@@ -37,9 +37,8 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
   const auto t1 = Clock::now();
   e.load = Ms(t1 - t0);
   if (!cloud.ok()) return;
-  PointCloud points = std::move(cloud).value();
-  if (points_per_object > 0) points = ThinCloud(std::move(points), points_per_object);
-  StatusOr<PreparedObject> object = PrepareObject(std::move(points), ValidationLimits{}, rule);
+  StatusOr<PreparedObject> object = PrepareObject(
+      ThinCloud(std::move(cloud).value(), points_per_object), ValidationLimits{}, rule);
   const auto t2 = Clock::now();
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
@@ -433,26 +432,29 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       return d;
     };
     std::vector<std::vector<float>> train_d, test_d;
-    // Augmented train rows hold four frames' views; they are pooled per frame below instead.
+    // Augmented train rows hold several frames' views: each frame is pooled on its own, once per
+    // pooling, into train_frames[object] (train_d stays empty).
     const bool per_frame = options.augment_signs && cnn;
-    for (const Encoded& e : train_enc) {
+    std::vector<std::vector<std::vector<float>>> train_frames(per_frame ? train.size() : 0);
+    for (std::size_t i = 0; i < train_enc.size(); ++i) {
+      const Encoded& e = train_enc[i];
       train_d.push_back(e.ok && !per_frame ? descriptor(e) : std::vector<float>{});
+      if (!e.ok || !per_frame) continue;
+      const std::size_t per = 3 * view_dim;
+      for (std::size_t v = 0; v * per < e.features.size(); ++v) {
+        train_frames[i].push_back(
+            Pool(pooling, std::span<const float>(e.features).subspan(v * per, per), view_dim));
+      }
     }
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     if (!options.export_path.empty() && pooling == poolings.front()) {
       // An augmented memory is exported as it is searched: one train row per stored frame.
       std::vector<ManifestEntry> rows;
       std::vector<std::vector<float>> rows_d;
-      if (per_frame) {
-        const std::size_t per = 3 * view_dim;
-        for (std::size_t i = 0; i < train.size(); ++i) {
-          if (!train_enc[i].ok) continue;
-          for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
-            rows.push_back(train[i]);
-            rows_d.push_back(
-                Pool(pooling, std::span<const float>(train_enc[i].features).subspan(v * per, per),
-                     view_dim));
-          }
+      for (std::size_t i = 0; i < train_frames.size(); ++i) {
+        for (const std::vector<float>& frame : train_frames[i]) {
+          rows.push_back(train[i]);
+          rows_d.push_back(frame);
         }
       }
       if (Status s = ExportDescriptors(options.export_path, per_frame ? rows : train,
@@ -473,12 +475,9 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
         for (std::size_t i = 0; i < train.size(); ++i) {
           if (!train_enc[i].ok) continue;
           if (per_frame) {
-            // Several frames per object: pool each variant's three views separately.
-            const std::size_t per = 3 * view_dim;
-            for (std::size_t v = 0; v * per < train_enc[i].features.size(); ++v) {
-              std::span<const float> views(train_enc[i].features.data() + v * per, per);
+            for (std::size_t v = 0; v < train_frames[i].size(); ++v) {
               memory.Add(kRowsPerObject * i + v + 1, train[i].category,
-                         Normalize(Pool(pooling, views, view_dim), norm));
+                         Normalize(train_frames[i][v], norm));
             }
           } else {
             memory.Add(kRowsPerObject * i + 1, train[i].category, Normalize(train_d[i], norm));
