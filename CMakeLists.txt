@@ -61,6 +61,8 @@ add_subdirectory(client)
 add_subdirectory(server)
 get_filename_component(ORTHONET_SHARED_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 add_subdirectory(tools/eval)
+# The model in the build tree.
+add_subdirectory(deploy)
 if(ORTHONET_BUILD_BENCHMARKS)
   add_subdirectory(tools/bench)
 endif()

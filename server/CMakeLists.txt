@@ -2,6 +2,7 @@
 add_executable(orthonetd
   main.cpp
   config.cpp
+  model_locator.cpp
   learned_memory.cpp
   recent_views.cpp
   proto_convert.cpp

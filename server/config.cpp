@@ -97,7 +97,9 @@ const std::vector<Option>& Options() {
          return InvalidArgument("log_level must be trace, debug, info, warn, error or off");
        },
        [](const ServerConfig& c) { return c.log_level; }},
-      {"encoder", "descriptor: good (weight-free GOOD, no model file) or cnn (OrthographicNet)",
+      {"encoder",
+       "descriptor: cnn (OrthographicNet, needs the model: see cnn_model), good (weight-free "
+       "GOOD, no model file) or vfh (PCL's VFH, an evaluation baseline)",
        [](ServerConfig& c, const std::string& v) {
          c.encoder.kind = v;
          return Status::Ok();
@@ -129,12 +131,18 @@ const std::vector<Option>& Options() {
          return std::string(c.encoder.good.sign_rule == GoodSignRule::kAuthor ? "author"
                                                                               : "per-axis");
        }},
-      {"cnn_model", "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output)",
+      {"cnn_model",
+       "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output); auto = "
+       "mobilenetv2-12-int8-dequant-f32.onnx from $ORTHONET_MODEL_DIR, else from "
+       "share/orthonet/models beside the binary's folder (/usr/share/orthonet/models when "
+       "installed from the package, build/share/orthonet/models in the build tree)",
        [](ServerConfig& c, const std::string& v) {
-         c.encoder.cnn.model_path = v;
+         c.encoder.cnn.model_path = v == "auto" ? std::string() : v;
          return Status::Ok();
        },
-       [](const ServerConfig& c) { return c.encoder.cnn.model_path; }},
+       [](const ServerConfig& c) {
+         return c.encoder.cnn.model_path.empty() ? std::string("auto") : c.encoder.cnn.model_path;
+       }},
       {"cnn_feature_output",
        "name of the model's feature output (a spatial map is averaged over its positions)",
        [](ServerConfig& c, const std::string& v) {
@@ -487,7 +495,8 @@ std::string HelpText() {
         "memory lives in an SQLite file; every Teach/Correct that returns OK is on disk.\n"
         "Stops cleanly on SIGTERM or SIGINT.\n\n"
         "  --config FILE   read 'key = value' lines from FILE; flags override it\n"
-        "  --help          this text\n  --version       print the version\n"
+        "  --help          this text\n"
+        "  --version       print the version, the encoder's fingerprint and the model's sha256\n"
         "  --reencode      recompute every stored descriptor from the stored raw views with the\n"
         "                  configured encoder (after changing encoder settings), then exit;\n"
         "                  one transaction: all views or none\n\n"

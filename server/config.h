@@ -17,6 +17,14 @@
 
 namespace orthonet {
 
+// The daemon runs OrthographicNet unless told otherwise (core's own default is the weight-free
+// GOOD, which every tool can run).
+inline EncoderSettings DaemonEncoderDefaults() {
+  EncoderSettings settings;
+  settings.kind = "cnn";
+  return settings;
+}
+
 struct ServerConfig {
   std::string listen = "127.0.0.1:50051";
   std::string database = "orthonet.db";
@@ -24,7 +32,9 @@ struct ServerConfig {
   // shipped with the robot) and refuse every write. Without it an unwritable file is refused.
   bool read_only = false;
   std::string log_level = "info";
-  EncoderSettings encoder;
+  // OrthographicNet by default; encoder.cnn.model_path empty = found by LocateModel
+  // (model_locator.h). encoder = good is the weight-free fallback.
+  EncoderSettings encoder = DaemonEncoderDefaults();
   std::string distance = "chi2";
   // Nearest views that decide: 1 = the paper's nearest-view rule; k > 1 = the k nearest, by
   // vote_rule. Unset ("auto"): the encoder's measured best (Encoder::default_neighbour_rule).

@@ -16,6 +16,7 @@
 #include "health_service.h"
 #include "housekeeping.h"
 #include "learned_memory.h"
+#include "model_locator.h"
 #include "orthonet/core/batching_encoder.h"
 #include "recognizer_service.h"
 #include "rpc_log.h"
@@ -342,6 +343,23 @@ int Run(const ServerConfig& config) {
   return 0;
 }
 
+// --version: what a bug report needs to say which daemon, descriptor and model answered.
+int PrintVersion(const ServerConfig& config) {
+  std::cout << "orthonetd " << ORTHONET_VERSION << "\n";
+  StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
+  if (!encoder.ok()) {
+    std::cerr << "orthonetd: encoder " << config.encoder.kind << ": " << encoder.status().message()
+              << "\n";
+    return 2;
+  }
+  std::cout << "encoder " << (*encoder)->fingerprint() << "\n";
+  if (const auto* cnn = dynamic_cast<const CnnEncoder*>(encoder->get())) {
+    std::cout << "model " << config.encoder.cnn.model_path << " sha256 " << cnn->model_sha256()
+              << "\n";
+  }
+  return 0;
+}
+
 }  // namespace
 }  // namespace orthonet
 
@@ -363,10 +381,18 @@ int main(int argc, char** argv) {
     std::cout << orthonet::HelpText();
     return 0;
   }
-  if (cl->version) {
-    std::cout << "orthonetd " << ORTHONET_VERSION << "\n";
-    return 0;
+  // cnn_model unset: the model installed beside the binary (model_locator.h). Before anything is
+  // served or opened, so a daemon without its model says so and where it looked.
+  if (cl->config.encoder.kind == "cnn") {
+    orthonet::StatusOr<std::string> model =
+        orthonet::LocateModel(cl->config.encoder.cnn.model_path, orthonet::DefaultModelFolders());
+    if (!model.ok()) {
+      std::cerr << "orthonetd: " << model.status().message() << "\n";
+      return 2;
+    }
+    cl->config.encoder.cnn.model_path = *model;
   }
+  if (cl->version) return orthonet::PrintVersion(cl->config);
   if (!orthonet::log::Setup(cl->config.log_level)) {
     std::cerr << "orthonetd: unknown log level\n";
     return 2;

@@ -8,3 +8,9 @@ add_test(NAME default_config_parses
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/../integration/with_daemon.sh $<TARGET_FILE:orthonetd>
     --config ${PROJECT_SOURCE_DIR}/deploy/orthonetd.conf -- $<TARGET_FILE:orthonet> --target @TARGET@ info)
 set_tests_properties(default_config_parses PROPERTIES LABELS deploy)
+
+# Where orthonetd finds its model (the build's copy, $ORTHONET_MODEL_DIR, none: exit 2 saying
+# where it looked) and what --version says of it.
+add_test(NAME model_lookup
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/model_lookup_test.sh $<TARGET_FILE:orthonetd>)
+set_tests_properties(model_lookup PROPERTIES LABELS deploy)

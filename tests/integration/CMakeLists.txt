@@ -9,9 +9,11 @@ orthonet_daemon_test(orthonet_security_tests security_test.cpp orthonet_client)
 # The open-ended teacher: in process and through a live daemon, same seed, same run.
 orthonet_daemon_test(orthonet_open_ended_tests open_ended_test.cpp orthonet_daemon_agent)
 
+# The client suites below run the weight-free GOOD (--encoder good): they test the clients, not the
+# descriptor. The README walkthrough runs the daemon's default, the CNN.
 # The orthonet CLI: bulk import, folders, memory edits, exit statuses.
 add_test(NAME cli_against_daemon
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --encoder good --
     ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:orthonet> @TARGET@ ${ORTHONET_SHARED_DIR})
 set_tests_properties(cli_against_daemon PROPERTIES LABELS integration TIMEOUT 120)
 
@@ -20,7 +22,7 @@ set_tests_properties(cli_against_daemon PROPERTIES LABELS integration TIMEOUT 12
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE AND EXISTS ${PROJECT_SOURCE_DIR}/tests/node/node_modules)
   add_test(NAME node_reflection_client
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --encoder good --
       ${NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/node/reflection_client.js @TARGET@
       ${ORTHONET_SHARED_DIR}/datasets/modelnet10/chair/test/chair_0890.pcd
       ${ORTHONET_SHARED_DIR}/datasets/modelnet10/table/test/table_0393.pcd)
@@ -44,7 +46,7 @@ if(TARGET orthonet_python AND ORTHONET_DEBIAN_PYTHON)
                   RESULT_VARIABLE _no_grpcio OUTPUT_QUIET ERROR_QUIET)
   if(_no_grpcio EQUAL 0)
     add_test(NAME python_client
-      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_daemon.sh $<TARGET_FILE:orthonetd> --encoder good --
         env PYTHONPATH=${ORTHONET_PYTHON_DIR} ${ORTHONET_DEBIAN_PYTHON}
         ${PROJECT_SOURCE_DIR}/tests/python/client_test.py @TARGET@ ${ORTHONET_SHARED_DIR})
     set_tests_properties(python_client PROPERTIES LABELS integration TIMEOUT 120)

@@ -30,7 +30,7 @@ TEST(Config, DefaultsNeedNoFile) {
   StatusOr<CommandLine> cl = Parse({});
   ASSERT_TRUE(cl.ok());
   EXPECT_EQ(cl->config.listen, "127.0.0.1:50051");
-  EXPECT_EQ(cl->config.encoder.kind, "good");
+  EXPECT_EQ(cl->config.encoder.kind, "cnn");  // OrthographicNet by default
   EXPECT_FALSE(cl->config.unknown_distance.has_value());  // auto
   EXPECT_FALSE(cl->config.neighbours.has_value());        // auto: the encoder's
   EXPECT_FALSE(cl->config.vote_rule.has_value());

@@ -54,10 +54,14 @@ class DaemonProcess {
     gid_ = gid;
   }
 
-  // Starts orthonetd; extra arguments are appended to the command line.
+  // Starts orthonetd; extra arguments are appended to the command line. The daemon suites run
+  // the weight-free GOOD unless `extra` names an encoder (a later flag wins): they test the
+  // service, and the CNN's forwards would cost seconds per call under the sanitizers. The
+  // daemon's own default (cnn) is run by the README walkthrough and the package test.
   void Start(const std::vector<std::string>& extra = {}) {
     port_ = FreeLoopbackPort();
-    std::vector<std::string> args = {binary_, "--listen", target(), "--database", database_};
+    std::vector<std::string> args = {binary_,   "--listen",  target(), "--database",
+                                     database_, "--encoder", "good"};
     args.insert(args.end(), extra.begin(), extra.end());
     pid_ = ::fork();
     if (pid_ == 0) {
