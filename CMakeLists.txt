@@ -32,6 +32,8 @@ endif()
 add_library(orthonet_warnings INTERFACE)
 target_compile_options(orthonet_warnings INTERFACE -Wall -Wextra -Werror)
 
+include(GNUInstallDirs)
+
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PCL 1.10 REQUIRED COMPONENTS common io features kdtree search)
@@ -61,7 +63,7 @@ add_subdirectory(client)
 add_subdirectory(server)
 get_filename_component(ORTHONET_SHARED_DIR_DEFAULT "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 add_subdirectory(tools/eval)
-# The model in the build tree.
+# The model in the build tree, install rules and the Debian packages (cpack -G DEB).
 add_subdirectory(deploy)
 if(ORTHONET_BUILD_BENCHMARKS)
   add_subdirectory(tools/bench)

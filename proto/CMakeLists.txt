@@ -29,7 +29,16 @@ orthonet_generate(${CMAKE_CURRENT_SOURCE_DIR} orthonet/v1/orthonet.proto _api_sr
 orthonet_generate(${ORTHONET_HEALTH_PROTO_ROOT} grpc/health/v1/health.proto _health_srcs)
 
 add_library(orthonet_proto ${_api_srcs} ${_health_srcs})
-target_include_directories(orthonet_proto SYSTEM PUBLIC ${_gen_dir})
-target_include_directories(orthonet_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(orthonet_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${_gen_dir}>)
+target_include_directories(orthonet_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(orthonet_proto PROPERTIES EXPORT_NAME proto)
+# orthonet-dev (client/CMakeLists.txt installs the library): the generated API headers and the
+# .proto (not health.pb.h: grpc/ is gRPC's own include folder).
+install(DIRECTORY ${_gen_dir}/orthonet DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev
+        FILES_MATCHING PATTERN "*.pb.h")
+install(DIRECTORY include/orthonet DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
+install(FILES orthonet/v1/orthonet.proto DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/orthonet/v1
+        COMPONENT dev)
 target_link_libraries(orthonet_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 set_target_properties(orthonet_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

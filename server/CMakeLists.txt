@@ -21,3 +21,4 @@ target_compile_definitions(orthonetd PRIVATE ORTHONET_VERSION="${PROJECT_VERSION
 target_link_libraries(orthonetd PRIVATE
   orthonet_warnings orthonet_core orthonet_storage orthonet_proto
   gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog Threads::Threads PkgConfig::LIBSYSTEMD)
+install(TARGETS orthonetd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -7,9 +7,21 @@
 #   tests/run.sh              unit, storage, accuracy, integration, deploy and reflection-client tests
 #   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core, storage and the
 #                             daemon suites under TSan, valgrind on the unit suites, then a
-#                             short libFuzzer run (what CI runs)
+#                             short libFuzzer run
+#   tests/run.sh --package    also builds the Debian packages, lints, installs, runs, purges them
+#                             (tests/deploy/package_test.sh: root on a throwaway machine only)
+#   CI runs tests/run.sh --sanitize --package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+sanitize=0
+package=0
+for arg in "$@"; do
+  case "$arg" in
+    --sanitize) sanitize=1 ;;
+    --package) package=1 ;;
+    *) echo "usage: $0 [--sanitize] [--package]" >&2; exit 2 ;;
+  esac
+done
 jobs=$(nproc)
 phase() { echo "==> $1 ($(( SECONDS - t0 )) s)"; t0=$SECONDS; }
 t0=$SECONDS
@@ -20,7 +32,12 @@ phase "build"
 ctest --test-dir build --output-on-failure -j "$jobs"
 phase "tests"
 
-if [ "${1:-}" = "--sanitize" ]; then
+if [ "$package" -eq 1 ]; then
+  tests/deploy/package_test.sh build "${ORTHONET_SHARED_DIR:-../shared}"
+  phase "Debian packages: build, lintian, install, run, purge"
+fi
+
+if [ "$sanitize" -eq 1 ]; then
   # -O1 -g, the sanitizers' recommended level (compiles ~30% faster than -O2; the tests' heavy
   # work is in Debian's uninstrumented OpenCV anyway), and without -DNDEBUG: assertions (ours,
   # Eigen's) are checked there too; only our code is instrumented (PCL,

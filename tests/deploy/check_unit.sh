@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Checks deploy/orthonetd.service with systemd's own tools, offline: no running systemd (works in
-# a container or CI) and no installed /usr/local/bin/orthonetd.
+# a container or CI) and no installed /usr/bin/orthonetd.
 #
 # Usage: tests/deploy/check_unit.sh PATH_TO_BUILT_ORTHONETD [UNIT_FILE]
 #
@@ -19,7 +19,7 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 unit_src="$(realpath -m "${2:-$here/../../deploy/orthonetd.service}")"
-installed_exec="/usr/local/bin/orthonetd"
+installed_exec="/usr/bin/orthonetd"
 
 if [[ $# -lt 1 || $# -gt 2 ]]; then
   echo "usage: $0 PATH_TO_BUILT_ORTHONETD [UNIT_FILE]" >&2

@@ -17,3 +17,4 @@ add_executable(orthonet-eval main.cpp eval_flags.cpp offline_command.cpp open_en
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
   nlohmann_json::nlohmann_json opencv_imgcodecs)
+install(TARGETS orthonet-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
