@@ -8,6 +8,7 @@
 
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/instance_memory.h"
+#include "orthonet/core/status_macros.h"
 #include "orthonet/core/view_renderer.h"
 
 namespace orthonet {
@@ -50,7 +51,7 @@ Status ParseAutoOr(const std::string& text, std::optional<T>& out, Parse parse) 
     return Status::Ok();
   }
   T value{};
-  if (Status s = parse(text, value); !s.ok()) return s;
+  ORTHONET_RETURN_IF_ERROR(parse(text, value));
   out = value;
   return Status::Ok();
 }
@@ -173,8 +174,8 @@ const std::vector<Option>& Options() {
        "shaded images: the nearest points whose spread gives each point's normal (3 to 1024)",
        [](ServerConfig& c, const std::string& v) {
          int k = 0;
-         if (Status s = ParseNumber("cnn_normal_neighbours", v, k); !s.ok()) return s;
-         if (Status s = CheckNormalNeighbours(k, "cnn_normal_neighbours"); !s.ok()) return s;
+         ORTHONET_RETURN_IF_ERROR(ParseNumber("cnn_normal_neighbours", v, k));
+         ORTHONET_RETURN_IF_ERROR(CheckNormalNeighbours(k, "cnn_normal_neighbours"));
          c.encoder.cnn.render.normal_neighbours = k;
          return Status::Ok();
        },
@@ -188,8 +189,8 @@ const std::vector<Option>& Options() {
        "blank border on each side of the object, fraction of the image side (0 to 0.4)",
        [](ServerConfig& c, const std::string& v) {
          float margin = 0;
-         if (Status s = ParseNumber("cnn_margin", v, margin); !s.ok()) return s;
-         if (Status s = CheckMargin(margin, "cnn_margin"); !s.ok()) return s;
+         ORTHONET_RETURN_IF_ERROR(ParseNumber("cnn_margin", v, margin));
+         ORTHONET_RETURN_IF_ERROR(CheckMargin(margin, "cnn_margin"));
          c.encoder.cnn.render.margin = margin;
          return Status::Ok();
        },
@@ -254,7 +255,7 @@ const std::vector<Option>& Options() {
        "auto = the encoder's measured best (cnn 3, good and vfh 1)",
        [](ServerConfig& c, const std::string& v) {
          return ParseAutoOr(v, c.neighbours, [](const std::string& t, std::uint32_t& k) {
-           if (Status s = ParseNumber("neighbours", t, k); !s.ok()) return s;
+           ORTHONET_RETURN_IF_ERROR(ParseNumber("neighbours", t, k));
            if (k == 0) return InvalidArgument("neighbours must be at least 1 (or auto)");
            return Status::Ok();
          });
@@ -310,7 +311,7 @@ const std::vector<Option>& Options() {
        "threads of one nearest-view scan when the memory is large (over ~1.6k descriptors of "
        "1280 values: views x stored frames); 0 = one per hardware thread; at most 256",
        [](ServerConfig& c, const std::string& v) {
-         if (Status s = ParseNumber("search_threads", v, c.search_threads); !s.ok()) return s;
+         ORTHONET_RETURN_IF_ERROR(ParseNumber("search_threads", v, c.search_threads));
          if (c.search_threads > 256) return InvalidArgument("search_threads must be at most 256");
          return Status::Ok();
        },
@@ -327,7 +328,7 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) { return c.search_index; }},
       {"index_probe", "lists of the cluster index a query scans (search_index = clusters)",
        [](ServerConfig& c, const std::string& v) {
-         if (Status s = ParseNumber("index_probe", v, c.index_probe); !s.ok()) return s;
+         ORTHONET_RETURN_IF_ERROR(ParseNumber("index_probe", v, c.index_probe));
          if (c.index_probe < 1 || c.index_probe > 65536) {
            return InvalidArgument("index_probe must be between 1 and 65536");
          }
@@ -475,7 +476,7 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
     }
   }
   if (!config_path.empty()) {
-    if (Status s = ApplyFile(config_path, cl.config); !s.ok()) return s;
+    ORTHONET_RETURN_IF_ERROR(ApplyFile(config_path, cl.config));
   }
   for (const auto& [key, value] : flags) {
     if (Status s = FindOption(key)->set(cl.config, value); !s.ok()) {

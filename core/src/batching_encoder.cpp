@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <future>
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 
 struct BatchingEncoder::Job {
@@ -50,7 +52,7 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
     // Refused at once, before the work of staging (checked again when the objects join).
     std::lock_guard lock(mu_);
     if (stop_) return Unavailable("the encoder is shutting down");
-    if (Status room = RoomLocked(objects.size()); !room.ok()) return room;
+    ORTHONET_RETURN_IF_ERROR(RoomLocked(objects.size()));
   }
   // The objects' own part of the work (the CNN's rendering) runs here, on the caller's thread,
   // while the encoder works on an earlier batch; the queue holds what only it can do.
@@ -73,7 +75,7 @@ StatusOr<std::vector<Descriptor>> BatchingEncoder::Submit(
       return DeadlineExceeded(
           "the caller's deadline passed before its objects reached the encoder");
     }
-    if (Status room = RoomLocked(objects.size()); !room.ok()) return room;
+    ORTHONET_RETURN_IF_ERROR(RoomLocked(objects.size()));
     queue_.push_back(&job);
     queued_objects_ += objects.size();
   }

@@ -14,6 +14,7 @@
 
 #include "orthonet/core/point_normals.h"
 #include "orthonet/core/projection.h"
+#include "orthonet/core/status_macros.h"
 
 namespace orthonet {
 
@@ -127,8 +128,8 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   if (options.render.resolution < 16 || options.render.resolution > 1024) {
     return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
   }
-  if (Status s = CheckMargin(options.render.margin); !s.ok()) return s;
-  if (Status s = CheckNormalNeighbours(options.render.normal_neighbours); !s.ok()) return s;
+  ORTHONET_RETURN_IF_ERROR(CheckMargin(options.render.margin));
+  ORTHONET_RETURN_IF_ERROR(CheckNormalNeighbours(options.render.normal_neighbours));
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
   if (!net.ok()) return net.status();
   if (options.threads > 0) cv::setNumThreads(options.threads);

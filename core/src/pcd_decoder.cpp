@@ -14,6 +14,8 @@
 #include <sstream>
 #include <vector>
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 namespace {
 
@@ -113,7 +115,7 @@ namespace {
 
 StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
   if (bytes.empty()) return InvalidArgument("PCD data is empty");
-  if (Status s = CheckHeaderSize(bytes); !s.ok()) return s;
+  ORTHONET_RETURN_IF_ERROR(CheckHeaderSize(bytes));
 
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f origin;

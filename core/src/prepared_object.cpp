@@ -1,10 +1,12 @@
 #include "orthonet/core/prepared_object.h"
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
                                        AxisSignRule rule) {
-  if (Status s = ValidateCloud(cloud, limits); !s.ok()) return s;
+  ORTHONET_RETURN_IF_ERROR(ValidateCloud(cloud, limits));
   StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, rule);
   if (!frame.ok()) return frame.status();
   PreparedObject object;

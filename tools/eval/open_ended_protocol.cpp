@@ -6,6 +6,8 @@
 #include <random>
 #include <set>
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 
 const char* const kProtocolDefinitions = R"(Protocol (paper V-C), per experiment:
@@ -71,7 +73,7 @@ StatusOr<ExperimentResult> RunExperiment(const InstancePool& pool, OpenEndedAgen
   const auto start = std::chrono::steady_clock::now();
   ExperimentResult result;
   result.seed = options.seed + experiment;
-  if (Status s = agent.Reset(); !s.ok()) return s;
+  ORTHONET_RETURN_IF_ERROR(agent.Reset());
 
   // Orders.
   std::vector<std::string> names;
@@ -101,7 +103,7 @@ StatusOr<ExperimentResult> RunExperiment(const InstancePool& pool, OpenEndedAgen
       // A category needs its teaching instances plus at least one to ask.
       if (instances[c].size() <= options.initial_instances) continue;
       std::span<const std::size_t> teach(instances[c].data(), options.initial_instances);
-      if (Status s = agent.Teach(names[c], teach); !s.ok()) return s;
+      ORTHONET_RETURN_IF_ERROR(agent.Teach(names[c], teach));
       cursor[c] = options.initial_instances;
       stored[c] = options.initial_instances;
       learned.push_back(c);
@@ -140,7 +142,7 @@ StatusOr<ExperimentResult> RunExperiment(const InstancePool& pool, OpenEndedAgen
     }
     const bool correct = *answer == names[c];
     if (!correct) {
-      if (Status s = agent.Correct(names[c], object); !s.ok()) return s;
+      ORTHONET_RETURN_IF_ERROR(agent.Correct(names[c], object));
       ++stored[c];
     }
     ++result.qci;
