@@ -2,9 +2,12 @@
 
 #include <mutex>
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 
-StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const Encoder& encoder,
+StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(MemoryStore& db,
+                                                             const Encoder& encoder,
                                                              StoredFrames frames,
                                                              DistanceKind distance,
                                                              SearchOptions search) {
@@ -25,7 +28,7 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(Database& db, const
   StatusOr<std::int64_t> version = db.DataVersion();
   if (!version.ok()) return version.status();
   memory->data_version_ = *version;
-  if (Status s = memory->ReadAll(memory->memory_, false, nullptr); !s.ok()) return s;
+  ORTHONET_RETURN_IF_ERROR(memory->ReadAll(memory->memory_, false, nullptr));
   memory->memory_.BuildIndex();
   return memory;
 }
@@ -80,7 +83,7 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
     }
     InstanceMemory fresh(dim, kind, options, FrameCount(frames_));
     std::size_t skipped = 0;
-    if (Status s = ReadAll(fresh, true, &skipped); !s.ok()) return s;
+    ORTHONET_RETURN_IF_ERROR(ReadAll(fresh, true, &skipped));
     fresh.BuildIndex();
     if (!locked_read) {
       exclusive.lock();

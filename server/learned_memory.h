@@ -1,4 +1,4 @@
-// LearnedMemory: the daemon's one learned memory, kept identical on disk (Database) and in RAM
+// LearnedMemory: the daemon's one learned memory, kept identical in its store (MemoryStore) and in RAM
 // (InstanceMemory). Writes go to disk first, then to RAM, under one exclusive lock, so a reader
 // never sees a view that is not committed, and a Teach acknowledged to one client is seen by the
 // next Recognize of any client. Reads share the lock.
@@ -12,7 +12,7 @@
 
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/instance_memory.h"
-#include "orthonet/storage/database.h"
+#include "orthonet/storage/memory_store.h"
 
 namespace orthonet {
 
@@ -26,7 +26,7 @@ class LearnedMemory {
   // Loads every stored view. Fails with FAILED_PRECONDITION when the database holds descriptors of
   // another encoder or stored under other frames (MemoryFingerprint: descriptors of different
   // encoders are never compared).
-  static StatusOr<std::unique_ptr<LearnedMemory>> Load(Database& db, const Encoder& encoder,
+  static StatusOr<std::unique_ptr<LearnedMemory>> Load(MemoryStore& db, const Encoder& encoder,
                                                        StoredFrames frames, DistanceKind distance,
                                                        SearchOptions search = {});
 
@@ -61,7 +61,7 @@ class LearnedMemory {
   StoredFrames frames() const { return frames_; }
 
  private:
-  LearnedMemory(Database& db, std::string fingerprint, StoredFrames frames, std::size_t dim,
+  LearnedMemory(MemoryStore& db, std::string fingerprint, StoredFrames frames, std::size_t dim,
                 DistanceKind distance, SearchOptions search)
       : db_(db),
         fingerprint_(std::move(fingerprint)),
@@ -71,7 +71,7 @@ class LearnedMemory {
   // when skip_foreign, else an error.
   Status ReadAll(InstanceMemory& into, bool skip_foreign, std::size_t* skipped) const;
 
-  Database& db_;
+  MemoryStore& db_;
   std::string fingerprint_;
   StoredFrames frames_;
   mutable std::shared_mutex mu_;

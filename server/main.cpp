@@ -29,7 +29,7 @@ namespace {
 // cannot be used exits 1).
 struct Opened {
   std::unique_ptr<Encoder> encoder;
-  std::unique_ptr<Database> db;
+  std::unique_ptr<MemoryStore> db;
   int exit_code = 0;
 };
 
@@ -41,11 +41,11 @@ Opened Open(const ServerConfig& config) {
     o.exit_code = 2;
     return o;
   }
-  DatabaseOptions db_options;
+  StoreOptions db_options;
   db_options.read_only = config.read_only;
   // A read-only memory must exist already: never create it.
   db_options.create = !config.read_only;
-  StatusOr<std::unique_ptr<Database>> db = Database::Open(config.database, db_options);
+  StatusOr<std::unique_ptr<MemoryStore>> db = OpenMemoryStore(config.database, db_options);
   if (!db.ok()) {
     log::Error(db.status().message());
     o.exit_code = 1;
@@ -66,7 +66,7 @@ int Reencode(const ServerConfig& config) {
   Opened opened = Open(config);
   if (opened.exit_code != 0) return opened.exit_code;
   Encoder* encoder = opened.encoder.get();
-  Database* db = opened.db.get();
+  MemoryStore* db = opened.db.get();
   const StoredFrames frames = ResolveStoredFrames(config, *encoder);
   const std::string fingerprint = MemoryFingerprint(encoder->fingerprint(), frames);
   log::Info("re-encoding " + config.database + " with " + fingerprint);
@@ -169,7 +169,7 @@ int Run(const ServerConfig& config) {
   Opened opened = Open(config);
   if (opened.exit_code != 0) return opened.exit_code;
   Encoder* encoder = opened.encoder.get();
-  Database* db = opened.db.get();
+  MemoryStore* db = opened.db.get();
   const StoredFrames frames = ResolveStoredFrames(config, *encoder);
   log::Info("database " + config.database + " (schema " + std::to_string(db->schema_version()) +
             "), encoder " + encoder->fingerprint() + ", taught views stored under " +

@@ -11,7 +11,7 @@
 #include <string>
 #include <unordered_map>
 
-#include "orthonet/storage/database.h"
+#include "orthonet/storage/memory_store.h"
 
 namespace orthonet {
 

@@ -112,7 +112,7 @@ NeighbourRule ResolveNeighbourRule(const ServerConfig& config, const Encoder& en
 }  // namespace
 
 RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& encoder,
-                                     Database& db, AccessControl access)
+                                     MemoryStore& db, AccessControl access)
     : config_(config),
       encoder_(encoder),
       queue_(dynamic_cast<const BatchingEncoder*>(&encoder)),
@@ -389,7 +389,7 @@ grpc::Status RecognizerService::GetMemoryInfoImpl(grpc::ServerContext* ctx,
   resp->set_unknown_distance(unknown_distance_);
   resp->set_schema_version(static_cast<std::uint32_t>(db_.schema_version()));
   resp->set_database_path(db_.path());
-  resp->set_database_bytes(db_.FileBytes());
+  resp->set_database_bytes(db_.StorageBytes());
   resp->set_min_points(static_cast<std::uint32_t>(config_.limits.min_points));
   resp->set_max_points(static_cast<std::uint32_t>(config_.limits.max_points));
   resp->set_max_views_per_request(config_.max_views_per_request);
@@ -557,7 +557,7 @@ grpc::Status RecognizerService::GetStatsImpl(grpc::ServerContext* ctx, const v1:
     resp->set_categories(counts.categories);
     resp->set_views(counts.views);
   }
-  resp->set_database_bytes(db_.FileBytes());
+  resp->set_database_bytes(db_.StorageBytes());
   if (const BatchingEncoder* queue = queue_) {
     const BatchingCounters c = queue->counters();
     v1::EncoderQueueStats* q = resp->mutable_encoder_queue();

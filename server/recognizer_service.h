@@ -21,7 +21,7 @@ namespace orthonet {
 
 class RecognizerService final : public v1::Recognizer::Service {
  public:
-  RecognizerService(const ServerConfig& config, const Encoder& encoder, Database& db,
+  RecognizerService(const ServerConfig& config, const Encoder& encoder, MemoryStore& db,
                     AccessControl access = {});
 
   // Until this is called every RPC answers UNAVAILABLE ("still loading").
@@ -117,7 +117,7 @@ class RecognizerService final : public v1::Recognizer::Service {
   const ServerConfig& config_;
   const Encoder& encoder_;
   const BatchingEncoder* queue_;  // encoder_ if it queues work, else null
-  Database& db_;
+  MemoryStore& db_;
   DistanceKind distance_;
   float unknown_distance_;
   NeighbourRule rule_;  // config's neighbours and vote_rule, "auto" resolved by the encoder

@@ -1,6 +1,14 @@
-# orthonet_storage: the learned memory on disk (SQLite). Knows nothing of gRPC.
-add_library(orthonet_storage src/database.cpp)
-target_include_directories(orthonet_storage PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# orthonet_storage: the learned memory on disk. Knows nothing of gRPC. The daemon and the tools
+# see MemoryStore (include/); src/sqlite/ is the SQLite backend, the one place that knows SQL.
+add_library(orthonet_storage
+  src/memory_store.cpp
+  src/sqlite/sqlite_files.cpp
+  src/sqlite/sqlite_open.cpp
+  src/sqlite/sqlite_schema.cpp
+  src/sqlite/sqlite_statement.cpp
+  src/sqlite/sqlite_store.cpp)
+target_include_directories(orthonet_storage PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(orthonet_storage
   PUBLIC orthonet_core
   PRIVATE orthonet_warnings SQLite::SQLite3)

@@ -1,6 +1,6 @@
 // What the learned memory costs on disk and at start-up: a Teach's durable commit (one view, one
 // transaction, synchronous=FULL), and loading 100k stored views into the RAM index the way
-// orthonetd starts (Database::ForEachView -> InstanceMemory::Add), for float32 and float16 RAM.
+// orthonetd starts (MemoryStore::ForEachView -> InstanceMemory::Add), for float32 and float16 RAM.
 // Counters give the bytes per view on disk (file size / views) and in RAM (descriptor matrix).
 // The 100k-view file is built once per run in a temporary folder (about 1.7 GB: each view keeps
 // its 1,024-point raw cloud for re-encoding) and removed at exit. Its pages are in the OS cache
@@ -17,7 +17,7 @@
 #include <random>
 
 #include "orthonet/core/instance_memory.h"
-#include "orthonet/storage/database.h"
+#include "orthonet/storage/memory_store.h"
 
 namespace orthonet {
 namespace {
@@ -68,7 +68,7 @@ NewView RandomView(std::mt19937& rng) {
 
 void BM_TeachCommitOneView(benchmark::State& state) {
   const std::string path = (Dir().path() / "commit.db").string();
-  std::unique_ptr<Database> db = std::move(Database::Open(path)).value();
+  std::unique_ptr<MemoryStore> db = std::move(OpenMemoryStore(path)).value();
   std::mt19937 rng(1);
   const std::vector<NewView> views{RandomView(rng)};
   std::uint64_t n = 0;
@@ -86,7 +86,7 @@ const std::string& HundredThousandViews() {
     const char* keep = std::getenv("ORTHONET_BENCH_100K_DB");
     const std::string p = keep ? std::string(keep) : (Dir().path() / "100k.db").string();
     if (keep && std::filesystem::exists(p)) return p;
-    std::unique_ptr<Database> db = std::move(Database::Open(p)).value();
+    std::unique_ptr<MemoryStore> db = std::move(OpenMemoryStore(p)).value();
     std::mt19937 rng(2);
     std::vector<NewView> batch;
     for (std::size_t v = 0; v < 100'000; v += batch.size()) {
@@ -112,7 +112,7 @@ void BM_StartupLoad100kViews(benchmark::State& state) {
   double resident = 0;
   for (auto _ : state) {
     const double before = ResidentBytes();
-    std::unique_ptr<Database> db = std::move(Database::Open(path)).value();
+    std::unique_ptr<MemoryStore> db = std::move(OpenMemoryStore(path)).value();
     InstanceMemory memory(kDim, DistanceKind::kChiSquared, {precision, 1});
     memory.Reserve(db->CountViews().value());  // as orthonetd's LearnedMemory does
     Status s = db->ForEachView([&](LoadedView&& v) { memory.Add(v.id, v.category, v.descriptor); });
@@ -134,7 +134,7 @@ void BM_StartupLoad100kViews(benchmark::State& state) {
 void BM_StartupReadOnly100kViews(benchmark::State& state) {
   const std::string& path = HundredThousandViews();
   for (auto _ : state) {
-    std::unique_ptr<Database> db = std::move(Database::Open(path)).value();
+    std::unique_ptr<MemoryStore> db = std::move(OpenMemoryStore(path)).value();
     std::size_t n = 0;
     Status s = db->ForEachView([&](LoadedView&& v) { n += v.descriptor.size(); });
     if (!s.ok()) state.SkipWithError(s.message().c_str());

@@ -1,46 +1,66 @@
-// The learned memory on a real SQLite file: round trip, reopen, schema version, refusal of
-// foreign files, retry-safe request ids, and concurrent writers from two connections.
+// The storage test suite: what the daemon needs of every MemoryStore backend (round trip,
+// reopen, retry-safe request ids, read-only, re-encoding, two stores on one memory writing at
+// once, edits surviving a reopen), run against each backend in kBackends through the interface
+// only. Backend-specific behaviour (SQLite's files) is tested beside its backend.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sqlite3.h>
 
 #include <atomic>
 #include <filesystem>
-#include <fstream>
+#include <functional>
 #include <thread>
 
-#include "orthonet/storage/database.h"
+#include "orthonet/storage/memory_store.h"
+#include "store_test_views.h"
 #include "test_dir.h"
 
 namespace orthonet {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::View;
 
-class DatabaseTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = testing::FreshTestDir("orthonet_db_test");
-    path_ = (dir_ / "memory.db").string();
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+// What a read-only store must never change, as a backend sees it; kAbsent for no memory at all.
+constexpr const char* kAbsent = "absent";
 
-  static NewView View(float seed, std::size_t points = 4) {
-    NewView v;
-    v.descriptor = {seed, 1 - seed, 0.5f};
-    for (std::size_t i = 0; i < points * 3; ++i) v.xyz.push_back(seed + static_cast<float>(i));
-    v.frame_id = "camera";
-    return v;
-  }
-
-  fs::path dir_;
-  std::string path_;
+struct StoreBackend {
+  std::string name;
+  // Where a new memory goes, inside `dir` (a fresh empty folder of the test's).
+  std::function<std::string(const fs::path& dir)> location;
+  // The memory's state at `location`, compared before and after read-only use.
+  std::function<std::string(const std::string& location)> state;
 };
 
-TEST_F(DatabaseTest, CreatesSchemaAndRoundTripsViews) {
-  auto db = Database::Open(path_);
+// SQLite: a file; its state is its size and modification time (what a write would change).
+StoreBackend Sqlite() {
+  return {"sqlite", [](const fs::path& dir) { return (dir / "memory.db").string(); },
+          [](const std::string& path) -> std::string {
+            if (!fs::exists(path)) return kAbsent;
+            return std::to_string(fs::file_size(path)) + "/" +
+                   std::to_string(fs::last_write_time(path).time_since_epoch().count());
+          }};
+}
+
+class MemoryStoreTest : public ::testing::TestWithParam<StoreBackend> {
+ protected:
+  void SetUp() override {
+    dir_ = testing::FreshTestDir("orthonet_store_test");
+    location_ = GetParam().location(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  StatusOr<std::unique_ptr<MemoryStore>> Open(const StoreOptions& options = {}) {
+    return OpenMemoryStore(location_, options);
+  }
+  std::string State() const { return GetParam().state(location_); }
+
+  fs::path dir_;
+  std::string location_;
+};
+
+TEST_P(MemoryStoreTest, CreatesSchemaAndRoundTripsViews) {
+  auto db = Open();
   ASSERT_TRUE(db.ok()) << db.status().ToString();
-  EXPECT_EQ((*db)->schema_version(), Database::kSchemaVersion);
+  EXPECT_EQ((*db)->schema_version(), MemoryStore::kSchemaVersion);
   std::vector<NewView> views{View(0.1f), View(0.2f)};
   auto r = (*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", views, "robot-a", "");
   ASSERT_TRUE(r.ok()) << r.status().ToString();
@@ -69,16 +89,16 @@ TEST_F(DatabaseTest, CreatesSchemaAndRoundTripsViews) {
   EXPECT_EQ((*cats)[0].corrected_views, 1u);
 }
 
-TEST_F(DatabaseTest, SurvivesReopen) {
+TEST_P(MemoryStoreTest, SurvivesReopen) {
   std::vector<std::uint64_t> ids;
   {
-    auto db = Database::Open(path_);
+    auto db = Open();
     ASSERT_TRUE(db.ok());
     ids = (*db)
               ->InsertViews("box", ViewSource::kTeach, "enc/1", std::vector{View(0.5f)}, "", "")
               ->view_ids;
   }
-  auto db = Database::Open(path_);
+  auto db = Open();
   ASSERT_TRUE(db.ok());
   std::vector<LoadedView> loaded;
   ASSERT_TRUE((*db)->ForEachView([&](LoadedView&& v) { loaded.push_back(std::move(v)); }).ok());
@@ -91,31 +111,8 @@ TEST_F(DatabaseTest, SurvivesReopen) {
   EXPECT_EQ((*counts)[0].first, "enc/1");
 }
 
-TEST_F(DatabaseTest, RawCloudIsStoredForReencoding) {
-  {
-    auto db = Database::Open(path_);
-    ASSERT_TRUE(db.ok());
-    ASSERT_TRUE(
-        (*db)
-            ->InsertViews("box", ViewSource::kTeach, "e", std::vector{View(1, 1000)}, "", "")
-            .ok());
-  }
-  sqlite3* raw = nullptr;
-  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
-  sqlite3_stmt* st = nullptr;
-  ASSERT_EQ(sqlite3_prepare_v2(raw, "SELECT length(cloud_xyz), n_points, frame_id FROM views", -1,
-                               &st, nullptr),
-            SQLITE_OK);
-  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(st, 0), 1000 * 12);
-  EXPECT_EQ(sqlite3_column_int(st, 1), 1000);
-  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 2)), "camera");
-  sqlite3_finalize(st);
-  sqlite3_close(raw);
-}
-
-TEST_F(DatabaseTest, RequestIdIsAppliedOnce) {
-  auto db = Database::Open(path_);
+TEST_P(MemoryStoreTest, RequestIdIsAppliedOnce) {
+  auto db = Open();
   ASSERT_TRUE(db.ok());
   auto first =
       (*db)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.1f)}, "", "req-1");
@@ -133,60 +130,22 @@ TEST_F(DatabaseTest, RequestIdIsAppliedOnce) {
   EXPECT_EQ(*(*db)->CountViews(), 1u);
 }
 
-TEST_F(DatabaseTest, RefusesAForeignSqliteFileAndLeavesItUntouched) {
-  sqlite3* raw = nullptr;
-  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(raw, "CREATE TABLE accounts(id INTEGER); INSERT INTO accounts VALUES (1);",
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK);
-  sqlite3_close(raw);
-  const auto before = fs::last_write_time(path_);
-  const auto size = fs::file_size(path_);
-  auto db = Database::Open(path_);
-  EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(db.status().message(), ::testing::HasSubstr("not an orthonet memory"));
-  EXPECT_EQ(fs::last_write_time(path_), before);
-  EXPECT_EQ(fs::file_size(path_), size);
-  EXPECT_FALSE(fs::exists(path_ + "-wal"));
-}
-
-TEST_F(DatabaseTest, RefusesAFileThatIsNotSqlite) {
-  { std::ofstream(path_) << std::string(4096, 'x'); }
-  auto db = Database::Open(path_);
-  EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(db.status().message(), ::testing::HasSubstr("not a usable SQLite database"));
-  EXPECT_EQ(fs::file_size(path_), 4096u);
-}
-
-TEST_F(DatabaseTest, RefusesANewerSchema) {
-  { ASSERT_TRUE(Database::Open(path_).ok()); }
-  sqlite3* raw = nullptr;
-  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(raw, "UPDATE orthonet_schema SET version = 99", nullptr, nullptr, nullptr),
-            SQLITE_OK);
-  sqlite3_close(raw);
-  auto db = Database::Open(path_);
-  EXPECT_EQ(db.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(db.status().message(), ::testing::HasSubstr("newer"));
-}
-
-TEST_F(DatabaseTest, ReadOnlyReadsEverythingRefusesEveryWriteAndNeverChangesTheFile) {
+TEST_P(MemoryStoreTest, ReadOnlyReadsEverythingRefusesEveryWriteAndNeverChangesTheMemory) {
   std::uint64_t view_id = 0;
   {
-    auto db = Database::Open(path_);
+    auto db = Open();
     ASSERT_TRUE(db.ok());
     view_id = (*db)
                   ->InsertViews("box", ViewSource::kTeach, "enc/1", std::vector{View(0.5f)}, "", "")
                   ->view_ids[0];
   }
-  const auto before = fs::last_write_time(path_);
-  const auto size = fs::file_size(path_);
-  DatabaseOptions options;
+  const std::string before = State();
+  StoreOptions options;
   options.read_only = true;
-  auto db = Database::Open(path_, options);
+  auto db = Open(options);
   ASSERT_TRUE(db.ok()) << db.status().ToString();
   EXPECT_TRUE((*db)->read_only());
-  EXPECT_EQ((*db)->schema_version(), Database::kSchemaVersion);
+  EXPECT_EQ((*db)->schema_version(), MemoryStore::kSchemaVersion);
   EXPECT_EQ(*(*db)->CountViews(), 1u);
   std::vector<LoadedView> loaded;
   ASSERT_TRUE((*db)->ForEachView([&](LoadedView&& v) { loaded.push_back(std::move(v)); }).ok());
@@ -209,28 +168,12 @@ TEST_F(DatabaseTest, ReadOnlyReadsEverythingRefusesEveryWriteAndNeverChangesTheF
     EXPECT_THAT(s.message(), ::testing::HasSubstr("read-only"));
   }
   EXPECT_EQ(*(*db)->CountViews(), 1u);
-  std::move(db).value().reset();  // closed before the file is compared
-  EXPECT_EQ(fs::last_write_time(path_), before);
-  EXPECT_EQ(fs::file_size(path_), size);
+  std::move(db).value().reset();  // closed before the memory is compared
+  EXPECT_EQ(State(), before);
 }
 
-TEST_F(DatabaseTest, ReadOnlyNeitherCreatesNorMigrates) {
-  DatabaseOptions options;
-  options.read_only = true;
-  auto missing = Database::Open(path_, options);
-  EXPECT_EQ(missing.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(missing.status().message(), ::testing::HasSubstr("does not exist"));
-  EXPECT_FALSE(fs::exists(path_));
-  // An empty SQLite file is not a memory to serve.
-  { std::ofstream(path_).flush(); }
-  auto empty = Database::Open(path_, options);
-  EXPECT_EQ(empty.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(empty.status().message(), ::testing::HasSubstr("is empty"));
-  EXPECT_EQ(fs::file_size(path_), 0u);
-}
-
-TEST_F(DatabaseTest, ReencodeReplacesEveryDescriptorOrNone) {
-  auto db = Database::Open(path_);
+TEST_P(MemoryStoreTest, ReencodeReplacesEveryDescriptorOrNone) {
+  auto db = Open();
   ASSERT_TRUE(db.ok());
   ASSERT_TRUE(
       (*db)
@@ -260,13 +203,13 @@ TEST_F(DatabaseTest, ReencodeReplacesEveryDescriptorOrNone) {
   EXPECT_EQ(loaded[2].descriptor, (std::vector<float>{0.3f, 12.0f}));
 }
 
-TEST_F(DatabaseTest, ConcurrentWritersOnTwoConnectionsWaitForEachOther) {
+TEST_P(MemoryStoreTest, ConcurrentWritersOnTwoConnectionsWaitForEachOther) {
   // Two daemons sharing one file: each has its own connection; busy_timeout serialises them.
-  auto a = Database::Open(path_), b = Database::Open(path_);
+  auto a = Open(), b = Open();
   ASSERT_TRUE(a.ok() && b.ok());
   constexpr int kPerWriter = 60;
   std::atomic<int> failures{0};
-  auto writer = [&](Database& db, const std::string& category) {
+  auto writer = [&](MemoryStore& db, const std::string& category) {
     for (int i = 0; i < kPerWriter; ++i) {
       auto r =
           db.InsertViews(category, ViewSource::kTeach, "e", std::vector{View(0.1f, 50)}, "", "");
@@ -288,9 +231,9 @@ TEST_F(DatabaseTest, ConcurrentWritersOnTwoConnectionsWaitForEachOther) {
   EXPECT_EQ((*cats)[1].views, 2u * kPerWriter);
 }
 
-TEST_F(DatabaseTest, ForgetDeleteAndRenameSurviveReopen) {
+TEST_P(MemoryStoreTest, ForgetDeleteAndRenameSurviveReopen) {
   {
-    auto db = Database::Open(path_);
+    auto db = Open();
     ASSERT_TRUE(db.ok());
     auto mug = (*db)->InsertViews("mug", ViewSource::kTeach, "e",
                                   std::vector{View(0.1f), View(0.2f)}, "a", "teach-mug");
@@ -335,7 +278,7 @@ TEST_F(DatabaseTest, ForgetDeleteAndRenameSurviveReopen) {
     EXPECT_EQ(one->category_views, 2u);
   }
   {
-    auto db = Database::Open(path_);
+    auto db = Open();
     ASSERT_TRUE(db.ok());
     auto cats = (*db)->ListCategories();
     ASSERT_TRUE(cats.ok());
@@ -356,6 +299,20 @@ TEST_F(DatabaseTest, ForgetDeleteAndRenameSurviveReopen) {
     EXPECT_EQ(again->category_views, 1u);
   }
 }
+
+TEST_P(MemoryStoreTest, ReadOnlyNeverCreates) {
+  StoreOptions options;
+  options.read_only = true;
+  auto missing = Open(options);
+  EXPECT_EQ(missing.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(missing.status().message(), ::testing::HasSubstr("does not exist"));
+  EXPECT_EQ(State(), kAbsent);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite()),
+                         [](const ::testing::TestParamInfo<StoreBackend>& info) {
+                           return info.param.name;
+                         });
 
 }  // namespace
 }  // namespace orthonet

@@ -1,0 +1,403 @@
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <ctime>
+#include <sstream>
+
+#include "orthonet/core/status_macros.h"
+#include "sqlite_files.h"
+#include "sqlite_statement.h"
+#include "sqlite_store.h"
+
+// The memory's operations on SQLite: each write one transaction under the connection's mutex.
+namespace orthonet {
+namespace {
+
+using sqlite::Stmt;
+using sqlite::Transaction;
+
+std::string JoinIds(const std::vector<std::uint64_t>& ids) {
+  std::ostringstream os;
+  for (std::size_t i = 0; i < ids.size(); ++i) os << (i ? "," : "") << ids[i];
+  return os.str();
+}
+
+std::vector<std::uint64_t> SplitIds(const std::string& s) {
+  std::vector<std::uint64_t> ids;
+  std::istringstream is(s);
+  std::string part;
+  while (std::getline(is, part, ',')) {
+    if (!part.empty()) ids.push_back(std::stoull(part));
+  }
+  return ids;
+}
+
+}  // namespace
+
+StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewSource source,
+                                                std::string_view encoder,
+                                                std::span<const NewView> views,
+                                                std::string_view client,
+                                                std::string_view request_id) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+
+  if (!request_id.empty()) {
+    Stmt r(db_,
+           "SELECT category, created, view_ids, category_views FROM requests "
+           "WHERE request_id = ?");
+    if (r.Bind(1, request_id).Step() == SQLITE_ROW) {
+      InsertResult prior;
+      prior.category = r.Text(0);
+      if (prior.category != category) {
+        return InvalidArgument("request_id '" + std::string(request_id) +
+                               "' was already used for category '" + prior.category +
+                               "'; use a new request_id for a new request");
+      }
+      prior.created = r.Int(1) != 0;
+      prior.view_ids = SplitIds(r.Text(2));
+      prior.category_views = static_cast<std::uint64_t>(r.Int(3));
+      prior.replayed = true;
+      return prior;
+    }
+  }
+
+  const std::int64_t now = static_cast<std::int64_t>(std::time(nullptr));
+  InsertResult result;
+  result.category = std::string(category);
+  std::int64_t category_id = 0;
+  {
+    Stmt f(db_, "SELECT id FROM categories WHERE name = ?");
+    if (f.Bind(1, category).Step() == SQLITE_ROW) {
+      category_id = f.Int(0);
+    } else {
+      Stmt c(db_, "INSERT INTO categories(name, created_at, updated_at) VALUES (?, ?, ?)");
+      if (c.Bind(1, category).Bind(2, now).Bind(3, now).Step() != SQLITE_DONE) {
+        return sqlite::ErrorStatus(db_, "cannot create category");
+      }
+      category_id = sqlite3_last_insert_rowid(db_);
+      result.created = true;
+    }
+  }
+  Stmt ins(db_,
+           "INSERT INTO views(category_id, source, encoder, descriptor, cloud_xyz, cloud_rgb, "
+           "frame_id, n_points, client, request_id, created_at) "
+           "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!ins.prepared()) return ins.Error("cannot prepare view insert");
+  for (const NewView& v : views) {
+    ins.Reset();
+    ins.Bind(1, category_id)
+        .Bind(2, ViewSourceName(source))
+        .Bind(3, encoder)
+        .BindBlob(4, v.descriptor.data(), v.descriptor.size() * sizeof(float))
+        .BindBlob(5, v.xyz.data(), v.xyz.size() * sizeof(float))
+        .BindBlob(6, v.rgb.data(), v.rgb.size())
+        .Bind(7, v.frame_id)
+        .Bind(8, static_cast<std::int64_t>(v.xyz.size() / 3))
+        .Bind(9, client)
+        .Bind(10, request_id)
+        .Bind(11, now);
+    if (ins.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot store view");
+    result.view_ids.push_back(static_cast<std::uint64_t>(sqlite3_last_insert_rowid(db_)));
+  }
+  {
+    Stmt u(db_, "UPDATE categories SET updated_at = ? WHERE id = ?");
+    if (u.Bind(1, now).Bind(2, category_id).Step() != SQLITE_DONE) {
+      return sqlite::ErrorStatus(db_, "cannot update category");
+    }
+    Stmt n(db_, "SELECT count(*) FROM views WHERE category_id = ?");
+    n.Bind(1, category_id).Step();
+    result.category_views = static_cast<std::uint64_t>(n.Int(0));
+  }
+  if (!request_id.empty()) {
+    Stmt r(db_,
+           "INSERT INTO requests(request_id, category, created, view_ids, category_views, "
+           "created_at) VALUES (?, ?, ?, ?, ?, ?)");
+    r.Bind(1, request_id)
+        .Bind(2, category)
+        .Bind(3, std::int64_t{result.created})
+        .Bind(4, JoinIds(result.view_ids))
+        .Bind(5, static_cast<std::int64_t>(result.category_views))
+        .Bind(6, now);
+    if (r.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot record request id");
+  }
+  ORTHONET_RETURN_IF_ERROR(tx.Commit());
+  return result;
+}
+
+Status SqliteStore::ForEachView(const std::function<void(LoadedView&&)>& fn) const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_,
+         "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
+         "JOIN categories c ON c.id = v.category_id ORDER BY v.id");
+  if (!q.prepared()) return q.Error("cannot read views");
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    fn(LoadedView{static_cast<std::uint64_t>(q.Int(0)), q.Text(1), q.Text(2), q.Floats(3)});
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot read views");
+  return Status::Ok();
+}
+
+StatusOr<std::uint64_t> SqliteStore::Reencode(
+    std::string_view encoder,
+    const std::function<StatusOr<std::vector<float>>(const RawView&)>& encode,
+    const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  std::uint64_t total = 0;
+  {
+    Stmt n(db_, "SELECT count(*) FROM views");
+    n.Step();
+    total = static_cast<std::uint64_t>(n.Int(0));
+  }
+  Stmt q(db_, "SELECT id, cloud_xyz, cloud_rgb, frame_id FROM views ORDER BY id");
+  Stmt u(db_, "UPDATE views SET descriptor = ?, encoder = ? WHERE id = ?");
+  std::uint64_t done = 0;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    RawView raw{static_cast<std::uint64_t>(q.Int(0)), q.Floats(1), q.Bytes(2), q.Text(3)};
+    StatusOr<std::vector<float>> d = encode(raw);
+    if (!d.ok()) {
+      return Status(d.status().code(),
+                    "view " + std::to_string(raw.id) + ": " + d.status().message());
+    }
+    u.Reset();
+    u.BindBlob(1, d->data(), d->size() * sizeof(float))
+        .Bind(2, encoder)
+        .Bind(3, static_cast<std::int64_t>(raw.id));
+    if (u.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot update view");
+    ++done;
+    if (progress) progress(done, total);
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot read views");
+  ORTHONET_RETURN_IF_ERROR(tx.Commit());
+  return done;
+}
+
+StatusOr<std::vector<CategoryRecord>> SqliteStore::ListCategories() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_,
+         "SELECT c.name, count(v.id), "
+         "coalesce(sum(v.source = 'teach'), 0), coalesce(sum(v.source = 'correct'), 0), "
+         "c.created_at, c.updated_at FROM categories c "
+         "LEFT JOIN views v ON v.category_id = c.id GROUP BY c.id ORDER BY c.name");
+  std::vector<CategoryRecord> out;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    out.push_back({q.Text(0), static_cast<std::uint64_t>(q.Int(1)),
+                   static_cast<std::uint64_t>(q.Int(2)), static_cast<std::uint64_t>(q.Int(3)),
+                   q.Int(4), q.Int(5)});
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot list categories");
+  return out;
+}
+
+StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> SqliteStore::GetCategory(
+    std::string_view category) const {
+  std::lock_guard lock(mu_);
+  std::pair<CategoryRecord, std::vector<ViewRecord>> out;
+  Stmt c(db_, "SELECT c.id, c.name, c.created_at, c.updated_at FROM categories c WHERE c.name = ?");
+  if (c.Bind(1, category).Step() != SQLITE_ROW) {
+    return NotFound("no category '" + std::string(category) +
+                    "' (ListCategories shows the learned ones; labels are case sensitive)");
+  }
+  out.first.name = c.Text(1);
+  out.first.created_at = c.Int(2);
+  out.first.updated_at = c.Int(3);
+  Stmt q(db_,
+         "SELECT id, source, encoder, n_points, frame_id, client, coalesce(request_id, ''), "
+         "created_at FROM views WHERE category_id = ? ORDER BY id");
+  q.Bind(1, c.Int(0));
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    ViewRecord v;
+    v.id = static_cast<std::uint64_t>(q.Int(0));
+    v.source = q.Text(1) == "correct" ? ViewSource::kCorrect : ViewSource::kTeach;
+    v.encoder = q.Text(2);
+    v.points = static_cast<std::uint64_t>(q.Int(3));
+    v.frame_id = q.Text(4);
+    v.client = q.Text(5);
+    v.request_id = q.Text(6);
+    v.created_at = q.Int(7);
+    ++out.first.views;
+    ++(v.source == ViewSource::kTeach ? out.first.taught_views : out.first.corrected_views);
+    out.second.push_back(std::move(v));
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot read views");
+  return out;
+}
+
+StatusOr<std::uint64_t> SqliteStore::DeleteCategory(std::string_view category) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  Stmt f(db_, "SELECT id FROM categories WHERE name = ?");
+  if (f.Bind(1, category).Step() != SQLITE_ROW) {
+    return NotFound("no category '" + std::string(category) + "'; nothing was removed");
+  }
+  const std::int64_t id = f.Int(0);
+  Stmt d(db_, "DELETE FROM views WHERE category_id = ?");
+  if (d.Bind(1, id).Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot remove views");
+  const auto removed = static_cast<std::uint64_t>(sqlite3_changes(db_));
+  Stmt c(db_, "DELETE FROM categories WHERE id = ?");
+  if (c.Bind(1, id).Step() != SQLITE_DONE)
+    return sqlite::ErrorStatus(db_, "cannot remove category");
+  Stmt r(db_, "DELETE FROM requests WHERE category = ?");
+  if (r.Bind(1, category).Step() != SQLITE_DONE)
+    return sqlite::ErrorStatus(db_, "cannot remove requests");
+  ORTHONET_RETURN_IF_ERROR(tx.Commit());
+  return removed;
+}
+
+StatusOr<DeletedView> SqliteStore::DeleteView(std::uint64_t view_id) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  Stmt f(db_,
+         "SELECT c.id, c.name FROM views v JOIN categories c ON c.id = v.category_id "
+         "WHERE v.id = ?");
+  if (f.Bind(1, static_cast<std::int64_t>(view_id)).Step() != SQLITE_ROW) {
+    return NotFound("no stored view " + std::to_string(view_id) +
+                    "; GetCategory lists a category's view ids");
+  }
+  const std::int64_t category_id = f.Int(0);
+  DeletedView result{f.Text(1), 0};
+  Stmt d(db_, "DELETE FROM views WHERE id = ?");
+  if (d.Bind(1, static_cast<std::int64_t>(view_id)).Step() != SQLITE_DONE) {
+    return sqlite::ErrorStatus(db_, "cannot remove view");
+  }
+  Stmt n(db_, "SELECT count(*) FROM views WHERE category_id = ?");
+  n.Bind(1, category_id).Step();
+  result.category_views = static_cast<std::uint64_t>(n.Int(0));
+  const std::int64_t now = static_cast<std::int64_t>(std::time(nullptr));
+  Stmt u(db_, result.category_views == 0 ? "DELETE FROM categories WHERE id = ?2"
+                                         : "UPDATE categories SET updated_at = ?1 WHERE id = ?2");
+  if (u.Bind(1, now).Bind(2, category_id).Step() != SQLITE_DONE) {
+    return sqlite::ErrorStatus(db_, "cannot update category");
+  }
+  ORTHONET_RETURN_IF_ERROR(tx.Commit());
+  return result;
+}
+
+StatusOr<RenameResult> SqliteStore::RenameCategory(std::string_view from, std::string_view to) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  if (from == to) return InvalidArgument("'" + std::string(from) + "' is already its name");
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  Stmt f(db_, "SELECT id FROM categories WHERE name = ?");
+  if (f.Bind(1, from).Step() != SQLITE_ROW) {
+    return NotFound("no category '" + std::string(from) + "'; nothing was renamed");
+  }
+  const std::int64_t from_id = f.Int(0);
+  const std::int64_t now = static_cast<std::int64_t>(std::time(nullptr));
+  RenameResult result;
+  Stmt t(db_, "SELECT id FROM categories WHERE name = ?");
+  std::int64_t to_id = from_id;
+  if (t.Bind(1, to).Step() == SQLITE_ROW) {
+    to_id = t.Int(0);
+    result.merged = true;
+    Stmt m(db_, "UPDATE views SET category_id = ? WHERE category_id = ?");
+    if (m.Bind(1, to_id).Bind(2, from_id).Step() != SQLITE_DONE) {
+      return sqlite::ErrorStatus(db_, "cannot move views");
+    }
+    result.moved_views = static_cast<std::uint64_t>(sqlite3_changes(db_));
+    Stmt d(db_, "DELETE FROM categories WHERE id = ?");
+    if (d.Bind(1, from_id).Step() != SQLITE_DONE)
+      return sqlite::ErrorStatus(db_, "cannot merge category");
+  } else {
+    Stmt r(db_, "UPDATE categories SET name = ? WHERE id = ?");
+    if (r.Bind(1, to).Bind(2, from_id).Step() != SQLITE_DONE) {
+      return sqlite::ErrorStatus(db_, "cannot rename category");
+    }
+  }
+  Stmt u(db_, "UPDATE categories SET updated_at = ? WHERE id = ?");
+  if (u.Bind(1, now).Bind(2, to_id).Step() != SQLITE_DONE) {
+    return sqlite::ErrorStatus(db_, "cannot update category");
+  }
+  Stmt q(db_, "UPDATE requests SET category = ? WHERE category = ?");
+  if (q.Bind(1, to).Bind(2, from).Step() != SQLITE_DONE) {
+    return sqlite::ErrorStatus(db_, "cannot update requests");
+  }
+  Stmt n(db_, "SELECT count(*) FROM views WHERE category_id = ?");
+  n.Bind(1, to_id).Step();
+  result.category_views = static_cast<std::uint64_t>(n.Int(0));
+  if (!result.merged) result.moved_views = result.category_views;
+  ORTHONET_RETURN_IF_ERROR(tx.Commit());
+  return result;
+}
+
+StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> SqliteStore::EncoderCounts() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "SELECT encoder, count(*) FROM views GROUP BY encoder ORDER BY encoder");
+  std::vector<std::pair<std::string, std::uint64_t>> out;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    out.emplace_back(q.Text(0), static_cast<std::uint64_t>(q.Int(1)));
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot count views");
+  return out;
+}
+
+StatusOr<std::uint64_t> SqliteStore::CountViews() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "SELECT count(*) FROM views");
+  if (q.Step() != SQLITE_ROW) return q.Error("cannot count views");
+  return static_cast<std::uint64_t>(q.Int(0));
+}
+
+StatusOr<std::int64_t> SqliteStore::DataVersion() const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_, "PRAGMA data_version");
+  if (q.Step() != SQLITE_ROW) return q.Error("cannot read data_version");
+  return q.Int(0);
+}
+
+StatusOr<std::uint64_t> SqliteStore::Backup(const std::string& destination) const {
+  if (::access(destination.c_str(), F_OK) == 0) {
+    return AlreadyExists(destination +
+                         " exists already; choose a new name (backups never overwrite)");
+  }
+  sqlite3* reader = nullptr;
+  // The way this connection was opened (an immutable read-only memory cannot be read otherwise).
+  const int flags = SQLITE_OPEN_READONLY | (read_only_ ? SQLITE_OPEN_URI : 0);
+  if (sqlite3_open_v2(read_only_ ? open_name_.c_str() : path_.c_str(), &reader, flags, nullptr) !=
+      SQLITE_OK) {
+    std::string msg = reader ? sqlite3_errmsg(reader) : "out of memory";
+    sqlite3_close(reader);
+    return Internal("cannot open " + path_ + " for the backup: " + msg);
+  }
+  sqlite3_busy_timeout(reader, 5000);
+  Status result = Status::Ok();
+  {
+    Stmt v(reader, "VACUUM INTO ?");
+    if (!v.prepared()) {
+      result = v.Error("cannot prepare the backup");
+    } else if (v.Bind(1, destination).Step() != SQLITE_DONE) {
+      const int code = sqlite3_errcode(reader);
+      std::string msg = "backup to " + destination + " failed: " + sqlite3_errmsg(reader);
+      result = code == SQLITE_FULL       ? ResourceExhausted(msg)
+               : code == SQLITE_CANTOPEN ? FailedPrecondition(msg + " (is the folder writable?)")
+                                         : Internal(msg);
+    }
+  }
+  sqlite3_close_v2(reader);
+  if (!result.ok()) {
+    ::unlink(destination.c_str());
+    return result;
+  }
+  return sqlite::FileSize(destination);
+}
+
+std::uint64_t SqliteStore::StorageBytes() const {
+  return sqlite::FileSize(path_) + sqlite::FileSize(path_ + "-wal");
+}
+
+}  // namespace orthonet

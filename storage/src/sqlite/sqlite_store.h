@@ -1,0 +1,73 @@
+// SqliteStore: the learned memory in one SQLite file, in WAL mode with synchronous=FULL (a
+// commit is fsynced before the call returns). One connection, serialised by a mutex; several
+// processes may share the file on one host (never over a network file system). Private to
+// storage/: everyone else sees MemoryStore.
+#pragma once
+
+#include <mutex>
+
+#include "orthonet/storage/memory_store.h"
+
+struct sqlite3;
+
+namespace orthonet {
+
+class SqliteStore final : public MemoryStore {
+ public:
+  // See OpenMemoryStore.
+  static StatusOr<std::unique_ptr<SqliteStore>> Open(const std::string& path,
+                                                     const StoreOptions& options);
+  ~SqliteStore() override;
+  SqliteStore(const SqliteStore&) = delete;
+  SqliteStore& operator=(const SqliteStore&) = delete;
+
+  const std::string& path() const override { return path_; }
+  int schema_version() const override { return schema_version_; }
+  bool read_only() const override { return read_only_; }
+  bool immutable() const override { return immutable_; }
+  Status CheckWritable() const override;
+
+  StatusOr<InsertResult> InsertViews(std::string_view category, ViewSource source,
+                                     std::string_view encoder, std::span<const NewView> views,
+                                     std::string_view client, std::string_view request_id) override;
+  Status ForEachView(const std::function<void(LoadedView&&)>& fn) const override;
+  StatusOr<std::uint64_t> Reencode(
+      std::string_view encoder,
+      const std::function<StatusOr<std::vector<float>>(const RawView&)>& encode,
+      const std::function<void(std::uint64_t done, std::uint64_t total)>& progress) override;
+  StatusOr<std::vector<CategoryRecord>> ListCategories() const override;
+  StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> GetCategory(
+      std::string_view category) const override;
+  StatusOr<std::uint64_t> DeleteCategory(std::string_view category) override;
+  StatusOr<DeletedView> DeleteView(std::uint64_t view_id) override;
+  StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to) override;
+  StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> EncoderCounts() const override;
+  StatusOr<std::uint64_t> CountViews() const override;
+  // SQLite's PRAGMA data_version.
+  StatusOr<std::int64_t> DataVersion() const override;
+  // VACUUM INTO on a separate read connection (WAL readers do not block the writer).
+  StatusOr<std::uint64_t> Backup(const std::string& destination) const override;
+  std::uint64_t StorageBytes() const override;
+
+ private:
+  SqliteStore(std::string path, std::string open_name, sqlite3* db, bool read_only)
+      : path_(std::move(path)), open_name_(std::move(open_name)), db_(db), read_only_(read_only) {}
+  // One SQLite connection to `name` (the path, or a file: URI for it) with this class's settings.
+  static StatusOr<std::unique_ptr<SqliteStore>> Connect(const std::string& path,
+                                                        const std::string& name, int flags,
+                                                        bool read_only,
+                                                        const StoreOptions& options);
+  static StatusOr<std::unique_ptr<SqliteStore>> OpenReadOnly(const std::string& path,
+                                                             const StoreOptions& options);
+
+  std::string path_;
+  // What sqlite3_open_v2 was given: the path, or a file: URI for it (read-only mode).
+  std::string open_name_;
+  sqlite3* db_;
+  bool read_only_ = false;
+  bool immutable_ = false;
+  int schema_version_ = 0;
+  mutable std::mutex mu_;
+};
+
+}  // namespace orthonet
