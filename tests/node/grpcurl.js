@@ -17,14 +17,23 @@
 //
 // Output follows grpcurl, which prints through jsonpb + json.Indent and, for the messages it builds
 // from reflection, the JSON code of github.com/jhump/protoreflect/dynamic: proto3 JSON mapping with
-// lowerCamelCase names, fields in field-number order, 2-space indentation, unset fields left out
-// unless -emit-defaults, 64-bit integers as strings, bytes as base64, enums as names, floats as
-// Go's %g (shortest digits; 1e-05, 1.2345679e+08). Request JSON takes lowerCamelCase or proto
-// names, bytes as base64, numbers quoted or not. A non-OK status prints
+// lowerCamelCase names (or proto names: ORTHONET_GRPCURL_JSON_NAMES below), fields in field-number
+// order, 2-space indentation, unset fields left out unless -emit-defaults, 64-bit integers as
+// strings, bytes as base64, enums as names, floats as Go's %g (shortest digits; 1e-05,
+// 1.2345679e+08). Request JSON takes lowerCamelCase or proto names, bytes as base64, numbers
+// quoted or not. A non-OK status prints
 //   ERROR:
 //     Code: InvalidArgument
 //     Message: ...
 // on stderr and exits with 64 + the status code; other failures exit 1, usage errors exit 2.
+// Field names in answers: grpcurl v1.8.5 prints a field under the json_name its descriptor carries,
+// else under its proto name (protoreflect dynamic's marshalKnownFieldJSON). The descriptors that
+// orthonetd's reflection serves carry no json_name, so a real grpcurl prints "view_id" against
+// orthonetd, where other proto3 JSON printers write "viewId"; both are valid proto3 JSON. The
+// environment variable ORTHONET_GRPCURL_JSON_NAMES picks which one this stand-in prints:
+//   camel (the default, also when unset or empty): lowerCamelCase ("viewId", "storedViews");
+//   proto: as grpcurl does, the descriptor's json_name if any, else the proto name ("view_id").
+// Any other value is a usage error (exit 2). Requests take either spelling in both settings.
 // `describe` prints protoprint-like text (sorted elements, fully-qualified type names), similar to
 // but not byte-identical with grpcurl's; comments are not shown (servers built with protoc's C++
 // generator do not ship them).
@@ -145,7 +154,17 @@ function parseArgs(argv) {
   if (!o.target) throw usageError('No host:port specified.');
   if (!o.plaintext) throw usageError('this grpcurl stand-in supports only -plaintext (no TLS)');
   if (o.maxTime <= 0) o.maxTime = 10;
+  o.jsonNames = jsonNamesSetting(process.env.ORTHONET_GRPCURL_JSON_NAMES);
   return o;
+}
+
+// ORTHONET_GRPCURL_JSON_NAMES (see the header): 'camel' or 'proto'.
+function jsonNamesSetting(value) {
+  if (value === undefined || value === '') return 'camel';
+  if (value !== 'camel' && value !== 'proto') {
+    throw usageError(`ORTHONET_GRPCURL_JSON_NAMES=${value}: expected camel or proto`);
+  }
+  return value;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -715,12 +734,16 @@ function compareKeys(t, a, b) {
   return x < y ? -1 : x > y ? 1 : 0;
 }
 
+// The name an answer prints a field under (opts.jsonNames, see the header).
+const printedName = (f, opts) => (opts.jsonNames === 'proto' ? f.desc.jsonName || f.desc.name : f.jsonName);
+
 // Builds a tree of { obj: [[key, node]] } | { arr: [node] } | { raw: text } for one message.
 function messageToJson(reg, msg, values, opts) {
   checkWkt(msg);
   const entries = [];
   for (const f of [...msg.fields].sort(byNumber)) {
     const t = typeNum(f);
+    const name = printedName(f, opts);
     let v = values.get(f.desc.number);
     if (v === undefined) {
       // Unset: left out, or with -emit-defaults its default (null for a message); a oneof member
@@ -728,18 +751,18 @@ function messageToJson(reg, msg, values, opts) {
       if (!opts.emitDefaults || oneofOf(f) !== undefined) continue;
       if (isMapField(reg, f)) v = new Map();
       else if (isRepeated(f)) v = [];
-      else if (t === T.MESSAGE) { entries.push([f.jsonName, { raw: 'null' }]); continue; } else v = defaultValue(t);
+      else if (t === T.MESSAGE) { entries.push([name, { raw: 'null' }]); continue; } else v = defaultValue(t);
     }
     if (isMapField(reg, f)) {
       const entry = reg.typeOf(f);
       const kt = typeNum(entry.byNumber.get(1));
       const vf = entry.byNumber.get(2);
       const pairs = [...v.values()].sort((a, b) => compareKeys(kt, a[0], b[0]));
-      entries.push([f.jsonName, { obj: pairs.map(([k, x]) => [String(k), elementToJson(reg, vf, typeNum(vf), x, opts)]) }]);
+      entries.push([name, { obj: pairs.map(([k, x]) => [String(k), elementToJson(reg, vf, typeNum(vf), x, opts)]) }]);
     } else if (isRepeated(f)) {
-      entries.push([f.jsonName, { arr: v.map((x) => elementToJson(reg, f, t, x, opts)) }]);
+      entries.push([name, { arr: v.map((x) => elementToJson(reg, f, t, x, opts)) }]);
     } else {
-      entries.push([f.jsonName, elementToJson(reg, f, t, v, opts)]);
+      entries.push([name, elementToJson(reg, f, t, v, opts)]);
     }
   }
   return { obj: entries };
