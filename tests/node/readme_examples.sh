@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
-# Runs README.md's grpcurl examples verbatim against a fresh orthonetd, so the README cannot show
-# commands that do not work:
-#   readme_examples.sh ORTHONETD README.md SHARED_DIR
+# Runs the grpcurl examples of one markdown file (say README.md) verbatim against a fresh orthonetd,
+# so the documentation cannot show commands that do not work:
+#   readme_examples.sh ORTHONETD FILE.md SHARED_DIR
 #
 # Every fenced code block whose opening fence is exactly ```sh grpcurl is extracted, in order, and
 # all of them run in ONE bash process with `set -euo pipefail` (so a shell variable set in one
-# block is seen by the next), where:
+# block is seen by the next). They run twice, each time against a fresh daemon in a fresh folder:
+# once with the stand-in printing JSON field names in lowerCamelCase ("viewId") and once with the
+# proto names ("view_id"), as a real grpcurl prints them against orthonetd (see grpcurl.js,
+# ORTHONET_GRPCURL_JSON_NAMES), so an example that only works with one of them fails. With
+# ORTHONET_GRPCURL_JSON_NAMES set to camel or proto, only that run is made. In each run:
 #   - `grpcurl` on PATH is tests/node/grpcurl.js, a stand-in for grpcurl (not packaged for
 #     Debian 12) that learns the API only through server reflection;
 #   - the address localhost:50051 in the blocks is rewritten to the fresh daemon's address;
 #   - the working directory is a temp folder holding chair.pcd and table.pcd, copies of
-#     SHARED_DIR/datasets/modelnet10/{chair,table}/train/{chair,table}_0001.pcd (what the README
-#     tells the reader to copy, in a block that is not marked grpcurl).
+#     SHARED_DIR/datasets/modelnet10/{chair,table}/train/{chair,table}_0001.pcd (what the grpcurl
+#     walkthrough tells the reader to copy, in a block that is not marked grpcurl).
 # Each command is printed ("$ ..." and "> ..." for continuation lines) before it runs, then its
-# output (stdout and stderr). Exit status: 0 when every command succeeded; 1 otherwise, with the
-# daemon's log; 2 on bad usage.
+# output (stdout and stderr). Exit status: 0 when every command succeeded in every run; 1
+# otherwise, with the daemon's log; 2 on bad usage.
 # A command that is meant to fail must be written so that it does not stop the script: either
 # `! grpcurl ...`, which is run as `(! grpcurl ...)` so that it must really fail (bash's set -e
 # ignores a command negated with `!`), or `grpcurl ... || true`, which may fail or not.
@@ -24,7 +28,7 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-usage() { echo "usage: $0 ORTHONETD README.md SHARED_DIR" >&2; exit 2; }
+usage() { echo "usage: $0 ORTHONETD FILE.md SHARED_DIR" >&2; exit 2; }
 # The token that stands for the daemon's address in the prepared script until it is known.
 token=@ORTHONET_TARGET@
 
@@ -35,13 +39,14 @@ if [ "${1:-}" = "--run" ]; then
   work=$3
   prepared=$(<"$work/examples.sh")
   printf '%s\n' "${prepared//$token/$target}" >"$work/run.sh"
-  echo "readme_examples: running $(cat "$work/count") grpcurl block(s) from $(cat "$work/readme") against $target"
+  names=${ORTHONET_GRPCURL_JSON_NAMES:-camel}
+  echo "readme_examples: running $(cat "$work/count") grpcurl block(s) from $(cat "$work/readme") against $target, JSON names: $names"
   status=0
   (cd "$work/cwd" && PATH="$work/bin:$PATH" bash "$work/run.sh") || status=$?
   if [ "$status" -eq 0 ]; then
-    echo "PASS readme examples: $(cat "$work/count") grpcurl block(s) ran"
+    echo "PASS readme examples ($names JSON names): $(cat "$work/count") grpcurl block(s) ran"
   else
-    echo "FAIL readme examples (status $status)"
+    echo "FAIL readme examples ($names JSON names, status $status)"
   fi
   exit "$status"
 fi
@@ -52,14 +57,19 @@ daemon=$1
 readme=$2
 shared=$3
 [ -x "$daemon" ] || { echo "$0: $daemon is not an executable" >&2; exit 2; }
-[ -f "$readme" ] || { echo "$0: no README at $readme" >&2; exit 2; }
+[ -f "$readme" ] || { echo "$0: no markdown file at $readme" >&2; exit 2; }
+case "${ORTHONET_GRPCURL_JSON_NAMES:-}" in
+  '') conventions=(camel proto) ;;
+  camel | proto) conventions=("$ORTHONET_GRPCURL_JSON_NAMES") ;;
+  *) echo "$0: ORTHONET_GRPCURL_JSON_NAMES must be camel or proto" >&2; exit 2 ;;
+esac
 [ -d "$shared" ] || { echo "$0: no shared folder at $shared" >&2; exit 2; }
 node=${NODE:-$(command -v node)} || { echo "$0: node not found" >&2; exit 1; }
 [ -d "$here/node_modules" ] || { echo "$0: run 'npm ci --prefix tests/node' first" >&2; exit 1; }
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir "$work/bin" "$work/cwd"
+mkdir "$work/bin"
 printf '%s\n' "$readme" >"$work/readme"
 
 # grpcurl on PATH: the stand-in.
@@ -69,12 +79,8 @@ exec $(printf '%q' "$node") $(printf '%q' "$here/grpcurl.js") "\$@"
 EOF
 chmod +x "$work/bin/grpcurl"
 
-cp "$shared/datasets/modelnet10/chair/train/chair_0001.pcd" "$work/cwd/chair.pcd"
-cp "$shared/datasets/modelnet10/table/train/table_0001.pcd" "$work/cwd/table.pcd"
-chmod u+w "$work/cwd/"*.pcd
-
 # The blocks, as "LINE<TAB>TEXT" records each ended by \036 (ASCII RS; mawk cannot print NUL):
-# LINE is the README line of the opening fence.
+# LINE is the file's line of the opening fence.
 blocks=$(awk '
   BEGIN { inside = 0 }
   inside && /^[ ]*```[ \t]*$/ { printf "%s\036", text; inside = 0; next }
@@ -98,7 +104,8 @@ script=$work/examples.sh
   echo 'exec 2>&1'
   echo 'readme_line=0'
   # shellcheck disable=SC2016 # expanded when the trap fires, in the examples' shell
-  printf 'trap %q ERR\n' 'echo "FAIL: the command above (README block at line $readme_line) exited with status $?"'
+  printf 'readme_file=%q\n' "${readme##*/}"
+  printf 'trap %q ERR\n' 'echo "FAIL: the command above ($readme_file block at line $readme_line) exited with status $?"'
 } >"$script"
 
 count=0
@@ -120,7 +127,7 @@ while IFS= read -r -d $'\036' record; do
       {
         printf '%s' "printf '%s\\n'"
         while IFS= read -r p; do printf ' %q' "$prefix$p"; prefix='> '; done <<<"${acc%$'\n'}"
-        # bash's set -e ignores a command negated with "!", so a README line "! grpcurl ..."
+        # bash's set -e ignores a command negated with "!", so a line "! grpcurl ..."
         # (a request meant to fail) runs in a subshell, whose status set -e does check.
         if [[ $acc = '!'[[:space:]]* ]]; then printf '\n(\n%s)\n' "$acc"; else printf '\n%s' "$acc"; fi
       } >>"$script"
@@ -136,6 +143,15 @@ done <<<"$blocks"
 [ "$count" -gt 0 ] || { echo "FAIL: found no \`\`\`sh grpcurl block in $readme" >&2; exit 1; }
 echo "$count" >"$work/count"
 
+# One run per JSON-name convention, each with a fresh daemon and a fresh working directory.
 status=0
-"$here/../integration/with_daemon.sh" "$daemon" -- "$here/readme_examples.sh" --run @TARGET@ "$work" || status=$?
+for names in "${conventions[@]}"; do
+  rm -rf "$work/cwd"
+  mkdir "$work/cwd"
+  cp "$shared/datasets/modelnet10/chair/train/chair_0001.pcd" "$work/cwd/chair.pcd"
+  cp "$shared/datasets/modelnet10/table/train/table_0001.pcd" "$work/cwd/table.pcd"
+  chmod u+w "$work/cwd/"*.pcd
+  ORTHONET_GRPCURL_JSON_NAMES=$names "$here/../integration/with_daemon.sh" "$daemon" -- \
+    "$here/readme_examples.sh" --run @TARGET@ "$work" || status=1
+done
 exit "$status"
