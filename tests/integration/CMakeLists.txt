@@ -27,13 +27,17 @@ if(NODE_EXECUTABLE AND EXISTS ${PROJECT_SOURCE_DIR}/tests/node/node_modules)
       ${ORTHONET_SHARED_DIR}/datasets/modelnet10/chair/test/chair_0890.pcd
       ${ORTHONET_SHARED_DIR}/datasets/modelnet10/table/test/table_0393.pcd)
   set_tests_properties(node_reflection_client PROPERTIES LABELS integration TIMEOUT 120)
-  # Every `sh grpcurl` block of README.md, run verbatim against a fresh daemon through a
-  # grpcurl-compatible client on the same reflection library, once with lowerCamelCase and once
-  # with proto JSON field names (as grpcurl prints them): the README cannot drift.
+  # Every `sh grpcurl` block of README.md (its one example) and of docs/api.md (the walkthrough),
+  # run verbatim against a fresh daemon through a grpcurl-compatible client on the same reflection
+  # library, once with lowerCamelCase and once with proto JSON field names: the docs cannot drift.
   add_test(NAME readme_grpcurl_examples
     COMMAND ${PROJECT_SOURCE_DIR}/tests/node/readme_examples.sh $<TARGET_FILE:orthonetd>
       ${PROJECT_SOURCE_DIR}/README.md ${ORTHONET_SHARED_DIR})
   set_tests_properties(readme_grpcurl_examples PROPERTIES LABELS integration TIMEOUT 240)
+  add_test(NAME api_grpcurl_examples
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/node/readme_examples.sh $<TARGET_FILE:orthonetd>
+      ${PROJECT_SOURCE_DIR}/docs/api.md ${ORTHONET_SHARED_DIR})
+  set_tests_properties(api_grpcurl_examples PROPERTIES LABELS integration TIMEOUT 240)
 else()
   message(WARNING "node or tests/node/node_modules missing: run 'npm ci --prefix tests/node' to "
                   "enable the reflection-client test")
