@@ -59,7 +59,7 @@ TEST_F(ModelLocator, AMissNamesEveryPlaceLookedAtAndHowToRunWithoutAModel) {
   StatusOr<std::string> found =
       LocateModel("", {{"", "$ORTHONET_MODEL_DIR is not set"}, Folder("a"), Folder("b")});
   EXPECT_EQ(found.status().code(), StatusCode::kNotFound);
-  const std::string& m = found.status().message();
+  const std::string m = found.status().message();  // status() is a copy
   EXPECT_THAT(m, HasSubstr("$ORTHONET_MODEL_DIR is not set"));
   EXPECT_THAT(m, HasSubstr((root_ / "a" / kDefaultModelFile).string()));
   EXPECT_THAT(m, HasSubstr((root_ / "b" / kDefaultModelFile).string()));

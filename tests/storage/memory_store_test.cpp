@@ -31,6 +31,9 @@ struct StoreBackend {
   std::function<std::string(const std::string& location)> state;
 };
 
+// gtest names and prints a parameter by its backend's name (not its bytes).
+void PrintTo(const StoreBackend& backend, std::ostream* os) { *os << backend.name; }
+
 // SQLite: a file; its state is its size and modification time (what a write would change).
 StoreBackend Sqlite() {
   return {"sqlite", [](const fs::path& dir) { return (dir / "memory.db").string(); },
