@@ -1,24 +1,30 @@
-# orthonetd: the daemon. Wires core, storage and the generated gRPC service.
-add_executable(orthonetd
-  main.cpp
-  config.cpp
-  model_locator.cpp
-  learned_memory.cpp
-  recent_views.cpp
-  proto_convert.cpp
-  recognizer_service.cpp
-  rpc_log.cpp
-  housekeeping.cpp
+# orthonet_server: the daemon's parts (config, the RPC service and its pipeline, recognition,
+# the learned memory, health, housekeeping, systemd notifications); wires core, storage and the
+# generated gRPC service. orthonetd is its main(); the server tests link the library.
+add_library(orthonet_server
   access_control.cpp
-  rpc_stats.cpp
-  systemd_notify.cpp
+  config.cpp
+  health_service.cpp
+  housekeeping.cpp
+  learned_memory.cpp
+  model_locator.cpp
+  proto_convert.cpp
+  recent_views.cpp
+  recognition.cpp
+  recognizer_service.cpp
   request_gate.cpp
-  health_service.cpp)
+  rpc_log.cpp
+  rpc_stats.cpp
+  systemd_notify.cpp)
+target_include_directories(orthonet_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # sd_notify for Type=notify and the watchdog (Debian libsystemd-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
-target_compile_definitions(orthonetd PRIVATE ORTHONET_VERSION="${PROJECT_VERSION}")
-target_link_libraries(orthonetd PRIVATE
-  orthonet_warnings orthonet_core orthonet_storage orthonet_proto
-  gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog Threads::Threads PkgConfig::LIBSYSTEMD)
+target_compile_definitions(orthonet_server PUBLIC ORTHONET_VERSION="${PROJECT_VERSION}")
+target_link_libraries(orthonet_server
+  PUBLIC orthonet_core orthonet_storage orthonet_proto gRPC::grpc++ spdlog::spdlog Threads::Threads
+  PRIVATE orthonet_warnings PkgConfig::LIBSYSTEMD)
+
+add_executable(orthonetd main.cpp)
+target_link_libraries(orthonetd PRIVATE orthonet_server orthonet_warnings gRPC::grpc++_reflection)
 install(TARGETS orthonetd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -1,5 +1,5 @@
-// LearnedMemory: the daemon's one learned memory, kept identical in its store (MemoryStore) and in RAM
-// (InstanceMemory). Writes go to disk first, then to RAM, under one exclusive lock, so a reader
+// LearnedMemory: the daemon's one learned memory, kept identical in its store (MemoryStore) and in
+// RAM (InstanceMemory). Writes go to disk first, then to RAM, under one exclusive lock, so a reader
 // never sees a view that is not committed, and a Teach acknowledged to one client is seen by the
 // next Recognize of any client. Reads share the lock.
 #pragma once

@@ -239,7 +239,8 @@ int Run(const ServerConfig& config) {
                 " ms");
     });
   }
-  RecognizerService service(config, batching ? *batching : *encoder, *db, std::move(access));
+  RecognizerService service(config, batching ? *batching : *encoder, batching.get(), *db,
+                            std::move(access));
   HealthService health;  // NOT_SERVING until the memory is loaded
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;

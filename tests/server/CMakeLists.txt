@@ -1,9 +1,8 @@
-# The daemon's configuration parser, shutdown gate and health service, tested on their own
-# (server/ has no library: compile them in).
+# The daemon's parts in process, through the orthonet_server library: the configuration parser,
+# the model locator, the shutdown gate, the health service, and Recognition (teach, correct,
+# recognize, retries) with a real encoder and a real SQLite memory.
 add_executable(orthonet_server_tests config_test.cpp request_gate_test.cpp health_service_test.cpp
-  model_locator_test.cpp ${PROJECT_SOURCE_DIR}/server/model_locator.cpp
-  ${PROJECT_SOURCE_DIR}/server/config.cpp ${PROJECT_SOURCE_DIR}/server/request_gate.cpp
-  ${PROJECT_SOURCE_DIR}/server/health_service.cpp)
-target_include_directories(orthonet_server_tests PRIVATE ${PROJECT_SOURCE_DIR}/server)
-target_link_libraries(orthonet_server_tests PRIVATE orthonet_core orthonet_proto orthonet_warnings GTest::gtest_main GTest::gmock Threads::Threads)
+  model_locator_test.cpp recognition_test.cpp)
+target_link_libraries(orthonet_server_tests PRIVATE
+  orthonet_server orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock)
 gtest_discover_tests(orthonet_server_tests DISCOVERY_TIMEOUT 60)

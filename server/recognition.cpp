@@ -1,0 +1,180 @@
+#include "recognition.h"
+
+#include "orthonet/core/category_label.h"
+#include "orthonet/core/status_macros.h"
+
+namespace orthonet {
+namespace {
+
+Status CheckRequestId(const std::string& id) {
+  if (id.size() > 128) return InvalidArgument("request_id is longer than 128 characters");
+  return Status::Ok();
+}
+
+// config's neighbours and vote_rule; "auto" (unset) takes the encoder's.
+NeighbourRule ResolveNeighbourRule(const ServerConfig& config, const Encoder& encoder) {
+  NeighbourRule rule = encoder.default_neighbour_rule();
+  if (config.neighbours) rule.neighbours = *config.neighbours;
+  if (config.vote_rule) rule.vote = *config.vote_rule;
+  return rule;
+}
+
+}  // namespace
+
+Recognition::Recognition(const ServerConfig& config, const Encoder& encoder,
+                         const BatchingEncoder* queue)
+    : config_(config),
+      encoder_(encoder),
+      queue_(queue),
+      rule_(ResolveNeighbourRule(config, encoder)),
+      unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
+      recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)) {}
+
+Status Recognition::RoomInQueue(std::size_t objects) const {
+  return queue_ ? queue_->CheckRoom(objects) : Status::Ok();
+}
+
+StatusOr<PreparedObject> Recognition::Prepare(const CloudSource& cloud) const {
+  ORTHONET_ASSIGN_OR_RETURN(PointCloud decoded, cloud());
+  return PrepareObject(std::move(decoded), config_.limits);
+}
+
+std::shared_ptr<NewView> Recognition::MakeView(const PreparedObject& object,
+                                               Descriptor descriptor) {
+  auto view = std::make_shared<NewView>();
+  view->descriptor = std::move(descriptor);
+  view->xyz = CloudToXyz(object.cloud);
+  for (const auto& c : object.cloud.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
+  view->frame_id = object.cloud.frame_id;
+  return view;
+}
+
+StatusOr<std::vector<Descriptor>> Recognition::Encode(
+    const Caller& caller, BatchingEncoder::Arrival& arrival,
+    std::span<const PreparedObject* const> objects) const {
+  if (queue_) return queue_->Submit(objects, caller.deadline, &arrival);
+  return encoder_.EncodeBatchBefore(objects, caller.deadline);
+}
+
+StatusOr<std::vector<Descriptor>> Recognition::EncodeToStore(
+    const Caller& caller, BatchingEncoder::Arrival& arrival,
+    std::span<const PreparedObject* const> objects, StoredFrames frames,
+    std::span<const Descriptor* const> own) const {
+  return EncodeForMemory(
+      objects, frames,
+      [&](std::span<const PreparedObject* const> all) { return Encode(caller, arrival, all); },
+      own);
+}
+
+StatusOr<Recognized> Recognition::Recognize(const LearnedMemory& memory, const CloudSource& cloud,
+                                            std::size_t top_k, const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
+  BatchingEncoder::Arrival arrival(queue_);
+  ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
+  const PreparedObject* one[] = {&object};
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptor, Encode(caller, arrival, one));
+  std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor.front()));
+  Recognized out;
+  out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
+                                       rule_.neighbours, rule_.vote);
+  out.frame = object.frame;
+  out.frame_id = object.cloud.frame_id;
+  out.points = object.cloud.size();
+  out.view_id = recent_.Put(std::move(view));
+  return out;
+}
+
+StatusOr<InsertResult> Recognition::Store(LearnedMemory& memory, const std::string& category,
+                                          ViewSource source, std::vector<NewView> views,
+                                          const std::string& request_id,
+                                          const Caller& caller) const {
+  // A request whose deadline has passed is not applied: the caller has stopped waiting.
+  if (caller.cancelled() || std::chrono::steady_clock::now() > caller.deadline) {
+    return DeadlineExceeded("deadline passed before the views were stored");
+  }
+  return memory.Store(category, source, views, caller.client, request_id);
+}
+
+StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::string& category,
+                                          std::span<const CloudSource> views,
+                                          const std::string& request_id, const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
+  ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
+  if (views.empty()) return InvalidArgument("views is empty; send at least one view");
+  if (views.size() > config_.max_views_per_request) {
+    return InvalidArgument("too many views (" + std::to_string(views.size()) + "); at most " +
+                           std::to_string(config_.max_views_per_request) +
+                           " per Teach, split them over several calls");
+  }
+  // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
+  // forward for all views, in all their stored frames).
+  const StoredFrames frames = memory.frames();
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(views.size() * FrameCount(frames)));
+  BatchingEncoder::Arrival arrival(queue_);
+  std::vector<PreparedObject> objects;
+  objects.reserve(views.size());
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    StatusOr<PreparedObject> object = Prepare(views[i]);
+    if (!object.ok()) {
+      return Status(object.status().code(), "views[" + std::to_string(i) +
+                                                "]: " + object.status().message() +
+                                                " (nothing was stored)");
+    }
+    objects.push_back(std::move(object).value());
+  }
+  std::vector<const PreparedObject*> batch;
+  for (const PreparedObject& o : objects) batch.push_back(&o);
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptors,
+                            EncodeToStore(caller, arrival, batch, frames));
+  std::vector<NewView> stored;
+  stored.reserve(objects.size());
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    stored.push_back(std::move(*MakeView(objects[i], std::move(descriptors[i]))));
+  }
+  return Store(memory, category, ViewSource::kTeach, std::move(stored), request_id, caller);
+}
+
+StatusOr<InsertResult> Recognition::Correct(LearnedMemory& memory, const std::string& category,
+                                            const std::string& view_id, const CloudSource* cloud,
+                                            const std::string& request_id, const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
+  ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
+  const StoredFrames frames = memory.frames();
+  std::shared_ptr<const NewView> recent;
+  if (!view_id.empty()) {
+    recent = recent_.Get(view_id);
+    if (!recent && !cloud) {
+      return NotFound(
+          "view_id '" + view_id + "' is unknown or has expired (recent views are kept " +
+          std::to_string(config_.recent_views_ttl_seconds) + " s); resend the object in cloud");
+    }
+  } else if (!cloud) {
+    return InvalidArgument("give the view_id of a recent Recognize or the object's cloud");
+  }
+  std::vector<NewView> views;
+  if (recent && frames == StoredFrames::kObject) {
+    views.push_back(*recent);  // its Recognize encoded it in its own frame: what is stored
+  } else {
+    // A recent view holds only its own frame's descriptor; under more stored frames its cloud
+    // (validated by its Recognize) is framed again the same way and encoded in the other frames.
+    const std::size_t encodes = FrameCount(frames) - (recent ? 1 : 0);
+    ORTHONET_RETURN_IF_ERROR(RoomInQueue(encodes));
+    BatchingEncoder::Arrival arrival(queue_);
+    StatusOr<PreparedObject> object =
+        recent ? PrepareObject(CloudFromXyz(recent->xyz.data(), recent->xyz.size()), config_.limits)
+               : Prepare(*cloud);
+    if (!object.ok()) return object.status();
+    const PreparedObject* one[] = {&*object};
+    const Descriptor* own[] = {recent ? &recent->descriptor : nullptr};
+    ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> d,
+                              EncodeToStore(caller, arrival, one, frames, own));
+    if (recent) {  // its xyz, colours and frame_id, with the descriptors of every frame
+      views.push_back(NewView{std::move(d.front()), recent->xyz, recent->rgb, recent->frame_id});
+    } else {
+      views.push_back(std::move(*MakeView(*object, std::move(d.front()))));
+    }
+  }
+  return Store(memory, category, ViewSource::kCorrect, std::move(views), request_id, caller);
+}
+
+}  // namespace orthonet

@@ -1,0 +1,96 @@
+// Recognition: Recognize, Teach and Correct on core types. It validates what it is given, frames
+// and encodes the objects (through the CNN's queue when there is one, within the caller's
+// deadline), then classifies them against the learned memory or stores them in it. This is what
+// the orthonet.v1 service does beyond translating messages, so it is tested in process
+// (tests/server/recognition_test.cpp) with a real encoder and a real store.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "config.h"
+#include "learned_memory.h"
+#include "orthonet/core/batching_encoder.h"
+#include "orthonet/core/encoder.h"
+#include "orthonet/core/prepared_object.h"
+#include "recent_views.h"
+
+namespace orthonet {
+
+// A cloud still to be decoded: a request's clouds are decoded (a PCD file, say) only once the
+// encoder's queue has room for them, so that an overloaded daemon refuses before the work.
+using CloudSource = std::function<StatusOr<PointCloud>()>;
+
+// Who asks, and until when.
+struct Caller {
+  // Work the caller will not wait for is dropped from the encoder's queue.
+  Encoder::Deadline deadline = Encoder::Deadline::max();
+  // Stored with every view this call writes.
+  std::string client;
+  // True once the caller has gone (cancelled the call): nothing is written then.
+  std::function<bool()> cancelled = [] { return false; };
+};
+
+struct Recognized {
+  Classification classification;
+  ReferenceFrame frame;  // the object's pose and box, in the cloud's frame
+  std::string frame_id;
+  std::size_t points = 0;
+  // Names this view for a following Correct (kept config.recent_views_ttl_seconds).
+  std::string view_id;
+};
+
+class Recognition {
+ public:
+  // `queue` is `encoder` when the encoder batches across requests (the CNN), else null.
+  Recognition(const ServerConfig& config, const Encoder& encoder, const BatchingEncoder* queue);
+
+  // Top `top_k` candidates (0: 3). RESOURCE_EXHAUSTED when the encoder's queue is full.
+  StatusOr<Recognized> Recognize(const LearnedMemory& memory, const CloudSource& cloud,
+                                 std::size_t top_k, const Caller& caller);
+  // Stores every view under `category` (all checked before any is encoded, all encoded in one
+  // batch), or none. A request_id seen before stores nothing and answers as the first time.
+  StatusOr<InsertResult> Teach(LearnedMemory& memory, const std::string& category,
+                               std::span<const CloudSource> views, const std::string& request_id,
+                               const Caller& caller);
+  // Stores the view of a recent Recognize (`view_id`) or `cloud` under `category`: the view when
+  // it is still kept, else the cloud; at least one must be given.
+  StatusOr<InsertResult> Correct(LearnedMemory& memory, const std::string& category,
+                                 const std::string& view_id, const CloudSource* cloud,
+                                 const std::string& request_id, const Caller& caller);
+
+  // The neighbour rule and unknown distance in force (config, "auto" resolved by the encoder).
+  const NeighbourRule& rule() const { return rule_; }
+  float unknown_distance() const { return unknown_distance_; }
+  const BatchingEncoder* queue() const { return queue_; }
+
+ private:
+  // RESOURCE_EXHAUSTED when the queue cannot take `objects` more.
+  Status RoomInQueue(std::size_t objects) const;
+  StatusOr<PreparedObject> Prepare(const CloudSource& cloud) const;
+  StatusOr<std::vector<Descriptor>> Encode(const Caller& caller, BatchingEncoder::Arrival& arrival,
+                                           std::span<const PreparedObject* const> objects) const;
+  // The descriptors to store for `objects`, each under every frame of `frames`, in one Encode;
+  // `own`: descriptors already encoded in an object's own frame (not encoded again).
+  StatusOr<std::vector<Descriptor>> EncodeToStore(
+      const Caller& caller, BatchingEncoder::Arrival& arrival,
+      std::span<const PreparedObject* const> objects, StoredFrames frames,
+      std::span<const Descriptor* const> own = {}) const;
+  static std::shared_ptr<NewView> MakeView(const PreparedObject& object, Descriptor descriptor);
+  StatusOr<InsertResult> Store(LearnedMemory& memory, const std::string& category,
+                               ViewSource source, std::vector<NewView> views,
+                               const std::string& request_id, const Caller& caller) const;
+
+  const ServerConfig& config_;
+  const Encoder& encoder_;
+  const BatchingEncoder* queue_;
+  NeighbourRule rule_;
+  float unknown_distance_;
+  RecentViews recent_;
+};
+
+}  // namespace orthonet
