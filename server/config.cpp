@@ -1,20 +1,41 @@
 #include "config.h"
 
-#include <charconv>
 #include <fstream>
 #include <functional>
-#include <map>
+#include <limits>
 #include <sstream>
 
-#include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/instance_memory.h"
 #include "orthonet/core/status_macros.h"
 #include "orthonet/core/view_renderer.h"
 
 namespace orthonet {
 namespace {
 
-using Setter = std::function<Status(ServerConfig&, const std::string&)>;
+// One key of the table: how to set it from text, how to print it, and what --help and
+// docs/configuration.md say of it.
+struct Option {
+  const char* key;
+  const char* help;
+  std::string values;  // what the value may be ("number from 1 to 256", "chi2, js, l2 or cosine")
+  std::function<Status(ServerConfig&, const std::string&)> set;
+  std::function<std::string(const ServerConfig&)> get;
+};
+
+// Where a key's value lives in the config (keys reach into nested settings).
+template <typename T>
+using Field = T& (*)(ServerConfig&);
+
+template <typename T>
+const T& Read(Field<T> field, const ServerConfig& c) {
+  return field(const_cast<ServerConfig&>(c));  // the field is only read
+}
+
+template <typename T>
+std::string Str(const T& v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
 
 template <typename T>
 Status ParseNumber(const std::string& key, const std::string& text, T& out) {
@@ -28,115 +49,200 @@ Status ParseNumber(const std::string& key, const std::string& text, T& out) {
   return Status::Ok();
 }
 
-struct Option {
-  const char* key;
-  const char* help;
-  Setter set;
-  std::function<std::string(const ServerConfig&)> get;
-};
+template <typename T>
+std::string RangeText(T min, T max) {
+  if (max == std::numeric_limits<T>::max()) {
+    return min == T{} ? "a number >= 0" : "a number >= " + Str(min);
+  }
+  return min == T{} ? "a number from 0 to " + Str(max)
+                    : "a number from " + Str(min) + " to " + Str(max);
+}
 
 template <typename T>
-std::string Str(const T& v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
-// A key that also takes "auto" (left unset: the encoder's default); other values go through
-// parse(text, value).
-template <typename T, typename Parse>
-Status ParseAutoOr(const std::string& text, std::optional<T>& out, Parse parse) {
-  if (text == "auto") {
-    out.reset();
-    return Status::Ok();
+Status CheckRange(const char* key, T value, T min, T max) {
+  if (value >= min && value <= max) return Status::Ok();
+  const std::string k = key;
+  if (max == std::numeric_limits<T>::max()) {
+    return InvalidArgument(k + " must be at least " + Str(min));
   }
-  T value{};
-  ORTHONET_RETURN_IF_ERROR(parse(text, value));
-  out = value;
-  return Status::Ok();
+  if (min == T{}) return InvalidArgument(k + " must be at most " + Str(max));
+  return InvalidArgument(k + " must be between " + Str(min) + " and " + Str(max));
 }
 
-template <typename T, typename Show>
-std::string AutoOr(const std::optional<T>& value, Show show) {
-  return value ? std::string(show(*value)) : std::string("auto");
-}
-
-// A key whose value is taken as it is.
-Option StringOption(const char* key, const char* help, std::string ServerConfig::*member) {
-  return {key, help,
-          [member](ServerConfig& c, const std::string& v) {
-            c.*member = v;
+// A non-negative number in [min, max].
+template <typename T>
+Option Number(const char* key, const char* help, Field<T> field, T min = T{},
+              T max = std::numeric_limits<T>::max()) {
+  return {key, help, RangeText(min, max),
+          [=](ServerConfig& c, const std::string& text) {
+            T value{};
+            ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
+            ORTHONET_RETURN_IF_ERROR(CheckRange(key, value, min, max));
+            field(c) = value;
             return Status::Ok();
           },
-          [member](const ServerConfig& c) { return c.*member; }};
+          [=](const ServerConfig& c) { return Str(Read(field, c)); }};
+}
+
+// A number whose range core checks (with core's message).
+template <typename T>
+Option CheckedNumber(const char* key, const char* help, Field<T> field, std::string values,
+                     Status (*check)(T, const std::string&)) {
+  return {key, help, std::move(values),
+          [=](ServerConfig& c, const std::string& text) {
+            T value{};
+            ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
+            ORTHONET_RETURN_IF_ERROR(check(value, key));
+            field(c) = value;
+            return Status::Ok();
+          },
+          [=](const ServerConfig& c) { return Str(Read(field, c)); }};
+}
+
+Option Bool(const char* key, const char* help, Field<bool> field) {
+  return {key, help, "true or false",
+          [=](ServerConfig& c, const std::string& text) {
+            if (text != "true" && text != "false") {
+              return InvalidArgument(std::string(key) + " must be true or false");
+            }
+            field(c) = text == "true";
+            return Status::Ok();
+          },
+          [=](const ServerConfig& c) { return std::string(Read(field, c) ? "true" : "false"); }};
+}
+
+Option Text(const char* key, const char* help, Field<std::string> field,
+            std::string values = "text") {
+  return {key, help, std::move(values),
+          [=](ServerConfig& c, const std::string& text) {
+            field(c) = text;
+            return Status::Ok();
+          },
+          [=](const ServerConfig& c) { return Read(field, c); }};
+}
+
+// One of a fixed set of words, kept as text (the log level, the encoder's name).
+Option Word(const char* key, const char* help, Field<std::string> field,
+            std::vector<std::string> words, std::string values) {
+  return {key, help, values,
+          [=](ServerConfig& c, const std::string& text) {
+            for (const std::string& w : words) {
+              if (text == w) {
+                field(c) = text;
+                return Status::Ok();
+              }
+            }
+            return InvalidArgument(std::string(key) + " must be " + values);
+          },
+          [=](const ServerConfig& c) { return Read(field, c); }};
+}
+
+// An enum: parse gives its value or the error a person reads; name prints it.
+template <typename E>
+using EnumParse = std::function<StatusOr<E>(const std::string&)>;
+template <typename E>
+using EnumName = std::function<std::string(E)>;
+
+// The parse of a core enum whose parser answers std::optional: "KEY must be VALUES" otherwise.
+template <typename E, typename F>
+EnumParse<E> OrSay(const char* key, const std::string& values, F parse) {
+  return [=](const std::string& text) -> StatusOr<E> {
+    std::optional<E> v = parse(text);
+    if (!v) return InvalidArgument(std::string(key) + " must be " + values);
+    return *v;
+  };
+}
+
+template <typename E>
+Option Enum(const char* key, const char* help, Field<E> field, std::string values,
+            EnumParse<E> parse, EnumName<E> name) {
+  return {key, help, std::move(values),
+          [=](ServerConfig& c, const std::string& text) {
+            ORTHONET_ASSIGN_OR_RETURN(field(c), parse(text));
+            return Status::Ok();
+          },
+          [=](const ServerConfig& c) { return name(Read(field, c)); }};
+}
+
+// "auto" (unset: the encoder's default) or a value parsed by `parse`.
+template <typename T>
+Option Auto(const char* key, const char* help, Field<std::optional<T>> field, std::string values,
+            EnumParse<T> parse, EnumName<T> name) {
+  return {key, help, "auto or " + values,
+          [=](ServerConfig& c, const std::string& text) {
+            if (text == "auto") {
+              field(c).reset();
+              return Status::Ok();
+            }
+            ORTHONET_ASSIGN_OR_RETURN(field(c), parse(text));
+            return Status::Ok();
+          },
+          [=](const ServerConfig& c) {
+            const std::optional<T>& v = Read(field, c);
+            return v ? name(*v) : std::string("auto");
+          }};
+}
+
+template <typename T>
+EnumParse<T> NumberAtLeast(const char* key, T min) {
+  return [=](const std::string& text) -> StatusOr<T> {
+    T value{};
+    ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
+    if (value < min) {
+      return InvalidArgument(std::string(key) + " must be at least " + Str(min) + " (or auto)");
+    }
+    return value;
+  };
+}
+
+Status CheckMarginKey(float margin, const std::string& key) { return CheckMargin(margin, key); }
+Status CheckNormalNeighboursKey(int k, const std::string& key) {
+  return CheckNormalNeighbours(k, key);
 }
 
 const std::vector<Option>& Options() {
   static const std::vector<Option> options = {
-      StringOption("listen", "address to serve on: host:port, or unix:/path/to.sock",
-                   &ServerConfig::listen),
-      StringOption("database", "SQLite file holding the learned memory (created if missing)",
-                   &ServerConfig::database),
-      {"read_only",
-       "true: serve an existing memory without ever writing the file (Recognize and the read "
-       "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
-       [](ServerConfig& c, const std::string& v) {
-         if (v != "true" && v != "false") return InvalidArgument("read_only must be true or false");
-         c.read_only = v == "true";
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return std::string(c.read_only ? "true" : "false"); }},
-      {"log_level", "trace, debug, info, warn, error or off",
-       [](ServerConfig& c, const std::string& v) {
-         static const char* levels[] = {"trace", "debug", "info", "warn", "error", "off"};
-         for (const char* l : levels) {
-           if (v == l) {
-             c.log_level = v;
-             return Status::Ok();
-           }
-         }
-         return InvalidArgument("log_level must be trace, debug, info, warn, error or off");
-       },
-       [](const ServerConfig& c) { return c.log_level; }},
-      {"encoder",
-       "descriptor: cnn (OrthographicNet, needs the model: see cnn_model), good (weight-free "
-       "GOOD, no model file) or vfh (PCL's VFH, an evaluation baseline)",
-       [](ServerConfig& c, const std::string& v) {
-         c.encoder.kind = v;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return c.encoder.kind; }},
-      {"good_bins", "GOOD histogram bins per side (descriptor size 3*n*n)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("good_bins", v, c.encoder.good.bins);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.good.bins); }},
-      {"good_threshold", "GOOD sign threshold, cloud units",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("good_threshold", v, c.encoder.good.sign_threshold);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.good.sign_threshold); }},
-      {"good_margin", "GOOD grid margin added to the largest box edge, cloud units",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("good_margin", v, c.encoder.good.margin);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.good.margin); }},
-      {"good_sign_rule", "per-axis (rotation invariant) or author (PCL PR #1907)",
-       [](ServerConfig& c, const std::string& v) {
-         StatusOr<GoodSignRule> r = ParseGoodSignRule(v);
-         if (!r.ok()) return r.status();
-         c.encoder.good.sign_rule = *r;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) {
-         return std::string(c.encoder.good.sign_rule == GoodSignRule::kAuthor ? "author"
-                                                                              : "per-axis");
-       }},
+      Text(
+          "listen", "address to serve on: host:port, or unix:/path/to.sock",
+          [](ServerConfig& c) -> std::string& { return c.listen; }, "host:port or unix:PATH"),
+      Text(
+          "database", "SQLite file holding the learned memory (created if missing)",
+          [](ServerConfig& c) -> std::string& { return c.database; }, "a file path"),
+      Bool("read_only",
+           "true: serve an existing memory without ever writing the file (Recognize and the read "
+           "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
+           [](ServerConfig& c) -> bool& { return c.read_only; }),
+      Word(
+          "log_level", "what is logged: one line per RPC at info",
+          [](ServerConfig& c) -> std::string& { return c.log_level; },
+          {"trace", "debug", "info", "warn", "error", "off"},
+          "trace, debug, info, warn, error or off"),
+      Word(
+          "encoder",
+          "descriptor: cnn (OrthographicNet, needs the model: see cnn_model), good (weight-free "
+          "GOOD, no model file) or vfh (PCL's VFH, an evaluation baseline)",
+          [](ServerConfig& c) -> std::string& { return c.encoder.kind; }, {"cnn", "good", "vfh"},
+          "cnn, good or vfh"),
+      Number<int>(
+          "good_bins", "GOOD histogram bins per side (descriptor size 3*n*n)",
+          [](ServerConfig& c) -> int& { return c.encoder.good.bins; }, 1, 64),
+      Number<float>("good_threshold", "GOOD sign threshold, cloud units",
+                    [](ServerConfig& c) -> float& { return c.encoder.good.sign_threshold; }),
+      Number<float>("good_margin", "GOOD grid margin added to the largest box edge, cloud units",
+                    [](ServerConfig& c) -> float& { return c.encoder.good.margin; }),
+      Enum<GoodSignRule>(
+          "good_sign_rule", "per-axis (rotation invariant) or author (PCL PR #1907)",
+          [](ServerConfig& c) -> GoodSignRule& { return c.encoder.good.sign_rule; },
+          "per-axis or author", ParseGoodSignRule,
+          [](GoodSignRule r) {
+            return std::string(r == GoodSignRule::kAuthor ? "author" : "per-axis");
+          }),
       {"cnn_model",
        "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output); auto = "
        "mobilenetv2-12-int8-dequant-f32.onnx from $ORTHONET_MODEL_DIR, else from "
        "share/orthonet/models beside the binary's folder (/usr/share/orthonet/models when "
        "installed from the package, build/share/orthonet/models in the build tree)",
+       "auto or a file path",
        [](ServerConfig& c, const std::string& v) {
          c.encoder.cnn.model_path = v == "auto" ? std::string() : v;
          return Status::Ok();
@@ -144,264 +250,184 @@ const std::vector<Option>& Options() {
        [](const ServerConfig& c) {
          return c.encoder.cnn.model_path.empty() ? std::string("auto") : c.encoder.cnn.model_path;
        }},
-      {"cnn_feature_output",
-       "name of the model's feature output (a spatial map is averaged over its positions)",
-       [](ServerConfig& c, const std::string& v) {
-         c.encoder.cnn.feature_output = v;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return c.encoder.cnn.feature_output; }},
-      {"cnn_feature_dim", "size of that output",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_feature_dim", v, c.encoder.cnn.feature_dim);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.cnn.feature_dim); }},
-      {"cnn_input", "projection image side = network input, pixels",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_input", v, c.encoder.cnn.render.resolution);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.resolution); }},
-      {"cnn_image",
-       "projection image: density (best measured), depth, occupancy, composite or shaded",
-       [](ServerConfig& c, const std::string& v) {
-         StatusOr<ImageKind> k = ParseImageKind(v);
-         if (!k.ok()) return k.status();
-         c.encoder.cnn.render.kind = *k;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return std::string(ImageKindName(c.encoder.cnn.render.kind)); }},
-      {"cnn_normal_neighbours",
-       "shaded images: the nearest points whose spread gives each point's normal (3 to 1024)",
-       [](ServerConfig& c, const std::string& v) {
-         int k = 0;
-         ORTHONET_RETURN_IF_ERROR(ParseNumber("cnn_normal_neighbours", v, k));
-         ORTHONET_RETURN_IF_ERROR(CheckNormalNeighbours(k, "cnn_normal_neighbours"));
-         c.encoder.cnn.render.normal_neighbours = k;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.normal_neighbours); }},
-      {"cnn_splat", "point disc radius, fraction of the image side",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_splat", v, c.encoder.cnn.render.splat_radius);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.splat_radius); }},
-      {"cnn_margin",
-       "blank border on each side of the object, fraction of the image side (0 to 0.4)",
-       [](ServerConfig& c, const std::string& v) {
-         float margin = 0;
-         ORTHONET_RETURN_IF_ERROR(ParseNumber("cnn_margin", v, margin));
-         ORTHONET_RETURN_IF_ERROR(CheckMargin(margin, "cnn_margin"));
-         c.encoder.cnn.render.margin = margin;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.cnn.render.margin); }},
-      {"cnn_invert", "true: white background (default), false: black",
-       [](ServerConfig& c, const std::string& v) {
-         if (v != "true" && v != "false")
-           return InvalidArgument("cnn_invert must be true or false");
-         c.encoder.cnn.render.invert = v == "true";
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) {
-         return std::string(c.encoder.cnn.render.invert ? "true" : "false");
-       }},
-      {"cnn_pooling", "view pooling: concat (best measured), max (the paper's) or avg",
-       [](ServerConfig& c, const std::string& v) {
-         StatusOr<Pooling> p = ParsePooling(v);
-         if (!p.ok()) return p.status();
-         c.encoder.cnn.pooling = *p;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return std::string(PoolingName(c.encoder.cnn.pooling)); }},
-      {"cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_threads", v, c.encoder.cnn.threads);
-       },
-       [](const ServerConfig& c) { return Str(c.encoder.cnn.threads); }},
-      {"cnn_batch_objects",
-       "most objects (3 images each) in one CNN batch, gathered from concurrent requests (run in "
-       "forwards of 1, 2, 4 or 8 objects); "
-       "0 = no cross-request batching",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_batch_objects", v, c.cnn_batch_objects);
-       },
-       [](const ServerConfig& c) { return Str(c.cnn_batch_objects); }},
-      {"cnn_batch_wait_us",
-       "how long a CNN batch may wait for requests on their way (still being decoded, or from "
-       "the clients that were there when the last batch ended), in us; not for a lone client; "
-       "0 = batch only what is already waiting",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_batch_wait_us", v, c.cnn_batch_wait_us);
-       },
-       [](const ServerConfig& c) { return Str(c.cnn_batch_wait_us); }},
-      {"cnn_queue_objects",
-       "most objects waiting for the CNN (a Recognize is one, a Teach one per view and stored "
-       "frame: 4 per view with stored_frames = all-signs, 3 for a Correct of a recent view); a "
-       "request that would exceed it gets "
-       "RESOURCE_EXHAUSTED, one larger than it is admitted only when none is waiting",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("cnn_queue_objects", v, c.cnn_queue_objects);
-       },
-       [](const ServerConfig& c) { return Str(c.cnn_queue_objects); }},
-      {"distance", "nearest-neighbour distance: chi2, js, l2 or cosine",
-       [](ServerConfig& c, const std::string& v) {
-         if (!ParseDistance(v)) return InvalidArgument("distance must be chi2, js, l2 or cosine");
-         c.distance = v;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return c.distance; }},
-      {"neighbours",
-       "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by vote_rule; "
-       "auto = the encoder's measured best (cnn 3, good and vfh 1)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseAutoOr(v, c.neighbours, [](const std::string& t, std::uint32_t& k) {
-           ORTHONET_RETURN_IF_ERROR(ParseNumber("neighbours", t, k));
-           if (k == 0) return InvalidArgument("neighbours must be at least 1 (or auto)");
-           return Status::Ok();
-         });
-       },
-       [](const ServerConfig& c) { return AutoOr(c.neighbours, Str<std::uint32_t>); }},
-      {"vote_rule",
-       "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
-       "whose own k nearest views are nearest on average); auto = the encoder's (cnn "
-       "local-mean, good and vfh majority)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseAutoOr(v, c.vote_rule, [](const std::string& t, VoteRule& rule) {
-           StatusOr<VoteRule> r = ParseVoteRule(t);
-           if (!r.ok()) return r.status();
-           rule = *r;
-           return Status::Ok();
-         });
-       },
-       [](const ServerConfig& c) { return AutoOr(c.vote_rule, VoteRuleName); }},
-      {"stored_frames",
-       "frames each taught view is stored under: object (its own, the paper's) or all-signs "
-       "(all four sign choices of its axes, so a query whose sign step went the other way still "
-       "matches; 4x the CNN work per taught view and 4x the descriptors); auto = the encoder's "
-       "(cnn all-signs, good and vfh object); changing it needs --reencode",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseAutoOr(v, c.stored_frames, [](const std::string& t, StoredFrames& f) {
-           const std::optional<StoredFrames> parsed = ParseStoredFrames(t);
-           if (!parsed) return InvalidArgument("stored_frames must be object, all-signs or auto");
-           f = *parsed;
-           return Status::Ok();
-         });
-       },
-       [](const ServerConfig& c) { return AutoOr(c.stored_frames, StoredFramesName); }},
-      {"unknown_distance",
-       "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
-       "calibrated default (GOOD 0.6; cnn chi2 with max pooling 170, avg 100, concat 620)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseAutoOr(v, c.unknown_distance, [](const std::string& t, float& d) {
-           return ParseNumber("unknown_distance", t, d);
-         });
-       },
-       [](const ServerConfig& c) { return AutoOr(c.unknown_distance, Str<float>); }},
-      {"memory_precision",
-       "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
-       "or float32; the database keeps float32 either way",
-       [](ServerConfig& c, const std::string& v) {
-         const std::optional<DescriptorPrecision> p = ParsePrecision(v);
-         if (!p) return InvalidArgument("memory_precision must be float32 or float16");
-         c.memory_precision = PrecisionName(*p);
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return c.memory_precision; }},
-      {"search_threads",
-       "threads of one nearest-view scan when the memory is large (over ~1.6k descriptors of "
-       "1280 values: views x stored frames); 0 = one per hardware thread; at most 256",
-       [](ServerConfig& c, const std::string& v) {
-         ORTHONET_RETURN_IF_ERROR(ParseNumber("search_threads", v, c.search_threads));
-         if (c.search_threads > 256) return InvalidArgument("search_threads must be at most 256");
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return Str(c.search_threads); }},
-      {"search_index",
-       "exact (every query against every stored view) or clusters (an inverted file of about "
-       "sqrt(descriptors) lists, built at start-up and at each reload once the memory holds 20000 "
-       "descriptors, views x stored frames: approximate, for very large memories; see README)",
-       [](ServerConfig& c, const std::string& v) {
-         if (!ParseSearchIndex(v)) return InvalidArgument("search_index must be exact or clusters");
-         c.search_index = v;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return c.search_index; }},
-      {"index_probe", "lists of the cluster index a query scans (search_index = clusters)",
-       [](ServerConfig& c, const std::string& v) {
-         ORTHONET_RETURN_IF_ERROR(ParseNumber("index_probe", v, c.index_probe));
-         if (c.index_probe < 1 || c.index_probe > 65536) {
-           return InvalidArgument("index_probe must be between 1 and 65536");
-         }
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) { return Str(c.index_probe); }},
-      {"min_points", "fewest points accepted per view",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("min_points", v, c.limits.min_points);
-       },
-       [](const ServerConfig& c) { return Str(c.limits.min_points); }},
-      {"max_points", "most points accepted per view",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("max_points", v, c.limits.max_points);
-       },
-       [](const ServerConfig& c) { return Str(c.limits.max_points); }},
-      {"max_views_per_request", "most views in one Teach",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("max_views_per_request", v, c.max_views_per_request);
-       },
-       [](const ServerConfig& c) { return Str(c.max_views_per_request); }},
-      {"max_message_bytes", "largest request accepted, bytes",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("max_message_bytes", v, c.max_message_bytes);
-       },
-       [](const ServerConfig& c) { return Str(c.max_message_bytes); }},
-      {"max_rpc_threads",
-       "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("max_rpc_threads", v, c.max_rpc_threads);
-       },
-       [](const ServerConfig& c) { return Str(c.max_rpc_threads); }},
-      {"recent_views", "how many recent Recognize views Correct can refer to by view_id",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("recent_views", v, c.recent_views);
-       },
-       [](const ServerConfig& c) { return Str(c.recent_views); }},
-      {"recent_views_ttl_seconds", "how long a recent view stays available to Correct",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("recent_views_ttl_seconds", v, c.recent_views_ttl_seconds);
-       },
-       [](const ServerConfig& c) { return Str(c.recent_views_ttl_seconds); }},
-      {"sync_interval_ms",
-       "how often to pick up what other processes sharing the database committed, in ms "
-       "(0 = never)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("sync_interval_ms", v, c.sync_interval_ms);
-       },
-       [](const ServerConfig& c) { return Str(c.sync_interval_ms); }},
-      {"shutdown_grace_ms",
-       "on SIGTERM/SIGINT, how long calls already running may take to finish before they are "
-       "cancelled, in ms (new calls get UNAVAILABLE at once; idle connections do not wait)",
-       [](ServerConfig& c, const std::string& v) {
-         return ParseNumber("shutdown_grace_ms", v, c.shutdown_grace_ms);
-       },
-       [](const ServerConfig& c) { return Str(c.shutdown_grace_ms); }},
-      StringOption("backup_dir", "folder the Backup RPC writes into (empty: the database's folder)",
-                   &ServerConfig::backup_dir),
-      StringOption(
+      Text(
+          "cnn_feature_output",
+          "name of the model's feature output (a spatial map is averaged over its positions)",
+          [](ServerConfig& c) -> std::string& { return c.encoder.cnn.feature_output; },
+          "an output name"),
+      Number<std::size_t>(
+          "cnn_feature_dim", "size of that output",
+          [](ServerConfig& c) -> std::size_t& { return c.encoder.cnn.feature_dim; }),
+      Number<int>("cnn_input", "projection image side = network input, pixels",
+                  [](ServerConfig& c) -> int& { return c.encoder.cnn.render.resolution; }),
+      Enum<ImageKind>(
+          "cnn_image", "projection image (density: the best measured)",
+          [](ServerConfig& c) -> ImageKind& { return c.encoder.cnn.render.kind; },
+          "density, depth, occupancy, composite or shaded", ParseImageKind,
+          [](ImageKind k) { return std::string(ImageKindName(k)); }),
+      CheckedNumber<int>(
+          "cnn_normal_neighbours",
+          "shaded images: the nearest points whose spread gives each point's normal",
+          [](ServerConfig& c) -> int& { return c.encoder.cnn.render.normal_neighbours; },
+          "a number from 3 to 1024", CheckNormalNeighboursKey),
+      Number<float>("cnn_splat", "point disc radius, fraction of the image side",
+                    [](ServerConfig& c) -> float& { return c.encoder.cnn.render.splat_radius; }),
+      CheckedNumber<float>(
+          "cnn_margin", "blank border on each side of the object, fraction of the image side",
+          [](ServerConfig& c) -> float& { return c.encoder.cnn.render.margin; },
+          "a number from 0 to " + Str(kMaxMargin), CheckMarginKey),
+      Bool("cnn_invert", "true: white background (default), false: black",
+           [](ServerConfig& c) -> bool& { return c.encoder.cnn.render.invert; }),
+      Enum<Pooling>(
+          "cnn_pooling", "view pooling: concat (best measured), max (the paper's) or avg",
+          [](ServerConfig& c) -> Pooling& { return c.encoder.cnn.pooling; }, "concat, max or avg",
+          ParsePooling, [](Pooling p) { return std::string(PoolingName(p)); }),
+      Number<int>("cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
+                  [](ServerConfig& c) -> int& { return c.encoder.cnn.threads; }),
+      Number<std::uint32_t>(
+          "cnn_batch_objects",
+          "most objects (3 images each) in one CNN batch, gathered from concurrent requests (run "
+          "in forwards of 1, 2, 4 or 8 objects); 0 = no cross-request batching",
+          [](ServerConfig& c) -> std::uint32_t& { return c.cnn_batch_objects; }),
+      Number<std::uint32_t>(
+          "cnn_batch_wait_us",
+          "how long a CNN batch may wait for requests on their way (still being decoded, or from "
+          "the clients that were there when the last batch ended), in us; not for a lone client; "
+          "0 = batch only what is already waiting",
+          [](ServerConfig& c) -> std::uint32_t& { return c.cnn_batch_wait_us; }),
+      Number<std::uint32_t>(
+          "cnn_queue_objects",
+          "most objects waiting for the CNN (a Recognize is one, a Teach one per view and stored "
+          "frame: 4 per view with stored_frames = all-signs, 3 for a Correct of a recent view); a "
+          "request that would exceed it gets RESOURCE_EXHAUSTED, one larger than it is admitted "
+          "only when none is waiting",
+          [](ServerConfig& c) -> std::uint32_t& { return c.cnn_queue_objects; }),
+      Enum<DistanceKind>(
+          "distance", "nearest-neighbour distance (chi2: the paper's)",
+          [](ServerConfig& c) -> DistanceKind& { return c.distance; }, "chi2, js, l2 or cosine",
+          OrSay<DistanceKind>("distance", "chi2, js, l2 or cosine",
+                              [](const std::string& t) { return ParseDistance(t); }),
+          [](DistanceKind d) { return std::string(DistanceName(d)); }),
+      Auto<std::uint32_t>(
+          "neighbours",
+          "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by "
+          "vote_rule; auto = the encoder's measured best (cnn 3, good and vfh 1)",
+          [](ServerConfig& c) -> std::optional<std::uint32_t>& { return c.neighbours; },
+          "a number >= 1", NumberAtLeast<std::uint32_t>("neighbours", 1),
+          [](std::uint32_t k) { return Str(k); }),
+      Auto<VoteRule>(
+          "vote_rule",
+          "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
+          "whose own k nearest views are nearest on average); auto = the encoder's (cnn "
+          "local-mean, good and vfh majority)",
+          [](ServerConfig& c) -> std::optional<VoteRule>& { return c.vote_rule; },
+          "majority or local-mean", ParseVoteRule,
+          [](VoteRule r) { return std::string(VoteRuleName(r)); }),
+      Auto<StoredFrames>(
+          "stored_frames",
+          "frames each taught view is stored under: object (its own, the paper's) or all-signs "
+          "(all four sign choices of its axes, so a query whose sign step went the other way "
+          "still matches; 4x the CNN work per taught view and 4x the descriptors); auto = the "
+          "encoder's (cnn all-signs, good and vfh object); changing it needs --reencode",
+          [](ServerConfig& c) -> std::optional<StoredFrames>& { return c.stored_frames; },
+          "object or all-signs",
+          OrSay<StoredFrames>("stored_frames", "object, all-signs or auto",
+                              [](const std::string& t) { return ParseStoredFrames(t); }),
+          [](StoredFrames f) { return std::string(StoredFramesName(f)); }),
+      Auto<float>(
+          "unknown_distance",
+          "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
+          "calibrated default (GOOD 0.6; cnn chi2 with max pooling 170, avg 100, concat 620)",
+          [](ServerConfig& c) -> std::optional<float>& { return c.unknown_distance; },
+          "a number >= 0",
+          [](const std::string& t) -> StatusOr<float> {
+            float d = 0;
+            ORTHONET_RETURN_IF_ERROR(ParseNumber("unknown_distance", t, d));
+            return d;
+          },
+          [](float d) { return Str(d); }),
+      Enum<DescriptorPrecision>(
+          "memory_precision",
+          "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
+          "or float32; the database keeps float32 either way",
+          [](ServerConfig& c) -> DescriptorPrecision& { return c.memory_precision; },
+          "float16 or float32",
+          OrSay<DescriptorPrecision>("memory_precision", "float32 or float16",
+                                     [](const std::string& t) { return ParsePrecision(t); }),
+          [](DescriptorPrecision p) { return std::string(PrecisionName(p)); }),
+      Number<std::uint32_t>(
+          "search_threads",
+          "threads of one nearest-view scan when the memory is large (over ~1.6k descriptors of "
+          "1280 values: views x stored frames); 0 = one per hardware thread",
+          [](ServerConfig& c) -> std::uint32_t& { return c.search_threads; }, 0u, 256u),
+      Enum<SearchIndex>(
+          "search_index",
+          "exact (every query against every stored view) or clusters (an inverted file of about "
+          "sqrt(descriptors) lists, built at start-up and at each reload once the memory holds "
+          "20000 descriptors, views x stored frames: approximate, for very large memories)",
+          [](ServerConfig& c) -> SearchIndex& { return c.search_index; }, "exact or clusters",
+          OrSay<SearchIndex>("search_index", "exact or clusters",
+                             [](const std::string& t) { return ParseSearchIndex(t); }),
+          [](SearchIndex i) { return std::string(SearchIndexName(i)); }),
+      Number<std::uint32_t>(
+          "index_probe", "lists of the cluster index a query scans (search_index = clusters)",
+          [](ServerConfig& c) -> std::uint32_t& { return c.index_probe; }, 1u, 65536u),
+      Number<std::size_t>("min_points", "fewest points accepted per view",
+                          [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
+      Number<std::size_t>("max_points", "most points accepted per view",
+                          [](ServerConfig& c) -> std::size_t& { return c.limits.max_points; }),
+      Number<std::uint32_t>(
+          "max_views_per_request", "most views in one Teach",
+          [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }),
+      Number<std::uint32_t>("max_message_bytes", "largest request accepted, bytes",
+                            [](ServerConfig& c) -> std::uint32_t& { return c.max_message_bytes; }),
+      Number<std::uint32_t>(
+          "max_rpc_threads",
+          "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",
+          [](ServerConfig& c) -> std::uint32_t& { return c.max_rpc_threads; }),
+      Number<std::uint32_t>("recent_views",
+                            "how many recent Recognize views Correct can refer to by view_id",
+                            [](ServerConfig& c) -> std::uint32_t& { return c.recent_views; }),
+      Number<std::uint32_t>(
+          "recent_views_ttl_seconds", "how long a recent view stays available to Correct",
+          [](ServerConfig& c) -> std::uint32_t& { return c.recent_views_ttl_seconds; }),
+      Number<std::uint32_t>(
+          "sync_interval_ms",
+          "how often to pick up what other processes sharing the database committed, in ms "
+          "(0 = never)",
+          [](ServerConfig& c) -> std::uint32_t& { return c.sync_interval_ms; }),
+      Number<std::uint32_t>(
+          "shutdown_grace_ms",
+          "on SIGTERM/SIGINT, how long calls already running may take to finish before they are "
+          "cancelled, in ms (new calls get UNAVAILABLE at once; idle connections do not wait)",
+          [](ServerConfig& c) -> std::uint32_t& { return c.shutdown_grace_ms; }),
+      Text(
+          "backup_dir", "folder the Backup RPC writes into (empty: the database's folder)",
+          [](ServerConfig& c) -> std::string& { return c.backup_dir; }, "a folder"),
+      Text(
           "tokens_file",
           "file of \"ROLE TOKEN\" lines (roles recognize, manage) that clients must send as "
           "\"authorization: Bearer TOKEN\"; empty: no authorization",
-          &ServerConfig::tokens_file),
-      StringOption("tls_cert", "TLS certificate chain (PEM) to serve with; empty: plaintext",
-                   &ServerConfig::tls_cert),
-      StringOption("tls_key", "private key (PEM) of tls_cert", &ServerConfig::tls_key),
-      StringOption(
+          [](ServerConfig& c) -> std::string& { return c.tokens_file; }, "a file path"),
+      Text(
+          "tls_cert", "TLS certificate chain (PEM) to serve with; empty: plaintext",
+          [](ServerConfig& c) -> std::string& { return c.tls_cert; }, "a file path"),
+      Text(
+          "tls_key", "private key (PEM) of tls_cert",
+          [](ServerConfig& c) -> std::string& { return c.tls_key; }, "a file path"),
+      Text(
           "tls_client_ca",
           "CA (PEM) that client certificates must be signed by (mutual TLS); empty: no client "
           "certificates",
-          &ServerConfig::tls_client_ca),
+          [](ServerConfig& c) -> std::string& { return c.tls_client_ca; }, "a file path"),
   };
   return options;
+}
+
+// A key as a flag: '-' for '_', as --help spells it.
+std::string Flag(std::string key) {
+  for (char& c : key) c = c == '_' ? '-' : c;
+  return key;
 }
 
 const Option* FindOption(const std::string& key) {
@@ -449,6 +475,10 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
       cl.help = true;
       continue;
     }
+    if (arg == "--help-markdown") {
+      cl.help_markdown = true;
+      continue;
+    }
     if (arg == "--version") {
       cl.version = true;
       continue;
@@ -480,12 +510,28 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
   }
   for (const auto& [key, value] : flags) {
     if (Status s = FindOption(key)->set(cl.config, value); !s.ok()) {
-      std::string flag = key;  // spelled as --help shows it
-      for (char& c : flag) c = c == '_' ? '-' : c;
-      return InvalidArgument("--" + flag + ": " + s.message());
+      return InvalidArgument("--" + Flag(key) + ": " + s.message());
     }
   }
+  ORTHONET_RETURN_IF_ERROR(Validate(cl.config));
   return cl;
+}
+
+Status Validate(const ServerConfig& c) {
+  if (c.limits.min_points > c.limits.max_points) {
+    return InvalidArgument("min_points (" + Str(c.limits.min_points) +
+                           ") is larger than max_points (" + Str(c.limits.max_points) + ")");
+  }
+  if (c.max_views_per_request == 0) {
+    return InvalidArgument("max_views_per_request must be at least 1");
+  }
+  if (c.tls_cert.empty() != c.tls_key.empty()) {
+    return InvalidArgument("TLS needs both tls_cert and tls_key");
+  }
+  if (!c.tls_client_ca.empty() && c.tls_cert.empty()) {
+    return InvalidArgument("tls_client_ca needs tls_cert and tls_key");
+  }
+  return Status::Ok();
 }
 
 std::string HelpText() {
@@ -497,6 +543,7 @@ std::string HelpText() {
         "Stops cleanly on SIGTERM or SIGINT.\n\n"
         "  --config FILE   read 'key = value' lines from FILE; flags override it\n"
         "  --help          this text\n"
+        "  --help-markdown the keys as a Markdown page (docs/configuration.md)\n"
         "  --version       print the version, the encoder's fingerprint and the model's sha256\n"
         "  --reencode      recompute every stored descriptor from the stored raw views with the\n"
         "                  configured encoder (after changing encoder settings), then exit;\n"
@@ -504,9 +551,43 @@ std::string HelpText() {
         "keys (as flags: --key value, '-' or '_'), with defaults:\n";
   const ServerConfig defaults;
   for (const Option& o : Options()) {
-    std::string flag = o.key;
-    for (char& c : flag) c = c == '_' ? '-' : c;
-    os << "  --" << flag << " (default " << o.get(defaults) << ")\n      " << o.help << "\n";
+    os << "  --" << Flag(o.key) << " (default " << o.get(defaults) << "; " << o.values
+       << ")\n      " << o.help << "\n";
+  }
+  return os.str();
+}
+
+// A table cell: Markdown would read '|' as a column and '*' as emphasis.
+std::string Cell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|' || c == '*') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+std::string HelpMarkdown() {
+  std::ostringstream os;
+  os << "<!-- Generated by `orthonetd --help-markdown` from server/config.cpp; do not edit. "
+        "The test configuration_docs_current fails when it is stale. -->\n"
+        "# Configuration\n\n"
+        "```\northonetd [--config FILE] [--KEY VALUE ...]\n```\n\n"
+        "A config file holds one `key = value` per line (`#` starts a comment); every key is also "
+        "a flag, `--key value` or `--key=value`, with `-` or `_` (`--good-bins 7` = "
+        "`good_bins = 7`). Flags override the file. orthonetd logs the configuration in force at "
+        "start-up and refuses a key it does not know, a value out of range, and keys that "
+        "contradict each other, naming the file and line or the flag. The package's file is "
+        "`/etc/orthonet/orthonetd.conf` ([deploy/orthonetd.conf](../deploy/orthonetd.conf)).\n\n"
+        "Why the defaults are what they are, with the measurements: "
+        "[evaluation.md](evaluation.md#the-defaults-and-what-they-cost); what the daemon does "
+        "with them: [operations.md](operations.md).\n\n"
+        "| key | default | values | what it does |\n| --- | --- | --- | --- |\n";
+  const ServerConfig defaults;
+  for (const Option& o : Options()) {
+    std::string def = o.get(defaults);
+    os << "| `" << o.key << "` | " << (def.empty() ? "(empty)" : "`" + def + "`") << " | "
+       << Cell(o.values) << " | " << Cell(o.help) << " |\n";
   }
   return os.str();
 }

@@ -1,6 +1,9 @@
 // ServerConfig: everything orthonetd can be told, from a config file and/or command-line flags.
 // File syntax: one "key = value" per line, '#' starts a comment. Every key is also a flag:
-// --key value or --key=value, with '-' for '_' (flags override the file).
+// --key value or --key=value, with '-' for '_' (flags override the file). Each key is one typed
+// entry of config.cpp's table (number with its range, bool, one of named values, "auto" or a
+// value, text), which parses it, prints it, and documents it in --help and
+// docs/configuration.md (orthonetd --help-markdown).
 #pragma once
 
 #include <cstdint>
@@ -8,8 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder_factory.h"
+#include "orthonet/core/instance_memory.h"
 #include "orthonet/core/status.h"
 #include "orthonet/core/stored_frames.h"
 #include "orthonet/core/validation.h"
@@ -35,7 +40,7 @@ struct ServerConfig {
   // OrthographicNet by default; encoder.cnn.model_path empty = found by LocateModel
   // (model_locator.h). encoder = good is the weight-free fallback.
   EncoderSettings encoder = DaemonEncoderDefaults();
-  std::string distance = "chi2";
+  DistanceKind distance = DistanceKind::kChiSquared;
   // Nearest views that decide: 1 = the paper's nearest-view rule; k > 1 = the k nearest, by
   // vote_rule. Unset ("auto"): the encoder's measured best (Encoder::default_neighbour_rule).
   std::optional<std::uint32_t> neighbours;
@@ -54,14 +59,14 @@ struct ServerConfig {
   // How the learned descriptors are held in RAM for the nearest-view scan: float16 (half the RAM
   // and faster scans; queries are rounded alike, ModelNet10's answers are unchanged) or
   // float32. The database always keeps float32, so switching back loses nothing.
-  std::string memory_precision = "float16";
+  DescriptorPrecision memory_precision = DescriptorPrecision::kFloat16;
   // Threads of one nearest-view scan over a large memory; 0 = one per hardware thread.
   std::uint32_t search_threads = 0;
   // "exact": every query is compared with every stored view; "clusters": once the memory holds
   // 20,000 descriptors (views x stored frames) or more at start-up, an inverted file
   // (core/cluster_index.h) and a query scans the index_probe lists nearest to it — approximate,
   // for very large memories.
-  std::string search_index = "exact";
+  SearchIndex search_index = SearchIndex::kExact;
   std::uint32_t index_probe = 32;
   ValidationLimits limits;
   std::uint32_t max_views_per_request = 64;
@@ -97,12 +102,18 @@ struct ServerConfig {
 struct CommandLine {
   ServerConfig config;
   bool help = false;
+  bool help_markdown = false;
   bool version = false;
   bool reencode = false;
 };
 
+// Parses the file (--config) and the flags, then checks the keys against each other (Validate).
 StatusOr<CommandLine> ParseCommandLine(int argc, char** argv);
+// What no single key can check on its own (TLS needs both files, min_points <= max_points, ...).
+Status Validate(const ServerConfig& config);
 std::string HelpText();
+// docs/configuration.md: every key with its default, its values and what it does.
+std::string HelpMarkdown();
 // The effective configuration in config-file syntax (logged at start-up).
 std::string DescribeConfig(const ServerConfig& config);
 

@@ -114,14 +114,8 @@ StatusOr<std::string> ReadPem(const std::string& key, const std::string& path) {
 
 // Plaintext unless tls_cert/tls_key are set; mutual TLS with tls_client_ca.
 StatusOr<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const ServerConfig& c) {
-  if (c.tls_cert.empty() && c.tls_key.empty()) {
-    if (!c.tls_client_ca.empty())
-      return InvalidArgument("tls_client_ca needs tls_cert and tls_key");
-    return grpc::InsecureServerCredentials();
-  }
-  if (c.tls_cert.empty() || c.tls_key.empty()) {
-    return InvalidArgument("TLS needs both tls_cert and tls_key");
-  }
+  // Validate (config.cpp) saw to it that the files come in the pairs TLS needs.
+  if (c.tls_cert.empty()) return grpc::InsecureServerCredentials();
   StatusOr<std::string> cert = ReadPem("tls_cert", c.tls_cert);
   if (!cert.ok()) return cert.status();
   StatusOr<std::string> key = ReadPem("tls_key", c.tls_key);
@@ -265,14 +259,12 @@ int Run(const ServerConfig& config) {
   // Load the memory while health says NOT_SERVING; RPCs meanwhile answer UNAVAILABLE.
   const auto t0 = std::chrono::steady_clock::now();
   SearchOptions search;
-  search.precision =
-      ParsePrecision(config.memory_precision).value_or(DescriptorPrecision::kFloat16);
+  search.precision = config.memory_precision;
   search.threads = config.search_threads;
-  search.index = ParseSearchIndex(config.search_index).value_or(SearchIndex::kExact);
+  search.index = config.search_index;
   search.index_probe = config.index_probe;
-  StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
-      *db, *encoder, frames, ParseDistance(config.distance).value_or(DistanceKind::kChiSquared),
-      search);
+  StatusOr<std::unique_ptr<LearnedMemory>> memory =
+      LearnedMemory::Load(*db, *encoder, frames, config.distance, search);
   if (!memory.ok()) {
     log::Error(memory.status().message());
     health.Shutdown();
@@ -380,6 +372,10 @@ int main(int argc, char** argv) {
   }
   if (cl->help) {
     std::cout << orthonet::HelpText();
+    return 0;
+  }
+  if (cl->help_markdown) {
+    std::cout << orthonet::HelpMarkdown();
     return 0;
   }
   // cnn_model unset: the model installed beside the binary (model_locator.h). Before anything is

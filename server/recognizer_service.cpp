@@ -118,7 +118,7 @@ RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& 
     : config_(config),
       encoder_(encoder),
       db_(db),
-      distance_(ParseDistance(config.distance).value_or(DistanceKind::kChiSquared)),
+      distance_(config.distance),
       recognition_(config, encoder, queue),
       backup_dir_(!config.backup_dir.empty()
                       ? config.backup_dir

@@ -14,3 +14,9 @@ set_tests_properties(default_config_parses PROPERTIES LABELS deploy)
 add_test(NAME model_lookup
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/model_lookup_test.sh $<TARGET_FILE:orthonetd>)
 set_tests_properties(model_lookup PROPERTIES LABELS deploy)
+
+# docs/configuration.md is the generated page of the configuration table, not a stale copy.
+add_test(NAME configuration_docs_current
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/configuration_docs_test.sh $<TARGET_FILE:orthonetd>
+    ${PROJECT_SOURCE_DIR}/docs/configuration.md)
+set_tests_properties(configuration_docs_current PROPERTIES LABELS deploy)

@@ -30,7 +30,7 @@ TEST(Config, DefaultsNeedNoFile) {
   StatusOr<CommandLine> cl = Parse({});
   ASSERT_TRUE(cl.ok());
   EXPECT_EQ(cl->config.listen, "127.0.0.1:50051");
-  EXPECT_EQ(cl->config.encoder.kind, "cnn");  // OrthographicNet by default
+  EXPECT_EQ(cl->config.encoder.kind, "cnn");              // OrthographicNet by default
   EXPECT_FALSE(cl->config.unknown_distance.has_value());  // auto
   EXPECT_FALSE(cl->config.neighbours.has_value());        // auto: the encoder's
   EXPECT_FALSE(cl->config.vote_rule.has_value());
@@ -86,10 +86,11 @@ TEST(Config, RefusesBadValues) {
   EXPECT_FALSE(Parse({"--log-level", "loud"}).ok());
   EXPECT_THAT(Parse({"--memory-precision", "int8"}).status().message(),
               HasSubstr("float32 or float16"));
-  EXPECT_EQ(Parse({"--memory-precision", "f16"})->config.memory_precision, "float16");
+  EXPECT_EQ(Parse({"--memory-precision", "f16"})->config.memory_precision,
+            DescriptorPrecision::kFloat16);
   EXPECT_THAT(Parse({"--search-threads", "100000"}).status().message(), HasSubstr("at most 256"));
-  EXPECT_EQ(Parse({})->config.search_index, "exact");
-  EXPECT_EQ(Parse({"--search-index", "clusters"})->config.search_index, "clusters");
+  EXPECT_EQ(Parse({})->config.search_index, SearchIndex::kExact);
+  EXPECT_EQ(Parse({"--search-index", "clusters"})->config.search_index, SearchIndex::kClusters);
   EXPECT_THAT(Parse({"--search-index", "hnsw"}).status().message(), HasSubstr("exact or clusters"));
   EXPECT_EQ(Parse({"--index-probe", "64"})->config.index_probe, 64u);
   EXPECT_THAT(Parse({"--index-probe", "0"}).status().message(), HasSubstr("between 1 and"));
@@ -122,6 +123,33 @@ TEST(Config, HelpListsEveryKeyAndDescribeRoundTrips) {
   StatusOr<CommandLine> again = Parse(args);
   ASSERT_TRUE(again.ok()) << again.status().ToString();
   EXPECT_EQ(DescribeConfig(again->config), described);
+}
+
+TEST(Config, KeysThatContradictEachOtherAreRefusedTogether) {
+  EXPECT_THAT(Parse({"--min-points", "500", "--max-points", "100"}).status().message(),
+              HasSubstr("min_points (500) is larger than max_points (100)"));
+  EXPECT_THAT(Parse({"--tls-cert", "server.pem"}).status().message(),
+              HasSubstr("TLS needs both tls_cert and tls_key"));
+  EXPECT_THAT(Parse({"--tls-client-ca", "ca.pem"}).status().message(),
+              HasSubstr("tls_client_ca needs tls_cert and tls_key"));
+  EXPECT_THAT(Parse({"--max-views-per-request", "0"}).status().message(), HasSubstr("at least 1"));
+  EXPECT_TRUE(Parse({"--tls-cert", "a.pem", "--tls-key", "a.key"}).ok());
+}
+
+TEST(Config, TheMarkdownPageHasARowForEveryKeyWithItsDefault) {
+  const std::string page = HelpMarkdown();
+  std::istringstream lines(DescribeConfig(ServerConfig{}));
+  std::string line;
+  int keys = 0;
+  while (std::getline(lines, line)) {
+    const std::string key = line.substr(0, line.find(" = "));
+    const std::string value = line.substr(line.find(" = ") + 3);
+    EXPECT_THAT(page,
+                HasSubstr("| `" + key + "` | " + (value.empty() ? "(empty)" : "`" + value + "`")))
+        << key;
+    ++keys;
+  }
+  EXPECT_GT(keys, 40);
 }
 
 }  // namespace
