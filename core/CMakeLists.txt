@@ -1,34 +1,43 @@
 # orthonet_core: the OrthographicNet method. Knows nothing of gRPC, SQLite or logging.
+# include/orthonet/core/ is the interface its users read; src/ is grouped by topic, and the
+# headers there (point_normals.h, distance_kernels.h, half_float.h, run_on_threads.h) are core's
+# own: PRIVATE, like OpenCV DNN (behind CnnEncoder's pimpl) and PCL.
 add_library(orthonet_core
   src/status.cpp
-  src/cloud.cpp
-  src/validation.cpp
-  src/reference_frame.cpp
-  src/projection.cpp
-  src/point_normals.cpp
-  src/prepared_object.cpp
-  src/stored_frames.cpp
-  src/encoder.cpp
-  src/batching_encoder.cpp
-  src/good_descriptor.cpp
-  src/distance.cpp
-  src/distance_kernels.cpp
-  src/descriptor_matrix.cpp
-  src/cluster_index.cpp
-  src/instance_memory.cpp
-  src/pcd_decoder.cpp
-  src/category_label.cpp
-  src/encoder_factory.cpp
-  src/view_renderer.cpp
-  src/pooling.cpp
-  src/vote_rule.cpp
-  src/cnn_encoder.cpp
-  src/vfh_encoder.cpp)
-target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  # geometry: the cloud, its validation, its frame, the prepared object, the stored frames
+  src/geometry/cloud.cpp
+  src/geometry/pcd_decoder.cpp
+  src/geometry/point_normals.cpp
+  src/geometry/prepared_object.cpp
+  src/geometry/reference_frame.cpp
+  src/geometry/stored_frames.cpp
+  src/geometry/validation.cpp
+  # encoders: the interface, the factory, the batching queue, GOOD, VFH and the CNN with its
+  # projections, renderer and pooling
+  src/encoders/batching_encoder.cpp
+  src/encoders/cnn_encoder.cpp
+  src/encoders/encoder.cpp
+  src/encoders/encoder_factory.cpp
+  src/encoders/good_descriptor.cpp
+  src/encoders/pooling.cpp
+  src/encoders/projection.cpp
+  src/encoders/vfh_encoder.cpp
+  src/encoders/view_renderer.cpp
+  # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
+  # memory, the vote rule, category labels
+  src/memory/category_label.cpp
+  src/memory/cluster_index.cpp
+  src/memory/descriptor_matrix.cpp
+  src/memory/distance.cpp
+  src/memory/distance_kernels.cpp
+  src/memory/instance_memory.cpp
+  src/memory/vote_rule.cpp)
+target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(orthonet_core
-  PUBLIC Eigen3::Eigen opencv_core opencv_dnn
-  PRIVATE orthonet_warnings opencv_imgproc OpenSSL::Crypto ${PCL_LIBRARIES})
-# PCL is an implementation detail of the PCD reader: its headers stay private.
+  PUBLIC Eigen3::Eigen opencv_core
+  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc OpenSSL::Crypto ${PCL_LIBRARIES})
+# PCL is an implementation detail of the PCD reader and the normals: its headers stay private.
 target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})
 set_target_properties(orthonet_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

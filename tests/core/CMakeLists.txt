@@ -1,20 +1,23 @@
+# core's tests, grouped as core/src is. Tests of core's own headers (normals, float16) see its
+# private include path.
 add_executable(orthonet_core_tests
-  good_golden_test.cpp
-  good_invariance_test.cpp
-  reference_frame_test.cpp
-  projection_test.cpp
-  point_normals_test.cpp
-  view_renderer_test.cpp
-  distance_test.cpp
-  validation_test.cpp
-  instance_memory_test.cpp
-  vote_rule_test.cpp
-  descriptor_matrix_test.cpp
-  cluster_index_test.cpp
-  pcd_decoder_test.cpp
-  cnn_encoder_test.cpp
-  batching_encoder_test.cpp
-  stored_frames_test.cpp)
+  geometry/pcd_decoder_test.cpp
+  geometry/point_normals_test.cpp
+  geometry/reference_frame_test.cpp
+  geometry/stored_frames_test.cpp
+  geometry/validation_test.cpp
+  encoders/batching_encoder_test.cpp
+  encoders/cnn_encoder_test.cpp
+  encoders/good_golden_test.cpp
+  encoders/good_invariance_test.cpp
+  encoders/projection_test.cpp
+  encoders/view_renderer_test.cpp
+  memory/cluster_index_test.cpp
+  memory/descriptor_matrix_test.cpp
+  memory/distance_test.cpp
+  memory/instance_memory_test.cpp
+  memory/vote_rule_test.cpp)
+target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(orthonet_core_tests PRIVATE
   orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
 gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60)

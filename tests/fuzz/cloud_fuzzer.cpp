@@ -11,7 +11,7 @@
 
 #include "orthonet/core/category_label.h"
 #include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/point_normals.h"
+#include "geometry/point_normals.h"
 #include "orthonet/core/prepared_object.h"
 #include "orthonet/core/projection.h"
 #include "orthonet/core/view_renderer.h"

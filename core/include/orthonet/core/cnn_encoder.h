@@ -5,10 +5,8 @@
 #pragma once
 
 #include <array>
-#include <map>
 #include <memory>
-#include <mutex>
-#include <opencv2/dnn.hpp>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -37,17 +35,19 @@ struct CnnOptions {
   std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
   std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
   int threads = 0;  // cv::setNumThreads; 0 = leave OpenCV's default
-  // render.resolution is the network input size. Defaults: the best configuration measured on
-  // ModelNet10 (docs/results/modelnet10.md): point-density images and concatenated view features
-  // (AIA 0.826 vs 0.796 for the paper's depth images with max pooling).
+  // render.resolution is the network input size. Defaults: point-density images and
+  // concatenated view features, the best configuration measured on ModelNet10
+  // (docs/results/modelnet10.md).
   RenderOptions render = {.kind = ImageKind::kDensity};
   Pooling pooling = Pooling::kConcat;
-  // Unknown threshold; < 0 = the calibrated default for the pooling (see .cpp), 0 = never unknown.
+  // Unknown threshold; < 0 = the calibrated default for the pooling (CnnUnknownDistance), 0 = never
+  // unknown.
   float unknown_distance = -1;
 };
 
 class CnnEncoder final : public Encoder {
  public:
+  ~CnnEncoder() override;
   // Loads the network and checks that `feature_output` has `feature_dim` values.
   static StatusOr<std::unique_ptr<CnnEncoder>> Load(const CnnOptions& options);
 
@@ -82,19 +82,18 @@ class CnnEncoder final : public Encoder {
   const std::string& model_sha256() const { return model_sha256_; }
 
  private:
-  CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Net net, std::string sha);
+  // The OpenCV DNN networks, one per batch size, and the model bytes they are read from
+  // (cnn_encoder.cpp): OpenCV DNN stays out of this header.
+  struct Networks;
+  CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, std::string sha);
   cv::Mat Blob(const std::vector<cv::Mat>& images) const;
   // One row of C values per image of a [N, C, h, w] output, by options_.map_pooling.
   cv::Mat PoolMap(const cv::Mat& map) const;
-  // The network kept for batches of `images` images (caller holds mu_).
-  cv::dnn::Net& NetFor(std::size_t images) const;
 
   CnnOptions options_;
   std::string model_sha256_;
   std::string fingerprint_;
-  std::vector<uchar> model_;  // the ONNX bytes that were hashed, for further networks
-  mutable std::mutex mu_;     // cv::dnn::Net::forward is not reentrant
-  mutable std::map<std::size_t, cv::dnn::Net> nets_by_size_;  // images per batch -> network
+  std::unique_ptr<Networks> networks_;
 };
 
 }  // namespace orthonet

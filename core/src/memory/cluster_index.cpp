@@ -1,6 +1,6 @@
 #include "orthonet/core/cluster_index.h"
 
-#include "run_on_threads.h"
+#include "memory/run_on_threads.h"
 
 #include <algorithm>
 #include <limits>

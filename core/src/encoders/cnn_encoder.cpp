@@ -2,6 +2,10 @@
 
 #include <openssl/evp.h>
 
+#include <map>
+#include <mutex>
+#include <opencv2/dnn.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -12,7 +16,7 @@
 #include <optional>
 #include <sstream>
 
-#include "orthonet/core/point_normals.h"
+#include "geometry/point_normals.h"
 #include "orthonet/core/projection.h"
 #include "orthonet/core/status_macros.h"
 
@@ -119,6 +123,25 @@ StatusOr<MapPooling> ParseMapPooling(const std::string& name, float& gem_power) 
   return InvalidArgument("map pooling '" + name + "': avg, max, gem<p> (e.g. gem3) or none");
 }
 
+struct CnnEncoder::Networks {
+  std::vector<uchar> model;  // the ONNX bytes that were hashed, for further networks
+  std::mutex mu;             // cv::dnn::Net::forward is not reentrant
+  std::map<std::size_t, cv::dnn::Net> by_size;  // images per batch -> network
+
+  // The network kept for batches of `images` images (the caller holds mu).
+  cv::dnn::Net& For(std::size_t images, const std::string& path) {
+    if (auto it = by_size.find(images); it != by_size.end()) return it->second;
+    if (by_size.size() < kMaxNetsBySize) {
+      // The model was readable and valid at Load; a failure now leaves the shared network in use.
+      StatusOr<cv::dnn::Net> net = ReadNet(model, path);
+      if (net.ok()) return by_size.emplace(images, std::move(net).value()).first->second;
+    }
+    return by_size.at(kImagesPerObject);
+  }
+};
+
+CnnEncoder::~CnnEncoder() = default;
+
 StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options) {
   if (options.model_path.empty()) return InvalidArgument("cnn encoder needs a model path");
   // The bytes that are hashed are the bytes that are loaded.
@@ -133,8 +156,10 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
   if (!net.ok()) return net.status();
   if (options.threads > 0) cv::setNumThreads(options.threads);
-  std::unique_ptr<CnnEncoder> encoder(
-      new CnnEncoder(options, std::move(*model), std::move(net).value(), sha));
+  auto networks = std::make_unique<Networks>();
+  networks->model = std::move(*model);
+  networks->by_size.emplace(kImagesPerObject, std::move(net).value());
+  std::unique_ptr<CnnEncoder> encoder(new CnnEncoder(options, std::move(networks), sha));
   // One forward on blank views proves the output exists with the promised size; it runs at one
   // object's batch (3 images), so that network is ready before the first request.
   const cv::Mat blank(options.render.resolution, options.render.resolution, CV_8U, cv::Scalar(255));
@@ -148,12 +173,8 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   return encoder;
 }
 
-CnnEncoder::CnnEncoder(CnnOptions options, std::vector<uchar> model, cv::dnn::Net net,
-                       std::string sha)
-    : options_(std::move(options)),
-      model_sha256_(std::move(sha)),
-      model_(std::move(model)),
-      nets_by_size_{{kImagesPerObject, std::move(net)}} {
+CnnEncoder::CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, std::string sha)
+    : options_(std::move(options)), model_sha256_(std::move(sha)), networks_(std::move(networks)) {
   std::ostringstream os;
   os << "cnn/v1/model=sha256:" << model_sha256_.substr(0, 16) << "/out=" << options_.feature_output
      << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale
@@ -222,8 +243,8 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
   cv::Mat out;
   try {
     const cv::Mat blob = Blob(images);
-    std::lock_guard lock(mu_);
-    cv::dnn::Net& net = NetFor(images.size());
+    std::lock_guard lock(networks_->mu);
+    cv::dnn::Net& net = networks_->For(images.size(), options_.model_path);
     net.setInput(blob);
     out = net.forward(output).clone();
   } catch (const cv::Exception& e) {
@@ -266,20 +287,10 @@ cv::Mat CnnEncoder::PoolMap(const cv::Mat& map) const {
 }
 
 std::vector<std::size_t> CnnEncoder::NetworkBatchSizes() const {
-  std::lock_guard lock(mu_);
+  std::lock_guard lock(networks_->mu);
   std::vector<std::size_t> sizes;
-  for (const auto& [images, net] : nets_by_size_) sizes.push_back(images);
+  for (const auto& [images, net] : networks_->by_size) sizes.push_back(images);
   return sizes;
-}
-
-cv::dnn::Net& CnnEncoder::NetFor(std::size_t images) const {
-  if (auto it = nets_by_size_.find(images); it != nets_by_size_.end()) return it->second;
-  if (nets_by_size_.size() < kMaxNetsBySize) {
-    // The model was readable and valid at Load; a failure now leaves the shared network in use.
-    StatusOr<cv::dnn::Net> net = ReadNet(model_, options_.model_path);
-    if (net.ok()) return nets_by_size_.emplace(images, std::move(net).value()).first->second;
-  }
-  return nets_by_size_.at(kImagesPerObject);
 }
 
 std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {

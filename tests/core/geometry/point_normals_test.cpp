@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "orthonet/core/point_normals.h"
+#include "geometry/point_normals.h"
 
 namespace orthonet {
 namespace {

@@ -1,7 +1,7 @@
 #include "orthonet/core/instance_memory.h"
 
-#include "orthonet/core/half_float.h"
-#include "run_on_threads.h"
+#include "memory/half_float.h"
+#include "memory/run_on_threads.h"
 
 #include <algorithm>
 #include <cmath>

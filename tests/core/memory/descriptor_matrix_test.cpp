@@ -9,8 +9,8 @@
 #include <random>
 
 #include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/distance_kernels.h"
-#include "orthonet/core/half_float.h"
+#include "memory/distance_kernels.h"
+#include "memory/half_float.h"
 #include "orthonet/core/instance_memory.h"
 
 #if defined(__x86_64__)

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "orthonet/core/distance_kernels.h"
+#include "memory/distance_kernels.h"
 
 namespace orthonet {
 

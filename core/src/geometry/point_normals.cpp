@@ -1,4 +1,4 @@
-#include "orthonet/core/point_normals.h"
+#include "geometry/point_normals.h"
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

@@ -9,8 +9,8 @@
 #include <sys/mman.h>
 #endif
 
-#include "orthonet/core/distance_kernels.h"
-#include "orthonet/core/half_float.h"
+#include "memory/distance_kernels.h"
+#include "memory/half_float.h"
 
 namespace orthonet {
 

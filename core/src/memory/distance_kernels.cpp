@@ -1,6 +1,6 @@
-#include "orthonet/core/distance_kernels.h"
+#include "memory/distance_kernels.h"
 
-#include "orthonet/core/half_float.h"
+#include "memory/half_float.h"
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define ORTHONET_X86_KERNELS 1
