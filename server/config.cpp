@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "orthonet/core/encoder_defaults.h"
 #include "orthonet/core/status_macros.h"
 #include "orthonet/core/view_renderer.h"
 
@@ -15,7 +16,7 @@ namespace {
 // docs/configuration.md say of it.
 struct Option {
   const char* key;
-  const char* help;
+  std::string help;
   std::string values;  // what the value may be ("number from 1 to 256", "chi2, js, l2 or cosine")
   std::function<Status(ServerConfig&, const std::string&)> set;
   std::function<std::string(const ServerConfig&)> get;
@@ -71,9 +72,9 @@ Status CheckRange(const char* key, T value, T min, T max) {
 
 // A non-negative number in [min, max].
 template <typename T>
-Option Number(const char* key, const char* help, Field<T> field, T min = T{},
+Option Number(const char* key, std::string help, Field<T> field, T min = T{},
               T max = std::numeric_limits<T>::max()) {
-  return {key, help, RangeText(min, max),
+  return {key, std::move(help), RangeText(min, max),
           [=](ServerConfig& c, const std::string& text) {
             T value{};
             ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
@@ -86,9 +87,9 @@ Option Number(const char* key, const char* help, Field<T> field, T min = T{},
 
 // A number whose range core checks (with core's message).
 template <typename T>
-Option CheckedNumber(const char* key, const char* help, Field<T> field, std::string values,
+Option CheckedNumber(const char* key, std::string help, Field<T> field, std::string values,
                      Status (*check)(T, const std::string&)) {
-  return {key, help, std::move(values),
+  return {key, std::move(help), std::move(values),
           [=](ServerConfig& c, const std::string& text) {
             T value{};
             ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
@@ -99,8 +100,8 @@ Option CheckedNumber(const char* key, const char* help, Field<T> field, std::str
           [=](const ServerConfig& c) { return Str(Read(field, c)); }};
 }
 
-Option Bool(const char* key, const char* help, Field<bool> field) {
-  return {key, help, "true or false",
+Option Bool(const char* key, std::string help, Field<bool> field) {
+  return {key, std::move(help), "true or false",
           [=](ServerConfig& c, const std::string& text) {
             if (text != "true" && text != "false") {
               return InvalidArgument(std::string(key) + " must be true or false");
@@ -111,9 +112,9 @@ Option Bool(const char* key, const char* help, Field<bool> field) {
           [=](const ServerConfig& c) { return std::string(Read(field, c) ? "true" : "false"); }};
 }
 
-Option Text(const char* key, const char* help, Field<std::string> field,
+Option Text(const char* key, std::string help, Field<std::string> field,
             std::string values = "text") {
-  return {key, help, std::move(values),
+  return {key, std::move(help), std::move(values),
           [=](ServerConfig& c, const std::string& text) {
             field(c) = text;
             return Status::Ok();
@@ -122,9 +123,9 @@ Option Text(const char* key, const char* help, Field<std::string> field,
 }
 
 // One of a fixed set of words, kept as text (the log level, the encoder's name).
-Option Word(const char* key, const char* help, Field<std::string> field,
+Option Word(const char* key, std::string help, Field<std::string> field,
             std::vector<std::string> words, std::string values) {
-  return {key, help, values,
+  return {key, std::move(help), values,
           [=](ServerConfig& c, const std::string& text) {
             for (const std::string& w : words) {
               if (text == w) {
@@ -154,9 +155,9 @@ EnumParse<E> OrSay(const char* key, const std::string& values, F parse) {
 }
 
 template <typename E>
-Option Enum(const char* key, const char* help, Field<E> field, std::string values,
+Option Enum(const char* key, std::string help, Field<E> field, std::string values,
             EnumParse<E> parse, EnumName<E> name) {
-  return {key, help, std::move(values),
+  return {key, std::move(help), std::move(values),
           [=](ServerConfig& c, const std::string& text) {
             ORTHONET_ASSIGN_OR_RETURN(field(c), parse(text));
             return Status::Ok();
@@ -166,9 +167,9 @@ Option Enum(const char* key, const char* help, Field<E> field, std::string value
 
 // "auto" (unset: the encoder's default) or a value parsed by `parse`.
 template <typename T>
-Option Auto(const char* key, const char* help, Field<std::optional<T>> field, std::string values,
+Option Auto(const char* key, std::string help, Field<std::optional<T>> field, std::string values,
             EnumParse<T> parse, EnumName<T> name) {
-  return {key, help, "auto or " + values,
+  return {key, std::move(help), "auto or " + values,
           [=](ServerConfig& c, const std::string& text) {
             if (text == "auto") {
               field(c).reset();
@@ -311,15 +312,19 @@ const std::vector<Option>& Options() {
       Auto<std::uint32_t>(
           "neighbours",
           "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by "
-          "vote_rule; auto = the encoder's measured best (cnn 3, good and vfh 1)",
+          "vote_rule; auto = the encoder's measured best (cnn " +
+              Str(kCnnDefaults.rule.neighbours) + ", good " + Str(kGoodDefaults.rule.neighbours) +
+              ", vfh " + Str(kVfhDefaults.rule.neighbours) + ")",
           [](ServerConfig& c) -> std::optional<std::uint32_t>& { return c.neighbours; },
           "a number >= 1", NumberAtLeast<std::uint32_t>("neighbours", 1),
           [](std::uint32_t k) { return Str(k); }),
       Auto<VoteRule>(
           "vote_rule",
           "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
-          "whose own k nearest views are nearest on average); auto = the encoder's (cnn "
-          "local-mean, good and vfh majority)",
+          "whose own k nearest views are nearest on average); auto = the encoder's (cnn " +
+              std::string(VoteRuleName(kCnnDefaults.rule.vote)) + ", good " +
+              VoteRuleName(kGoodDefaults.rule.vote) + ", vfh " +
+              VoteRuleName(kVfhDefaults.rule.vote) + ")",
           [](ServerConfig& c) -> std::optional<VoteRule>& { return c.vote_rule; },
           "majority or local-mean", ParseVoteRule,
           [](VoteRule r) { return std::string(VoteRuleName(r)); }),
@@ -328,7 +333,10 @@ const std::vector<Option>& Options() {
           "frames each taught view is stored under: object (its own, the paper's) or all-signs "
           "(all four sign choices of its axes, so a query whose sign step went the other way "
           "still matches; 4x the CNN work per taught view and 4x the descriptors); auto = the "
-          "encoder's (cnn all-signs, good and vfh object); changing it needs --reencode",
+          "encoder's (cnn " +
+              std::string(StoredFramesName(kCnnDefaults.stored_frames)) + ", good " +
+              StoredFramesName(kGoodDefaults.stored_frames) + ", vfh " +
+              StoredFramesName(kVfhDefaults.stored_frames) + "); changing it needs --reencode",
           [](ServerConfig& c) -> std::optional<StoredFrames>& { return c.stored_frames; },
           "object or all-signs",
           OrSay<StoredFrames>("stored_frames", "object, all-signs or auto",
@@ -337,7 +345,11 @@ const std::vector<Option>& Options() {
       Auto<float>(
           "unknown_distance",
           "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
-          "calibrated default (GOOD 0.6; cnn chi2 with max pooling 170, avg 100, concat 620)",
+          "calibrated default (good " +
+              Str(kGoodUnknownDistance) + "; cnn with chi2 and max pooling " +
+              Str(CnnUnknownDistance(Pooling::kMax)) + ", avg " +
+              Str(CnnUnknownDistance(Pooling::kAvg)) + ", concat " +
+              Str(CnnUnknownDistance(Pooling::kConcat)) + "; vfh " + Str(kVfhUnknownDistance) + ")",
           [](ServerConfig& c) -> std::optional<float>& { return c.unknown_distance; },
           "a number >= 0",
           [](const std::string& t) -> StatusOr<float> {

@@ -190,20 +190,7 @@ CnnEncoder::CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, s
 
 float CnnEncoder::default_unknown_distance() const {
   if (options_.unknown_distance >= 0) return options_.unknown_distance;
-  // 1.5 x the largest nearest-view chi2 distance of a ModelNet10 test object to the full train
-  // memory (MobileNet-v2, 150 px, density images, margin 0.24;
-  // docs/results/raw/cnn_density_150_margin.json): max pooling 112, avg 66, concat 416. Raw
-  // features are not normalised, so the scale depends on the pooling. (With the 2-pixel margin
-  // it was 142, 76 and 484: the blank border brings every view's features closer.)
-  switch (options_.pooling) {
-    case Pooling::kMax:
-      return 170.0f;
-    case Pooling::kAvg:
-      return 100.0f;
-    case Pooling::kConcat:
-      return 620.0f;
-  }
-  return 0;
+  return CnnUnknownDistance(options_.pooling);
 }
 
 std::size_t CnnEncoder::dimension() const {

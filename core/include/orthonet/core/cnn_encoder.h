@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "orthonet/core/encoder.h"
+#include "orthonet/core/encoder_defaults.h"
 #include "orthonet/core/pooling.h"
 #include "orthonet/core/view_renderer.h"
 
@@ -55,11 +56,8 @@ class CnnEncoder final : public Encoder {
   std::string fingerprint() const override { return fingerprint_; }
   std::size_t dimension() const override;
   float default_unknown_distance() const override;
-  // The local mean of 3: leave-one-out on train picks it for both poolings measured (density
-  // images with the default 0.24 margin, chi2; test AIA with concat 0.8601 against 0.8425 for
-  // the nearest view, max 0.8546 against 0.8227).
-  NeighbourRule default_neighbour_rule() const override { return {3, VoteRule::kLocalMean}; }
-  StoredFrames default_stored_frames() const override { return StoredFrames::kAllSigns; }
+  NeighbourRule default_neighbour_rule() const override { return kCnnDefaults.rule; }
+  StoredFrames default_stored_frames() const override { return kCnnDefaults.stored_frames; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatch(
       std::span<const PreparedObject* const> objects) const override;

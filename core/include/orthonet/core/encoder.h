@@ -34,16 +34,11 @@ class Encoder {
   // Descriptors with different fingerprints are never compared.
   virtual std::string fingerprint() const = 0;
   virtual std::size_t dimension() const = 0;
-  // Calibrated distance beyond which a query is "unknown" (the daemon's default unknown_distance):
-  // measured on ModelNet10 as about 1.5 x the largest nearest-view distance of a test object to
-  // the full training memory, so that known kinds of objects are never called unknown.
+  // What the encoder runs with when a setting is "auto" (the daemon's unknown_distance,
+  // neighbours and vote_rule, stored_frames): each encoder returns its entry of
+  // encoder_defaults.h, the one place those values live.
   virtual float default_unknown_distance() const = 0;
-  // The classification rule measured best for these descriptors (the daemon's default neighbours
-  // and vote_rule; docs/results/modelnet10.md): by leave-one-out on ModelNet10's train split.
   virtual NeighbourRule default_neighbour_rule() const = 0;
-  // The frames a taught view is measured best stored under (the daemon's default stored_frames):
-  // all four sign choices for the CNN, whose images mirror with the frame; the object's own frame
-  // for the others (GOOD finds its own frame; VFH was not measured with more).
   virtual StoredFrames default_stored_frames() const { return StoredFrames::kObject; }
 
   virtual StatusOr<Descriptor> Encode(const PreparedObject& object) const = 0;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "orthonet/core/encoder.h"
+#include "orthonet/core/encoder_defaults.h"
 
 namespace orthonet {
 
@@ -48,10 +49,9 @@ class GoodEncoder final : public Encoder {
   std::string name() const override { return "good"; }
   std::string fingerprint() const override;
   std::size_t dimension() const override;
-  // orthonet-eval offline on ModelNet10 (5 bins): nearest-view chi2 p99 0.30, max 0.40.
-  float default_unknown_distance() const override { return 0.6f; }
-  // Leave-one-out on train picks the nearest view (0.8494; the local mean of 3: 0.8474).
-  NeighbourRule default_neighbour_rule() const override { return {}; }
+  float default_unknown_distance() const override { return kGoodUnknownDistance; }
+  NeighbourRule default_neighbour_rule() const override { return kGoodDefaults.rule; }
+  StoredFrames default_stored_frames() const override { return kGoodDefaults.stored_frames; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
 
  private:

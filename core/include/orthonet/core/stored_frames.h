@@ -3,8 +3,8 @@
 // toss for objects whose projections are nearly symmetric, and two objects of one category often
 // end up in frames that differ by a sign: then their projections are mirrored and a CNN finds them
 // far apart. Storing each taught view under all four sign choices of its principal axes lets a
-// query match in whichever frame its own sign step picked (ModelNet10, MobileNet-v2: test AIA
-// 0.8601 -> 0.8711, docs/results/modelnet10.md). A query is still encoded once, in its own frame;
+// query match in whichever frame its own sign step picked (measured on ModelNet10 with
+// MobileNet-v2: docs/results/modelnet10.md). A query is still encoded once, in its own frame;
 // a stored view costs four encodings and four descriptors.
 #pragma once
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "orthonet/core/encoder.h"
+#include "orthonet/core/encoder_defaults.h"
 
 namespace orthonet {
 
@@ -20,9 +21,9 @@ class VfhEncoder final : public Encoder {
   std::string name() const override { return "vfh"; }
   std::string fingerprint() const override;
   std::size_t dimension() const override { return 308; }
-  float default_unknown_distance() const override { return 0; }
-  // Not measured beyond 1-NN: the paper's nearest view.
-  NeighbourRule default_neighbour_rule() const override { return {}; }
+  float default_unknown_distance() const override { return kVfhUnknownDistance; }
+  NeighbourRule default_neighbour_rule() const override { return kVfhDefaults.rule; }
+  StoredFrames default_stored_frames() const override { return kVfhDefaults.stored_frames; }
   StatusOr<Descriptor> Encode(const PreparedObject& object) const override;
 
  private:
