@@ -225,8 +225,10 @@ const std::vector<Option>& Options() {
           [](ServerConfig& c) -> std::string& { return c.encoder.kind; }, {"cnn", "good", "vfh"},
           "cnn, good or vfh"),
       Number<int>(
-          "good_bins", "GOOD histogram bins per side (descriptor size 3*n*n)",
-          [](ServerConfig& c) -> int& { return c.encoder.good.bins; }, 1, 64),
+          "good_bins",
+          "GOOD histogram bins per side, 1 to 64, checked when GOOD is the encoder (descriptor "
+          "size 3*n*n)",
+          [](ServerConfig& c) -> int& { return c.encoder.good.bins; }),
       Number<float>("good_threshold", "GOOD sign threshold, cloud units",
                     [](ServerConfig& c) -> float& { return c.encoder.good.sign_threshold; }),
       Number<float>("good_margin", "GOOD grid margin added to the largest box edge, cloud units",
@@ -390,7 +392,7 @@ const std::vector<Option>& Options() {
                           [](ServerConfig& c) -> std::size_t& { return c.limits.max_points; }),
       Number<std::uint32_t>(
           "max_views_per_request", "most views in one Teach",
-          [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }),
+          [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }, 1u),
       Number<std::uint32_t>("max_message_bytes", "largest request accepted, bytes",
                             [](ServerConfig& c) -> std::uint32_t& { return c.max_message_bytes; }),
       Number<std::uint32_t>(
@@ -525,7 +527,8 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
       return InvalidArgument("--" + Flag(key) + ": " + s.message());
     }
   }
-  ORTHONET_RETURN_IF_ERROR(Validate(cl.config));
+  // --help and --version answer whatever else the command line says.
+  if (!cl.help && !cl.help_markdown && !cl.version) ORTHONET_RETURN_IF_ERROR(Validate(cl.config));
   return cl;
 }
 
@@ -533,9 +536,6 @@ Status Validate(const ServerConfig& c) {
   if (c.limits.min_points > c.limits.max_points) {
     return InvalidArgument("min_points (" + Str(c.limits.min_points) +
                            ") is larger than max_points (" + Str(c.limits.max_points) + ")");
-  }
-  if (c.max_views_per_request == 0) {
-    return InvalidArgument("max_views_per_request must be at least 1");
   }
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgument("TLS needs both tls_cert and tls_key");
@@ -588,8 +588,8 @@ std::string HelpMarkdown() {
         "A config file holds one `key = value` per line (`#` starts a comment); every key is also "
         "a flag, `--key value` or `--key=value`, with `-` or `_` (`--good-bins 7` = "
         "`good_bins = 7`). Flags override the file. orthonetd logs the configuration in force at "
-        "start-up and refuses a key it does not know, a value out of range, and keys that "
-        "contradict each other, naming the file and line or the flag. The package's file is "
+        "start-up. It refuses a key it does not know or a value out of range, naming the file and "
+        "line or the flag, and keys that contradict each other, naming both. The package's file is "
         "`/etc/orthonet/orthonetd.conf` ([deploy/orthonetd.conf](../deploy/orthonetd.conf)).\n\n"
         "Why the defaults are what they are, with the measurements: "
         "[evaluation.md](evaluation.md#the-defaults-and-what-they-cost); what the daemon does "
