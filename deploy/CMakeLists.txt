@@ -2,7 +2,13 @@
 # the Debian packages (cpack -G DEB in build/: orthonet_<version>_amd64.deb and orthonet-dev).
 
 # --- The CNN's model, copied from ../shared/models (never committed) -------------------------
-set(ORTHONET_MODEL_SOURCE "${ORTHONET_SHARED_DIR_DEFAULT}/models" CACHE PATH
+# The tests' $ORTHONET_SHARED_DIR, when set at configure time, moves the model's source with them.
+if(DEFINED ENV{ORTHONET_SHARED_DIR})
+  set(_model_source_default "$ENV{ORTHONET_SHARED_DIR}/models")
+else()
+  set(_model_source_default "${ORTHONET_SHARED_DIR_DEFAULT}/models")
+endif()
+set(ORTHONET_MODEL_SOURCE "${_model_source_default}" CACHE PATH
     "Folder holding mobilenetv2-12-int8-dequant-f32.onnx and its README.md")
 set(_model_file mobilenetv2-12-int8-dequant-f32.onnx)
 # build/share/orthonet/models: where build/server/orthonetd looks (share/orthonet/models beside
@@ -32,6 +38,10 @@ else()
   message(WARNING "no ${_model_file} in ${ORTHONET_MODEL_SOURCE} (ORTHONET_MODEL_SOURCE): the "
                   "build has no model, orthonetd needs cnn_model or encoder = good, and the "
                   "package cannot be made")
+  # A package whose config runs the CNN must hold the model: cpack stops here instead.
+  install(CODE "message(FATAL_ERROR \"no ${_model_file} in ${ORTHONET_MODEL_SOURCE}: set \"
+                        \"ORTHONET_MODEL_SOURCE to the folder that holds it\")"
+          COMPONENT runtime)
 endif()
 
 # --- Service files ----------------------------------------------------------------------------

@@ -62,6 +62,9 @@ lintian --fail-on error --display-info "$deb" "$dev" || lintian_status=$?
 [ "$lintian_status" -eq 0 ] || fail "lintian reports errors"
 
 step "apt-get install ./${deb##*/} ./${dev##*/}"
+# systemd's own folder for DynamicUser= state (it makes it once and keeps it): made here if it is
+# missing, so that the memory simulated below can go in it.
+[ -d /var/lib/private ] || install -d -m 0700 /var/lib/private
 snapshot >"$work/before"
 installed=1
 DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "$deb" "$dev" \
@@ -192,11 +195,29 @@ kill "$pid"
 wait "$pid" || true
 pid=""
 
+step "apt-get remove orthonet keeps the config; installing it again leaves the unit unmasked"
+DEBIAN_FRONTEND=noninteractive apt-get remove -y -q orthonet >"$work/remove.log" 2>&1 ||
+  { cat "$work/remove.log"; fail "apt-get remove"; }
+[ -f /etc/orthonet/orthonetd.conf ] || fail "remove took the conffile"
+[ "$(readlink /etc/systemd/system/orthonetd.service)" = /dev/null ] ||
+  fail "a removed package's unit is not masked"
+DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "$deb" \
+  >"$work/reinstall.log" 2>&1 || { cat "$work/reinstall.log"; fail "apt-get install again"; }
+[ ! -e /etc/systemd/system/orthonetd.service ] && [ ! -L /etc/systemd/system/orthonetd.service ] ||
+  fail "the reinstalled unit is still masked: systemctl enable would fail"
+echo "ok   remove kept the config and masked the unit, the reinstall unmasked it"
+
+# What systemd's StateDirectory= makes under DynamicUser= when the service has run: the memory in
+# /var/lib/private/orthonet, linked from /var/lib/orthonet. The purge must take it.
+mkdir -p /var/lib/private/orthonet
+cp "$work/memory.db" /var/lib/private/orthonet/memory.db
+ln -s private/orthonet /var/lib/orthonet
+
 step "apt-get purge orthonet orthonet-dev"
 DEBIAN_FRONTEND=noninteractive apt-get purge -y -q orthonet orthonet-dev >"$work/purge.log" 2>&1 ||
   { cat "$work/purge.log"; fail "apt-get purge"; }
 installed=0
 snapshot >"$work/after"
 if ! diff "$work/before" "$work/after"; then fail "the purge left the file system changed (diff above)"; fi
-echo "ok   after the purge the file system is as before the install"
+echo "ok   after the purge the file system is as before the install (memory and unit state included)"
 echo "PASS: packages built, lint-free of errors, installed, run, purged"
