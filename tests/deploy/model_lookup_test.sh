@@ -38,7 +38,13 @@ echo "ok   no model: exit 2 before serving, every place named"
 
 version=$(ORTHONET_MODEL_DIR=$models "$work/bin/orthonetd" --version)
 grep -qx "model $model sha256 $sha" <<<"$version" || fail "ORTHONET_MODEL_DIR was not used"
-echo "ok   ORTHONET_MODEL_DIR"
+# It comes first: the build tree's binary, which has its own copy beside it, takes the other one.
+mkdir -p "$work/models"
+ln -s "$model" "$work/models/mobilenetv2-12-int8-dequant-f32.onnx"
+version=$(ORTHONET_MODEL_DIR=$work/models "$daemon" --version)
+grep -qx "model $work/models/mobilenetv2-12-int8-dequant-f32.onnx sha256 $sha" <<<"$version" ||
+  fail "ORTHONET_MODEL_DIR does not come before the build tree's copy"
+echo "ok   ORTHONET_MODEL_DIR, first"
 version=$("$work/bin/orthonetd" --encoder good --version)
 grep -q "^encoder good/" <<<"$version" || fail "encoder = good asks for a model"
 echo "ok   encoder = good needs no model"

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 
 #include "orthonet/core/encoder_factory.h"
@@ -168,6 +169,39 @@ TEST_F(RecognitionTest, BadRequestsAreRefusedBeforeAnythingIsDecodedOrStored) {
   EXPECT_EQ(recognition_->Teach(*memory_, "chair", chair, "", gone).status().code(),
             StatusCode::kDeadlineExceeded);
   EXPECT_EQ(StoredViews(), 0u);
+}
+
+TEST_F(RecognitionTest, ACallerWhoseDeadlinePassedGetsNothingStored) {
+  Caller late = caller_;
+  late.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
+  EXPECT_EQ(recognition_->Teach(*memory_, "chair", chair, "", late).status().code(),
+            StatusCode::kDeadlineExceeded);
+  const CloudSource cloud = FromFile("chair/train/chair_0001.pcd");
+  EXPECT_EQ(recognition_->Correct(*memory_, "chair", "", &cloud, "", late).status().code(),
+            StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(StoredViews(), 0u);
+}
+
+TEST_F(RecognitionTest, UnderAllSignsACorrectOfARecentViewStoresAllFourFrames) {
+  auto store = std::move(OpenMemoryStore((dir_ / "all-signs.db").string())).value();
+  auto memory = std::move(LearnedMemory::Load(*store, *encoder_, StoredFrames::kAllSigns,
+                                              DistanceKind::kChiSquared))
+                    .value();
+  StatusOr<Recognized> r =
+      recognition_->Recognize(*memory, FromFile("table/train/table_0001.pcd"), 0, caller_);
+  ASSERT_TRUE(r.ok());
+  ASSERT_TRUE(recognition_->Correct(*memory, "table", r->view_id, nullptr, "", caller_).ok());
+  std::vector<LoadedView> views;
+  ASSERT_TRUE(store->ForEachView([&](LoadedView&& v) { views.push_back(std::move(v)); }).ok());
+  ASSERT_EQ(views.size(), 1u);
+  EXPECT_EQ(views[0].descriptor.size(), 4 * encoder_->dimension());
+  // Its own frame's descriptor is the one its Recognize encoded: the same cloud is found at 0.
+  StatusOr<Recognized> again =
+      recognition_->Recognize(*memory, FromFile("table/train/table_0001.pcd"), 0, caller_);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->classification.category, "table");
+  EXPECT_FLOAT_EQ(again->classification.distance, 0.0f);
 }
 
 }  // namespace

@@ -55,9 +55,10 @@ class DaemonProcess {
   }
 
   // Starts orthonetd; extra arguments are appended to the command line. The daemon suites run
-  // the weight-free GOOD unless `extra` names an encoder (a later flag wins): they test the
-  // service, and the CNN's forwards would cost seconds per call under the sanitizers. The
-  // daemon's own default (cnn) is run by the README walkthrough and the package test.
+  // the weight-free GOOD unless `extra` names an encoder (a later flag wins; this flag also wins
+  // over an `encoder =` line of a --config file): they test the service, and the CNN's forwards
+  // would cost seconds per call under the sanitizers. The daemon's own default (cnn) is run by
+  // the README and API walkthroughs, the model lookup and the package test.
   void Start(const std::vector<std::string>& extra = {}) {
     port_ = FreeLoopbackPort();
     std::vector<std::string> args = {binary_,   "--listen",  target(), "--database",
