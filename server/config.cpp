@@ -196,11 +196,6 @@ EnumParse<T> NumberAtLeast(const char* key, T min) {
   };
 }
 
-Status CheckMarginKey(float margin, const std::string& key) { return CheckMargin(margin, key); }
-Status CheckNormalNeighboursKey(int k, const std::string& key) {
-  return CheckNormalNeighbours(k, key);
-}
-
 const std::vector<Option>& Options() {
   static const std::vector<Option> options = {
       Text(
@@ -272,13 +267,14 @@ const std::vector<Option>& Options() {
           "cnn_normal_neighbours",
           "shaded images: the nearest points whose spread gives each point's normal",
           [](ServerConfig& c) -> int& { return c.encoder.cnn.render.normal_neighbours; },
-          "a number from 3 to 1024", CheckNormalNeighboursKey),
+          "a number from " + Str(kMinNormalNeighbours) + " to " + Str(kMaxNormalNeighbours),
+          CheckNormalNeighbours),
       Number<float>("cnn_splat", "point disc radius, fraction of the image side",
                     [](ServerConfig& c) -> float& { return c.encoder.cnn.render.splat_radius; }),
       CheckedNumber<float>(
           "cnn_margin", "blank border on each side of the object, fraction of the image side",
           [](ServerConfig& c) -> float& { return c.encoder.cnn.render.margin; },
-          "a number from 0 to " + Str(kMaxMargin), CheckMarginKey),
+          "a number from 0 to " + Str(kMaxMargin), CheckMargin),
       Bool("cnn_invert", "true: white background (default), false: black",
            [](ServerConfig& c) -> bool& { return c.encoder.cnn.render.invert; }),
       Enum<Pooling>(
