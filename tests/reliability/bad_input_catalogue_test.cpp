@@ -62,11 +62,10 @@ TEST(BadInputCatalogue, EveryHostileRequestGetsItsStatusAndChangesNothing) {
   inf[5] = std::numeric_limits<float>::infinity();
   ninf[299] = -std::numeric_limits<float>::infinity();
   huge[0] = 1e30f;
-  std::vector<float> same, line, plane;
+  std::vector<float> same, line;
   for (int i = 0; i < 100; ++i) {
     same.insert(same.end(), {1.5f, 2.5f, -3.0f});
     line.insert(line.end(), {i * 0.01f, i * 0.02f, i * 0.03f});
-    plane.insert(plane.end(), {(i % 10) * 0.1f, (i / 10) * 0.1f, 0.7f});
   }
   v1::PointCloud bad_rgb = Xyz(Blob(100));
   bad_rgb.set_rgb(std::string(100 * 3 - 1, '\x7f'));
@@ -118,7 +117,6 @@ TEST(BadInputCatalogue, EveryHostileRequestGetsItsStatusAndChangesNothing) {
       {"coordinate 1e30", [&] { return rec(Xyz(huge)); }, kInvalid, "coordinate range"},
       {"all points identical", [&] { return rec(Xyz(same)); }, kInvalid, "identical"},
       {"collinear points", [&] { return rec(Xyz(line)); }, kInvalid, "collinear"},
-      {"planar points", [&] { return rec(Xyz(plane)); }, kInvalid, "planar"},
       {"xyz not a multiple of 3",
        [&] {
          return rec(Xyz({0, 0, 0, 1}));

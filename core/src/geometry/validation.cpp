@@ -62,7 +62,7 @@ Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits) {
   cov /= static_cast<double>(n);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov, Eigen::EigenvaluesOnly);
   const Eigen::Vector3d ev = solver.eigenvalues().cwiseMax(0.0);  // ascending
-  const double s1 = std::sqrt(ev(2)), s2 = std::sqrt(ev(1)), s3 = std::sqrt(ev(0));
+  const double s1 = std::sqrt(ev(2)), s2 = std::sqrt(ev(1));
   const double scale = std::max(c.cwiseAbs().maxCoeff(), 1.0);
   if (!(s1 > 1e-9 * scale)) {
     return InvalidArgument("all " + std::to_string(n) +
@@ -73,11 +73,8 @@ Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits) {
         "cloud is collinear (its points lie on a line); a 3D object's reference "
         "frame needs spread in at least two more directions");
   }
-  if (s3 < limits.min_relative_spread * s1) {
-    return InvalidArgument(
-        "cloud is planar (zero thickness); OrthographicNet needs a 3D object "
-        "cloud, not a single flat sheet of points");
-  }
+  // A flat cloud (a billboard, a door, a sheet of paper) still has a frame: X and Y span the
+  // plane, Z = X x Y is its normal. Only lines and points lack one.
   return Status::Ok();
 }
 

@@ -69,12 +69,13 @@ TEST(Validation, RejectsCollinear) {
   ExpectRejected(c, "collinear");
 }
 
-TEST(Validation, RejectsPlanar) {
+// ModelNet40 has exactly flat models (billboard people and plants, doors): the frame is defined.
+TEST(Validation, AcceptsPlanar) {
   PointCloud c;
   for (int i = 0; i < 20; ++i) {
     for (int j = 0; j < 20; ++j) c.points.emplace_back(i * 0.1f, j * 0.05f, 2.0f);
   }
-  ExpectRejected(c, "planar");
+  EXPECT_TRUE(ValidateCloud(c, ValidationLimits{}).ok());
 }
 
 TEST(Validation, RejectsColourCountMismatch) {

@@ -14,12 +14,13 @@ struct ValidationLimits {
   std::size_t max_points = 2'000'000;
   // Coordinates beyond this magnitude are rejected (they overflow float arithmetic in the frame).
   double max_abs_coordinate = 1e9;
-  // The spread along the 2nd (3rd) principal axis must be at least this fraction of the spread
-  // along the 1st, or the cloud is collinear (planar) and has no stable 3D reference frame.
+  // The spread along the 2nd principal axis must be at least this fraction of the spread along
+  // the 1st, or the cloud is collinear and has no stable reference frame. A flat cloud (no spread
+  // along the 3rd) is accepted: its plane gives X and Y, its normal Z.
   double min_relative_spread = 1e-5;
 };
 
-// Checks point count, finiteness, coordinate range, colour count and 3D spread.
+// Checks point count, finiteness, coordinate range, colour count and spread in two directions.
 // Returns INVALID_ARGUMENT with an actionable message on the first problem found.
 Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits);
 
