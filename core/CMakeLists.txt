@@ -4,8 +4,10 @@
 # own: PRIVATE, like OpenCV DNN (behind CnnEncoder's pimpl) and PCL.
 add_library(orthonet_core
   src/status.cpp
-  # geometry: the cloud, its validation, its frame, the prepared object, the stored frames
+  # geometry: the cloud, its validation and cleanup, its frame, the prepared object, the stored
+  # frames
   src/geometry/cloud.cpp
+  src/geometry/object_cleanup.cpp
   src/geometry/pcd_decoder.cpp
   src/geometry/point_normals.cpp
   src/geometry/prepared_object.cpp

@@ -382,6 +382,34 @@ const std::vector<Option>& Options() {
       Number<std::uint32_t>(
           "index_probe", "lists of the cluster index a query scans (search_index = clusters)",
           [](ServerConfig& c) -> std::uint32_t& { return c.index_probe; }, 1u, 65536u),
+      Number<std::size_t>(
+          "cleanup_max_points",
+          "a view with more points is voxel-downsampled (pcl::VoxelGrid) to about this many "
+          "before its frame; 0 = never",
+          [](ServerConfig& c) -> std::size_t& { return c.cleanup.max_points; }, std::size_t{0},
+          std::size_t{10'000'000}),
+      Number<std::size_t>(
+          "cleanup_outlier_neighbours",
+          "statistical outlier removal (pcl::StatisticalOutlierRemoval): neighbours a point's "
+          "mean distance is taken over; 0 = off",
+          [](ServerConfig& c) -> std::size_t& { return c.cleanup.outlier_neighbours; },
+          std::size_t{0}, std::size_t{256}),
+      Number<double>(
+          "cleanup_outlier_stddev",
+          "statistical outlier removal drops a point whose mean neighbour distance exceeds the "
+          "cloud's mean by this many standard deviations",
+          [](ServerConfig& c) -> double& { return c.cleanup.outlier_stddev; }, 0.1, 100.0),
+      Number<double>(
+          "cleanup_cluster_tolerance",
+          "Euclidean clusters (pcl::EuclideanClusterExtraction) this many median point spacings "
+          "apart are separate; the largest is kept with every cluster of at least "
+          "cleanup_cluster_keep_fraction of its size (stray background points of a segmentation "
+          "mask go); 0 = off",
+          [](ServerConfig& c) -> double& { return c.cleanup.cluster_tolerance; }, 0.0, 1000.0),
+      Number<double>(
+          "cleanup_cluster_keep_fraction",
+          "a cluster this large relative to the largest is part of the object",
+          [](ServerConfig& c) -> double& { return c.cleanup.cluster_keep_fraction; }, 0.0, 1.0),
       Number<std::size_t>("min_points", "fewest points accepted per view",
                           [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
       Number<std::size_t>("max_points", "most points accepted per view",

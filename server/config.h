@@ -15,6 +15,7 @@
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/instance_memory.h"
+#include "orthonet/core/object_cleanup.h"
 #include "orthonet/core/status.h"
 #include "orthonet/core/stored_frames.h"
 #include "orthonet/core/validation.h"
@@ -69,6 +70,9 @@ struct ServerConfig {
   SearchIndex search_index = SearchIndex::kExact;
   std::uint32_t index_probe = 32;
   ValidationLimits limits;
+  // What a view goes through before its frame (core/object_cleanup.h): downsampling of dense
+  // clouds, outlier removal, the object's main clusters. Views are stored as received.
+  CleanupOptions cleanup = SensorCleanupDefaults();
   std::uint32_t max_views_per_request = 64;
   std::uint32_t max_message_bytes = 64u << 20;
   // Most RPCs handled at once (gRPC's thread quota); beyond it new calls get RESOURCE_EXHAUSTED.

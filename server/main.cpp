@@ -80,7 +80,7 @@ int Reencode(const ServerConfig& config) {
       [&](const RawView& raw) -> StatusOr<std::vector<float>> {
         PointCloud cloud = CloudFromXyz(raw.xyz.data(), raw.xyz.size());
         cloud.frame_id = raw.frame_id;
-        StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed);
+        StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed, config.cleanup);
         if (!object.ok()) return object.status();
         const PreparedObject* one[] = {&*object};
         StatusOr<std::vector<Descriptor>> d = EncodeForMemory(one, frames, *encoder);

@@ -36,16 +36,17 @@ Status Recognition::RoomInQueue(std::size_t objects) const {
 
 StatusOr<PreparedObject> Recognition::Prepare(const CloudSource& cloud) const {
   ORTHONET_ASSIGN_OR_RETURN(PointCloud decoded, cloud());
-  return PrepareObject(std::move(decoded), config_.limits);
+  return PrepareObject(std::move(decoded), config_.limits, config_.cleanup);
 }
 
 std::shared_ptr<NewView> Recognition::MakeView(const PreparedObject& object,
                                                Descriptor descriptor) {
   auto view = std::make_shared<NewView>();
   view->descriptor = std::move(descriptor);
-  view->xyz = CloudToXyz(object.cloud);
-  for (const auto& c : object.cloud.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
-  view->frame_id = object.cloud.frame_id;
+  const PointCloud& received = object.as_received();  // stored as received (see PreparedObject)
+  view->xyz = CloudToXyz(received);
+  for (const auto& c : received.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
+  view->frame_id = received.frame_id;
   return view;
 }
 
@@ -79,7 +80,8 @@ StatusOr<Recognized> Recognition::Recognize(const LearnedMemory& memory, const C
                                        rule_.neighbours, rule_.vote);
   out.frame = object.frame;
   out.frame_id = object.cloud.frame_id;
-  out.points = object.cloud.size();
+  out.points = object.as_received().size();
+  out.points_used = object.cloud.size();
   out.view_id = recent_.Put(std::move(view));
   return out;
 }
@@ -161,7 +163,8 @@ StatusOr<InsertResult> Recognition::Correct(LearnedMemory& memory, const std::st
     ORTHONET_RETURN_IF_ERROR(RoomInQueue(encodes));
     BatchingEncoder::Arrival arrival(queue_);
     StatusOr<PreparedObject> object =
-        recent ? PrepareObject(CloudFromXyz(recent->xyz.data(), recent->xyz.size()), config_.limits)
+        recent ? PrepareObject(CloudFromXyz(recent->xyz.data(), recent->xyz.size()), config_.limits,
+                               config_.cleanup)
                : Prepare(*cloud);
     if (!object.ok()) return object.status();
     const PreparedObject* one[] = {&*object};

@@ -39,7 +39,8 @@ struct Recognized {
   Classification classification;
   ReferenceFrame frame;  // the object's pose and box, in the cloud's frame
   std::string frame_id;
-  std::size_t points = 0;
+  std::size_t points = 0;       // as received
+  std::size_t points_used = 0;  // after cleanup: what the frame and descriptor were made of
   // Names this view for a following Correct (kept config.recent_views_ttl_seconds).
   std::string view_id;
 };

@@ -208,7 +208,8 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx, const v1::Re
     FillPose(r->frame, r->frame_id, resp->mutable_pose());
     resp->set_view_id(r->view_id);
     call.detail = "category=" + c.category + " distance=" + std::to_string(c.distance) +
-                  " points=" + std::to_string(r->points);
+                  " points=" + std::to_string(r->points) +
+                  (r->points_used != r->points ? " cleaned=" + std::to_string(r->points_used) : "");
     return grpc::Status::OK;
   });
 }

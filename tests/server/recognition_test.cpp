@@ -79,6 +79,32 @@ TEST_F(RecognitionTest, ATaughtObjectIsRecognizedAndItsViewIsOnDisk) {
   EXPECT_EQ(category->second[0].client, "test");
 }
 
+// Stray points are cleaned away before the frame, and the view is stored as it was received, so
+// that --reencode can clean it again under other settings.
+TEST_F(RecognitionTest, AViewIsDescribedCleanedAndStoredAsReceived) {
+  const CloudSource with_stray = [] {
+    StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath("chair/train/chair_0001.pcd"));
+    for (int i = 0; i < 30; ++i) c->points.emplace_back(200.0f + i, 5.0f * (i % 3), 7.0f * (i % 5));
+    return c;
+  };
+  const CloudSource clean[] = {FromFile("chair/train/chair_0001.pcd")};
+  ASSERT_TRUE(recognition_->Teach(*memory_, "chair", clean, "", caller_).ok());
+  const CloudSource stray[] = {with_stray};
+  ASSERT_TRUE(recognition_->Teach(*memory_, "chair", stray, "", caller_).ok());
+  auto category = store_->GetCategory("chair");
+  ASSERT_TRUE(category.ok());
+  ASSERT_EQ(category->second.size(), 2u);
+  EXPECT_EQ(category->second[1].points, 1054u);
+
+  StatusOr<Recognized> r = recognition_->Recognize(*memory_, with_stray, 0, caller_);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->points, 1054u);
+  EXPECT_EQ(r->points_used, 1024u);
+  // Described without the stray points: the clean view is as near as the one taught with them.
+  EXPECT_NEAR(r->classification.distance, 0.0f, 1e-6f);
+  EXPECT_EQ(r->classification.candidates.size(), 1u);
+}
+
 TEST_F(RecognitionTest, CorrectStoresARecentViewByItsIdWithoutItsCloud) {
   const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
   ASSERT_TRUE(recognition_->Teach(*memory_, "chair", chair, "", caller_).ok());

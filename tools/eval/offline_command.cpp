@@ -61,6 +61,8 @@ constexpr const char* kUsageTail = R"( offline only:
   --points N             thin every object with more than N points to N of them, spread evenly
                          over its point order (the shared clouds are in random order, so a
                          random subset): how accuracy depends on the cloud's density
+  --cleanup              clean every object as orthonetd does by default (downsampling, main
+                         clusters: core/object_cleanup.h) before its frame
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
@@ -173,6 +175,8 @@ int OfflineCommand(int argc, char** argv) {
           throw std::invalid_argument("--points must be a whole number of at least " +
                                       std::to_string(least) + " (fewer are refused as an object)");
         }
+      } else if (a == "--cleanup") {
+        options.cleanup = SensorCleanupDefaults();
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
       else if (a == "--threads")
@@ -219,7 +223,7 @@ int OfflineCommand(int argc, char** argv) {
       if (!cloud.ok()) continue;
       StatusOr<PreparedObject> object =
           PrepareObject(ThinCloud(std::move(cloud).value(), options.points_per_object),
-                        ValidationLimits{}, options.sign_rule);
+                        ValidationLimits{}, options.cleanup, options.sign_rule);
       if (!object.ok()) continue;
       const auto views = cnn->Render(*object);
       for (ViewPlane v : kAllViews) {

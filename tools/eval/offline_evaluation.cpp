@@ -31,14 +31,14 @@ struct Encoded {
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
                Encoded& e, int variants, bool swap_axes, AxisSignRule rule,
-               std::size_t points_per_object) {
+               std::size_t points_per_object, const CleanupOptions& cleanup) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
   const auto t1 = Clock::now();
   e.load = Ms(t1 - t0);
   if (!cloud.ok()) return;
   StatusOr<PreparedObject> object = PrepareObject(
-      ThinCloud(std::move(cloud).value(), points_per_object), ValidationLimits{}, rule);
+      ThinCloud(std::move(cloud).value(), points_per_object), ValidationLimits{}, cleanup, rule);
   const auto t2 = Clock::now();
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
@@ -81,7 +81,7 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
       EncodeOne(entries[i], encoder, cnn, out[i], variants, options.augment_swaps,
-                options.sign_rule, options.points_per_object);
+                options.sign_rule, options.points_per_object, options.cleanup);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -386,7 +386,8 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
       (options.augment_mirror ? "/mirrored" : "") + (options.augment_swaps ? "/swapped" : "") +
       "/frame=" + AxisSignRuleName(options.sign_rule) +
-      (options.points_per_object ? "/points=" + std::to_string(options.points_per_object) : "");
+      (options.points_per_object ? "/points=" + std::to_string(options.points_per_object) : "") +
+      (options.cleanup.enabled() ? "/cleanup" : "");
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {

@@ -12,6 +12,7 @@
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder.h"
+#include "orthonet/core/object_cleanup.h"
 #include "orthonet/core/pooling.h"
 #include "orthonet/core/reference_frame.h"
 #include "orthonet/core/vote_rule.h"
@@ -53,6 +54,8 @@ struct OfflineOptions {
   // 0: every object as stored. Otherwise objects with more points are thinned to this many
   // (ThinCloud) before anything else, to measure how accuracy depends on the cloud's density.
   std::size_t points_per_object = 0;
+  // Clean every object as the daemon does (object_cleanup.h; default: as stored).
+  CleanupOptions cleanup;
 };
 
 // Keeps `count` of the cloud's points, spread evenly over its point order (index i * size / count):

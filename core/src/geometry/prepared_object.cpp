@@ -5,11 +5,21 @@
 namespace orthonet {
 
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
-                                       AxisSignRule rule) {
+                                       const CleanupOptions& cleanup, AxisSignRule rule) {
   ORTHONET_RETURN_IF_ERROR(ValidateCloud(cloud, limits));
+  PreparedObject object;
+  if (cleanup.enabled()) {
+    PointCloud cleaned = CleanObjectCloud(cloud, cleanup, limits.min_points);
+    if (cleaned.size() != cloud.size()) {
+      // What is left must still have a frame (a cleanup can leave a line of a sparse cloud).
+      if (ValidateCloud(cleaned, limits).ok()) {
+        object.received = std::make_shared<const PointCloud>(std::move(cloud));
+        cloud = std::move(cleaned);
+      }
+    }
+  }
   StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, rule);
   if (!frame.ok()) return frame.status();
-  PreparedObject object;
   object.local = ToLocalPoints(cloud, *frame);
   object.frame = *frame;
   object.cloud = std::move(cloud);
@@ -23,6 +33,7 @@ namespace {
 PreparedObject WithAxesMapped(const PreparedObject& object, const Eigen::Matrix3d& m) {
   PreparedObject out;
   out.cloud = object.cloud;
+  out.received = object.received;
   out.frame = object.frame;
   out.frame.axes = object.frame.axes * m.transpose();  // world = axes * p = axes * m^T * p'
   out.frame.eigenvalues = m.cwiseAbs() * object.frame.eigenvalues;  // each stays with its axis

@@ -2,22 +2,31 @@
 // per view and shared by the encoder, the pose and the stored raw view.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "orthonet/core/cloud.h"
+#include "orthonet/core/object_cleanup.h"
 #include "orthonet/core/reference_frame.h"
 #include "orthonet/core/validation.h"
 
 namespace orthonet {
 
 struct PreparedObject {
-  PointCloud cloud;
+  PointCloud cloud;  // the points the frame was computed from: cleaned, when cleanup ran
   ReferenceFrame frame;
   std::vector<Eigen::Vector3f> local;  // points in the object frame
+  // The cloud as it was received, when cleanup changed it (null: `cloud` is as received). Views
+  // are stored as received, so that --reencode can clean them again with other settings.
+  std::shared_ptr<const PointCloud> received;
+
+  const PointCloud& as_received() const { return received ? *received : cloud; }
 };
 
-// Validates the cloud and computes its frame.
+// Validates the cloud, cleans it (CleanObjectCloud; default options: none) and computes its
+// frame. The validation limits apply to the cloud as received.
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
+                                       const CleanupOptions& cleanup = {},
                                        AxisSignRule rule = AxisSignRule::kPearsonPerAxis);
 
 // The same object in one of the other three right-handed frames with the same principal axes:

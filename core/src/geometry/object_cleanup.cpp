@@ -1,0 +1,204 @@
+#include "orthonet/core/object_cleanup.h"
+
+#include <pcl/filters/statistical_outlier_removal.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace orthonet {
+namespace {
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr ToPcl(const PointCloud& cloud) {
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  out->reserve(cloud.size());
+  for (const auto& p : cloud.points) out->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  return out;
+}
+
+// The points (and colours) at `keep`, in that order.
+PointCloud Subset(const PointCloud& cloud, const pcl::Indices& keep) {
+  PointCloud out;
+  out.frame_id = cloud.frame_id;
+  out.points.reserve(keep.size());
+  for (int i : keep) out.points.push_back(cloud.points[static_cast<std::size_t>(i)]);
+  if (!cloud.rgb.empty()) {
+    out.rgb.reserve(keep.size());
+    for (int i : keep) out.rgb.push_back(cloud.rgb[static_cast<std::size_t>(i)]);
+  }
+  return out;
+}
+
+PointCloud VoxelDownsample(const PointCloud& cloud, float leaf) {
+  PointCloud out;
+  out.frame_id = cloud.frame_id;
+  if (cloud.rgb.empty()) {
+    pcl::VoxelGrid<pcl::PointXYZ> grid;
+    grid.setInputCloud(ToPcl(cloud));
+    grid.setLeafSize(leaf, leaf, leaf);
+    pcl::PointCloud<pcl::PointXYZ> filtered;
+    grid.filter(filtered);
+    for (const auto& p : filtered) out.points.emplace_back(p.x, p.y, p.z);
+    return out;
+  }
+  auto in = std::make_shared<pcl::PointCloud<pcl::PointXYZRGB>>();
+  in->reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud.points[i];
+    const auto& c = cloud.rgb[i];
+    in->push_back(pcl::PointXYZRGB(p.x(), p.y(), p.z(), c[0], c[1], c[2]));
+  }
+  pcl::VoxelGrid<pcl::PointXYZRGB> grid;
+  grid.setInputCloud(in);
+  grid.setLeafSize(leaf, leaf, leaf);
+  pcl::PointCloud<pcl::PointXYZRGB> filtered;
+  grid.filter(filtered);
+  for (const auto& p : filtered) {
+    out.points.emplace_back(p.x, p.y, p.z);
+    out.rgb.push_back({p.r, p.g, p.b});
+  }
+  return out;
+}
+
+// About `target` points: a surface sampled on a grid of leaf l has ~ area / l^2 points, so each
+// try scales the leaf by sqrt(points / target). The first guess takes the box's surface as the
+// area; outliers inflate it, and the tries correct for that.
+PointCloud DownsampleTo(const PointCloud& cloud, std::size_t target) {
+  Eigen::Vector3f lo = cloud.points.front(), hi = lo;
+  for (const auto& p : cloud.points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3f e = hi - lo;
+  const double area = 2.0 * (e.x() * e.y() + e.y() * e.z() + e.z() * e.x());
+  double leaf = std::sqrt(std::max(area, 1e-30) / static_cast<double>(target));
+  PointCloud best;
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    PointCloud down = VoxelDownsample(cloud, static_cast<float>(leaf));
+    const double ratio = static_cast<double>(down.size()) / static_cast<double>(target);
+    // Keep the largest result within the target (or the smallest, while every try is above it).
+    if (best.empty() ||
+        (down.size() <= target && (best.size() > target || down.size() > best.size())) ||
+        (best.size() > target && down.size() < best.size())) {
+      best = std::move(down);
+    }
+    if (ratio > 0.9 && ratio <= 1.0) break;
+    leaf *= std::sqrt(std::max(ratio, 1e-3)) * (ratio > 1.0 ? 1.02 : 0.98);
+  }
+  return best;
+}
+
+// The cloud's spacing: the median over its points of the distance to their k-th nearest
+// neighbour. Not the nearest one: randomly sampled surfaces (CAD clouds, sensor pixels after a
+// voxel grid) have close pairs with wide gaps between, and clusters joined at the nearest
+// neighbour's distance fall apart into hundreds of pieces.
+constexpr int kSpacingNeighbours = 8;
+
+double MedianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
+                     const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree) {
+  std::vector<float> kth;
+  kth.reserve(cloud->size());
+  pcl::Indices idx(kSpacingNeighbours + 1);
+  std::vector<float> sq(kSpacingNeighbours + 1);
+  for (std::size_t i = 0; i < cloud->size(); ++i) {
+    if (tree->nearestKSearch((*cloud)[i], kSpacingNeighbours + 1, idx, sq) ==
+        kSpacingNeighbours + 1) {
+      kth.push_back(std::sqrt(sq[kSpacingNeighbours]));
+    }
+  }
+  if (kth.empty()) return 0;
+  auto mid = kth.begin() + static_cast<std::ptrdiff_t>(kth.size() / 2);
+  std::nth_element(kth.begin(), mid, kth.end());
+  return *mid;
+}
+
+// The largest Euclidean cluster and every cluster of at least keep_fraction of its size, in the
+// cloud's point order.
+pcl::Indices MainClusters(const PointCloud& cloud, double tolerance_spacings,
+                          double keep_fraction) {
+  const auto pc = ToPcl(cloud);
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(pc);
+  const double spacing = MedianSpacing(pc, tree);
+  pcl::Indices all(cloud.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  if (!(spacing > 0)) return all;  // duplicated points: nothing to measure distances by
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(tolerance_spacings * spacing);
+  ec.setMinClusterSize(1);
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(pc);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);  // largest first
+  if (clusters.size() <= 1) return all;
+  const double largest = static_cast<double>(clusters.front().indices.size());
+  pcl::Indices keep;
+  for (const auto& c : clusters) {
+    if (static_cast<double>(c.indices.size()) >= keep_fraction * largest) {
+      keep.insert(keep.end(), c.indices.begin(), c.indices.end());
+    }
+  }
+  std::sort(keep.begin(), keep.end());
+  return keep;
+}
+
+pcl::Indices StatisticalInliers(const PointCloud& cloud, std::size_t neighbours, double stddev) {
+  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
+  sor.setInputCloud(ToPcl(cloud));
+  sor.setMeanK(static_cast<int>(neighbours));
+  sor.setStddevMulThresh(stddev);
+  pcl::Indices keep;
+  sor.filter(keep);
+  return keep;
+}
+
+}  // namespace
+
+CleanupOptions SensorCleanupDefaults() {
+  CleanupOptions o;
+  o.max_points = 4096;
+  o.outlier_neighbours = 0;
+  o.cluster_tolerance = 2.0;
+  o.cluster_keep_fraction = 0.01;
+  return o;
+}
+
+PointCloud CleanObjectCloud(PointCloud cloud, const CleanupOptions& options, std::size_t min_points,
+                            CleanupReport* report) {
+  CleanupReport r;
+  r.received = cloud.size();
+  const bool colours_match = cloud.rgb.empty() || cloud.rgb.size() == cloud.size();
+  const std::size_t floor = std::max<std::size_t>(min_points, 3);
+  // Too few points to clean, or colours that validation will refuse anyway: as received.
+  if (cloud.size() > floor && colours_match) {
+    if (options.max_points > 0 && cloud.size() > options.max_points &&
+        options.max_points >= floor) {
+      PointCloud down = DownsampleTo(cloud, options.max_points);
+      if (down.size() >= floor) cloud = std::move(down);
+    }
+    r.downsampled = cloud.size();
+    if (options.outlier_neighbours > 0 && cloud.size() > options.outlier_neighbours) {
+      const pcl::Indices keep =
+          StatisticalInliers(cloud, options.outlier_neighbours, options.outlier_stddev);
+      if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
+    }
+    r.after_outliers = cloud.size();
+    if (options.cluster_tolerance > 0) {
+      const pcl::Indices keep =
+          MainClusters(cloud, options.cluster_tolerance, options.cluster_keep_fraction);
+      if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
+    }
+  }
+  r.downsampled = r.downsampled ? r.downsampled : cloud.size();
+  r.after_outliers = r.after_outliers ? r.after_outliers : cloud.size();
+  r.after_clusters = cloud.size();
+  if (report) *report = r;
+  return cloud;
+}
+
+}  // namespace orthonet
