@@ -25,6 +25,9 @@ add_library(orthonet_core
   src/encoders/projection.cpp
   src/encoders/vfh_encoder.cpp
   src/encoders/view_renderer.cpp
+  # sensors: depth images and ROS PointCloud2 layouts, back-projected and decoded
+  src/sensors/depth_image.cpp
+  src/sensors/point_cloud2.cpp
   # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
   # memory, the vote rule, category labels
   src/memory/category_label.cpp
@@ -38,7 +41,7 @@ target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(orthonet_core
   PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc OpenSSL::Crypto ${PCL_LIBRARIES})
+  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc opencv_rgbd OpenSSL::Crypto ${PCL_LIBRARIES})
 # PCL is an implementation detail of the PCD reader and the normals: its headers stay private.
 target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})

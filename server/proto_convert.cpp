@@ -1,6 +1,8 @@
 #include "proto_convert.h"
 
+#include "orthonet/core/depth_image.h"
 #include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/point_cloud2.h"
 
 namespace orthonet {
 namespace {
@@ -11,15 +13,68 @@ void Set(const Eigen::Vector3d& v, v1::Vector3* out) {
   out->set_z(v.z());
 }
 
+StatusOr<PointCloud> DepthFromProto(const v1::DepthImage& msg) {
+  DepthImage image;
+  image.width = msg.width();
+  image.height = msg.height();
+  image.encoding = msg.encoding();
+  image.is_bigendian = msg.is_bigendian();
+  image.step = msg.step();
+  image.data = msg.data();
+  image.fx = msg.fx();
+  image.fy = msg.fy();
+  image.cx = msg.cx();
+  image.cy = msg.cy();
+  image.crop_x = msg.crop_x();
+  image.crop_y = msg.crop_y();
+  image.mask = msg.mask();
+  image.rgb = msg.rgb();
+  image.min_depth = msg.min_depth();
+  image.max_depth = msg.max_depth();
+  return CloudFromDepthImage(image);
+}
+
+StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg) {
+  PointCloud2Layout layout;
+  layout.height = msg.height();
+  layout.width = msg.width();
+  for (const v1::PointField& f : msg.fields()) {
+    if (f.datatype() > 255) {
+      return InvalidArgument("point_cloud2 field '" + f.name() + "' has datatype " +
+                             std::to_string(f.datatype()) +
+                             "; sensor_msgs/PointField's are 1 to 8");
+    }
+    layout.fields.push_back(
+        {f.name(), f.offset(), static_cast<std::uint8_t>(f.datatype()), f.count()});
+  }
+  layout.is_bigendian = msg.is_bigendian();
+  layout.point_step = msg.point_step();
+  layout.row_step = msg.row_step();
+  layout.data = msg.data();
+  layout.is_dense = msg.is_dense();
+  return CloudFromPointCloud2(layout);
+}
+
 }  // namespace
 
 StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg) {
   const bool has_xyz = msg.xyz_size() > 0, has_pcd = !msg.pcd().empty();
-  if (has_xyz && has_pcd) {
-    return InvalidArgument("cloud has both xyz and pcd set; send one of them");
+  const bool has_depth = msg.has_depth(), has_pc2 = msg.has_point_cloud2();
+  if (has_xyz + has_pcd + has_depth + has_pc2 > 1) {
+    return InvalidArgument(
+        "cloud has more than one of xyz, pcd, depth and point_cloud2 set; send one of them");
+  }
+  if ((has_depth || has_pc2) && !msg.rgb().empty()) {
+    return InvalidArgument(
+        "rgb is only read with xyz; a depth image has its own rgb, a point_cloud2 its rgb field");
   }
   PointCloud cloud;
-  if (has_pcd) {
+  if (has_depth || has_pc2) {
+    StatusOr<PointCloud> decoded =
+        has_depth ? DepthFromProto(msg.depth()) : PointCloud2FromProto(msg.point_cloud2());
+    if (!decoded.ok()) return decoded.status();
+    cloud = std::move(decoded).value();
+  } else if (has_pcd) {
     if (!msg.rgb().empty()) {
       return InvalidArgument("rgb is only read with xyz; a PCD file carries its own colour fields");
     }

@@ -7,6 +7,8 @@ add_executable(orthonet_core_tests
   geometry/reference_frame_test.cpp
   geometry/stored_frames_test.cpp
   geometry/validation_test.cpp
+  sensors/depth_image_test.cpp
+  sensors/point_cloud2_test.cpp
   encoders/batching_encoder_test.cpp
   encoders/cnn_encoder_test.cpp
   encoders/good_golden_test.cpp

@@ -467,7 +467,7 @@ TEST_F(DaemonTest, BadInputGetsAClearStatusAndLosesNothing) {
       {"collinear", [&] { return client_->Recognize(xyz(line)).status; },
        grpc::StatusCode::INVALID_ARGUMENT, "collinear"},
       {"both xyz and pcd", [&] { return client_->Recognize(both).status; },
-       grpc::StatusCode::INVALID_ARGUMENT, "both"},
+       grpc::StatusCode::INVALID_ARGUMENT, "more than one of"},
       {"garbage pcd", [&] { return client_->Recognize(garbage).status; },
        grpc::StatusCode::INVALID_ARGUMENT, "PCD"},
       {"teach no views", [&] { return client_->Teach("chair", {}).status; },

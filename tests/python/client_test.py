@@ -4,8 +4,11 @@ teach, recognize, correct by view_id, inspect and edit the memory, and the gRPC 
 
 usage: PYTHONPATH=build/client/python client_test.py HOST:PORT SHARED_DIR
 """
+import math
 import os
+import struct
 import sys
+import types
 import unittest
 
 import grpc
@@ -98,6 +101,47 @@ class PythonClientTest(unittest.TestCase):
         # Nothing was lost.
         counts = {x.name: x.views for x in c.list_categories().categories}
         self.assertEqual(counts, {"chair": 2, "table": 2})
+
+    def test_4_depth_images_and_ros_point_clouds(self):
+        c = self.client
+        # A 40 x 40 depth crop (16UC1 millimetres) of a dome 10 cm high, 1 m from the camera; the
+        # pixels outside it have no depth.
+        fx = fy = 525.0
+        cx = cy = 19.5
+        mm = []
+        for v in range(40):
+            for u in range(40):
+                r2 = ((u - 19.5) / 15) ** 2 + ((v - 19.5) / 15) ** 2
+                mm.append(round(1000 - 100 * math.sqrt(1 - r2)) if r2 < 1 else 0)
+        depth = struct.pack("<1600H", *mm)
+        taught = c.teach("dome", [orthonet.cloud_from_depth_image(
+            depth, fx, fy, cx, cy, width=40, height=40, encoding="16UC1")])
+        self.assertEqual(taught.stored_views, 1)
+        # The same points as a ROS node's organized PointCloud2 (NaN without depth).
+        data = bytearray()
+        nan = float("nan")
+        for v in range(40):
+            for u in range(40):
+                z = mm[v * 40 + u] / 1000.0
+                p = ((u - cx) * z / fx, (v - cy) * z / fy, z) if z else (nan, nan, nan)
+                data += struct.pack("<3f", *p)
+        field = types.SimpleNamespace
+        msg = types.SimpleNamespace(
+            header=types.SimpleNamespace(frame_id="camera_depth_optical_frame"), height=40,
+            width=40, fields=[field(name=n, offset=4 * i, datatype=7, count=1)
+                              for i, n in enumerate("xyz")],
+            is_bigendian=False, point_step=12, row_step=480, data=bytes(data), is_dense=False)
+        answer = c.recognize(orthonet.cloud_from_point_cloud2(msg))
+        self.assertEqual(answer.category, "dome")
+        self.assertLess(answer.distance, 1e-4)
+        self.assertEqual(answer.pose.frame_id, "camera_depth_optical_frame")
+        with self.assertRaises(grpc.RpcError) as e:
+            c.recognize(orthonet.cloud_from_depth_image(depth[:-2], fx, fy, cx, cy, width=40,
+                                                        height=40, encoding="16UC1"))
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("depth image data has 3198 bytes", e.exception.details())
+        with self.assertRaises(ValueError):
+            orthonet.cloud_from_depth_image(depth, fx, fy, cx, cy)  # raw bytes without a size
 
 
 if __name__ == "__main__":

@@ -123,7 +123,7 @@ TEST(BadInputCatalogue, EveryHostileRequestGetsItsStatusAndChangesNothing) {
        },
        kInvalid, "multiple of 3"},
       {"rgb one byte short", [&] { return rec(bad_rgb); }, kInvalid, "rgb"},
-      {"both xyz and pcd", [&] { return rec(both); }, kInvalid, "both"},
+      {"both xyz and pcd", [&] { return rec(both); }, kInvalid, "more than one of"},
       {"garbage pcd", [&] { return rec(pcd_cloud("hello, I am not a PCD file")); }, kInvalid,
        "PCD"},
       {"pcd header only", [&] { return rec(pcd_cloud(header_only)); }, kInvalid, "PCD"},

@@ -26,6 +26,56 @@ def cloud_from_pcd_file(path, frame_id=""):
         return pb.PointCloud(pcd=f.read(), frame_id=frame_id)
 
 
+def cloud_from_depth_image(depth, fx, fy, cx, cy, width=None, height=None, encoding=None,
+                           mask=None, rgb=None, crop_x=0, crop_y=0, min_depth=0.0, max_depth=0.0,
+                           frame_id=""):
+    """A PointCloud carrying a depth image (the daemon back-projects it, dropping pixels without
+    depth). depth: a 2-D numpy array of uint16 millimetres or float32 metres, or the raw bytes
+    with width, height and encoding ("16UC1" or "32FC1"). fx, fy, cx, cy: the camera's
+    intrinsics in pixels (CameraInfo K[0], K[4], K[2], K[5]); crop_x, crop_y: where the image's
+    top-left pixel lies in the full image when it is a crop. mask: optional, one byte (or bool)
+    per pixel, non-zero = the object's pixels; rgb: optional, 3 bytes per pixel."""
+    if hasattr(depth, "dtype") and hasattr(depth, "shape"):
+        if len(depth.shape) != 2:
+            raise ValueError("depth must be a 2-D array (height x width)")
+        height, width = int(depth.shape[0]), int(depth.shape[1])
+        kind = str(depth.dtype)
+        if kind == "uint16":
+            encoding = "16UC1"
+        elif kind == "float32":
+            encoding = "32FC1"
+        else:
+            raise ValueError("depth must be uint16 (millimetres) or float32 (metres), not " + kind)
+        data = depth.astype(depth.dtype.newbyteorder("<"), copy=False).tobytes()
+    else:
+        if width is None or height is None or encoding is None:
+            raise ValueError("raw depth bytes need width, height and encoding")
+        data = bytes(depth)
+    image = pb.DepthImage(width=width, height=height, encoding=encoding, data=data, fx=fx, fy=fy,
+                          cx=cx, cy=cy, crop_x=crop_x, crop_y=crop_y, min_depth=min_depth,
+                          max_depth=max_depth)
+    if mask is not None:
+        image.mask = mask.astype("uint8").tobytes() if hasattr(mask, "astype") else bytes(mask)
+    if rgb is not None:
+        image.rgb = rgb.astype("uint8").tobytes() if hasattr(rgb, "astype") else bytes(rgb)
+    return pb.PointCloud(depth=image, frame_id=frame_id)
+
+
+def cloud_from_point_cloud2(msg, frame_id=None):
+    """A PointCloud carrying a ROS sensor_msgs/PointCloud2 as it is (rospy or rclpy: any object
+    with its fields), for a node that forwards what its camera publishes. frame_id defaults to
+    the message header's."""
+    pc2 = pb.PointCloud2(height=msg.height, width=msg.width, is_bigendian=bool(msg.is_bigendian),
+                         point_step=msg.point_step, row_step=msg.row_step, data=bytes(msg.data),
+                         is_dense=bool(msg.is_dense))
+    for f in msg.fields:
+        pc2.fields.add(name=f.name, offset=f.offset, datatype=f.datatype, count=f.count)
+    if frame_id is None:
+        header = getattr(msg, "header", None)
+        frame_id = getattr(header, "frame_id", "") if header is not None else ""
+    return pb.PointCloud(point_cloud2=pc2, frame_id=frame_id)
+
+
 class Client:
     """Synchronous client. target: "host:port" or "unix:/path" (plaintext), or pass a channel."""
 

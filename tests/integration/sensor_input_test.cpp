@@ -1,0 +1,358 @@
+// What a robot's sensor sends, through the real orthonetd and the real C++ client: one real
+// Kinect view as xyz, as a PCD file, as a depth image (16-bit millimetres, 32-bit metres, a crop
+// with a mask) and as a ROS PointCloud2 with NaNs for the pixels without depth gives the same
+// answer and the same pose; the four real Kinect objects are recognized after a move and stray
+// points; bad sensor input gets an actionable status and changes nothing.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <random>
+
+#include <Eigen/Geometry>
+
+#include "daemon_process.h"
+#include "orthonet/client/client.h"
+#include "orthonet/client/ros_clouds.h"
+#include "orthonet/core/pcd_decoder.h"
+#include "shared_data.h"
+#include "test_dir.h"
+
+namespace orthonet {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+// The Kinect's nominal intrinsics (640 x 480).
+constexpr double kFx = 525.0, kFy = 525.0, kCx = 319.5, kCy = 239.5;
+constexpr int kWidth = 640, kHeight = 480;
+
+PointCloud KinectView(const std::string& name) {
+  StatusOr<PointCloud> c = LoadPcdFile(testing::SharedPath("datasets/kinect_objects/" + name));
+  EXPECT_TRUE(c.ok()) << c.status().message();
+  return c.ok() ? std::move(c).value() : PointCloud{};
+}
+
+// A depth frame made from a real view: each point's pixel keeps the nearest depth, in mm.
+struct DepthFrame {
+  std::vector<std::uint16_t> mm = std::vector<std::uint16_t>(kWidth * kHeight, 0);
+  // The points the frame holds, pixel by pixel in row-major order, as a camera driver would
+  // back-project them (float32, metres).
+  std::vector<float> xyz;
+  int min_u = kWidth, min_v = kHeight, max_u = -1, max_v = -1;
+};
+
+DepthFrame Rasterize(const PointCloud& view) {
+  DepthFrame f;
+  for (const auto& p : view.points) {
+    if (!(p.z() > 0)) continue;
+    const int u = static_cast<int>(std::lround(kFx * p.x() / p.z() + kCx));
+    const int v = static_cast<int>(std::lround(kFy * p.y() / p.z() + kCy));
+    if (u < 0 || v < 0 || u >= kWidth || v >= kHeight) continue;
+    const auto mm = static_cast<std::uint16_t>(std::lround(p.z() * 1000.0f));
+    std::uint16_t& d = f.mm[static_cast<std::size_t>(v) * kWidth + u];
+    if (d == 0 || mm < d) d = mm;
+  }
+  for (int v = 0; v < kHeight; ++v) {
+    for (int u = 0; u < kWidth; ++u) {
+      const std::uint16_t d = f.mm[static_cast<std::size_t>(v) * kWidth + u];
+      if (d == 0) continue;
+      const float z = static_cast<float>(d) * 0.001f;
+      f.xyz.insert(f.xyz.end(), {static_cast<float>((u - kCx) * z / kFx),
+                                 static_cast<float>((v - kCy) * z / kFy), z});
+      f.min_u = std::min(f.min_u, u);
+      f.max_u = std::max(f.max_u, u);
+      f.min_v = std::min(f.min_v, v);
+      f.max_v = std::max(f.max_v, v);
+    }
+  }
+  return f;
+}
+
+std::string Bytes(const void* p, std::size_t n) {
+  return std::string(static_cast<const char*>(p), n);
+}
+
+v1::PointCloud Xyz(const std::vector<float>& xyz) {
+  v1::PointCloud c;
+  c.mutable_xyz()->Add(xyz.begin(), xyz.end());
+  return c;
+}
+
+v1::PointCloud Pcd(const std::vector<float>& xyz) {
+  const std::size_t n = xyz.size() / 3;
+  std::string pcd = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " +
+                    std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+                    std::to_string(n) + "\nDATA binary\n";
+  pcd += Bytes(xyz.data(), xyz.size() * sizeof(float));
+  v1::PointCloud c;
+  c.set_pcd(pcd);
+  return c;
+}
+
+v1::DepthImage Intrinsics() {
+  v1::DepthImage d;
+  d.set_fx(kFx);
+  d.set_fy(kFy);
+  d.set_cx(kCx);
+  d.set_cy(kCy);
+  return d;
+}
+
+v1::PointCloud Depth16(const DepthFrame& f) {
+  v1::PointCloud c;
+  *c.mutable_depth() = Intrinsics();
+  c.mutable_depth()->set_width(kWidth);
+  c.mutable_depth()->set_height(kHeight);
+  c.mutable_depth()->set_encoding("16UC1");
+  c.mutable_depth()->set_data(Bytes(f.mm.data(), f.mm.size() * 2));
+  return c;
+}
+
+v1::PointCloud Depth32(const DepthFrame& f) {
+  std::vector<float> m(f.mm.size());
+  for (std::size_t i = 0; i < m.size(); ++i) m[i] = static_cast<float>(f.mm[i]) * 0.001f;
+  v1::PointCloud c = Depth16(f);
+  c.mutable_depth()->set_encoding("32FC1");
+  c.mutable_depth()->set_data(Bytes(m.data(), m.size() * 4));
+  return c;
+}
+
+// The object's bounding rectangle, two pixels wider on each side, with a mask of its pixels.
+v1::PointCloud DepthCropWithMask(const DepthFrame& f) {
+  const int u0 = std::max(0, f.min_u - 2), v0 = std::max(0, f.min_v - 2);
+  const int u1 = std::min(kWidth - 1, f.max_u + 2), v1 = std::min(kHeight - 1, f.max_v + 2);
+  const int w = u1 - u0 + 1, h = v1 - v0 + 1;
+  std::vector<std::uint16_t> crop;
+  std::string mask;
+  for (int v = v0; v <= v1; ++v) {
+    for (int u = u0; u <= u1; ++u) {
+      const std::uint16_t d = f.mm[static_cast<std::size_t>(v) * kWidth + u];
+      // Background behind the object in the crop: a far wall, which the mask leaves out.
+      crop.push_back(d ? d : std::uint16_t{3000});
+      mask.push_back(d ? '\1' : '\0');
+    }
+  }
+  v1::PointCloud c;
+  *c.mutable_depth() = Intrinsics();
+  c.mutable_depth()->set_width(w);
+  c.mutable_depth()->set_height(h);
+  c.mutable_depth()->set_encoding("16UC1");
+  c.mutable_depth()->set_data(Bytes(crop.data(), crop.size() * 2));
+  c.mutable_depth()->set_crop_x(u0);
+  c.mutable_depth()->set_crop_y(v0);
+  c.mutable_depth()->set_mask(mask);
+  return c;
+}
+
+// What a ROS driver publishes: organized, NaN where there is no depth, x y z rgb of 4 bytes each
+// at offsets 0, 4, 8, 16 (a padded point of 32 bytes, as the openni2 driver's PointXYZRGB).
+struct RosField {
+  std::string name;
+  std::uint32_t offset;
+  std::uint8_t datatype;
+  std::uint32_t count;
+};
+struct RosHeader {
+  std::string frame_id;
+};
+struct RosPointCloud2 {  // the fields of sensor_msgs/PointCloud2
+  RosHeader header;
+  std::uint32_t height = 0, width = 0;
+  std::vector<RosField> fields;
+  bool is_bigendian = false;
+  std::uint32_t point_step = 0, row_step = 0;
+  std::vector<std::uint8_t> data;
+  bool is_dense = false;
+};
+
+RosPointCloud2 OrganizedCloud(const DepthFrame& f) {
+  RosPointCloud2 m;
+  m.header.frame_id = "camera_depth_optical_frame";
+  m.height = kHeight;
+  m.width = kWidth;
+  m.fields = {{"x", 0, 7, 1}, {"y", 4, 7, 1}, {"z", 8, 7, 1}, {"rgb", 16, 7, 1}};
+  m.point_step = 32;
+  m.row_step = 32 * kWidth;
+  m.data.assign(std::size_t{m.row_step} * kHeight, 0);
+  std::size_t next = 0;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int v = 0; v < kHeight; ++v) {
+    for (int u = 0; u < kWidth; ++u) {
+      float p[3] = {nan, nan, nan};
+      if (f.mm[static_cast<std::size_t>(v) * kWidth + u]) {
+        for (int k = 0; k < 3; ++k) p[k] = f.xyz[3 * next + k];
+        ++next;
+      }
+      std::uint8_t* out = m.data.data() + std::size_t{m.row_step} * v + 32 * u;
+      std::memcpy(out, p, sizeof p);
+      const std::uint32_t rgb = 0x00a0b0c0;
+      std::memcpy(out + 16, &rgb, 4);
+    }
+  }
+  return m;
+}
+
+class SensorInputTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::FreshTestDir("orthonet_sensor");
+    daemon_ = std::make_unique<testing::DaemonProcess>(
+        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
+  }
+  void TearDown() override {
+    if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
+    client_.reset();
+    daemon_.reset();
+    fs::remove_all(dir_);
+  }
+  void Start(const std::vector<std::string>& flags = {}) {
+    daemon_->Start(flags);
+    ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
+    client_ = std::make_unique<Client>(daemon_->target());
+  }
+
+  fs::path dir_;
+  std::unique_ptr<testing::DaemonProcess> daemon_;
+  std::unique_ptr<Client> client_;
+};
+
+TEST_F(SensorInputTest, EveryFormOfTheSameViewGivesTheSameAnswerAndPose) {
+  Start();
+  const DepthFrame frame = Rasterize(KinectView("bottle.pcd"));
+  ASSERT_GT(frame.xyz.size(), 3u * 1000);
+  ASSERT_TRUE(client_->Teach("bottle", {Xyz(frame.xyz)}).ok());
+  ASSERT_TRUE(client_->Teach("vase", {Xyz(Rasterize(KinectView("vase.pcd")).xyz)}).ok());
+
+  const auto reference = client_->Recognize(Xyz(frame.xyz));
+  ASSERT_TRUE(reference.ok()) << reference.status.error_message();
+  EXPECT_EQ(reference.response.category(), "bottle");
+  const v1::Vector3& at = reference.response.pose().position();
+
+  const std::vector<std::pair<std::string, v1::PointCloud>> forms = {
+      {"pcd", Pcd(frame.xyz)},
+      {"depth 16UC1", Depth16(frame)},
+      {"depth 32FC1", Depth32(frame)},
+      {"depth crop with mask", DepthCropWithMask(frame)},
+      {"ROS PointCloud2, organized with NaNs", CloudFromRosPointCloud2(OrganizedCloud(frame))},
+  };
+  for (const auto& [name, cloud] : forms) {
+    SCOPED_TRACE(name);
+    const auto r = client_->Recognize(cloud);
+    ASSERT_TRUE(r.ok()) << r.status.error_message();
+    EXPECT_EQ(r.response.category(), "bottle");
+    EXPECT_NEAR(r.response.distance(), reference.response.distance(), 1e-4);
+    EXPECT_NEAR(r.response.pose().position().x(), at.x(), 1e-5);
+    EXPECT_NEAR(r.response.pose().position().y(), at.y(), 1e-5);
+    EXPECT_NEAR(r.response.pose().position().z(), at.z(), 1e-5);
+    EXPECT_NEAR(r.response.pose().size().x(), reference.response.pose().size().x(), 1e-5);
+  }
+  // The PointCloud2's header frame travels with it.
+  const auto ros = client_->Recognize(CloudFromRosPointCloud2(OrganizedCloud(frame)));
+  EXPECT_EQ(ros.response.pose().frame_id(), "camera_depth_optical_frame");
+}
+
+TEST_F(SensorInputTest, RealKinectObjectsAreRecognizedAfterAMoveAndStrayPoints) {
+  // The daemon's default encoder, the CNN, with the real MobileNet-v2.
+  Start({"--encoder", "cnn", "--cnn-model",
+         testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx")});
+  const std::vector<std::string> objects = {"bottle", "bowl", "plate", "vase"};
+  for (const std::string& o : objects) {
+    const PointCloud view = KinectView(o + ".pcd");
+    ASSERT_TRUE(client_->Teach(o, {Xyz(CloudToXyz(view))}).ok()) << o;
+  }
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (const std::string& o : objects) {
+    SCOPED_TRACE(o);
+    const PointCloud view = KinectView(o + ".pcd");
+    // Turned 40 degrees about the camera's y axis, half a metre away, and 3% of the points
+    // leaked from the background 30 cm beside it.
+    const Eigen::Matrix3f r = Eigen::AngleAxisf(0.7f, Eigen::Vector3f::UnitY()).toRotationMatrix();
+    std::vector<float> xyz;
+    Eigen::Vector3f lo = view.points.front(), hi = lo;
+    for (const auto& p : view.points) {
+      const Eigen::Vector3f q = r * p + Eigen::Vector3f(0.5f, 0, 0);
+      xyz.insert(xyz.end(), {q.x(), q.y(), q.z()});
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+    const Eigen::Vector3f beside = 0.5f * (lo + hi) + Eigen::Vector3f(0.3f, 0, 0);
+    for (std::size_t i = 0; i < view.size() * 3 / 100; ++i) {
+      const Eigen::Vector3f q = beside + 0.1f * Eigen::Vector3f(u(rng), u(rng), u(rng));
+      xyz.insert(xyz.end(), {q.x(), q.y(), q.z()});
+    }
+    const auto answer = client_->Recognize(Xyz(xyz));
+    ASSERT_TRUE(answer.ok()) << answer.status.error_message();
+    EXPECT_EQ(answer.response.category(), o);
+  }
+}
+
+TEST_F(SensorInputTest, BadSensorInputGetsAnActionableStatusAndLosesNothing) {
+  Start();
+  const DepthFrame frame = Rasterize(KinectView("bowl.pcd"));
+  ASSERT_TRUE(client_->Teach("bowl", {Depth16(frame)}).ok());
+
+  v1::PointCloud short_data = Depth16(frame);
+  short_data.mutable_depth()->mutable_data()->pop_back();
+  v1::PointCloud rgb8 = Depth16(frame);
+  rgb8.mutable_depth()->set_encoding("rgb8");
+  v1::PointCloud no_fx = Depth16(frame);
+  no_fx.mutable_depth()->set_fx(0);
+  v1::PointCloud bad_mask = Depth16(frame);
+  bad_mask.mutable_depth()->set_mask("\1\1\1");
+  v1::PointCloud empty_mask = Depth16(frame);
+  empty_mask.mutable_depth()->set_mask(std::string(kWidth * kHeight, '\0'));
+  RosPointCloud2 no_z = OrganizedCloud(frame);
+  no_z.fields.erase(no_z.fields.begin() + 2);
+  RosPointCloud2 doubles = OrganizedCloud(frame);
+  doubles.fields[0].datatype = 8;
+  RosPointCloud2 short_rows = OrganizedCloud(frame);
+  short_rows.row_step -= 32;
+  RosPointCloud2 outside = OrganizedCloud(frame);
+  outside.fields[3].offset = 30;
+  v1::PointCloud both = Depth16(frame);
+  both.add_xyz(1);
+  both.add_xyz(2);
+  both.add_xyz(3);
+
+  struct Case {
+    std::string name;
+    v1::PointCloud cloud;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {"depth data one byte short", short_data, "need"},
+      {"depth encoding rgb8", rgb8, "16UC1"},
+      {"depth without fx", no_fx, "focal lengths"},
+      {"mask of 3 bytes", bad_mask, "one byte per pixel"},
+      {"mask that keeps nothing", empty_mask, "no points"},
+      {"point_cloud2 without z", CloudFromRosPointCloud2(no_z), "no 'z' field"},
+      {"point_cloud2 with FLOAT64 x", CloudFromRosPointCloud2(doubles), "FLOAT32"},
+      {"point_cloud2 row_step too short", CloudFromRosPointCloud2(short_rows), "row_step"},
+      {"point_cloud2 field beyond the point", CloudFromRosPointCloud2(outside), "point_step"},
+      {"depth and xyz", both, "more than one of"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto r = client_->Recognize(c.cloud);
+    EXPECT_EQ(r.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(r.status.error_message(), HasSubstr(c.says));
+    EXPECT_EQ(client_->Teach("bowl", {c.cloud}).status.error_code(),
+              grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  // Still serving, the memory as it was.
+  const auto r = client_->Recognize(Depth16(frame));
+  ASSERT_TRUE(r.ok()) << r.status.error_message();
+  EXPECT_EQ(r.response.category(), "bowl");
+  const auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 1u);
+}
+
+}  // namespace
+}  // namespace orthonet
