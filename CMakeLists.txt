@@ -36,7 +36,7 @@ include(GNUInstallDirs)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(PCL 1.10 REQUIRED COMPONENTS common io features filters kdtree search segmentation)
+find_package(PCL 1.10 REQUIRED COMPONENTS common io features filters kdtree search segmentation surface)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc dnn imgcodecs rgbd)
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)

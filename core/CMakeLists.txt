@@ -5,7 +5,7 @@
 add_library(orthonet_core
   src/status.cpp
   # geometry: the cloud, its validation and cleanup, its frame, the prepared object, the stored
-  # frames
+  # frames, the points a camera sees
   src/geometry/cloud.cpp
   src/geometry/object_cleanup.cpp
   src/geometry/pcd_decoder.cpp
@@ -14,6 +14,7 @@ add_library(orthonet_core
   src/geometry/reference_frame.cpp
   src/geometry/stored_frames.cpp
   src/geometry/validation.cpp
+  src/geometry/visible_points.cpp
   # encoders: the interface, the factory, the batching queue, GOOD, VFH and the CNN with its
   # projections, renderer and pooling
   src/encoders/batching_encoder.cpp

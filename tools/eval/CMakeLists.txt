@@ -3,7 +3,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # Dataset manifests (shared format), the offline protocol and the open-ended simulated teacher
 # with its in-process agent: used by orthonet-eval and the accuracy tests. Core only.
 add_library(orthonet_evaluation
-  manifest.cpp offline_evaluation.cpp open_ended_protocol.cpp memory_agent.cpp)
+  manifest.cpp offline_evaluation.cpp open_ended_protocol.cpp memory_agent.cpp sensor_variants.cpp)
 target_include_directories(orthonet_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(orthonet_evaluation PUBLIC orthonet_core PRIVATE orthonet_warnings Threads::Threads)
 
@@ -13,7 +13,8 @@ target_include_directories(orthonet_daemon_agent PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)
 
-add_executable(orthonet-eval main.cpp eval_flags.cpp offline_command.cpp open_ended_command.cpp)
+add_executable(orthonet-eval main.cpp eval_flags.cpp offline_command.cpp open_ended_command.cpp
+  sensor_command.cpp)
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
   nlohmann_json::nlohmann_json opencv_imgcodecs)

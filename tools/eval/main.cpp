@@ -12,6 +12,8 @@ constexpr const char* kUsage =
 usage:
   orthonet-eval offline --manifest FILE [options]      1-NN / k-NN on the train/test split
   orthonet-eval open-ended --manifest FILE [options]   the paper's simulated teacher
+  orthonet-eval sensor --manifest FILE [options]       partial views, noise, stray points, few
+                                                       examples, new categories
   orthonet-eval MODE --help                            the options of a mode
 )";
 
@@ -21,6 +23,7 @@ int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   if (mode == "offline") return orthonet::OfflineCommand(argc, argv);
   if (mode == "open-ended") return orthonet::OpenEndedCommand(argc, argv);
+  if (mode == "sensor") return orthonet::SensorCommand(argc, argv);
   if (mode == "--help" || mode == "-h") {
     std::cout << kUsage;
     return 0;
