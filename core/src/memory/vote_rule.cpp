@@ -17,9 +17,13 @@ StatusOr<VoteRule> ParseVoteRule(const std::string& name) {
 }
 
 LocalMeanScores::LocalMeanScores(std::size_t categories, std::size_t k)
-    : k_(std::max<std::size_t>(k, 1)), kept_(categories * k_), counts_(categories, 0) {}
+    : k_(std::max<std::size_t>(k, 1)),
+      kept_(categories * k_),
+      counts_(categories, 0),
+      offered_(categories, 0) {}
 
 void LocalMeanScores::Add(float distance, std::uint32_t category) {
+  ++offered_[category];
   float* row = kept_.data() + static_cast<std::size_t>(category) * k_;
   std::uint32_t& n = counts_[category];
   if (n == k_) {
@@ -33,8 +37,11 @@ void LocalMeanScores::Add(float distance, std::uint32_t category) {
 }
 
 float LocalMeanScores::Score(std::uint32_t category) const {
-  const std::uint32_t n = counts_[category];
-  if (n == 0) return std::numeric_limits<float>::infinity();
+  const std::uint32_t offered = offered_[category];
+  if (offered == 0) return std::numeric_limits<float>::infinity();
+  // k or fewer views: all but the farthest (the nearest alone for one or two views).
+  const std::uint32_t n =
+      offered > k_ ? counts_[category] : std::max<std::uint32_t>(1, offered - 1);
   const float* row = kept_.data() + static_cast<std::size_t>(category) * k_;
   double sum = 0;
   for (std::uint32_t i = 0; i < n; ++i) sum += row[i];

@@ -119,28 +119,53 @@ TEST(InstanceMemory, KNearestViewsVote) {
 TEST(InstanceMemory, LocalMeanPrefersTheCategoryWhoseOwnNearestViewsAreNearOnAverage) {
   // L2 from the origin: each view's distance is its first value.
   InstanceMemory m(3, DistanceKind::kL2);
-  m.Add(1, "mug", H(0.01f, 0, 0));  // two very near mugs and one far one...
+  m.Add(1, "mug", H(0.01f, 0, 0));  // two very near mugs and two far ones...
   m.Add(2, "mug", H(0.02f, 0, 0));
   m.Add(3, "mug", H(0.99f, 0, 0));
-  m.Add(4, "box", H(0.10f, 0, 0));  // ...three boxes, all fairly near
+  m.Add(8, "mug", H(0.999f, 0, 0));
+  m.Add(4, "box", H(0.10f, 0, 0));  // ...four boxes, all fairly near
   m.Add(5, "box", H(0.11f, 0, 0));
   m.Add(6, "box", H(0.12f, 0, 0));
+  m.Add(9, "box", H(0.13f, 0, 0));
   m.Add(7, "can", H(0.50f, 0, 0));  // a single can: its mean is its one view
   const auto query = H(0, 0, 0);
   EXPECT_EQ(m.Classify(query, 3, 0, 3, VoteRule::kMajority).category, "mug");  // 2 of 3 nearest
   const Classification lm = m.Classify(query, 3, 0, 3, VoteRule::kLocalMean);
-  EXPECT_EQ(lm.category, "box");  // means: box 0.11, mug 0.34, can 0.50
+  EXPECT_EQ(lm.category, "box");  // means of 3: box 0.11, mug 0.34, can 0.50
   ASSERT_EQ(lm.candidates.size(), 3u);
   EXPECT_EQ(lm.candidates[0].view_id, 4u);  // each candidate with its own nearest view
   EXPECT_EQ(lm.candidates[1].category, "mug");
   EXPECT_EQ(lm.candidates[2].category, "can");
   EXPECT_NEAR(lm.distance, 0.10f, 1e-6f);
-  EXPECT_NEAR(lm.confidence, 1.0f - 0.11f / (1.02f / 3), 1e-5f);
+  EXPECT_NEAR(lm.confidence, 1.0f - 0.11f / (1.02f / 3), 1e-5f);  // mug: 0.01, 0.02, 0.99
   // k = 1 is the nearest-view rule under either vote.
   EXPECT_EQ(m.Classify(query, 3, 0, 1, VoteRule::kLocalMean).category, "mug");
   // The unknown threshold reads the winner's nearest view, not its mean.
   EXPECT_TRUE(m.Classify(query, 3, 0.105f, 3, VoteRule::kLocalMean).known);
   EXPECT_FALSE(m.Classify(query, 3, 0.095f, 3, VoteRule::kLocalMean).known);
+}
+
+// With k or fewer views a category is scored by all but its farthest: three taught objects of
+// which one is unlike the others do not make the category lose to one whose three are merely
+// alike (the mean of all three ranked by the outlier).
+TEST(InstanceMemory, LocalMeanOfAFewViewsLeavesTheFarthestOut) {
+  InstanceMemory m(3, DistanceKind::kL2);
+  m.Add(1, "mug", H(0.01f, 0, 0));
+  m.Add(2, "mug", H(0.02f, 0, 0));
+  m.Add(3, "mug", H(0.90f, 0, 0));
+  m.Add(4, "box", H(0.10f, 0, 0));
+  m.Add(5, "box", H(0.11f, 0, 0));
+  m.Add(6, "box", H(0.12f, 0, 0));
+  const Classification lm = m.Classify(H(0, 0, 0), 3, 0, 3, VoteRule::kLocalMean);
+  EXPECT_EQ(lm.category, "mug");  // mug 0.015, box 0.105 (all three: mug 0.31, box 0.11)
+  EXPECT_NEAR(lm.confidence, 1.0f - 0.015f / 0.105f, 1e-5f);
+  // Two views: the nearest alone.
+  InstanceMemory two(3, DistanceKind::kL2);
+  two.Add(1, "mug", H(0.05f, 0, 0));
+  two.Add(2, "mug", H(0.90f, 0, 0));
+  two.Add(3, "box", H(0.10f, 0, 0));
+  two.Add(4, "box", H(0.11f, 0, 0));
+  EXPECT_EQ(two.Classify(H(0, 0, 0), 3, 0, 3, VoteRule::kLocalMean).category, "mug");
 }
 
 TEST(InstanceMemory, RejectsWrongDimensionAndDuplicateIds) {

@@ -15,7 +15,10 @@ enum class VoteRule {
   // paper's nearest-view rule.
   kMajority,
   // Local mean (Mitani & Hamamoto 2006): each category is scored by the mean distance of its own
-  // k nearest views (all of them when it has fewer) and the smallest score wins. Unlike a
+  // k nearest views and the smallest score wins. A category of k views or fewer is scored by all
+  // but its farthest (its nearest alone with one or two): the mean of all of a few taught objects
+  // ranks by the outlier among them (measured at 3 per category: docs/results/sensor_views.md).
+  // Unlike a
   // majority, a category with a few very close views is not outvoted by a crowded neighbour
   // category; ModelNet10 results in docs/results/modelnet10.md.
   kLocalMean,
@@ -37,14 +40,16 @@ class LocalMeanScores {
  public:
   LocalMeanScores(std::size_t categories, std::size_t k);
   void Add(float distance, std::uint32_t category);
-  // Mean of the category's kept distances; +infinity if it was never offered.
+  // Mean of the category's k smallest distances; of all but its largest when it was offered k
+  // or fewer (the smallest alone for one or two); +infinity if it was never offered.
   float Score(std::uint32_t category) const;
   std::size_t categories() const { return counts_.size(); }
 
  private:
   std::size_t k_;
-  std::vector<float> kept_;            // categories x k, each row sorted ascending
-  std::vector<std::uint32_t> counts_;  // kept per category (<= k)
+  std::vector<float> kept_;             // categories x k, each row sorted ascending
+  std::vector<std::uint32_t> counts_;   // kept per category (<= k)
+  std::vector<std::uint32_t> offered_;  // offered per category
 };
 
 }  // namespace orthonet
