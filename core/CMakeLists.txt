@@ -37,6 +37,7 @@ add_library(orthonet_core
   src/memory/distance.cpp
   src/memory/distance_kernels.cpp
   src/memory/instance_memory.cpp
+  src/memory/open_set.cpp
   src/memory/vote_rule.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -342,7 +342,8 @@ const std::vector<Option>& Options() {
           [](StoredFrames f) { return std::string(StoredFramesName(f)); }),
       Auto<float>(
           "unknown_distance",
-          "answer \"unknown\" when the nearest view is farther; 0 = never; auto = the encoder's "
+          "without unknown_calibration (or before it can calibrate): answer \"unknown\" when "
+          "the nearest view is farther; 0 = never; auto = the encoder's "
           "calibrated default (good " +
               Str(kGoodUnknownDistance) + "; cnn with chi2 and max pooling " +
               Str(CnnUnknownDistance(Pooling::kMax)) + ", avg " +
@@ -356,6 +357,17 @@ const std::vector<Option>& Options() {
             return d;
           },
           [](float d) { return Str(d); }),
+      Bool("unknown_calibration",
+           "true: \"unknown\" is decided by the memory's own calibration (an answer's distance "
+           "over its category's typical distance between its own views, against a quantile of "
+           "the stored views' own; refreshed as views come and go), with unknown_distance only "
+           "until some category has two views; false: by unknown_distance alone",
+           [](ServerConfig& c) -> bool& { return c.unknown_calibration; }),
+      Number<double>(
+          "unknown_quantile",
+          "with unknown_calibration: objects like the taught ones answered unknown are about "
+          "1 - this",
+          [](ServerConfig& c) -> double& { return c.open_set.quantile; }, 0.5, 1.0),
       Enum<DescriptorPrecision>(
           "memory_precision",
           "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "

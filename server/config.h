@@ -16,6 +16,7 @@
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/instance_memory.h"
 #include "orthonet/core/object_cleanup.h"
+#include "orthonet/core/open_set.h"
 #include "orthonet/core/status.h"
 #include "orthonet/core/stored_frames.h"
 #include "orthonet/core/validation.h"
@@ -57,6 +58,10 @@ struct ServerConfig {
   // Queries farther than this from every stored view are answered "unknown"; 0 disables it;
   // unset ("auto") means the encoder's calibrated default.
   std::optional<float> unknown_distance;
+  // "unknown" calibrated on the memory itself (core/open_set.h): on by default; unknown_distance
+  // decides when it is off, or while no category has two views.
+  bool unknown_calibration = true;
+  OpenSetOptions open_set;
   // How the learned descriptors are held in RAM for the nearest-view scan: float16 (half the RAM
   // and faster scans; queries are rounded alike, ModelNet10's answers are unchanged) or
   // float32. The database always keeps float32, so switching back loses nothing.

@@ -6,11 +6,9 @@
 
 namespace orthonet {
 
-StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(MemoryStore& db,
-                                                             const Encoder& encoder,
-                                                             StoredFrames frames,
-                                                             DistanceKind distance,
-                                                             SearchOptions search) {
+StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
+    MemoryStore& db, const Encoder& encoder, StoredFrames frames, DistanceKind distance,
+    SearchOptions search, std::optional<OpenSetOptions> open_set) {
   const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames);
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();
@@ -24,12 +22,13 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(MemoryStore& db,
     }
   }
   std::unique_ptr<LearnedMemory> memory(
-      new LearnedMemory(db, expected, frames, encoder.dimension(), distance, search));
+      new LearnedMemory(db, expected, frames, encoder.dimension(), distance, search, open_set));
   StatusOr<std::int64_t> version = db.DataVersion();
   if (!version.ok()) return version.status();
   memory->data_version_ = *version;
   ORTHONET_RETURN_IF_ERROR(memory->ReadAll(memory->memory_, false, nullptr));
   memory->memory_.BuildIndex();
+  if (memory->calibration_) memory->calibration_->Refresh(memory->memory_);
   return memory;
 }
 
@@ -85,6 +84,11 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
     std::size_t skipped = 0;
     ORTHONET_RETURN_IF_ERROR(ReadAll(fresh, true, &skipped));
     fresh.BuildIndex();
+    std::optional<OpenSetCalibration> calibration;  // made from the copy, outside the lock
+    if (open_set_) {
+      calibration = OpenSetCalibration(*open_set_);
+      calibration->Refresh(fresh);
+    }
     if (!locked_read) {
       exclusive.lock();
       StatusOr<std::int64_t> now = db_.DataVersion();
@@ -92,6 +96,7 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
       if (*now != *version || writes_ != writes) continue;  // something slipped in: again
     }
     memory_ = std::move(fresh);
+    calibration_ = std::move(calibration);
     data_version_ = *version;
     skipped_ = skipped;
     return true;
@@ -114,7 +119,14 @@ StatusOr<InsertResult> LearnedMemory::Store(std::string_view category, ViewSourc
   for (std::size_t i = 0; i < views.size(); ++i) {
     memory_.Add(r->view_ids[i], category, views[i].descriptor);
   }
+  Recalibrate({category});
   return r;
+}
+
+void LearnedMemory::Recalibrate(std::initializer_list<std::string_view> categories) {
+  if (!calibration_) return;
+  for (std::string_view c : categories) calibration_->MarkChanged(c);
+  calibration_->Refresh(memory_);
 }
 
 StatusOr<std::uint64_t> LearnedMemory::ForgetCategory(std::string_view category) {
@@ -123,6 +135,7 @@ StatusOr<std::uint64_t> LearnedMemory::ForgetCategory(std::string_view category)
   if (r.ok()) {
     ++writes_;
     memory_.RemoveCategory(category);
+    Recalibrate({category});
   }
   return r;
 }
@@ -133,6 +146,7 @@ StatusOr<DeletedView> LearnedMemory::DeleteView(std::uint64_t view_id) {
   if (r.ok()) {
     ++writes_;
     memory_.RemoveView(view_id);
+    Recalibrate({r->category});
   }
   return r;
 }
@@ -143,6 +157,7 @@ StatusOr<RenameResult> LearnedMemory::RenameCategory(std::string_view from, std:
   if (r.ok()) {
     ++writes_;
     memory_.RenameCategory(from, to);
+    Recalibrate({from, to});
   }
   return r;
 }
@@ -151,7 +166,13 @@ Classification LearnedMemory::Classify(std::span<const float> query, std::size_t
                                        float unknown_distance, std::size_t neighbours,
                                        VoteRule rule) const {
   std::shared_lock lock(mu_);
-  return memory_.Classify(query, top_k, unknown_distance, neighbours, rule);
+  return ClassifyOpenSet(memory_, calibration_ ? &*calibration_ : nullptr, query, top_k,
+                         unknown_distance, neighbours, rule);
+}
+
+float LearnedMemory::novelty_threshold() const {
+  std::shared_lock lock(mu_);
+  return calibration_ ? calibration_->threshold() : 0.0f;
 }
 
 SearchOptions LearnedMemory::search_options() const {

@@ -4,7 +4,9 @@
 // next Recognize of any client. Reads share the lock.
 #pragma once
 
+#include <initializer_list>
 #include <memory>
+#include <optional>
 #include <shared_mutex>
 #include <span>
 #include <string>
@@ -12,6 +14,7 @@
 
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/instance_memory.h"
+#include "orthonet/core/open_set.h"
 #include "orthonet/storage/memory_store.h"
 
 namespace orthonet {
@@ -26,9 +29,11 @@ class LearnedMemory {
   // Loads every stored view. Fails with FAILED_PRECONDITION when the database holds descriptors of
   // another encoder or stored under other frames (MemoryFingerprint: descriptors of different
   // encoders are never compared).
-  static StatusOr<std::unique_ptr<LearnedMemory>> Load(MemoryStore& db, const Encoder& encoder,
-                                                       StoredFrames frames, DistanceKind distance,
-                                                       SearchOptions search = {});
+  // `open_set`: the unknown decision calibrated on the memory (open_set.h), refreshed after every
+  // change; nullopt: the caller's absolute unknown_distance alone decides.
+  static StatusOr<std::unique_ptr<LearnedMemory>> Load(
+      MemoryStore& db, const Encoder& encoder, StoredFrames frames, DistanceKind distance,
+      SearchOptions search = {}, std::optional<OpenSetOptions> open_set = std::nullopt);
 
   StatusOr<InsertResult> Store(std::string_view category, ViewSource source,
                                std::span<const NewView> views, std::string_view client,
@@ -39,8 +44,13 @@ class LearnedMemory {
   StatusOr<DeletedView> DeleteView(std::uint64_t view_id);
   StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to);
 
+  // ClassifyOpenSet: the calibrated novelty decides when the memory is calibrated, else
+  // unknown_distance (0: never unknown).
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
                           std::size_t neighbours, VoteRule rule) const;
+  // The calibrated novelty threshold; 0 when the open set is off or the memory has no category of
+  // two views yet.
+  float novelty_threshold() const;
   MemoryCounts Counts() const;
   // Under the shared lock: RefreshIfChanged replaces the whole RAM index.
   SearchOptions search_options() const;
@@ -62,11 +72,16 @@ class LearnedMemory {
 
  private:
   LearnedMemory(MemoryStore& db, std::string fingerprint, StoredFrames frames, std::size_t dim,
-                DistanceKind distance, SearchOptions search)
+                DistanceKind distance, SearchOptions search, std::optional<OpenSetOptions> open_set)
       : db_(db),
         fingerprint_(std::move(fingerprint)),
         frames_(frames),
-        memory_(dim, distance, search, FrameCount(frames)) {}
+        memory_(dim, distance, search, FrameCount(frames)),
+        open_set_(open_set) {
+    if (open_set_) calibration_ = OpenSetCalibration(*open_set_);
+  }
+  // After a change under the exclusive lock: the changed categories' calibration.
+  void Recalibrate(std::initializer_list<std::string_view> categories);
   // Fills `into` from disk; views of another fingerprint (encoder or stored frames) are skipped
   // when skip_foreign, else an error.
   Status ReadAll(InstanceMemory& into, bool skip_foreign, std::size_t* skipped) const;
@@ -76,8 +91,10 @@ class LearnedMemory {
   StoredFrames frames_;
   mutable std::shared_mutex mu_;
   InstanceMemory memory_;
-  std::int64_t data_version_ = 0;  // of the last load
-  std::uint64_t writes_ = 0;       // our own committed changes, counted under the lock
+  std::optional<OpenSetOptions> open_set_;
+  std::optional<OpenSetCalibration> calibration_;  // kept with memory_, under mu_
+  std::int64_t data_version_ = 0;                  // of the last load
+  std::uint64_t writes_ = 0;  // our own committed changes, counted under the lock
   std::size_t skipped_ = 0;
 };
 

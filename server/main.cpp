@@ -263,8 +263,9 @@ int Run(const ServerConfig& config) {
   search.threads = config.search_threads;
   search.index = config.search_index;
   search.index_probe = config.index_probe;
-  StatusOr<std::unique_ptr<LearnedMemory>> memory =
-      LearnedMemory::Load(*db, *encoder, frames, config.distance, search);
+  StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
+      *db, *encoder, frames, config.distance, search,
+      config.unknown_calibration ? std::optional(config.open_set) : std::nullopt);
   if (!memory.ok()) {
     log::Error(memory.status().message());
     health.Shutdown();

@@ -199,6 +199,7 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx, const v1::Re
     resp->set_known(c.known);
     resp->set_distance(c.distance);
     resp->set_confidence(c.confidence);
+    resp->set_novelty(c.novelty);
     for (const Neighbour& n : c.candidates) {
       v1::Candidate* cand = resp->add_candidates();
       cand->set_category(n.category);
@@ -270,6 +271,7 @@ grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
     resp->set_descriptor_size(static_cast<std::uint32_t>(encoder_.dimension()));
     resp->set_distance(DistanceName(distance_));
     resp->set_unknown_distance(recognition_.unknown_distance());
+    resp->set_novelty_threshold(call.memory->novelty_threshold());
     resp->set_schema_version(static_cast<std::uint32_t>(db_.schema_version()));
     resp->set_database_path(db_.path());
     resp->set_database_bytes(db_.StorageBytes());

@@ -2,8 +2,9 @@
 orthonet_daemon_test(orthonet_integration_tests daemon_test.cpp orthonet_client orthonet_evaluation)
 # Operations: many clients, two daemons on one file, Backup, systemd notifications.
 orthonet_daemon_test(orthonet_operations_tests operations_test.cpp orthonet_client orthonet_evaluation)
-# What a robot sends: depth images, ROS PointCloud2, real Kinect views, bad sensor input.
-orthonet_daemon_test(orthonet_sensor_input_tests sensor_input_test.cpp orthonet_client orthonet_core)
+# What a robot sends: depth images, ROS PointCloud2, real Kinect views, objects never taught, bad
+# sensor input.
+orthonet_daemon_test(orthonet_sensor_input_tests sensor_input_test.cpp orthonet_client orthonet_evaluation)
 # Limits, deadlines, the Unix socket, health Watch.
 orthonet_daemon_test(orthonet_limits_tests limits_test.cpp orthonet_client)
 # Tokens with roles, TLS, mutual TLS (certificates made with the openssl tool).

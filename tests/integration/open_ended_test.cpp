@@ -50,13 +50,16 @@ class OpenEndedDaemonTest : public ::testing::Test {
 
   // Runs `experiments` experiments on both agents and checks they agree in every detail.
   void ExpectIdentical(const Encoder& encoder, std::size_t experiments) {
-    // The daemon's defaults are "auto": the encoder's unknown distance and neighbour rule.
+    // The daemon's defaults: "auto" (the encoder's unknown distance and neighbour rule), its
+    // cleanup and its calibrated "unknown".
     const NeighbourRule rule = encoder.default_neighbour_rule();
     MemoryAgent local(pool_, encoder,
                       MemoryAgentSettings{.unknown_distance = encoder.default_unknown_distance(),
                                           .neighbours = rule.neighbours,
                                           .vote = rule.vote,
-                                          .frames = encoder.default_stored_frames()});
+                                          .frames = encoder.default_stored_frames(),
+                                          .cleanup = SensorCleanupDefaults(),
+                                          .open_set = OpenSetOptions{}});
     DaemonAgent remote(pool_, *client_, /*may_clear_existing_memory=*/false);
     ProtocolOptions options;
     options.seed = 7;

@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 
 #include "daemon_process.h"
+#include "manifest.h"
 #include "orthonet/client/client.h"
 #include "orthonet/client/ros_clouds.h"
 #include "orthonet/core/pcd_decoder.h"
@@ -290,6 +291,61 @@ TEST_F(SensorInputTest, RealKinectObjectsAreRecognizedAfterAMoveAndStrayPoints) 
     ASSERT_TRUE(answer.ok()) << answer.status.error_message();
     EXPECT_EQ(answer.response.category(), o);
   }
+}
+
+// The daemon's default CNN and calibrated "unknown": taught five ModelNet10 categories, it says
+// "unknown" to many objects of the five others and to few of its own, and still returns the
+// candidates. (Measured on these fixed objects: 13 of 25 new and 3 of 25 known are unknown, 18
+// of 25 known right; with unknown_calibration = false none is unknown and 21 known are right.)
+TEST_F(SensorInputTest, ObjectsOfCategoriesNeverTaughtAreAnsweredUnknown) {
+  Start({"--encoder", "cnn", "--cnn-model",
+         testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx")});
+  StatusOr<std::vector<ManifestEntry>> manifest =
+      ReadManifest(testing::ModelNetPath("manifest.csv"));
+  ASSERT_TRUE(manifest.ok());
+  auto objects = [&](const std::string& category, const std::string& split, std::size_t n) {
+    std::vector<v1::PointCloud> out;
+    for (const ManifestEntry& e : *manifest) {
+      if (e.category != category || e.split != split || out.size() == n) continue;
+      StatusOr<PointCloud> c = LoadPcdFile(e.path);
+      EXPECT_TRUE(c.ok());
+      out.push_back(Xyz(CloudToXyz(*c)));
+    }
+    return out;
+  };
+  const std::vector<std::string> taught = {"bathtub", "bed", "chair", "monitor", "sofa"};
+  const std::vector<std::string> never = {"desk", "dresser", "night_stand", "table", "toilet"};
+  for (const std::string& c : taught) ASSERT_TRUE(client_->Teach(c, objects(c, "train", 10)).ok());
+  const auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_GT(info.response.novelty_threshold(), 1.0f);
+  int known_unknown = 0, new_unknown = 0, known_right = 0;
+  for (const std::string& c : taught) {
+    for (const v1::PointCloud& q : objects(c, "test", 5)) {
+      const auto r = client_->Recognize(q);
+      ASSERT_TRUE(r.ok());
+      known_unknown += !r.response.known();
+      known_right += r.response.category() == c;
+      EXPECT_GT(r.response.novelty(), 0.0f);
+    }
+  }
+  for (const std::string& c : never) {
+    for (const v1::PointCloud& q : objects(c, "test", 5)) {
+      const auto r = client_->Recognize(q);
+      ASSERT_TRUE(r.ok());
+      new_unknown += !r.response.known();
+      if (!r.response.known()) {
+        EXPECT_EQ(r.response.category(), "unknown");
+        EXPECT_GT(r.response.novelty(), info.response.novelty_threshold());
+        EXPECT_FALSE(r.response.candidates().empty());
+      }
+    }
+  }
+  std::cout << "unknown: " << new_unknown << " of 25 new, " << known_unknown
+            << " of 25 known; known right " << known_right << " of 25\n";
+  EXPECT_GE(new_unknown, 8);
+  EXPECT_LE(known_unknown, 5);
+  EXPECT_GE(known_right, 15);
 }
 
 TEST_F(SensorInputTest, BadSensorInputGetsAnActionableStatusAndLosesNothing) {

@@ -9,12 +9,20 @@ MemoryAgent::MemoryAgent(const InstancePool& pool, const Encoder& encoder,
     : pool_(pool),
       encoder_(encoder),
       settings_(settings),
-      memory_(encoder.dimension(), settings.distance, {}, FrameCount(settings.frames)) {}
+      memory_(encoder.dimension(), settings.distance, {}, FrameCount(settings.frames)) {
+  if (settings_.open_set) calibration_ = OpenSetCalibration(*settings_.open_set);
+}
+
+void MemoryAgent::Recalibrate(const std::string& category) {
+  if (!calibration_) return;
+  calibration_->MarkChanged(category);
+  calibration_->Refresh(memory_);
+}
 
 StatusOr<PreparedObject> MemoryAgent::Prepare(std::size_t object) const {
   StatusOr<PointCloud> cloud = LoadPcdFile(pool_.entries.at(object).path);
   if (!cloud.ok()) return cloud.status();
-  return PrepareObject(std::move(cloud).value(), settings_.limits);
+  return PrepareObject(std::move(cloud).value(), settings_.limits, settings_.cleanup);
 }
 
 StatusOr<std::vector<Descriptor>> MemoryAgent::Store(std::span<const PreparedObject* const> objects,
@@ -24,6 +32,7 @@ StatusOr<std::vector<Descriptor>> MemoryAgent::Store(std::span<const PreparedObj
 
 Status MemoryAgent::Reset() {
   memory_.Clear();
+  if (calibration_) calibration_ = OpenSetCalibration(*settings_.open_set);
   last_object_ = SIZE_MAX;
   return Status::Ok();
 }
@@ -40,6 +49,7 @@ Status MemoryAgent::Teach(const std::string& category, std::span<const std::size
   StatusOr<std::vector<Descriptor>> d = Store(batch);
   if (!d.ok()) return d.status();
   for (const Descriptor& x : *d) memory_.Add(next_view_id_++, category, x);
+  Recalibrate(category);
   return Status::Ok();
 }
 
@@ -53,8 +63,8 @@ StatusOr<std::string> MemoryAgent::Recognize(std::size_t object) {
     it = queries_.emplace(object, std::move(d).value()).first;
   }
   last_object_ = object;
-  return memory_
-      .Classify(it->second, 1, settings_.unknown_distance, settings_.neighbours, settings_.vote)
+  return ClassifyOpenSet(memory_, calibration_ ? &*calibration_ : nullptr, it->second, 1,
+                         settings_.unknown_distance, settings_.neighbours, settings_.vote)
       .category;
 }
 
@@ -64,6 +74,7 @@ Status MemoryAgent::Correct(const std::string& category, std::size_t object) {
   }
   if (settings_.frames == StoredFrames::kObject) {
     memory_.Add(next_view_id_++, category, queries_.at(object));
+    Recalibrate(category);
     return Status::Ok();
   }
   // As the daemon does with a recent view: framed again, its Recognize's descriptor kept for its
@@ -75,6 +86,7 @@ Status MemoryAgent::Correct(const std::string& category, std::size_t object) {
   StatusOr<std::vector<Descriptor>> d = Store(one, own);
   if (!d.ok()) return d.status();
   memory_.Add(next_view_id_++, category, d->front());
+  Recalibrate(category);
   return Status::Ok();
 }
 

@@ -5,11 +5,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 
 #include "open_ended_protocol.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/instance_memory.h"
+#include "orthonet/core/object_cleanup.h"
+#include "orthonet/core/open_set.h"
 #include "orthonet/core/validation.h"
 
 namespace orthonet {
@@ -22,6 +25,10 @@ struct MemoryAgentSettings {
   // Frames each taught or corrected view is stored under (the daemon's stored_frames).
   StoredFrames frames = StoredFrames::kObject;
   ValidationLimits limits;
+  // The daemon's cleanup and calibrated "unknown" (its defaults: SensorCleanupDefaults() and
+  // OpenSetOptions{}); by default neither, as the open-ended figures were measured.
+  CleanupOptions cleanup;
+  std::optional<OpenSetOptions> open_set;
 };
 
 class MemoryAgent final : public OpenEndedAgent {
@@ -43,6 +50,9 @@ class MemoryAgent final : public OpenEndedAgent {
   const Encoder& encoder_;
   MemoryAgentSettings settings_;
   InstanceMemory memory_;
+  std::optional<OpenSetCalibration> calibration_;  // with settings_.open_set
+  // After a Teach or Correct of `category` (as LearnedMemory does).
+  void Recalibrate(const std::string& category);
   std::uint64_t next_view_id_ = 1;
   // Query descriptors are kept across experiments: an object is encoded once per run.
   std::unordered_map<std::size_t, Descriptor> queries_;

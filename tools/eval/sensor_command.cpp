@@ -19,6 +19,7 @@
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/instance_memory.h"
 #include "orthonet/core/object_cleanup.h"
+#include "orthonet/core/open_set.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "orthonet/core/prepared_object.h"
 #include "orthonet/core/status_macros.h"
@@ -67,6 +68,11 @@ options:
   --neighbours K           override the encoder's neighbours
   --vote RULE              override the encoder's vote rule (majority, local-mean)
   --unknown-distance D     override the encoder's unknown distance (0: never unknown)
+  --open-set MODE          calibrated (default: the daemon's, open_set.h) or distance (the
+                           encoder's absolute unknown distance)
+  --open-set-quantile Q, --open-set-margin M
+                           the calibration's quantile (default 0.95) and margin (default 1)
+  --open-set-neighbours K  novelty from the mean of the K nearest views of the category
   --json                   print the result as JSON
   --quiet                  no progress on stderr
 )";
@@ -116,6 +122,9 @@ struct Options {
   std::optional<std::size_t> neighbours;
   std::optional<VoteRule> vote;
   std::optional<float> unknown_distance;
+  // The daemon's open_set: calibrated on the memory (open_set.h), or the absolute distance.
+  bool calibrated = true;
+  OpenSetOptions open_set;
 };
 
 struct Draw {
@@ -195,7 +204,9 @@ struct RowResult {
   std::size_t taught_views = 0, test = 0, correct = 0, refused = 0, unknown = 0;
   // Open set.
   std::size_t known_test = 0, known_correct = 0, known_unknown = 0, new_test = 0, new_unknown = 0;
-  double auroc = -1;
+  // Of the distance, the novelty and the ratio of the nearest to the runner-up's nearest view.
+  double auroc = -1, auroc_novelty = -1, auroc_ratio = -1;
+  float threshold = 0;  // the calibrated novelty threshold (0: none)
   // Points of the test views as sent and after cleanup (the frame's input).
   std::size_t points_sent = 0, points_kept = 0;
   double accuracy() const { return test ? static_cast<double>(correct) / test : 0; }
@@ -252,9 +263,13 @@ class Evaluation {
       Progress("teach", end, objects.size());
     }
     r.taught_views = memory.num_views();
+    OpenSetCalibration calibration(o_.open_set);
+    calibration.Refresh(memory);
+    r.threshold = calibration.threshold();
     // Recognize.
     const std::set<std::string> known(draw.known.begin(), draw.known.end());
-    std::vector<double> known_scores, new_scores;
+    std::vector<double> known_scores, new_scores, known_novelty, new_novelty, known_ratio,
+        new_ratio;
     std::vector<PreparedObject> queries;
     std::vector<const ManifestEntry*> asked;
     for (const ManifestEntry* e : draw.test) {
@@ -282,7 +297,20 @@ class Evaluation {
       ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> d, encoder_.EncodeBatch(ptrs));
       for (std::size_t i = begin; i < end; ++i) {
         const Classification c =
-            memory.Classify(d[i - begin], 3, unknown_, rule_.neighbours, rule_.vote);
+            ClassifyOpenSet(memory, o_.calibrated ? &calibration : nullptr, d[i - begin], 3,
+                            unknown_, rule_.neighbours, rule_.vote);
+        // The winner's novelty whether or not it was answered unknown.
+        const Classification raw =
+            memory.Classify(d[i - begin], 3, 0.0f, rule_.neighbours, rule_.vote);
+        const float to_winner =
+            o_.open_set.neighbours > 1
+                ? memory.DistanceToCategory(d[i - begin], raw.category, o_.open_set.neighbours)
+                : raw.distance;
+        const double novelty = calibration.Novelty(raw.category, to_winner).value_or(raw.distance);
+        // The ratio of the nearest view to the runner-up category's nearest view.
+        const double ratio = raw.candidates.size() > 1 && raw.candidates[1].distance > 0
+                                 ? raw.distance / raw.candidates[1].distance
+                                 : 1.0;
         const bool is_known = known.count(asked[i]->category) > 0;
         const bool right = c.known && c.category == asked[i]->category;
         r.correct += right;
@@ -290,15 +318,21 @@ class Evaluation {
         if (is_known) {
           r.known_correct += right;
           r.known_unknown += !c.known;
-          known_scores.push_back(c.distance);
+          known_scores.push_back(raw.distance);
+          known_novelty.push_back(novelty);
+          known_ratio.push_back(ratio);
         } else {
           r.new_unknown += !c.known;
-          new_scores.push_back(c.distance);
+          new_scores.push_back(raw.distance);
+          new_novelty.push_back(novelty);
+          new_ratio.push_back(ratio);
         }
       }
       Progress("recognize", end, queries.size());
     }
     r.auroc = Auroc(new_scores, known_scores);
+    r.auroc_novelty = Auroc(new_novelty, known_novelty);
+    r.auroc_ratio = Auroc(new_ratio, known_ratio);
     return r;
   }
 
@@ -314,7 +348,10 @@ class Evaluation {
                             " keep_fraction=" + Num(cleanup_.cluster_keep_fraction)
                       : std::string("off"))
        << (o_.validation ? "; VALIDATION (test objects from the train split)" : "")
-       << "; taught partial views " << o_.teach_partial_views;
+       << "; taught partial views " << o_.teach_partial_views << "; open set "
+       << (o_.calibrated
+               ? "calibrated q=" + Num(o_.open_set.quantile) + " margin=" + Num(o_.open_set.margin)
+               : std::string("distance"));
     return os.str();
   }
 
@@ -388,6 +425,18 @@ int SensorCommand(int argc, char** argv) {
         o.vote = *v;
       } else if (a == "--unknown-distance") {
         o.unknown_distance = std::stof(value());
+      } else if (a == "--open-set") {
+        const std::string v = value();
+        if (v != "calibrated" && v != "distance") {
+          throw std::invalid_argument("--open-set is calibrated or distance, not " + v);
+        }
+        o.calibrated = v == "calibrated";
+      } else if (a == "--open-set-quantile") {
+        o.open_set.quantile = std::stod(value());
+      } else if (a == "--open-set-neighbours") {
+        o.open_set.neighbours = std::stoul(value());
+      } else if (a == "--open-set-margin") {
+        o.open_set.margin = std::stod(value());
       } else if (a == "--json") {
         o.json = true;
       } else if (a == "--quiet") {
@@ -448,6 +497,9 @@ int SensorCommand(int argc, char** argv) {
                            {"new_test", r.new_test},
                            {"new_unknown", r.new_unknown},
                            {"auroc", r.auroc},
+                           {"auroc_novelty", r.auroc_novelty},
+                           {"auroc_ratio", r.auroc_ratio},
+                           {"novelty_threshold", r.threshold},
                            {"points_sent", r.points_sent},
                            {"points_kept", r.points_kept}});
     }
@@ -468,7 +520,8 @@ int SensorCommand(int argc, char** argv) {
     if (o.known > 0) {
       std::cout << "  known acc "
                 << (r.known_test ? static_cast<double>(r.known_correct) / r.known_test : 0)
-                << "  AUROC " << r.auroc << "  new->unknown "
+                << "  AUROC distance " << r.auroc << " novelty " << r.auroc_novelty << " ratio "
+                << r.auroc_ratio << " (threshold " << r.threshold << ")  new->unknown "
                 << (r.new_test ? static_cast<double>(r.new_unknown) / r.new_test : 0)
                 << "  known->unknown "
                 << (r.known_test ? static_cast<double>(r.known_unknown) / r.known_test : 0);

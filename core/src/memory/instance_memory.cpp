@@ -187,6 +187,76 @@ std::size_t InstanceMemory::CategoryViews(std::string_view category) const {
   return it == category_index_.end() ? 0 : category_counts_[it->second];
 }
 
+std::vector<std::string> InstanceMemory::CategoryNames() const {
+  std::vector<std::string> out;
+  for (std::size_t c = 0; c < category_names_.size(); ++c) {
+    if (category_counts_[c] > 0) out.push_back(category_names_[c]);
+  }
+  return out;
+}
+
+std::vector<std::size_t> InstanceMemory::CategoryFirstRows(std::uint32_t category) const {
+  std::vector<std::size_t> firsts;
+  for (std::size_t row = 0; row < view_ids_.size(); row += frames_) {
+    if (row_category_[row] == category) firsts.push_back(row);
+  }
+  return firsts;
+}
+
+float InstanceMemory::MeanOfNearest(std::span<const float> query,
+                                    const std::vector<std::size_t>& firsts, std::size_t skip,
+                                    std::size_t k) const {
+  std::vector<float> views;  // each view at its nearest frame
+  views.reserve(firsts.size());
+  float d = 0;
+  for (std::size_t first : firsts) {
+    if (first == skip) continue;
+    float nearest = std::numeric_limits<float>::infinity();
+    for (std::size_t f = 0; f < frames_; ++f) {
+      matrix_.Distances(distance_, query, first + f, first + f + 1, &d);
+      nearest = std::min(nearest, d);
+    }
+    views.push_back(nearest);
+  }
+  if (views.empty()) return std::numeric_limits<float>::infinity();
+  k = std::clamp<std::size_t>(k, 1, views.size());
+  std::partial_sort(views.begin(), views.begin() + static_cast<std::ptrdiff_t>(k), views.end());
+  double sum = 0;
+  for (std::size_t i = 0; i < k; ++i) sum += views[i];
+  return static_cast<float>(sum / static_cast<double>(k));
+}
+
+std::vector<float> InstanceMemory::LeaveOneOutDistances(std::string_view category,
+                                                        std::size_t sample,
+                                                        std::size_t neighbours) const {
+  auto it = category_index_.find(std::string(category));
+  if (it == category_index_.end() || category_counts_[it->second] < 2 || sample == 0) return {};
+  const std::vector<std::size_t> firsts = CategoryFirstRows(it->second);
+  const std::size_t n = firsts.size(), take = std::min(sample, n);
+  std::vector<float> out;
+  out.reserve(take);
+  for (std::size_t s = 0; s < take; ++s) {
+    const std::size_t me = firsts[s * n / take];
+    out.push_back(MeanOfNearest(matrix_.Row(me), firsts, me, neighbours));
+  }
+  return out;
+}
+
+float InstanceMemory::DistanceToCategory(std::span<const float> query, std::string_view category,
+                                         std::size_t neighbours) const {
+  auto it = category_index_.find(std::string(category));
+  if (it == category_index_.end() || query.size() != dim_) {
+    return std::numeric_limits<float>::infinity();
+  }
+  std::vector<float> rounded;  // as VisitDistances: a float16 memory compares at its precision
+  if (options_.precision == DescriptorPrecision::kFloat16) {
+    rounded.reserve(query.size());
+    for (float v : query) rounded.push_back(HalfToFloat(FloatToHalf(v)));
+    query = rounded;
+  }
+  return MeanOfNearest(query, CategoryFirstRows(it->second), view_ids_.size(), neighbours);
+}
+
 std::vector<float> InstanceMemory::ScanDistances(std::span<const float> query) const {
   const std::size_t rows = view_ids_.size();
   std::vector<float> d(rows);

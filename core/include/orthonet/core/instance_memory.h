@@ -30,8 +30,10 @@ struct Neighbour {
 struct Classification {
   bool known = false;
   std::string category = "unknown";
-  float distance = 0;                 // to the nearest view (0 if the memory is empty)
-  float confidence = 0;               // 1 - d1 / d2, see proto RecognizeResponse.confidence
+  float distance = 0;    // to the nearest view (0 if the memory is empty)
+  float confidence = 0;  // 1 - d1 / d2, see proto RecognizeResponse.confidence
+  // distance over the category's own spread (open_set.h); 0 when the memory is not calibrated.
+  float novelty = 0;
   std::vector<Neighbour> candidates;  // best view per category, nearest first, at most top_k
 };
 
@@ -107,6 +109,18 @@ class InstanceMemory {
 
   // Number of views per category.
   std::size_t CategoryViews(std::string_view category) const;
+  // The categories that hold views, in the order they were first taught.
+  std::vector<std::string> CategoryNames() const;
+  // Leave-one-out within a category: for up to `sample` of its views (spread evenly over them),
+  // the mean distance from the view (its own frame) to its `neighbours` nearest other views of
+  // the category (each at its nearest frame; fewer when the category has fewer). Empty for a
+  // category of fewer than two views. O(sample x category rows x dim).
+  std::vector<float> LeaveOneOutDistances(std::string_view category, std::size_t sample,
+                                          std::size_t neighbours = 1) const;
+  // The mean distance from a query to the category's `neighbours` nearest views (each at its
+  // nearest frame; all of them when it has fewer); +infinity for an unknown category.
+  float DistanceToCategory(std::span<const float> query, std::string_view category,
+                           std::size_t neighbours) const;
 
   // The k nearest stored views (any category), nearest first.
   std::vector<Neighbour> Nearest(std::span<const float> query, std::size_t k) const;
@@ -135,6 +149,12 @@ class InstanceMemory {
   std::unordered_map<std::string, std::uint32_t> category_index_;
   std::unordered_map<std::uint64_t, std::size_t> row_of_view_;  // view id -> its first row
 
+  // First rows of the category's views, in row order.
+  std::vector<std::size_t> CategoryFirstRows(std::uint32_t category) const;
+  // Mean of the `k` smallest view distances (each view at its nearest frame) from the query to
+  // the views starting at `firsts`, leaving out the view starting at `skip`.
+  float MeanOfNearest(std::span<const float> query, const std::vector<std::size_t>& firsts,
+                      std::size_t skip, std::size_t k) const;
   // Removes the view whose first row is `first`; the last view's rows take its place.
   void RemoveViewAt(std::size_t first);
   // Distance from the query to every stored descriptor, by row.

@@ -1,0 +1,80 @@
+// The open-set decision ("unknown"), calibrated on the memory itself. A fixed distance cannot say
+// what is far: a category whose objects differ a lot (chairs) has its own views far apart, a tight
+// one (monitors) close together, and the CNN's distances change scale with every setting. So each
+// category's scale is the median distance of its own views to their nearest other view of the
+// category (leave-one-out), an answer's novelty is its distance over the winner's scale, and the
+// threshold is a high quantile of the stored views' own leave-one-out novelties: about
+// 1 - quantile of objects like the taught ones come out unknown, and a new category's objects,
+// far from every category for its own spread, do. Refreshed per category as views come and go.
+// Measured: docs/results/sensor_views.md.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "orthonet/core/instance_memory.h"
+
+namespace orthonet {
+
+struct OpenSetOptions {
+  // Novelty above margin x this quantile of the stored views' own novelties is unknown.
+  double quantile = 0.95;
+  double margin = 1.0;
+  // Leave-one-out views per category (spread evenly over its views): bounds the work of a
+  // refresh to sample x the category's views distances.
+  std::size_t sample_per_category = 32;
+  // Distances are means over this many nearest views of the category (a denser estimate of
+  // how far the object is from it than the nearest view alone).
+  std::size_t neighbours = 3;
+};
+
+class OpenSetCalibration {
+ public:
+  explicit OpenSetCalibration(OpenSetOptions options = {}) : options_(options) {}
+
+  // The category's views changed (taught, deleted, renamed from or to): its scale is recomputed
+  // at the next Refresh.
+  void MarkChanged(std::string_view category);
+  // Everything changed (a reload).
+  void MarkAllChanged();
+  // Recomputes what changed from `memory` and the threshold.
+  void Refresh(const InstanceMemory& memory);
+
+  // Whether any category has two views (else there is nothing to calibrate on).
+  bool calibrated() const { return threshold_ > 0; }
+  float threshold() const { return threshold_; }
+  // Whether `nearest` (a query's distance to the category's nearest view) is no farther than the
+  // category's views typically are from each other's nearest: such an object is known whatever
+  // its novelty (a taught view that is unlike the rest of its category is still taught).
+  bool NearATaughtView(std::string_view category, float nearest) const;
+  // An answer's novelty: the query's mean distance to the category's `neighbours` nearest views
+  // (InstanceMemory::DistanceToCategory) over the category's scale (a category with a single view
+  // takes the median of the others' scales). nullopt when not calibrated.
+  std::optional<float> Novelty(std::string_view category, float distance) const;
+  std::size_t neighbours() const { return options_.neighbours; }
+
+ private:
+  OpenSetOptions options_;
+  bool all_changed_ = true;
+  std::vector<std::string> changed_;
+  // Per category: its leave-one-out distances (means over `neighbours`) and their median, and
+  // the median of its views' distance to their nearest other view.
+  std::unordered_map<std::string, std::vector<float>> loo_;
+  std::unordered_map<std::string, float> scale_, nearest_scale_;
+  float fallback_scale_ = 0;
+  float threshold_ = 0;
+};
+
+// InstanceMemory::Classify with the open-set decision: when `calibration` is calibrated, an answer
+// whose novelty exceeds its threshold is unknown (and the novelty is reported); otherwise the
+// absolute unknown_distance decides (0: never unknown), as Classify does.
+Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibration* calibration,
+                               std::span<const float> query, std::size_t top_k,
+                               float unknown_distance, std::size_t neighbours, VoteRule rule);
+
+}  // namespace orthonet

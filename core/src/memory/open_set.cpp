@@ -1,0 +1,104 @@
+#include "orthonet/core/open_set.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace orthonet {
+namespace {
+
+float Median(std::vector<float> v) {
+  if (v.empty()) return 0;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
+void OpenSetCalibration::MarkChanged(std::string_view category) { changed_.emplace_back(category); }
+
+void OpenSetCalibration::MarkAllChanged() { all_changed_ = true; }
+
+void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
+  if (all_changed_) {
+    loo_.clear();
+    nearest_scale_.clear();
+    changed_ = memory.CategoryNames();
+  }
+  for (const std::string& c : changed_) {
+    std::vector<float> d =
+        memory.LeaveOneOutDistances(c, options_.sample_per_category, options_.neighbours);
+    if (d.empty()) {
+      loo_.erase(c);
+      nearest_scale_.erase(c);
+    } else {
+      loo_[c] = std::move(d);
+      nearest_scale_[c] =
+          options_.neighbours > 1
+              ? Median(memory.LeaveOneOutDistances(c, options_.sample_per_category, 1))
+              : Median(loo_[c]);
+    }
+  }
+  changed_.clear();
+  all_changed_ = false;
+  scale_.clear();
+  std::vector<float> scales;
+  for (const auto& [c, d] : loo_) {
+    const float s = Median(d);
+    if (s > 0) {
+      scale_[c] = s;
+      scales.push_back(s);
+    }
+  }
+  fallback_scale_ = Median(scales);
+  std::vector<float> novelty;
+  for (const auto& [c, d] : loo_) {
+    auto it = scale_.find(c);
+    if (it == scale_.end()) continue;
+    for (float x : d) novelty.push_back(x / it->second);
+  }
+  threshold_ = 0;
+  if (!novelty.empty()) {
+    std::sort(novelty.begin(), novelty.end());
+    const auto at = static_cast<std::size_t>(
+        std::ceil(options_.quantile * static_cast<double>(novelty.size() - 1)));
+    threshold_ = static_cast<float>(options_.margin * novelty[std::min(at, novelty.size() - 1)]);
+  }
+}
+
+bool OpenSetCalibration::NearATaughtView(std::string_view category, float nearest) const {
+  auto it = nearest_scale_.find(std::string(category));
+  return it != nearest_scale_.end() && nearest <= it->second;
+}
+
+std::optional<float> OpenSetCalibration::Novelty(std::string_view category, float distance) const {
+  if (!calibrated()) return std::nullopt;
+  auto it = scale_.find(std::string(category));
+  const float scale = it != scale_.end() ? it->second : fallback_scale_;
+  if (!(scale > 0)) return std::nullopt;
+  return distance / scale;
+}
+
+Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibration* calibration,
+                               std::span<const float> query, std::size_t top_k,
+                               float unknown_distance, std::size_t neighbours, VoteRule rule) {
+  const bool calibrated = calibration && calibration->calibrated();
+  Classification c =
+      memory.Classify(query, top_k, calibrated ? 0.0f : unknown_distance, neighbours, rule);
+  if (!calibrated || !c.known) return c;
+  const float d = calibration->neighbours() > 1
+                      ? memory.DistanceToCategory(query, c.category, calibration->neighbours())
+                      : c.distance;
+  const std::optional<float> novelty = calibration->Novelty(c.category, d);
+  if (!novelty) return c;
+  c.novelty = *novelty;
+  if (*novelty > calibration->threshold() &&
+      !calibration->NearATaughtView(c.category, c.distance)) {
+    c.known = false;
+    c.category = "unknown";
+    c.confidence = 0;
+  }
+  return c;
+}
+
+}  // namespace orthonet

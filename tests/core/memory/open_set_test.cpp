@@ -1,0 +1,82 @@
+// The open-set calibration on synthetic memories whose geometry is known: two tight categories,
+// a query of neither, a query of one, a taught view unlike the rest of its category.
+#include "orthonet/core/open_set.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace orthonet {
+namespace {
+
+// L2 on 2-D points: category "a" around (0, 0), "b" around (10, 0), each a ring of radius ~1.
+InstanceMemory TwoRings(int per_category) {
+  InstanceMemory m(2, DistanceKind::kL2);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> jitter(-0.1f, 0.1f);
+  std::uint64_t id = 1;
+  for (int i = 0; i < per_category; ++i) {
+    const float t = 6.2831853f * static_cast<float>(i) / static_cast<float>(per_category);
+    m.Add(id++, "a", std::vector<float>{std::cos(t) + jitter(rng), std::sin(t) + jitter(rng)});
+    m.Add(id++, "b", std::vector<float>{10 + std::cos(t) + jitter(rng), std::sin(t) + jitter(rng)});
+  }
+  return m;
+}
+
+TEST(OpenSet, AQueryFarFromEveryCategoryIsUnknownAndOneLikeTheTaughtIsKnown) {
+  InstanceMemory m = TwoRings(40);
+  OpenSetCalibration cal;
+  cal.Refresh(m);
+  ASSERT_TRUE(cal.calibrated());
+  EXPECT_GT(cal.threshold(), 0.5f);
+  const std::vector<float> like_a = {0.7f, 0.7f}, between = {5.0f, 0.0f};
+  const Classification known = ClassifyOpenSet(m, &cal, like_a, 3, 0, 1, VoteRule::kMajority);
+  EXPECT_TRUE(known.known);
+  EXPECT_EQ(known.category, "a");
+  EXPECT_GT(known.novelty, 0.0f);
+  EXPECT_LT(known.novelty, cal.threshold());
+  const Classification unknown = ClassifyOpenSet(m, &cal, between, 3, 0, 1, VoteRule::kMajority);
+  EXPECT_FALSE(unknown.known);
+  EXPECT_EQ(unknown.category, "unknown");
+  EXPECT_GT(unknown.novelty, cal.threshold());
+  ASSERT_EQ(unknown.candidates.size(), 2u);  // the raw scores are still there
+  // Without calibration the absolute distance decides, as Classify does.
+  EXPECT_TRUE(ClassifyOpenSet(m, nullptr, between, 3, 0, 1, VoteRule::kMajority).known);
+  EXPECT_FALSE(ClassifyOpenSet(m, nullptr, between, 3, 2.0f, 1, VoteRule::kMajority).known);
+}
+
+TEST(OpenSet, ATaughtViewIsKnownEvenWhenItIsUnlikeTheRestOfItsCategory) {
+  InstanceMemory m = TwoRings(40);
+  m.Add(999, "a", std::vector<float>{0.0f, 4.0f});  // far from a's ring
+  OpenSetCalibration cal;
+  cal.Refresh(m);
+  const Classification c =
+      ClassifyOpenSet(m, &cal, std::vector<float>{0.0f, 4.0f}, 3, 0, 1, VoteRule::kMajority);
+  EXPECT_TRUE(c.known);
+  EXPECT_EQ(c.category, "a");
+}
+
+TEST(OpenSet, NeedsACategoryOfTwoViewsAndFollowsChanges) {
+  InstanceMemory m(2, DistanceKind::kL2);
+  m.Add(1, "a", std::vector<float>{0, 0});
+  m.Add(2, "b", std::vector<float>{5, 0});
+  OpenSetCalibration cal;
+  cal.Refresh(m);
+  EXPECT_FALSE(cal.calibrated());  // one view each: nothing to calibrate on
+  const std::vector<float> q = {2.5f, 0};
+  EXPECT_TRUE(ClassifyOpenSet(m, &cal, q, 3, 0, 1, VoteRule::kMajority).known);
+  m.Add(3, "a", std::vector<float>{0.1f, 0});
+  m.Add(4, "a", std::vector<float>{0, 0.1f});
+  cal.MarkChanged("a");
+  cal.Refresh(m);
+  ASSERT_TRUE(cal.calibrated());
+  // 2.4 from a, whose views are about 0.1 apart: far beyond its spread.
+  EXPECT_FALSE(ClassifyOpenSet(m, &cal, q, 3, 0, 1, VoteRule::kMajority).known);
+  m.RemoveCategory("a");
+  cal.MarkChanged("a");
+  cal.Refresh(m);
+  EXPECT_FALSE(cal.calibrated());
+}
+
+}  // namespace
+}  // namespace orthonet
