@@ -2,6 +2,7 @@
 
 #include "orthonet/core/category_label.h"
 #include "orthonet/core/status_macros.h"
+#include "orthonet/core/visible_points.h"
 
 namespace orthonet {
 namespace {
@@ -99,8 +100,13 @@ StatusOr<InsertResult> Recognition::Store(LearnedMemory& memory, const std::stri
 
 StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::string& category,
                                           std::span<const CloudSource> views,
-                                          const std::string& request_id, const Caller& caller) {
+                                          const std::string& request_id, const Caller& caller,
+                                          std::size_t camera_views) {
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
+  if (camera_views > kMaxCameraViews) {
+    return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
+                           std::to_string(kMaxCameraViews));
+  }
   ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
   if (views.empty()) return InvalidArgument("views is empty; send at least one view");
   if (views.size() > config_.max_views_per_request) {
@@ -111,10 +117,10 @@ StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::stri
   // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
   // forward for all views, in all their stored frames).
   const StoredFrames frames = memory.frames();
-  ORTHONET_RETURN_IF_ERROR(RoomInQueue(views.size() * FrameCount(frames)));
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(views.size() * (1 + camera_views) * FrameCount(frames)));
   BatchingEncoder::Arrival arrival(queue_);
   std::vector<PreparedObject> objects;
-  objects.reserve(views.size());
+  objects.reserve(views.size() * (1 + camera_views));
   for (std::size_t i = 0; i < views.size(); ++i) {
     StatusOr<PreparedObject> object = Prepare(views[i]);
     if (!object.ok()) {
@@ -123,6 +129,15 @@ StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::stri
                                                 " (nothing was stored)");
     }
     objects.push_back(std::move(object).value());
+  }
+  const std::size_t sent = objects.size();
+  for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
+    const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
+    for (const Eigen::Vector3d& eye : HemisphereViewpoints(whole, camera_views)) {
+      StatusOr<PreparedObject> seen =
+          PrepareObject(VisiblePart(whole, eye), config_.limits, config_.cleanup);
+      if (seen.ok()) objects.push_back(std::move(seen).value());
+    }
   }
   std::vector<const PreparedObject*> batch;
   for (const PreparedObject& o : objects) batch.push_back(&o);

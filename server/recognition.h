@@ -55,9 +55,13 @@ class Recognition {
                                  std::size_t top_k, const Caller& caller);
   // Stores every view under `category` (all checked before any is encoded, all encoded in one
   // batch), or none. A request_id seen before stores nothing and answers as the first time.
+  // camera_views > 0: each view is also stored as what a camera sees of it from that many
+  // viewpoints above it (VisiblePart at HemisphereViewpoints; views of fewer than min_points
+  // points are left out), for teaching complete models to recognize single camera views.
   StatusOr<InsertResult> Teach(LearnedMemory& memory, const std::string& category,
                                std::span<const CloudSource> views, const std::string& request_id,
-                               const Caller& caller);
+                               const Caller& caller, std::size_t camera_views = 0);
+  static constexpr std::size_t kMaxCameraViews = 16;
   // Stores the view of a recent Recognize (`view_id`) or `cloud` under `category`: the view when
   // it is still kept, else the cloud; at least one must be given.
   StatusOr<InsertResult> Correct(LearnedMemory& memory, const std::string& category,

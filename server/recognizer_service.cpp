@@ -224,7 +224,8 @@ grpc::Status RecognizerService::Teach(grpc::ServerContext* ctx, const v1::TeachR
       views.push_back([&view] { return CloudFromProto(view); });
     }
     StatusOr<InsertResult> r =
-        recognition_.Teach(*call.memory, req->category(), views, req->request_id(), CallerOf(ctx));
+        recognition_.Teach(*call.memory, req->category(), views, req->request_id(), CallerOf(ctx),
+                           req->camera_views());
     if (!r.ok()) return ToGrpc(r.status());
     FillStored(*r, req->request_id(), resp, &call.detail);
     return grpc::Status::OK;

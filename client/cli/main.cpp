@@ -19,7 +19,9 @@ namespace {
 constexpr const char* kUsage = R"(orthonet: client for the orthonetd object recognition daemon
 
 usage:
-  orthonet [global options] teach --category NAME FILE.pcd|FOLDER [...]   (a folder: its .pcd files)
+  orthonet [global options] teach --category NAME [--camera-views N] FILE.pcd|FOLDER [...]
+                                   (a folder: its .pcd files; --camera-views N: complete models,
+                                   also stored as N camera views each, see TeachRequest)
   orthonet [global options] import MANIFEST.csv [--split S] [--batch N] [--limit-per-class N]
                                    (teach a dataset: columns path, category, split; progress bar)
   orthonet [global options] recognize [--top-k N] FILE.pcd
@@ -54,6 +56,7 @@ struct Args {
   std::string request_id, client, category, new_name, view_id, command, tls_ca;
   std::string token = std::getenv("ORTHONET_TOKEN") ? std::getenv("ORTHONET_TOKEN") : "";
   std::uint32_t top_k = 0;
+  std::uint32_t camera_views = 0;
   std::vector<std::string> files;
   orthonet::cli::ImportOptions import;
 };
@@ -114,7 +117,7 @@ int main(int argc, char** argv) {
     } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
                arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--top-k" ||
                arg == "--new-name" || arg == "--token" || arg == "--tls-ca" || arg == "--split" ||
-               arg == "--batch" || arg == "--limit-per-class") {
+               arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       if (arg == "--target") a.target = v;
@@ -130,6 +133,7 @@ int main(int argc, char** argv) {
       if (arg == "--batch") a.import.batch = std::strtoul(v, nullptr, 10);
       if (arg == "--limit-per-class") a.import.limit_per_class = std::strtoul(v, nullptr, 10);
       if (arg == "--top-k") a.top_k = static_cast<std::uint32_t>(std::atoi(v));
+      if (arg == "--camera-views") a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
     } else if (arg.rfind("--", 0) == 0) {
       return Usage("unknown option " + arg);
     } else if (a.command.empty()) {
@@ -162,7 +166,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < a.files.size(); ++i) {
       if (!LoadFile(a.files[i], &views[i])) return 2;
     }
-    auto r = client.Teach(a.category, views, a.request_id);
+    auto r = client.Teach(a.category, views, a.request_id, a.camera_views);
     if (!r.ok()) return Fail(r.status);
     a.json ? PrintJson(r.response) : PrintStored(r.response);
   } else if (a.command == "recognize") {

@@ -11,6 +11,7 @@
 
 #include "orthonet/core/encoder_factory.h"
 #include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/visible_points.h"
 #include "shared_data.h"
 #include "test_dir.h"
 
@@ -103,6 +104,33 @@ TEST_F(RecognitionTest, AViewIsDescribedCleanedAndStoredAsReceived) {
   // Described without the stray points: the clean view is as near as the one taught with them.
   EXPECT_NEAR(r->classification.distance, 0.0f, 1e-6f);
   EXPECT_EQ(r->classification.candidates.size(), 1u);
+}
+
+// A complete model taught with camera views is stored as itself and as what a camera sees of it
+// from above; a view a camera sees then lies nearer to the memory than to the model alone.
+TEST_F(RecognitionTest, ACompleteModelTaughtWithCameraViewsMatchesWhatACameraSees) {
+  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
+  StatusOr<InsertResult> alone = recognition_->Teach(*memory_, "alone", chair, "", caller_);
+  ASSERT_TRUE(alone.ok());
+  StatusOr<InsertResult> taught =
+      recognition_->Teach(*memory_, "with-views", chair, "", caller_, 4);
+  ASSERT_TRUE(taught.ok()) << taught.status().ToString();
+  EXPECT_EQ(taught->view_ids.size(), 5u);
+  // A camera above and to the side sees part of the chair. (With no camera views stored, the two
+  // categories hold the same view and the tie goes to "alone" by name.)
+  const CloudSource seen = [] {
+    StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath("chair/train/chair_0001.pcd"));
+    return VisiblePart(*c, Eigen::Vector3d(40, -35, 30));
+  };
+  StatusOr<Recognized> r = recognition_->Recognize(*memory_, seen, 0, caller_);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT(r->points, 1024u);
+  EXPECT_EQ(r->classification.candidates.front().category, "with-views");
+  const CloudSource too_many[] = {FromFile("chair/train/chair_0001.pcd")};
+  StatusOr<InsertResult> refused =
+      recognition_->Teach(*memory_, "chair", too_many, "", caller_, 17);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_THAT(refused.status().message(), HasSubstr("at most 16"));
 }
 
 TEST_F(RecognitionTest, CorrectStoresARecentViewByItsIdWithoutItsCloud) {

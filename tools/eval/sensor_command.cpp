@@ -63,8 +63,9 @@ options:
                            same names)
   --validation             ask train objects not taught instead of test objects (choosing
                            settings without looking at test)
-  --teach-partial-views V  also store every train object as the V views a camera sees from
-                           the upper hemisphere (0 = only as given; default 0)
+  --camera-views V         also store every train object as the V views a camera sees from
+                           the upper hemisphere, as TeachRequest.camera_views (0 = only as
+                           given; default 0)
   --neighbours K           override the encoder's neighbours
   --vote RULE              override the encoder's vote rule (majority, local-mean)
   --unknown-distance D     override the encoder's unknown distance (0: never unknown)
@@ -348,7 +349,7 @@ class Evaluation {
                             " keep_fraction=" + Num(cleanup_.cluster_keep_fraction)
                       : std::string("off"))
        << (o_.validation ? "; VALIDATION (test objects from the train split)" : "")
-       << "; taught partial views " << o_.teach_partial_views << "; open set "
+       << "; camera views " << o_.teach_partial_views << "; open set "
        << (o_.calibrated
                ? "calibrated q=" + Num(o_.open_set.quantile) + " margin=" + Num(o_.open_set.margin)
                : std::string("distance"));
@@ -415,7 +416,7 @@ int SensorCommand(int argc, char** argv) {
         o.cleanup_options.cluster_tolerance = std::stod(value());
       } else if (a == "--cleanup-cluster-keep-fraction") {
         o.cleanup_options.cluster_keep_fraction = std::stod(value());
-      } else if (a == "--teach-partial-views") {
+      } else if (a == "--camera-views") {
         o.teach_partial_views = std::stoul(value());
       } else if (a == "--neighbours") {
         o.neighbours = std::stoul(value());

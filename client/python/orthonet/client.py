@@ -114,10 +114,11 @@ class Client:
     def recognize(self, cloud, top_k=0):
         return self._call(self._stub.Recognize, pb.RecognizeRequest(cloud=cloud, top_k=top_k))
 
-    def teach(self, category, views, request_id=""):
+    def teach(self, category, views, request_id="", camera_views=0):
+        """camera_views: also store each (complete) view as that many camera views of it."""
         return self._call(self._stub.Teach,
                           pb.TeachRequest(category=category, views=list(views),
-                                          request_id=request_id))
+                                          request_id=request_id, camera_views=camera_views))
 
     def correct(self, category, view_id="", cloud=None, request_id=""):
         """Stores the view of a recent recognize (view_id) or a cloud under the right category."""

@@ -44,9 +44,11 @@ class Client {
   Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options);
 
   Reply<v1::RecognizeResponse> Recognize(const v1::PointCloud& cloud, std::uint32_t top_k = 0);
+  // camera_views: TeachRequest.camera_views (for complete models).
   Reply<v1::TeachResponse> Teach(const std::string& category,
                                  const std::vector<v1::PointCloud>& views,
-                                 const std::string& request_id = "");
+                                 const std::string& request_id = "",
+                                 std::uint32_t camera_views = 0);
   // Correct the answer of a recent Recognize by its view_id.
   Reply<v1::CorrectResponse> CorrectView(const std::string& view_id, const std::string& category,
                                          const std::string& request_id = "");
