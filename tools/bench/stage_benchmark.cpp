@@ -14,6 +14,7 @@
 #include "orthonet/core/cnn_encoder.h"
 #include "orthonet/core/good_descriptor.h"
 #include "orthonet/core/instance_memory.h"
+#include "orthonet/core/object_cleanup.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "orthonet/core/prepared_object.h"
 #include "orthonet/core/projection.h"
@@ -61,6 +62,42 @@ void BM_ValidateAndFrame(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(PrepareObject(cloud, ValidationLimits{}));
 }
 BENCHMARK(BM_ValidateAndFrame);
+
+// The cleanup before the frame (SensorCleanupDefaults: downsampling above 4,096 points, Euclidean
+// clusters) of a ModelNet10 chair (1,024 points, nothing to remove) and of a dense crop: n points
+// on the faces of a 30 x 20 x 10 cm box with 3% stray points beside it (a RealSense crop has
+// 300,000 and more).
+PointCloud DenseCrop(std::size_t n) {
+  PointCloud c;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(0, 1);
+  const float side[3] = {0.3f, 0.2f, 0.1f};
+  for (std::size_t i = 0; i < n; ++i) {
+    Eigen::Vector3f p(0.3f * u(rng), 0.2f * u(rng), 0.1f * u(rng));
+    p[i % 3] = (i / 3) % 2 ? side[i % 3] : 0.0f;
+    c.points.push_back(p);
+  }
+  for (std::size_t i = 0; i < n * 3 / 100; ++i) {
+    c.points.emplace_back(0.6f + 0.3f * u(rng), 0.2f * u(rng), 0.1f * u(rng));
+  }
+  return c;
+}
+
+void BM_CleanupChair(benchmark::State& state) {
+  const PointCloud cloud = *DecodePcd(PcdBytes());
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(CleanObjectCloud(cloud, SensorCleanupDefaults(), 16));
+  }
+}
+BENCHMARK(BM_CleanupChair)->Unit(benchmark::kMillisecond);
+
+void BM_CleanupDenseCrop(benchmark::State& state) {
+  const PointCloud cloud = DenseCrop(static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(CleanObjectCloud(cloud, SensorCleanupDefaults(), 16));
+  }
+}
+BENCHMARK(BM_CleanupDenseCrop)->Arg(20000)->Arg(300000)->Unit(benchmark::kMillisecond);
 
 void BM_ProjectAndRender(benchmark::State& state) {
   RenderOptions o;
