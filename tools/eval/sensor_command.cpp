@@ -113,7 +113,7 @@ struct Options {
   std::string manifest;
   EncoderSettings encoder = DefaultToolEncoderSettings();
   std::vector<Row> rows;
-  std::size_t train_per_class = 50, test_per_class = 40, known = 0, teach_partial_views = 0;
+  std::size_t train_per_class = 50, test_per_class = 40, known = 0, camera_views = 0;
   std::vector<std::uint64_t> seeds = {1};
   bool cleanup = true, json = false, progress = true;
   // Test objects from the train split's rows not drawn for teaching: for choosing settings
@@ -241,8 +241,8 @@ class Evaluation {
       std::vector<PointCloud> views;
       std::mt19937_64 rng = VariantRng(seed, e->path, row.train);
       views.push_back(MakeVariant(*cloud, row.train, rng));
-      if (o_.teach_partial_views > 0) {
-        for (const auto& eye : HemisphereViewpoints(*cloud, o_.teach_partial_views)) {
+      if (o_.camera_views > 0) {
+        for (const auto& eye : HemisphereViewpoints(*cloud, o_.camera_views)) {
           views.push_back(VisiblePart(*cloud, eye));
         }
       }
@@ -300,17 +300,17 @@ class Evaluation {
         const Classification c =
             ClassifyOpenSet(memory, o_.calibrated ? &calibration : nullptr, d[i - begin], 3,
                             unknown_, rule_.neighbours, rule_.vote);
-        // The winner's novelty whether or not it was answered unknown.
-        const Classification raw =
-            memory.Classify(d[i - begin], 3, 0.0f, rule_.neighbours, rule_.vote);
+        // The winner's scores whether or not it was answered unknown: an unknown answer keeps
+        // the winner first among its candidates, and its distance.
+        const std::string winner = c.candidates.empty() ? "" : c.candidates.front().category;
         const float to_winner =
             o_.open_set.neighbours > 1
-                ? memory.DistanceToCategory(d[i - begin], raw.category, o_.open_set.neighbours)
-                : raw.distance;
-        const double novelty = calibration.Novelty(raw.category, to_winner).value_or(raw.distance);
+                ? memory.DistanceToCategory(d[i - begin], winner, o_.open_set.neighbours)
+                : c.distance;
+        const double novelty = calibration.Novelty(winner, to_winner).value_or(c.distance);
         // The ratio of the nearest view to the runner-up category's nearest view.
-        const double ratio = raw.candidates.size() > 1 && raw.candidates[1].distance > 0
-                                 ? raw.distance / raw.candidates[1].distance
+        const double ratio = c.candidates.size() > 1 && c.candidates[1].distance > 0
+                                 ? c.distance / c.candidates[1].distance
                                  : 1.0;
         const bool is_known = known.count(asked[i]->category) > 0;
         const bool right = c.known && c.category == asked[i]->category;
@@ -319,12 +319,12 @@ class Evaluation {
         if (is_known) {
           r.known_correct += right;
           r.known_unknown += !c.known;
-          known_scores.push_back(raw.distance);
+          known_scores.push_back(c.distance);
           known_novelty.push_back(novelty);
           known_ratio.push_back(ratio);
         } else {
           r.new_unknown += !c.known;
-          new_scores.push_back(raw.distance);
+          new_scores.push_back(c.distance);
           new_novelty.push_back(novelty);
           new_ratio.push_back(ratio);
         }
@@ -349,7 +349,7 @@ class Evaluation {
                             " keep_fraction=" + Num(cleanup_.cluster_keep_fraction)
                       : std::string("off"))
        << (o_.validation ? "; VALIDATION (test objects from the train split)" : "")
-       << "; camera views " << o_.teach_partial_views << "; open set "
+       << "; camera views " << o_.camera_views << "; open set "
        << (o_.calibrated
                ? "calibrated q=" + Num(o_.open_set.quantile) + " margin=" + Num(o_.open_set.margin)
                : std::string("distance"));
@@ -417,7 +417,7 @@ int SensorCommand(int argc, char** argv) {
       } else if (a == "--cleanup-cluster-keep-fraction") {
         o.cleanup_options.cluster_keep_fraction = std::stod(value());
       } else if (a == "--camera-views") {
-        o.teach_partial_views = std::stoul(value());
+        o.camera_views = std::stoul(value());
       } else if (a == "--neighbours") {
         o.neighbours = std::stoul(value());
       } else if (a == "--vote") {

@@ -172,30 +172,27 @@ PointCloud CleanObjectCloud(PointCloud cloud, const CleanupOptions& options, std
                             CleanupReport* report) {
   CleanupReport r;
   r.received = cloud.size();
-  const bool colours_match = cloud.rgb.empty() || cloud.rgb.size() == cloud.size();
   const std::size_t floor = std::max<std::size_t>(min_points, 3);
   // Too few points to clean, or colours that validation will refuse anyway: as received.
-  if (cloud.size() > floor && colours_match) {
-    if (options.max_points > 0 && cloud.size() > options.max_points &&
-        options.max_points >= floor) {
-      PointCloud down = DownsampleTo(cloud, options.max_points);
-      if (down.size() >= floor) cloud = std::move(down);
-    }
-    r.downsampled = cloud.size();
-    if (options.outlier_neighbours > 0 && cloud.size() > options.outlier_neighbours) {
-      const pcl::Indices keep =
-          StatisticalInliers(cloud, options.outlier_neighbours, options.outlier_stddev);
-      if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
-    }
-    r.after_outliers = cloud.size();
-    if (options.cluster_tolerance > 0) {
-      const pcl::Indices keep =
-          MainClusters(cloud, options.cluster_tolerance, options.cluster_keep_fraction);
-      if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
-    }
+  const bool cleanable =
+      cloud.size() > floor && (cloud.rgb.empty() || cloud.rgb.size() == cloud.size());
+  if (cleanable && options.max_points > 0 && cloud.size() > options.max_points &&
+      options.max_points >= floor) {
+    PointCloud down = DownsampleTo(cloud, options.max_points);
+    if (down.size() >= floor) cloud = std::move(down);
   }
-  r.downsampled = r.downsampled ? r.downsampled : cloud.size();
-  r.after_outliers = r.after_outliers ? r.after_outliers : cloud.size();
+  r.downsampled = cloud.size();
+  if (cleanable && options.outlier_neighbours > 0 && cloud.size() > options.outlier_neighbours) {
+    const pcl::Indices keep =
+        StatisticalInliers(cloud, options.outlier_neighbours, options.outlier_stddev);
+    if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
+  }
+  r.after_outliers = cloud.size();
+  if (cleanable && options.cluster_tolerance > 0) {
+    const pcl::Indices keep =
+        MainClusters(cloud, options.cluster_tolerance, options.cluster_keep_fraction);
+    if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
+  }
   r.after_clusters = cloud.size();
   if (report) *report = r;
   return cloud;

@@ -203,9 +203,9 @@ std::vector<std::size_t> InstanceMemory::CategoryFirstRows(std::uint32_t categor
   return firsts;
 }
 
-float InstanceMemory::MeanOfNearest(std::span<const float> query,
-                                    const std::vector<std::size_t>& firsts, std::size_t skip,
-                                    std::size_t k) const {
+std::vector<float> InstanceMemory::NearestViewDistances(std::span<const float> query,
+                                                        const std::vector<std::size_t>& firsts,
+                                                        std::size_t skip, std::size_t k) const {
   std::vector<float> views;  // each view at its nearest frame
   views.reserve(firsts.size());
   float d = 0;
@@ -218,26 +218,24 @@ float InstanceMemory::MeanOfNearest(std::span<const float> query,
     }
     views.push_back(nearest);
   }
-  if (views.empty()) return std::numeric_limits<float>::infinity();
-  k = std::clamp<std::size_t>(k, 1, views.size());
+  k = std::min(std::max<std::size_t>(k, 1), views.size());
   std::partial_sort(views.begin(), views.begin() + static_cast<std::ptrdiff_t>(k), views.end());
-  double sum = 0;
-  for (std::size_t i = 0; i < k; ++i) sum += views[i];
-  return static_cast<float>(sum / static_cast<double>(k));
+  views.resize(k);
+  return views;
 }
 
-std::vector<float> InstanceMemory::LeaveOneOutDistances(std::string_view category,
-                                                        std::size_t sample,
-                                                        std::size_t neighbours) const {
+std::vector<std::vector<float>> InstanceMemory::LeaveOneOutDistances(std::string_view category,
+                                                                     std::size_t sample,
+                                                                     std::size_t neighbours) const {
   auto it = category_index_.find(std::string(category));
   if (it == category_index_.end() || category_counts_[it->second] < 2 || sample == 0) return {};
   const std::vector<std::size_t> firsts = CategoryFirstRows(it->second);
   const std::size_t n = firsts.size(), take = std::min(sample, n);
-  std::vector<float> out;
+  std::vector<std::vector<float>> out;
   out.reserve(take);
   for (std::size_t s = 0; s < take; ++s) {
     const std::size_t me = firsts[s * n / take];
-    out.push_back(MeanOfNearest(matrix_.Row(me), firsts, me, neighbours));
+    out.push_back(NearestViewDistances(matrix_.Row(me), firsts, me, neighbours));
   }
   return out;
 }
@@ -254,7 +252,12 @@ float InstanceMemory::DistanceToCategory(std::span<const float> query, std::stri
     for (float v : query) rounded.push_back(HalfToFloat(FloatToHalf(v)));
     query = rounded;
   }
-  return MeanOfNearest(query, CategoryFirstRows(it->second), view_ids_.size(), neighbours);
+  const std::vector<float> nearest =
+      NearestViewDistances(query, CategoryFirstRows(it->second), view_ids_.size(), neighbours);
+  if (nearest.empty()) return std::numeric_limits<float>::infinity();
+  double sum = 0;
+  for (float d : nearest) sum += d;
+  return static_cast<float>(sum / static_cast<double>(nearest.size()));
 }
 
 std::vector<float> InstanceMemory::ScanDistances(std::span<const float> query) const {

@@ -26,18 +26,23 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
     changed_ = memory.CategoryNames();
   }
   for (const std::string& c : changed_) {
-    std::vector<float> d =
+    // One leave-one-out pass gives both: the mean over `neighbours` and the nearest alone.
+    const std::vector<std::vector<float>> nearest =
         memory.LeaveOneOutDistances(c, options_.sample_per_category, options_.neighbours);
-    if (d.empty()) {
+    if (nearest.empty()) {
       loo_.erase(c);
       nearest_scale_.erase(c);
-    } else {
-      loo_[c] = std::move(d);
-      nearest_scale_[c] =
-          options_.neighbours > 1
-              ? Median(memory.LeaveOneOutDistances(c, options_.sample_per_category, 1))
-              : Median(loo_[c]);
+      continue;
     }
+    std::vector<float> means, firsts;
+    for (const std::vector<float>& d : nearest) {
+      double sum = 0;
+      for (float x : d) sum += x;
+      means.push_back(static_cast<float>(sum / static_cast<double>(d.size())));
+      firsts.push_back(d.front());
+    }
+    loo_[c] = std::move(means);
+    nearest_scale_[c] = Median(std::move(firsts));
   }
   changed_.clear();
   all_changed_ = false;

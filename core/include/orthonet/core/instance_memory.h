@@ -112,11 +112,12 @@ class InstanceMemory {
   // The categories that hold views, in the order they were first taught.
   std::vector<std::string> CategoryNames() const;
   // Leave-one-out within a category: for up to `sample` of its views (spread evenly over them),
-  // the mean distance from the view (its own frame) to its `neighbours` nearest other views of
-  // the category (each at its nearest frame; fewer when the category has fewer). Empty for a
-  // category of fewer than two views. O(sample x category rows x dim).
-  std::vector<float> LeaveOneOutDistances(std::string_view category, std::size_t sample,
-                                          std::size_t neighbours = 1) const;
+  // the distances from the view (its own frame) to its `neighbours` nearest other views of the
+  // category (each at its nearest frame), ascending; fewer when the category has fewer. Empty
+  // for a category of fewer than two views. O(sample x category rows x dim).
+  std::vector<std::vector<float>> LeaveOneOutDistances(std::string_view category,
+                                                       std::size_t sample,
+                                                       std::size_t neighbours = 1) const;
   // The mean distance from a query to the category's `neighbours` nearest views (each at its
   // nearest frame; all of them when it has fewer); +infinity for an unknown category.
   float DistanceToCategory(std::span<const float> query, std::string_view category,
@@ -151,10 +152,11 @@ class InstanceMemory {
 
   // First rows of the category's views, in row order.
   std::vector<std::size_t> CategoryFirstRows(std::uint32_t category) const;
-  // Mean of the `k` smallest view distances (each view at its nearest frame) from the query to
-  // the views starting at `firsts`, leaving out the view starting at `skip`.
-  float MeanOfNearest(std::span<const float> query, const std::vector<std::size_t>& firsts,
-                      std::size_t skip, std::size_t k) const;
+  // The `k` smallest view distances (each view at its nearest frame), ascending, from the query
+  // to the views starting at `firsts`, leaving out the view starting at `skip`.
+  std::vector<float> NearestViewDistances(std::span<const float> query,
+                                          const std::vector<std::size_t>& firsts, std::size_t skip,
+                                          std::size_t k) const;
   // Removes the view whose first row is `first`; the last view's rows take its place.
   void RemoveViewAt(std::size_t first);
   // Distance from the query to every stored descriptor, by row.
