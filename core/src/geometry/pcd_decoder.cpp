@@ -206,6 +206,10 @@ StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
     cloud.points.reserve(pc.size());
     for (const auto& p : pc) cloud.points.emplace_back(p.x, p.y, p.z);
   }
+  if (blob.height > 1) {  // organized: NaNs are kept in place (validation refuses them in objects)
+    cloud.width = blob.width;
+    cloud.height = blob.height;
+  }
   return cloud;
 }
 

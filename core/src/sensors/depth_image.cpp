@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/rgbd/depth.hpp>
 
@@ -13,7 +14,8 @@ std::string Str(std::size_t n) { return std::to_string(n); }
 
 }  // namespace
 
-StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image, std::size_t max_pixels) {
+StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image, std::size_t max_pixels,
+                                         bool organized) {
   if (image.width == 0 || image.height == 0) {
     return InvalidArgument("depth image has no pixels; set width and height");
   }
@@ -89,18 +91,26 @@ StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image, std::size_t ma
   cv::Mat points;
   cv::rgbd::depthTo3d(depth, cv::Mat(cv::Matx33f(k)), points);
   PointCloud cloud;
+  if (organized) {
+    cloud.width = image.width;
+    cloud.height = image.height;
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   const bool colour = !image.rgb.empty();
   for (int v = 0; v < points.rows; ++v) {
     const auto* row = points.ptr<cv::Vec3f>(v);
     for (int u = 0; u < points.cols; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * image.width + static_cast<std::size_t>(u);
-      if (!image.mask.empty() && image.mask[i] == 0) continue;
       const cv::Vec3f& p = row[u];
-      if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]) && p[2] > 0)) {
-        continue;
+      const bool keep = (image.mask.empty() || image.mask[i] != 0) && std::isfinite(p[0]) &&
+                        std::isfinite(p[1]) && std::isfinite(p[2]) && p[2] > 0 &&
+                        p[2] >= image.min_depth && !(image.max_depth > 0 && p[2] > image.max_depth);
+      if (!keep && !organized) continue;
+      if (keep) {
+        cloud.points.emplace_back(p[0], p[1], p[2]);
+      } else {
+        cloud.points.emplace_back(nan, nan, nan);
       }
-      if (p[2] < image.min_depth || (image.max_depth > 0 && p[2] > image.max_depth)) continue;
-      cloud.points.emplace_back(p[0], p[1], p[2]);
       if (colour) {
         cloud.rgb.push_back({static_cast<std::uint8_t>(image.rgb[3 * i]),
                              static_cast<std::uint8_t>(image.rgb[3 * i + 1]),

@@ -40,12 +40,14 @@ const PointCloud2Field* Find(const PointCloud2Layout& cloud, std::string_view na
 }
 
 template <typename Point>
-void Append(const pcl::PCLPointCloud2& msg, PointCloud& out) {
+void Append(const pcl::PCLPointCloud2& msg, bool keep_invalid, PointCloud& out) {
   pcl::PointCloud<Point> points;
   pcl::fromPCLPointCloud2(msg, points);
   out.points.reserve(points.size());
   for (const Point& p : points) {
-    if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) continue;
+    if (!keep_invalid && !(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) {
+      continue;
+    }
     out.points.emplace_back(p.x, p.y, p.z);
     if constexpr (std::is_same_v<Point, pcl::PointXYZRGB>) out.rgb.push_back({p.r, p.g, p.b});
   }
@@ -53,7 +55,8 @@ void Append(const pcl::PCLPointCloud2& msg, PointCloud& out) {
 
 }  // namespace
 
-StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud, std::size_t max_points) {
+StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud, std::size_t max_points,
+                                          bool organized) {
   const std::size_t points = std::size_t{cloud.width} * cloud.height;
   if (points == 0) return InvalidArgument("point_cloud2 has no points; set width and height");
   if (points > max_points) {
@@ -118,10 +121,15 @@ StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud, std::s
     msg.fields.push_back(pf);
   }
   PointCloud out;
+  const bool keep = organized && cloud.height > 1;
+  if (keep) {
+    out.width = cloud.width;
+    out.height = cloud.height;
+  }
   if (rgb) {
-    Append<pcl::PointXYZRGB>(msg, out);
+    Append<pcl::PointXYZRGB>(msg, keep, out);
   } else {
-    Append<pcl::PointXYZ>(msg, out);
+    Append<pcl::PointXYZ>(msg, keep, out);
   }
   return out;
 }

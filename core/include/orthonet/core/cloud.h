@@ -15,7 +15,11 @@ struct PointCloud {
   // Empty, or one (r, g, b) per point.
   std::vector<std::array<std::uint8_t, 3>> rgb;
   std::string frame_id;
+  // An organized cloud (a depth frame, as scenes are decoded): width x height points in row-major
+  // pixel order, the pixels without depth kept as NaN. 0 x 0: unorganized.
+  std::uint32_t width = 0, height = 0;
 
+  bool organized() const { return height > 1 && std::size_t{width} * height == points.size(); }
   std::size_t size() const { return points.size(); }
   bool empty() const { return points.empty(); }
 };

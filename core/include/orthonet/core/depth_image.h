@@ -36,7 +36,10 @@ struct DepthImage {
 // The points of every pixel with a depth (not 0, not NaN, within the bounds) that the mask keeps.
 // INVALID_ARGUMENT, saying what to fix, for sizes that do not match, an unknown encoding, missing
 // intrinsics or a too large image (more than max_pixels).
+// `organized`: every pixel becomes a point, NaN where it has no depth, and the cloud keeps the
+// image's width and height (a scene's pixels).
 StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image,
-                                         std::size_t max_pixels = 16'000'000);
+                                         std::size_t max_pixels = 16'000'000,
+                                         bool organized = false);
 
 }  // namespace orthonet

@@ -44,7 +44,10 @@ struct PointCloud2Layout {
 // with colour from an "rgb" or "rgba" field (FLOAT32 or UINT32 packed 0x00RRGGBB, as PCL and
 // the ROS drivers write it) when there is one. Needs FLOAT32 x, y, z fields. INVALID_ARGUMENT,
 // saying what to fix, for a layout that does not match its data or more than max_points points.
+// `organized` (with height > 1): the NaN points are kept in place and the cloud keeps its width
+// and height (a scene's pixels).
 StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud,
-                                          std::size_t max_points = 16'000'000);
+                                          std::size_t max_points = 16'000'000,
+                                          bool organized = false);
 
 }  // namespace orthonet
