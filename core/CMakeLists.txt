@@ -29,6 +29,8 @@ add_library(orthonet_core
   # sensors: depth images and ROS PointCloud2 layouts, back-projected and decoded
   src/sensors/depth_image.cpp
   src/sensors/point_cloud2.cpp
+  # scenes: the objects on a table, cut out of a whole frame
+  src/scenes/scene_segmentation.cpp
   # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
   # memory, the vote rule, category labels
   src/memory/category_label.cpp
