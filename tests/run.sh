@@ -88,13 +88,14 @@ if [ "$sanitize" -eq 1 ]; then
   for suite in "${daemon_suites[@]}"; do tsan "build-tsan/tests/$suite"; done
   phase "core, storage and daemon tests under TSan"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
-  # valgrind and run under ASan above instead).
+  # valgrind, the segmentation of mOSD's 45 frames minutes as well: they run under ASan above
+  # instead).
   vg() { valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
     --show-possibly-lost=no -q "$@"; }
   vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'
   vg build/tests/storage/orthonet_storage_tests
   vg build/tests/server/orthonet_server_tests
-  vg build/tests/eval/orthonet_eval_tests
+  vg build/tests/eval/orthonet_eval_tests --gtest_filter='-SceneSegmentationAccuracy.*'
   phase "unit tests under valgrind memcheck"
   # libFuzzer on the decoding/validation/descriptor path, briefly (tests/fuzz/run.sh SECONDS for more).
   tests/fuzz/run.sh "${ORTHONET_FUZZ_SECONDS:-15}"

@@ -1,11 +1,17 @@
 find_package(nlohmann_json 3 REQUIRED)
 
-# Dataset manifests (shared format), the offline protocol and the open-ended simulated teacher
-# with its in-process agent: used by orthonet-eval and the accuracy tests. Core only.
+# Dataset manifests (shared format), the offline protocol, the open-ended simulated teacher
+# with its in-process agent and mOSD's labelled scenes: used by orthonet-eval and the accuracy
+# tests. Core (and PCL's reader) only.
 add_library(orthonet_evaluation
-  manifest.cpp offline_evaluation.cpp open_ended_protocol.cpp memory_agent.cpp sensor_variants.cpp)
+  manifest.cpp offline_evaluation.cpp open_ended_protocol.cpp memory_agent.cpp sensor_variants.cpp
+  labelled_scene.cpp)
 target_include_directories(orthonet_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(orthonet_evaluation PUBLIC orthonet_core PRIVATE orthonet_warnings Threads::Threads)
+target_link_libraries(orthonet_evaluation PUBLIC orthonet_core
+  PRIVATE orthonet_warnings Threads::Threads ${PCL_LIBRARIES})
+# PCL reads mOSD's labelled PCD files (labelled_scene.cpp); its headers stay private.
+target_include_directories(orthonet_evaluation SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(orthonet_evaluation PRIVATE ${PCL_DEFINITIONS})
 
 # The open-ended agent that is a live orthonetd, through the client library.
 add_library(orthonet_daemon_agent daemon_agent.cpp)
@@ -14,7 +20,7 @@ target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)
 
 add_executable(orthonet-eval main.cpp eval_flags.cpp offline_command.cpp open_ended_command.cpp
-  sensor_command.cpp)
+  sensor_command.cpp scenes_command.cpp)
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
   nlohmann_json::nlohmann_json opencv_imgcodecs)

@@ -6,5 +6,6 @@ namespace orthonet {
 int OfflineCommand(int argc, char** argv);
 int OpenEndedCommand(int argc, char** argv);
 int SensorCommand(int argc, char** argv);
+int ScenesCommand(int argc, char** argv);
 
 }  // namespace orthonet

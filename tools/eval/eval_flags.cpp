@@ -37,6 +37,18 @@ std::vector<std::string> SplitList(const std::string& s) {
   return out;
 }
 
+std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag) {
+  for (int i = 2; i < argc; ++i) {
+    const std::string name = argv[i];
+    const std::function<std::string()> value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(name + " needs a value");
+      return argv[++i];
+    };
+    if (std::optional<int> code = flag(name, value)) return code;
+  }
+  return std::nullopt;
+}
+
 EncoderSettings DefaultToolEncoderSettings() {
   EncoderSettings settings;
   settings.cnn.model_path = "../shared/models/mobilenetv2-12-int8-dequant-f32.onnx";

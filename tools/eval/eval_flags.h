@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,13 @@ EncoderSettings DefaultToolEncoderSettings();
 // Throws std::invalid_argument for a bad value.
 bool ParseEncoderFlag(const std::string& flag, const std::function<std::string()>& value,
                       EncoderSettings& settings);
+
+// The flags of one mode, argv[2] on: `flag(name, value)` handles one, `value()` taking the next
+// argument (std::invalid_argument when there is none). A handler that returns a code ends the
+// parsing with it (--help: 0, an unknown flag: 2). Exceptions pass to the caller.
+using FlagHandler = std::function<std::optional<int>(const std::string& name,
+                                                     const std::function<std::string()>& value)>;
+std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag);
 
 // "a,b,c" -> {a, b, c} (empty items dropped).
 std::vector<std::string> SplitList(const std::string& s);

@@ -14,6 +14,8 @@ usage:
   orthonet-eval open-ended --manifest FILE [options]   the paper's simulated teacher
   orthonet-eval sensor --manifest FILE [options]       partial views, noise, stray points, few
                                                        examples, new categories
+  orthonet-eval scenes [options]                       segmentation and recognition of whole
+                                                       tabletop frames (mOSD)
   orthonet-eval MODE --help                            the options of a mode
 )";
 
@@ -24,6 +26,7 @@ int main(int argc, char** argv) {
   if (mode == "offline") return orthonet::OfflineCommand(argc, argv);
   if (mode == "open-ended") return orthonet::OpenEndedCommand(argc, argv);
   if (mode == "sensor") return orthonet::SensorCommand(argc, argv);
+  if (mode == "scenes") return orthonet::ScenesCommand(argc, argv);
   if (mode == "--help" || mode == "-h") {
     std::cout << kUsage;
     return 0;
