@@ -8,24 +8,21 @@
 
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <limits>
 #include <random>
 
 #include <Eigen/Geometry>
 
-#include "daemon_process.h"
+#include "daemon_fixture.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
 #include "orthonet/client/ros_clouds.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "shared_data.h"
-#include "test_dir.h"
 
 namespace orthonet {
 namespace {
 
-namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 // The Kinect's nominal intrinsics (640 x 480).
@@ -198,28 +195,9 @@ RosPointCloud2 OrganizedCloud(const DepthFrame& f) {
   return m;
 }
 
-class SensorInputTest : public ::testing::Test {
+class SensorInputTest : public testing::DaemonFixture {
  protected:
-  void SetUp() override {
-    dir_ = testing::FreshTestDir("orthonet_sensor");
-    daemon_ = std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
-  }
-  void TearDown() override {
-    if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
-    client_.reset();
-    daemon_.reset();
-    fs::remove_all(dir_);
-  }
-  void Start(const std::vector<std::string>& flags = {}) {
-    daemon_->Start(flags);
-    ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-    client_ = std::make_unique<Client>(daemon_->target());
-  }
-
-  fs::path dir_;
-  std::unique_ptr<testing::DaemonProcess> daemon_;
-  std::unique_ptr<Client> client_;
+  SensorInputTest() : DaemonFixture("orthonet_sensor") {}
 };
 
 TEST_F(SensorInputTest, EveryFormOfTheSameViewGivesTheSameAnswerAndPose) {
