@@ -422,6 +422,66 @@ const std::vector<Option>& Options() {
           "cleanup_cluster_keep_fraction",
           "a cluster this large relative to the largest is part of the object",
           [](ServerConfig& c) -> double& { return c.cleanup.cluster_keep_fraction; }, 0.0, 1.0),
+      Number<std::size_t>(
+          "scene_max_points",
+          "RecognizeScene refuses larger scenes (points, NaNs of an organized cloud included)",
+          [](ServerConfig& c) -> std::size_t& { return c.scene.max_points; }, std::size_t{1}),
+      Number<float>(
+          "scene_plane_voxel",
+          "leaf of the voxel grid (pcl::VoxelGrid) the support plane is fitted on, cloud units",
+          [](ServerConfig& c) -> float& { return c.scene.plane_voxel; }, 1e-6f, 1e6f),
+      Number<float>(
+          "scene_plane_distance",
+          "RANSAC (pcl::SACSegmentation): a point this close to a plane is one of its inliers",
+          [](ServerConfig& c) -> float& { return c.scene.plane_distance; }, 1e-6f, 1e6f),
+      Number<std::uint32_t>(
+          "scene_plane_iterations", "RANSAC tries for the support plane",
+          [](ServerConfig& c) -> std::uint32_t& { return c.scene.plane_iterations; }, 1u,
+          1'000'000u),
+      Number<std::size_t>(
+          "scene_min_plane_points",
+          "a support plane has at least this many voxel-grid inliers; else the scene is refused "
+          "(FAILED_PRECONDITION)",
+          [](ServerConfig& c) -> std::size_t& { return c.scene.min_plane_points; }, std::size_t{3}),
+      Number<float>(
+          "scene_min_height",
+          "object points lie at least this high above the support plane (below: the table and "
+          "its noise)",
+          [](ServerConfig& c) -> float& { return c.scene.min_height; }),
+      Number<float>("scene_max_height",
+                    "object points lie at most this high above the support plane",
+                    [](ServerConfig& c) -> float& { return c.scene.max_height; }),
+      Number<float>(
+          "scene_cluster_tolerance",
+          "points of one object are at most this far from a neighbour (organized clouds: adjacent "
+          "pixels, scaled by depth^2 beyond 1 unit, as depth noise grows)",
+          [](ServerConfig& c) -> float& { return c.scene.cluster_tolerance; }, 1e-6f, 1e6f),
+      Number<float>(
+          "scene_merge_occluded",
+          "organized scenes: the parts of an object seen on both sides of a nearer one (or a "
+          "bowl's walls) are merged when at most this far apart, their tops level; 0 = off",
+          [](ServerConfig& c) -> float& { return c.scene.merge_occluded; }, 0.0f, 10.0f),
+      Bool("scene_split_stacked",
+           "a cluster with a level surface well below its top (a box standing on a box) is cut "
+           "above that surface",
+           [](ServerConfig& c) -> bool& { return c.scene.split_stacked; }),
+      Number<std::size_t>(
+          "scene_min_object_points", "a scene object has at least this many points",
+          [](ServerConfig& c) -> std::size_t& { return c.scene.min_object_points; }),
+      Number<std::size_t>(
+          "scene_max_object_points", "a scene object has at most this many points",
+          [](ServerConfig& c) -> std::size_t& { return c.scene.max_object_points; }),
+      Number<float>("scene_min_object_size",
+                    "a scene object's bounding box diagonal is at least this, cloud units",
+                    [](ServerConfig& c) -> float& { return c.scene.min_object_size; }),
+      Number<float>("scene_max_object_size",
+                    "a scene object's bounding box diagonal is at most this, cloud units",
+                    [](ServerConfig& c) -> float& { return c.scene.max_object_size; }),
+      Number<std::size_t>(
+          "scene_max_objects",
+          "RecognizeScene recognizes at most this many objects per scene, the largest first",
+          [](ServerConfig& c) -> std::size_t& { return c.scene.max_objects; }, std::size_t{1},
+          std::size_t{256}),
       Number<std::size_t>("min_points", "fewest points accepted per view",
                           [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
       Number<std::size_t>("max_points", "most points accepted per view",
@@ -573,6 +633,7 @@ Status Validate(const ServerConfig& c) {
     return InvalidArgument("min_points (" + Str(c.limits.min_points) +
                            ") is larger than max_points (" + Str(c.limits.max_points) + ")");
   }
+  if (Status s = ValidateSceneOptions(c.scene); !s.ok()) return s;
   if (c.tls_cert.empty() != c.tls_key.empty()) {
     return InvalidArgument("TLS needs both tls_cert and tls_key");
   }

@@ -17,6 +17,7 @@
 #include "orthonet/core/instance_memory.h"
 #include "orthonet/core/object_cleanup.h"
 #include "orthonet/core/open_set.h"
+#include "orthonet/core/scene_segmentation.h"
 #include "orthonet/core/status.h"
 #include "orthonet/core/stored_frames.h"
 #include "orthonet/core/validation.h"
@@ -78,6 +79,9 @@ struct ServerConfig {
   // What a view goes through before its frame (core/object_cleanup.h): downsampling of dense
   // clouds, outlier removal, the object's main clusters. Views are stored as received.
   CleanupOptions cleanup = SensorCleanupDefaults();
+  // How RecognizeScene cuts a frame into objects (core/scene_segmentation.h); a request may
+  // narrow the object sizes, the count and the region.
+  SceneOptions scene;
   std::uint32_t max_views_per_request = 64;
   std::uint32_t max_message_bytes = 64u << 20;
   // Most RPCs handled at once (gRPC's thread quota); beyond it new calls get RESOURCE_EXHAUSTED.

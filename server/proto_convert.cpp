@@ -1,5 +1,7 @@
 #include "proto_convert.h"
 
+#include <cmath>
+
 #include "orthonet/core/depth_image.h"
 #include "orthonet/core/pcd_decoder.h"
 #include "orthonet/core/point_cloud2.h"
@@ -13,7 +15,7 @@ void Set(const Eigen::Vector3d& v, v1::Vector3* out) {
   out->set_z(v.z());
 }
 
-StatusOr<PointCloud> DepthFromProto(const v1::DepthImage& msg) {
+StatusOr<PointCloud> DepthFromProto(const v1::DepthImage& msg, bool organized) {
   DepthImage image;
   image.width = msg.width();
   image.height = msg.height();
@@ -31,10 +33,10 @@ StatusOr<PointCloud> DepthFromProto(const v1::DepthImage& msg) {
   image.rgb = msg.rgb();
   image.min_depth = msg.min_depth();
   image.max_depth = msg.max_depth();
-  return CloudFromDepthImage(image);
+  return CloudFromDepthImage(image, 16'000'000, organized);
 }
 
-StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg) {
+StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg, bool organized) {
   PointCloud2Layout layout;
   layout.height = msg.height();
   layout.width = msg.width();
@@ -52,12 +54,12 @@ StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg) {
   layout.row_step = msg.row_step();
   layout.data = msg.data();
   layout.is_dense = msg.is_dense();
-  return CloudFromPointCloud2(layout);
+  return CloudFromPointCloud2(layout, 16'000'000, organized);
 }
 
 }  // namespace
 
-StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg) {
+StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg, bool organized) {
   const bool has_xyz = msg.xyz_size() > 0, has_pcd = !msg.pcd().empty();
   const bool has_depth = msg.has_depth(), has_pc2 = msg.has_point_cloud2();
   if (has_xyz + has_pcd + has_depth + has_pc2 > 1) {
@@ -70,8 +72,8 @@ StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg) {
   }
   PointCloud cloud;
   if (has_depth || has_pc2) {
-    StatusOr<PointCloud> decoded =
-        has_depth ? DepthFromProto(msg.depth()) : PointCloud2FromProto(msg.point_cloud2());
+    StatusOr<PointCloud> decoded = has_depth ? DepthFromProto(msg.depth(), organized)
+                                             : PointCloud2FromProto(msg.point_cloud2(), organized);
     if (!decoded.ok()) return decoded.status();
     cloud = std::move(decoded).value();
   } else if (has_pcd) {
@@ -117,6 +119,63 @@ void FillPose(const ReferenceFrame& frame, const std::string& frame_id, v1::Pose
   Set(frame.size(), pose->mutable_size());
   Set(frame.box_center(), pose->mutable_box_center());
   pose->set_frame_id(frame_id);
+}
+
+StatusOr<SceneOptions> SceneOptionsFromProto(const v1::SceneOptions& msg,
+                                             const SceneOptions& configured) {
+  SceneOptions o = configured;
+  auto finite = [](float v) { return std::isfinite(v) && v >= 0; };
+  if (msg.max_objects() > 0) {
+    if (msg.max_objects() > configured.max_objects) {
+      return InvalidArgument(
+          "options.max_objects is " + std::to_string(msg.max_objects()) +
+          "; at most scene_max_objects = " + std::to_string(configured.max_objects));
+    }
+    o.max_objects = msg.max_objects();
+  }
+  if (!finite(msg.min_object_size()) || !finite(msg.max_object_size())) {
+    return InvalidArgument("options.min_object_size and max_object_size must be >= 0 (0: config)");
+  }
+  if (msg.min_object_size() > 0) o.min_object_size = msg.min_object_size();
+  if (msg.max_object_size() > 0) o.max_object_size = msg.max_object_size();
+  if (o.min_object_size >= o.max_object_size) {
+    return InvalidArgument("options: min_object_size must be below max_object_size");
+  }
+  if (msg.min_object_points() > 0) o.min_object_points = msg.min_object_points();
+  if (o.min_object_points > o.max_object_points) {
+    return InvalidArgument("options.min_object_points is above scene_max_object_points");
+  }
+  if (msg.has_roi_min() != msg.has_roi_max()) {
+    return InvalidArgument("options: give both roi_min and roi_max, or neither");
+  }
+  if (msg.has_roi_min()) {
+    const Eigen::Vector3f lo(static_cast<float>(msg.roi_min().x()),
+                             static_cast<float>(msg.roi_min().y()),
+                             static_cast<float>(msg.roi_min().z()));
+    const Eigen::Vector3f hi(static_cast<float>(msg.roi_max().x()),
+                             static_cast<float>(msg.roi_max().y()),
+                             static_cast<float>(msg.roi_max().z()));
+    if (!lo.allFinite() || !hi.allFinite() || !(lo.array() <= hi.array()).all()) {
+      return InvalidArgument("options: the region of interest needs finite roi_min <= roi_max");
+    }
+    o.roi_min = lo;
+    o.roi_max = hi;
+  }
+  if (msg.has_plane()) {
+    const Eigen::Vector4f p(msg.plane().a(), msg.plane().b(), msg.plane().c(), msg.plane().d());
+    if (!p.allFinite() || p.head<3>().norm() == 0) {
+      return InvalidArgument("options.plane needs a finite, non-zero normal (a, b, c)");
+    }
+    o.plane = p;
+  }
+  return o;
+}
+
+void FillPlane(const Eigen::Vector4f& plane, v1::Plane* out) {
+  out->set_a(plane[0]);
+  out->set_b(plane[1]);
+  out->set_c(plane[2]);
+  out->set_d(plane[3]);
 }
 
 }  // namespace orthonet

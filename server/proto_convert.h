@@ -3,6 +3,7 @@
 
 #include "orthonet/core/cloud.h"
 #include "orthonet/core/reference_frame.h"
+#include "orthonet/core/scene_segmentation.h"
 #include "orthonet/core/status.h"
 #include "orthonet/v1/orthonet.pb.h"
 
@@ -10,8 +11,15 @@ namespace orthonet {
 
 // Decodes a PointCloud message (xyz + rgb, or pcd). Checks the message's own consistency; the
 // geometry is checked later by ValidateCloud.
-StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg);
+// `organized` (scenes): a depth image or organized PointCloud2 keeps its pixels, NaN where there
+// is no depth (an organized PCD always does).
+StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg, bool organized = false);
 
 void FillPose(const ReferenceFrame& frame, const std::string& frame_id, v1::Pose* pose);
+
+// A request's scene options over the configured ones; INVALID_ARGUMENT for values out of range.
+StatusOr<SceneOptions> SceneOptionsFromProto(const v1::SceneOptions& msg,
+                                             const SceneOptions& configured);
+void FillPlane(const Eigen::Vector4f& plane, v1::Plane* out);
 
 }  // namespace orthonet

@@ -68,14 +68,9 @@ StatusOr<std::vector<Descriptor>> Recognition::EncodeToStore(
       own);
 }
 
-StatusOr<Recognized> Recognition::Recognize(const LearnedMemory& memory, const CloudSource& cloud,
-                                            std::size_t top_k, const Caller& caller) {
-  ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
-  BatchingEncoder::Arrival arrival(queue_);
-  ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
-  const PreparedObject* one[] = {&object};
-  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptor, Encode(caller, arrival, one));
-  std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor.front()));
+Recognized Recognition::Answer(const LearnedMemory& memory, const PreparedObject& object,
+                               Descriptor descriptor, std::size_t top_k) {
+  std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor));
   Recognized out;
   out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
                                        rule_.neighbours, rule_.vote);
@@ -84,6 +79,73 @@ StatusOr<Recognized> Recognition::Recognize(const LearnedMemory& memory, const C
   out.points = object.as_received().size();
   out.points_used = object.cloud.size();
   out.view_id = recent_.Put(std::move(view));
+  return out;
+}
+
+StatusOr<Recognized> Recognition::Recognize(const LearnedMemory& memory, const CloudSource& cloud,
+                                            std::size_t top_k, const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
+  BatchingEncoder::Arrival arrival(queue_);
+  ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
+  const PreparedObject* one[] = {&object};
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptor, Encode(caller, arrival, one));
+  return Answer(memory, object, std::move(descriptor.front()), top_k);
+}
+
+StatusOr<RecognizedScene> Recognition::RecognizeScene(const LearnedMemory& memory,
+                                                      const CloudSource& scene,
+                                                      const SceneOptions& options,
+                                                      std::size_t top_k, const Caller& caller) {
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
+  // A full queue refuses before the scene is even decoded; its objects are counted once known.
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
+  RecognizedScene out;
+  auto t0 = Clock::now();
+  ORTHONET_ASSIGN_OR_RETURN(PointCloud cloud, scene());
+  out.scene_points = cloud.size();
+  out.decode_ms = ms(t0);
+  ORTHONET_ASSIGN_OR_RETURN(out.segmentation, SegmentScene(cloud, options));
+  std::vector<SceneObject> segments = std::move(out.segmentation.objects);
+  out.segmentation.objects.clear();
+  if (segments.empty()) return out;
+
+  t0 = Clock::now();
+  std::vector<PreparedObject> objects;
+  std::vector<std::vector<std::uint32_t>> indices;
+  const CleanupOptions cleanup = SceneObjectCleanup(config_.cleanup);
+  for (SceneObject& segment : segments) {
+    StatusOr<PreparedObject> object =
+        PrepareObject(std::move(segment.cloud), config_.limits, cleanup);
+    if (!object.ok()) {
+      ++out.refused;
+      continue;
+    }
+    objects.push_back(std::move(object).value());
+    indices.push_back(std::move(segment.indices));
+  }
+  out.prepare_ms = ms(t0);
+  if (objects.empty()) {
+    out.segmentation.diagnosis = std::to_string(out.refused) +
+                                 " clusters were found above the table, but none could be "
+                                 "described as an object (too few points, or a line of points)";
+    return out;
+  }
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(objects.size()));
+  BatchingEncoder::Arrival arrival(queue_);
+  std::vector<const PreparedObject*> batch;
+  for (const PreparedObject& o : objects) batch.push_back(&o);
+  t0 = Clock::now();
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptors, Encode(caller, arrival, batch));
+  out.encode_ms = ms(t0);
+  t0 = Clock::now();
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    out.objects.push_back(
+        {Answer(memory, objects[i], std::move(descriptors[i]), top_k), std::move(indices[i])});
+  }
+  out.classify_ms = ms(t0);
   return out;
 }
 
@@ -101,32 +163,55 @@ StatusOr<InsertResult> Recognition::Store(LearnedMemory& memory, const std::stri
 StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::string& category,
                                           std::span<const CloudSource> views,
                                           const std::string& request_id, const Caller& caller,
-                                          std::size_t camera_views) {
+                                          std::size_t camera_views,
+                                          std::span<const std::string> view_ids) {
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
   if (camera_views > kMaxCameraViews) {
     return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
                            std::to_string(kMaxCameraViews));
   }
   ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
-  if (views.empty()) return InvalidArgument("views is empty; send at least one view");
-  if (views.size() > config_.max_views_per_request) {
-    return InvalidArgument("too many views (" + std::to_string(views.size()) + "); at most " +
-                           std::to_string(config_.max_views_per_request) +
+  if (views.empty() && view_ids.empty()) {
+    return InvalidArgument("views and view_ids are empty; send at least one view");
+  }
+  if (views.size() + view_ids.size() > config_.max_views_per_request) {
+    return InvalidArgument("too many views (" + std::to_string(views.size() + view_ids.size()) +
+                           "); at most " + std::to_string(config_.max_views_per_request) +
                            " per Teach, split them over several calls");
   }
   // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
   // forward for all views, in all their stored frames).
   const StoredFrames frames = memory.frames();
-  ORTHONET_RETURN_IF_ERROR(RoomInQueue(views.size() * (1 + camera_views) * FrameCount(frames)));
+  // Recent views are taught from their clouds as received (stored with the view), framed again.
+  std::vector<CloudSource> sources(views.begin(), views.end());
+  for (const std::string& id : view_ids) {
+    std::shared_ptr<const NewView> recent = recent_.Get(id);
+    if (!recent) {
+      return NotFound("view_id '" + id + "' is unknown or has expired (recent views are kept " +
+                      std::to_string(config_.recent_views_ttl_seconds) +
+                      " s); recognize the object again or send its cloud (nothing was stored)");
+    }
+    sources.push_back([recent]() -> StatusOr<PointCloud> {
+      PointCloud cloud = CloudFromXyz(recent->xyz.data(), recent->xyz.size());
+      for (std::size_t i = 0; i + 2 < recent->rgb.size(); i += 3) {
+        cloud.rgb.push_back({recent->rgb[i], recent->rgb[i + 1], recent->rgb[i + 2]});
+      }
+      cloud.frame_id = recent->frame_id;
+      return cloud;
+    });
+  }
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(sources.size() * (1 + camera_views) * FrameCount(frames)));
   BatchingEncoder::Arrival arrival(queue_);
   std::vector<PreparedObject> objects;
-  objects.reserve(views.size() * (1 + camera_views));
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    StatusOr<PreparedObject> object = Prepare(views[i]);
+  objects.reserve(sources.size() * (1 + camera_views));
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    StatusOr<PreparedObject> object = Prepare(sources[i]);
     if (!object.ok()) {
-      return Status(object.status().code(), "views[" + std::to_string(i) +
-                                                "]: " + object.status().message() +
-                                                " (nothing was stored)");
+      const std::string which = i < views.size()
+                                    ? "views[" + std::to_string(i) + "]"
+                                    : "view_ids[" + std::to_string(i - views.size()) + "]";
+      return Status(object.status().code(),
+                    which + ": " + object.status().message() + " (nothing was stored)");
     }
     objects.push_back(std::move(object).value());
   }

@@ -17,6 +17,7 @@
 #include "orthonet/core/batching_encoder.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/prepared_object.h"
+#include "orthonet/core/scene_segmentation.h"
 #include "recent_views.h"
 
 namespace orthonet {
@@ -45,6 +46,22 @@ struct Recognized {
   std::string view_id;
 };
 
+// RecognizeScene's answer: the segmentation (its objects' clouds dropped) and, per object kept,
+// what Recognize gives with the object's indices into the scene.
+struct RecognizedScene {
+  SceneSegmentation segmentation;
+  struct Object {
+    Recognized recognized;
+    std::vector<std::uint32_t> indices;
+  };
+  std::vector<Object> objects;  // largest first
+  std::size_t scene_points = 0;
+  std::size_t refused = 0;  // segments the object checks refused (a line of points, say)
+  // Milliseconds: decoding the scene, then per object cleanup and frame, the batch's encoding and
+  // the classification (the segmentation's own stages are in segmentation.timings).
+  double decode_ms = 0, prepare_ms = 0, encode_ms = 0, classify_ms = 0;
+};
+
 class Recognition {
  public:
   // `queue` is `encoder` when the encoder batches across requests (the CNN), else null.
@@ -53,14 +70,21 @@ class Recognition {
   // Top `top_k` candidates (0: 3). RESOURCE_EXHAUSTED when the encoder's queue is full.
   StatusOr<Recognized> Recognize(const LearnedMemory& memory, const CloudSource& cloud,
                                  std::size_t top_k, const Caller& caller);
+  // Segments the scene (SegmentScene with `options`) and recognizes every object as Recognize
+  // does, all objects encoded in one batch; each gets a view_id.
+  StatusOr<RecognizedScene> RecognizeScene(const LearnedMemory& memory, const CloudSource& scene,
+                                           const SceneOptions& options, std::size_t top_k,
+                                           const Caller& caller);
   // Stores every view under `category` (all checked before any is encoded, all encoded in one
   // batch), or none. A request_id seen before stores nothing and answers as the first time.
+  // view_ids: views of recent Recognize / RecognizeScene answers, taught after `views`.
   // camera_views > 0: each view is also stored as what a camera sees of it from that many
   // viewpoints above it (VisiblePart at HemisphereViewpoints; views of fewer than min_points
   // points are left out), for teaching complete models to recognize single camera views.
   StatusOr<InsertResult> Teach(LearnedMemory& memory, const std::string& category,
                                std::span<const CloudSource> views, const std::string& request_id,
-                               const Caller& caller, std::size_t camera_views = 0);
+                               const Caller& caller, std::size_t camera_views = 0,
+                               std::span<const std::string> view_ids = {});
   static constexpr std::size_t kMaxCameraViews = 16;
   // Stores the view of a recent Recognize (`view_id`) or `cloud` under `category`: the view when
   // it is still kept, else the cloud; at least one must be given.
@@ -77,6 +101,9 @@ class Recognition {
   // RESOURCE_EXHAUSTED when the queue cannot take `objects` more.
   Status RoomInQueue(std::size_t objects) const;
   StatusOr<PreparedObject> Prepare(const CloudSource& cloud) const;
+  // The answer for one encoded object, its view kept for Correct under a new view_id.
+  Recognized Answer(const LearnedMemory& memory, const PreparedObject& object,
+                    Descriptor descriptor, std::size_t top_k);
   StatusOr<std::vector<Descriptor>> Encode(const Caller& caller, BatchingEncoder::Arrival& arrival,
                                            std::span<const PreparedObject* const> objects) const;
   // The descriptors to store for `objects`, each under every frame of `frames`, in one Encode;

@@ -80,6 +80,23 @@ std::string ClientName(const grpc::ServerContext* ctx) {
   return ctx->peer();
 }
 
+void FillRecognition(const Recognized& r, v1::RecognizeResponse* resp) {
+  const Classification& c = r.classification;
+  resp->set_category(c.category);
+  resp->set_known(c.known);
+  resp->set_distance(c.distance);
+  resp->set_confidence(c.confidence);
+  resp->set_novelty(c.novelty);
+  for (const Neighbour& n : c.candidates) {
+    v1::Candidate* cand = resp->add_candidates();
+    cand->set_category(n.category);
+    cand->set_distance(n.distance);
+    cand->set_nearest_view(n.view_id);
+  }
+  FillPose(r.frame, r.frame_id, resp->mutable_pose());
+  resp->set_view_id(r.view_id);
+}
+
 void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info) {
   info->set_name(c.name);
   info->set_views(c.views);
@@ -194,23 +211,60 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx, const v1::Re
     StatusOr<Recognized> r =
         recognition_.Recognize(*call.memory, cloud, req->top_k(), CallerOf(ctx));
     if (!r.ok()) return ToGrpc(r.status());
+    FillRecognition(*r, resp);
     const Classification& c = r->classification;
-    resp->set_category(c.category);
-    resp->set_known(c.known);
-    resp->set_distance(c.distance);
-    resp->set_confidence(c.confidence);
-    resp->set_novelty(c.novelty);
-    for (const Neighbour& n : c.candidates) {
-      v1::Candidate* cand = resp->add_candidates();
-      cand->set_category(n.category);
-      cand->set_distance(n.distance);
-      cand->set_nearest_view(n.view_id);
-    }
-    FillPose(r->frame, r->frame_id, resp->mutable_pose());
-    resp->set_view_id(r->view_id);
     call.detail = "category=" + c.category + " distance=" + std::to_string(c.distance) +
                   " points=" + std::to_string(r->points) +
                   (r->points_used != r->points ? " cleaned=" + std::to_string(r->points_used) : "");
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status RecognizerService::RecognizeScene(grpc::ServerContext* ctx,
+                                               const v1::RecognizeSceneRequest* req,
+                                               v1::RecognizeSceneResponse* resp) {
+  return Serve(rpc::kRecognizeScene, ctx, [&](Call& call) -> grpc::Status {
+    if (!req->has_cloud()) return {grpc::StatusCode::INVALID_ARGUMENT, "cloud is missing"};
+    StatusOr<SceneOptions> options = SceneOptionsFromProto(req->options(), config_.scene);
+    if (!options.ok()) return ToGrpc(options.status());
+    const CloudSource cloud = [&] { return CloudFromProto(req->cloud(), /*organized=*/true); };
+    StatusOr<RecognizedScene> r = recognition_.RecognizeScene(
+        *call.memory, cloud, *options, req->options().top_k(), CallerOf(ctx));
+    if (!r.ok()) return ToGrpc(r.status());
+    const SceneSegmentation& s = r->segmentation;
+    FillPlane(s.plane.coefficients, resp->mutable_plane());
+    resp->set_plane_inliers(s.plane.inliers);
+    resp->set_plane_given(s.plane.given);
+    std::string labels;
+    for (const RecognizedScene::Object& o : r->objects) {
+      v1::SceneObject* out = resp->add_objects();
+      FillRecognition(o.recognized, out->mutable_recognition());
+      out->set_points(static_cast<std::uint32_t>(o.indices.size()));
+      if (req->options().return_indices()) {
+        out->mutable_indices()->Add(o.indices.begin(), o.indices.end());
+      }
+      labels += (labels.empty() ? "" : ",") + o.recognized.classification.category;
+    }
+    resp->set_diagnosis(s.diagnosis);
+    resp->set_scene_points(r->scene_points);
+    resp->set_finite_points(s.finite_points);
+    resp->set_above_points(s.above_points);
+    resp->set_too_small(static_cast<std::uint32_t>(s.too_small));
+    resp->set_too_large(static_cast<std::uint32_t>(s.too_large));
+    resp->set_beyond_max(static_cast<std::uint32_t>(s.beyond_max));
+    resp->set_refused(static_cast<std::uint32_t>(r->refused));
+    resp->set_organized(s.organized);
+    v1::SceneTimings* t = resp->mutable_timings();
+    t->set_decode_ms(r->decode_ms);
+    t->set_filter_ms(s.timings.filter_ms);
+    t->set_plane_ms(s.timings.plane_ms);
+    t->set_above_ms(s.timings.above_ms);
+    t->set_cluster_ms(s.timings.cluster_ms);
+    t->set_prepare_ms(r->prepare_ms);
+    t->set_encode_ms(r->encode_ms);
+    t->set_classify_ms(r->classify_ms);
+    call.detail = "objects=" + std::to_string(r->objects.size()) + " [" + labels +
+                  "] points=" + std::to_string(r->scene_points);
     return grpc::Status::OK;
   });
 }
@@ -223,9 +277,10 @@ grpc::Status RecognizerService::Teach(grpc::ServerContext* ctx, const v1::TeachR
     for (const v1::PointCloud& view : req->views()) {
       views.push_back([&view] { return CloudFromProto(view); });
     }
+    const std::vector<std::string> view_ids(req->view_ids().begin(), req->view_ids().end());
     StatusOr<InsertResult> r =
         recognition_.Teach(*call.memory, req->category(), views, req->request_id(), CallerOf(ctx),
-                           req->camera_views());
+                           req->camera_views(), view_ids);
     if (!r.ok()) return ToGrpc(r.status());
     FillStored(*r, req->request_id(), resp, &call.detail);
     return grpc::Status::OK;
@@ -273,6 +328,7 @@ grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
     resp->set_distance(DistanceName(distance_));
     resp->set_unknown_distance(recognition_.unknown_distance());
     resp->set_novelty_threshold(call.memory->novelty_threshold());
+    resp->set_scene_max_points(config_.scene.max_points);
     resp->set_schema_version(static_cast<std::uint32_t>(db_.schema_version()));
     resp->set_database_path(db_.path());
     resp->set_database_bytes(db_.StorageBytes());

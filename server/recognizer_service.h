@@ -40,6 +40,8 @@ class RecognizerService final : public v1::Recognizer::Service {
 
   grpc::Status Recognize(grpc::ServerContext* ctx, const v1::RecognizeRequest* req,
                          v1::RecognizeResponse* resp) override;
+  grpc::Status RecognizeScene(grpc::ServerContext* ctx, const v1::RecognizeSceneRequest* req,
+                              v1::RecognizeSceneResponse* resp) override;
   grpc::Status Teach(grpc::ServerContext* ctx, const v1::TeachRequest* req,
                      v1::TeachResponse* resp) override;
   grpc::Status Correct(grpc::ServerContext* ctx, const v1::CorrectRequest* req,

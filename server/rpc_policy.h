@@ -17,6 +17,7 @@ struct RpcPolicy {
 
 namespace rpc {
 inline constexpr RpcPolicy kRecognize{"Recognize", Role::kRecognize, false, true};
+inline constexpr RpcPolicy kRecognizeScene{"RecognizeScene", Role::kRecognize, false, true};
 inline constexpr RpcPolicy kTeach{"Teach", Role::kManage, true, true};
 inline constexpr RpcPolicy kCorrect{"Correct", Role::kManage, true, true};
 inline constexpr RpcPolicy kListCategories{"ListCategories", Role::kRecognize, false, true};

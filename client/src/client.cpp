@@ -54,6 +54,24 @@ Reply<v1::TeachResponse> Client::Teach(const std::string& category,
   return Call(&v1::Recognizer::Stub::Teach, req);
 }
 
+Reply<v1::RecognizeSceneResponse> Client::RecognizeScene(const v1::PointCloud& scene,
+                                                         const v1::SceneOptions& options) {
+  v1::RecognizeSceneRequest req;
+  *req.mutable_cloud() = scene;
+  *req.mutable_options() = options;
+  return Call(&v1::Recognizer::Stub::RecognizeScene, req);
+}
+
+Reply<v1::TeachResponse> Client::TeachViews(const std::string& category,
+                                            const std::vector<std::string>& view_ids,
+                                            const std::string& request_id) {
+  v1::TeachRequest req;
+  req.set_category(category);
+  for (const auto& id : view_ids) req.add_view_ids(id);
+  req.set_request_id(request_id);
+  return Call(&v1::Recognizer::Stub::Teach, req);
+}
+
 Reply<v1::CorrectResponse> Client::CorrectView(const std::string& view_id,
                                                const std::string& category,
                                                const std::string& request_id) {

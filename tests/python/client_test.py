@@ -143,6 +143,24 @@ class PythonClientTest(unittest.TestCase):
         with self.assertRaises(ValueError):
             orthonet.cloud_from_depth_image(depth, fx, fy, cx, cy)  # raw bytes without a size
 
+    def test_5_scenes(self):
+        c = self.client
+        scene = orthonet.cloud_from_pcd_file(os.path.join(SHARED, "datasets/mosd/learn/learn0.pcd"))
+        found = c.recognize_scene(scene, max_objects=5, return_indices=True)
+        self.assertEqual(len(found.objects), 2)  # the two boxes of that frame
+        self.assertTrue(found.organized)
+        self.assertEqual(len(found.objects[0].indices), found.objects[0].points)
+        taught = c.teach("scene-box", view_ids=[found.objects[0].recognition.view_id])
+        self.assertEqual(taught.stored_views, 1)
+        again = c.recognize_scene(scene)
+        self.assertEqual(again.objects[0].recognition.category, "scene-box")
+        self.assertEqual(len(again.objects[0].indices), 0)  # not asked for
+        c.forget_category("scene-box")
+        with self.assertRaises(grpc.RpcError) as e:
+            c.recognize_scene(orthonet.cloud_from_xyz([(0, 0, 1), (0, 1, 1), (1, 0, 1)]))
+        self.assertEqual(e.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)
+        self.assertIn("no support plane", e.exception.details())
+
 
 if __name__ == "__main__":
     if len(sys.argv) != 3:

@@ -114,11 +114,20 @@ class Client:
     def recognize(self, cloud, top_k=0):
         return self._call(self._stub.Recognize, pb.RecognizeRequest(cloud=cloud, top_k=top_k))
 
-    def teach(self, category, views, request_id="", camera_views=0):
-        """camera_views: also store each (complete) view as that many camera views of it."""
+    def recognize_scene(self, scene, **options):
+        """Every object on the table in a whole frame, each recognized. options: the fields of
+        SceneOptions (max_objects, min_object_size, return_indices, top_k, ...)."""
+        return self._call(self._stub.RecognizeScene,
+                          pb.RecognizeSceneRequest(cloud=scene,
+                                                   options=pb.SceneOptions(**options)))
+
+    def teach(self, category, views=(), request_id="", camera_views=0, view_ids=()):
+        """camera_views: also store each (complete) view as that many camera views of it.
+        view_ids: views of recent recognize / recognize_scene answers, taught without resending."""
         return self._call(self._stub.Teach,
                           pb.TeachRequest(category=category, views=list(views),
-                                          request_id=request_id, camera_views=camera_views))
+                                          request_id=request_id, camera_views=camera_views,
+                                          view_ids=list(view_ids)))
 
     def correct(self, category, view_id="", cloud=None, request_id=""):
         """Stores the view of a recent recognize (view_id) or a cloud under the right category."""

@@ -49,6 +49,13 @@ class Client {
                                  const std::vector<v1::PointCloud>& views,
                                  const std::string& request_id = "",
                                  std::uint32_t camera_views = 0);
+  // Every object on the table in a whole frame, each recognized (see RecognizeScene).
+  Reply<v1::RecognizeSceneResponse> RecognizeScene(const v1::PointCloud& scene,
+                                                   const v1::SceneOptions& options = {});
+  // Teach views of recent Recognize / RecognizeScene answers by their view_ids (no cloud resent).
+  Reply<v1::TeachResponse> TeachViews(const std::string& category,
+                                      const std::vector<std::string>& view_ids,
+                                      const std::string& request_id = "");
   // Correct the answer of a recent Recognize by its view_id.
   Reply<v1::CorrectResponse> CorrectView(const std::string& view_id, const std::string& category,
                                          const std::string& request_id = "");
