@@ -6,8 +6,12 @@ target_link_libraries(orthonet_client PUBLIC orthonet_proto gRPC::grpc++
                                       PRIVATE $<BUILD_INTERFACE:orthonet_warnings>)
 set_target_properties(orthonet_client PROPERTIES EXPORT_NAME client)
 
-add_executable(orthonet cli/main.cpp cli/bulk_import.cpp)
-target_link_libraries(orthonet PRIVATE orthonet_client orthonet_warnings)
+add_executable(orthonet cli/main.cpp cli/bulk_import.cpp cli/scene_picture.cpp)
+# The CLI (not the library) reads PCD files with PCL and draws scene pictures with OpenCV.
+target_link_libraries(orthonet PRIVATE orthonet_client orthonet_warnings ${PCL_LIBRARIES}
+  Eigen3::Eigen opencv_imgproc opencv_imgcodecs)
+target_include_directories(orthonet SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(orthonet PRIVATE ${PCL_DEFINITIONS})
 install(TARGETS orthonet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 # orthonet-dev: the client library, the generated API it includes, and a CMake package

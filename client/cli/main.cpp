@@ -1,6 +1,7 @@
 // orthonet: command-line client for orthonetd (teach by hand, recognize a file, inspect memory).
 #include <google/protobuf/util/json_util.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "bulk_import.h"
 #include "orthonet/client/client.h"
 #include "orthonet/v1/status_code_name.h"
+#include "scene_picture.h"
 
 namespace {
 
@@ -24,7 +26,14 @@ usage:
                                    also stored as N camera views each, see TeachRequest)
   orthonet [global options] import MANIFEST.csv [--split S] [--batch N] [--limit-per-class N]
                                    (teach a dataset: columns path, category, split; progress bar)
+  orthonet [global options] teach --category NAME --scene FILE.pcd --object N
+                                   (the N-th object `scene FILE.pcd` lists)
   orthonet [global options] recognize [--top-k N] FILE.pcd
+  orthonet [global options] scene [--image OUT.png] [--max-objects N] [--top-k N]
+                                   [--roi XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX] FILE.pcd
+                                   (every object on the table in a whole frame, one line each;
+                                   --image draws them over the camera's view; --roi: only the
+                                   points in that box of the cloud's frame)
   orthonet [global options] correct --category NAME (--view-id ID | FILE.pcd)
   orthonet [global options] categories
   orthonet [global options] info
@@ -57,6 +66,8 @@ struct Args {
   std::string token = std::getenv("ORTHONET_TOKEN") ? std::getenv("ORTHONET_TOKEN") : "";
   std::uint32_t top_k = 0;
   std::uint32_t camera_views = 0;
+  std::string scene, image, roi;
+  std::uint32_t object = 0, max_objects = 0;
   std::vector<std::string> files;
   orthonet::cli::ImportOptions import;
 };
@@ -117,7 +128,9 @@ int main(int argc, char** argv) {
     } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
                arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--top-k" ||
                arg == "--new-name" || arg == "--token" || arg == "--tls-ca" || arg == "--split" ||
-               arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views") {
+               arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views" ||
+               arg == "--scene" || arg == "--object" || arg == "--image" ||
+               arg == "--max-objects" || arg == "--roi") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       if (arg == "--target") a.target = v;
@@ -134,6 +147,11 @@ int main(int argc, char** argv) {
       if (arg == "--limit-per-class") a.import.limit_per_class = std::strtoul(v, nullptr, 10);
       if (arg == "--top-k") a.top_k = static_cast<std::uint32_t>(std::atoi(v));
       if (arg == "--camera-views") a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
+      if (arg == "--scene") a.scene = v;
+      if (arg == "--roi") a.roi = v;
+      if (arg == "--image") a.image = v;
+      if (arg == "--object") a.object = static_cast<std::uint32_t>(std::atoi(v));
+      if (arg == "--max-objects") a.max_objects = static_cast<std::uint32_t>(std::atoi(v));
     } else if (arg.rfind("--", 0) == 0) {
       return Usage("unknown option " + arg);
     } else if (a.command.empty()) {
@@ -158,7 +176,78 @@ int main(int argc, char** argv) {
   }
   orthonet::Client client(a.target, options);
 
-  if (a.command == "teach") {
+  if (a.command == "teach" && !a.scene.empty()) {
+    if (a.category.empty()) return Usage("teach needs --category");
+    if (a.object == 0) return Usage("teach --scene needs --object N (1 = the first object)");
+    orthonet::v1::PointCloud cloud;
+    if (!LoadFile(a.scene, &cloud)) return 2;
+    auto scene = client.RecognizeScene(cloud);
+    if (!scene.ok()) return Fail(scene.status);
+    if (a.object > static_cast<std::uint32_t>(scene.response.objects_size())) {
+      std::cerr << "orthonet: the scene has " << scene.response.objects_size()
+                << " objects; --object " << a.object << " is not one of them\n";
+      return 1;
+    }
+    const std::string& id =
+        scene.response.objects(static_cast<int>(a.object - 1)).recognition().view_id();
+    auto r = client.TeachViews(a.category, {id}, a.request_id);
+    if (!r.ok()) return Fail(r.status);
+    a.json ? PrintJson(r.response) : PrintStored(r.response);
+  } else if (a.command == "scene") {
+    if (a.files.size() != 1) return Usage("scene needs exactly one PCD file");
+    orthonet::v1::PointCloud cloud;
+    if (!LoadFile(a.files[0], &cloud)) return 2;
+    orthonet::v1::SceneOptions options;
+    options.set_max_objects(a.max_objects);
+    options.set_top_k(a.top_k);
+    options.set_return_indices(!a.image.empty());
+    if (!a.roi.empty()) {
+      double b[6];
+      char tail = 0;
+      if (std::sscanf(a.roi.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf%c", &b[0], &b[1], &b[2], &b[3], &b[4],
+                      &b[5], &tail) != 6) {
+        return Usage("--roi needs six numbers XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX");
+      }
+      options.mutable_roi_min()->set_x(b[0]);
+      options.mutable_roi_min()->set_y(b[1]);
+      options.mutable_roi_min()->set_z(b[2]);
+      options.mutable_roi_max()->set_x(b[3]);
+      options.mutable_roi_max()->set_y(b[4]);
+      options.mutable_roi_max()->set_z(b[5]);
+    }
+    auto r = client.RecognizeScene(cloud, options);
+    if (!r.ok()) return Fail(r.status);
+    if (!a.image.empty()) {
+      std::string error;
+      if (!orthonet::cli::DrawScene(a.files[0], r.response, a.image, &error)) {
+        std::cerr << "orthonet: " << error << "\n";
+        return 1;
+      }
+    }
+    if (a.json) {
+      PrintJson(r.response);
+    } else {
+      const auto& x = r.response;
+      std::cout << x.objects_size() << " object(s) on a plane of " << x.plane_inliers()
+                << " grid points (" << x.plane().a() << ", " << x.plane().b() << ", "
+                << x.plane().c() << ", " << x.plane().d() << ")\n";
+      if (!x.diagnosis().empty()) std::cout << x.diagnosis() << "\n";
+      int n = 0;
+      for (const auto& o : x.objects()) {
+        const auto& r1 = o.recognition();
+        const auto& p = r1.pose();
+        std::cout << std::setw(2) << ++n << "  " << std::left << std::setw(20)
+                  << (r1.category() + (r1.known() ? "" : " (?)")) << std::right << "  confidence "
+                  << std::setprecision(2) << std::fixed << r1.confidence() << "  at ("
+                  << std::setprecision(3) << p.position().x() << ", " << p.position().y() << ", "
+                  << p.position().z() << ")  size (" << p.size().x() << ", " << p.size().y() << ", "
+                  << p.size().z() << ")  " << o.points() << " points  view_id " << r1.view_id()
+                  << "\n"
+                  << std::defaultfloat << std::setprecision(6);
+      }
+      if (!a.image.empty()) std::cout << "picture written to " << a.image << "\n";
+    }
+  } else if (a.command == "teach") {
     if (a.category.empty()) return Usage("teach needs --category");
     a.files = orthonet::cli::ExpandPcdPaths(a.files);
     if (a.files.empty()) return Usage("teach needs at least one PCD file");

@@ -30,6 +30,24 @@ o rename --category chair --new-name seat >/dev/null
 o forget --category seat | grep -q "forgot seat (5 views)" || fail "forget"
 o stats | grep -q "^Teach" || fail "stats lists Teach"
 
+# A whole frame: one line per object and a picture of them; teaching the first one by its index.
+scene=$shared/datasets/mosd/learn/learn0.pcd
+png=$(mktemp --suffix=.png)
+out=$(o scene --image "$png" "$scene")
+echo "$out"
+grep -q "object(s) on a plane" <<<"$out" || fail "scene summary: $out"
+[ "$(grep -c ' view_id ' <<<"$out")" -ge 2 ] || fail "scene lists its objects: $out"
+# A PNG of the camera's 640 x 480 view (the IHDR chunk's width and height).
+[ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "not a PNG"
+[ "$(head -c 24 "$png" | tail -c 8 | od -An -tu1 | tr -s ' ')" = " 0 0 2 128 0 0 1 224" ] ||
+  fail "picture is not 640 x 480"
+rm -f "$png"
+out=$(o teach --category box --scene "$scene" --object 1)
+grep -q "stored 1 view(s) in 'box' (new category)" <<<"$out" || fail "teach --scene: $out"
+status=0; o teach --category box --scene "$scene" --object 99 2>/dev/null || status=$?
+[ "$status" = 1 ] || fail "teach --object beyond the scene's objects should exit 1, got $status"
+o forget --category box >/dev/null
+
 # Exit statuses: 1 for a daemon error, 2 for bad usage.
 status=0; o forget --category nothing 2>/dev/null || status=$?
 [ "$status" = 1 ] || fail "forget of an unknown category should exit 1, got $status"

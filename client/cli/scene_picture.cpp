@@ -1,0 +1,188 @@
+#include "scene_picture.h"
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace orthonet::cli {
+namespace {
+
+using Project = std::function<cv::Point2f(const Eigen::Vector3f&)>;
+
+const std::array<cv::Scalar, 8> kPalette = {  // BGR
+    cv::Scalar(60, 180, 255),  cv::Scalar(255, 160, 40), cv::Scalar(80, 220, 80),
+    cv::Scalar(200, 80, 255),  cv::Scalar(60, 60, 240),  cv::Scalar(240, 240, 60),
+    cv::Scalar(160, 255, 200), cv::Scalar(255, 100, 160)};
+
+Eigen::Vector3f V(const v1::Vector3& v) {
+  return Eigen::Vector3f(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                         static_cast<float>(v.z()));
+}
+
+// The pinhole camera that best explains an organized cloud: u = fx x / z + cx (least squares).
+Project FitPinhole(const pcl::PointCloud<pcl::PointXYZRGB>& cloud) {
+  double su = 0, sa = 0, saa = 0, sau = 0, sv = 0, sb = 0, sbb = 0, sbv = 0, n = 0;
+  for (std::uint32_t v = 0; v < cloud.height; v += 2) {
+    for (std::uint32_t u = 0; u < cloud.width; u += 2) {
+      const auto& p = cloud.at(u, v);
+      if (!std::isfinite(p.z) || std::abs(p.z) < 1e-6f) continue;
+      const double a = p.x / p.z, b = p.y / p.z;
+      sa += a, saa += a * a, sau += a * u, su += u;
+      sb += b, sbb += b * b, sbv += b * v, sv += v;
+      n += 1;
+    }
+  }
+  const double fx = (n * sau - sa * su) / std::max(1e-12, n * saa - sa * sa);
+  const double cx = (su - fx * sa) / std::max(1.0, n);
+  const double fy = (n * sbv - sb * sv) / std::max(1e-12, n * sbb - sb * sb);
+  const double cy = (sv - fy * sb) / std::max(1.0, n);
+  return [=](const Eigen::Vector3f& p) {
+    // Any sign: some drivers' frames look along -z.
+    const double z = std::abs(p.z()) < 1e-6f ? std::copysign(1e-6, p.z()) : p.z();
+    return cv::Point2f(static_cast<float>(fx * p.x() / z + cx),
+                       static_cast<float>(fy * p.y() / z + cy));
+  };
+}
+
+void DrawObject(cv::Mat& image, const v1::SceneObject& object, const cv::Scalar& colour, int n,
+                const Project& project) {
+  const v1::RecognizeResponse& r = object.recognition();
+  const v1::Pose& pose = r.pose();
+  const Eigen::Quaternionf q(
+      static_cast<float>(pose.orientation().w()), static_cast<float>(pose.orientation().x()),
+      static_cast<float>(pose.orientation().y()), static_cast<float>(pose.orientation().z()));
+  const Eigen::Matrix3f axes = q.normalized().toRotationMatrix();
+  const Eigen::Vector3f half = V(pose.size()) / 2, centre = V(pose.box_center());
+  std::array<cv::Point2f, 8> corner;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3f s((i & 1) ? 1.f : -1.f, (i & 2) ? 1.f : -1.f, (i & 4) ? 1.f : -1.f);
+    corner[static_cast<std::size_t>(i)] = project(centre + axes * s.cwiseProduct(half));
+  }
+  for (int i = 0; i < 8; ++i) {
+    for (int bit : {1, 2, 4}) {
+      if (!(i & bit)) {
+        cv::line(image, corner[static_cast<std::size_t>(i)],
+                 corner[static_cast<std::size_t>(i | bit)], colour, 2, cv::LINE_AA);
+      }
+    }
+  }
+  const Eigen::Vector3f origin = V(pose.position());
+  const float length = std::max({half.x(), half.y(), half.z()});
+  const std::array<cv::Scalar, 3> rgb = {cv::Scalar(0, 0, 255), cv::Scalar(0, 200, 0),
+                                         cv::Scalar(255, 0, 0)};
+  for (int k = 0; k < 3; ++k) {
+    cv::arrowedLine(image, project(origin), project(origin + axes.col(k) * length),
+                    rgb[static_cast<std::size_t>(k)], 2, cv::LINE_AA, 0, 0.15);
+  }
+  cv::Point2f top = corner[0];
+  for (const auto& c : corner) {
+    if (c.y < top.y) top = c;
+  }
+  char text[128];
+  std::snprintf(text, sizeof text, "%d %s%s %.2f", n, r.category().c_str(), r.known() ? "" : "?",
+                r.confidence());
+  const cv::Point at(static_cast<int>(top.x), std::max(14, static_cast<int>(top.y) - 6));
+  cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+  cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv::LINE_AA);
+}
+
+}  // namespace
+
+bool DrawScene(const std::string& pcd_path, const v1::RecognizeSceneResponse& scene,
+               const std::string& png_path, std::string* error) {
+  pcl::PointCloud<pcl::PointXYZRGB> cloud;
+  pcl::PCLPointCloud2 header;
+  if (pcl::io::loadPCDFile(pcd_path, header) < 0) {
+    *error = "cannot read " + pcd_path;
+    return false;
+  }
+  pcl::fromPCLPointCloud2(header, cloud);
+  bool colour = false;
+  for (const auto& f : header.fields) colour = colour || f.name == "rgb" || f.name == "rgba";
+  if (cloud.size() != scene.scene_points()) {
+    *error = pcd_path + " has " + std::to_string(cloud.size()) + " points, the answer was for " +
+             std::to_string(scene.scene_points());
+    return false;
+  }
+  cv::Mat image;
+  Project project;
+  std::function<cv::Point(std::uint32_t)> pixel;
+  if (scene.organized()) {  // the camera's view
+    image = cv::Mat(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_8UC3,
+                    cv::Scalar(0, 0, 0));
+    for (std::uint32_t v = 0; v < cloud.height; ++v) {
+      for (std::uint32_t u = 0; u < cloud.width; ++u) {
+        const auto& p = cloud.at(u, v);
+        if (!std::isfinite(p.z)) continue;
+        const int g = static_cast<int>(std::clamp(255.0f - 120.0f * p.z, 40.0f, 220.0f));
+        image.at<cv::Vec3b>(static_cast<int>(v), static_cast<int>(u)) =
+            colour ? cv::Vec3b(p.b, p.g, p.r) * 0.6 : cv::Vec3b(g, g, g);
+      }
+    }
+    project = FitPinhole(cloud);
+    pixel = [w = cloud.width](std::uint32_t i) {
+      return cv::Point(static_cast<int>(i % w), static_cast<int>(i / w));
+    };
+  } else {  // from above the table: the plane's normal points at the viewer
+    const Eigen::Vector3f n =
+        Eigen::Vector3f(scene.plane().a(), scene.plane().b(), scene.plane().c()).normalized();
+    Eigen::Vector3f e1 = Eigen::Vector3f::UnitX() - n * n.x();
+    if (e1.norm() < 1e-3f) e1 = Eigen::Vector3f::UnitY() - n * n.y();
+    e1.normalize();
+    const Eigen::Vector3f e2 = n.cross(e1);
+    float lo1 = 1e30f, hi1 = -1e30f, lo2 = 1e30f, hi2 = -1e30f;
+    for (const auto& p : cloud) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+      const Eigen::Vector3f q = p.getVector3fMap();
+      lo1 = std::min(lo1, q.dot(e1)), hi1 = std::max(hi1, q.dot(e1));
+      lo2 = std::min(lo2, q.dot(e2)), hi2 = std::max(hi2, q.dot(e2));
+    }
+    const float scale = 760.0f / std::max({hi1 - lo1, hi2 - lo2, 1e-6f});
+    image = cv::Mat(static_cast<int>((hi2 - lo2) * scale) + 40,
+                    static_cast<int>((hi1 - lo1) * scale) + 40, CV_8UC3, cv::Scalar(0, 0, 0));
+    project = [=](const Eigen::Vector3f& p) {
+      return cv::Point2f(20 + (p.dot(e1) - lo1) * scale, 20 + (p.dot(e2) - lo2) * scale);
+    };
+    for (const auto& p : cloud) {
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+      const cv::Point2f at = project(p.getVector3fMap());
+      image.at<cv::Vec3b>(static_cast<int>(at.y), static_cast<int>(at.x)) =
+          colour ? cv::Vec3b(p.b, p.g, p.r) * 0.6 : cv::Vec3b(120, 120, 120);
+    }
+    pixel = [&cloud, project](std::uint32_t i) {
+      const cv::Point2f at = project(cloud[i].getVector3fMap());
+      return cv::Point(static_cast<int>(at.x), static_cast<int>(at.y));
+    };
+  }
+  const cv::Rect inside(0, 0, image.cols, image.rows);
+  for (int k = 0; k < scene.objects_size(); ++k) {
+    const cv::Scalar& c = kPalette[static_cast<std::size_t>(k) % kPalette.size()];
+    for (std::uint32_t i : scene.objects(k).indices()) {
+      if (i >= cloud.size()) continue;
+      const cv::Point at = pixel(i);
+      if (!inside.contains(at)) continue;
+      cv::Vec3b& px = image.at<cv::Vec3b>(at);
+      for (int ch = 0; ch < 3; ++ch) {
+        px[ch] = static_cast<std::uint8_t>((px[ch] + c[ch]) / 2);
+      }
+    }
+  }
+  for (int k = 0; k < scene.objects_size(); ++k) {
+    DrawObject(image, scene.objects(k), kPalette[static_cast<std::size_t>(k) % kPalette.size()],
+               k + 1, project);
+  }
+  if (!cv::imwrite(png_path, image)) {
+    *error = "cannot write " + png_path;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace orthonet::cli
