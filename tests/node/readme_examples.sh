@@ -13,9 +13,10 @@
 #   - `grpcurl` on PATH is tests/node/grpcurl.js, a stand-in for grpcurl (not packaged for
 #     Debian 12) that learns the API only through server reflection;
 #   - the address localhost:50051 in the blocks is rewritten to the fresh daemon's address;
-#   - the working directory is a temp folder holding chair.pcd and table.pcd, copies of
-#     SHARED_DIR/datasets/modelnet10/{chair,table}/train/{chair,table}_0001.pcd (what the grpcurl
-#     walkthrough tells the reader to copy, in a block that is not marked grpcurl).
+#   - the working directory is a temp folder holding chair.pcd, table.pcd and scene.pcd, copies of
+#     SHARED_DIR/datasets/modelnet10/{chair,table}/train/{chair,table}_0001.pcd and
+#     SHARED_DIR/datasets/mosd/learn/learn0.pcd (what the grpcurl walkthrough tells the reader to
+#     copy, in a block that is not marked grpcurl).
 # Each command is printed ("$ ..." and "> ..." for continuation lines) before it runs, then its
 # output (stdout and stderr). Exit status: 0 when every command succeeded in every run; 1
 # otherwise, with the daemon's log; 2 on bad usage.
@@ -150,6 +151,7 @@ for names in "${conventions[@]}"; do
   mkdir "$work/cwd"
   cp "$shared/datasets/modelnet10/chair/train/chair_0001.pcd" "$work/cwd/chair.pcd"
   cp "$shared/datasets/modelnet10/table/train/table_0001.pcd" "$work/cwd/table.pcd"
+  cp "$shared/datasets/mosd/learn/learn0.pcd" "$work/cwd/scene.pcd"
   chmod u+w "$work/cwd/"*.pcd
   ORTHONET_GRPCURL_JSON_NAMES=$names "$here/../integration/with_daemon.sh" "$daemon" -- \
     "$here/readme_examples.sh" --run @TARGET@ "$work" || status=1
