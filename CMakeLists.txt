@@ -23,8 +23,15 @@ if(ORTHONET_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+# Eigen takes malloc as 16-byte aligned (glibc's, and ASan's) except when it sees ASan: then it
+# allocates with a hand-made alignment that only its own free undoes. Debian's PCL was built
+# without ASan, and the std::vector<pcl::PointXYZ> code that PCL calls may be our copy of it, so a
+# cloud PCL resizes (a convex hull's) was allocated one way and freed the other. Our code keeps
+# the libraries' ABI.
+set(ORTHONET_EIGEN_AS_LIBRARIES -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
 if(ORTHONET_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      ${ORTHONET_EIGEN_AS_LIBRARIES})
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -49,7 +56,8 @@ if(ORTHONET_FUZZ)
     message(FATAL_ERROR "ORTHONET_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
   endif()
   # Coverage feedback and ASan+UBSan on our code; the fuzz targets link libFuzzer's main.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      ${ORTHONET_EIGEN_AS_LIBRARIES})
   add_link_options(-fsanitize=address,undefined)
   add_subdirectory(core)
   add_subdirectory(tests/fuzz)
