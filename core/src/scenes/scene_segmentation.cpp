@@ -332,18 +332,43 @@ void SplitStacked(const Cloud& cloud, const Eigen::Vector4f& plane, std::size_t 
   clusters = std::move(out);
 }
 
+// An unorganized frame: Euclidean clusters (pcl::EuclideanClusterExtraction) of a voxel grid of the
+// points above the table, a third of the tolerance wide; each point then joins its nearest grid
+// point's cluster. Clustering every point of a 640 x 480 frame took 250 ms
+// (docs/results/scenes.md).
 std::vector<pcl::PointIndices> EuclideanClusters(const Cloud::Ptr& cloud, const pcl::Indices& above,
-                                                 float tolerance, std::size_t min_points) {
+                                                 float tolerance) {
+  const float leaf = tolerance / 2;
+  auto grid = std::make_shared<Cloud>();
+  pcl::VoxelGrid<pcl::PointXYZ> voxels;
+  voxels.setInputCloud(cloud);
+  voxels.setIndices(std::make_shared<pcl::Indices>(above));
+  voxels.setLeafSize(leaf, leaf, leaf);
+  voxels.filter(*grid);
+  if (grid->empty()) return {};
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(grid);
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
   ec.setClusterTolerance(tolerance);
-  ec.setMinClusterSize(static_cast<int>(std::max<std::size_t>(min_points, 1)));
+  ec.setMinClusterSize(1);
   ec.setMaxClusterSize(std::numeric_limits<int>::max());
   ec.setSearchMethod(tree);
-  ec.setInputCloud(cloud);
-  ec.setIndices(std::make_shared<pcl::Indices>(above));
-  std::vector<pcl::PointIndices> clusters;
-  ec.extract(clusters);
+  ec.setInputCloud(grid);
+  std::vector<pcl::PointIndices> on_grid;
+  ec.extract(on_grid);
+  std::vector<int> cluster_of(grid->size(), -1);
+  for (std::size_t k = 0; k < on_grid.size(); ++k) {
+    for (int i : on_grid[k].indices) cluster_of[static_cast<std::size_t>(i)] = static_cast<int>(k);
+  }
+  std::vector<pcl::PointIndices> clusters(on_grid.size());
+  pcl::Indices nearest(1);
+  std::vector<float> distance(1);
+  for (int i : above) {
+    if (tree->nearestKSearch((*cloud)[static_cast<std::size_t>(i)], 1, nearest, distance) == 1) {
+      const int k = cluster_of[static_cast<std::size_t>(nearest[0])];
+      if (k >= 0) clusters[static_cast<std::size_t>(k)].indices.push_back(i);
+    }
+  }
   return clusters;
 }
 
@@ -472,7 +497,7 @@ StatusOr<SceneSegmentation> SegmentScene(const PointCloud& scene, const SceneOpt
   std::vector<pcl::PointIndices> clusters;
   if (!above.empty()) {
     clusters = out.organized ? OrganizedClusters(*cloud, above, o.cluster_tolerance)
-                             : EuclideanClusters(cloud, above, o.cluster_tolerance, 1);
+                             : EuclideanClusters(cloud, above, o.cluster_tolerance);
     if (out.organized && o.merge_occluded > 0) {
       MergeOccludedParts(*cloud, fitted.plane, o.merge_occluded, o.min_height, clusters);
     }
