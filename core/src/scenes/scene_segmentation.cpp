@@ -74,7 +74,8 @@ struct Fitted {
   pcl::Indices inliers;  // of grid
 };
 
-// RANSAC's dominant plane on a voxel grid of the finite points.
+// The support plane on a voxel grid of the finite points: the given one with its inliers, else
+// RANSAC's dominant plane (not searched for when the caller gave it).
 Fitted FitPlane(const Cloud::Ptr& cloud, const pcl::Indices& finite, const SceneOptions& o) {
   Fitted f;
   f.grid = std::make_shared<Cloud>();
@@ -84,6 +85,17 @@ Fitted FitPlane(const Cloud::Ptr& cloud, const pcl::Indices& finite, const Scene
   grid.setLeafSize(o.plane_voxel, o.plane_voxel, o.plane_voxel);
   grid.filter(*f.grid);
   f.plane.setZero();
+  if (o.plane) {
+    f.plane = *o.plane / o.plane->head<3>().norm();
+    // A loop, not pcl::SampleConsensusModelPlane: its inline destructor frees with our C++20
+    // operator delete what PCL's C++14 build allocated with Eigen's (ASan: alloc-dealloc
+    // mismatch).
+    for (std::size_t i = 0; i < f.grid->size(); ++i) {
+      const float h = f.plane.head<3>().dot((*f.grid)[i].getVector3fMap()) + f.plane[3];
+      if (std::abs(h) <= o.plane_distance) f.inliers.push_back(static_cast<int>(i));
+    }
+    return f;
+  }
   if (f.grid->size() < 3) return f;
   pcl::SACSegmentation<pcl::PointXYZ> sac;
   sac.setOptimizeCoefficients(true);
@@ -96,20 +108,11 @@ Fitted FitPlane(const Cloud::Ptr& cloud, const pcl::Indices& finite, const Scene
   pcl::ModelCoefficients coefficients;
   sac.segment(inliers, coefficients);
   if (coefficients.values.size() != 4) return f;
-  f.plane = Eigen::Vector4f(coefficients.values[0], coefficients.values[1], coefficients.values[2],
-                            coefficients.values[3]);
+  f.plane = Oriented(Eigen::Vector4f(coefficients.values[0], coefficients.values[1],
+                                     coefficients.values[2], coefficients.values[3]),
+                     Eigen::Vector3f::Zero());
   f.inliers = std::move(inliers.indices);
   return f;
-}
-
-// The grid points within plane_distance of a given plane (its table, for the hull).
-pcl::Indices PlaneInliers(const Cloud& grid, const Eigen::Vector4f& plane, float distance) {
-  pcl::Indices out;
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    const float h = plane.head<3>().dot(grid[i].getVector3fMap()) + plane[3];
-    if (std::abs(h) <= distance) out.push_back(static_cast<int>(i));
-  }
-  return out;
 }
 
 // The convex hull of the plane's inliers, projected onto it.
@@ -464,15 +467,9 @@ StatusOr<SceneSegmentation> SegmentScene(const PointCloud& scene, const SceneOpt
   }
 
   t0 = Clock::now();
-  Fitted fitted = FitPlane(cloud, finite, o);
-  if (o.plane) {
-    out.plane.given = true;
-    fitted.plane = *o.plane / o.plane->head<3>().norm();
-    fitted.inliers = PlaneInliers(*fitted.grid, fitted.plane, o.plane_distance);
-  } else {
-    fitted.plane = Oriented(fitted.plane, Eigen::Vector3f::Zero());
-    out.plane.inliers = fitted.inliers.size();
-  }
+  const Fitted fitted = FitPlane(cloud, finite, o);
+  out.plane.given = o.plane.has_value();
+  out.plane.inliers = o.plane ? 0 : fitted.inliers.size();
   out.plane.coefficients = fitted.plane;
   out.timings.plane_ms = MsSince(t0);
   if (fitted.inliers.size() < std::max<std::size_t>(o.min_plane_points, 3)) {
