@@ -2,7 +2,10 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 
+#include <pthread.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <fstream>
@@ -24,6 +27,23 @@
 
 namespace orthonet {
 namespace {
+
+// Threads that libraries start while they load, before main() blocks the signals, leave
+// SIGTERM, SIGINT and SIGHUP unblocked (OpenBLAS's pool: OpenCV loads libblas.so.3, which is
+// OpenBLAS wherever libopenblas0-pthread is installed), so the kernel may deliver them there,
+// where the default action ends the process on the spot, without its clean shutdown. This
+// handler, which only such threads can run, hands the signal to the signal thread's sigwait,
+// or keeps it until that thread starts.
+std::atomic<bool> signal_thread_ready{false};
+pthread_t signal_thread;
+std::atomic<int> early_signal{0};
+void ForwardSignal(int sig) {
+  if (signal_thread_ready.load(std::memory_order_acquire)) {
+    pthread_kill(signal_thread, sig);
+  } else {
+    early_signal.store(sig);
+  }
+}
 
 // What both modes need first: the encoder (a bad setting exits 2) and the database (a file that
 // cannot be used exits 1).
@@ -306,9 +326,11 @@ int Run(const ServerConfig& config) {
     sigaddset(&set, SIGTERM);
     sigaddset(&set, SIGINT);
     sigaddset(&set, SIGHUP);
+    signal_thread = pthread_self();
+    signal_thread_ready.store(true, std::memory_order_release);
     for (;;) {
-      int sig = 0;
-      sigwait(&set, &sig);
+      int sig = early_signal.exchange(0);
+      if (sig == 0) sigwait(&set, &sig);
       if (sig == SIGHUP) {
         if (config.tokens_file.empty()) {
           log::Info("SIGHUP: nothing to reload (no tokens_file)");
@@ -365,6 +387,10 @@ int main(int argc, char** argv) {
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  struct sigaction forward {};
+  forward.sa_handler = orthonet::ForwardSignal;
+  sigemptyset(&forward.sa_mask);
+  for (int sig : {SIGTERM, SIGINT, SIGHUP}) sigaction(sig, &forward, nullptr);
 
   orthonet::StatusOr<orthonet::CommandLine> cl = orthonet::ParseCommandLine(argc, argv);
   if (!cl.ok()) {
