@@ -50,6 +50,11 @@ find_package(OpenSSL REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
+# libtorch trains and runs the descriptor classifier (core/src/classifier/; chosen by
+# measurement, docs/results/trained_classifier.md). Not needed by the fuzz tree.
+if(NOT ORTHONET_FUZZ)
+  find_package(Torch REQUIRED)
+endif()
 
 if(ORTHONET_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -50,3 +50,31 @@ target_link_libraries(orthonet_core
 target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})
 set_target_properties(orthonet_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The trained classifier over descriptors (paper V-B): a front end in orthonet_classifier, and
+# its libtorch backend in a module that the front end loads on first use, so that libtorch (1 s
+# and 60 MB of private memory to load, docs/results/trained_classifier.md) costs nothing to a
+# process that never trains or loads a classifier. Neither is part of the fuzz tree.
+if(NOT ORTHONET_FUZZ)
+  add_library(orthonet_torch_classifier MODULE src/classifier/torch_classifier.cpp)
+  target_include_directories(orthonet_torch_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                                               ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(orthonet_torch_classifier PRIVATE orthonet_warnings torch)
+  set_target_properties(orthonet_torch_classifier PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  # Its own Debian package (orthonet-classifier, deploy/CMakeLists.txt): libtorch only comes
+  # with it.
+  install(TARGETS orthonet_torch_classifier
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orthonet COMPONENT classifier)
+
+  add_library(orthonet_classifier src/classifier/descriptor_classifier.cpp
+                                  src/classifier/classifier_module.cpp)
+  target_link_libraries(orthonet_classifier PUBLIC orthonet_core
+                                            PRIVATE orthonet_warnings ${CMAKE_DL_LIBS})
+  target_include_directories(orthonet_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_definitions(orthonet_classifier PRIVATE
+    ORTHONET_CLASSIFIER_MODULE_BUILD="$<TARGET_FILE:orthonet_torch_classifier>"
+    ORTHONET_CLASSIFIER_MODULE_INSTALLED="${CMAKE_INSTALL_FULL_LIBDIR}/orthonet/$<TARGET_FILE_NAME:orthonet_torch_classifier>"
+    ORTHONET_INSTALL_BINDIR="${CMAKE_INSTALL_FULL_BINDIR}")
+  add_dependencies(orthonet_classifier orthonet_torch_classifier)
+  set_target_properties(orthonet_classifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()

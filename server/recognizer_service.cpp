@@ -34,6 +34,8 @@ grpc::StatusCode ToGrpc(StatusCode code) {
       return grpc::StatusCode::UNAVAILABLE;
     case StatusCode::kInternal:
       return grpc::StatusCode::INTERNAL;
+    case StatusCode::kCancelled:
+      return grpc::StatusCode::CANCELLED;
   }
   return grpc::StatusCode::UNKNOWN;
 }

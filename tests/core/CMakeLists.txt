@@ -26,3 +26,10 @@ target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/cor
 target_link_libraries(orthonet_core_tests PRIVATE
   orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
 gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60)
+
+# The trained classifier links libtorch: its own executable, so that the core tests above stay
+# free of it (and the valgrind and TSan lists can choose).
+add_executable(orthonet_classifier_tests classifier/descriptor_classifier_test.cpp)
+target_link_libraries(orthonet_classifier_tests PRIVATE
+  orthonet_classifier orthonet_warnings GTest::gtest_main)
+gtest_discover_tests(orthonet_classifier_tests DISCOVERY_TIMEOUT 60)

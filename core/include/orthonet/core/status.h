@@ -19,6 +19,7 @@ enum class StatusCode {
   kDeadlineExceeded,
   kUnavailable,
   kInternal,
+  kCancelled,
 };
 
 // Human-readable name of a code ("INVALID_ARGUMENT", ...), the same spelling gRPC uses.
@@ -58,6 +59,7 @@ inline Status DeadlineExceeded(std::string m) {
 }
 inline Status Unavailable(std::string m) { return {StatusCode::kUnavailable, std::move(m)}; }
 inline Status Internal(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
+inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::move(m)}; }
 
 // Either a value or a non-OK Status.
 template <typename T>

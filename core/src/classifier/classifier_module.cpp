@@ -1,0 +1,54 @@
+#include "classifier_module.h"
+
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace orthonet {
+namespace {
+
+std::vector<std::string> Candidates() {
+  if (const char* env = std::getenv("ORTHONET_CLASSIFIER_MODULE"); env && *env) return {env};
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const bool installed = !ec && exe.parent_path() == std::filesystem::path(ORTHONET_INSTALL_BINDIR);
+  if (installed) return {ORTHONET_CLASSIFIER_MODULE_INSTALLED, ORTHONET_CLASSIFIER_MODULE_BUILD};
+  return {ORTHONET_CLASSIFIER_MODULE_BUILD, ORTHONET_CLASSIFIER_MODULE_INSTALLED};
+}
+
+}  // namespace
+
+StatusOr<const ClassifierBackend*> LoadClassifierBackend() {
+  static std::once_flag once;
+  static StatusOr<const ClassifierBackend*> loaded = Internal("not loaded");
+  std::call_once(once, [] {
+    std::string tried;
+    for (const std::string& path : Candidates()) {
+      // Kept loaded for the life of the process (models point into it).
+      void* module = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+      if (!module) {
+        tried += "\n  " + path + ": " + dlerror();
+        continue;
+      }
+      using Entry = const ClassifierBackend* (*)();
+      auto entry = reinterpret_cast<Entry>(dlsym(module, kBackendSymbol));
+      if (!entry) {
+        tried += "\n  " + path + ": no " + kBackendSymbol;
+        continue;
+      }
+      loaded = entry();
+      return;
+    }
+    loaded = FailedPrecondition(
+        "the trained classifier needs its libtorch module, which could not be loaded "
+        "(install libtorch1.13, or set ORTHONET_CLASSIFIER_MODULE); tried:" +
+        tried);
+  });
+  return loaded;
+}
+
+}  // namespace orthonet
