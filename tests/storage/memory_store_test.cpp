@@ -312,6 +312,78 @@ TEST_P(MemoryStoreTest, ReadOnlyNeverCreates) {
   EXPECT_EQ(State(), kAbsent);
 }
 
+ClassifierRecord Head(std::vector<std::string> categories) {
+  ClassifierRecord r;
+  r.encoder = "enc/1";
+  r.views = 3;
+  r.last_view_id = 3;
+  r.categories = std::move(categories);
+  r.weights = std::string("weights\0with a zero byte", 24);
+  r.report = R"({"epochs": 5})";
+  r.trained_at = 1234;
+  return r;
+}
+
+TEST_P(MemoryStoreTest, TheClassifierIsStoredReplacedAndRemovedWhole) {
+  {
+    auto db = Open();
+    ASSERT_TRUE(db.ok());
+    auto none = (*db)->LoadClassifier();
+    ASSERT_TRUE(none.ok()) << none.status().ToString();
+    EXPECT_FALSE(none->has_value());
+    ASSERT_TRUE((*db)->SaveClassifier(Head({"mug", "bowl", "can"})).ok());
+  }
+  auto db = Open();  // a saved head is on disk
+  ASSERT_TRUE(db.ok());
+  auto head = (*db)->LoadClassifier();
+  ASSERT_TRUE(head.ok() && head->has_value()) << head.status().ToString();
+  const ClassifierRecord& r = **head;
+  EXPECT_EQ(r.encoder, "enc/1");
+  EXPECT_EQ(r.views, 3u);
+  EXPECT_EQ(r.last_view_id, 3u);
+  EXPECT_EQ(r.categories, (std::vector<std::string>{"mug", "bowl", "can"}));
+  EXPECT_EQ(r.weights, Head({}).weights);
+  EXPECT_EQ(r.report, R"({"epochs": 5})");
+  EXPECT_EQ(r.trained_at, 1234);
+
+  ASSERT_TRUE((*db)->SaveClassifier(Head({"a", "b"})).ok());  // replaces, outputs too
+  EXPECT_EQ((*(*db)->LoadClassifier())->categories, (std::vector<std::string>{"a", "b"}));
+  ASSERT_TRUE((*db)->DeleteClassifier().ok());
+  EXPECT_FALSE((*db)->LoadClassifier()->has_value());
+  EXPECT_TRUE((*db)->DeleteClassifier().ok());  // none: still OK
+}
+
+TEST_P(MemoryStoreTest, RenameAndForgetCarryTheClassifiersOutputsAlong) {
+  auto db = Open();
+  ASSERT_TRUE(db.ok());
+  std::vector<NewView> one{View(0.1f)};
+  for (const char* c : {"mug", "bowl", "can"}) {
+    ASSERT_TRUE((*db)->InsertViews(c, ViewSource::kTeach, "enc/1", one, "", "").ok());
+  }
+  ASSERT_TRUE((*db)->SaveClassifier(Head({"mug", "bowl", "can"})).ok());
+  ASSERT_TRUE((*db)->RenameCategory("mug", "cup").ok());
+  ASSERT_TRUE((*db)->DeleteCategory("bowl").ok());
+  ASSERT_TRUE((*db)->RenameCategory("can", "cup").ok());  // a merge: two outputs, one category
+  EXPECT_EQ((*(*db)->LoadClassifier())->categories, (std::vector<std::string>{"cup", "", "cup"}));
+}
+
+TEST_P(MemoryStoreTest, AReadOnlyMemoryRefusesToStoreAClassifier) {
+  {
+    auto db = Open();
+    ASSERT_TRUE(db.ok());
+    ASSERT_TRUE((*db)->SaveClassifier(Head({"mug", "bowl"})).ok());
+  }
+  const std::string before = State();
+  StoreOptions options;
+  options.read_only = true;
+  auto db = Open(options);
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  EXPECT_TRUE((*db)->LoadClassifier()->has_value());
+  EXPECT_EQ((*db)->SaveClassifier(Head({"x", "y"})).code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ((*db)->DeleteClassifier().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(State(), before);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite()),
                          [](const ::testing::TestParamInfo<StoreBackend>& info) {
                            return info.param.name;

@@ -89,6 +89,31 @@ TEST_F(SqliteStoreTest, RefusesANewerSchema) {
   EXPECT_THAT(db.status().message(), ::testing::HasSubstr("newer"));
 }
 
+// A memory of schema 1 (before the classifier) keeps its views and gains the classifier tables.
+TEST_F(SqliteStoreTest, MigratesASchemaOneMemory) {
+  {
+    auto db = SqliteStore::Open(path_, {});
+    ASSERT_TRUE(db.ok());
+    std::vector<NewView> views{View(0.1f), View(0.2f)};
+    ASSERT_TRUE((*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", views, "", "").ok());
+  }
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(raw,
+                         "DROP TABLE classifier; DROP TABLE classifier_outputs; "
+                         "UPDATE orthonet_schema SET version = 1",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(raw);
+  auto db = SqliteStore::Open(path_, {});
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  EXPECT_EQ((*db)->schema_version(), 2);
+  EXPECT_EQ(*(*db)->CountViews(), 2u);
+  auto head = (*db)->LoadClassifier();
+  ASSERT_TRUE(head.ok()) << head.status().ToString();
+  EXPECT_FALSE(head->has_value());
+}
+
 TEST_F(SqliteStoreTest, ReadOnlyRefusesAnEmptyFile) {
   StoreOptions options;
   options.read_only = true;

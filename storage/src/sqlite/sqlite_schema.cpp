@@ -44,6 +44,21 @@ CREATE TABLE requests(
   created_at INTEGER NOT NULL);
 INSERT INTO orthonet_schema(version) VALUES (0);
 )sql",
+    // 2: the trained classifier head (at most one), and the category of each of its outputs (''
+    // once that category was forgotten).
+    R"sql(
+CREATE TABLE classifier(
+  id INTEGER PRIMARY KEY CHECK (id = 1),
+  encoder TEXT NOT NULL,
+  views INTEGER NOT NULL,
+  last_view_id INTEGER NOT NULL,
+  weights BLOB NOT NULL,
+  report TEXT NOT NULL DEFAULT '',
+  trained_at INTEGER NOT NULL);
+CREATE TABLE classifier_outputs(
+  output INTEGER PRIMARY KEY,
+  category TEXT NOT NULL);
+)sql",
 };
 constexpr int kSchemaVersion = MemoryStore::kSchemaVersion;
 static_assert(std::size(kMigrations) == kSchemaVersion);

@@ -251,6 +251,9 @@ StatusOr<std::uint64_t> SqliteStore::DeleteCategory(std::string_view category) {
   Stmt r(db_, "DELETE FROM requests WHERE category = ?");
   if (r.Bind(1, category).Step() != SQLITE_DONE)
     return sqlite::ErrorStatus(db_, "cannot remove requests");
+  Stmt h(db_, "UPDATE classifier_outputs SET category = '' WHERE category = ?");
+  if (h.Bind(1, category).Step() != SQLITE_DONE)
+    return sqlite::ErrorStatus(db_, "cannot update the classifier's outputs");
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return removed;
 }
@@ -326,12 +329,78 @@ StatusOr<RenameResult> SqliteStore::RenameCategory(std::string_view from, std::s
   if (q.Bind(1, to).Bind(2, from).Step() != SQLITE_DONE) {
     return sqlite::ErrorStatus(db_, "cannot update requests");
   }
+  Stmt h(db_, "UPDATE classifier_outputs SET category = ? WHERE category = ?");
+  if (h.Bind(1, to).Bind(2, from).Step() != SQLITE_DONE) {
+    return sqlite::ErrorStatus(db_, "cannot update the classifier's outputs");
+  }
   Stmt n(db_, "SELECT count(*) FROM views WHERE category_id = ?");
   n.Bind(1, to_id).Step();
   result.category_views = static_cast<std::uint64_t>(n.Int(0));
   if (!result.merged) result.moved_views = result.category_views;
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
+}
+
+// The classifier head's row and its outputs, removed together (a save replaces both).
+constexpr const char* kClearClassifier = "DELETE FROM classifier; DELETE FROM classifier_outputs;";
+
+Status SqliteStore::SaveClassifier(const ClassifierRecord& record) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot replace the classifier"));
+  Stmt c(db_,
+         "INSERT INTO classifier(id, encoder, views, last_view_id, weights, report, trained_at) "
+         "VALUES (1, ?, ?, ?, ?, ?, ?)");
+  c.Bind(1, record.encoder)
+      .Bind(2, static_cast<std::int64_t>(record.views))
+      .Bind(3, static_cast<std::int64_t>(record.last_view_id))
+      .BindBlob(4, record.weights.data(), record.weights.size())
+      .Bind(5, record.report)
+      .Bind(6, record.trained_at);
+  if (c.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot store the classifier");
+  Stmt o(db_, "INSERT INTO classifier_outputs(output, category) VALUES (?, ?)");
+  for (std::size_t i = 0; i < record.categories.size(); ++i) {
+    o.Reset();
+    if (o.Bind(1, static_cast<std::int64_t>(i)).Bind(2, record.categories[i]).Step() !=
+        SQLITE_DONE) {
+      return sqlite::ErrorStatus(db_, "cannot store the classifier's outputs");
+    }
+  }
+  return tx.Commit();
+}
+
+StatusOr<std::optional<ClassifierRecord>> SqliteStore::LoadClassifier() const {
+  std::lock_guard lock(mu_);
+  Stmt c(db_,
+         "SELECT encoder, views, last_view_id, weights, report, trained_at FROM classifier "
+         "WHERE id = 1");
+  const int rc = c.Step();
+  if (rc == SQLITE_DONE) return std::optional<ClassifierRecord>();
+  if (rc != SQLITE_ROW) return c.Error("cannot read the classifier");
+  ClassifierRecord r;
+  r.encoder = c.Text(0);
+  r.views = static_cast<std::uint64_t>(c.Int(1));
+  r.last_view_id = static_cast<std::uint64_t>(c.Int(2));
+  const std::vector<std::uint8_t> weights = c.Bytes(3);
+  r.weights.assign(weights.begin(), weights.end());
+  r.report = c.Text(4);
+  r.trained_at = c.Int(5);
+  Stmt o(db_, "SELECT category FROM classifier_outputs ORDER BY output");
+  int step = 0;
+  while ((step = o.Step()) == SQLITE_ROW) r.categories.push_back(o.Text(0));
+  if (step != SQLITE_DONE) return o.Error("cannot read the classifier's outputs");
+  return std::optional<ClassifierRecord>(std::move(r));
+}
+
+Status SqliteStore::DeleteClassifier() {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot remove the classifier"));
+  return tx.Commit();
 }
 
 StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> SqliteStore::EncoderCounts() const {

@@ -41,6 +41,9 @@ class SqliteStore final : public MemoryStore {
   StatusOr<std::uint64_t> DeleteCategory(std::string_view category) override;
   StatusOr<DeletedView> DeleteView(std::uint64_t view_id) override;
   StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to) override;
+  Status SaveClassifier(const ClassifierRecord& record) override;
+  StatusOr<std::optional<ClassifierRecord>> LoadClassifier() const override;
+  Status DeleteClassifier() override;
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> EncoderCounts() const override;
   StatusOr<std::uint64_t> CountViews() const override;
   // SQLite's PRAGMA data_version.

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -90,6 +91,21 @@ struct RenameResult {
   std::uint64_t category_views = 0;
 };
 
+// The trained classifier head over the memory's descriptors (core's DescriptorClassifier), with
+// what it was trained on. At most one per memory.
+struct ClassifierRecord {
+  // The memory fingerprint of the descriptors it was trained on (encoder and stored frames).
+  std::string encoder;
+  std::uint64_t views = 0;         // stored views it was trained on
+  std::uint64_t last_view_id = 0;  // the highest view id then: the memory version it saw
+  // Output i's category; "" once that category was forgotten (the output is then never chosen).
+  // A rename renames it here too, in the same transaction.
+  std::vector<std::string> categories;
+  std::string weights;  // DescriptorClassifier::Serialize
+  std::string report;   // how it was trained and scored, for operators (JSON)
+  std::int64_t trained_at = 0;
+};
+
 struct StoreOptions {
   // How long a writer waits for another process's lock before giving up.
   int busy_timeout_ms = 5000;
@@ -104,7 +120,7 @@ class MemoryStore {
  public:
   // The schema version this build writes, the same for every backend; older memories are
   // migrated on open, newer ones refused.
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   virtual ~MemoryStore() = default;
 
@@ -144,13 +160,20 @@ class MemoryStore {
 
   // Removes a category and all its views (one transaction); returns how many views went.
   // NOT_FOUND if there is no such category. Request ids recorded for it are forgotten too, so a
-  // retried Teach after a forget is applied again instead of answering with deleted view ids.
+  // retried Teach after a forget is applied again instead of answering with deleted view ids,
+  // and so is the classifier's output for it (ClassifierRecord::categories).
   virtual StatusOr<std::uint64_t> DeleteCategory(std::string_view category) = 0;
   // Removes one view; a category left without views is removed too. NOT_FOUND if no such view.
   virtual StatusOr<DeletedView> DeleteView(std::uint64_t view_id) = 0;
   // Renames a category; if `to` exists already, the views of `from` are merged into it. NOT_FOUND
   // if `from` does not exist; INVALID_ARGUMENT if from == to.
   virtual StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to) = 0;
+  // The classifier head: replaced whole in one transaction (durable on return), read back, or
+  // removed (OK when there is none).
+  virtual Status SaveClassifier(const ClassifierRecord& record) = 0;
+  virtual StatusOr<std::optional<ClassifierRecord>> LoadClassifier() const = 0;
+  virtual Status DeleteClassifier() = 0;
+
   // Number of stored views per encoder fingerprint.
   virtual StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> EncoderCounts() const = 0;
   virtual StatusOr<std::uint64_t> CountViews() const = 0;
