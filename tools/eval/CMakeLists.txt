@@ -4,10 +4,10 @@ find_package(nlohmann_json 3 REQUIRED)
 # with its in-process agent and mOSD's labelled scenes: used by orthonet-eval and the accuracy
 # tests. Core (and PCL's reader) only.
 add_library(orthonet_evaluation
-  manifest.cpp offline_evaluation.cpp open_ended_protocol.cpp memory_agent.cpp sensor_variants.cpp
-  labelled_scene.cpp)
+  manifest.cpp offline_evaluation.cpp classifier_evaluation.cpp open_ended_protocol.cpp
+  memory_agent.cpp sensor_variants.cpp labelled_scene.cpp)
 target_include_directories(orthonet_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(orthonet_evaluation PUBLIC orthonet_core
+target_link_libraries(orthonet_evaluation PUBLIC orthonet_core orthonet_classifier
   PRIVATE orthonet_warnings Threads::Threads ${PCL_LIBRARIES})
 # PCL reads mOSD's labelled PCD files (labelled_scene.cpp); its headers stay private.
 target_include_directories(orthonet_evaluation SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -1,4 +1,5 @@
 // orthonet-eval offline: the offline 1-NN / k-NN protocol on a labelled dataset.
+#include <algorithm>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
@@ -72,6 +73,21 @@ constexpr const char* kUsageTail = R"( offline only:
                          per stored frame, as the memory holds them
   --dump-views DIR       also write the three view images of the first test object of each
                          category to DIR as PNG (what the CNN sees)
+
+ trained classifier (paper V-B), beside the nearest neighbours, once per --pooling:
+  --classifier mlp       train a network on the train descriptors and score test with it
+  --mlp-hidden LIST      hidden layer widths (default 1024,512,256,128, the paper's); none: a
+                         linear softmax
+  --mlp-epochs N         default 200
+  --mlp-lr X             first learning rate (default 0.01); it decays as lr / (1 + decay e / N)
+  --mlp-decay X          default 10
+  --mlp-dropout X        default 0.3, between the layers and before the softmax
+  --mlp-batch N          default 32 (SGD with momentum 0.9)
+  --mlp-frames F         own (default): each train object in its own frame; all: every stored
+                         frame (with --augment-*) as a training row
+  --mlp-validation F     hold out every round(1/F)-th train object of each category, train on the
+                         rest and score those instead of test (to choose settings)
+  --seed N               the network's seed (default 1): the same seed gives the same result
 )";
 
 void PrintUsage(std::ostream& out) { out << kUsageHead << kEncoderFlagsUsage << kUsageTail; }
@@ -111,6 +127,8 @@ int OfflineCommand(int argc, char** argv) {
   OfflineOptions options;
   bool json = false;
   std::string dump_dir;
+  bool classifier_wanted = false;
+  ClassifierEvaluation mlp;
   try {
     for (int i = 2; i < argc; ++i) {
       const std::string a = argv[i];
@@ -185,6 +203,40 @@ int OfflineCommand(int argc, char** argv) {
         json = true;
       else if (a == "--quiet")
         options.progress = false;
+      else if (a == "--classifier") {
+        const std::string v = value();
+        if (v == "mlp") {
+          classifier_wanted = true;
+        } else if (v != "memory") {
+          throw std::invalid_argument("--classifier must be memory or mlp, not " + v);
+        }
+      } else if (a == "--mlp-hidden") {
+        const std::string v = value();
+        mlp.network.hidden.clear();
+        if (v != "none") {
+          for (const auto& p : SplitList(v)) mlp.network.hidden.push_back(std::stoul(p));
+        }
+      } else if (a == "--mlp-epochs")
+        mlp.network.epochs = std::stoul(value());
+      else if (a == "--mlp-lr")
+        mlp.network.learning_rate = std::stof(value());
+      else if (a == "--mlp-decay")
+        mlp.network.decay = std::stof(value());
+      else if (a == "--mlp-dropout")
+        mlp.network.dropout = std::stof(value());
+      else if (a == "--mlp-batch")
+        mlp.network.batch_size = std::stoul(value());
+      else if (a == "--mlp-frames") {
+        const std::string v = value();
+        if (v != "own" && v != "all") throw std::invalid_argument("--mlp-frames is own or all");
+        mlp.all_frames = v == "all";
+      } else if (a == "--mlp-validation") {
+        mlp.validation = std::stod(value());
+        if (!(mlp.validation > 0 && mlp.validation < 1)) {
+          throw std::invalid_argument("--mlp-validation must be in (0, 1)");
+        }
+      } else if (a == "--seed")
+        mlp.network.seed = std::stoull(value());
       else if (a == "--help" || a == "-h") {
         PrintUsage(std::cout);
         return 0;
@@ -195,6 +247,11 @@ int OfflineCommand(int argc, char** argv) {
     return Usage(e.what());
   }
   if (manifest_path.empty()) return Usage("--manifest is required");
+  if (classifier_wanted) {
+    mlp.network.threads = std::max(1u, options.threads);
+    if (Status s = ValidateClassifierOptions(mlp.network); !s.ok()) return Usage(s.message());
+    options.classifier = mlp;
+  }
   if (options.augment_mirror && options.augment_swaps) {
     return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
   }
@@ -273,6 +330,33 @@ int OfflineCommand(int argc, char** argv) {
     if (const ConfigResult* chosen = ChosenByLeaveOneOut(*r)) {
       j["chosen_by_leave_one_out"] = chosen - r->configs.data();
     }
+    for (const auto& [pooling, c] : r->classifier_scores) {
+      const ClassifierOptions& o = mlp.network;
+      j["classifier"].push_back({{"pooling", pooling},
+                                 {"scored_on", c.scored_on},
+                                 {"aia", c.aia},
+                                 {"aca", c.aca},
+                                 {"correct", c.correct},
+                                 {"scored", c.scored},
+                                 {"per_class", c.per_class},
+                                 {"confusion", c.confusion},
+                                 {"training_rows", c.rows},
+                                 {"train_seconds", c.train_seconds},
+                                 {"predict_ms", c.predict_ms},
+                                 {"final_loss", c.final_loss},
+                                 {"final_train_accuracy", c.final_train_accuracy},
+                                 {"hidden", o.hidden},
+                                 {"epochs", o.epochs},
+                                 {"learning_rate", o.learning_rate},
+                                 {"decay", o.decay},
+                                 {"dropout", o.dropout},
+                                 {"batch", o.batch_size},
+                                 {"momentum", o.momentum},
+                                 {"seed", o.seed},
+                                 {"threads", o.threads},
+                                 {"frames", mlp.all_frames ? "all" : "own"},
+                                 {"validation", mlp.validation}});
+    }
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -315,6 +399,12 @@ int OfflineCommand(int argc, char** argv) {
     std::cout << "  " << std::left << std::setw(12) << r->categories[i];
     for (int v : c.confusion[i]) std::cout << std::right << std::setw(7) << v;
     std::cout << "\n";
+  }
+  for (const auto& [pooling, s] : r->classifier_scores) {
+    std::cout << "trained classifier, pooling " << pooling << ", scored on " << s.scored_on
+              << ": AIA " << s.aia << " (" << s.correct << "/" << s.scored << "), ACA " << s.aca
+              << std::setprecision(1) << "; trained on " << s.rows << " rows in " << s.train_seconds
+              << " s" << std::setprecision(4) << "\n";
   }
   std::cout << "nearest-view distance of test objects: p50 " << c.nn_p50 << ", p95 " << c.nn_p95
             << ", p99 " << c.nn_p99 << ", max " << c.nn_max << "\n"

@@ -464,6 +464,21 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
         return s;
       }
     }
+    if (options.classifier) {
+      // The classifier sees what the memory holds: every frame of an augmented object.
+      std::vector<std::vector<std::vector<float>>> frames = train_frames;
+      if (!per_frame) {
+        frames.resize(train.size());
+        for (std::size_t i = 0; i < train.size(); ++i) {
+          if (!train_d[i].empty()) frames[i] = {train_d[i]};
+        }
+      }
+      StatusOr<ClassifierScore> score =
+          EvaluateClassifier(frames, train_truth, test_d, test_truth, r.categories,
+                             *options.classifier, options.progress);
+      if (!score.ok()) return score.status();
+      r.classifier_scores.emplace_back(cnn ? PoolingName(pooling) : "-", std::move(score).value());
+    }
     for (Normalization norm : options.normalizations) {
       for (DistanceKind distance : options.distances) {
         // Query descriptors define the size (augmented train rows hold four frames' views).

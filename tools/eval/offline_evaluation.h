@@ -5,9 +5,11 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "classifier_evaluation.h"
 #include "manifest.h"
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
@@ -56,6 +58,9 @@ struct OfflineOptions {
   std::size_t points_per_object = 0;
   // Clean every object as the daemon does (object_cleanup.h; default: as stored).
   CleanupOptions cleanup;
+  // Also train the paper's classifier on each pooling's train descriptors and score it
+  // (classifier_evaluation.h).
+  std::optional<ClassifierEvaluation> classifier;
 };
 
 // Keeps `count` of the cloud's points, spread evenly over its point order (index i * size / count):
@@ -86,6 +91,8 @@ struct OfflineResult {
   std::size_t train = 0, test = 0, skipped = 0;
   std::vector<std::string> categories;
   std::vector<ConfigResult> configs;  // in grid order; configs[0] is the first of every list
+  // With options.classifier: one score per pooling, in grid order.
+  std::vector<std::pair<std::string, ClassifierScore>> classifier_scores;
   StageTimes times;
 };
 
