@@ -368,6 +368,18 @@ const std::vector<Option>& Options() {
           "with unknown_calibration: objects like the taught ones answered unknown are about "
           "1 - this",
           [](ServerConfig& c) -> double& { return c.open_set.quantile; }, 0.5, 1.0),
+      Enum<ClassifierMode>(
+          "classifier",
+          "who answers Recognize: memory (the instance memory alone), head (the trained head, "
+          "TrainClassifier, for the categories it was trained on and the memory for the others; "
+          "Recognize fails while there is no head) or auto (head once there is one, else memory)",
+          [](ServerConfig& c) -> ClassifierMode& { return c.classifier; }, "memory, head or auto",
+          ParseClassifierMode, [](ClassifierMode m) { return std::string(ClassifierModeName(m)); }),
+      Number<std::uint32_t>(
+          "classifier_threads",
+          "threads of the classifier head's training and predictions (training runs beside "
+          "recognition: 1 leaves the other core to it)",
+          [](ServerConfig& c) -> std::uint32_t& { return c.classifier_threads; }, 1u, 256u),
       Enum<DescriptorPrecision>(
           "memory_precision",
           "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "

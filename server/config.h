@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "classifier_mode.h"
 #include "orthonet/core/descriptor_matrix.h"
 #include "orthonet/core/distance.h"
 #include "orthonet/core/encoder_factory.h"
@@ -63,6 +64,11 @@ struct ServerConfig {
   // decides when it is off, or while no category has two views.
   bool unknown_calibration = true;
   OpenSetOptions open_set;
+  // Who answers Recognize: the instance memory, the trained head for the categories it was
+  // trained on (TrainClassifier; the memory answers for the others), or auto: the head once
+  // there is one. Its predictions run on classifier_threads threads, and so does training.
+  ClassifierMode classifier = ClassifierMode::kAuto;
+  std::uint32_t classifier_threads = 1;
   // How the learned descriptors are held in RAM for the nearest-view scan: float16 (half the RAM
   // and faster scans; queries are rounded alike, ModelNet10's answers are unchanged) or
   // float32. The database always keeps float32, so switching back loses nothing.

@@ -8,7 +8,7 @@ namespace orthonet {
 
 StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
     MemoryStore& db, const Encoder& encoder, StoredFrames frames, DistanceKind distance,
-    SearchOptions search, std::optional<OpenSetOptions> open_set) {
+    SearchOptions search, std::optional<OpenSetOptions> open_set, unsigned classifier_threads) {
   const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames);
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();
@@ -29,6 +29,10 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
   ORTHONET_RETURN_IF_ERROR(memory->ReadAll(memory->memory_, false, nullptr));
   memory->memory_.BuildIndex();
   if (memory->calibration_) memory->calibration_->Refresh(memory->memory_);
+  memory->head_ =
+      std::make_unique<ClassifierHead>(db, expected, encoder.dimension(), FrameCount(frames),
+                                       ConcatenatedViewSize(encoder), classifier_threads);
+  ORTHONET_RETURN_IF_ERROR(memory->head_->Reload());
   return memory;
 }
 
@@ -99,6 +103,8 @@ StatusOr<bool> LearnedMemory::RefreshIfChanged() {
     calibration_ = std::move(calibration);
     data_version_ = *version;
     skipped_ = skipped;
+    // Another process may have trained, renamed or retired the head's outputs.
+    ORTHONET_RETURN_IF_ERROR(head_->Reload());
     return true;
   }
 }
@@ -136,6 +142,7 @@ StatusOr<std::uint64_t> LearnedMemory::ForgetCategory(std::string_view category)
     ++writes_;
     memory_.RemoveCategory(category);
     Recalibrate({category});
+    head_->OnForgotten(category);
   }
   return r;
 }
@@ -158,6 +165,7 @@ StatusOr<RenameResult> LearnedMemory::RenameCategory(std::string_view from, std:
     ++writes_;
     memory_.RenameCategory(from, to);
     Recalibrate({from, to});
+    head_->OnRenamed(from, to);
   }
   return r;
 }

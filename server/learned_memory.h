@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "classifier_head.h"
 #include "orthonet/core/encoder.h"
 #include "orthonet/core/instance_memory.h"
 #include "orthonet/core/open_set.h"
@@ -31,13 +32,20 @@ class LearnedMemory {
   // encoders are never compared).
   // `open_set`: the unknown decision calibrated on the memory (open_set.h), refreshed after every
   // change; nullopt: the caller's absolute unknown_distance alone decides.
+  // The classifier head stored with the memory is loaded too (classifier_head.h), its
+  // predictions on `classifier_threads` threads.
   static StatusOr<std::unique_ptr<LearnedMemory>> Load(
       MemoryStore& db, const Encoder& encoder, StoredFrames frames, DistanceKind distance,
-      SearchOptions search = {}, std::optional<OpenSetOptions> open_set = std::nullopt);
+      SearchOptions search = {}, std::optional<OpenSetOptions> open_set = std::nullopt,
+      unsigned classifier_threads = 1);
 
   StatusOr<InsertResult> Store(std::string_view category, ViewSource source,
                                std::span<const NewView> views, std::string_view client,
                                std::string_view request_id);
+
+  // The trained classifier over this memory; edits and reloads below keep it in step.
+  ClassifierHead& head() { return *head_; }
+  const ClassifierHead& head() const { return *head_; }
 
   // Operator edits: disk first, then RAM, under the exclusive lock (see Store).
   StatusOr<std::uint64_t> ForgetCategory(std::string_view category);
@@ -62,8 +70,8 @@ class LearnedMemory {
   // time; SQLite's data_version tells. If it changed since the last load, the RAM index is rebuilt
   // from disk, the cluster index too when there is one: first without the lock (recognition goes
   // on), installed if nothing was committed meanwhile, else read again under the exclusive lock so
-  // that no write can slip between. Returns whether it reloaded. Views of another encoder are
-  // skipped (and counted in skipped_views).
+  // that no write can slip between, and the classifier head is read again. Returns whether it
+  // reloaded. Views of another encoder are skipped (and counted in skipped_views).
   StatusOr<bool> RefreshIfChanged();
   std::size_t skipped_views() const;
   // MemoryFingerprint(encoder, frames): what every view of this memory carries.
@@ -96,6 +104,7 @@ class LearnedMemory {
   std::int64_t data_version_ = 0;                  // of the last load
   std::uint64_t writes_ = 0;  // our own committed changes, counted under the lock
   std::size_t skipped_ = 0;
+  std::unique_ptr<ClassifierHead> head_;
 };
 
 }  // namespace orthonet

@@ -118,6 +118,28 @@ int Reencode(const ServerConfig& config) {
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log::Info("re-encoded " + std::to_string(*n) + " views in " + std::to_string(s) + " s");
+  // A classifier head was trained on the old descriptors: train it again, as it was, on the new.
+  StatusOr<std::optional<ClassifierRecord>> stored = db->LoadClassifier();
+  if (!stored.ok()) {
+    log::Error("cannot read the classifier head: " + stored.status().message());
+    return 1;
+  }
+  if (stored->has_value()) {
+    log::Info("retraining the classifier head on the new descriptors");
+    ClassifierHead head(*db, fingerprint, encoder->dimension(), FrameCount(frames),
+                        ConcatenatedViewSize(*encoder), config.classifier_threads);
+    if (Status t = head.StartTraining(TrainingFromReport((*stored)->report)); !t.ok()) {
+      log::Error("the classifier head was not retrained (" + t.message() +
+                 "); the memory is re-encoded, call TrainClassifier");
+      return 1;
+    }
+    head.WaitForTraining(std::chrono::steady_clock::time_point::max());
+    if (const HeadStatus h = head.status(); !h.problem.empty() || !h.ready) {
+      log::Error("the classifier head was not retrained: " + h.problem);
+      return 1;
+    }
+    log::Info("classifier head retrained in " + std::to_string(head.status().train_seconds) + " s");
+  }
   return 0;
 }
 
@@ -285,7 +307,8 @@ int Run(const ServerConfig& config) {
   search.index_probe = config.index_probe;
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
       *db, *encoder, frames, config.distance, search,
-      config.unknown_calibration ? std::optional(config.open_set) : std::nullopt);
+      config.unknown_calibration ? std::optional(config.open_set) : std::nullopt,
+      config.classifier_threads);
   if (!memory.ok()) {
     log::Error(memory.status().message());
     health.Shutdown();
@@ -299,6 +322,13 @@ int Run(const ServerConfig& config) {
             std::to_string(counts.views) + " views in " + std::to_string(static_cast<int>(ms)) +
             " ms (descriptors in RAM as " + PrecisionName((*memory)->search_options().precision) +
             ", " + std::to_string((*memory)->descriptor_bytes_per_view()) + " bytes per view)");
+  if (const HeadStatus head = (*memory)->head().status(); head.ready) {
+    log::Info("classifier head loaded: " + std::to_string(head.record->categories.size()) +
+              " outputs, trained on " + std::to_string(head.record->views) +
+              " views; classifier = " + ClassifierModeName(config.classifier));
+  } else if (!head.problem.empty()) {
+    log::Warn("classifier head not used: " + head.problem);
+  }
   if (search.index == SearchIndex::kClusters) {
     const std::size_t lists = (*memory)->index_lists();
     log::Info(lists > 0 ? "search_index = clusters: " + std::to_string(lists) +

@@ -74,6 +74,17 @@ Recognized Recognition::Answer(const LearnedMemory& memory, const PreparedObject
   Recognized out;
   out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
                                        rule_.neighbours, rule_.vote);
+  // The head decides among its own categories; a category taught after its training (the
+  // memory's answer is one it does not know) and an unknown object stay the memory's.
+  Classification& c = out.classification;
+  if (config_.classifier != ClassifierMode::kMemory && c.known && memory.head().Knows(c.category)) {
+    if (std::optional<HeadDecision> d = memory.head().Decide(view->descriptor)) {
+      c.category = d->category;
+      c.confidence = d->probability;
+      out.head_decided = true;
+      out.head_probability = d->probability;
+    }
+  }
   out.frame = object.frame;
   out.frame_id = object.cloud.frame_id;
   out.points = object.as_received().size();
@@ -82,8 +93,18 @@ Recognized Recognition::Answer(const LearnedMemory& memory, const PreparedObject
   return out;
 }
 
+Status Recognition::CheckHead(const LearnedMemory& memory) const {
+  if (config_.classifier != ClassifierMode::kHead || memory.head().ready()) return Status::Ok();
+  const std::string problem = memory.head().status().problem;
+  return FailedPrecondition(
+      "classifier = head but no trained head is loaded" +
+      (problem.empty() ? std::string() : " (" + problem + ")") +
+      ": call TrainClassifier, or run with classifier = auto to let the memory answer meanwhile");
+}
+
 StatusOr<Recognized> Recognition::Recognize(const LearnedMemory& memory, const CloudSource& cloud,
                                             std::size_t top_k, const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(CheckHead(memory));
   ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
   BatchingEncoder::Arrival arrival(queue_);
   ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
@@ -100,6 +121,7 @@ StatusOr<RecognizedScene> Recognition::RecognizeScene(const LearnedMemory& memor
   auto ms = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
+  ORTHONET_RETURN_IF_ERROR(CheckHead(memory));
   // A full queue refuses before the scene is even decoded; its objects are counted once known.
   ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
   RecognizedScene out;

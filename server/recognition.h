@@ -44,6 +44,10 @@ struct Recognized {
   std::size_t points_used = 0;  // after cleanup: what the frame and descriptor were made of
   // Names this view for a following Correct (kept config.recent_views_ttl_seconds).
   std::string view_id;
+  // The classifier head chose classification.category (its softmax probability is also the
+  // confidence); false: the memory did.
+  bool head_decided = false;
+  float head_probability = 0;
 };
 
 // RecognizeScene's answer: the segmentation (its objects' clouds dropped) and, per object kept,
@@ -67,7 +71,8 @@ class Recognition {
   // `queue` is `encoder` when the encoder batches across requests (the CNN), else null.
   Recognition(const ServerConfig& config, const Encoder& encoder, const BatchingEncoder* queue);
 
-  // Top `top_k` candidates (0: 3). RESOURCE_EXHAUSTED when the encoder's queue is full.
+  // Top `top_k` candidates (0: 3). RESOURCE_EXHAUSTED when the encoder's queue is full;
+  // FAILED_PRECONDITION with classifier = head and no usable head.
   StatusOr<Recognized> Recognize(const LearnedMemory& memory, const CloudSource& cloud,
                                  std::size_t top_k, const Caller& caller);
   // Segments the scene (SegmentScene with `options`) and recognizes every object as Recognize
@@ -98,6 +103,8 @@ class Recognition {
   const BatchingEncoder* queue() const { return queue_; }
 
  private:
+  // FAILED_PRECONDITION when config classifier = head and the memory has no usable head.
+  Status CheckHead(const LearnedMemory& memory) const;
   // RESOURCE_EXHAUSTED when the queue cannot take `objects` more.
   Status RoomInQueue(std::size_t objects) const;
   StatusOr<PreparedObject> Prepare(const CloudSource& cloud) const;

@@ -1,5 +1,6 @@
 #include "recognizer_service.h"
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -97,6 +98,30 @@ void FillRecognition(const Recognized& r, v1::RecognizeResponse* resp) {
   }
   FillPose(r.frame, r.frame_id, resp->mutable_pose());
   resp->set_view_id(r.view_id);
+  resp->set_decided_by(r.head_decided ? v1::DECIDER_HEAD : v1::DECIDER_MEMORY);
+  resp->set_head_probability(r.head_probability);
+}
+
+void FillClassifierInfo(const ServerConfig& config, const ClassifierHead& head,
+                        v1::GetClassifierInfoResponse* resp) {
+  const HeadStatus s = head.status();
+  resp->set_mode(ClassifierModeName(config.classifier));
+  resp->set_ready(s.ready);
+  resp->set_training(s.training);
+  resp->set_epoch(static_cast<std::uint32_t>(s.progress.epoch));
+  resp->set_epochs(static_cast<std::uint32_t>(s.progress.epochs));
+  resp->set_loss(s.progress.loss);
+  resp->set_train_accuracy(s.progress.train_accuracy);
+  if (s.record) {
+    resp->set_trained_views(s.record->views);
+    resp->set_trained_last_view_id(s.record->last_view_id);
+    resp->set_encoder_fingerprint(s.record->encoder);
+    for (const std::string& c : s.record->categories) resp->add_categories(c);
+    resp->set_trained_at(s.record->trained_at);
+    resp->set_report(s.record->report);
+  }
+  resp->set_train_seconds(s.train_seconds);
+  resp->set_problem(s.problem);
 }
 
 void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info) {
@@ -464,6 +489,54 @@ grpc::Status RecognizerService::Backup(grpc::ServerContext* ctx, const v1::Backu
     resp->set_seconds(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     call.detail =
         "path=" + path + " bytes=" + std::to_string(*bytes) + " client=" + ClientName(ctx);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status RecognizerService::TrainClassifier(grpc::ServerContext* ctx,
+                                                const v1::TrainClassifierRequest* req,
+                                                v1::TrainClassifierResponse* resp) {
+  return Serve(rpc::kTrainClassifier, ctx, [&](Call& call) -> grpc::Status {
+    HeadTraining training = DefaultHeadTraining();
+    if (req->linear() && req->hidden_layers_size() > 0) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              "linear and hidden_layers exclude each other: a linear softmax has no hidden layer"};
+    }
+    if (req->linear()) training.network.hidden.clear();
+    if (req->hidden_layers_size() > 0) {
+      training.network.hidden.assign(req->hidden_layers().begin(), req->hidden_layers().end());
+    }
+    if (req->epochs() > 0) training.network.epochs = req->epochs();
+    if (req->learning_rate() != 0) training.network.learning_rate = req->learning_rate();
+    if (req->seed() != 0) training.network.seed = req->seed();
+    ClassifierHead& head = call.memory->head();
+    if (Status s = head.StartTraining(training); !s.ok()) return ToGrpc(s);
+    if (req->wait()) {
+      // Until the caller's deadline (the server's clock), or for good without one.
+      const auto left = ctx->deadline() - std::chrono::system_clock::now();
+      const auto until = ctx->deadline() == std::chrono::system_clock::time_point::max()
+                             ? std::chrono::steady_clock::time_point::max()
+                             : std::chrono::steady_clock::now() + left;
+      while (!head.WaitForTraining(
+          std::min(until, std::chrono::steady_clock::now() + std::chrono::milliseconds(200)))) {
+        if (ctx->IsCancelled() || std::chrono::steady_clock::now() >= until) {
+          return {grpc::StatusCode::DEADLINE_EXCEEDED,
+                  "the training goes on in the background; follow it with GetClassifierInfo"};
+        }
+      }
+    }
+    FillClassifierInfo(config_, head, resp->mutable_info());
+    call.detail = "epochs=" + std::to_string(training.network.epochs) +
+                  (req->wait() ? " waited" : "") + " client=" + ClientName(ctx);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status RecognizerService::GetClassifierInfo(grpc::ServerContext* ctx,
+                                                  const v1::GetClassifierInfoRequest*,
+                                                  v1::GetClassifierInfoResponse* resp) {
+  return Serve(rpc::kGetClassifierInfo, ctx, [&](Call& call) -> grpc::Status {
+    FillClassifierInfo(config_, call.memory->head(), resp);
     return grpc::Status::OK;
   });
 }

@@ -60,6 +60,10 @@ class RecognizerService final : public v1::Recognizer::Service {
                               v1::RenameCategoryResponse* resp) override;
   grpc::Status Backup(grpc::ServerContext* ctx, const v1::BackupRequest* req,
                       v1::BackupResponse* resp) override;
+  grpc::Status TrainClassifier(grpc::ServerContext* ctx, const v1::TrainClassifierRequest* req,
+                               v1::TrainClassifierResponse* resp) override;
+  grpc::Status GetClassifierInfo(grpc::ServerContext* ctx, const v1::GetClassifierInfoRequest* req,
+                                 v1::GetClassifierInfoResponse* resp) override;
   grpc::Status GetStats(grpc::ServerContext* ctx, const v1::GetStatsRequest* req,
                         v1::GetStatsResponse* resp) override;
 

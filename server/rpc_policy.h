@@ -26,6 +26,8 @@ inline constexpr RpcPolicy kGetCategory{"GetCategory", Role::kRecognize, false, 
 inline constexpr RpcPolicy kForgetCategory{"ForgetCategory", Role::kManage, true, true};
 inline constexpr RpcPolicy kDeleteView{"DeleteView", Role::kManage, true, true};
 inline constexpr RpcPolicy kRenameCategory{"RenameCategory", Role::kManage, true, true};
+inline constexpr RpcPolicy kTrainClassifier{"TrainClassifier", Role::kManage, true, true};
+inline constexpr RpcPolicy kGetClassifierInfo{"GetClassifierInfo", Role::kRecognize, false, true};
 // A read-only memory can still be backed up.
 inline constexpr RpcPolicy kBackup{"Backup", Role::kManage, false, true};
 // Counters only: answers while the memory loads.

@@ -2,6 +2,7 @@
 
 #include <fstream>
 #include <iterator>
+#include <thread>
 
 namespace orthonet {
 
@@ -134,6 +135,30 @@ Reply<v1::BackupResponse> Client::Backup(const std::string& file_name) {
 
 Reply<v1::GetStatsResponse> Client::GetStats() {
   return Call(&v1::Recognizer::Stub::GetStats, v1::GetStatsRequest());
+}
+
+Reply<v1::TrainClassifierResponse> Client::TrainClassifier(const v1::TrainClassifierRequest& req) {
+  return Call(&v1::Recognizer::Stub::TrainClassifier, req);
+}
+
+Reply<v1::GetClassifierInfoResponse> Client::GetClassifierInfo() {
+  return Call(&v1::Recognizer::Stub::GetClassifierInfo, v1::GetClassifierInfoRequest());
+}
+
+Reply<v1::GetClassifierInfoResponse> Client::TrainClassifierAndWait(
+    v1::TrainClassifierRequest request, std::chrono::milliseconds poll) {
+  request.set_wait(false);
+  Reply<v1::TrainClassifierResponse> started = TrainClassifier(request);
+  Reply<v1::GetClassifierInfoResponse> info;
+  if (!started.ok()) {
+    info.status = started.status;
+    return info;
+  }
+  for (;;) {
+    std::this_thread::sleep_for(poll);
+    info = GetClassifierInfo();
+    if (!info.ok() || !info.response.training()) return info;
+  }
 }
 
 v1::PointCloud CloudFromXyz(std::span<const float> xyz, const std::string& frame_id) {

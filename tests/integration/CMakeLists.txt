@@ -7,6 +7,9 @@ orthonet_daemon_test(orthonet_operations_tests operations_test.cpp orthonet_clie
 orthonet_daemon_test(orthonet_sensor_input_tests sensor_input_test.cpp orthonet_client orthonet_evaluation)
 # Whole frames: real mOSD scenes, depth images, teaching a scene's object by view_id, bad scenes.
 orthonet_daemon_test(orthonet_scene_tests scene_test.cpp orthonet_client orthonet_evaluation)
+# The trained classifier head: training, deciding, edits, restarts, --reencode, bad requests.
+orthonet_daemon_test(orthonet_classifier_head_tests classifier_head_test.cpp orthonet_client
+  orthonet_evaluation)
 # Limits, deadlines, the Unix socket, health Watch.
 orthonet_daemon_test(orthonet_limits_tests limits_test.cpp orthonet_client)
 # Tokens with roles, TLS, mutual TLS (certificates made with the openssl tool).

@@ -73,6 +73,16 @@ class Client {
   // file_name empty: a time-stamped name chosen by the daemon.
   Reply<v1::BackupResponse> Backup(const std::string& file_name = "");
   Reply<v1::GetStatsResponse> GetStats();
+  // The trained classifier head: start a training (request.wait: return when it is done, which
+  // needs options.timeout longer than the training), and follow it.
+  Reply<v1::TrainClassifierResponse> TrainClassifier(
+      const v1::TrainClassifierRequest& request = {});
+  Reply<v1::GetClassifierInfoResponse> GetClassifierInfo();
+  // Starts a training and polls GetClassifierInfo every `poll` until it is over (or the call
+  // fails); the last info tells whether a head is ready or what went wrong.
+  Reply<v1::GetClassifierInfoResponse> TrainClassifierAndWait(
+      v1::TrainClassifierRequest request = {},
+      std::chrono::milliseconds poll = std::chrono::milliseconds(500));
 
   // Waits until the channel is connected (true) or the timeout passes (false).
   bool WaitForConnected(std::chrono::milliseconds timeout);
