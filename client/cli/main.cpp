@@ -1,6 +1,8 @@
 // orthonet: command-line client for orthonetd (teach by hand, recognize a file, inspect memory).
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -9,6 +11,7 @@
 #include <iostream>
 #include <iterator>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bulk_import.h"
@@ -43,6 +46,11 @@ usage:
   orthonet [global options] rename --category NAME --new-name NAME   (merges if NAME exists)
   orthonet [global options] backup [FILE_NAME]    (a copy in the daemon's backup folder)
   orthonet [global options] stats                 (calls, errors, latency per RPC)
+  orthonet [global options] train-classifier [--epochs N] [--hidden 1024,512 | --linear]
+                                   [--seed N] [--background]
+                                   (trains the classifier head on the memory and waits for it,
+                                   printing its progress; --background: start it and return)
+  orthonet [global options] classifier            (the head: ready, training, what it knows)
 
 global options:
   --target HOST:PORT   daemon address (default 127.0.0.1:50051, or $ORTHONET_TARGET)
@@ -68,6 +76,10 @@ struct Args {
   std::uint32_t camera_views = 0;
   std::string scene, image, roi;
   std::uint32_t object = 0, max_objects = 0;
+  std::uint32_t epochs = 0;
+  std::uint64_t seed = 0;
+  std::string hidden;
+  bool linear = false, background = false;
   std::vector<std::string> files;
   orthonet::cli::ImportOptions import;
 };
@@ -125,12 +137,17 @@ int main(int argc, char** argv) {
       return 0;
     } else if (arg == "--json") {
       a.json = true;
+    } else if (arg == "--linear") {
+      a.linear = true;
+    } else if (arg == "--background") {
+      a.background = true;
     } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
                arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--top-k" ||
                arg == "--new-name" || arg == "--token" || arg == "--tls-ca" || arg == "--split" ||
                arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views" ||
                arg == "--scene" || arg == "--object" || arg == "--image" ||
-               arg == "--max-objects" || arg == "--roi") {
+               arg == "--max-objects" || arg == "--roi" || arg == "--epochs" || arg == "--hidden" ||
+               arg == "--seed") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       if (arg == "--target") a.target = v;
@@ -152,6 +169,9 @@ int main(int argc, char** argv) {
       if (arg == "--image") a.image = v;
       if (arg == "--object") a.object = static_cast<std::uint32_t>(std::atoi(v));
       if (arg == "--max-objects") a.max_objects = static_cast<std::uint32_t>(std::atoi(v));
+      if (arg == "--epochs") a.epochs = static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10));
+      if (arg == "--seed") a.seed = std::strtoull(v, nullptr, 10);
+      if (arg == "--hidden") a.hidden = v;
     } else if (arg.rfind("--", 0) == 0) {
       return Usage("unknown option " + arg);
     } else if (a.command.empty()) {
@@ -269,7 +289,9 @@ int main(int argc, char** argv) {
     } else {
       const auto& x = r.response;
       std::cout << x.category() << (x.known() ? "" : " (not close to anything taught)")
-                << "  distance " << x.distance() << "  confidence " << x.confidence() << "\n";
+                << "  distance " << x.distance() << "  confidence " << x.confidence()
+                << (x.decided_by() == orthonet::v1::DECIDER_HEAD ? "  (decided by the head)" : "")
+                << "\n";
       for (const auto& c : x.candidates()) {
         std::cout << "  " << std::left << std::setw(24) << c.category() << c.distance() << "\n";
       }
@@ -388,6 +410,65 @@ int main(int argc, char** argv) {
                   << " past their deadline; network busy "
                   << static_cast<double>(q.busy_microseconds()) / 1e6 << " s\n";
       }
+    }
+  } else if (a.command == "train-classifier") {
+    orthonet::v1::TrainClassifierRequest req;
+    req.set_linear(a.linear);
+    for (std::size_t p = 0; p < a.hidden.size();) {
+      const std::size_t q = std::min(a.hidden.find(',', p), a.hidden.size());
+      const unsigned long width = std::strtoul(a.hidden.substr(p, q - p).c_str(), nullptr, 10);
+      if (width == 0) return Usage("--hidden takes widths like 1024,512,256,128");
+      req.add_hidden_layers(static_cast<std::uint32_t>(width));
+      p = q + 1;
+    }
+    req.set_epochs(a.epochs);
+    req.set_seed(a.seed);
+    auto started = client.TrainClassifier(req);
+    if (!started.ok()) return Fail(started.status);
+    orthonet::v1::GetClassifierInfoResponse info = started.response.info();
+    std::uint32_t shown = 0;
+    while (!a.background && info.training()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      auto r = client.GetClassifierInfo();
+      if (!r.ok()) return Fail(r.status);
+      info = r.response;
+      if (!a.json && info.epoch() != shown && info.training()) {
+        shown = info.epoch();
+        std::cerr << "\repoch " << info.epoch() << "/" << info.epochs() << "  loss " << info.loss()
+                  << "  train accuracy " << info.train_accuracy() << "   " << std::flush;
+      }
+    }
+    if (!a.json && !a.background) std::cerr << "\n";
+    if (a.json) {
+      PrintJson(info);
+    } else if (a.background) {
+      std::cout << "training started; follow it with: orthonet classifier\n";
+    } else if (!info.ready() || !info.problem().empty()) {
+      std::cerr << "orthonet: the training did not give a head: " << info.problem() << "\n";
+      return 1;
+    } else {
+      std::cout << "head trained on " << info.trained_views() << " views of "
+                << info.categories_size() << " categories in " << info.train_seconds()
+                << " s (train accuracy " << info.train_accuracy()
+                << "); classifier = " << info.mode() << "\n";
+    }
+  } else if (a.command == "classifier") {
+    auto r = client.GetClassifierInfo();
+    if (!r.ok()) return Fail(r.status);
+    const auto& x = r.response;
+    if (a.json) {
+      PrintJson(x);
+    } else {
+      std::cout << "classifier = " << x.mode() << "; head " << (x.ready() ? "ready" : "none")
+                << (x.training() ? ", training" : "") << "\n";
+      if (x.training()) std::cout << "epoch " << x.epoch() << " of " << x.epochs() << "\n";
+      if (x.ready()) {
+        std::cout << "trained on " << x.trained_views() << " views (up to view "
+                  << x.trained_last_view_id() << ") in " << x.train_seconds() << " s; outputs:";
+        for (const auto& c : x.categories()) std::cout << " " << (c.empty() ? "(forgotten)" : c);
+        std::cout << "\n";
+      }
+      if (!x.problem().empty()) std::cout << "problem: " << x.problem() << "\n";
     }
   } else if (a.command == "backup") {
     if (a.files.size() > 1) return Usage("backup takes at most one file name");

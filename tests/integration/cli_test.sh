@@ -48,6 +48,16 @@ status=0; o teach --category box --scene "$scene" --object 99 2>/dev/null || sta
 [ "$status" = 1 ] || fail "teach --object beyond the scene's objects should exit 1, got $status"
 o forget --category box >/dev/null
 
+# The classifier head: trained (waiting, with progress), then it decides for what it knows.
+out=$(o train-classifier --epochs 100 --hidden 32 2>/dev/null)
+echo "$out"
+grep -q "head trained on 27 views of 9 categories" <<<"$out" || fail "train-classifier: $out"
+o classifier | grep -q "head ready" || fail "classifier info"
+out=$(o recognize "$shared"/datasets/modelnet10/toilet/train/toilet_0001.pcd)
+grep -q "decided by the head" <<<"$out" || fail "recognize with a head: $out"
+status=0; o train-classifier --hidden 0 2>/dev/null || status=$?
+[ "$status" = 2 ] || fail "train-classifier --hidden 0 should exit 2, got $status"
+
 # Exit statuses: 1 for a daemon error, 2 for bad usage.
 status=0; o forget --category nothing 2>/dev/null || status=$?
 [ "$status" = 1 ] || fail "forget of an unknown category should exit 1, got $status"

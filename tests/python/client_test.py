@@ -161,6 +161,19 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(e.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)
         self.assertIn("no support plane", e.exception.details())
 
+    def test_6_classifier_head(self):
+        c = self.client
+        categories = sorted(x.name for x in c.list_categories().categories)
+        trained = c.train_classifier(wait=True, epochs=20, hidden_layers=[16], seed=2)
+        self.assertTrue(trained.info.ready, trained.info.problem)
+        self.assertEqual(list(c.get_classifier_info().categories), categories)
+        answer = c.recognize(pcd("chair", "train", "chair_0001.pcd"))
+        self.assertEqual(answer.decided_by, orthonet.pb.DECIDER_HEAD)
+        self.assertEqual(answer.category, "chair")
+        with self.assertRaises(grpc.RpcError) as e:
+            c.train_classifier(linear=True, hidden_layers=[8])
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+
 
 if __name__ == "__main__":
     if len(sys.argv) != 3:

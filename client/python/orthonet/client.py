@@ -163,3 +163,14 @@ class Client:
 
     def get_stats(self):
         return self._call(self._stub.GetStats, pb.GetStatsRequest())
+
+    def train_classifier(self, wait=False, timeout=None, **settings):
+        """Trains the classifier head (settings: the fields of TrainClassifierRequest, e.g.
+        epochs=50, hidden_layers=[256], linear=True, seed=3). wait=True returns when the training
+        is done, within `timeout` seconds (default: this client's timeout)."""
+        request = pb.TrainClassifierRequest(wait=wait, **settings)
+        return self._stub.TrainClassifier(request, timeout=timeout or self.timeout,
+                                          metadata=self._metadata)
+
+    def get_classifier_info(self):
+        return self._call(self._stub.GetClassifierInfo, pb.GetClassifierInfoRequest())
