@@ -1,4 +1,5 @@
 // The libtorch backend of DescriptorClassifier, built as a module (classifier_backend.h).
+#include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -18,6 +19,21 @@ constexpr std::string_view kMagic = "orthonet-classifier 1\n";
 std::mutex& TorchMutex() {
   static std::mutex mu;
   return mu;
+}
+
+// Under TorchMutex. libtorch's count does not reach OpenBLAS, whose own pool (one thread per
+// core) then runs every product: a daemon asked for one thread would train on all cores, and a
+// one-row prediction waits for busy cores (11 ms instead of 1.7 ms for the paper's network on
+// a loaded machine). So OpenBLAS is told too, when it is the BLAS loaded. Setting a count is not
+// free; it changes only when classifiers differ.
+void UseThreads(unsigned threads) {
+  static const auto openblas_set_num_threads =
+      reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  static int current = 0;
+  if (current == static_cast<int>(threads)) return;
+  current = static_cast<int>(threads);
+  torch::set_num_threads(current);
+  if (openblas_set_num_threads) openblas_set_num_threads(current);
 }
 
 // The descriptor as the network sees it: as it is, or its views max-pooled into one block.
@@ -131,7 +147,7 @@ StatusOr<std::unique_ptr<ClassifierModel>> Train(
   impl->classes_ = classes;
 
   std::lock_guard lock(TorchMutex());
-  torch::set_num_threads(static_cast<int>(options.threads));
+  UseThreads(options.threads);
   torch::manual_seed(options.seed);
   torch::Tensor x = impl->Inputs(rows, n);
   torch::Tensor y = torch::empty({static_cast<std::int64_t>(n)}, torch::kLong);
@@ -185,7 +201,7 @@ StatusOr<std::vector<float>> TorchModel::PredictBatch(std::span<const float> row
   std::vector<float> out(count * classes_);
   if (count == 0) return out;
   std::lock_guard lock(TorchMutex());
-  torch::set_num_threads(static_cast<int>(options_.threads));
+  UseThreads(options_.threads);
   torch::NoGradGuard no_grad;
   const torch::Tensor x = (Inputs(rows, count) - mean) * scale;
   const torch::Tensor p = torch::softmax(net->forward(x), 1).contiguous();
