@@ -73,8 +73,7 @@ if(NOT ORTHONET_FUZZ)
   target_include_directories(orthonet_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_definitions(orthonet_classifier PRIVATE
     ORTHONET_CLASSIFIER_MODULE_BUILD="$<TARGET_FILE:orthonet_torch_classifier>"
-    ORTHONET_CLASSIFIER_MODULE_INSTALLED="${CMAKE_INSTALL_FULL_LIBDIR}/orthonet/$<TARGET_FILE_NAME:orthonet_torch_classifier>"
-    ORTHONET_INSTALL_BINDIR="${CMAKE_INSTALL_FULL_BINDIR}")
+    ORTHONET_CLASSIFIER_MODULE_RELATIVE="${CMAKE_INSTALL_LIBDIR}/orthonet/$<TARGET_FILE_NAME:orthonet_torch_classifier>")
   add_dependencies(orthonet_classifier orthonet_torch_classifier)
   set_target_properties(orthonet_classifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()

@@ -122,6 +122,7 @@ void FillClassifierInfo(const ServerConfig& config, const ClassifierHead& head,
   }
   resp->set_train_seconds(s.train_seconds);
   resp->set_problem(s.problem);
+  resp->set_module_path(ClassifierModulePath());
 }
 
 void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info) {

@@ -104,6 +104,7 @@ TEST_F(ClassifierHeadTest, TheHeadDecidesForItsCategoriesAndTheMemoryForNewOnes)
   EXPECT_FALSE(info.encoder_fingerprint().empty());
   EXPECT_GT(info.trained_at(), 0);
   EXPECT_THAT(info.report(), HasSubstr("\"epochs\":40"));
+  EXPECT_THAT(info.module_path(), HasSubstr("liborthonet_torch_classifier.so"));
 
   // Test objects of the trained categories: the head answers, and mostly right.
   int right = 0, total = 0;

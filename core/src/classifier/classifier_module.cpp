@@ -13,14 +13,25 @@ namespace {
 
 std::vector<std::string> Candidates() {
   if (const char* env = std::getenv("ORTHONET_CLASSIFIER_MODULE"); env && *env) return {env};
+  std::vector<std::string> out;
+  // Installed: PREFIX/bin/orthonetd and PREFIX/LIBDIR/orthonet/MODULE, wherever PREFIX is.
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const bool installed = !ec && exe.parent_path() == std::filesystem::path(ORTHONET_INSTALL_BINDIR);
-  if (installed) return {ORTHONET_CLASSIFIER_MODULE_INSTALLED, ORTHONET_CLASSIFIER_MODULE_BUILD};
-  return {ORTHONET_CLASSIFIER_MODULE_BUILD, ORTHONET_CLASSIFIER_MODULE_INSTALLED};
+  if (!ec) {
+    out.push_back((exe.parent_path().parent_path() / ORTHONET_CLASSIFIER_MODULE_RELATIVE)
+                      .lexically_normal()
+                      .string());
+  }
+  out.push_back(ORTHONET_CLASSIFIER_MODULE_BUILD);  // the build tree's
+  return out;
 }
 
 }  // namespace
+
+std::string& LoadedModulePath() {
+  static std::string path;
+  return path;
+}
 
 StatusOr<const ClassifierBackend*> LoadClassifierBackend() {
   static std::once_flag once;
@@ -41,6 +52,7 @@ StatusOr<const ClassifierBackend*> LoadClassifierBackend() {
         continue;
       }
       loaded = entry();
+      LoadedModulePath() = path;
       return;
     }
     loaded = FailedPrecondition(

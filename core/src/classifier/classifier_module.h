@@ -1,7 +1,9 @@
 // Finds and loads the classifier's backend module once per process: $ORTHONET_CLASSIFIER_MODULE,
-// else the installed module when the program runs from the install prefix, else the build
-// tree's (both paths are set at configure time).
+// else the one installed beside the program (../LIBDIR/orthonet/ from its bin folder), else the
+// build tree's.
 #pragma once
+
+#include <string>
 
 #include "classifier_backend.h"
 
@@ -9,5 +11,7 @@ namespace orthonet {
 
 // FAILED_PRECONDITION naming the paths tried and dlopen's reason when no module loads.
 StatusOr<const ClassifierBackend*> LoadClassifierBackend();
+// The module's path once loaded, else empty.
+std::string& LoadedModulePath();
 
 }  // namespace orthonet

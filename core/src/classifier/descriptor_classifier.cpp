@@ -87,6 +87,8 @@ StatusOr<std::vector<float>> DescriptorClassifier::PredictBatch(std::span<const 
   return model_->PredictBatch(rows, count);
 }
 
+std::string ClassifierModulePath() { return LoadedModulePath(); }
+
 StatusOr<std::vector<float>> DescriptorClassifier::Predict(std::span<const float> d) const {
   return PredictBatch(d, 1);
 }

@@ -85,4 +85,7 @@ class DescriptorClassifier {
   std::unique_ptr<ClassifierModel> model_;
 };
 
+// The path of the libtorch module once a classifier was trained or read, else empty.
+std::string ClassifierModulePath();
+
 }  // namespace orthonet
