@@ -62,9 +62,9 @@ if(NOT ORTHONET_FUZZ)
   target_link_libraries(orthonet_torch_classifier PRIVATE orthonet_warnings torch)
   set_target_properties(orthonet_torch_classifier PROPERTIES CXX_VISIBILITY_PRESET hidden)
   # Its own Debian package (orthonet-classifier, deploy/CMakeLists.txt): libtorch only comes
-  # with it.
+  # with it. Two levels below LIBDIR: a private module, not a library for ldconfig.
   install(TARGETS orthonet_torch_classifier
-          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orthonet COMPONENT classifier)
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orthonet/modules COMPONENT classifier)
 
   add_library(orthonet_classifier src/classifier/descriptor_classifier.cpp
                                   src/classifier/classifier_module.cpp)
@@ -73,7 +73,7 @@ if(NOT ORTHONET_FUZZ)
   target_include_directories(orthonet_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_definitions(orthonet_classifier PRIVATE
     ORTHONET_CLASSIFIER_MODULE_BUILD="$<TARGET_FILE:orthonet_torch_classifier>"
-    ORTHONET_CLASSIFIER_MODULE_RELATIVE="${CMAKE_INSTALL_LIBDIR}/orthonet/$<TARGET_FILE_NAME:orthonet_torch_classifier>")
+    ORTHONET_CLASSIFIER_MODULE_RELATIVE="${CMAKE_INSTALL_LIBDIR}/orthonet/modules/$<TARGET_FILE_NAME:orthonet_torch_classifier>")
   add_dependencies(orthonet_classifier orthonet_torch_classifier)
   set_target_properties(orthonet_classifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()

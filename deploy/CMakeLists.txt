@@ -97,11 +97,13 @@ add_custom_command(OUTPUT ${_doc}/changelog.gz
   COMMAND gzip -9nc ${_doc}/changelog > ${_doc}/changelog.gz
   DEPENDS ${_doc}/changelog VERBATIM)
 add_custom_target(orthonet_package_docs ALL DEPENDS ${_doc}/changelog.gz ${_pages})
-foreach(_pkg orthonet orthonet-dev)
+foreach(_pkg orthonet orthonet-dev orthonet-classifier)
   if(_pkg STREQUAL "orthonet")
     set(_component runtime)
-  else()
+  elseif(_pkg STREQUAL "orthonet-dev")
     set(_component dev)
+  else()
+    set(_component classifier)
   endif()
   install(FILES debian/copyright ${_doc}/changelog.gz
           DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/${_pkg} COMPONENT ${_component})
@@ -114,7 +116,7 @@ set(CPACK_PACKAGE_CONTACT "${ORTHONET_PACKAGE_MAINTAINER}")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
-set(CPACK_COMPONENTS_ALL runtime dev)
+set(CPACK_COMPONENTS_ALL runtime dev classifier)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
@@ -125,6 +127,9 @@ set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME orthonet)
 # daemon and the CLI do not need them).
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "python3")
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_RECOMMENDS "python3-grpcio, python3-protobuf")
+# The trained classifier head (TrainClassifier) needs libtorch: its module is a package of its
+# own, so that a robot that does not train one does not install libtorch (200 MB).
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_SUGGESTS "orthonet-classifier")
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/conffiles ${CMAKE_CURRENT_SOURCE_DIR}/debian/postinst
     ${CMAKE_CURRENT_SOURCE_DIR}/debian/prerm ${CMAKE_CURRENT_SOURCE_DIR}/debian/postrm)
@@ -151,4 +156,14 @@ set(CPACK_COMPONENT_DEV_DESCRIPTION
 The static orthonet::client library and its headers (one method per RPC of
 orthonet.v1.Recognizer, each with a deadline), with the generated API and a
 CMake package: find_package(orthonet CONFIG) and link orthonet::client.")
+set(CPACK_DEBIAN_CLASSIFIER_PACKAGE_NAME orthonet-classifier)
+set(CPACK_DEBIAN_CLASSIFIER_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_CLASSIFIER_PACKAGE_DEPENDS "orthonet (= ${PROJECT_VERSION})")
+# OpenBLAS trains about five times faster than the reference BLAS libtorch falls back to.
+set(CPACK_DEBIAN_CLASSIFIER_PACKAGE_RECOMMENDS "libopenblas0-pthread")
+set(CPACK_COMPONENT_CLASSIFIER_DESCRIPTION
+    "trained classifier head for the orthonet recognition daemon
+The libtorch module that orthonetd loads to train and run the paper's trained
+classifier over its learned memory (TrainClassifier; docs/api.md). Without
+this package the daemon recognizes by its memory alone.")
 include(CPack)

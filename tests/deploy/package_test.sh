@@ -28,7 +28,7 @@ installed=0
 cleanup() {
   if [ -n "$pid" ]; then kill "$pid" 2>/dev/null; wait "$pid" 2>/dev/null || true; fi
   if [ "$installed" -eq 1 ]; then
-    DEBIAN_FRONTEND=noninteractive apt-get purge -y -q orthonet orthonet-dev >/dev/null 2>&1 || true
+    DEBIAN_FRONTEND=noninteractive apt-get purge -y -q orthonet orthonet-dev orthonet-classifier >/dev/null 2>&1 || true
   fi
   rm -rf "$work"
 }
@@ -48,7 +48,13 @@ step "cpack -G DEB"
   { cat "$work/cpack.log"; fail "cpack"; }
 deb=$(ls "$work"/out/orthonet_*_amd64.deb)
 dev=$(ls "$work"/out/orthonet-dev_*_amd64.deb)
-ls -l "$deb" "$dev"
+head=$(ls "$work"/out/orthonet-classifier_*_amd64.deb)
+ls -l "$deb" "$dev" "$head"
+dpkg-deb --info "$head" | grep -E '^ (Package|Version|Depends|Recommends):'
+dpkg-deb -f "$head" Depends | grep -q libtorch || fail "orthonet-classifier does not depend on libtorch"
+dpkg-deb -f "$deb" Depends | grep -q torch && fail "orthonet itself depends on libtorch"
+echo "--- dpkg -c ${head##*/}"
+dpkg -c "$head"
 dpkg-deb --info "$deb"
 dpkg-deb --info "$dev" | grep -E '^ (Package|Version|Depends):'
 echo "--- dpkg -c ${deb##*/}"
@@ -58,16 +64,16 @@ dpkg -c "$dev"
 
 step "lintian (errors fail; what it still says is explained in docs/packaging.md)"
 lintian_status=0
-lintian --fail-on error --display-info "$deb" "$dev" || lintian_status=$?
+lintian --fail-on error --display-info "$deb" "$dev" "$head" || lintian_status=$?
 [ "$lintian_status" -eq 0 ] || fail "lintian reports errors"
 
-step "apt-get install ./${deb##*/} ./${dev##*/}"
+step "apt-get install ./${deb##*/} ./${dev##*/} ./${head##*/}"
 # systemd's own folder for DynamicUser= state (it makes it once and keeps it): made here if it is
 # missing, so that the memory simulated below can go in it.
 [ -d /var/lib/private ] || install -d -m 0700 /var/lib/private
 snapshot >"$work/before"
 installed=1
-DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "$deb" "$dev" \
+DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "$deb" "$dev" "$head" \
   >"$work/apt.log" 2>&1 || { cat "$work/apt.log"; fail "apt-get install"; }
 model=/usr/share/orthonet/models/mobilenetv2-12-int8-dequant-f32.onnx
 for f in /usr/bin/orthonetd /usr/bin/orthonet /usr/bin/orthonet-eval "$model" \
@@ -148,6 +154,14 @@ for f in "$m"/chair/train/chair_0001.pcd "$m"/table/train/table_0002.pcd; do
 done
 cli recognize "$m"/chair/test/chair_0890.pcd
 echo "ok   taught 6 views through the installed CLI, a taught chair and table recognized"
+# The installed daemon finds the installed libtorch module and trains a head with it.
+cli train-classifier --epochs 20 | grep -q "head trained on 6 views of 2 categories" ||
+  fail "the installed daemon did not train a classifier head"
+cli --json recognize "$m"/chair/train/chair_0001.pcd | grep -q '"decided_by": "DECIDER_HEAD"' ||
+  fail "the trained head does not decide"
+cli --json classifier | grep -q '"module_path": "/usr/lib/orthonet/modules/liborthonet_torch_classifier.so"' ||
+  { cli --json classifier; fail "the head did not come from the installed module"; }
+echo "ok   a classifier head trained with the installed module, and it decides"
 
 step "the Python client from dist-packages"
 # Byte code is written as for any user (the purge check below then covers its removal).

@@ -14,7 +14,7 @@ namespace {
 std::vector<std::string> Candidates() {
   if (const char* env = std::getenv("ORTHONET_CLASSIFIER_MODULE"); env && *env) return {env};
   std::vector<std::string> out;
-  // Installed: PREFIX/bin/orthonetd and PREFIX/LIBDIR/orthonet/MODULE, wherever PREFIX is.
+  // Installed: PREFIX/bin/orthonetd and PREFIX/LIBDIR/orthonet/modules/MODULE, wherever PREFIX is.
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {

@@ -1,6 +1,6 @@
 // Finds and loads the classifier's backend module once per process: $ORTHONET_CLASSIFIER_MODULE,
-// else the one installed beside the program (../LIBDIR/orthonet/ from its bin folder), else the
-// build tree's.
+// else the one installed beside the program (../LIBDIR/orthonet/modules/ from its bin folder), else
+// the build tree's.
 #pragma once
 
 #include <string>
