@@ -33,3 +33,10 @@ add_executable(orthonet_classifier_tests classifier/descriptor_classifier_test.c
 target_link_libraries(orthonet_classifier_tests PRIVATE
   orthonet_classifier orthonet_warnings GTest::gtest_main)
 gtest_discover_tests(orthonet_classifier_tests DISCOVERY_TIMEOUT 60)
+
+# Without the module (the optional package not installed): its own process, since the module is
+# looked for once per process.
+add_executable(orthonet_classifier_missing_module_tests classifier/missing_module_test.cpp)
+target_link_libraries(orthonet_classifier_missing_module_tests PRIVATE
+  orthonet_classifier orthonet_warnings GTest::gtest_main GTest::gmock)
+gtest_discover_tests(orthonet_classifier_missing_module_tests DISCOVERY_TIMEOUT 60)

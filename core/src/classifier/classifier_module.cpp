@@ -57,7 +57,8 @@ StatusOr<const ClassifierBackend*> LoadClassifierBackend() {
     }
     loaded = FailedPrecondition(
         "the trained classifier needs its libtorch module, which could not be loaded "
-        "(install libtorch1.13, or set ORTHONET_CLASSIFIER_MODULE); tried:" +
+        "(install the orthonet-classifier package, which brings libtorch1.13, or set "
+        "ORTHONET_CLASSIFIER_MODULE); tried:" +
         tried);
   });
   return loaded;
