@@ -230,13 +230,18 @@ void ClassifierHead::Train(HeadTraining training) {
   done_.notify_all();
 }
 
-std::optional<HeadDecision> ClassifierHead::Decide(std::span<const float> descriptor) const {
+std::optional<HeadDecision> ClassifierHead::Decide(std::span<const float> descriptor,
+                                                   std::string_view memory_category) const {
   std::shared_ptr<const Loaded> loaded;
   {
     std::lock_guard lock(mu_);
     loaded = loaded_;
   }
-  if (!loaded) return std::nullopt;
+  if (!loaded || memory_category.empty() ||
+      std::find(loaded->categories.begin(), loaded->categories.end(), memory_category) ==
+          loaded->categories.end()) {
+    return std::nullopt;
+  }
   StatusOr<std::vector<float>> p = loaded->classifier->Predict(descriptor);
   if (!p.ok()) return std::nullopt;
   std::map<std::string, float> by_category;
@@ -248,13 +253,6 @@ std::optional<HeadDecision> ClassifierHead::Decide(std::span<const float> descri
       std::max_element(by_category.begin(), by_category.end(),
                        [](const auto& a, const auto& b) { return a.second < b.second; });
   return HeadDecision{best->first, best->second};
-}
-
-bool ClassifierHead::Knows(std::string_view category) const {
-  std::lock_guard lock(mu_);
-  if (!loaded_ || category.empty()) return false;
-  return std::find(loaded_->categories.begin(), loaded_->categories.end(), category) !=
-         loaded_->categories.end();
 }
 
 bool ClassifierHead::ready() const {

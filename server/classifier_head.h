@@ -82,10 +82,12 @@ class ClassifierHead {
   // Waits until no training runs or `deadline` passes; true if none runs.
   bool WaitForTraining(std::chrono::steady_clock::time_point deadline);
 
-  // The head's answer for a query descriptor (its own frame); nullopt without a usable head.
-  std::optional<HeadDecision> Decide(std::span<const float> descriptor) const;
-  // True when a usable head has an output for `category`.
-  bool Knows(std::string_view category) const;
+  // The head's answer for a query descriptor (its own frame) whose memory answer is
+  // `memory_category`; nullopt without a usable head or when the head has no output for that
+  // category (taught after the training: the memory's to answer). One snapshot of the head
+  // serves both the check and the prediction.
+  std::optional<HeadDecision> Decide(std::span<const float> descriptor,
+                                     std::string_view memory_category) const;
   bool ready() const;
 
   // The memory's edits, after they were committed (the store updated its copy in the same

@@ -77,8 +77,8 @@ Recognized Recognition::Answer(const LearnedMemory& memory, const PreparedObject
   // The head decides among its own categories; a category taught after its training (the
   // memory's answer is one it does not know) and an unknown object stay the memory's.
   Classification& c = out.classification;
-  if (config_.classifier != ClassifierMode::kMemory && c.known && memory.head().Knows(c.category)) {
-    if (std::optional<HeadDecision> d = memory.head().Decide(view->descriptor)) {
+  if (config_.classifier != ClassifierMode::kMemory && c.known) {
+    if (std::optional<HeadDecision> d = memory.head().Decide(view->descriptor, c.category)) {
       c.category = d->category;
       c.confidence = d->probability;
       out.head_decided = true;
