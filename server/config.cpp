@@ -1,5 +1,7 @@
 #include "config.h"
 
+#include "orthonet/storage/memory_store.h"
+
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -202,8 +204,12 @@ const std::vector<Option>& Options() {
           "listen", "address to serve on: host:port, or unix:/path/to.sock",
           [](ServerConfig& c) -> std::string& { return c.listen; }, "host:port or unix:PATH"),
       Text(
-          "database", "SQLite file holding the learned memory (created if missing)",
-          [](ServerConfig& c) -> std::string& { return c.database; }, "a file path"),
+          "database",
+          "where the learned memory lives: an SQLite file (created if missing), or a PostgreSQL "
+          "database shared by a fleet of daemons, postgresql://USER@HOST:PORT/DATABASE (a libpq "
+          "URI; put the password in ~/.pgpass or PGPASSFILE, or PGPASSWORD, not in the URI)",
+          [](ServerConfig& c) -> std::string& { return c.database; },
+          "a file path or postgresql:// URI"),
       Bool("read_only",
            "true: serve an existing memory without ever writing the file (Recognize and the read "
            "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
@@ -515,8 +521,9 @@ const std::vector<Option>& Options() {
           [](ServerConfig& c) -> std::uint32_t& { return c.recent_views_ttl_seconds; }),
       Number<std::uint32_t>(
           "sync_interval_ms",
-          "how often to pick up what other processes sharing the database committed, in ms "
-          "(0 = never)",
+          "how often to look at the memory's change log for what other processes sharing it "
+          "committed, in ms (0 = never); a PostgreSQL memory also wakes every daemon at once on "
+          "each commit",
           [](ServerConfig& c) -> std::uint32_t& { return c.sync_interval_ms; }),
       Number<std::uint32_t>(
           "shutdown_grace_ms",
@@ -609,6 +616,12 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
       cl.reencode = true;
       continue;
     }
+    if (arg == "--copy-memory") {
+      if (i + 2 >= argc) return InvalidArgument("--copy-memory needs FROM and TO");
+      cl.copy_memory = {argv[i + 1], argv[i + 2]};
+      i += 2;
+      continue;
+    }
     if (arg.rfind("--", 0) != 0) return InvalidArgument("unexpected argument '" + arg + "'");
     std::string key = arg.substr(2), value;
     if (auto eq = key.find('='); eq != std::string::npos) {
@@ -660,7 +673,8 @@ std::string HelpText() {
   os << "orthonetd: OrthographicNet object category learning and recognition daemon (gRPC)\n\n"
         "usage: orthonetd [--config FILE] [--KEY VALUE ...]\n\n"
         "Serves orthonet.v1.Recognizer, grpc.health.v1.Health and server reflection. The learned\n"
-        "memory lives in an SQLite file; every Teach/Correct that returns OK is on disk.\n"
+        "memory lives in an SQLite file or a PostgreSQL database shared by several daemons;\n"
+        "every Teach/Correct that returns OK is on disk.\n"
         "Stops cleanly on SIGTERM or SIGINT.\n\n"
         "  --config FILE   read 'key = value' lines from FILE; flags override it\n"
         "  --help          this text\n"
@@ -668,7 +682,11 @@ std::string HelpText() {
         "  --version       print the version, the encoder's fingerprint and the model's sha256\n"
         "  --reencode      recompute every stored descriptor from the stored raw views with the\n"
         "                  configured encoder (after changing encoder settings), then exit;\n"
-        "                  one transaction: all views or none\n\n"
+        "                  one transaction: all views or none\n"
+        "  --copy-memory FROM TO\n"
+        "                  copy the whole memory FROM (an SQLite file or postgresql:// URI) into\n"
+        "                  the empty memory TO (either kind), check the copy by counts and\n"
+        "                  descriptor checksums, then exit; stop the daemons writing FROM first\n\n"
         "keys (as flags: --key value, '-' or '_'), with defaults:\n";
   const ServerConfig defaults;
   for (const Option& o : Options()) {
@@ -715,7 +733,12 @@ std::string HelpMarkdown() {
 
 std::string DescribeConfig(const ServerConfig& config) {
   std::ostringstream os;
-  for (const Option& o : Options()) os << o.key << " = " << o.get(config) << "\n";
+  for (const Option& o : Options()) {
+    // A password written into the database URI stays out of the log.
+    os << o.key << " = "
+       << (o.key == std::string_view("database") ? RedactedLocation(o.get(config)) : o.get(config))
+       << "\n";
+  }
   return os.str();
 }
 

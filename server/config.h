@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "classifier_mode.h"
@@ -104,7 +105,7 @@ struct ServerConfig {
   std::uint32_t recent_views = 4096;
   std::uint32_t recent_views_ttl_seconds = 900;
   // How often to look for commits of other processes sharing the database file (0 = never).
-  std::uint32_t sync_interval_ms = 500;
+  std::uint32_t sync_interval_ms = 100;
   // On SIGTERM/SIGINT, how long the calls already running may take to finish before they are
   // cancelled. Idle client connections do not hold the shutdown up.
   std::uint32_t shutdown_grace_ms = 5000;
@@ -124,6 +125,8 @@ struct CommandLine {
   bool help_markdown = false;
   bool version = false;
   bool reencode = false;
+  // --copy-memory FROM TO.
+  std::optional<std::pair<std::string, std::string>> copy_memory;
 };
 
 // Parses the file (--config) and the flags, then checks the keys against each other (Validate).

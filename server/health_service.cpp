@@ -7,7 +7,21 @@ namespace orthonet {
 using grpc::health::v1::HealthCheckResponse;
 
 bool HealthService::Known(const std::string& service) {
-  return service.empty() || service == "orthonet.v1.Recognizer";
+  return service.empty() || service == "orthonet.v1.Recognizer" || service == kStoreService;
+}
+
+bool HealthService::Serving(const std::string& service) const {
+  return service == kStoreService ? serving_ && store_reachable_ : serving_;
+}
+
+void HealthService::SetStoreReachable(bool reachable) {
+  {
+    std::lock_guard lock(mu_);
+    if (shut_down_ || store_reachable_ == reachable) return;
+    store_reachable_ = reachable;
+    ++version_;
+  }
+  changed_.notify_all();
 }
 
 void HealthService::Set(bool serving) {
@@ -35,10 +49,12 @@ grpc::Status HealthService::Check(grpc::ServerContext*,
                                   HealthCheckResponse* resp) {
   if (!Known(req->service())) {
     return {grpc::StatusCode::NOT_FOUND, "unknown service '" + req->service() +
-                                             "'; orthonetd reports '' and orthonet.v1.Recognizer"};
+                                             "'; orthonetd reports '', orthonet.v1.Recognizer "
+                                             "and orthonet.v1.MemoryStore"};
   }
   std::lock_guard lock(mu_);
-  resp->set_status(serving_ ? HealthCheckResponse::SERVING : HealthCheckResponse::NOT_SERVING);
+  resp->set_status(Serving(req->service()) ? HealthCheckResponse::SERVING
+                                           : HealthCheckResponse::NOT_SERVING);
   return grpc::Status::OK;
 }
 
@@ -72,9 +88,9 @@ grpc::Status HealthService::WatchUntilDone(grpc::ServerContext* ctx, const std::
     if (sent != version_) {
       sent = version_;
       HealthCheckResponse resp;
-      resp.set_status(!known     ? HealthCheckResponse::SERVICE_UNKNOWN
-                      : serving_ ? HealthCheckResponse::SERVING
-                                 : HealthCheckResponse::NOT_SERVING);
+      resp.set_status(!known             ? HealthCheckResponse::SERVICE_UNKNOWN
+                      : Serving(service) ? HealthCheckResponse::SERVING
+                                         : HealthCheckResponse::NOT_SERVING);
       const bool last = shut_down_;
       lock.unlock();
       if (!writer->Write(resp) || last) return grpc::Status::OK;  // client gone, or shutting down

@@ -1,9 +1,13 @@
 // LearnedMemory: the daemon's one learned memory, kept identical in its store (MemoryStore) and in
 // RAM (InstanceMemory). Writes go to disk first, then to RAM, under one exclusive lock, so a reader
 // never sees a view that is not committed, and a Teach acknowledged to one client is seen by the
-// next Recognize of any client. Reads share the lock.
+// next Recognize of any client. Reads share the lock. Other processes' writes arrive through the
+// store's change log (CatchUp): RAM is the memory as of version(), a prefix of that log.
 #pragma once
 
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <initializer_list>
 #include <memory>
 #include <optional>
@@ -48,14 +52,15 @@ class LearnedMemory {
   const ClassifierHead& head() const { return *head_; }
 
   // Operator edits: disk first, then RAM, under the exclusive lock (see Store).
-  StatusOr<std::uint64_t> ForgetCategory(std::string_view category);
+  StatusOr<ForgottenCategory> ForgetCategory(std::string_view category);
   StatusOr<DeletedView> DeleteView(std::uint64_t view_id);
   StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to);
 
   // ClassifyOpenSet: the calibrated novelty decides when the memory is calibrated, else
-  // unknown_distance (0: never unknown).
+  // unknown_distance (0: never unknown). `version`: set to the memory version it classified on.
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
-                          std::size_t neighbours, VoteRule rule) const;
+                          std::size_t neighbours, VoteRule rule,
+                          std::uint64_t* version = nullptr) const;
   // The calibrated novelty threshold; 0 when the open set is off or the memory has no category of
   // two views yet.
   float novelty_threshold() const;
@@ -66,14 +71,21 @@ class LearnedMemory {
   // Lists of the cluster index (search_index = clusters on a large memory); 0 = exact scan.
   std::size_t index_lists() const;
 
-  // Another process sharing the database file (e.g. a teaching UI's daemon) may commit at any
-  // time; SQLite's data_version tells. If it changed since the last load, the RAM index is rebuilt
-  // from disk, the cluster index too when there is one: first without the lock (recognition goes
-  // on), installed if nothing was committed meanwhile, else read again under the exclusive lock so
-  // that no write can slip between, and the classifier head is read again. Returns whether it
-  // reloaded. Views of another encoder are skipped (and counted in skipped_views).
-  StatusOr<bool> RefreshIfChanged();
+  // Another process sharing the memory (a teaching UI's daemon on the same file, the other
+  // daemons of a fleet on PostgreSQL) may commit at any time. CatchUp replays the store's change
+  // log after version(): the changes and the views they added are read without the lock
+  // (recognition goes on), then applied in order under the exclusive lock. A re-encoding (or an
+  // imported copy) reads the whole memory again, the cluster index too. Views of another encoder
+  // are skipped (and counted in skipped_views). Returns how many changes it applied.
+  StatusOr<std::size_t> CatchUp();
+  // Blocks until the store may hold changes after version() (MemoryStore::WaitForChange).
+  StatusOr<bool> WaitForChange(std::chrono::milliseconds timeout) const;
+  // The memory version RAM reflects: every change of the log up to it is applied.
+  std::uint64_t version() const;
+  // Waits until version() >= `version` or the deadline; returns whether it got there.
+  bool WaitForVersion(std::uint64_t version, std::chrono::steady_clock::time_point deadline) const;
   std::size_t skipped_views() const;
+  MemoryStore& store() const { return db_; }
   // MemoryFingerprint(encoder, frames): what every view of this memory carries.
   const std::string& fingerprint() const { return fingerprint_; }
   StoredFrames frames() const { return frames_; }
@@ -90,9 +102,17 @@ class LearnedMemory {
   }
   // After a change under the exclusive lock: the changed categories' calibration.
   void Recalibrate(std::initializer_list<std::string_view> categories);
-  // Fills `into` from disk; views of another fingerprint (encoder or stored frames) are skipped
-  // when skip_foreign, else an error.
-  Status ReadAll(InstanceMemory& into, bool skip_foreign, std::size_t* skipped) const;
+  // Fills `into` from disk and returns the version it read; views of another fingerprint
+  // (encoder or stored frames) are skipped when skip_foreign, else an error.
+  StatusOr<std::uint64_t> ReadAll(InstanceMemory& into, bool skip_foreign,
+                                  std::size_t* skipped) const;
+  // Reads the whole memory again (without the lock) and installs it if nothing was applied
+  // meanwhile; false when something was (the caller tries again).
+  StatusOr<bool> Reload();
+  // After our own write of `version` under the exclusive lock: version() moves only when that
+  // write was the next change of the log; else CatchUp applies the ones between (and this one
+  // again: every change applies idempotently in order).
+  void Advance(std::uint64_t version);
 
   MemoryStore& db_;
   std::string fingerprint_;
@@ -101,8 +121,9 @@ class LearnedMemory {
   InstanceMemory memory_;
   std::optional<OpenSetOptions> open_set_;
   std::optional<OpenSetCalibration> calibration_;  // kept with memory_, under mu_
-  std::int64_t data_version_ = 0;                  // of the last load
-  std::uint64_t writes_ = 0;  // our own committed changes, counted under the lock
+  std::atomic<std::uint64_t> version_{0};          // written under mu_ (exclusive)
+  mutable std::mutex version_mu_;                  // with version_changed_: WaitForVersion
+  mutable std::condition_variable version_changed_;
   std::size_t skipped_ = 0;
   std::unique_ptr<ClassifierHead> head_;
 };

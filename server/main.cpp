@@ -21,6 +21,7 @@
 #include "learned_memory.h"
 #include "model_locator.h"
 #include "orthonet/core/batching_encoder.h"
+#include "orthonet/storage/memory_copy.h"
 #include "recognizer_service.h"
 #include "rpc_log.h"
 #include "systemd_notify.h"
@@ -65,6 +66,9 @@ Opened Open(const ServerConfig& config) {
   db_options.read_only = config.read_only;
   // A read-only memory must exist already: never create it.
   db_options.create = !config.read_only;
+  if (config.sync_interval_ms > 0) {
+    db_options.change_poll_interval = std::chrono::milliseconds(config.sync_interval_ms);
+  }
   StatusOr<std::unique_ptr<MemoryStore>> db = OpenMemoryStore(config.database, db_options);
   if (!db.ok()) {
     log::Error(db.status().message());
@@ -81,6 +85,32 @@ StoredFrames ResolveStoredFrames(const ServerConfig& config, const Encoder& enco
   return config.stored_frames.value_or(encoder.default_stored_frames());
 }
 
+// --copy-memory FROM TO: the whole memory into an empty one, checked by its digest.
+int CopyMemoryBetween(const std::string& from, const std::string& to) {
+  const auto t0 = std::chrono::steady_clock::now();
+  StoreOptions source_options;
+  source_options.read_only = true;
+  StatusOr<std::unique_ptr<MemoryStore>> source = OpenMemoryStore(from, source_options);
+  if (!source.ok()) {
+    log::Error("--copy-memory: " + source.status().message());
+    return 1;
+  }
+  StatusOr<std::unique_ptr<MemoryStore>> target = OpenMemoryStore(to);
+  if (!target.ok()) {
+    log::Error("--copy-memory: " + target.status().message());
+    return 1;
+  }
+  StatusOr<MemoryDigest> copied = CopyMemory(**source, **target);
+  if (!copied.ok()) {
+    log::Error("--copy-memory: " + copied.status().message());
+    return 1;
+  }
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log::Info("copied " + RedactedLocation(from) + " to " + RedactedLocation(to) + ": " +
+            copied->ToString() + " (identical in both) in " + std::to_string(s) + " s");
+  return 0;
+}
+
 // --reencode: every stored view gets a new descriptor from its raw cloud, in one transaction.
 int Reencode(const ServerConfig& config) {
   Opened opened = Open(config);
@@ -89,7 +119,7 @@ int Reencode(const ServerConfig& config) {
   MemoryStore* db = opened.db.get();
   const StoredFrames frames = ResolveStoredFrames(config, *encoder);
   const std::string fingerprint = MemoryFingerprint(encoder->fingerprint(), frames);
-  log::Info("re-encoding " + config.database + " with " + fingerprint);
+  log::Info("re-encoding " + RedactedLocation(config.database) + " with " + fingerprint);
   // Views were validated when taught; only what the frame itself needs is required now.
   ValidationLimits relaxed = config.limits;
   relaxed.min_points = 3;
@@ -207,16 +237,17 @@ int Run(const ServerConfig& config) {
   Encoder* encoder = opened.encoder.get();
   MemoryStore* db = opened.db.get();
   const StoredFrames frames = ResolveStoredFrames(config, *encoder);
-  log::Info("database " + config.database + " (schema " + std::to_string(db->schema_version()) +
-            "), encoder " + encoder->fingerprint() + ", taught views stored under " +
+  log::Info("database " + RedactedLocation(config.database) + " (schema " +
+            std::to_string(db->schema_version()) + "), encoder " + encoder->fingerprint() +
+            ", taught views stored under " +
             (frames == StoredFrames::kAllSigns ? "all four sign choices of their frame"
                                                : "their own frame"));
   if (db->read_only()) {
-    log::Warn("read_only = true: " + config.database +
+    log::Warn("read_only = true: " + RedactedLocation(config.database) +
               " is served read-only; Teach, Correct and every change are refused");
   }
   if (db->immutable()) {
-    log::Warn(config.database +
+    log::Warn(RedactedLocation(config.database) +
               " is read as immutable (this user may not write its folder, so SQLite cannot keep "
               "its -shm index): the file must not change while orthonetd serves it");
   }
@@ -346,7 +377,11 @@ int Run(const ServerConfig& config) {
                        std::to_string(counts.categories) + " categories on " + config.listen);
   const std::optional<std::chrono::microseconds> watchdog = systemd::WatchdogPeriod();
   if (watchdog) log::Info("systemd watchdog every " + std::to_string(watchdog->count()) + " us");
-  Housekeeping housekeeping(**memory, std::chrono::milliseconds(config.sync_interval_ms), watchdog);
+  Housekeeping housekeeping(**memory, std::chrono::milliseconds(config.sync_interval_ms), watchdog,
+                            [&health, &service](const std::string& problem) {
+                              health.SetStoreReachable(problem.empty());
+                              service.SetStoreProblem(problem);
+                            });
 
   // SIGTERM/SIGINT/SIGHUP were blocked in main(); this thread waits for them. SIGHUP re-reads
   // the tokens file (a bad file keeps the old tokens); the others stop the server.
@@ -453,5 +488,8 @@ int main(int argc, char** argv) {
   }
   orthonet::log::Info("orthonetd " ORTHONET_VERSION " starting with\n" +
                       orthonet::DescribeConfig(cl->config));
+  if (cl->copy_memory) {
+    return orthonet::CopyMemoryBetween(cl->copy_memory->first, cl->copy_memory->second);
+  }
   return cl->reencode ? orthonet::Reencode(cl->config) : orthonet::Run(cl->config);
 }

@@ -73,7 +73,7 @@ Recognized Recognition::Answer(const LearnedMemory& memory, const PreparedObject
   std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor));
   Recognized out;
   out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
-                                       rule_.neighbours, rule_.vote);
+                                       rule_.neighbours, rule_.vote, &out.memory_version);
   // The head decides among its own categories; a category taught after its training (the
   // memory's answer is one it does not know) and an unknown object stay the memory's.
   Classification& c = out.classification;
@@ -125,6 +125,7 @@ StatusOr<RecognizedScene> Recognition::RecognizeScene(const LearnedMemory& memor
   // A full queue refuses before the scene is even decoded; its objects are counted once known.
   ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
   RecognizedScene out;
+  out.memory_version = memory.version();
   auto t0 = Clock::now();
   ORTHONET_ASSIGN_OR_RETURN(PointCloud cloud, scene());
   out.scene_points = cloud.size();

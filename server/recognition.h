@@ -48,6 +48,8 @@ struct Recognized {
   // confidence); false: the memory did.
   bool head_decided = false;
   float head_probability = 0;
+  // The memory version it was classified on.
+  std::uint64_t memory_version = 0;
 };
 
 // RecognizeScene's answer: the segmentation (its objects' clouds dropped) and, per object kept,
@@ -60,7 +62,8 @@ struct RecognizedScene {
   };
   std::vector<Object> objects;  // largest first
   std::size_t scene_points = 0;
-  std::size_t refused = 0;  // segments the object checks refused (a line of points, say)
+  std::size_t refused = 0;           // segments the object checks refused (a line of points, say)
+  std::uint64_t memory_version = 0;  // every object was classified on this version or a later one
   // Milliseconds: decoding the scene, then per object cleanup and frame, the batch's encoding and
   // the classification (the segmentation's own stages are in segmentation.timings).
   double decode_ms = 0, prepare_ms = 0, encode_ms = 0, classify_ms = 0;

@@ -165,10 +165,39 @@ RecognizerService::RecognizerService(const ServerConfig& config, const Encoder& 
       db_(db),
       distance_(config.distance),
       recognition_(config, encoder, queue),
-      backup_dir_(!config.backup_dir.empty()
-                      ? config.backup_dir
+      // A PostgreSQL memory has no folder: Backup needs backup_dir then.
+      backup_dir_(!config.backup_dir.empty() ? config.backup_dir
+                  : IsPostgresLocation(config.database)
+                      ? std::string()
                       : std::filesystem::absolute(config.database).parent_path().string()),
       access_(std::make_shared<const AccessControl>(std::move(access))) {}
+
+void RecognizerService::SetStoreProblem(std::string problem) {
+  std::lock_guard lock(store_mu_);
+  store_problem_ = std::move(problem);
+}
+
+grpc::Status RecognizerService::AwaitVersion(const LearnedMemory& memory, std::uint64_t version,
+                                             const grpc::ServerContext* ctx) {
+  if (version == 0 || memory.version() >= version) return grpc::Status::OK;
+  auto deadline = std::chrono::steady_clock::now() + kMaxVersionWait;
+  const auto client = ctx->deadline();
+  if (client != std::chrono::system_clock::time_point::max()) {
+    deadline =
+        std::min(deadline, std::chrono::steady_clock::now() +
+                               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   client - std::chrono::system_clock::now()) -
+                               std::chrono::milliseconds(20));
+  }
+  if (memory.WaitForVersion(version, deadline)) return grpc::Status::OK;
+  return {grpc::StatusCode::UNAVAILABLE,
+          "min_memory_version " + std::to_string(version) +
+              " is not applied here yet: this "
+              "daemon serves memory version " +
+              std::to_string(memory.version()) +
+              " (GetMemoryInfo.store_problem says whether its store is reachable); retry, or ask a "
+              "daemon that has it"};
+}
 
 void RecognizerService::SetAccess(AccessControl access) {
   auto fresh = std::make_shared<const AccessControl>(std::move(access));
@@ -227,6 +256,7 @@ void RecognizerService::FillStored(const InsertResult& r, const std::string& req
   resp->set_stored_views(static_cast<std::uint32_t>(r.view_ids.size()));
   resp->set_category_views(r.category_views);
   for (std::uint64_t id : r.view_ids) resp->add_view_ids(id);
+  resp->set_memory_version(r.version);
   *detail = "category=" + r.category + " views=" + std::to_string(r.view_ids.size()) +
             (r.replayed ? " replayed request_id=" + request_id : "");
 }
@@ -235,11 +265,15 @@ grpc::Status RecognizerService::Recognize(grpc::ServerContext* ctx, const v1::Re
                                           v1::RecognizeResponse* resp) {
   return Serve(rpc::kRecognize, ctx, [&](Call& call) -> grpc::Status {
     if (!req->has_cloud()) return {grpc::StatusCode::INVALID_ARGUMENT, "cloud is missing"};
+    if (grpc::Status s = AwaitVersion(*call.memory, req->min_memory_version(), ctx); !s.ok()) {
+      return s;
+    }
     const CloudSource cloud = [&] { return CloudFromProto(req->cloud()); };
     StatusOr<Recognized> r =
         recognition_.Recognize(*call.memory, cloud, req->top_k(), CallerOf(ctx));
     if (!r.ok()) return ToGrpc(r.status());
     FillRecognition(*r, resp);
+    resp->set_memory_version(r->memory_version);
     const Classification& c = r->classification;
     call.detail = "category=" + c.category + " distance=" + std::to_string(c.distance) +
                   " points=" + std::to_string(r->points) +
@@ -255,6 +289,9 @@ grpc::Status RecognizerService::RecognizeScene(grpc::ServerContext* ctx,
     if (!req->has_cloud()) return {grpc::StatusCode::INVALID_ARGUMENT, "cloud is missing"};
     StatusOr<SceneOptions> options = SceneOptionsFromProto(req->options(), config_.scene);
     if (!options.ok()) return ToGrpc(options.status());
+    if (grpc::Status s = AwaitVersion(*call.memory, req->min_memory_version(), ctx); !s.ok()) {
+      return s;
+    }
     const CloudSource cloud = [&] { return CloudFromProto(req->cloud(), /*organized=*/true); };
     StatusOr<RecognizedScene> r = recognition_.RecognizeScene(
         *call.memory, cloud, *options, req->options().top_k(), CallerOf(ctx));
@@ -274,6 +311,7 @@ grpc::Status RecognizerService::RecognizeScene(grpc::ServerContext* ctx,
       labels += (labels.empty() ? "" : ",") + o.recognized.classification.category;
     }
     resp->set_diagnosis(s.diagnosis);
+    resp->set_memory_version(r->memory_version);
     resp->set_scene_points(r->scene_points);
     resp->set_finite_points(s.finite_points);
     resp->set_above_points(s.above_points);
@@ -376,6 +414,12 @@ grpc::Status RecognizerService::GetMemoryInfo(grpc::ServerContext* ctx,
     resp->set_search_index(SearchIndexName(call.memory->search_options().index));
     resp->set_index_lists(static_cast<std::uint32_t>(call.memory->index_lists()));
     resp->set_index_probe(static_cast<std::uint32_t>(call.memory->search_options().index_probe));
+    resp->set_memory_version(call.memory->version());
+    resp->set_database_backend(IsPostgresLocation(config_.database) ? "postgresql" : "sqlite");
+    {
+      std::lock_guard lock(store_mu_);
+      resp->set_store_problem(store_problem_);
+    }
     return grpc::Status::OK;
   });
 }
@@ -409,12 +453,13 @@ grpc::Status RecognizerService::ForgetCategory(grpc::ServerContext* ctx,
                                                v1::ForgetCategoryResponse* resp) {
   return Serve(rpc::kForgetCategory, ctx, [&](Call& call) -> grpc::Status {
     if (Status s = CheckExistingLabel(req->category()); !s.ok()) return ToGrpc(s);
-    StatusOr<std::uint64_t> removed = call.memory->ForgetCategory(req->category());
+    StatusOr<ForgottenCategory> removed = call.memory->ForgetCategory(req->category());
     if (!removed.ok()) return ToGrpc(removed.status());
     resp->set_category(req->category());
-    resp->set_removed_views(*removed);
-    call.detail = "category=" + req->category() + " removed_views=" + std::to_string(*removed) +
-                  " client=" + ClientName(ctx);
+    resp->set_removed_views(removed->views);
+    resp->set_memory_version(removed->version);
+    call.detail = "category=" + req->category() +
+                  " removed_views=" + std::to_string(removed->views) + " client=" + ClientName(ctx);
     return grpc::Status::OK;
   });
 }
@@ -433,6 +478,7 @@ grpc::Status RecognizerService::DeleteView(grpc::ServerContext* ctx,
     resp->set_category(r->category);
     resp->set_category_views(r->category_views);
     resp->set_category_removed(r->category_views == 0);
+    resp->set_memory_version(r->version);
     call.detail = "view=" + std::to_string(req->view_id()) + " category=" + r->category +
                   " client=" + ClientName(ctx);
     return grpc::Status::OK;
@@ -453,6 +499,7 @@ grpc::Status RecognizerService::RenameCategory(grpc::ServerContext* ctx,
     resp->set_merged(r->merged);
     resp->set_moved_views(r->moved_views);
     resp->set_category_views(r->category_views);
+    resp->set_memory_version(r->version);
     call.detail = "category=" + req->category() + " new_name=" + req->new_name() +
                   (r->merged ? " merged" : "") + " client=" + ClientName(ctx);
     return grpc::Status::OK;
@@ -480,6 +527,11 @@ grpc::Status RecognizerService::Backup(grpc::ServerContext* ctx, const v1::Backu
               "file_name '" + name +
                   "' must be a plain file name: letters, digits and ._- only, no folders, "
                   "not starting with '.', at most 128 characters"};
+    }
+    if (backup_dir_.empty()) {
+      return {grpc::StatusCode::FAILED_PRECONDITION,
+              "this memory lives in PostgreSQL, which has no folder to write a backup beside: set "
+              "backup_dir in orthonetd's configuration (or use pg_dump on the database)"};
     }
     const std::string path = (std::filesystem::path(backup_dir_) / name).string();
     const auto t0 = std::chrono::steady_clock::now();

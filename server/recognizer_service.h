@@ -29,6 +29,8 @@ class RecognizerService final : public v1::Recognizer::Service {
 
   // Until this is called every RPC answers UNAVAILABLE ("still loading").
   void SetMemory(LearnedMemory* memory) { memory_.store(memory); }
+  // Why the memory's store takes no writes now ("" when it does), for GetMemoryInfo.
+  void SetStoreProblem(std::string problem);
   // Replaces the tokens (SIGHUP re-reads the tokens file); calls in flight keep the old ones.
   void SetAccess(AccessControl access);
   // Shutdown, first step: from now on new calls answer UNAVAILABLE; the running ones go on.
@@ -83,6 +85,11 @@ class RecognizerService final : public v1::Recognizer::Service {
   template <typename Response>
   static void FillStored(const InsertResult& r, const std::string& request_id, Response* resp,
                          std::string* detail);
+  // min_memory_version: waits until the memory has applied it, within the call's deadline and
+  // kMaxVersionWait; UNAVAILABLE naming both versions when it does not get there.
+  static grpc::Status AwaitVersion(const LearnedMemory& memory, std::uint64_t version,
+                                   const grpc::ServerContext* ctx);
+  static constexpr std::chrono::seconds kMaxVersionWait{5};
 
   const ServerConfig& config_;
   const Encoder& encoder_;
@@ -91,6 +98,8 @@ class RecognizerService final : public v1::Recognizer::Service {
   std::atomic<LearnedMemory*> memory_{nullptr};
   Recognition recognition_;
   std::string backup_dir_;
+  mutable std::mutex store_mu_;
+  std::string store_problem_;
   mutable std::mutex access_mu_;
   std::shared_ptr<const AccessControl> access_;
   RpcStats stats_;

@@ -1,7 +1,10 @@
 # orthonet_storage: the learned memory on disk. Knows nothing of gRPC. The daemon and the tools
 # see MemoryStore (include/); src/sqlite/ is the SQLite backend, the one place that knows SQL.
 add_library(orthonet_storage
+  src/change_log.cpp
+  src/memory_copy.cpp
   src/memory_store.cpp
+  src/sqlite/sqlite_copy.cpp
   src/sqlite/sqlite_files.cpp
   src/sqlite/sqlite_open.cpp
   src/sqlite/sqlite_schema.cpp

@@ -44,6 +44,10 @@ Reply<v1::RecognizeResponse> Client::Recognize(const v1::PointCloud& cloud, std:
   return Call(&v1::Recognizer::Stub::Recognize, req);
 }
 
+Reply<v1::RecognizeResponse> Client::Recognize(const v1::RecognizeRequest& request) {
+  return Call(&v1::Recognizer::Stub::Recognize, request);
+}
+
 Reply<v1::TeachResponse> Client::Teach(const std::string& category,
                                        const std::vector<v1::PointCloud>& views,
                                        const std::string& request_id, std::uint32_t camera_views) {

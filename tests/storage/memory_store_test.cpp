@@ -1,7 +1,8 @@
 // The storage test suite: what the daemon needs of every MemoryStore backend (round trip,
 // reopen, retry-safe request ids, read-only, re-encoding, two stores on one memory writing at
-// once, edits surviving a reopen), run against each backend in kBackends through the interface
-// only. Backend-specific behaviour (SQLite's files) is tested beside its backend.
+// once, edits surviving a reopen, the change log another store follows, copies between
+// backends), run against each backend through the interface only. Backend-specific behaviour
+// (SQLite's files) is tested beside its backend.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 #include <functional>
 #include <thread>
 
+#include "orthonet/storage/memory_copy.h"
 #include "orthonet/storage/memory_store.h"
 #include "store_test_views.h"
 #include "test_dir.h"
@@ -29,6 +31,8 @@ struct StoreBackend {
   std::function<std::string(const fs::path& dir)> location;
   // The memory's state at `location`, compared before and after read-only use.
   std::function<std::string(const std::string& location)> state;
+  // Why the backend cannot be tested here (nullopt: it can).
+  std::function<std::optional<std::string>()> unavailable = [] { return std::nullopt; };
 };
 
 // gtest names and prints a parameter by its backend's name (not its bytes).
@@ -47,6 +51,7 @@ StoreBackend Sqlite() {
 class MemoryStoreTest : public ::testing::TestWithParam<StoreBackend> {
  protected:
   void SetUp() override {
+    if (auto why = GetParam().unavailable()) GTEST_SKIP() << *why;
     dir_ = testing::FreshTestDir("orthonet_store_test");
     location_ = GetParam().location(dir_);
   }
@@ -291,7 +296,7 @@ TEST_P(MemoryStoreTest, ForgetDeleteAndRenameSurviveReopen) {
     EXPECT_EQ((*cats)[0].corrected_views, 1u);
     auto forgot = (*db)->DeleteCategory("mug");
     ASSERT_TRUE(forgot.ok());
-    EXPECT_EQ(*forgot, 2u);
+    EXPECT_EQ(forgot->views, 2u);
     EXPECT_EQ((*db)->DeleteCategory("mug").status().code(), StatusCode::kNotFound);
     EXPECT_EQ(*(*db)->CountViews(), 0u);
     // The forgotten category's request id no longer replays deleted view ids: it applies again.
@@ -382,6 +387,140 @@ TEST_P(MemoryStoreTest, AReadOnlyMemoryRefusesToStoreAClassifier) {
   EXPECT_EQ((*db)->SaveClassifier(Head({"x", "y"})).code(), StatusCode::kFailedPrecondition);
   EXPECT_EQ((*db)->DeleteClassifier().code(), StatusCode::kFailedPrecondition);
   EXPECT_EQ(State(), before);
+}
+
+TEST_P(MemoryStoreTest, EveryWriteAppendsOneChangeInCommitOrder) {
+  auto db = Open();
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  EXPECT_EQ(*(*db)->MemoryVersion(), 0u);
+  std::vector<NewView> two{View(0.1f), View(0.2f)};
+  auto taught = (*db)->InsertViews("mug", ViewSource::kTeach, "e", two, "", "req-1");
+  ASSERT_TRUE(taught.ok());
+  EXPECT_EQ(taught->version, 1u);
+  auto replay = (*db)->InsertViews("mug", ViewSource::kTeach, "e", two, "", "req-1");
+  EXPECT_TRUE(replay->replayed);
+  EXPECT_EQ(replay->version, 1u);  // the first write's version, nothing new
+  auto box = (*db)->InsertViews("box", ViewSource::kCorrect, "e", std::vector{View(0.3f)}, "", "");
+  EXPECT_EQ(box->version, 2u);
+  EXPECT_EQ((*db)->RenameCategory("mug", "cup")->version, 3u);
+  EXPECT_EQ((*db)->DeleteView(taught->view_ids[0])->version, 4u);
+  EXPECT_EQ((*db)->DeleteCategory("box")->version, 5u);
+  ASSERT_TRUE((*db)->SaveClassifier(Head({"cup"})).ok());
+  EXPECT_EQ(*(*db)->MemoryVersion(), 6u);
+
+  auto changes = (*db)->ChangesAfter(0, 100);
+  ASSERT_TRUE(changes.ok()) << changes.status().ToString();
+  ASSERT_EQ(changes->size(), 6u);
+  const std::vector<ChangeKind> kinds = {ChangeKind::kViews,          ChangeKind::kViews,
+                                         ChangeKind::kRenameCategory, ChangeKind::kDeleteView,
+                                         ChangeKind::kForgetCategory, ChangeKind::kClassifier};
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    EXPECT_EQ((*changes)[i].version, i + 1);
+    EXPECT_EQ((*changes)[i].kind, kinds[i]) << i;
+  }
+  EXPECT_EQ((*changes)[0].category, "mug");
+  EXPECT_EQ((*changes)[0].view_ids, taught->view_ids);
+  EXPECT_EQ((*changes)[2].target, "cup");
+  EXPECT_EQ((*changes)[3].category, "cup");
+  EXPECT_EQ((*changes)[3].view_ids, std::vector<std::uint64_t>{taught->view_ids[0]});
+  auto tail = (*db)->ChangesAfter(3, 2);
+  ASSERT_EQ(tail->size(), 2u);
+  EXPECT_EQ((*tail)[0].version, 4u);
+
+  // The snapshot says which version it is; the views taught are read back by id, the deleted
+  // one left out.
+  std::size_t n = 0;
+  auto snapshot = (*db)->ReadSnapshot([&](LoadedView&&) { ++n; });
+  ASSERT_TRUE(snapshot.ok());
+  EXPECT_EQ(*snapshot, 6u);
+  EXPECT_EQ(n, 1u);
+  auto views = (*db)->LoadViews(taught->view_ids);
+  ASSERT_TRUE(views.ok());
+  ASSERT_EQ(views->size(), 1u);
+  EXPECT_EQ((*views)[0].id, taught->view_ids[1]);
+  EXPECT_EQ((*views)[0].category, "cup");
+  EXPECT_EQ((*views)[0].descriptor, View(0.2f).descriptor);
+}
+
+TEST_P(MemoryStoreTest, AnotherStoreIsWokenByACommitAndReadsIt) {
+  auto writer = Open(), follower = Open();
+  ASSERT_TRUE(writer.ok() && follower.ok());
+  // Nothing happens: the wait runs out and says so.
+  auto idle = (*follower)->WaitForChange(0, std::chrono::milliseconds(100));
+  ASSERT_TRUE(idle.ok()) << idle.status().ToString();
+  EXPECT_FALSE(*idle);
+  std::atomic<bool> woken{false};
+  std::thread wait([&] {
+    auto r = (*follower)->WaitForChange(0, std::chrono::seconds(20));
+    woken = r.ok() && *r;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  auto r = (*writer)->InsertViews("mug", ViewSource::kTeach, "e", std::vector{View(0.4f)}, "", "");
+  ASSERT_TRUE(r.ok());
+  wait.join();
+  EXPECT_TRUE(woken.load());
+  // A change made before the call is never missed.
+  ASSERT_TRUE((*writer)->RenameCategory("mug", "cup").ok());
+  auto before = (*follower)->WaitForChange(1, std::chrono::seconds(20));
+  ASSERT_TRUE(before.ok());
+  EXPECT_TRUE(*before);
+  auto changes = (*follower)->ChangesAfter(0, 10);
+  ASSERT_EQ(changes->size(), 2u);
+  EXPECT_EQ((*(*follower)->LoadViews((*changes)[0].view_ids))[0].descriptor, View(0.4f).descriptor);
+}
+
+TEST_P(MemoryStoreTest, ACopyToSqliteAndBackIsTheSameMemory) {
+  std::vector<std::uint64_t> ids;
+  {
+    auto db = Open();
+    ASSERT_TRUE(db.ok());
+    NewView colour = View(0.7f);
+    colour.rgb = std::vector<std::uint8_t>(colour.xyz.size(), 9);
+    for (const char* c : {"mug", "bowl", "can"}) {
+      auto r = (*db)->InsertViews(c, ViewSource::kTeach, "enc/1", std::vector{View(0.1f), colour},
+                                  "robot", std::string("req-") + c);
+      ids.insert(ids.end(), r->view_ids.begin(), r->view_ids.end());
+    }
+    ASSERT_TRUE((*db)->DeleteView(ids[0]).ok());
+    ASSERT_TRUE((*db)->RenameCategory("can", "tin").ok());
+    ASSERT_TRUE((*db)->SaveClassifier(Head({"mug", "bowl", "tin"})).ok());
+  }
+  auto source = Open();
+  const std::string file = (dir_ / "copy.db").string();
+  auto sqlite = OpenMemoryStore(file);
+  ASSERT_TRUE(sqlite.ok());
+  auto there = CopyMemory(**source, **sqlite);
+  ASSERT_TRUE(there.ok()) << there.status().ToString();
+  EXPECT_EQ(there->views, 5u);
+  EXPECT_EQ(there->categories, 3u);
+  EXPECT_EQ(there->requests, 3u);
+  EXPECT_TRUE(there->classifier);
+  // Into a new memory of this backend again: the same digest, the same ids, request ids still
+  // answered, and new views numbered after the copied ones.
+  fs::create_directories(dir_ / "again");
+  const std::string again = GetParam().location(dir_ / "again");
+  auto back = OpenMemoryStore(again);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  auto returned = CopyMemory(**sqlite, **back);
+  ASSERT_TRUE(returned.ok()) << returned.status().ToString();
+  EXPECT_EQ(*returned, *there);
+  EXPECT_EQ(*DigestMemory(**source), *returned);
+  auto replay = (*back)->InsertViews("bowl", ViewSource::kTeach, "enc/1", std::vector{View(0.1f)},
+                                     "", "req-bowl");
+  ASSERT_TRUE(replay.ok());
+  EXPECT_TRUE(replay->replayed);
+  EXPECT_EQ(replay->view_ids, (std::vector<std::uint64_t>{ids[2], ids[3]}));
+  auto fresh =
+      (*back)->InsertViews("bowl", ViewSource::kTeach, "enc/1", std::vector{View(0.1f)}, "", "");
+  ASSERT_TRUE(fresh.ok()) << fresh.status().ToString();
+  EXPECT_GT(fresh->view_ids[0], ids.back());
+  EXPECT_EQ((*(*back)->GetCategory("tin")).second.size(), 2u);
+  EXPECT_EQ((*(*back)->LoadClassifier())->categories,
+            (std::vector<std::string>{"mug", "bowl", "tin"}));
+  // A copy goes only into an empty memory.
+  auto refused = CopyMemory(**source, **back);
+  EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(*(*back)->CountViews(), 6u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite()),

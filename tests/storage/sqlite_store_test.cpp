@@ -101,17 +101,23 @@ TEST_F(SqliteStoreTest, MigratesASchemaOneMemory) {
   ASSERT_EQ(sqlite3_open(path_.c_str(), &raw), SQLITE_OK);
   ASSERT_EQ(sqlite3_exec(raw,
                          "DROP TABLE classifier; DROP TABLE classifier_outputs; "
+                         "DROP TABLE changes; ALTER TABLE requests DROP COLUMN version; "
                          "UPDATE orthonet_schema SET version = 1",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(raw);
   auto db = SqliteStore::Open(path_, {});
   ASSERT_TRUE(db.ok()) << db.status().ToString();
-  EXPECT_EQ((*db)->schema_version(), 2);
+  EXPECT_EQ((*db)->schema_version(), MemoryStore::kSchemaVersion);
   EXPECT_EQ(*(*db)->CountViews(), 2u);
   auto head = (*db)->LoadClassifier();
   ASSERT_TRUE(head.ok()) << head.status().ToString();
   EXPECT_FALSE(head->has_value());
+  // The change log starts empty; the views from before it are in the snapshot of version 0.
+  EXPECT_EQ(*(*db)->MemoryVersion(), 0u);
+  auto r = (*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", std::vector{View(0.3f)}, "", "");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->version, 1u);
 }
 
 TEST_F(SqliteStoreTest, ReadOnlyRefusesAnEmptyFile) {

@@ -2,6 +2,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -110,6 +111,7 @@ StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Connect(const std::string& p
                               msg);
   }
   std::unique_ptr<SqliteStore> db(new SqliteStore(path, name, raw, read_only));
+  db->poll_ = std::max(options.change_poll_interval, std::chrono::milliseconds(1));
   sqlite3_busy_timeout(raw, options.busy_timeout_ms);
   sqlite3_extended_result_codes(raw, 0);
   return db;

@@ -59,6 +59,18 @@ CREATE TABLE classifier_outputs(
   output INTEGER PRIMARY KEY,
   category TEXT NOT NULL);
 )sql",
+    // 3: the change log (MemoryStore): one row per committed write, seq = the memory version it
+    // created; a request id remembers the version of its write.
+    R"sql(
+CREATE TABLE changes(
+  seq INTEGER PRIMARY KEY,
+  kind TEXT NOT NULL,
+  category TEXT NOT NULL DEFAULT '',
+  target TEXT NOT NULL DEFAULT '',
+  view_ids TEXT NOT NULL DEFAULT '',
+  created_at INTEGER NOT NULL);
+ALTER TABLE requests ADD COLUMN version INTEGER NOT NULL DEFAULT 0;
+)sql",
 };
 constexpr int kSchemaVersion = MemoryStore::kSchemaVersion;
 static_assert(std::size(kMigrations) == kSchemaVersion);

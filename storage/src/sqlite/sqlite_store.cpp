@@ -1,9 +1,12 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <ctime>
 #include <sstream>
+#include <thread>
 
+#include "../change_log.h"
 #include "orthonet/core/status_macros.h"
 #include "sqlite_files.h"
 #include "sqlite_statement.h"
@@ -15,21 +18,24 @@ namespace {
 
 using sqlite::Stmt;
 using sqlite::Transaction;
+using storage::JoinIds;
+using storage::SplitIds;
 
-std::string JoinIds(const std::vector<std::uint64_t>& ids) {
-  std::ostringstream os;
-  for (std::size_t i = 0; i < ids.size(); ++i) os << (i ? "," : "") << ids[i];
-  return os.str();
-}
-
-std::vector<std::uint64_t> SplitIds(const std::string& s) {
-  std::vector<std::uint64_t> ids;
-  std::istringstream is(s);
-  std::string part;
-  while (std::getline(is, part, ',')) {
-    if (!part.empty()) ids.push_back(std::stoull(part));
-  }
-  return ids;
+// Appends the change a write made to the log, inside its transaction (BEGIN IMMEDIATE: one
+// writer at a time, so max + 1 is the commit order); returns its sequence, the new version.
+StatusOr<std::uint64_t> AppendChange(sqlite3* db, ChangeKind kind, std::string_view category,
+                                     std::string_view target,
+                                     const std::vector<std::uint64_t>& ids) {
+  Stmt c(db,
+         "INSERT INTO changes(seq, kind, category, target, view_ids, created_at) "
+         "VALUES ((SELECT coalesce(max(seq), 0) + 1 FROM changes), ?, ?, ?, ?, ?)");
+  c.Bind(1, ChangeKindName(kind))
+      .Bind(2, category)
+      .Bind(3, target)
+      .Bind(4, JoinIds(ids))
+      .Bind(5, static_cast<std::int64_t>(std::time(nullptr)));
+  if (c.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db, "cannot record the change");
+  return static_cast<std::uint64_t>(sqlite3_last_insert_rowid(db));
 }
 
 }  // namespace
@@ -46,7 +52,7 @@ StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewS
 
   if (!request_id.empty()) {
     Stmt r(db_,
-           "SELECT category, created, view_ids, category_views FROM requests "
+           "SELECT category, created, view_ids, category_views, version FROM requests "
            "WHERE request_id = ?");
     if (r.Bind(1, request_id).Step() == SQLITE_ROW) {
       InsertResult prior;
@@ -59,6 +65,7 @@ StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewS
       prior.created = r.Int(1) != 0;
       prior.view_ids = SplitIds(r.Text(2));
       prior.category_views = static_cast<std::uint64_t>(r.Int(3));
+      prior.version = static_cast<std::uint64_t>(r.Int(4));
       prior.replayed = true;
       return prior;
     }
@@ -111,24 +118,37 @@ StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewS
     n.Bind(1, category_id).Step();
     result.category_views = static_cast<std::uint64_t>(n.Int(0));
   }
+  ORTHONET_ASSIGN_OR_RETURN(result.version,
+                            AppendChange(db_, ChangeKind::kViews, category, "", result.view_ids));
   if (!request_id.empty()) {
     Stmt r(db_,
            "INSERT INTO requests(request_id, category, created, view_ids, category_views, "
-           "created_at) VALUES (?, ?, ?, ?, ?, ?)");
+           "created_at, version) VALUES (?, ?, ?, ?, ?, ?, ?)");
     r.Bind(1, request_id)
         .Bind(2, category)
         .Bind(3, std::int64_t{result.created})
         .Bind(4, JoinIds(result.view_ids))
         .Bind(5, static_cast<std::int64_t>(result.category_views))
-        .Bind(6, now);
+        .Bind(6, now)
+        .Bind(7, static_cast<std::int64_t>(result.version));
     if (r.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot record request id");
   }
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
 }
 
-Status SqliteStore::ForEachView(const std::function<void(LoadedView&&)>& fn) const {
+StatusOr<std::uint64_t> SqliteStore::ReadSnapshot(
+    const std::function<void(LoadedView&&)>& fn) const {
   std::lock_guard lock(mu_);
+  // One read transaction: the version and the views of the same instant.
+  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, "BEGIN", "cannot start a read"));
+  struct End {
+    sqlite3* db;
+    ~End() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
+  } end{db_};
+  Stmt v(db_, "SELECT coalesce(max(seq), 0) FROM changes");
+  if (v.Step() != SQLITE_ROW) return v.Error("cannot read the memory version");
+  const auto version = static_cast<std::uint64_t>(v.Int(0));
   Stmt q(db_,
          "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
          "JOIN categories c ON c.id = v.category_id ORDER BY v.id");
@@ -138,7 +158,69 @@ Status SqliteStore::ForEachView(const std::function<void(LoadedView&&)>& fn) con
     fn(LoadedView{static_cast<std::uint64_t>(q.Int(0)), q.Text(1), q.Text(2), q.Floats(3)});
   }
   if (rc != SQLITE_DONE) return q.Error("cannot read views");
-  return Status::Ok();
+  return version;
+}
+
+StatusOr<std::vector<LoadedView>> SqliteStore::LoadViews(std::span<const std::uint64_t> ids) const {
+  std::lock_guard lock(mu_);
+  std::vector<LoadedView> out;
+  Stmt q(db_,
+         "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
+         "JOIN categories c ON c.id = v.category_id WHERE v.id = ?");
+  for (std::uint64_t id : ids) {
+    q.Reset();
+    const int rc = q.Bind(1, static_cast<std::int64_t>(id)).Step();
+    if (rc == SQLITE_ROW) {
+      out.push_back({static_cast<std::uint64_t>(q.Int(0)), q.Text(1), q.Text(2), q.Floats(3)});
+    } else if (rc != SQLITE_DONE) {
+      return q.Error("cannot read views");
+    }
+  }
+  std::sort(out.begin(), out.end(), [](auto& a, auto& b) { return a.id < b.id; });
+  return out;
+}
+
+StatusOr<std::uint64_t> SqliteStore::MemoryVersion() const {
+  std::lock_guard lock(mu_);
+  Stmt v(db_, "SELECT coalesce(max(seq), 0) FROM changes");
+  if (v.Step() != SQLITE_ROW) return v.Error("cannot read the memory version");
+  return static_cast<std::uint64_t>(v.Int(0));
+}
+
+StatusOr<std::vector<MemoryChange>> SqliteStore::ChangesAfter(std::uint64_t version,
+                                                              std::size_t limit) const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_,
+         "SELECT seq, kind, category, target, view_ids FROM changes WHERE seq > ? "
+         "ORDER BY seq LIMIT ?");
+  q.Bind(1, static_cast<std::int64_t>(version)).Bind(2, static_cast<std::int64_t>(limit));
+  std::vector<MemoryChange> out;
+  int rc;
+  while ((rc = q.Step()) == SQLITE_ROW) {
+    std::optional<ChangeKind> kind = storage::ParseChangeKind(q.Text(1));
+    if (!kind) {
+      return FailedPrecondition("change " + std::to_string(q.Int(0)) + " of " + path_ +
+                                " has the unknown kind '" + q.Text(1) +
+                                "' (written by a newer orthonetd?)");
+    }
+    out.push_back(
+        {static_cast<std::uint64_t>(q.Int(0)), *kind, q.Text(2), q.Text(3), SplitIds(q.Text(4))});
+  }
+  if (rc != SQLITE_DONE) return q.Error("cannot read the change log");
+  return out;
+}
+
+StatusOr<bool> SqliteStore::WaitForChange(std::uint64_t version,
+                                          std::chrono::milliseconds timeout) const {
+  // SQLite has no notifications: look at the version (an index lookup) every poll interval.
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    ORTHONET_ASSIGN_OR_RETURN(const std::uint64_t now, MemoryVersion());
+    if (now != version) return true;
+    const auto left = end - std::chrono::steady_clock::now();
+    if (left <= std::chrono::steady_clock::duration::zero()) return false;
+    std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(left, poll_));
+  }
 }
 
 StatusOr<std::uint64_t> SqliteStore::Reencode(
@@ -175,6 +257,7 @@ StatusOr<std::uint64_t> SqliteStore::Reencode(
     if (progress) progress(done, total);
   }
   if (rc != SQLITE_DONE) return q.Error("cannot read views");
+  ORTHONET_RETURN_IF_ERROR(AppendChange(db_, ChangeKind::kReencode, "", "", {}).status());
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return done;
 }
@@ -232,7 +315,7 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> SqliteStore::GetCat
   return out;
 }
 
-StatusOr<std::uint64_t> SqliteStore::DeleteCategory(std::string_view category) {
+StatusOr<ForgottenCategory> SqliteStore::DeleteCategory(std::string_view category) {
   ORTHONET_RETURN_IF_ERROR(CheckWritable());
   std::lock_guard lock(mu_);
   Transaction tx(db_);
@@ -254,8 +337,11 @@ StatusOr<std::uint64_t> SqliteStore::DeleteCategory(std::string_view category) {
   Stmt h(db_, "UPDATE classifier_outputs SET category = '' WHERE category = ?");
   if (h.Bind(1, category).Step() != SQLITE_DONE)
     return sqlite::ErrorStatus(db_, "cannot update the classifier's outputs");
+  ForgottenCategory result{removed, 0};
+  ORTHONET_ASSIGN_OR_RETURN(result.version,
+                            AppendChange(db_, ChangeKind::kForgetCategory, category, "", {}));
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
-  return removed;
+  return result;
 }
 
 StatusOr<DeletedView> SqliteStore::DeleteView(std::uint64_t view_id) {
@@ -285,6 +371,8 @@ StatusOr<DeletedView> SqliteStore::DeleteView(std::uint64_t view_id) {
   if (u.Bind(1, now).Bind(2, category_id).Step() != SQLITE_DONE) {
     return sqlite::ErrorStatus(db_, "cannot update category");
   }
+  ORTHONET_ASSIGN_OR_RETURN(
+      result.version, AppendChange(db_, ChangeKind::kDeleteView, result.category, "", {view_id}));
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
 }
@@ -337,6 +425,8 @@ StatusOr<RenameResult> SqliteStore::RenameCategory(std::string_view from, std::s
   n.Bind(1, to_id).Step();
   result.category_views = static_cast<std::uint64_t>(n.Int(0));
   if (!result.merged) result.moved_views = result.category_views;
+  ORTHONET_ASSIGN_OR_RETURN(result.version,
+                            AppendChange(db_, ChangeKind::kRenameCategory, from, to, {}));
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
 }
@@ -344,13 +434,8 @@ StatusOr<RenameResult> SqliteStore::RenameCategory(std::string_view from, std::s
 // The classifier head's row and its outputs, removed together (a save replaces both).
 constexpr const char* kClearClassifier = "DELETE FROM classifier; DELETE FROM classifier_outputs;";
 
-Status SqliteStore::SaveClassifier(const ClassifierRecord& record) {
-  ORTHONET_RETURN_IF_ERROR(CheckWritable());
-  std::lock_guard lock(mu_);
-  Transaction tx(db_);
-  ORTHONET_RETURN_IF_ERROR(tx.Begin());
-  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot replace the classifier"));
-  Stmt c(db_,
+Status sqlite::InsertClassifier(sqlite3* db, const ClassifierRecord& record) {
+  Stmt c(db,
          "INSERT INTO classifier(id, encoder, views, last_view_id, weights, report, trained_at) "
          "VALUES (1, ?, ?, ?, ?, ?, ?)");
   c.Bind(1, record.encoder)
@@ -359,20 +444,35 @@ Status SqliteStore::SaveClassifier(const ClassifierRecord& record) {
       .BindBlob(4, record.weights.data(), record.weights.size())
       .Bind(5, record.report)
       .Bind(6, record.trained_at);
-  if (c.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db_, "cannot store the classifier");
-  Stmt o(db_, "INSERT INTO classifier_outputs(output, category) VALUES (?, ?)");
+  if (c.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db, "cannot store the classifier");
+  Stmt o(db, "INSERT INTO classifier_outputs(output, category) VALUES (?, ?)");
   for (std::size_t i = 0; i < record.categories.size(); ++i) {
     o.Reset();
     if (o.Bind(1, static_cast<std::int64_t>(i)).Bind(2, record.categories[i]).Step() !=
         SQLITE_DONE) {
-      return sqlite::ErrorStatus(db_, "cannot store the classifier's outputs");
+      return sqlite::ErrorStatus(db, "cannot store the classifier's outputs");
     }
   }
+  return Status::Ok();
+}
+
+Status SqliteStore::SaveClassifier(const ClassifierRecord& record) {
+  ORTHONET_RETURN_IF_ERROR(CheckWritable());
+  std::lock_guard lock(mu_);
+  Transaction tx(db_);
+  ORTHONET_RETURN_IF_ERROR(tx.Begin());
+  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot replace the classifier"));
+  ORTHONET_RETURN_IF_ERROR(sqlite::InsertClassifier(db_, record));
+  ORTHONET_RETURN_IF_ERROR(AppendChange(db_, ChangeKind::kClassifier, "", "", {}).status());
   return tx.Commit();
 }
 
 StatusOr<std::optional<ClassifierRecord>> SqliteStore::LoadClassifier() const {
   std::lock_guard lock(mu_);
+  return LoadClassifierLocked();
+}
+
+StatusOr<std::optional<ClassifierRecord>> SqliteStore::LoadClassifierLocked() const {
   Stmt c(db_,
          "SELECT encoder, views, last_view_id, weights, report, trained_at FROM classifier "
          "WHERE id = 1");
@@ -400,6 +500,7 @@ Status SqliteStore::DeleteClassifier() {
   Transaction tx(db_);
   ORTHONET_RETURN_IF_ERROR(tx.Begin());
   ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot remove the classifier"));
+  ORTHONET_RETURN_IF_ERROR(AppendChange(db_, ChangeKind::kClassifier, "", "", {}).status());
   return tx.Commit();
 }
 
@@ -420,13 +521,6 @@ StatusOr<std::uint64_t> SqliteStore::CountViews() const {
   Stmt q(db_, "SELECT count(*) FROM views");
   if (q.Step() != SQLITE_ROW) return q.Error("cannot count views");
   return static_cast<std::uint64_t>(q.Int(0));
-}
-
-StatusOr<std::int64_t> SqliteStore::DataVersion() const {
-  std::lock_guard lock(mu_);
-  Stmt q(db_, "PRAGMA data_version");
-  if (q.Step() != SQLITE_ROW) return q.Error("cannot read data_version");
-  return q.Int(0);
 }
 
 StatusOr<std::uint64_t> SqliteStore::Backup(const std::string& destination) const {

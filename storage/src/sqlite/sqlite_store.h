@@ -11,6 +11,10 @@
 struct sqlite3;
 
 namespace orthonet {
+namespace sqlite {
+// The classifier head's rows (the table must be empty), inside the caller's transaction.
+Status InsertClassifier(sqlite3* db, const ClassifierRecord& record);
+}  // namespace sqlite
 
 class SqliteStore final : public MemoryStore {
  public:
@@ -30,7 +34,15 @@ class SqliteStore final : public MemoryStore {
   StatusOr<InsertResult> InsertViews(std::string_view category, ViewSource source,
                                      std::string_view encoder, std::span<const NewView> views,
                                      std::string_view client, std::string_view request_id) override;
-  Status ForEachView(const std::function<void(LoadedView&&)>& fn) const override;
+  // One read transaction.
+  StatusOr<std::uint64_t> ReadSnapshot(const std::function<void(LoadedView&&)>& fn) const override;
+  StatusOr<std::vector<LoadedView>> LoadViews(std::span<const std::uint64_t> ids) const override;
+  StatusOr<std::uint64_t> MemoryVersion() const override;
+  StatusOr<std::vector<MemoryChange>> ChangesAfter(std::uint64_t version,
+                                                   std::size_t limit) const override;
+  // Looks at MemoryVersion every StoreOptions::change_poll_interval.
+  StatusOr<bool> WaitForChange(std::uint64_t version,
+                               std::chrono::milliseconds timeout) const override;
   StatusOr<std::uint64_t> Reencode(
       std::string_view encoder,
       const std::function<StatusOr<std::vector<float>>(const RawView&)>& encode,
@@ -38,7 +50,7 @@ class SqliteStore final : public MemoryStore {
   StatusOr<std::vector<CategoryRecord>> ListCategories() const override;
   StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> GetCategory(
       std::string_view category) const override;
-  StatusOr<std::uint64_t> DeleteCategory(std::string_view category) override;
+  StatusOr<ForgottenCategory> DeleteCategory(std::string_view category) override;
   StatusOr<DeletedView> DeleteView(std::uint64_t view_id) override;
   StatusOr<RenameResult> RenameCategory(std::string_view from, std::string_view to) override;
   Status SaveClassifier(const ClassifierRecord& record) override;
@@ -46,13 +58,14 @@ class SqliteStore final : public MemoryStore {
   Status DeleteClassifier() override;
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> EncoderCounts() const override;
   StatusOr<std::uint64_t> CountViews() const override;
-  // SQLite's PRAGMA data_version.
-  StatusOr<std::int64_t> DataVersion() const override;
+  Status Export(MemoryExport& sink) const override;
+  Status Import(const std::function<Status(MemoryExport& sink)>& fill) override;
   // VACUUM INTO on a separate read connection (WAL readers do not block the writer).
   StatusOr<std::uint64_t> Backup(const std::string& destination) const override;
   std::uint64_t StorageBytes() const override;
 
  private:
+  StatusOr<std::optional<ClassifierRecord>> LoadClassifierLocked() const;
   SqliteStore(std::string path, std::string open_name, sqlite3* db, bool read_only)
       : path_(std::move(path)), open_name_(std::move(open_name)), db_(db), read_only_(read_only) {}
   // One SQLite connection to `name` (the path, or a file: URI for it) with this class's settings.
@@ -70,6 +83,7 @@ class SqliteStore final : public MemoryStore {
   bool read_only_ = false;
   bool immutable_ = false;
   int schema_version_ = 0;
+  std::chrono::milliseconds poll_{100};
   mutable std::mutex mu_;
 };
 

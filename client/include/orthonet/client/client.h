@@ -44,6 +44,8 @@ class Client {
   Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options);
 
   Reply<v1::RecognizeResponse> Recognize(const v1::PointCloud& cloud, std::uint32_t top_k = 0);
+  // With every field of the request (min_memory_version: read another daemon's write).
+  Reply<v1::RecognizeResponse> Recognize(const v1::RecognizeRequest& request);
   // camera_views: TeachRequest.camera_views (for complete models).
   Reply<v1::TeachResponse> Teach(const std::string& category,
                                  const std::vector<v1::PointCloud>& views,

@@ -99,6 +99,7 @@ class InstanceMemory {
   // Adds a view. The descriptor must have frames() x dimension() floats (its frames one after the
   // other) and the id must be new.
   void Add(std::uint64_t view_id, std::string_view category, std::span<const float> descriptor);
+  bool HasView(std::uint64_t view_id) const { return row_of_view_.count(view_id) != 0; }
   // Removes one view; false if the id is unknown.
   bool RemoveView(std::uint64_t view_id);
   // Removes every view of a category; returns how many.
