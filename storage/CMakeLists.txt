@@ -1,9 +1,14 @@
 # orthonet_storage: the learned memory on disk. Knows nothing of gRPC. The daemon and the tools
-# see MemoryStore (include/); src/sqlite/ is the SQLite backend, the one place that knows SQL.
+# see MemoryStore (include/); src/sqlite/ and src/postgres/ are its backends, the only places that
+# know SQL.
 add_library(orthonet_storage
   src/change_log.cpp
   src/memory_copy.cpp
   src/memory_store.cpp
+  src/postgres/pg_connection.cpp
+  src/postgres/postgres_copy.cpp
+  src/postgres/postgres_open.cpp
+  src/postgres/postgres_store.cpp
   src/sqlite/sqlite_copy.cpp
   src/sqlite/sqlite_files.cpp
   src/sqlite/sqlite_open.cpp
@@ -14,5 +19,5 @@ target_include_directories(orthonet_storage PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(orthonet_storage
   PUBLIC orthonet_core
-  PRIVATE orthonet_warnings SQLite::SQLite3)
+  PRIVATE orthonet_warnings SQLite::SQLite3 PostgreSQL::PostgreSQL)
 set_target_properties(orthonet_storage PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,5 +1,6 @@
 #include "orthonet/storage/memory_store.h"
 
+#include "postgres/postgres_store.h"
 #include "sqlite/sqlite_store.h"
 
 namespace orthonet {
@@ -37,7 +38,9 @@ std::string RedactedLocation(std::string_view location) {
 StatusOr<std::unique_ptr<MemoryStore>> OpenMemoryStore(const std::string& location,
                                                        const StoreOptions& options) {
   if (IsPostgresLocation(location)) {
-    return FailedPrecondition("this orthonetd has no PostgreSQL backend");
+    StatusOr<std::unique_ptr<PostgresStore>> pg = PostgresStore::Open(location, options);
+    if (!pg.ok()) return pg.status();
+    return std::unique_ptr<MemoryStore>(std::move(pg).value());
   }
   StatusOr<std::unique_ptr<SqliteStore>> sqlite = SqliteStore::Open(location, options);
   if (!sqlite.ok()) return sqlite.status();

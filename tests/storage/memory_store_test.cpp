@@ -1,8 +1,9 @@
 // The storage test suite: what the daemon needs of every MemoryStore backend (round trip,
 // reopen, retry-safe request ids, read-only, re-encoding, two stores on one memory writing at
 // once, edits surviving a reopen, the change log another store follows, copies between
-// backends), run against each backend through the interface only. Backend-specific behaviour
-// (SQLite's files) is tested beside its backend.
+// backends), run against each backend (SQLite files; a real PostgreSQL server this program
+// starts) through the interface only. Backend-specific behaviour (SQLite's files) is tested
+// beside its backend.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -13,6 +14,7 @@
 
 #include "orthonet/storage/memory_copy.h"
 #include "orthonet/storage/memory_store.h"
+#include "postgres_server.h"
 #include "store_test_views.h"
 #include "test_dir.h"
 
@@ -45,6 +47,54 @@ StoreBackend Sqlite() {
             if (!fs::exists(path)) return kAbsent;
             return std::to_string(fs::file_size(path)) + "/" +
                    std::to_string(fs::last_write_time(path).time_since_epoch().count());
+          }};
+}
+
+// PostgreSQL: one throwaway server for the whole program, a fresh database per test.
+testing::PostgresServer* SharedPostgres() {
+  static std::unique_ptr<testing::PostgresServer> server = []() {
+    auto dir = fs::temp_directory_path() / ("orthonet_store_pg_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    auto s = std::make_unique<testing::PostgresServer>(dir);
+    if (testing::PostgresServer::Unavailable() || !s->Init() || !s->Start()) return decltype(s)();
+    return s;
+  }();
+  return server.get();
+}
+
+std::string DatabaseOf(const std::string& url) { return url.substr(url.rfind('/') + 1); }
+
+StoreBackend Postgres() {
+  return {"postgresql",
+          [](const fs::path&) {
+            static int n = 0;
+            const std::string name = "memory_" + std::to_string(++n);
+            if (!SharedPostgres()->CreateDatabase(name)) ADD_FAILURE() << SharedPostgres()->error();
+            return SharedPostgres()->Url(name);
+          },
+          [](const std::string& url) -> std::string {
+            const std::string db = DatabaseOf(url);
+            std::optional<std::string> tables = SharedPostgres()->Query(
+                db, "SELECT count(*) FROM information_schema.tables WHERE table_schema = 'public'");
+            if (!tables || *tables == "0") return kAbsent;
+            std::string state;
+            for (const char* t : {"orthonet_schema", "categories", "views", "requests", "changes",
+                                  "classifier", "classifier_outputs"}) {
+              state += t + std::string("=") +
+                       SharedPostgres()
+                           ->Query(db, std::string("SELECT md5(coalesce(string_agg(t::text, '|' "
+                                                   "ORDER BY t::text), '')) FROM ") +
+                                           t + " t")
+                           .value_or("?") +
+                       ";";
+            }
+            return state;
+          },
+          []() -> std::optional<std::string> {
+            if (auto why = testing::PostgresServer::Unavailable()) return why;
+            if (!SharedPostgres()) return std::string("the PostgreSQL test server did not start");
+            return std::nullopt;
           }};
 }
 
@@ -523,7 +573,7 @@ TEST_P(MemoryStoreTest, ACopyToSqliteAndBackIsTheSameMemory) {
   EXPECT_EQ(*(*back)->CountViews(), 6u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite()),
+INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite(), Postgres()),
                          [](const ::testing::TestParamInfo<StoreBackend>& info) {
                            return info.param.name;
                          });
