@@ -53,7 +53,8 @@ if [ "$sanitize" -eq 1 ]; then
   phase "tests under ASan+UBSan"
   # ThreadSanitizer on core (the CNN batching queue with the real network, the threaded scan),
   # storage, and the daemon: orthonetd is built instrumented and every daemon suite drives it
-  # (integration, operations: many clients, two daemons on one file, backup under load; limits,
+  # (integration, operations: many clients, two daemons on one file, backup under load; fleet:
+  # three daemons following one PostgreSQL memory, which is stopped and killed; limits,
   # security, open-ended; stress, overload: 64 clients on the real CNN; crash campaign, disk
   # full, the bad-input catalogue). Not the read-only suite: its daemon runs as "nobody", which
   # may not write the reports to build-tsan/ (and it has no concurrency of its own). Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
@@ -65,6 +66,7 @@ if [ "$sanitize" -eq 1 ]; then
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
   cmake -S . -B build-tsan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_TSAN=ON >/dev/null
   daemon_suites=(integration/orthonet_integration_tests integration/orthonet_operations_tests
+    integration/orthonet_fleet_tests
     integration/orthonet_limits_tests integration/orthonet_security_tests
     integration/orthonet_open_ended_tests reliability/orthonet_stress reliability/orthonet_overload
     reliability/orthonet_crash_campaign reliability/orthonet_disk_full

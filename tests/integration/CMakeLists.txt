@@ -10,6 +10,9 @@ orthonet_daemon_test(orthonet_scene_tests scene_test.cpp orthonet_client orthone
 # The trained classifier head: training, deciding, edits, restarts, --reencode, bad requests.
 orthonet_daemon_test(orthonet_classifier_head_tests classifier_head_test.cpp orthonet_client
   orthonet_evaluation)
+# A fleet on PostgreSQL: three daemons on one real server this suite starts, read-your-writes,
+# retries across daemons, the server stopped and killed under load, daemons killed, copies.
+orthonet_daemon_test(orthonet_fleet_tests fleet_test.cpp orthonet_client orthonet_evaluation)
 # Limits, deadlines, the Unix socket, health Watch.
 orthonet_daemon_test(orthonet_limits_tests limits_test.cpp orthonet_client)
 # Tokens with roles, TLS, mutual TLS (certificates made with the openssl tool).
