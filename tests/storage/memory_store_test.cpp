@@ -573,6 +573,24 @@ TEST_P(MemoryStoreTest, ACopyToSqliteAndBackIsTheSameMemory) {
   EXPECT_EQ(*(*back)->CountViews(), 6u);
 }
 
+TEST_P(MemoryStoreTest, ABackupIsAnSqliteMemoryOfTheSameContent) {
+  auto db = Open();
+  ASSERT_TRUE(db.ok());
+  ASSERT_TRUE((*db)
+                  ->InsertViews("mug", ViewSource::kTeach, "enc/1",
+                                std::vector{View(0.1f), View(0.2f)}, "robot", "req-1")
+                  .ok());
+  ASSERT_TRUE((*db)->SaveClassifier(Head({"mug"})).ok());
+  const std::string file = (dir_ / "backup.db").string();
+  auto bytes = (*db)->Backup(file);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().ToString();
+  EXPECT_GT(*bytes, 0u);
+  EXPECT_EQ((*db)->Backup(file).status().code(), StatusCode::kAlreadyExists);
+  auto copy = OpenMemoryStore(file);
+  ASSERT_TRUE(copy.ok()) << copy.status().ToString();
+  EXPECT_EQ(*DigestMemory(**copy), *DigestMemory(**db));
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite(), Postgres()),
                          [](const ::testing::TestParamInfo<StoreBackend>& info) {
                            return info.param.name;

@@ -120,7 +120,18 @@ StatusOr<Result> Connection::Exec(const char* sql, const Params& params) {
   }
   PGresult* r = PQexecParams(conn_, sql, params.size(), nullptr, params.values(), params.lengths(),
                              params.formats(), /*resultFormat=*/1);
-  const ExecStatusType st = r ? PQresultStatus(r) : PGRES_FATAL_ERROR;
+  ExecStatusType st = r ? PQresultStatus(r) : PGRES_FATAL_ERROR;
+  // A connection the server closed (it restarted) is only found broken by using it. Outside a
+  // transaction nothing was done yet (a read, or the BEGIN of a write): reconnect and run it
+  // again, so that the first call after an outage does not fail for nothing.
+  if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK && !in_transaction_ &&
+      PQstatus(conn_) == CONNECTION_BAD) {
+    PQclear(r);
+    if (Status s = EnsureConnected(); !s.ok()) return s;
+    r = PQexecParams(conn_, sql, params.size(), nullptr, params.values(), params.lengths(),
+                     params.formats(), /*resultFormat=*/1);
+    st = r ? PQresultStatus(r) : PGRES_FATAL_ERROR;
+  }
   if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
     Status s = ErrorStatus(r, "PostgreSQL");
     PQclear(r);

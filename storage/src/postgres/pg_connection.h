@@ -63,8 +63,9 @@ class Connection {
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
-  // Runs one statement (binary results). A broken connection is reset first, outside a
-  // transaction; a failure maps through the rules in ErrorStatus.
+  // Runs one statement (binary results). Outside a transaction a broken connection is reset
+  // first, and a statement that found it broken runs once more after a reset; a failure maps
+  // through the rules in ErrorStatus.
   StatusOr<Result> Exec(const char* sql, const Params& params = {});
   // Several statements without parameters or results (schema migrations).
   Status ExecScript(const char* sql, std::string_view what);
