@@ -90,7 +90,10 @@ StatusOr<bool> LearnedMemory::Reload() {
   skipped_ = skipped;
   // Another process may have trained, renamed or retired the head's outputs.
   ORTHONET_RETURN_IF_ERROR(head_->Reload());
-  Advance(version);
+  // Set, not advanced: a replaced memory may be at a lower version than the one it replaced.
+  version_ = version;
+  { std::lock_guard lock(version_mu_); }
+  version_changed_.notify_all();
   return true;
 }
 
@@ -107,7 +110,16 @@ StatusOr<std::size_t> LearnedMemory::CatchUp() {
   for (;;) {
     const std::uint64_t from = version_.load();
     ORTHONET_ASSIGN_OR_RETURN(std::vector<MemoryChange> changes, db_.ChangesAfter(from, kBatch));
-    if (changes.empty()) return applied;
+    if (changes.empty()) {
+      // A store behind what we applied holds another memory: a backup restored in place, a
+      // promoted standby that missed the last commits. Read it again rather than skip its next
+      // changes as seen.
+      ORTHONET_ASSIGN_OR_RETURN(const std::uint64_t stored, db_.MemoryVersion());
+      if (stored >= from) return applied;
+      ORTHONET_ASSIGN_OR_RETURN(bool done, Reload());
+      if (done) ++applied;
+      continue;
+    }
     if (changes.front().version != from + 1) {
       // Not a gap in the log (it has none) but a version we never saw: another memory.
       ORTHONET_ASSIGN_OR_RETURN(bool done, Reload());
