@@ -8,7 +8,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -234,8 +236,23 @@ TEST_F(FleetTest, PostgresStoppedRecognitionGoesOnWritesFailAndAllResumesByItsel
   EXPECT_THAT(daemons_[b]->Log(), HasSubstr("store is reachable again"));
 }
 
+// How many times (ORTHONET_FLEET_PG_RESTARTS / ORTHONET_FLEET_DAEMON_KILLS, default 3 each: CI
+// size; docs/results/fleet.md ran 10 and 20).
+int Rounds(const char* name) {
+  const char* v = std::getenv(name);
+  return v ? std::atoi(v) : 3;
+}
+
+std::string Summary(std::vector<double> s) {
+  if (s.empty()) return "none";
+  std::sort(s.begin(), s.end());
+  return "median " + std::to_string(s[s.size() / 2]) + " s, max " + std::to_string(s.back()) + " s";
+}
+
 TEST_F(FleetTest, NothingAcknowledgedIsLostWhenPostgresAndDaemonsAreKilledUnderLoad) {
   const std::size_t n = 3;
+  const int pg_rounds = Rounds("ORTHONET_FLEET_PG_RESTARTS");
+  const int daemon_kills = Rounds("ORTHONET_FLEET_DAEMON_KILLS");
   for (std::size_t i = 0; i < n; ++i) Start(url_);
   struct Acked {
     std::string category;
@@ -245,6 +262,7 @@ TEST_F(FleetTest, NothingAcknowledgedIsLostWhenPostgresAndDaemonsAreKilledUnderL
   std::map<std::string, Acked> acked;  // by request id
   std::atomic<bool> stop{false};
   std::atomic<int> refused{0};
+  std::atomic<Clock::rep> last_ack{0};
   std::vector<std::thread> teachers;
   for (std::size_t t = 0; t < n; ++t) {
     teachers.emplace_back([&, t] {
@@ -266,6 +284,7 @@ TEST_F(FleetTest, NothingAcknowledgedIsLostWhenPostgresAndDaemonsAreKilledUnderL
             std::lock_guard lock(mu);
             acked[request] = {category,
                               {r.response.view_ids().begin(), r.response.view_ids().end()}};
+            last_ack = Clock::now().time_since_epoch().count();
             break;
           }
           ++refused;
@@ -274,23 +293,54 @@ TEST_F(FleetTest, NothingAcknowledgedIsLostWhenPostgresAndDaemonsAreKilledUnderL
       }
     });
   }
+  // Joined however the test ends (an ASSERT returns early).
+  struct Join {
+    std::atomic<bool>& stop;
+    std::vector<std::thread>& threads;
+    ~Join() {
+      stop = true;
+      for (auto& t : threads) {
+        if (t.joinable()) t.join();
+      }
+    }
+  } join{stop, teachers};
   auto count = [&] {
     std::lock_guard lock(mu);
     return acked.size();
   };
-  for (int round = 0; round < 3; ++round) {
+  // Time to recover: from PostgreSQL accepting connections again to the next acknowledged
+  // teach; from a daemon's SIGKILL to its successor serving.
+  std::vector<double> pg_recovery, daemon_recovery;
+  for (int round = 0; round < std::max(pg_rounds, daemon_kills); ++round) {
     std::this_thread::sleep_for(std::chrono::milliseconds(700));
-    ASSERT_TRUE(pg_->Kill()) << pg_->error();  // a crash of the database server
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    ASSERT_TRUE(pg_->Start()) << pg_->error();
+    if (round < pg_rounds) {
+      // Every other round a crash of the database server (SIGKILL of all its processes), else
+      // a clean restart.
+      if (round % 2 == 0) {
+        ASSERT_TRUE(pg_->Kill()) << pg_->error();
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        ASSERT_TRUE(pg_->Start()) << pg_->error();
+      } else {
+        ASSERT_TRUE(pg_->Restart()) << pg_->error();
+      }
+      const auto back = Clock::now().time_since_epoch().count();
+      ASSERT_TRUE(WaitFor([&] { return last_ack.load() > back; }, std::chrono::seconds(30)));
+      pg_recovery.push_back(
+          std::chrono::duration<double>(Clock::duration(last_ack - back)).count());
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    const std::size_t victim = static_cast<std::size_t>(round) % n;  // and of a daemon
-    {
+    if (round < daemon_kills) {
+      const std::size_t victim = static_cast<std::size_t>(round) % n;
       std::lock_guard lock(mu);
+      const auto t0 = Clock::now();
       daemons_[victim]->Kill();
       Restart(victim);
+      daemon_recovery.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
     }
   }
+  std::cout << pg_rounds << " PostgreSQL restarts (half of them SIGKILLs): next teach acknowledged "
+            << Summary(pg_recovery) << " after it was back; " << daemon_kills
+            << " daemon SIGKILLs: successor serving after " << Summary(daemon_recovery) << "\n";
   std::this_thread::sleep_for(std::chrono::milliseconds(700));
   stop = true;
   for (auto& t : teachers) t.join();
@@ -317,6 +367,7 @@ TEST_F(FleetTest, NothingAcknowledgedIsLostWhenPostgresAndDaemonsAreKilledUnderL
   for (const auto& [request, a] : acked) {
     for (std::uint64_t id : a.ids) lost += stored[a.category].count(id) == 0;
   }
+  std::cout << "acknowledged views lost: " << lost << " of " << views << " stored\n";
   EXPECT_EQ(lost, 0u);
   // Nothing stored twice: each view belongs to one request id, and unacknowledged requests
   // (cut off by a kill) left at most their own one view.

@@ -1,7 +1,9 @@
-// Crash campaign: nothing acknowledged is ever lost. Each trial starts orthonetd on a fresh
+// Crash campaign: nothing acknowledged is ever lost, on both backends (an SQLite file; a database
+// on a real PostgreSQL server this suite starts). Each trial starts orthonetd on a fresh
 // database, lets 4 clients teach and correct concurrently (every request with a unique
-// request_id), SIGKILLs the daemon at a random moment, checks the file with
-// PRAGMA integrity_check, restarts the daemon and checks that
+// request_id), SIGKILLs the daemon at a random moment, checks the store (SQLite: PRAGMA
+// integrity_check; PostgreSQL: no view without its category, the change log gapless), restarts
+// the daemon and checks that
 //   - every acknowledged Teach/Correct is present, exactly once, under its category;
 //   - every request that reached the disk is there whole (no request half-present);
 //   - replaying an acknowledged request_id stores nothing and gives the first answer;
@@ -22,6 +24,7 @@
 #include "daemon_process.h"
 #include "modelnet_clouds.h"
 #include "orthonet/client/client.h"
+#include "postgres_server.h"
 #include "shared_data.h"
 #include "test_dir.h"
 
@@ -57,9 +60,33 @@ std::string IntegrityCheck(const std::string& path) {
   return result;
 }
 
-TEST(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
+// What PostgreSQL guarantees itself (its WAL) is not checked again; orthonet's own invariants are.
+std::string PostgresConsistency(const testing::PostgresServer& server, const std::string& db) {
+  const auto orphans =
+      server.Query(db,
+                   "SELECT count(*) FROM views v LEFT JOIN categories c ON c.id = v.category_id "
+                   "WHERE c.id IS NULL");
+  const auto gaps = server.Query(db, "SELECT coalesce(max(seq), 0) - count(*) FROM changes");
+  if (orphans != "0" || gaps != "0") {
+    return "views without a category: " + orphans.value_or("?") +
+           ", missing changes: " + gaps.value_or("?");
+  }
+  return "ok";
+}
+
+class CrashCampaign : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
   const char* env = std::getenv("ORTHONET_CRASH_TRIALS");
   const int trials = env ? std::atoi(env) : 5;
+  const bool postgres = GetParam() == "postgresql";
+  std::unique_ptr<testing::PostgresServer> server;
+  const fs::path server_dir = testing::FreshTestDir("orthonet_crash_pg");
+  if (postgres) {
+    if (auto why = testing::PostgresServer::Unavailable()) GTEST_SKIP() << *why;
+    server = std::make_unique<testing::PostgresServer>(server_dir);
+    ASSERT_TRUE(server->Init() && server->Start()) << server->error();
+  }
   const std::vector<v1::PointCloud> objects = testing::ModelNetClouds("train", 16);
   ASSERT_FALSE(objects.empty());
   constexpr int kClients = 4;
@@ -68,7 +95,9 @@ TEST(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
 
   for (int trial = 0; trial < trials; ++trial) {
     const fs::path dir = testing::FreshTestDir("orthonet_crash_" + std::to_string(trial));
-    const std::string db = (dir / "memory.db").string();
+    const std::string name = "trial" + std::to_string(trial);
+    if (postgres) ASSERT_TRUE(server->CreateDatabase(name)) << server->error();
+    const std::string db = postgres ? server->Url(name) : (dir / "memory.db").string();
     testing::DaemonProcess daemon(ORTHONETD_PATH, db, (dir / "orthonetd.log").string());
     daemon.Start();
     ASSERT_TRUE(daemon.WaitServing()) << daemon.Log();
@@ -124,7 +153,8 @@ TEST(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
     stop = true;
     for (auto& t : clients) t.join();
 
-    ASSERT_EQ(IntegrityCheck(db), "ok") << "trial " << trial;
+    ASSERT_EQ(postgres ? PostgresConsistency(*server, name) : IntegrityCheck(db), "ok")
+        << "trial " << trial;
 
     daemon.Start();
     ASSERT_TRUE(daemon.WaitServing()) << daemon.Log();
@@ -187,11 +217,18 @@ TEST(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
     daemon.Kill();
     if (!HasFailure()) fs::remove_all(dir);
   }
-  std::cout << "crash campaign: " << trials << " trials, " << total_attempts << " requests sent, "
-            << total_acked << " acknowledged (" << total_views << " views), lost " << lost
-            << ", half-present " << partial << "\n";
+  server.reset();
+  fs::remove_all(server_dir);
+  std::cout << "crash campaign (" << GetParam() << "): " << trials << " trials, " << total_attempts
+            << " requests sent, " << total_acked << " acknowledged (" << total_views
+            << " views), lost " << lost << ", half-present " << partial << "\n";
   EXPECT_GT(total_acked, 0u);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, CrashCampaign, ::testing::Values("sqlite", "postgresql"),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return info.param;
+                         });
 
 }  // namespace
 }  // namespace orthonet
