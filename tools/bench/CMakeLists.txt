@@ -22,3 +22,8 @@ if(HNSWLIB_INCLUDE_DIR)
 else()
   message(STATUS "hnswlib not found (apt-get install libhnswlib-dev): no orthonet_index_benchmark")
 endif()
+
+# A fleet of daemons on one memory: replication lag and teach throughput (docs/results/fleet.md).
+add_executable(orthonet-fleet-bench fleet_bench.cpp)
+target_link_libraries(orthonet-fleet-bench PRIVATE
+  orthonet_client orthonet_evaluation orthonet_warnings Threads::Threads)
