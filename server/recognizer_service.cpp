@@ -187,13 +187,12 @@ grpc::Status RecognizerService::AwaitVersion(const LearnedMemory& memory, std::u
         std::min(deadline, std::chrono::steady_clock::now() +
                                std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                    client - std::chrono::system_clock::now()) -
-                               std::chrono::milliseconds(20));
+                               kVersionAnswerMargin);
   }
   if (memory.WaitForVersion(version, deadline)) return grpc::Status::OK;
   return {grpc::StatusCode::UNAVAILABLE,
           "min_memory_version " + std::to_string(version) +
-              " is not applied here yet: this "
-              "daemon serves memory version " +
+              " is not applied here yet: this daemon serves memory version " +
               std::to_string(memory.version()) +
               " (GetMemoryInfo.store_problem says whether its store is reachable); retry, or ask a "
               "daemon that has it"};

@@ -90,6 +90,9 @@ class RecognizerService final : public v1::Recognizer::Service {
   static grpc::Status AwaitVersion(const LearnedMemory& memory, std::uint64_t version,
                                    const grpc::ServerContext* ctx);
   static constexpr std::chrono::seconds kMaxVersionWait{5};
+  // Answered this long before the client's deadline, so that the UNAVAILABLE (which says what to
+  // do) reaches it rather than its own DEADLINE_EXCEEDED.
+  static constexpr std::chrono::milliseconds kVersionAnswerMargin{100};
 
   const ServerConfig& config_;
   const Encoder& encoder_;
