@@ -44,7 +44,10 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(list(again.view_ids), list(taught.view_ids))
         c.teach("table", [pcd("table", "train", "table_0001.pcd")])
 
-        answer = c.recognize(chairs[0])
+        # Read-your-writes: naming the version the Teach created (what a robot does when it asks
+        # another daemon of the same memory); this daemon has it already.
+        answer = c.recognize(chairs[0], min_memory_version=taught.memory_version)
+        self.assertGreaterEqual(answer.memory_version, taught.memory_version)
         self.assertEqual(answer.category, "chair")
         self.assertTrue(answer.known)
         self.assertEqual(answer.distance, 0.0)

@@ -111,8 +111,12 @@ class Client:
     def _call(self, method, request):
         return method(request, timeout=self.timeout, metadata=self._metadata)
 
-    def recognize(self, cloud, top_k=0):
-        return self._call(self._stub.Recognize, pb.RecognizeRequest(cloud=cloud, top_k=top_k))
+    def recognize(self, cloud, top_k=0, min_memory_version=0):
+        """min_memory_version: the memory_version a write returned (perhaps through another
+        daemon of the same memory); the answer waits until this daemon serves it."""
+        return self._call(self._stub.Recognize,
+                          pb.RecognizeRequest(cloud=cloud, top_k=top_k,
+                                              min_memory_version=min_memory_version))
 
     def recognize_scene(self, scene, **options):
         """Every object on the table in a whole frame, each recognized. options: the fields of
