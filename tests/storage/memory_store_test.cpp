@@ -591,6 +591,18 @@ TEST_P(MemoryStoreTest, ABackupIsAnSqliteMemoryOfTheSameContent) {
   EXPECT_EQ(*DigestMemory(**copy), *DigestMemory(**db));
 }
 
+TEST(MemoryLocation, APasswordNeverLeavesTheUriItWasWrittenIn) {
+  EXPECT_TRUE(IsPostgresLocation("postgresql://orthonet@db/orthonet"));
+  EXPECT_TRUE(IsPostgresLocation("postgres://db/orthonet"));
+  EXPECT_FALSE(IsPostgresLocation("/var/lib/orthonet/orthonet.db"));
+  EXPECT_EQ(RedactedLocation("postgresql://orthonet:s3cret@db:5432/orthonet"),
+            "postgresql://orthonet:***@db:5432/orthonet");
+  EXPECT_EQ(RedactedLocation("postgresql://orthonet@db/orthonet?password=s3cret&sslmode=require"),
+            "postgresql://orthonet@db/orthonet?password=***&sslmode=require");
+  EXPECT_EQ(RedactedLocation("postgresql://db:5432/orthonet"), "postgresql://db:5432/orthonet");
+  EXPECT_EQ(RedactedLocation("/tmp/a:b@c.db"), "/tmp/a:b@c.db");  // a file keeps its name
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, MemoryStoreTest, ::testing::Values(Sqlite(), Postgres()),
                          [](const ::testing::TestParamInfo<StoreBackend>& info) {
                            return info.param.name;
