@@ -245,7 +245,13 @@ StatusOr<bool> PostgresStore::WaitForChange(std::uint64_t version,
     if (notified) return true;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         end - std::chrono::steady_clock::now());
-    if (left.count() <= 0) return false;
+    if (left.count() <= 0) {
+      // No notification: look at the version anyway (one index lookup per wait), so that a
+      // notification lost with a connection, or a LISTEN a reset dropped, costs one wait and
+      // never leaves the follower behind.
+      ORTHONET_ASSIGN_OR_RETURN(const std::uint64_t now, MemoryVersion());
+      return now != version;
+    }
     pollfd p{PQsocket(conn), POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(left.count())) < 0 && errno != EINTR) {
       return Unavailable(pg::UnreachableMessage(shown_, std::strerror(errno)));

@@ -238,8 +238,8 @@ class MemoryStore {
   // Waits until the memory version may have passed `version` or `timeout` ran out; returns
   // whether a change was signalled (false: time ran out). Cheap to call in a loop: SQLite looks
   // at the version every StoreOptions::change_poll_interval, PostgreSQL waits for a
-  // notification. Never says false when a change happened before or during the call; a spurious
-  // true is allowed.
+  // notification and looks at the version when none came. Never says false when a change
+  // happened before or during the call; a spurious true is allowed.
   virtual StatusOr<bool> WaitForChange(std::uint64_t version,
                                        std::chrono::milliseconds timeout) const = 0;
 
