@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <ctime>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -72,6 +73,22 @@ Status ClassifierHead::Reload() {
   std::string problem;
   if (stored->has_value()) {
     ClassifierRecord& r = **stored;
+    const std::size_t weights_hash = std::hash<std::string>{}(r.weights);
+    {
+      // The head already loaded (the change log replays this daemon's own saves too): nothing
+      // to read again; only its outputs' names may have changed.
+      std::lock_guard lock(mu_);
+      if (loaded_ && loaded_->weights_hash == weights_hash &&
+          loaded_->record.trained_at == r.trained_at && loaded_->record.encoder == r.encoder) {
+        if (loaded_->categories != r.categories) {
+          auto renamed = std::make_shared<Loaded>(*loaded_);
+          renamed->categories = r.categories;
+          renamed->record.categories = r.categories;
+          loaded_ = std::move(renamed);
+        }
+        return Status::Ok();
+      }
+    }
     if (r.encoder != fingerprint_) {
       problem = "the stored head was trained on descriptors of '" + r.encoder +
                 "', not this memory's; call TrainClassifier to train a new one";
@@ -86,6 +103,7 @@ Status ClassifierHead::Reload() {
         auto l = std::make_shared<Loaded>();
         l->classifier = std::make_shared<const DescriptorClassifier>(std::move(c).value());
         l->categories = r.categories;
+        l->weights_hash = weights_hash;
         r.weights.clear();
         const nlohmann::json report = nlohmann::json::parse(r.report, nullptr, false);
         if (report.is_object() && report.contains("train_seconds")) {

@@ -103,6 +103,7 @@ class ClassifierHead {
     std::shared_ptr<const DescriptorClassifier> classifier;
     std::vector<std::string> categories;  // per output; "" = retired
     ClassifierRecord record;              // weights cleared
+    std::size_t weights_hash = 0;         // of the weights it was read from
     double train_seconds = 0;
   };
   struct Edit {
