@@ -83,8 +83,9 @@ void Housekeeping::Follow() {
     if (unlogged > 0 && std::chrono::steady_clock::now() - logged >= kLogEvery) {
       const MemoryCounts c = memory_.Counts();
       logged = std::chrono::steady_clock::now();
-      log::Info("applied " + std::to_string(std::exchange(unlogged, 0)) +
-                " changes other processes committed: memory version " +
+      log::Info("followed the change log: " + std::to_string(std::exchange(unlogged, 0)) +
+                " changes applied (other processes' writes, or a head this one trained), "
+                "memory version " +
                 std::to_string(memory_.version()) + ", " + std::to_string(c.categories) +
                 " categories, " + std::to_string(c.views) + " views" +
                 (memory_.skipped_views() ? " (" + std::to_string(memory_.skipped_views()) +

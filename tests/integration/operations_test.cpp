@@ -116,7 +116,7 @@ TEST_F(OperationsTest, TwoDaemonsOnOneDatabaseSeeEachOthersEditsWithinASecond) {
       std::chrono::milliseconds(3000));
   ASSERT_TRUE(forgotten);
   EXPECT_LT(*forgotten, 1.0);
-  EXPECT_THAT(daemons_[a]->Log(), HasSubstr("changes other processes committed"));
+  EXPECT_THAT(daemons_[a]->Log(), HasSubstr("followed the change log"));
 }
 
 TEST_F(OperationsTest, BackupIsConsistentWhileAClientKeepsTeachingAndServesAsAMemory) {
