@@ -15,7 +15,12 @@ function(orthonet_daemon_test name source)
   target_link_libraries(${name} PRIVATE ${ARGN} orthonet_test_support GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE ORTHONETD_PATH="$<TARGET_FILE:orthonetd>")
   add_dependencies(${name} orthonetd)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 300)
+  set(properties LABELS integration TIMEOUT 300)
+  # ORTHONET_DAEMON_TEST_ENVIRONMENT (set around one call): an environment for that suite.
+  if(ORTHONET_DAEMON_TEST_ENVIRONMENT)
+    list(APPEND properties ENVIRONMENT "${ORTHONET_DAEMON_TEST_ENVIRONMENT}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 add_subdirectory(core)

@@ -8,8 +8,16 @@ orthonet_daemon_test(orthonet_sensor_input_tests sensor_input_test.cpp orthonet_
 # Whole frames: real mOSD scenes, depth images, teaching a scene's object by view_id, bad scenes.
 orthonet_daemon_test(orthonet_scene_tests scene_test.cpp orthonet_client orthonet_evaluation)
 # The trained classifier head: training, deciding, edits, restarts, --reencode, bad requests.
+# Under ASan, LeakSanitizer's exit-time tracer crashes ("Tracer caught signal 11") on a bogus
+# dynamic-TLS range in a daemon that dlopen'ed the libtorch module and also links libpq's
+# dependencies (seen in ReencodeRetrainsTheHeadAsItWasTrained, 3 runs of 3): leak checking is off
+# for this suite's processes there; ASan's and UBSan's checks of memory errors stay on.
+if(ORTHONET_SANITIZE)
+  set(ORTHONET_DAEMON_TEST_ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
+endif()
 orthonet_daemon_test(orthonet_classifier_head_tests classifier_head_test.cpp orthonet_client
   orthonet_evaluation)
+unset(ORTHONET_DAEMON_TEST_ENVIRONMENT)
 # A fleet on PostgreSQL: three daemons on one real server this suite starts, read-your-writes,
 # retries across daemons, the server stopped and killed under load, daemons killed, copies.
 orthonet_daemon_test(orthonet_fleet_tests fleet_test.cpp orthonet_client orthonet_evaluation)
