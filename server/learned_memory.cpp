@@ -91,14 +91,15 @@ StatusOr<bool> LearnedMemory::Reload() {
   // Another process may have trained, renamed or retired the head's outputs.
   ORTHONET_RETURN_IF_ERROR(head_->Reload());
   // Set, not advanced: a replaced memory may be at a lower version than the one it replaced.
-  version_ = version;
-  { std::lock_guard lock(version_mu_); }
-  version_changed_.notify_all();
+  Publish(version);
   return true;
 }
 
 void LearnedMemory::Advance(std::uint64_t version) {
-  if (version <= version_.load()) return;
+  if (version > version_.load()) Publish(version);
+}
+
+void LearnedMemory::Publish(std::uint64_t version) {
   version_ = version;
   { std::lock_guard lock(version_mu_); }
   version_changed_.notify_all();

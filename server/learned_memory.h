@@ -113,6 +113,8 @@ class LearnedMemory {
   // write was the next change of the log; else CatchUp applies the ones between (and this one
   // again: every change applies idempotently in order).
   void Advance(std::uint64_t version);
+  // Sets version() and wakes WaitForVersion (under the exclusive lock).
+  void Publish(std::uint64_t version);
 
   MemoryStore& db_;
   std::string fingerprint_;

@@ -83,11 +83,8 @@ class SqliteImport final : public MemoryExport {
 
 Status SqliteStore::Export(MemoryExport& sink) const {
   std::lock_guard lock(mu_);
-  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, "BEGIN", "cannot start a read"));
-  struct End {
-    sqlite3* db;
-    ~End() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
-  } end{db_};
+  sqlite::ReadTransaction read(db_);
+  ORTHONET_RETURN_IF_ERROR(read.Begin());
   int rc;
   Stmt c(db_, "SELECT name, created_at, updated_at FROM categories ORDER BY id");
   while ((rc = c.Step()) == SQLITE_ROW) {
@@ -143,12 +140,7 @@ Status SqliteStore::Import(const std::function<Status(MemoryExport& sink)>& fill
     SqliteImport sink(db_);
     ORTHONET_RETURN_IF_ERROR(fill(sink));
   }
-  Stmt c(db_,
-         "INSERT INTO changes(seq, kind, created_at) "
-         "VALUES ((SELECT coalesce(max(seq), 0) + 1 FROM changes), ?, strftime('%s', 'now'))");
-  if (c.Bind(1, ChangeKindName(ChangeKind::kReencode)).Step() != SQLITE_DONE) {
-    return sqlite::ErrorStatus(db_, "cannot record the change");
-  }
+  ORTHONET_RETURN_IF_ERROR(sqlite::AppendChange(db_, ChangeKind::kReencode, "", "", {}).status());
   return tx.Commit();
 }
 

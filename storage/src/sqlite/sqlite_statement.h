@@ -49,6 +49,21 @@ class Stmt {
   int rc_;
 };
 
+// BEGIN ... COMMIT around reads that must see one snapshot (WAL readers never block the writer);
+// ends in the destructor.
+class ReadTransaction {
+ public:
+  explicit ReadTransaction(sqlite3* db) : db_(db) {}
+  ~ReadTransaction();
+  ReadTransaction(const ReadTransaction&) = delete;
+  ReadTransaction& operator=(const ReadTransaction&) = delete;
+  Status Begin();
+
+ private:
+  sqlite3* db_;
+  bool open_ = false;
+};
+
 // BEGIN IMMEDIATE ... COMMIT; rolls back in the destructor unless committed.
 class Transaction {
  public:

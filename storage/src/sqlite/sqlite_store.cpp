@@ -21,23 +21,6 @@ using sqlite::Transaction;
 using storage::JoinIds;
 using storage::SplitIds;
 
-// Appends the change a write made to the log, inside its transaction (BEGIN IMMEDIATE: one
-// writer at a time, so max + 1 is the commit order); returns its sequence, the new version.
-StatusOr<std::uint64_t> AppendChange(sqlite3* db, ChangeKind kind, std::string_view category,
-                                     std::string_view target,
-                                     const std::vector<std::uint64_t>& ids) {
-  Stmt c(db,
-         "INSERT INTO changes(seq, kind, category, target, view_ids, created_at) "
-         "VALUES ((SELECT coalesce(max(seq), 0) + 1 FROM changes), ?, ?, ?, ?, ?)");
-  c.Bind(1, ChangeKindName(kind))
-      .Bind(2, category)
-      .Bind(3, target)
-      .Bind(4, JoinIds(ids))
-      .Bind(5, static_cast<std::int64_t>(std::time(nullptr)));
-  if (c.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db, "cannot record the change");
-  return static_cast<std::uint64_t>(sqlite3_last_insert_rowid(db));
-}
-
 }  // namespace
 
 StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewSource source,
@@ -118,8 +101,8 @@ StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewS
     n.Bind(1, category_id).Step();
     result.category_views = static_cast<std::uint64_t>(n.Int(0));
   }
-  ORTHONET_ASSIGN_OR_RETURN(result.version,
-                            AppendChange(db_, ChangeKind::kViews, category, "", result.view_ids));
+  ORTHONET_ASSIGN_OR_RETURN(
+      result.version, sqlite::AppendChange(db_, ChangeKind::kViews, category, "", result.view_ids));
   if (!request_id.empty()) {
     Stmt r(db_,
            "INSERT INTO requests(request_id, category, created, view_ids, category_views, "
@@ -141,11 +124,8 @@ StatusOr<std::uint64_t> SqliteStore::ReadSnapshot(
     const std::function<void(LoadedView&&)>& fn) const {
   std::lock_guard lock(mu_);
   // One read transaction: the version and the views of the same instant.
-  ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, "BEGIN", "cannot start a read"));
-  struct End {
-    sqlite3* db;
-    ~End() { sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr); }
-  } end{db_};
+  sqlite::ReadTransaction read(db_);
+  ORTHONET_RETURN_IF_ERROR(read.Begin());
   Stmt v(db_, "SELECT coalesce(max(seq), 0) FROM changes");
   if (v.Step() != SQLITE_ROW) return v.Error("cannot read the memory version");
   const auto version = static_cast<std::uint64_t>(v.Int(0));
@@ -257,7 +237,7 @@ StatusOr<std::uint64_t> SqliteStore::Reencode(
     if (progress) progress(done, total);
   }
   if (rc != SQLITE_DONE) return q.Error("cannot read views");
-  ORTHONET_RETURN_IF_ERROR(AppendChange(db_, ChangeKind::kReencode, "", "", {}).status());
+  ORTHONET_RETURN_IF_ERROR(sqlite::AppendChange(db_, ChangeKind::kReencode, "", "", {}).status());
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return done;
 }
@@ -338,8 +318,8 @@ StatusOr<ForgottenCategory> SqliteStore::DeleteCategory(std::string_view categor
   if (h.Bind(1, category).Step() != SQLITE_DONE)
     return sqlite::ErrorStatus(db_, "cannot update the classifier's outputs");
   ForgottenCategory result{removed, 0};
-  ORTHONET_ASSIGN_OR_RETURN(result.version,
-                            AppendChange(db_, ChangeKind::kForgetCategory, category, "", {}));
+  ORTHONET_ASSIGN_OR_RETURN(
+      result.version, sqlite::AppendChange(db_, ChangeKind::kForgetCategory, category, "", {}));
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
 }
@@ -371,8 +351,8 @@ StatusOr<DeletedView> SqliteStore::DeleteView(std::uint64_t view_id) {
   if (u.Bind(1, now).Bind(2, category_id).Step() != SQLITE_DONE) {
     return sqlite::ErrorStatus(db_, "cannot update category");
   }
-  ORTHONET_ASSIGN_OR_RETURN(
-      result.version, AppendChange(db_, ChangeKind::kDeleteView, result.category, "", {view_id}));
+  ORTHONET_ASSIGN_OR_RETURN(result.version, sqlite::AppendChange(db_, ChangeKind::kDeleteView,
+                                                                 result.category, "", {view_id}));
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
 }
@@ -426,13 +406,28 @@ StatusOr<RenameResult> SqliteStore::RenameCategory(std::string_view from, std::s
   result.category_views = static_cast<std::uint64_t>(n.Int(0));
   if (!result.merged) result.moved_views = result.category_views;
   ORTHONET_ASSIGN_OR_RETURN(result.version,
-                            AppendChange(db_, ChangeKind::kRenameCategory, from, to, {}));
+                            sqlite::AppendChange(db_, ChangeKind::kRenameCategory, from, to, {}));
   ORTHONET_RETURN_IF_ERROR(tx.Commit());
   return result;
 }
 
 // The classifier head's row and its outputs, removed together (a save replaces both).
 constexpr const char* kClearClassifier = "DELETE FROM classifier; DELETE FROM classifier_outputs;";
+
+StatusOr<std::uint64_t> sqlite::AppendChange(sqlite3* db, ChangeKind kind,
+                                             std::string_view category, std::string_view target,
+                                             const std::vector<std::uint64_t>& ids) {
+  Stmt c(db,
+         "INSERT INTO changes(seq, kind, category, target, view_ids, created_at) "
+         "VALUES ((SELECT coalesce(max(seq), 0) + 1 FROM changes), ?, ?, ?, ?, ?)");
+  c.Bind(1, ChangeKindName(kind))
+      .Bind(2, category)
+      .Bind(3, target)
+      .Bind(4, JoinIds(ids))
+      .Bind(5, static_cast<std::int64_t>(std::time(nullptr)));
+  if (c.Step() != SQLITE_DONE) return sqlite::ErrorStatus(db, "cannot record the change");
+  return static_cast<std::uint64_t>(sqlite3_last_insert_rowid(db));
+}
 
 Status sqlite::InsertClassifier(sqlite3* db, const ClassifierRecord& record) {
   Stmt c(db,
@@ -463,7 +458,7 @@ Status SqliteStore::SaveClassifier(const ClassifierRecord& record) {
   ORTHONET_RETURN_IF_ERROR(tx.Begin());
   ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot replace the classifier"));
   ORTHONET_RETURN_IF_ERROR(sqlite::InsertClassifier(db_, record));
-  ORTHONET_RETURN_IF_ERROR(AppendChange(db_, ChangeKind::kClassifier, "", "", {}).status());
+  ORTHONET_RETURN_IF_ERROR(sqlite::AppendChange(db_, ChangeKind::kClassifier, "", "", {}).status());
   return tx.Commit();
 }
 
@@ -500,7 +495,7 @@ Status SqliteStore::DeleteClassifier() {
   Transaction tx(db_);
   ORTHONET_RETURN_IF_ERROR(tx.Begin());
   ORTHONET_RETURN_IF_ERROR(sqlite::Exec(db_, kClearClassifier, "cannot remove the classifier"));
-  ORTHONET_RETURN_IF_ERROR(AppendChange(db_, ChangeKind::kClassifier, "", "", {}).status());
+  ORTHONET_RETURN_IF_ERROR(sqlite::AppendChange(db_, ChangeKind::kClassifier, "", "", {}).status());
   return tx.Commit();
 }
 

@@ -12,6 +12,11 @@ struct sqlite3;
 
 namespace orthonet {
 namespace sqlite {
+// Appends the change a write made to the log, inside its transaction (BEGIN IMMEDIATE: one
+// writer at a time, so max + 1 is the commit order); returns its sequence, the new version.
+StatusOr<std::uint64_t> AppendChange(sqlite3* db, ChangeKind kind, std::string_view category,
+                                     std::string_view target,
+                                     const std::vector<std::uint64_t>& ids);
 // The classifier head's rows (the table must be empty), inside the caller's transaction.
 Status InsertClassifier(sqlite3* db, const ClassifierRecord& record);
 }  // namespace sqlite
