@@ -252,8 +252,12 @@ float InstanceMemory::DistanceToCategory(std::span<const float> query, std::stri
     for (float v : query) rounded.push_back(HalfToFloat(FloatToHalf(v)));
     query = rounded;
   }
-  const std::vector<float> nearest =
-      NearestViewDistances(query, CategoryFirstRows(it->second), view_ids_.size(), neighbours);
+  // A category of `neighbours` or fewer views is scored by all but its farthest, as the local
+  // mean votes and as the leave-one-out calibration (which sees n - 1 of them) measured it.
+  const std::vector<std::size_t> firsts = CategoryFirstRows(it->second);
+  const std::size_t k =
+      firsts.size() > neighbours ? neighbours : std::max<std::size_t>(1, firsts.size() - 1);
+  const std::vector<float> nearest = NearestViewDistances(query, firsts, view_ids_.size(), k);
   if (nearest.empty()) return std::numeric_limits<float>::infinity();
   double sum = 0;
   for (float d : nearest) sum += d;

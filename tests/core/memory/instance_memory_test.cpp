@@ -168,6 +168,22 @@ TEST(InstanceMemory, LocalMeanOfAFewViewsLeavesTheFarthestOut) {
   EXPECT_EQ(two.Classify(H(0, 0, 0), 3, 0, 3, VoteRule::kLocalMean).category, "mug");
 }
 
+TEST(InstanceMemory, DistanceToAFewViewsCategoryLeavesTheFarthestOutAsTheVoteDoes) {
+  InstanceMemory m(3, DistanceKind::kL2);
+  m.Add(1, "mug", H(0.01f, 0, 0));
+  m.Add(2, "mug", H(0.02f, 0, 0));
+  m.Add(3, "mug", H(0.90f, 0, 0));
+  // Three views, three neighbours asked: the two nearest, the number the local mean ranked by.
+  EXPECT_NEAR(m.DistanceToCategory(H(0, 0, 0), "mug", 3), 0.015f, 1e-6f);
+  m.Add(4, "mug", H(0.03f, 0, 0));
+  // More views than neighbours: the three nearest.
+  EXPECT_NEAR(m.DistanceToCategory(H(0, 0, 0), "mug", 3), 0.02f, 1e-6f);
+  InstanceMemory one(3, DistanceKind::kL2);
+  one.Add(1, "mug", H(0.5f, 0, 0));
+  EXPECT_NEAR(one.DistanceToCategory(H(0, 0, 0), "mug", 3), 0.5f, 1e-6f);
+  EXPECT_TRUE(std::isinf(one.DistanceToCategory(H(0, 0, 0), "box", 3)));
+}
+
 TEST(InstanceMemory, RejectsWrongDimensionAndDuplicateIds) {
   InstanceMemory m(3, DistanceKind::kChiSquared);
   EXPECT_THROW(m.Add(1, "mug", std::vector<float>{1, 0}), std::invalid_argument);

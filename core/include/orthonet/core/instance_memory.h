@@ -120,7 +120,8 @@ class InstanceMemory {
                                                        std::size_t sample,
                                                        std::size_t neighbours = 1) const;
   // The mean distance from a query to the category's `neighbours` nearest views (each at its
-  // nearest frame; all of them when it has fewer); +infinity for an unknown category.
+  // nearest frame; all but the farthest when it has `neighbours` or fewer, the one when it has
+  // one); +infinity for an unknown category.
   float DistanceToCategory(std::span<const float> query, std::string_view category,
                            std::size_t neighbours) const;
 
