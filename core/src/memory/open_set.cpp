@@ -64,9 +64,13 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
   }
   threshold_ = 0;
   if (!novelty.empty()) {
+    // The split-conformal rank, ceil((n + 1) q) of n: with few views (three per category: 30
+    // novelties) the plain empirical quantile sits below the true one, and more objects like the
+    // taught ones than 1 - q came out unknown. It tends to the plain quantile as the memory grows.
     std::sort(novelty.begin(), novelty.end());
-    const auto at = static_cast<std::size_t>(
-        std::ceil(options_.quantile * static_cast<double>(novelty.size() - 1)));
+    const auto rank = static_cast<std::size_t>(
+        std::ceil(options_.quantile * static_cast<double>(novelty.size() + 1)));
+    const std::size_t at = rank == 0 ? 0 : rank - 1;
     threshold_ = static_cast<float>(options_.margin * novelty[std::min(at, novelty.size() - 1)]);
   }
 }

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 namespace orthonet {
@@ -54,6 +55,34 @@ TEST(OpenSet, ATaughtViewIsKnownEvenWhenItIsUnlikeTheRestOfItsCategory) {
       ClassifyOpenSet(m, &cal, std::vector<float>{0.0f, 4.0f}, 3, 0, 1, VoteRule::kMajority);
   EXPECT_TRUE(c.known);
   EXPECT_EQ(c.category, "a");
+}
+
+// The threshold is the novelty of conformal rank ceil((n + 1) q) of the n stored views': with
+// 30 views at q = 0.95 that is the largest (the plain empirical quantile took the second).
+TEST(OpenSet, TheThresholdIsTheConformalRankOfTheStoredViewsNovelties) {
+  InstanceMemory m = TwoRings(15);
+  OpenSetCalibration cal;
+  cal.Refresh(m);
+  std::vector<float> novelty;
+  for (const char* c : {"a", "b"}) {
+    std::vector<float> means;
+    for (const std::vector<float>& d : m.LeaveOneOutDistances(c, 32, 3)) {
+      float sum = 0;
+      for (float x : d) sum += x;
+      means.push_back(sum / static_cast<float>(d.size()));
+    }
+    std::vector<float> sorted = means;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const float scale = sorted[sorted.size() / 2];
+    for (float x : means) novelty.push_back(x / scale);
+  }
+  ASSERT_EQ(novelty.size(), 30u);
+  std::sort(novelty.begin(), novelty.end());
+  ASSERT_LT(novelty[28], novelty[29]);
+  EXPECT_FLOAT_EQ(cal.threshold(), novelty[29]);
+  OpenSetCalibration lower({.quantile = 0.5});
+  lower.Refresh(m);
+  EXPECT_FLOAT_EQ(lower.threshold(), novelty[15]);  // rank ceil(31 x 0.5) = 16
 }
 
 TEST(OpenSet, NeedsACategoryOfTwoViewsAndFollowsChanges) {
