@@ -90,7 +90,8 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
     ++total;
   }
   const auto start = std::chrono::steady_clock::now();
-  std::size_t done = 0, categories = 0, batch_number = 0;
+  // done: files sent; stored: views the daemon holds for them (more with camera views).
+  std::size_t done = 0, stored = 0, categories = 0, batch_number = 0;
   for (const auto& [category, files] : by_category) {
     ++categories;
     for (std::size_t i = 0; i < files.size(); i += std::max<std::size_t>(1, options.batch)) {
@@ -110,7 +111,7 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
               ? ""
               : options.request_prefix + "-" + std::to_string(batch_number);
       ++batch_number;
-      auto r = client.Teach(category, views, request_id);
+      auto r = client.Teach(category, views, request_id, options.camera_views);
       if (!r.ok()) {
         std::cerr << "\northonet: teaching " << category << " from " << files[i] << ": "
                   << v1::StatusCodeName(r.status.error_code()) << ": " << r.status.error_message()
@@ -118,6 +119,7 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
         return 1;
       }
       done += views.size();
+      stored += r.response.stored_views();
       Progress(done, total, categories,
                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
@@ -125,7 +127,9 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::cerr << "\n";
   std::cout << "imported " << done << " views into " << by_category.size() << " categories in " << s
-            << " s\n";
+            << " s";
+  if (stored != done) std::cout << " (" << stored << " views stored)";
+  std::cout << "\n";
   return 0;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@ struct ImportOptions {
   std::size_t batch = 8;            // views per Teach
   std::size_t limit_per_class = 0;  // 0 = all
   std::string request_prefix;       // if set, each Teach gets request_id PREFIX-N (safe to rerun)
+  std::uint32_t camera_views = 0;   // TeachRequest.camera_views: complete models, also as N views
 };
 
 // Teaches every selected row; returns the CLI's exit status (0, 1 on a daemon error, 2 on a bad

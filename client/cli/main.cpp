@@ -28,6 +28,7 @@ usage:
                                    (a folder: its .pcd files; --camera-views N: complete models,
                                    also stored as N camera views each, see TeachRequest)
   orthonet [global options] import MANIFEST.csv [--split S] [--batch N] [--limit-per-class N]
+                                   [--camera-views N]
                                    (teach a dataset: columns path, category, split; progress bar)
   orthonet [global options] teach --category NAME --scene FILE.pcd --object N
                                    (the N-th object `scene FILE.pcd` lists)
@@ -163,7 +164,10 @@ int main(int argc, char** argv) {
       if (arg == "--batch") a.import.batch = std::strtoul(v, nullptr, 10);
       if (arg == "--limit-per-class") a.import.limit_per_class = std::strtoul(v, nullptr, 10);
       if (arg == "--top-k") a.top_k = static_cast<std::uint32_t>(std::atoi(v));
-      if (arg == "--camera-views") a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
+      if (arg == "--camera-views") {
+        a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
+        a.import.camera_views = a.camera_views;
+      }
       if (arg == "--scene") a.scene = v;
       if (arg == "--roi") a.roi = v;
       if (arg == "--image") a.image = v;

@@ -17,17 +17,24 @@ o import "$manifest" --split train --limit-per-class 3 --batch 2 --request-id bu
 views=$(o --json info | sed -n 's/.*"views": "\([0-9]*\)".*/\1/p')
 [ "$views" = 30 ] || fail "after re-import expected 30 views, got $views"
 
+# Complete models also stored as camera views: 1 + 2 views per file.
+out=$(o import "$manifest" --split test --limit-per-class 1 --camera-views 2 2>/dev/null)
+grep -q "imported 10 views into 10 categories.*(30 views stored)" <<<"$out" ||
+  fail "import with camera views: $out"
+views=$(o --json info | sed -n 's/.*"views": "\([0-9]*\)".*/\1/p')
+[ "$views" = 60 ] || fail "after importing with camera views expected 60 views, got $views"
+
 # A folder stands for its .pcd files.
 folder=$(mktemp -d)
 cp "$shared"/datasets/modelnet10/chair/test/chair_089{0,1}.pcd "$folder"/
 out=$(o teach --category chair "$folder")
 rm -rf "$folder"
 grep -q "stored 2 view(s) in 'chair'" <<<"$out" || fail "folder teach: $out"
-o categories | grep -q "^chair *5 views" || fail "chair should hold 5 views"
+o categories | grep -q "^chair *8 views" || fail "chair should hold 8 views"
 
-o category --category chair | grep -c "^  view " | grep -qx 5 || fail "category listing"
+o category --category chair | grep -c "^  view " | grep -qx 8 || fail "category listing"
 o rename --category chair --new-name seat >/dev/null
-o forget --category seat | grep -q "forgot seat (5 views)" || fail "forget"
+o forget --category seat | grep -q "forgot seat (8 views)" || fail "forget"
 o stats | grep -q "^Teach" || fail "stats lists Teach"
 
 # A whole frame: one line per object and a picture of them; teaching the first one by its index.
@@ -51,7 +58,7 @@ o forget --category box >/dev/null
 # The classifier head: trained (waiting, with progress), then it decides for what it knows.
 out=$(o train-classifier --epochs 100 --hidden 32 2>/dev/null)
 echo "$out"
-grep -q "head trained on 27 views of 9 categories" <<<"$out" || fail "train-classifier: $out"
+grep -q "head trained on 54 views of 9 categories" <<<"$out" || fail "train-classifier: $out"
 o classifier | grep -q "head ready" || fail "classifier info"
 out=$(o recognize "$shared"/datasets/modelnet10/toilet/train/toilet_0001.pcd)
 grep -q "decided by the head" <<<"$out" || fail "recognize with a head: $out"
