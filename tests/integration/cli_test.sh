@@ -26,7 +26,7 @@ views=$(o --json info | sed -n 's/.*"views": "\([0-9]*\)".*/\1/p')
 
 # A folder stands for its .pcd files.
 folder=$(mktemp -d)
-cp "$shared"/datasets/modelnet10/chair/test/chair_089{0,1}.pcd "$folder"/
+cp "$shared"/datasets/modelnet10/chair/test/chair_089{2,3}.pcd "$folder"/
 out=$(o teach --category chair "$folder")
 rm -rf "$folder"
 grep -q "stored 2 view(s) in 'chair'" <<<"$out" || fail "folder teach: $out"

@@ -256,7 +256,7 @@ float InstanceMemory::DistanceToCategory(std::span<const float> query, std::stri
   // mean votes and as the leave-one-out calibration (which sees n - 1 of them) measured it.
   const std::vector<std::size_t> firsts = CategoryFirstRows(it->second);
   const std::size_t k =
-      firsts.size() > neighbours ? neighbours : std::max<std::size_t>(1, firsts.size() - 1);
+      std::min(neighbours, firsts.size() > 1 ? firsts.size() - 1 : std::size_t{1});
   const std::vector<float> nearest = NearestViewDistances(query, firsts, view_ids_.size(), k);
   if (nearest.empty()) return std::numeric_limits<float>::infinity();
   double sum = 0;

@@ -67,9 +67,9 @@ TEST(OpenSet, TheThresholdIsTheConformalRankOfTheStoredViewsNovelties) {
   for (const char* c : {"a", "b"}) {
     std::vector<float> means;
     for (const std::vector<float>& d : m.LeaveOneOutDistances(c, 32, 3)) {
-      float sum = 0;
+      double sum = 0;  // as Refresh sums
       for (float x : d) sum += x;
-      means.push_back(sum / static_cast<float>(d.size()));
+      means.push_back(static_cast<float>(sum / static_cast<double>(d.size())));
     }
     std::vector<float> sorted = means;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
@@ -80,9 +80,12 @@ TEST(OpenSet, TheThresholdIsTheConformalRankOfTheStoredViewsNovelties) {
   std::sort(novelty.begin(), novelty.end());
   ASSERT_LT(novelty[28], novelty[29]);
   EXPECT_FLOAT_EQ(cal.threshold(), novelty[29]);
-  OpenSetCalibration lower({.quantile = 0.5});
+  OpenSetCalibration lower({.quantile = 0.75});
   lower.Refresh(m);
-  EXPECT_FLOAT_EQ(lower.threshold(), novelty[15]);  // rank ceil(31 x 0.5) = 16
+  EXPECT_FLOAT_EQ(lower.threshold(), novelty[23]);  // rank ceil(31 x 0.75) = 24 (plain: 22)
+  OpenSetCalibration top({.quantile = 1.0});
+  top.Refresh(m);
+  EXPECT_FLOAT_EQ(top.threshold(), novelty[29]);  // a rank beyond n takes the largest
 }
 
 TEST(OpenSet, NeedsACategoryOfTwoViewsAndFollowsChanges) {
