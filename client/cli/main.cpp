@@ -164,10 +164,7 @@ int main(int argc, char** argv) {
       if (arg == "--batch") a.import.batch = std::strtoul(v, nullptr, 10);
       if (arg == "--limit-per-class") a.import.limit_per_class = std::strtoul(v, nullptr, 10);
       if (arg == "--top-k") a.top_k = static_cast<std::uint32_t>(std::atoi(v));
-      if (arg == "--camera-views") {
-        a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
-        a.import.camera_views = a.camera_views;
-      }
+      if (arg == "--camera-views") a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
       if (arg == "--scene") a.scene = v;
       if (arg == "--roi") a.roi = v;
       if (arg == "--image") a.image = v;
@@ -388,6 +385,7 @@ int main(int argc, char** argv) {
     if (a.files.size() != 1) return Usage("import needs one manifest file");
     if (a.import.batch == 0) return Usage("--batch must be positive");
     a.import.request_prefix = a.request_id;
+    a.import.camera_views = a.camera_views;
     return orthonet::cli::ImportManifest(client, a.files[0], a.import);
   } else if (a.command == "stats") {
     auto r = client.GetStats();

@@ -252,12 +252,11 @@ float InstanceMemory::DistanceToCategory(std::span<const float> query, std::stri
     for (float v : query) rounded.push_back(HalfToFloat(FloatToHalf(v)));
     query = rounded;
   }
-  // A category of `neighbours` or fewer views is scored by all but its farthest, as the local
-  // mean votes and as the leave-one-out calibration (which sees n - 1 of them) measured it.
+  // Counted as the local mean counts (all but the farthest of a few views), which is also what
+  // the leave-one-out calibration, seeing n - 1 of them, measured.
   const std::vector<std::size_t> firsts = CategoryFirstRows(it->second);
-  const std::size_t k =
-      std::min(neighbours, firsts.size() > 1 ? firsts.size() - 1 : std::size_t{1});
-  const std::vector<float> nearest = NearestViewDistances(query, firsts, view_ids_.size(), k);
+  const std::vector<float> nearest = NearestViewDistances(
+      query, firsts, view_ids_.size(), LocalMeanCount(firsts.size(), neighbours));
   if (nearest.empty()) return std::numeric_limits<float>::infinity();
   double sum = 0;
   for (float d : nearest) sum += d;

@@ -16,6 +16,11 @@ StatusOr<VoteRule> ParseVoteRule(const std::string& name) {
   return InvalidArgument("unknown vote rule '" + name + "' (majority, local-mean)");
 }
 
+std::size_t LocalMeanCount(std::size_t views, std::size_t k) {
+  if (views > k) return k;
+  return views > 1 ? views - 1 : views;
+}
+
 LocalMeanScores::LocalMeanScores(std::size_t categories, std::size_t k)
     : k_(std::max<std::size_t>(k, 1)),
       kept_(categories * k_),
@@ -39,9 +44,7 @@ void LocalMeanScores::Add(float distance, std::uint32_t category) {
 float LocalMeanScores::Score(std::uint32_t category) const {
   const std::uint32_t offered = offered_[category];
   if (offered == 0) return std::numeric_limits<float>::infinity();
-  // k or fewer views: all but the farthest (the nearest alone for one or two views).
-  const std::uint32_t n =
-      offered > k_ ? counts_[category] : std::max<std::uint32_t>(1, offered - 1);
+  const auto n = static_cast<std::uint32_t>(LocalMeanCount(offered, k_));
   const float* row = kept_.data() + static_cast<std::size_t>(category) * k_;
   double sum = 0;
   for (std::uint32_t i = 0; i < n; ++i) sum += row[i];

@@ -4,9 +4,9 @@
 // category's scale is the median distance of its own views to their nearest other view of the
 // category (leave-one-out), an answer's novelty is its distance over the winner's scale, and the
 // threshold is a high quantile (at the conformal rank; the largest while the rank exceeds their
-// number) of the stored views' own leave-one-out novelties: about 1 - quantile of objects like the taught ones come out unknown, and a new
-// category's objects, far from every category for its own spread, do. Refreshed per category as views come and go.
-// Measured: docs/results/sensor_views.md.
+// number) of the stored views' own leave-one-out novelties: about 1 - quantile of objects like the
+// taught ones come out unknown, and a new category's objects, far from every category for its own
+// spread, do. Refreshed per category as views come and go. Measured: docs/results/sensor_views.md.
 #pragma once
 
 #include <cstddef>

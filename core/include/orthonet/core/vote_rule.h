@@ -34,6 +34,10 @@ struct NeighbourRule {
 const char* VoteRuleName(VoteRule rule);
 StatusOr<VoteRule> ParseVoteRule(const std::string& name);
 
+// How many of a category's nearest views its local mean of k averages, for a category of `views`:
+// k, or all but the farthest when it has k or fewer (the nearest alone for one or two).
+std::size_t LocalMeanCount(std::size_t views, std::size_t k);
+
 // Streaming local-mean score: offered (distance, category) pairs in any order, it keeps the k
 // smallest distances of each category. Memory is categories x k floats.
 class LocalMeanScores {
