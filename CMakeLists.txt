@@ -15,6 +15,16 @@ option(ORTHONET_TSAN "Build with ThreadSanitizer (not together with ORTHONET_SAN
 option(ORTHONET_BUILD_TESTS "Build the test suite" ON)
 option(ORTHONET_BUILD_BENCHMARKS "Build tools/bench (no test uses them; sanitizer trees skip them)" ON)
 option(ORTHONET_FUZZ "Build only core and its libFuzzer targets (tests/fuzz); needs clang" OFF)
+# LLVM's lld links a test binary or orthonetd in about 1 s where GNU ld takes 24 s (its debug
+# information): over the three trees CI builds, that is minutes. GNU ld where lld is missing.
+option(ORTHONET_USE_LLD "Link with lld (Debian package lld) when the compiler can use it" ON)
+if(ORTHONET_USE_LLD)
+  include(CheckLinkerFlag)
+  check_linker_flag(CXX -fuse-ld=lld ORTHONET_HAVE_LLD)
+  if(ORTHONET_HAVE_LLD)
+    add_link_options(-fuse-ld=lld)
+  endif()
+endif()
 
 if(ORTHONET_TSAN)
   if(ORTHONET_SANITIZE)
