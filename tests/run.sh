@@ -25,6 +25,20 @@ done
 jobs=$(nproc)
 phase() { echo "==> $1 ($(( SECONDS - t0 )) s)"; t0=$SECONDS; }
 t0=$SECONDS
+# Runs each argument, a command line, $jobs at a time (the suites use free loopback ports and
+# their own temporary folders, as under ctest -j). A command's output is kept and printed when it
+# fails; the first failure starts no more and returns non-zero.
+in_parallel() {
+  local what=$1
+  shift
+  printf '%s\0' "$@" | xargs -0 -P "$jobs" -n 1 bash -c '
+    log=$(mktemp)
+    if ! eval "$1" >"$log" 2>&1; then
+      cat "$log"; rm -f "$log"; echo "FAILED $0: $1"; exit 255
+    fi
+    summary=$(grep -o "[0-9]* tests\? from .* ran\. .*" "$log" | tail -n 1)
+    rm -f "$log"; echo "passed $0: $1 ${summary}"' "$what"
+}
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build build -j "$jobs"
@@ -65,39 +79,35 @@ if [ "$sanitize" -eq 1 ]; then
   # by the tests) and are printed when a suite fails.
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
   cmake -S . -B build-tsan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_TSAN=ON >/dev/null
-  daemon_suites=(integration/orthonet_integration_tests integration/orthonet_operations_tests
-    integration/orthonet_fleet_tests
-    integration/orthonet_limits_tests integration/orthonet_security_tests
-    integration/orthonet_open_ended_tests reliability/orthonet_stress reliability/orthonet_overload
-    reliability/orthonet_crash_campaign reliability/orthonet_disk_full
-    reliability/orthonet_bad_input_catalogue)
-  cmake --build build-tsan -j "$jobs" --target orthonet_core_tests orthonet_storage_tests \
-    orthonetd "${daemon_suites[@]##*/}"
+  # Longest first, so that the last two finish together (seconds under TSan in CI: core 122,
+  # integration 95, fleet 40, open-ended 39, overload 35, crash campaign 32, operations 24,
+  # storage 10, the others under 8).
+  tsan_suites=(core/orthonet_core_tests integration/orthonet_integration_tests
+    integration/orthonet_fleet_tests integration/orthonet_open_ended_tests
+    reliability/orthonet_overload reliability/orthonet_crash_campaign
+    integration/orthonet_operations_tests storage/orthonet_storage_tests integration/orthonet_security_tests
+    reliability/orthonet_stress integration/orthonet_limits_tests
+    reliability/orthonet_disk_full reliability/orthonet_bad_input_catalogue)
+  cmake --build build-tsan -j "$jobs" --target orthonetd "${tsan_suites[@]##*/}"
   rm -f build-tsan/tsan-report.*
-  # A suite fails on its exit status, and also on any report left behind: a daemon that a test
-  # kills (SIGKILL) may have stopped on a race the test never noticed.
-  tsan() {
-    local status=0
-    "$@" || status=$?
-    if [ "$status" -ne 0 ] || compgen -G 'build-tsan/tsan-report.*' >/dev/null; then
-      cat build-tsan/tsan-report.* 2>/dev/null || true
-      echo "FAILED under TSan: $1 (exit status $status)"
-      exit 1
-    fi
-  }
-  tsan build-tsan/tests/core/orthonet_core_tests
-  tsan build-tsan/tests/storage/orthonet_storage_tests
-  for suite in "${daemon_suites[@]}"; do tsan "build-tsan/tests/$suite"; done
+  # A suite fails on its exit status, and the phase also on any report left behind: a daemon
+  # that a test kills (SIGKILL) may have stopped on a race the test never noticed.
+  if ! in_parallel "under TSan" "${tsan_suites[@]/#/build-tsan/tests/}" || compgen -G 'build-tsan/tsan-report.*' >/dev/null; then
+    cat build-tsan/tsan-report.* 2>/dev/null || true
+    echo "FAILED under TSan (a report's file name holds its process's PID)"
+    exit 1
+  fi
   phase "core, storage and daemon tests under TSan"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
   # valgrind, the segmentation of mOSD's 45 frames minutes as well: they run under ASan above
   # instead).
-  vg() { valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
-    --show-possibly-lost=no -q "$@"; }
-  vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'
-  vg build/tests/storage/orthonet_storage_tests
-  vg build/tests/server/orthonet_server_tests
-  vg build/tests/eval/orthonet_eval_tests --gtest_filter='-SceneSegmentationAccuracy.*'
+  vg="valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
+    --show-possibly-lost=no -q"
+  in_parallel "under valgrind memcheck" \
+    "$vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'" \
+    "$vg build/tests/eval/orthonet_eval_tests --gtest_filter='-SceneSegmentationAccuracy.*'" \
+    "$vg build/tests/storage/orthonet_storage_tests" \
+    "$vg build/tests/server/orthonet_server_tests" || exit 1
   phase "unit tests under valgrind memcheck"
   # libFuzzer on the decoding/validation/descriptor path, briefly (tests/fuzz/run.sh SECONDS for more).
   tests/fuzz/run.sh "${ORTHONET_FUZZ_SECONDS:-15}"
