@@ -52,13 +52,15 @@ if [ "$package" -eq 1 ]; then
 fi
 
 if [ "$sanitize" -eq 1 ]; then
-  # -O1 -g, the sanitizers' recommended level (compiles ~30% faster than -O2; the tests' heavy
+  # -O1, the sanitizers' recommended level (compiles ~30% faster than -O2; the tests' heavy
   # work is in Debian's uninstrumented OpenCV anyway), and without -DNDEBUG: assertions (ours,
   # Eigen's) are checked there too; only our code is instrumented (PCL,
-  # OpenCV and gRPC come from Debian as they are).
+  # OpenCV and gRPC come from Debian as they are). -g1: functions and line numbers, all that a
+  # sanitizer's stack trace prints, without the types and variables of -g (a daemon test file
+  # compiles in 23 s instead of 31).
   # The benchmarks are not tests: build/ has them, the sanitizer trees skip them (CI time).
-  sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g"
-    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g" -DORTHONET_BUILD_BENCHMARKS=OFF)
+  sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1"
+    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" -DORTHONET_BUILD_BENCHMARKS=OFF)
   cmake -S . -B build-asan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_SANITIZE=ON >/dev/null
   cmake --build build-asan -j "$jobs"
   phase "sanitizer build"
