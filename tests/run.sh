@@ -69,11 +69,13 @@ if [ "$sanitize" -eq 1 ]; then
   phase "tests under ASan+UBSan"
   # ThreadSanitizer on core (the CNN batching queue with the real network, the threaded scan),
   # storage, and the daemon: orthonetd is built instrumented and every daemon suite drives it
-  # (integration, operations: many clients, two daemons on one file, backup under load; fleet:
-  # three daemons following one PostgreSQL memory, which is stopped and killed; limits,
-  # security, open-ended; stress, overload: 64 clients on the real CNN; crash campaign, disk
-  # full, the bad-input catalogue). Not the read-only suite: its daemon runs as "nobody", which
-  # may not write the reports to build-tsan/ (and it has no concurrency of its own). Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
+  # (integration, operations: many clients, two daemons on one file, backup under load; sensor
+  # input, scenes: a frame's objects in one CNN batch; the classifier head, trained on a thread
+  # of the daemon while it serves; fleet: three daemons following one PostgreSQL memory, which
+  # is stopped and killed; limits, security, open-ended; stress, overload: 64 clients on the
+  # real CNN; crash campaign, disk full, the bad-input catalogue). Not the read-only suite: its
+  # daemon runs as "nobody", which may not write the reports to build-tsan/ (and it has no
+  # concurrency of its own). Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
   # tests/tsan.supp says what is suppressed and why, and ignore_noninstrumented_modules=1 stops
   # TSan from checking libc calls made from inside those libraries (their own hand-offs are
   # invisible to it). Our code's reads and writes are checked everywhere.
@@ -81,13 +83,15 @@ if [ "$sanitize" -eq 1 ]; then
   # by the tests) and are printed when a suite fails.
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
   cmake -S . -B build-tsan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_TSAN=ON >/dev/null
-  # Longest first, so that the last two finish together (seconds under TSan in CI: core 122,
-  # integration 95, fleet 40, open-ended 39, overload 35, crash campaign 32, operations 24,
-  # storage 10, the others under 8).
+  # Longest first, so that the last two finish together (seconds under TSan on 2 cores: core 122,
+  # integration 95, sensor input 47, scenes 45, fleet 40, open-ended 39, overload 35, crash
+  # campaign 32, classifier head 28, operations 24, storage 10, the others under 8).
   tsan_suites=(core/orthonet_core_tests integration/orthonet_integration_tests
+    integration/orthonet_sensor_input_tests integration/orthonet_scene_tests
     integration/orthonet_fleet_tests integration/orthonet_open_ended_tests
     reliability/orthonet_overload reliability/orthonet_crash_campaign
-    integration/orthonet_operations_tests storage/orthonet_storage_tests integration/orthonet_security_tests
+    integration/orthonet_classifier_head_tests integration/orthonet_operations_tests
+    storage/orthonet_storage_tests integration/orthonet_security_tests
     reliability/orthonet_stress integration/orthonet_limits_tests
     reliability/orthonet_disk_full reliability/orthonet_bad_input_catalogue)
   cmake --build build-tsan -j "$jobs" --target orthonetd "${tsan_suites[@]##*/}"
