@@ -15,8 +15,9 @@ option(ORTHONET_TSAN "Build with ThreadSanitizer (not together with ORTHONET_SAN
 option(ORTHONET_BUILD_TESTS "Build the test suite" ON)
 option(ORTHONET_BUILD_BENCHMARKS "Build tools/bench (no test uses them; sanitizer trees skip them)" ON)
 option(ORTHONET_FUZZ "Build only core and its libFuzzer targets (tests/fuzz); needs clang" OFF)
-# LLVM's lld links a test binary or orthonetd in about 1 s where GNU ld takes 24 s (its debug
-# information): over the three trees CI builds, that is minutes. GNU ld where lld is missing.
+# LLVM's lld links a binary with debug information many times faster than GNU ld (the figures
+# are in the commit that added this): over the three trees CI builds, that is minutes. GNU ld
+# where lld is missing.
 option(ORTHONET_USE_LLD "Link with lld (Debian package lld) when the compiler can use it" ON)
 if(ORTHONET_USE_LLD)
   include(CheckLinkerFlag)

@@ -56,8 +56,7 @@ if [ "$sanitize" -eq 1 ]; then
   # work is in Debian's uninstrumented OpenCV anyway), and without -DNDEBUG: assertions (ours,
   # Eigen's) are checked there too; only our code is instrumented (PCL,
   # OpenCV and gRPC come from Debian as they are). -g1: functions and line numbers, all that a
-  # sanitizer's stack trace prints, without the types and variables of -g (a daemon test file
-  # compiles in 23 s instead of 31).
+  # sanitizer's stack trace prints, without the types and variables that make -g slow to compile.
   # The benchmarks are not tests: build/ has them, the sanitizer trees skip them (CI time).
   sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1"
     "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" -DORTHONET_BUILD_BENCHMARKS=OFF)
@@ -83,9 +82,7 @@ if [ "$sanitize" -eq 1 ]; then
   # by the tests) and are printed when a suite fails.
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
   cmake -S . -B build-tsan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_TSAN=ON >/dev/null
-  # Longest first, so that the last two finish together (seconds under TSan on 2 cores: core 122,
-  # integration 95, sensor input 47, scenes 45, fleet 40, open-ended 39, overload 35, crash
-  # campaign 32, classifier head 28, operations 24, storage 10, the others under 8).
+  # Longest first (as each ran under TSan in CI), so that the last two finish together.
   tsan_suites=(core/orthonet_core_tests integration/orthonet_integration_tests
     integration/orthonet_sensor_input_tests integration/orthonet_scene_tests
     integration/orthonet_fleet_tests integration/orthonet_open_ended_tests
