@@ -440,6 +440,12 @@ const std::vector<Option>& Options() {
           "cleanup_cluster_keep_fraction",
           "a cluster this large relative to the largest is part of the object",
           [](ServerConfig& c) -> double& { return c.cleanup.cluster_keep_fraction; }, 0.0, 1.0),
+      Number<double>(
+          "cleanup_smoothing_radius",
+          "moving least squares (pcl::MovingLeastSquares): every point moves onto the surface "
+          "fitted to its neighbours within this many median point spacings (a depth sensor's "
+          "noise); the memory's fingerprint names it, so changing it needs --reencode; 0 = off",
+          [](ServerConfig& c) -> double& { return c.cleanup.smoothing_radius; }, 0.0, 100.0),
       Number<std::size_t>(
           "scene_max_points",
           "RecognizeScene refuses larger scenes (points, NaNs of an organized cloud included)",

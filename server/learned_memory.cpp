@@ -7,9 +7,10 @@
 namespace orthonet {
 
 StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
-    MemoryStore& db, const Encoder& encoder, StoredFrames frames, DistanceKind distance,
-    SearchOptions search, std::optional<OpenSetOptions> open_set, unsigned classifier_threads) {
-  const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames);
+    MemoryStore& db, const Encoder& encoder, StoredFrames frames, const CleanupOptions& cleanup,
+    DistanceKind distance, SearchOptions search, std::optional<OpenSetOptions> open_set,
+    unsigned classifier_threads) {
+  const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames, cleanup);
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();
   for (const auto& [fingerprint, n] : *counts) {

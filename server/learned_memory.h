@@ -32,16 +32,16 @@ struct MemoryCounts {
 class LearnedMemory {
  public:
   // Loads every stored view. Fails with FAILED_PRECONDITION when the database holds descriptors of
-  // another encoder or stored under other frames (MemoryFingerprint: descriptors of different
-  // encoders are never compared).
+  // another encoder, stored under other frames or cleaned with other smoothing (MemoryFingerprint:
+  // descriptors made in different ways are never compared).
   // `open_set`: the unknown decision calibrated on the memory (open_set.h), refreshed after every
   // change; nullopt: the caller's absolute unknown_distance alone decides.
   // The classifier head stored with the memory is loaded too (classifier_head.h), its
   // predictions on `classifier_threads` threads.
   static StatusOr<std::unique_ptr<LearnedMemory>> Load(
-      MemoryStore& db, const Encoder& encoder, StoredFrames frames, DistanceKind distance,
-      SearchOptions search = {}, std::optional<OpenSetOptions> open_set = std::nullopt,
-      unsigned classifier_threads = 1);
+      MemoryStore& db, const Encoder& encoder, StoredFrames frames, const CleanupOptions& cleanup,
+      DistanceKind distance, SearchOptions search = {},
+      std::optional<OpenSetOptions> open_set = std::nullopt, unsigned classifier_threads = 1);
 
   StatusOr<InsertResult> Store(std::string_view category, ViewSource source,
                                std::span<const NewView> views, std::string_view client,

@@ -118,7 +118,7 @@ int Reencode(const ServerConfig& config) {
   Encoder* encoder = opened.encoder.get();
   MemoryStore* db = opened.db.get();
   const StoredFrames frames = ResolveStoredFrames(config, *encoder);
-  const std::string fingerprint = MemoryFingerprint(encoder->fingerprint(), frames);
+  const std::string fingerprint = MemoryFingerprint(encoder->fingerprint(), frames, config.cleanup);
   log::Info("re-encoding " + RedactedLocation(config.database) + " with " + fingerprint);
   // Views were validated when taught; only what the frame itself needs is required now.
   ValidationLimits relaxed = config.limits;
@@ -337,7 +337,7 @@ int Run(const ServerConfig& config) {
   search.index = config.search_index;
   search.index_probe = config.index_probe;
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
-      *db, *encoder, frames, config.distance, search,
+      *db, *encoder, frames, config.cleanup, config.distance, search,
       config.unknown_calibration ? std::optional(config.open_set) : std::nullopt,
       config.classifier_threads);
   if (!memory.ok()) {

@@ -239,11 +239,12 @@ StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::stri
     objects.push_back(std::move(object).value());
   }
   const std::size_t sent = objects.size();
+  const CleanupOptions cut_cleanup = CutViewCleanup(config_.cleanup);
   for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
     const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
     for (const Eigen::Vector3d& eye : HemisphereViewpoints(whole, camera_views)) {
       StatusOr<PreparedObject> seen =
-          PrepareObject(VisiblePart(whole, eye), config_.limits, config_.cleanup);
+          PrepareObject(VisiblePart(whole, eye), config_.limits, cut_cleanup);
       if (seen.ok()) objects.push_back(std::move(seen).value());
     }
   }

@@ -574,6 +574,38 @@ TEST_F(DaemonTest, ReencodeMakesTheMemoryUsableWithNewEncoderSettings) {
   EXPECT_EQ(r.response.distance(), 0.0f);
 }
 
+// Smoothing moves every point of a view before its frame, so a memory names the setting it was
+// written with and another needs --reencode (from the raw clouds, stored as received).
+TEST_F(DaemonTest, ChangingTheSmoothingNeedsReencode) {
+  const std::vector<std::string> smooth = {"--cleanup-smoothing-radius", "2"};
+  StartDaemon(smooth);
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("/smooth=2"));
+  const auto chair = Objects("chair", "train", 1)[0], table = Objects("table", "train", 1)[0];
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(chair)}).ok());
+  ASSERT_TRUE(client_->Teach("table", {Pcd(table)}).ok());
+  auto same = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(same.ok());
+  EXPECT_EQ(same.response.distance(), 0.0f);  // the same cloud smooths the same way
+  ASSERT_EQ(StopDaemon(), 0);
+  daemon_->Start({});  // the default: off
+  EXPECT_EQ(daemon_->WaitExit(), 1);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("/smooth=2'"));
+  EXPECT_THAT(daemon_->Log(), HasSubstr("--reencode"));
+  daemon_->Start({"--reencode"});
+  ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
+  EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 2 views"));
+  StartDaemon();
+  info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_THAT(info.response.encoder_fingerprint(), ::testing::Not(HasSubstr("/smooth=")));
+  auto r = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.response.category(), "table");
+  EXPECT_EQ(r.response.distance(), 0.0f);
+}
+
 // The CNN's default stores every taught and corrected view under the four sign choices of its
 // frame; the memory is written under that setting, and switching it needs --reencode.
 TEST_F(DaemonTest, CnnStoresEveryViewUnderAllFourSignsAndSwitchingNeedsReencode) {

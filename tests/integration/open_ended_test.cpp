@@ -125,7 +125,8 @@ TEST_F(OpenEndedDaemonTest, MobileNetInProcessAndOverGrpcGiveTheSameRun) {
   // stored_frames left at auto: the CNN's views are stored under all four sign choices.
   EXPECT_EQ(info.response.stored_frames(), "all-signs");
   ASSERT_EQ(info.response.encoder_fingerprint(),
-            MemoryFingerprint((*encoder)->fingerprint(), StoredFrames::kAllSigns));
+            MemoryFingerprint((*encoder)->fingerprint(), StoredFrames::kAllSigns,
+                              SensorCleanupDefaults()));
   // neighbours and vote_rule left at auto: the CNN's measured best, the local mean of 3.
   EXPECT_EQ(info.response.neighbours(), 3u);
   EXPECT_EQ(info.response.vote_rule(), "local-mean");

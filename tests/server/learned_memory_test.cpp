@@ -31,7 +31,7 @@ class LearnedMemoryTest : public ::testing::Test {
     return std::move(OpenMemoryStore((dir_ / name).string())).value();
   }
   std::unique_ptr<LearnedMemory> Memory(MemoryStore& store) {
-    return std::move(LearnedMemory::Load(store, *encoder_, StoredFrames::kObject,
+    return std::move(LearnedMemory::Load(store, *encoder_, StoredFrames::kObject, CleanupOptions{},
                                          DistanceKind::kChiSquared))
         .value();
   }

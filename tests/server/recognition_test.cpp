@@ -38,7 +38,7 @@ class RecognitionTest : public ::testing::Test {
     encoder_ = std::move(MakeEncoder(config_.encoder)).value();
     store_ = std::move(OpenMemoryStore((dir_ / "memory.db").string())).value();
     memory_ = std::move(LearnedMemory::Load(*store_, *encoder_, StoredFrames::kObject,
-                                            DistanceKind::kChiSquared))
+                                            config_.cleanup, DistanceKind::kChiSquared))
                   .value();
     recognition_ = std::make_unique<Recognition>(config_, *encoder_, nullptr);
   }
@@ -240,7 +240,7 @@ TEST_F(RecognitionTest, ACallerWhoseDeadlinePassedGetsNothingStored) {
 TEST_F(RecognitionTest, UnderAllSignsACorrectOfARecentViewStoresAllFourFrames) {
   auto store = std::move(OpenMemoryStore((dir_ / "all-signs.db").string())).value();
   auto memory = std::move(LearnedMemory::Load(*store, *encoder_, StoredFrames::kAllSigns,
-                                              DistanceKind::kChiSquared))
+                                              config_.cleanup, DistanceKind::kChiSquared))
                     .value();
   StatusOr<Recognized> r =
       recognition_->Recognize(*memory, FromFile("table/train/table_0001.pcd"), 0, caller_);

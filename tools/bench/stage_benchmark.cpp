@@ -64,9 +64,15 @@ void BM_ValidateAndFrame(benchmark::State& state) {
 BENCHMARK(BM_ValidateAndFrame);
 
 // The cleanup before the frame (SensorCleanupDefaults: downsampling above 4,096 points, Euclidean
-// clusters) of a ModelNet10 chair (1,024 points, nothing to remove) and of a dense crop: n points
-// on the faces of a 30 x 20 x 10 cm box with 3% stray points beside it (a RealSense crop has
-// 300,000 and more).
+// clusters; with the argument 1, also smoothing within 2 spacings) of a ModelNet10 chair
+// (1,024 points, nothing to remove) and of a dense crop: n points on the faces of a
+// 30 x 20 x 10 cm box with 3% stray points beside it (a RealSense crop has 300,000 and more).
+CleanupOptions Cleanup(std::int64_t smoothing) {
+  CleanupOptions o = SensorCleanupDefaults();
+  if (smoothing == 1) o.smoothing_radius = 2;
+  return o;
+}
+
 PointCloud DenseCrop(std::size_t n) {
   PointCloud c;
   std::mt19937 rng(3);
@@ -85,19 +91,20 @@ PointCloud DenseCrop(std::size_t n) {
 
 void BM_CleanupChair(benchmark::State& state) {
   const PointCloud cloud = *DecodePcd(PcdBytes());
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(CleanObjectCloud(cloud, SensorCleanupDefaults(), 16));
-  }
+  const CleanupOptions o = Cleanup(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(CleanObjectCloud(cloud, o, 16));
 }
-BENCHMARK(BM_CleanupChair)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CleanupChair)->ArgName("smoothing")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_CleanupDenseCrop(benchmark::State& state) {
   const PointCloud cloud = DenseCrop(static_cast<std::size_t>(state.range(0)));
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(CleanObjectCloud(cloud, SensorCleanupDefaults(), 16));
-  }
+  const CleanupOptions o = Cleanup(state.range(1));
+  for (auto _ : state) benchmark::DoNotOptimize(CleanObjectCloud(cloud, o, 16));
 }
-BENCHMARK(BM_CleanupDenseCrop)->Arg(20000)->Arg(300000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CleanupDenseCrop)
+    ->ArgNames({"points", "smoothing"})
+    ->ArgsProduct({{20000, 300000}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_ProjectAndRender(benchmark::State& state) {
   RenderOptions o;

@@ -64,6 +64,9 @@ constexpr const char* kUsageTail = R"( offline only:
                          random subset): how accuracy depends on the cloud's density
   --cleanup              clean every object as orthonetd does by default (downsampling, main
                          clusters: core/object_cleanup.h) before its frame
+  --cleanup-smoothing-radius R
+                         also smooth every object before its frame (moving least squares within
+                         R spacings, orthonetd's key of that name; off by default there too)
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
@@ -194,7 +197,11 @@ int OfflineCommand(int argc, char** argv) {
                                       std::to_string(least) + " (fewer are refused as an object)");
         }
       } else if (a == "--cleanup") {
+        const double smoothing = options.cleanup.smoothing_radius;
         options.cleanup = SensorCleanupDefaults();
+        options.cleanup.smoothing_radius = smoothing;
+      } else if (a == "--cleanup-smoothing-radius") {
+        options.cleanup.smoothing_radius = std::stod(value());
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
       else if (a == "--threads")

@@ -387,7 +387,10 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       (options.augment_mirror ? "/mirrored" : "") + (options.augment_swaps ? "/swapped" : "") +
       "/frame=" + AxisSignRuleName(options.sign_rule) +
       (options.points_per_object ? "/points=" + std::to_string(options.points_per_object) : "") +
-      (options.cleanup.enabled() ? "/cleanup" : "");
+      (options.cleanup.enabled() ? "/cleanup" : "") +
+      (options.cleanup.smoothing_radius > 0
+           ? "/smooth=" + std::to_string(options.cleanup.smoothing_radius)
+           : "");
   if (options.cache_path.empty() ||
       !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
       !ReadCache(options.cache_path + ".test", key, test, test_enc)) {

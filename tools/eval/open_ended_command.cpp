@@ -339,7 +339,7 @@ int OpenEndedCommand(int argc, char** argv) {
       Run base{MethodName(kind),
                "in-process",
                kind,
-               MemoryFingerprint((*encoder)->fingerprint(), ms.frames),
+               MemoryFingerprint((*encoder)->fingerprint(), ms.frames, ms.cleanup),
                DistanceName(ms.distance),
                ms.unknown_distance,
                ms.neighbours,

@@ -58,7 +58,8 @@ options:
   --known K                open set: teach K categories, ask all (default 0: closed set)
   --no-cleanup             skip the daemon's cleanup (orthonetd cleanup_* = 0)
   --cleanup-max-points N, --cleanup-outlier-neighbours K, --cleanup-outlier-stddev S,
-  --cleanup-cluster-tolerance T, --cleanup-cluster-keep-fraction F
+  --cleanup-cluster-tolerance T, --cleanup-cluster-keep-fraction F,
+  --cleanup-smoothing-radius R
                            cleanup settings other than the daemon's defaults (its keys of the
                            same names)
   --validation             ask train objects not taught instead of test objects (choosing
@@ -238,16 +239,20 @@ class Evaluation {
     for (const ManifestEntry* e : draw.train) {
       const PointCloud* cloud = clouds_.Get(e->path);
       if (!cloud) continue;
-      std::vector<PointCloud> views;
       std::mt19937_64 rng = VariantRng(seed, e->path, row.train);
-      views.push_back(MakeVariant(*cloud, row.train, rng));
-      if (o_.camera_views > 0) {
-        for (const auto& eye : HemisphereViewpoints(*cloud, o_.camera_views)) {
-          views.push_back(VisiblePart(*cloud, eye));
-        }
+      StatusOr<PreparedObject> taught =
+          PrepareObject(MakeVariant(*cloud, row.train, rng), ValidationLimits{}, cleanup_);
+      if (!taught.ok()) continue;
+      // As the daemon's Teach: the camera views are cut out of the cleaned object.
+      std::vector<PointCloud> cut;
+      for (const auto& eye : HemisphereViewpoints(taught->cloud, o_.camera_views)) {
+        cut.push_back(VisiblePart(taught->cloud, eye));
       }
-      for (PointCloud& v : views) {
-        StatusOr<PreparedObject> p = PrepareObject(std::move(v), ValidationLimits{}, cleanup_);
+      objects.push_back(std::move(taught).value());
+      labels.push_back(e->category);
+      for (PointCloud& v : cut) {
+        StatusOr<PreparedObject> p =
+            PrepareObject(std::move(v), ValidationLimits{}, CutViewCleanup(cleanup_));
         if (!p.ok()) continue;
         objects.push_back(std::move(p).value());
         labels.push_back(e->category);
@@ -346,7 +351,8 @@ class Evaluation {
                             " outlier_neighbours=" + std::to_string(cleanup_.outlier_neighbours) +
                             " outlier_stddev=" + Num(cleanup_.outlier_stddev) +
                             " cluster_tolerance=" + Num(cleanup_.cluster_tolerance) +
-                            " keep_fraction=" + Num(cleanup_.cluster_keep_fraction)
+                            " keep_fraction=" + Num(cleanup_.cluster_keep_fraction) +
+                            " smoothing=" + Num(cleanup_.smoothing_radius)
                       : std::string("off"))
        << (o_.validation ? "; VALIDATION (test objects from the train split)" : "")
        << "; camera views " << o_.camera_views << "; open set "
@@ -416,6 +422,8 @@ int SensorCommand(int argc, char** argv) {
         o.cleanup_options.cluster_tolerance = std::stod(value());
       } else if (a == "--cleanup-cluster-keep-fraction") {
         o.cleanup_options.cluster_keep_fraction = std::stod(value());
+      } else if (a == "--cleanup-smoothing-radius") {
+        o.cleanup_options.smoothing_radius = std::stod(value());
       } else if (a == "--camera-views") {
         o.camera_views = std::stoul(value());
       } else if (a == "--neighbours") {

@@ -6,6 +6,7 @@
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
+#include <pcl/surface/mls.h>
 
 #include <algorithm>
 #include <cmath>
@@ -157,6 +158,37 @@ pcl::Indices StatisticalInliers(const PointCloud& cloud, std::size_t neighbours,
   return keep;
 }
 
+// Every point moved onto the MLS surface of its neighbours within radius_spacings spacings. The
+// points keep their order and colours; a point whose neighbourhood is too small to fit stays.
+bool Smooth(PointCloud& cloud, double radius_spacings) {
+  const auto pc = ToPcl(cloud);
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(pc);
+  const double spacing = MedianSpacing(pc, tree);
+  if (!(spacing > 0)) return false;
+  pcl::MovingLeastSquares<pcl::PointXYZ, pcl::PointXYZ> mls;
+  mls.setInputCloud(pc);
+  mls.setSearchMethod(tree);
+  mls.setSearchRadius(radius_spacings * spacing);
+  mls.setPolynomialOrder(2);
+  mls.setComputeNormals(false);
+  pcl::PointCloud<pcl::PointXYZ> out;
+  mls.process(out);
+  // Without upsampling, MLS gives one point per input point that had enough neighbours.
+  const pcl::PointIndicesPtr source = mls.getCorrespondingIndices();
+  if (!source || source->indices.size() != out.size()) return false;
+  bool moved = false;
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    const auto i = static_cast<std::size_t>(source->indices[j]);
+    if (i < cloud.size() && std::isfinite(out[j].x) && std::isfinite(out[j].y) &&
+        std::isfinite(out[j].z)) {
+      cloud.points[i] = Eigen::Vector3f(out[j].x, out[j].y, out[j].z);
+      moved = true;
+    }
+  }
+  return moved;
+}
+
 }  // namespace
 
 CleanupOptions SensorCleanupDefaults() {
@@ -166,6 +198,11 @@ CleanupOptions SensorCleanupDefaults() {
   o.cluster_tolerance = 2.0;
   o.cluster_keep_fraction = 0.01;
   return o;
+}
+
+CleanupOptions CutViewCleanup(CleanupOptions cleanup) {
+  cleanup.smoothing_radius = 0;
+  return cleanup;
 }
 
 PointCloud CleanObjectCloud(PointCloud cloud, const CleanupOptions& options, std::size_t min_points,
@@ -194,6 +231,8 @@ PointCloud CleanObjectCloud(PointCloud cloud, const CleanupOptions& options, std
     if (keep.size() >= floor && keep.size() < cloud.size()) cloud = Subset(cloud, keep);
   }
   r.after_clusters = cloud.size();
+  if (cleanable && options.smoothing_radius > 0)
+    r.smoothed = Smooth(cloud, options.smoothing_radius);
   if (report) *report = r;
   return cloud;
 }

@@ -9,8 +9,9 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
   ORTHONET_RETURN_IF_ERROR(ValidateCloud(cloud, limits));
   PreparedObject object;
   if (cleanup.enabled()) {
-    PointCloud cleaned = CleanObjectCloud(cloud, cleanup, limits.min_points);
-    if (cleaned.size() != cloud.size()) {
+    CleanupReport report;
+    PointCloud cleaned = CleanObjectCloud(cloud, cleanup, limits.min_points, &report);
+    if (cleaned.size() != cloud.size() || report.smoothed) {
       // What is left must still have a frame (a cleanup can leave a line of a sparse cloud).
       if (ValidateCloud(cleaned, limits).ok()) {
         object.received = std::make_shared<const PointCloud>(std::move(cloud));

@@ -1,6 +1,7 @@
 #include "orthonet/core/stored_frames.h"
 
 #include <algorithm>
+#include <sstream>
 
 #include "orthonet/core/encoder.h"
 
@@ -18,11 +19,17 @@ std::optional<StoredFrames> ParseStoredFrames(std::string_view name) {
 
 std::size_t FrameCount(StoredFrames frames) { return frames == StoredFrames::kAllSigns ? 4 : 1; }
 
-std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames) {
+std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames,
+                              const CleanupOptions& cleanup) {
   std::string out(encoder_fingerprint);
   // The paper's layout keeps the bare encoder fingerprint, so memories written before stored
-  // frames existed stay valid.
+  // frames and smoothing existed stay valid under those settings.
   if (frames != StoredFrames::kObject) out += std::string("/frames=") + StoredFramesName(frames);
+  if (cleanup.smoothing_radius > 0) {
+    std::ostringstream radius;
+    radius << cleanup.smoothing_radius;
+    out += "/smooth=" + radius.str();
+  }
   return out;
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 #include <tuple>
@@ -95,6 +97,68 @@ TEST(ObjectCleanup, NeverLeavesFewerThanTheMinimum) {
   EXPECT_EQ(CleanObjectCloud(c, o, 16).size(), 16u);
 }
 
+// A wall seen by a depth sensor: points on a plane, 4 mm of noise across it, colours.
+PointCloud NoisyWall(std::uint64_t seed) {
+  PointCloud wall;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> u(0, 0.3f);
+  std::normal_distribution<float> noise(0, 0.004f);
+  for (int i = 0; i < 2000; ++i) {
+    wall.points.emplace_back(u(rng), u(rng), noise(rng));
+    wall.rgb.push_back({static_cast<std::uint8_t>(i % 256), 1, 2});
+  }
+  return wall;
+}
+
+double RmsAcross(const PointCloud& wall) {
+  double sum = 0;
+  for (const auto& p : wall.points) sum += double(p.z()) * p.z();
+  return std::sqrt(sum / static_cast<double>(wall.size()));
+}
+
+TEST(ObjectCleanup, SmoothingTakesNoiseAcrossTheSurfaceOffAndKeepsEveryPoint) {
+  const PointCloud sent = NoisyWall(5);
+  CleanupOptions o;
+  o.smoothing_radius = 2;
+  CleanupReport report;
+  const PointCloud out = CleanObjectCloud(sent, o, 16, &report);
+  EXPECT_TRUE(report.smoothed);
+  ASSERT_EQ(out.size(), sent.size());
+  EXPECT_EQ(out.rgb, sent.rgb);
+  EXPECT_LT(RmsAcross(out), 0.5 * RmsAcross(sent)) << "before " << RmsAcross(sent);
+  // Each point moves across the wall, not along it: it stays where it was sent.
+  double along = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    along = std::max(along, double((out.points[i] - sent.points[i]).head<2>().norm()));
+  }
+  EXPECT_LT(along, 0.004);
+  // The same cloud smooths the same way (Teach and Recognize of one view must agree).
+  EXPECT_EQ(CleanObjectCloud(sent, o, 16).points, out.points);
+}
+
+TEST(ObjectCleanup, SmoothingBringsANoisyModelCloserToItsSurface) {
+  const PointCloud chair = Load("chair/test/chair_0890.pcd");
+  Eigen::Vector3f lo = chair.points.front(), hi = lo;
+  for (const auto& p : chair.points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  std::mt19937_64 rng(11);
+  std::normal_distribution<float> noise(0, 0.01f * (hi - lo).norm());
+  PointCloud noisy = chair;
+  for (auto& p : noisy.points) p += Eigen::Vector3f(noise(rng), noise(rng), noise(rng));
+  CleanupOptions o;
+  o.smoothing_radius = 2;
+  const PointCloud out = CleanObjectCloud(noisy, o, 16);
+  ASSERT_EQ(out.size(), chair.size());
+  double before = 0, after = 0;
+  for (std::size_t i = 0; i < chair.size(); ++i) {
+    before += (noisy.points[i] - chair.points[i]).norm();
+    after += (out.points[i] - chair.points[i]).norm();
+  }
+  EXPECT_LT(after, 0.95 * before);
+}
+
 TEST(ObjectCleanup, PreparedObjectKeepsTheCloudAsReceived) {
   const PointCloud sent = WithStrayPoints(Load("chair/test/chair_0890.pcd"), 31, 7);
   StatusOr<PreparedObject> o = PrepareObject(sent, ValidationLimits{}, SensorCleanupDefaults());
@@ -102,6 +166,17 @@ TEST(ObjectCleanup, PreparedObjectKeepsTheCloudAsReceived) {
   EXPECT_EQ(o->as_received().points, sent.points);
   EXPECT_LT(o->cloud.size(), sent.size());
   EXPECT_EQ(o->local.size(), o->cloud.size());
+}
+
+TEST(ObjectCleanup, PreparedObjectKeepsASmoothedCloudAsReceivedToo) {
+  const PointCloud sent = NoisyWall(6);
+  CleanupOptions smooth;
+  smooth.smoothing_radius = 2;
+  StatusOr<PreparedObject> o = PrepareObject(sent, ValidationLimits{}, smooth);
+  ASSERT_TRUE(o.ok()) << o.status().message();
+  EXPECT_EQ(o->as_received().points, sent.points);  // what is stored, for --reencode
+  ASSERT_EQ(o->cloud.size(), sent.size());
+  EXPECT_NE(o->cloud.points, sent.points);  // what the frame and descriptor are made of
 }
 
 }  // namespace

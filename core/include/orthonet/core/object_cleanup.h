@@ -29,22 +29,38 @@ struct CleanupOptions {
   // sparse sampling leaves apart, a chair's legs). 0 = off.
   double cluster_tolerance = 0;
   double cluster_keep_fraction = 0.1;
+  // Moving least squares (pcl::MovingLeastSquares, second-order polynomial): every point moves
+  // onto the surface fitted to its neighbours within this many spacings, which takes a depth
+  // sensor's noise across the surface off (the projections of a noisy wall are thick). It moves
+  // every point of every cloud, so the memory's fingerprint names it (MemoryFingerprint). 0 = off
+  // (the daemon's default: see docs/results/sensor_views.md for what it gains and costs).
+  double smoothing_radius = 0;
 
-  bool enabled() const { return max_points > 0 || outlier_neighbours > 0 || cluster_tolerance > 0; }
+  bool enabled() const {
+    return max_points > 0 || outlier_neighbours > 0 || cluster_tolerance > 0 ||
+           smoothing_radius > 0;
+  }
 };
 
 // What the daemon cleans with unless told otherwise (measured: docs/results/sensor_views.md).
 CleanupOptions SensorCleanupDefaults();
 
+// For a view cut out of an object cleaned already (TeachRequest.camera_views): the same cleanup
+// without the smoothing the object had (a second pass would smooth a taught view more than a
+// robot's own view of the object is).
+CleanupOptions CutViewCleanup(CleanupOptions cleanup);
+
 // How many points each step left, for logs and the evaluation.
 struct CleanupReport {
   std::size_t received = 0, downsampled = 0, after_outliers = 0, after_clusters = 0;
+  bool smoothed = false;  // the points were moved (smoothing_radius)
 };
 
 // The cleaned cloud: points (and colours) that survive, in their original order except after
-// downsampling. Non-finite points must already be gone (validation refuses them). Never returns
-// fewer than `min_points` points when the cloud had that many: a step that would leave fewer is
-// skipped (the cloud is then judged by validation as it is).
+// downsampling, moved onto their surface when smoothing is on. Non-finite points must already be
+// gone (validation refuses them). Never returns fewer than `min_points` points when the cloud had
+// that many: a step that would leave fewer is skipped (the cloud is then judged by validation as it
+// is).
 PointCloud CleanObjectCloud(PointCloud cloud, const CleanupOptions& options, std::size_t min_points,
                             CleanupReport* report = nullptr);
 

@@ -35,8 +35,10 @@ std::optional<StoredFrames> ParseStoredFrames(std::string_view name);
 std::size_t FrameCount(StoredFrames frames);
 
 // The fingerprint stored with every view of a memory: the encoder's, plus the frames when a view
-// holds more than one, so that a daemon never loads views laid out for another setting.
-std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames);
+// holds more than one and the cleanup's smoothing when it is on (it moves every point), so that a
+// daemon never compares descriptors made another way.
+std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames,
+                              const CleanupOptions& cleanup);
 
 // The object in each frame it is stored under: its own frame first, then X, Y, and both negated.
 std::vector<PreparedObject> FramesToStore(const PreparedObject& object, StoredFrames frames);
