@@ -346,6 +346,21 @@ const std::vector<Option>& Options() {
           OrSay<StoredFrames>("stored_frames", "object, all-signs or auto",
                               [](const std::string& t) { return ParseStoredFrames(t); }),
           [](StoredFrames f) { return std::string(StoredFramesName(f)); }),
+      Option{"frame_up",
+             "the direction that is up in the clouds' coordinates, for upright object frames: Z "
+             "along it, X the principal axis across it, so that a partial or noisy view cannot "
+             "tip the frame over (0,0,1 for clouds in a z-up robot frame such as ROS's "
+             "base_link, 0,-1,0 for a level camera's optical frame); none = the paper's "
+             "principal axes. Used by the cnn encoder (good and vfh make their own frames) and "
+             "for the pose; turning it on or off needs --reencode",
+             "none or x,y,z",
+             [](ServerConfig& c, const std::string& text) {
+               StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(text);
+               if (!up.ok()) return InvalidArgument("frame_up: " + up.status().message());
+               c.frame.up = *up;
+               return Status::Ok();
+             },
+             [](const ServerConfig& c) { return UpDirectionText(c.frame.up); }},
       Auto<float>(
           "unknown_distance",
           "without unknown_calibration (or before it can calibrate): answer \"unknown\" when "

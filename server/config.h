@@ -86,6 +86,10 @@ struct ServerConfig {
   // What a view goes through before its frame (core/object_cleanup.h): downsampling of dense
   // clouds, outlier removal, the object's main clusters. Views are stored as received.
   CleanupOptions cleanup = SensorCleanupDefaults();
+  // The object frame (core/reference_frame.h): the paper's principal axes, or, with frame.up
+  // (the direction that is up in the clouds' coordinates), upright frames. Changing between the
+  // two needs --reencode.
+  FrameOptions frame;
   // How RecognizeScene cuts a frame into objects (core/scene_segmentation.h); a request may
   // narrow the object sizes, the count and the region.
   SceneOptions scene;

@@ -8,9 +8,9 @@ namespace orthonet {
 
 StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
     MemoryStore& db, const Encoder& encoder, StoredFrames frames, const CleanupOptions& cleanup,
-    DistanceKind distance, SearchOptions search, std::optional<OpenSetOptions> open_set,
-    unsigned classifier_threads) {
-  const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames, cleanup);
+    const FrameOptions& frame, DistanceKind distance, SearchOptions search,
+    std::optional<OpenSetOptions> open_set, unsigned classifier_threads) {
+  const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames, cleanup, frame);
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();
   for (const auto& [fingerprint, n] : *counts) {

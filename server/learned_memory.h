@@ -40,7 +40,7 @@ class LearnedMemory {
   // predictions on `classifier_threads` threads.
   static StatusOr<std::unique_ptr<LearnedMemory>> Load(
       MemoryStore& db, const Encoder& encoder, StoredFrames frames, const CleanupOptions& cleanup,
-      DistanceKind distance, SearchOptions search = {},
+      const FrameOptions& frame, DistanceKind distance, SearchOptions search = {},
       std::optional<OpenSetOptions> open_set = std::nullopt, unsigned classifier_threads = 1);
 
   StatusOr<InsertResult> Store(std::string_view category, ViewSource source,

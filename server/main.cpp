@@ -118,7 +118,8 @@ int Reencode(const ServerConfig& config) {
   Encoder* encoder = opened.encoder.get();
   MemoryStore* db = opened.db.get();
   const StoredFrames frames = ResolveStoredFrames(config, *encoder);
-  const std::string fingerprint = MemoryFingerprint(encoder->fingerprint(), frames, config.cleanup);
+  const std::string fingerprint =
+      MemoryFingerprint(encoder->fingerprint(), frames, config.cleanup, config.frame);
   log::Info("re-encoding " + RedactedLocation(config.database) + " with " + fingerprint);
   // Views were validated when taught; only what the frame itself needs is required now.
   ValidationLimits relaxed = config.limits;
@@ -130,7 +131,8 @@ int Reencode(const ServerConfig& config) {
       [&](const RawView& raw) -> StatusOr<std::vector<float>> {
         PointCloud cloud = CloudFromXyz(raw.xyz.data(), raw.xyz.size());
         cloud.frame_id = raw.frame_id;
-        StatusOr<PreparedObject> object = PrepareObject(std::move(cloud), relaxed, config.cleanup);
+        StatusOr<PreparedObject> object =
+            PrepareObject(std::move(cloud), relaxed, config.cleanup, config.frame);
         if (!object.ok()) return object.status();
         const PreparedObject* one[] = {&*object};
         StatusOr<std::vector<Descriptor>> d = EncodeForMemory(one, frames, *encoder);
@@ -337,7 +339,7 @@ int Run(const ServerConfig& config) {
   search.index = config.search_index;
   search.index_probe = config.index_probe;
   StatusOr<std::unique_ptr<LearnedMemory>> memory = LearnedMemory::Load(
-      *db, *encoder, frames, config.cleanup, config.distance, search,
+      *db, *encoder, frames, config.cleanup, config.frame, config.distance, search,
       config.unknown_calibration ? std::optional(config.open_set) : std::nullopt,
       config.classifier_threads);
   if (!memory.ok()) {

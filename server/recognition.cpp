@@ -37,7 +37,7 @@ Status Recognition::RoomInQueue(std::size_t objects) const {
 
 StatusOr<PreparedObject> Recognition::Prepare(const CloudSource& cloud) const {
   ORTHONET_ASSIGN_OR_RETURN(PointCloud decoded, cloud());
-  return PrepareObject(std::move(decoded), config_.limits, config_.cleanup);
+  return PrepareObject(std::move(decoded), config_.limits, config_.cleanup, config_.frame);
 }
 
 std::shared_ptr<NewView> Recognition::MakeView(const PreparedObject& object,
@@ -141,7 +141,7 @@ StatusOr<RecognizedScene> Recognition::RecognizeScene(const LearnedMemory& memor
   const CleanupOptions cleanup = SceneObjectCleanup(config_.cleanup);
   for (SceneObject& segment : segments) {
     StatusOr<PreparedObject> object =
-        PrepareObject(std::move(segment.cloud), config_.limits, cleanup);
+        PrepareObject(std::move(segment.cloud), config_.limits, cleanup, config_.frame);
     if (!object.ok()) {
       ++out.refused;
       continue;
@@ -242,9 +242,10 @@ StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::stri
   const CleanupOptions cut_cleanup = CutViewCleanup(config_.cleanup);
   for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
     const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
-    for (const Eigen::Vector3d& eye : HemisphereViewpoints(whole, camera_views)) {
+    for (const Eigen::Vector3d& eye : HemisphereViewpoints(
+             whole, camera_views, 3.0, config_.frame.up.value_or(Eigen::Vector3d::UnitZ()))) {
       StatusOr<PreparedObject> seen =
-          PrepareObject(VisiblePart(whole, eye), config_.limits, cut_cleanup);
+          PrepareObject(VisiblePart(whole, eye), config_.limits, cut_cleanup, config_.frame);
       if (seen.ok()) objects.push_back(std::move(seen).value());
     }
   }
@@ -288,7 +289,7 @@ StatusOr<InsertResult> Recognition::Correct(LearnedMemory& memory, const std::st
     BatchingEncoder::Arrival arrival(queue_);
     StatusOr<PreparedObject> object =
         recent ? PrepareObject(CloudFromXyz(recent->xyz.data(), recent->xyz.size()), config_.limits,
-                               config_.cleanup)
+                               config_.cleanup, config_.frame)
                : Prepare(*cloud);
     if (!object.ok()) return object.status();
     const PreparedObject* one[] = {&*object};

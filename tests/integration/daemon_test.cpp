@@ -62,6 +62,24 @@ class DaemonTest : public ::testing::Test {
     client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.client_name = "it"});
   }
 
+  // For a memory taught under a setting whose fingerprint holds `setting` (a default daemon must
+  // not compare its descriptors): stops the daemon, sees a default one refuse the memory naming
+  // the setting and --reencode, re-encodes its `views` views and serves them with the defaults.
+  void ReencodeUnderTheDefaults(const std::string& setting, int views) {
+    ASSERT_EQ(StopDaemon(), 0);
+    daemon_->Start({});
+    EXPECT_EQ(daemon_->WaitExit(), 1);
+    EXPECT_THAT(daemon_->Log(), HasSubstr(setting + "'"));
+    EXPECT_THAT(daemon_->Log(), HasSubstr("--reencode"));
+    daemon_->Start({"--reencode"});
+    ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
+    EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded " + std::to_string(views) + " views"));
+    StartDaemon();
+    auto info = client_->GetMemoryInfo();
+    ASSERT_TRUE(info.ok());
+    EXPECT_THAT(info.response.encoder_fingerprint(), ::testing::Not(HasSubstr(setting)));
+  }
+
   std::vector<ManifestEntry> Objects(const std::string& category, const std::string& split,
                                      std::size_t count) {
     std::vector<ManifestEntry> out;
@@ -588,22 +606,41 @@ TEST_F(DaemonTest, ChangingTheSmoothingNeedsReencode) {
   auto same = client_->Recognize(Pcd(table));
   ASSERT_TRUE(same.ok());
   EXPECT_EQ(same.response.distance(), 0.0f);  // the same cloud smooths the same way
-  ASSERT_EQ(StopDaemon(), 0);
-  daemon_->Start({});  // the default: off
-  EXPECT_EQ(daemon_->WaitExit(), 1);
-  EXPECT_THAT(daemon_->Log(), HasSubstr("/smooth=2'"));
-  EXPECT_THAT(daemon_->Log(), HasSubstr("--reencode"));
-  daemon_->Start({"--reencode"});
-  ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
-  EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 2 views"));
-  StartDaemon();
-  info = client_->GetMemoryInfo();
-  ASSERT_TRUE(info.ok());
-  EXPECT_THAT(info.response.encoder_fingerprint(), ::testing::Not(HasSubstr("/smooth=")));
+  ASSERT_NO_FATAL_FAILURE(ReencodeUnderTheDefaults("/smooth=2", 2));  // the default: off
   auto r = client_->Recognize(Pcd(table));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r.response.category(), "table");
   EXPECT_EQ(r.response.distance(), 0.0f);
+}
+
+// Upright frames (frame_up): the pose keeps Z along up, the memory is written with them and the
+// default daemon refuses it until --reencode.
+TEST_F(DaemonTest, UprightFramesKeepThePoseUpAndTurningThemOffNeedsReencode) {
+  StartDaemon({"--frame-up", "0,0,1"});
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("/upright"));
+  const auto chair = Objects("chair", "train", 1)[0], table = Objects("table", "train", 1)[0];
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(chair)}).ok());
+  ASSERT_TRUE(client_->Teach("table", {Pcd(table)}).ok());
+  auto same = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(same.ok());
+  EXPECT_EQ(same.response.category(), "table");
+  EXPECT_EQ(same.response.distance(), 0.0f);
+  const auto& q = same.response.pose().orientation();
+  // The object's Z axis in the cloud frame: the rotation's third column.
+  EXPECT_NEAR(2 * (q.x() * q.z() + q.w() * q.y()), 0.0, 1e-6);
+  EXPECT_NEAR(2 * (q.y() * q.z() - q.w() * q.x()), 0.0, 1e-6);
+  EXPECT_NEAR(1 - 2 * (q.x() * q.x() + q.y() * q.y()), 1.0, 1e-6);
+  ASSERT_NO_FATAL_FAILURE(ReencodeUnderTheDefaults("/upright", 2));  // default: principal axes
+  auto r = client_->Recognize(Pcd(table));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.response.category(), "table");
+  EXPECT_EQ(r.response.distance(), 0.0f);
+  daemon_->Stop();
+  daemon_->Start({"--frame-up", "up"});
+  EXPECT_EQ(daemon_->WaitExit(), 2);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("frame_up: an up direction is 'none' or three numbers"));
 }
 
 // The CNN's default stores every taught and corrected view under the four sign choices of its

@@ -126,7 +126,7 @@ TEST_F(OpenEndedDaemonTest, MobileNetInProcessAndOverGrpcGiveTheSameRun) {
   EXPECT_EQ(info.response.stored_frames(), "all-signs");
   ASSERT_EQ(info.response.encoder_fingerprint(),
             MemoryFingerprint((*encoder)->fingerprint(), StoredFrames::kAllSigns,
-                              SensorCleanupDefaults()));
+                              SensorCleanupDefaults(), FrameOptions{}));
   // neighbours and vote_rule left at auto: the CNN's measured best, the local mean of 3.
   EXPECT_EQ(info.response.neighbours(), 3u);
   EXPECT_EQ(info.response.vote_rule(), "local-mean");

@@ -75,6 +75,11 @@ TEST(Config, RefusesBadValues) {
       Parse({"--stored-frames", "object", "--stored-frames", "auto"})->config.stored_frames);
   EXPECT_THAT(Parse({"--stored-frames", "four"}).status().message(),
               HasSubstr("stored_frames must be object, all-signs or auto"));
+  EXPECT_FALSE(Parse({})->config.frame.up);  // the paper's principal axes
+  EXPECT_EQ(*Parse({"--frame-up", "0,-1,0"})->config.frame.up, Eigen::Vector3d(0, -1, 0));
+  EXPECT_FALSE(Parse({"--frame-up", "0,0,1", "--frame-up", "none"})->config.frame.up);
+  EXPECT_THAT(Parse({"--frame-up", "0,0,0"}).status().message(),
+              HasSubstr("frame_up: an up direction is 'none' or three numbers x,y,z"));
   EXPECT_FALSE(Parse({"--cnn-pooling", "median"}).ok());
   EXPECT_FLOAT_EQ(Parse({"--cnn-margin", "0.1"})->config.encoder.cnn.render.margin, 0.1f);
   EXPECT_THAT(Parse({"--cnn-margin", "0.5"}).status().message(), HasSubstr("between 0 and 0.4"));

@@ -32,7 +32,7 @@ class LearnedMemoryTest : public ::testing::Test {
   }
   std::unique_ptr<LearnedMemory> Memory(MemoryStore& store) {
     return std::move(LearnedMemory::Load(store, *encoder_, StoredFrames::kObject, CleanupOptions{},
-                                         DistanceKind::kChiSquared))
+                                         FrameOptions{}, DistanceKind::kChiSquared))
         .value();
   }
   // A view whose descriptor is all `value` (what the memory compares; no cloud is needed).

@@ -37,9 +37,10 @@ class RecognitionTest : public ::testing::Test {
     config_.encoder.kind = "good";
     encoder_ = std::move(MakeEncoder(config_.encoder)).value();
     store_ = std::move(OpenMemoryStore((dir_ / "memory.db").string())).value();
-    memory_ = std::move(LearnedMemory::Load(*store_, *encoder_, StoredFrames::kObject,
-                                            config_.cleanup, DistanceKind::kChiSquared))
-                  .value();
+    memory_ =
+        std::move(LearnedMemory::Load(*store_, *encoder_, StoredFrames::kObject, config_.cleanup,
+                                      config_.frame, DistanceKind::kChiSquared))
+            .value();
     recognition_ = std::make_unique<Recognition>(config_, *encoder_, nullptr);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -239,9 +240,10 @@ TEST_F(RecognitionTest, ACallerWhoseDeadlinePassedGetsNothingStored) {
 
 TEST_F(RecognitionTest, UnderAllSignsACorrectOfARecentViewStoresAllFourFrames) {
   auto store = std::move(OpenMemoryStore((dir_ / "all-signs.db").string())).value();
-  auto memory = std::move(LearnedMemory::Load(*store, *encoder_, StoredFrames::kAllSigns,
-                                              config_.cleanup, DistanceKind::kChiSquared))
-                    .value();
+  auto memory =
+      std::move(LearnedMemory::Load(*store, *encoder_, StoredFrames::kAllSigns, config_.cleanup,
+                                    config_.frame, DistanceKind::kChiSquared))
+          .value();
   StatusOr<Recognized> r =
       recognition_->Recognize(*memory, FromFile("table/train/table_0001.pcd"), 0, caller_);
   ASSERT_TRUE(r.ok());

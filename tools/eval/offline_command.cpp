@@ -54,6 +54,8 @@ options:
 
 constexpr const char* kUsageTail = R"( offline only:
   --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
+  --up X,Y,Z             upright object frames with this up direction (ModelNet10: 0,0,1), as
+                         orthonetd's frame_up; none (default): principal axes, the paper's
   --augment-signs        store each train object under all four sign choices of its frame
                          (what orthonetd's stored_frames = all-signs, the CNN's default, does)
   --augment-mirror       and under the four of its mirror image (eight per object)
@@ -163,6 +165,10 @@ int OfflineCommand(int argc, char** argv) {
         StatusOr<AxisSignRule> r = ParseAxisSignRule(value());
         check(r.status());
         options.sign_rule = *r;
+      } else if (a == "--up") {
+        StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(value());
+        check(up.status());
+        options.up = *up;
       } else if (a == "--pooling") {
         options.poolings = ParseEach(value(), ParsePooling);
       } else if (a == "--normalize") {
@@ -285,9 +291,9 @@ int OfflineCommand(int argc, char** argv) {
     for (const ManifestEntry& e : SelectEntries(*manifest, "test", 1)) {
       StatusOr<PointCloud> cloud = LoadPcdFile(e.path);
       if (!cloud.ok()) continue;
-      StatusOr<PreparedObject> object =
-          PrepareObject(ThinCloud(std::move(cloud).value(), options.points_per_object),
-                        ValidationLimits{}, options.cleanup, options.sign_rule);
+      StatusOr<PreparedObject> object = PrepareObject(
+          ThinCloud(std::move(cloud).value(), options.points_per_object), ValidationLimits{},
+          options.cleanup, FrameOptions{options.sign_rule, options.up});
       if (!object.ok()) continue;
       const auto views = cnn->Render(*object);
       for (ViewPlane v : kAllViews) {

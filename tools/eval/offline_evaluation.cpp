@@ -30,7 +30,7 @@ struct Encoded {
 };
 
 void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEncoder* cnn,
-               Encoded& e, int variants, bool swap_axes, AxisSignRule rule,
+               Encoded& e, int variants, bool swap_axes, const FrameOptions& frame,
                std::size_t points_per_object, const CleanupOptions& cleanup) {
   const auto t0 = Clock::now();
   StatusOr<PointCloud> cloud = LoadPcdFile(entry.path);
@@ -38,7 +38,7 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
   e.load = Ms(t1 - t0);
   if (!cloud.ok()) return;
   StatusOr<PreparedObject> object = PrepareObject(
-      ThinCloud(std::move(cloud).value(), points_per_object), ValidationLimits{}, cleanup, rule);
+      ThinCloud(std::move(cloud).value(), points_per_object), ValidationLimits{}, cleanup, frame);
   const auto t2 = Clock::now();
   e.frame = Ms(t2 - t1);
   if (!object.ok()) return;
@@ -47,8 +47,10 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
     for (int variant = 0; variant < variants; ++variant) {
       // Variants 4-7 are the mirror images, or with swap_axes the frames with X and Y swapped.
       const bool upper = variant & 4;
+      // An upright frame's variants 1-3 are its quarter turns about up, as the daemon stores.
       const std::array<cv::Mat, 3> views = cnn->Render(
-          variant == 0         ? *object
+          variant == 0                      ? *object
+          : object->frame.upright && !upper ? WithQuarterTurns(*object, variant)
           : swap_axes && upper ? WithFlippedAxes(WithSwappedAxes(*object), variant & 1, variant & 2)
                                : WithFlippedAxes(*object, variant & 1, variant & 2, upper));
       images.insert(images.end(), views.begin(), views.end());
@@ -81,7 +83,8 @@ std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const 
   auto work = [&] {
     for (std::size_t i; (i = next++) < entries.size();) {
       EncodeOne(entries[i], encoder, cnn, out[i], variants, options.augment_swaps,
-                options.sign_rule, options.points_per_object, options.cleanup);
+                FrameOptions{options.sign_rule, options.up}, options.points_per_object,
+                options.cleanup);
       const std::size_t n = ++done;
       if (options.progress && (n % 100 == 0 || n == entries.size())) {
         std::lock_guard lock(print);
@@ -386,6 +389,7 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       encoder.fingerprint() + (cnn ? "/views" : "") + (options.augment_signs ? "/augmented" : "") +
       (options.augment_mirror ? "/mirrored" : "") + (options.augment_swaps ? "/swapped" : "") +
       "/frame=" + AxisSignRuleName(options.sign_rule) +
+      (options.up ? "/up=" + UpDirectionText(options.up) : "") +
       (options.points_per_object ? "/points=" + std::to_string(options.points_per_object) : "") +
       (options.cleanup.enabled() ? "/cleanup" : "") +
       (options.cleanup.smoothing_radius > 0

@@ -53,6 +53,7 @@ struct OfflineOptions {
   bool augment_mirror = false;  // with augment_signs: also the four mirror images
   bool augment_swaps = false;   // with augment_signs: also the four with X and Y swapped
   AxisSignRule sign_rule = AxisSignRule::kPearsonPerAxis;  // object frame (CNN encoder)
+  std::optional<Eigen::Vector3d> up;  // set: upright frames (ComputeUprightFrame)
   // 0: every object as stored. Otherwise objects with more points are thinned to this many
   // (ThinCloud) before anything else, to measure how accuracy depends on the cloud's density.
   std::size_t points_per_object = 0;

@@ -339,7 +339,7 @@ int OpenEndedCommand(int argc, char** argv) {
       Run base{MethodName(kind),
                "in-process",
                kind,
-               MemoryFingerprint((*encoder)->fingerprint(), ms.frames, ms.cleanup),
+               MemoryFingerprint((*encoder)->fingerprint(), ms.frames, ms.cleanup, FrameOptions{}),
                DistanceName(ms.distance),
                ms.unknown_distance,
                ms.neighbours,

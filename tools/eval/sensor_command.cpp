@@ -62,6 +62,8 @@ options:
   --cleanup-smoothing-radius R
                            cleanup settings other than the daemon's defaults (its keys of the
                            same names)
+  --up X,Y,Z               upright object frames with this up direction (ModelNet10's is 0,0,1),
+                           as orthonetd's frame_up (default none: principal axes)
   --validation             ask train objects not taught instead of test objects (choosing
                            settings without looking at test)
   --camera-views V         also store every train object as the V views a camera sees from
@@ -121,6 +123,7 @@ struct Options {
   // without looking at test.
   bool validation = false;
   CleanupOptions cleanup_options = SensorCleanupDefaults();
+  FrameOptions frame;  // orthonetd's frame_up
   std::optional<std::size_t> neighbours;
   std::optional<VoteRule> vote;
   std::optional<float> unknown_distance;
@@ -240,8 +243,8 @@ class Evaluation {
       const PointCloud* cloud = clouds_.Get(e->path);
       if (!cloud) continue;
       std::mt19937_64 rng = VariantRng(seed, e->path, row.train);
-      StatusOr<PreparedObject> taught =
-          PrepareObject(MakeVariant(*cloud, row.train, rng), ValidationLimits{}, cleanup_);
+      StatusOr<PreparedObject> taught = PrepareObject(MakeVariant(*cloud, row.train, rng),
+                                                      ValidationLimits{}, cleanup_, o_.frame);
       if (!taught.ok()) continue;
       // As the daemon's Teach: the camera views are cut out of the cleaned object.
       std::vector<PointCloud> cut;
@@ -252,7 +255,7 @@ class Evaluation {
       labels.push_back(e->category);
       for (PointCloud& v : cut) {
         StatusOr<PreparedObject> p =
-            PrepareObject(std::move(v), ValidationLimits{}, CutViewCleanup(cleanup_));
+            PrepareObject(std::move(v), ValidationLimits{}, CutViewCleanup(cleanup_), o_.frame);
         if (!p.ok()) continue;
         objects.push_back(std::move(p).value());
         labels.push_back(e->category);
@@ -283,7 +286,7 @@ class Evaluation {
       if (!cloud) continue;
       std::mt19937_64 rng = VariantRng(seed, e->path, row.test, 1);
       StatusOr<PreparedObject> p =
-          PrepareObject(MakeVariant(*cloud, row.test, rng), ValidationLimits{}, cleanup_);
+          PrepareObject(MakeVariant(*cloud, row.test, rng), ValidationLimits{}, cleanup_, o_.frame);
       const bool is_known = known.count(e->category) > 0;
       ++r.test;
       (is_known ? r.known_test : r.new_test)++;
@@ -355,7 +358,8 @@ class Evaluation {
                             " smoothing=" + Num(cleanup_.smoothing_radius)
                       : std::string("off"))
        << (o_.validation ? "; VALIDATION (test objects from the train split)" : "")
-       << "; camera views " << o_.camera_views << "; open set "
+       << "; camera views " << o_.camera_views << "; frame up " << UpDirectionText(o_.frame.up)
+       << "; open set "
        << (o_.calibrated
                ? "calibrated q=" + Num(o_.open_set.quantile) + " margin=" + Num(o_.open_set.margin)
                : std::string("distance"));
@@ -424,6 +428,10 @@ int SensorCommand(int argc, char** argv) {
         o.cleanup_options.cluster_keep_fraction = std::stod(value());
       } else if (a == "--cleanup-smoothing-radius") {
         o.cleanup_options.smoothing_radius = std::stod(value());
+      } else if (a == "--up") {
+        StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(value());
+        if (!up.ok()) throw std::invalid_argument(up.status().message());
+        o.frame.up = *up;
       } else if (a == "--camera-views") {
         o.camera_views = std::stoul(value());
       } else if (a == "--neighbours") {

@@ -5,7 +5,8 @@
 namespace orthonet {
 
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
-                                       const CleanupOptions& cleanup, AxisSignRule rule) {
+                                       const CleanupOptions& cleanup,
+                                       const FrameOptions& frame_options) {
   ORTHONET_RETURN_IF_ERROR(ValidateCloud(cloud, limits));
   PreparedObject object;
   if (cleanup.enabled()) {
@@ -19,7 +20,7 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
       }
     }
   }
-  StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, rule);
+  StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, frame_options);
   if (!frame.ok()) return frame.status();
   object.local = ToLocalPoints(cloud, *frame);
   object.frame = *frame;
@@ -60,6 +61,16 @@ PreparedObject WithSwappedAxes(const PreparedObject& object) {
   m << 0, 1, 0,  // X' = Y
       1, 0, 0,   // Y' = X
       0, 0, -1;  // Z' = -Z keeps the frame right-handed
+  return WithAxesMapped(object, m);
+}
+
+PreparedObject WithQuarterTurns(const PreparedObject& object, int quarters) {
+  Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d quarter;
+  quarter << 0, 1, 0,  // X' = Y
+      -1, 0, 0,        // Y' = -X
+      0, 0, 1;         // Z' = Z
+  for (int i = 0; i < ((quarters % 4) + 4) % 4; ++i) m = quarter * m;
   return WithAxesMapped(object, m);
 }
 

@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 namespace orthonet {
 namespace {
@@ -35,6 +36,29 @@ double ThirdMoment(const std::vector<Eigen::Vector3d>& q, int a) {
 double SignOf(double primary, double fallback) {
   if (std::abs(primary) >= kMinCorrelation) return primary < 0 ? -1.0 : 1.0;
   return fallback < 0 ? -1.0 : 1.0;
+}
+
+// The points around their centroid, which goes to `origin`.
+std::vector<Eigen::Vector3d> Centred(const PointCloud& cloud, Eigen::Vector3d& origin) {
+  origin = Eigen::Vector3d::Zero();
+  for (const auto& p : cloud.points) origin += p.cast<double>();
+  origin /= static_cast<double>(cloud.size());
+  std::vector<Eigen::Vector3d> centred;
+  centred.reserve(cloud.size());
+  for (const auto& p : cloud.points) centred.push_back(p.cast<double>() - origin);
+  return centred;
+}
+
+// The tight box of the centred points in the frame's axes.
+void SetBox(const std::vector<Eigen::Vector3d>& centred, ReferenceFrame& frame) {
+  frame.box_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  frame.box_max = -frame.box_min;
+  const Eigen::Matrix3d rt = frame.axes.transpose();
+  for (const auto& d : centred) {
+    const Eigen::Vector3d q = rt * d;
+    frame.box_min = frame.box_min.cwiseMin(q);
+    frame.box_max = frame.box_max.cwiseMax(q);
+  }
 }
 
 }  // namespace
@@ -87,18 +111,10 @@ StatusOr<AxisSignRule> ParseAxisSignRule(const std::string& name) {
 StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud, AxisSignRule rule) {
   if (cloud.size() < 3) return InvalidArgument("a reference frame needs at least 3 points");
   ReferenceFrame frame;
-  const double n = static_cast<double>(cloud.size());
-  for (const auto& p : cloud.points) frame.origin += p.cast<double>();
-  frame.origin /= n;
-
-  std::vector<Eigen::Vector3d> centred;
-  centred.reserve(cloud.size());
+  const std::vector<Eigen::Vector3d> centred = Centred(cloud, frame.origin);
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : cloud.points) {
-    centred.push_back(p.cast<double>() - frame.origin);
-    cov.noalias() += centred.back() * centred.back().transpose();
-  }
-  cov /= n;
+  for (const auto& d : centred) cov.noalias() += d * d.transpose();
+  cov /= static_cast<double>(centred.size());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
   if (solver.info() != Eigen::Success) {
     return InvalidArgument("the covariance of the cloud has no eigen-decomposition");
@@ -130,15 +146,71 @@ StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud, AxisSign
       break;
   }
 
-  frame.box_min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
-  frame.box_max = -frame.box_min;
-  const Eigen::Matrix3d rt = frame.axes.transpose();
-  for (const auto& d : centred) {
-    const Eigen::Vector3d q = rt * d;
-    frame.box_min = frame.box_min.cwiseMin(q);
-    frame.box_max = frame.box_max.cwiseMax(q);
-  }
+  SetBox(centred, frame);
   return frame;
+}
+
+StatusOr<ReferenceFrame> ComputeUprightFrame(const PointCloud& cloud, const Eigen::Vector3d& up) {
+  if (cloud.size() < 3) return InvalidArgument("a reference frame needs at least 3 points");
+  if (!(up.norm() > 0) || !up.allFinite()) {
+    return InvalidArgument("the up direction must be a non-zero vector");
+  }
+  ReferenceFrame frame;
+  frame.upright = true;
+  std::vector<Eigen::Vector3d> centred = Centred(cloud, frame.origin);
+  const Eigen::Vector3d z = up.normalized();
+  // Any orthonormal basis (a, b) of the plane across up; the 2x2 covariance there gives X.
+  const Eigen::Vector3d a = z.unitOrthogonal(), b = z.cross(a);
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& d : centred) {
+    const Eigen::Vector2d h(d.dot(a), d.dot(b));
+    cov.noalias() += h * h.transpose();
+  }
+  cov /= static_cast<double>(centred.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
+  if (solver.info() != Eigen::Success || !(solver.eigenvalues()(1) > 0)) {
+    return InvalidArgument("the cloud has no spread across the up direction");
+  }
+  const Eigen::Vector2d e = solver.eigenvectors().col(1);  // largest
+  Eigen::Vector3d x = (e(0) * a + e(1) * b).normalized();
+  std::vector<Eigen::Vector3d> q;
+  q.reserve(centred.size());
+  for (const auto& d : centred) q.emplace_back(d.dot(x), d.dot(z.cross(x)), d.dot(z));
+  x *= SignOf(Pearson(q, 0, 2), ThirdMoment(q, 0));
+  frame.axes.col(0) = x;
+  frame.axes.col(1) = z.cross(x);
+  frame.axes.col(2) = z;
+  Eigen::Vector3d var = Eigen::Vector3d::Zero();
+  for (const auto& d : centred) var += (frame.axes.transpose() * d).cwiseAbs2();
+  frame.eigenvalues = var / static_cast<double>(centred.size());
+  SetBox(centred, frame);
+  return frame;
+}
+
+StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
+                                               const FrameOptions& options) {
+  if (options.up) return ComputeUprightFrame(cloud, *options.up);
+  return ComputeReferenceFrame(cloud, options.signs);
+}
+
+StatusOr<std::optional<Eigen::Vector3d>> ParseUpDirection(const std::string& text) {
+  if (text == "none" || text.empty()) return std::optional<Eigen::Vector3d>();
+  std::istringstream is(text);
+  Eigen::Vector3d up;
+  char c1 = 0, c2 = 0;
+  if (!(is >> up(0) >> c1 >> up(1) >> c2 >> up(2)) || c1 != ',' || c2 != ',' ||
+      !(is >> std::ws).eof() || !up.allFinite() || !(up.norm() > 0)) {
+    return InvalidArgument("an up direction is 'none' or three numbers x,y,z, not all zero (got '" +
+                           text + "')");
+  }
+  return std::optional<Eigen::Vector3d>(up);
+}
+
+std::string UpDirectionText(const std::optional<Eigen::Vector3d>& up) {
+  if (!up) return "none";
+  std::ostringstream os;
+  os << (*up)(0) << ',' << (*up)(1) << ',' << (*up)(2);
+  return os.str();
 }
 
 std::vector<Eigen::Vector3f> ToLocalPoints(const PointCloud& cloud, const ReferenceFrame& frame) {

@@ -20,11 +20,14 @@ std::optional<StoredFrames> ParseStoredFrames(std::string_view name) {
 std::size_t FrameCount(StoredFrames frames) { return frames == StoredFrames::kAllSigns ? 4 : 1; }
 
 std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames,
-                              const CleanupOptions& cleanup) {
+                              const CleanupOptions& cleanup, const FrameOptions& frame) {
   std::string out(encoder_fingerprint);
   // The paper's layout keeps the bare encoder fingerprint, so memories written before stored
-  // frames and smoothing existed stay valid under those settings.
+  // frames, smoothing and upright frames existed stay valid under those settings.
   if (frames != StoredFrames::kObject) out += std::string("/frames=") + StoredFramesName(frames);
+  // Not the direction itself: clouds sent in another convention with its own up give the same
+  // upright frames.
+  if (frame.up) out += "/upright";
   if (cleanup.smoothing_radius > 0) {
     std::ostringstream radius;
     radius << cleanup.smoothing_radius;
@@ -36,7 +39,10 @@ std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames
 std::vector<PreparedObject> FramesToStore(const PreparedObject& object, StoredFrames frames) {
   std::vector<PreparedObject> out;
   out.push_back(object);
-  if (frames == StoredFrames::kAllSigns) {
+  if (frames == StoredFrames::kAllSigns && object.frame.upright) {
+    // An upright frame cannot be upside down: its other choices are turns about up.
+    for (int q = 1; q < 4; ++q) out.push_back(WithQuarterTurns(object, q));
+  } else if (frames == StoredFrames::kAllSigns) {
     out.push_back(WithFlippedAxes(object, true, false));
     out.push_back(WithFlippedAxes(object, false, true));
     out.push_back(WithFlippedAxes(object, true, true));

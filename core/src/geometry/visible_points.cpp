@@ -59,7 +59,7 @@ PointCloud VisiblePart(const PointCloud& cloud, const Eigen::Vector3d& camera,
 }
 
 std::vector<Eigen::Vector3d> HemisphereViewpoints(const PointCloud& cloud, std::size_t count,
-                                                  double distance) {
+                                                  double distance, const Eigen::Vector3d& up) {
   std::vector<Eigen::Vector3d> out;
   if (cloud.empty() || count == 0) return out;
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
@@ -67,13 +67,18 @@ std::vector<Eigen::Vector3d> HemisphereViewpoints(const PointCloud& cloud, std::
   c /= static_cast<double>(cloud.size());
   double radius = 0;
   for (const auto& p : cloud.points) radius = std::max(radius, (p.cast<double>() - c).norm());
+  // The lattice is laid out about z and turned onto up (the identity for the default).
+  const Eigen::Matrix3d turn =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), up.normalized())
+          .toRotationMatrix();
   const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
   for (std::size_t i = 0; i < count; ++i) {
     // Heights spread evenly over (0, 1]: equal areas of the hemisphere.
     const double z = 1.0 - (static_cast<double>(i) + 0.5) / static_cast<double>(count);
     const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
     const double phi = golden * static_cast<double>(i);
-    out.push_back(c + distance * radius * Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), z));
+    out.push_back(c + distance * radius *
+                          (turn * Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), z)));
   }
   return out;
 }

@@ -29,17 +29,18 @@ TEST(StoredFrames, NamesCountsAndFingerprints) {
   EXPECT_EQ(FrameCount(StoredFrames::kAllSigns), 4u);
   // The paper's layout keeps the encoder's own fingerprint (memories from before stay valid).
   const CleanupOptions none;
-  EXPECT_EQ(MemoryFingerprint("cnn/v1/x", StoredFrames::kObject, none), "cnn/v1/x");
-  EXPECT_EQ(MemoryFingerprint("cnn/v1/x", StoredFrames::kAllSigns, none),
+  EXPECT_EQ(MemoryFingerprint("cnn/v1/x", StoredFrames::kObject, none, FrameOptions{}), "cnn/v1/x");
+  EXPECT_EQ(MemoryFingerprint("cnn/v1/x", StoredFrames::kAllSigns, none, FrameOptions{}),
             "cnn/v1/x/frames=all-signs");
   // Smoothing moves every point, so its setting is part of what a descriptor was made with; the
   // other cleanup steps leave a clean object's points as they are.
   CleanupOptions smooth = none;
   smooth.smoothing_radius = 2.5;
   smooth.cluster_tolerance = 2;
-  EXPECT_EQ(MemoryFingerprint("cnn/v1/x", StoredFrames::kAllSigns, smooth),
+  EXPECT_EQ(MemoryFingerprint("cnn/v1/x", StoredFrames::kAllSigns, smooth, FrameOptions{}),
             "cnn/v1/x/frames=all-signs/smooth=2.5");
-  EXPECT_EQ(MemoryFingerprint("g", StoredFrames::kObject, SensorCleanupDefaults()), "g");
+  EXPECT_EQ(MemoryFingerprint("g", StoredFrames::kObject, SensorCleanupDefaults(), FrameOptions{}),
+            "g");
 }
 
 TEST(StoredFrames, TheObjectsOwnFrameFirstThenXYAndBothNegated) {

@@ -24,10 +24,11 @@ struct PreparedObject {
 };
 
 // Validates the cloud, cleans it (CleanObjectCloud; default options: none) and computes its
-// frame. The validation limits apply to the cloud as received.
+// frame (principal axes, or upright when `frame.up` is set). The validation limits apply to the
+// cloud as received.
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
                                        const CleanupOptions& cleanup = {},
-                                       AxisSignRule rule = AxisSignRule::kPearsonPerAxis);
+                                       const FrameOptions& frame = {});
 
 // The same object in one of the other three right-handed frames with the same principal axes:
 // X and/or Y negated, Z = X x Y. Used to store views under every sign choice, so that a query
@@ -40,5 +41,10 @@ PreparedObject WithFlippedAxes(const PreparedObject& object, bool flip_x, bool f
 // Z' = -Z): the frame PCA gives when the two largest eigenvalues are close enough for noise to
 // swap their order (square tables, cubic night stands).
 PreparedObject WithSwappedAxes(const PreparedObject& object);
+
+// The same object in the frame turned by `quarters` quarter turns about Z (X' = Y, Y' = -X for
+// one): the other frames an upright frame could have given when X's direction or the order of
+// the two horizontal spreads is a near tie (round tables, square stools).
+PreparedObject WithQuarterTurns(const PreparedObject& object, int quarters);
 
 }  // namespace orthonet

@@ -1,10 +1,13 @@
 // The object reference frame of OrthographicNet (paper section III): origin at the centroid,
 // X = first principal axis, Y = second, Z = X x Y; the signs of X and Y are fixed from the data so
 // that the same object in any pose gets the same frame. This frame is the pose the daemon reports.
+// Where the caller knows which way is up (a robot does: gravity, the table), an upright frame
+// keeps Z along up and takes only X from the data, which a partial or noisy view cannot tip over.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +22,9 @@ struct ReferenceFrame {
   Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // lambda1 >= lambda2 >= lambda3
   Eigen::Vector3d box_min = Eigen::Vector3d::Zero();      // tight box, object frame
   Eigen::Vector3d box_max = Eigen::Vector3d::Zero();
+  // Z is the caller's up direction (ComputeUprightFrame), not the third principal axis: the
+  // frame's only ambiguity is then a turn about Z.
+  bool upright = false;
 
   Eigen::Vector3d size() const { return box_max - box_min; }
   // Side of the square projection planes: the largest box edge (scale invariance).
@@ -50,6 +56,27 @@ StatusOr<AxisSignRule> ParseAxisSignRule(const std::string& name);
 // cloud has no 3D spread.
 StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
                                                AxisSignRule rule = AxisSignRule::kPearsonPerAxis);
+
+// The upright frame of a validated cloud: origin at the centroid, Z = `up` (any length, in the
+// cloud's coordinates), X = the principal axis of the points projected across up, Y = Z x X. X's
+// sign comes from the correlation of X with Z (the third moment along X when there is none), so
+// that it does not depend on the solver either. `eigenvalues` holds the variances along X, Y, Z.
+// Fails with INVALID_ARGUMENT when up is zero or the cloud has no spread across it (a vertical
+// line).
+StatusOr<ReferenceFrame> ComputeUprightFrame(const PointCloud& cloud, const Eigen::Vector3d& up);
+
+// Which frame an object gets: the principal axes with `signs`, or, when `up` is set, the upright
+// frame.
+struct FrameOptions {
+  AxisSignRule signs = AxisSignRule::kPearsonPerAxis;
+  std::optional<Eigen::Vector3d> up;
+};
+StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
+                                               const FrameOptions& options);
+
+// "x,y,z" (three numbers, not all zero) or "none"; what ParseUpDirection reads back.
+StatusOr<std::optional<Eigen::Vector3d>> ParseUpDirection(const std::string& text);
+std::string UpDirectionText(const std::optional<Eigen::Vector3d>& up);
 
 // The sign step alone, exposed for tests: given centred points and principal axes v1, v2 (any
 // signs), returns the axes matrix [X Y Z] with X = +-v1, Y = +-v2, Z = X x Y. Pearson's correlation

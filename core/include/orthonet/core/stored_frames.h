@@ -26,7 +26,8 @@ class Encoder;
 
 enum class StoredFrames {
   kObject,    // the object's own frame only (the paper's memory)
-  kAllSigns,  // its frame and the three others with X and/or Y negated (Z = X x Y)
+  kAllSigns,  // its frame and the three others with X and/or Y negated (Z = X x Y); upright:
+              // its frame and its three quarter turns about up
 };
 
 const char* StoredFramesName(StoredFrames frames);  // "object", "all-signs"
@@ -35,12 +36,13 @@ std::optional<StoredFrames> ParseStoredFrames(std::string_view name);
 std::size_t FrameCount(StoredFrames frames);
 
 // The fingerprint stored with every view of a memory: the encoder's, plus the frames when a view
-// holds more than one and the cleanup's smoothing when it is on (it moves every point), so that a
-// daemon never compares descriptors made another way.
+// holds more than one, the cleanup's smoothing when it is on (it moves every point) and whether
+// frames are upright, so that a daemon never compares descriptors made another way.
 std::string MemoryFingerprint(std::string_view encoder_fingerprint, StoredFrames frames,
-                              const CleanupOptions& cleanup);
+                              const CleanupOptions& cleanup, const FrameOptions& frame);
 
-// The object in each frame it is stored under: its own frame first, then X, Y, and both negated.
+// The object in each frame it is stored under: its own frame first, then X, Y, and both negated;
+// for an upright frame, its own and the three quarter turns about up.
 std::vector<PreparedObject> FramesToStore(const PreparedObject& object, StoredFrames frames);
 
 // What encodes a batch of objects (an Encoder's EncodeBatch, or a queue in front of it).

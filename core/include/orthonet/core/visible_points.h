@@ -23,10 +23,11 @@ std::vector<std::size_t> VisiblePoints(const PointCloud& cloud, const Eigen::Vec
 PointCloud VisiblePart(const PointCloud& cloud, const Eigen::Vector3d& camera,
                        double radius_exponent = 1.5);
 
-// `count` camera positions on the upper hemisphere (z >= 0 in the cloud frame, above the object's
-// centroid) at `distance` x the object's radius (the farthest point from the centroid), spread by
-// a Fibonacci lattice: the viewpoints a robot looking down at a table has.
-std::vector<Eigen::Vector3d> HemisphereViewpoints(const PointCloud& cloud, std::size_t count,
-                                                  double distance = 3.0);
+// `count` camera positions on the upper hemisphere (on the side of `up` in the cloud frame, above
+// the object's centroid) at `distance` x the object's radius (the farthest point from the
+// centroid), spread by a Fibonacci lattice: the viewpoints a robot looking down at a table has.
+std::vector<Eigen::Vector3d> HemisphereViewpoints(
+    const PointCloud& cloud, std::size_t count, double distance = 3.0,
+    const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ());
 
 }  // namespace orthonet
