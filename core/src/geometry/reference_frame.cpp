@@ -168,7 +168,11 @@ StatusOr<ReferenceFrame> ComputeUprightFrame(const PointCloud& cloud, const Eige
   }
   cov /= static_cast<double>(centred.size());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
-  if (solver.info() != Eigen::Success || !(solver.eigenvalues()(1) > 0)) {
+  // Relative to the whole spread: a line along a tilted up has a rounding error's width across it.
+  double spread = 0;
+  for (const auto& d : centred) spread += d.squaredNorm();
+  spread /= static_cast<double>(centred.size());
+  if (solver.info() != Eigen::Success || !(solver.eigenvalues()(1) > 1e-12 * spread)) {
     return InvalidArgument("the cloud has no spread across the up direction");
   }
   const Eigen::Vector2d e = solver.eigenvectors().col(1);  // largest

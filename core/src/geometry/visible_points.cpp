@@ -1,7 +1,9 @@
 #include "orthonet/core/visible_points.h"
 
 #include <pcl/point_types.h>
+
 #include <pcl/surface/convex_hull.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>

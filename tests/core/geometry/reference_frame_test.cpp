@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <numbers>
 
 #include "orthonet/core/pcd_decoder.h"
@@ -225,12 +227,28 @@ INSTANTIATE_TEST_SUITE_P(ModelNet10, UprightFrameOnRealClouds,
                                            "monitor/test/monitor_0466.pcd",
                                            "toilet/test/toilet_0345.pcd"));
 
-// What a camera sees of a chair from above and to the side: its principal axes lean with the
-// missing half, while the upright frame's Z stays up and its X across up.
-TEST(UprightFrame, APartialViewKeepsItsZUpWhereThePrincipalAxesLean) {
+// The rotation between a view's frame and the nearest of the frames its complete object is stored
+// under (FramesToStore: the sign flips, or an upright frame's quarter turns), in degrees.
+double DegreesToNearestStoredFrame(const PreparedObject& complete, const ReferenceFrame& view) {
+  double best = 180;
+  for (const PreparedObject& f : FramesToStore(complete, StoredFrames::kAllSigns)) {
+    const double c = ((f.frame.axes.transpose() * view.axes).trace() - 1) / 2;
+    best = std::min(best, std::acos(std::clamp(c, -1.0, 1.0)) * 180 / std::numbers::pi);
+  }
+  return best;
+}
+
+// What a camera sees of a chair from above and to one side: its principal axes lean with the
+// missing half, while the upright frame keeps Z up, and over the views it stays nearer the frames
+// the complete chair is stored under.
+TEST(UprightFrame, APartialViewStaysNearerTheCompleteObjectsFramesThanThePrincipalAxes) {
   const PointCloud chair = Load("chair/train/chair_0001.pcd");
+  StatusOr<PreparedObject> principal_whole = PrepareObject(chair, ValidationLimits{});
+  StatusOr<PreparedObject> upright_whole =
+      PrepareObject(chair, ValidationLimits{}, {}, {.up = kUp});
+  ASSERT_TRUE(principal_whole.ok() && upright_whole.ok());
+  double worst_tilt = 0, principal_off = 0, upright_off = 0;
   const std::vector<Eigen::Vector3d> eyes = HemisphereViewpoints(chair, 8);
-  double worst_tilt = 0;
   for (const Eigen::Vector3d& eye : eyes) {
     const PointCloud seen = VisiblePart(chair, eye);
     StatusOr<ReferenceFrame> principal = ComputeReferenceFrame(seen);
@@ -241,8 +259,13 @@ TEST(UprightFrame, APartialViewKeepsItsZUpWhereThePrincipalAxesLean) {
     // How far the principal frame's nearest axis to up leans away from it.
     const double best = (principal->axes.transpose() * kUp).cwiseAbs().maxCoeff();
     worst_tilt = std::max(worst_tilt, std::acos(std::min(1.0, best)) * 180 / std::numbers::pi);
+    principal_off += DegreesToNearestStoredFrame(*principal_whole, *principal) / eyes.size();
+    upright_off += DegreesToNearestStoredFrame(*upright_whole, *upright) / eyes.size();
   }
   EXPECT_GT(worst_tilt, 10.0) << "no view tipped the principal axes: the test shows nothing";
+  EXPECT_LT(upright_off, principal_off) << "mean degrees to the nearest stored frame";
+  std::cout << "mean degrees from a view's frame to the nearest stored frame: principal axes "
+            << principal_off << ", upright " << upright_off << "\n";
 }
 
 TEST(UprightFrame, RefusesAZeroUpAndAVerticalLineButTakesAFlatObject) {
@@ -252,6 +275,11 @@ TEST(UprightFrame, RefusesAZeroUpAndAVerticalLineButTakesAFlatObject) {
   ASSERT_FALSE(f.ok());
   EXPECT_EQ(f.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(f.status().message().find("no spread across the up direction"), std::string::npos);
+  // The same line along a tilted up: across it only rounding is left.
+  const Eigen::Vector3d tilted = Eigen::Vector3d(1, 2, 3).normalized();
+  PointCloud slanted;
+  for (int i = 0; i < 10; ++i) slanted.points.push_back((0.7 * i * tilted).cast<float>());
+  EXPECT_FALSE(ComputeUprightFrame(slanted, tilted).ok());
 
   PointCloud flat;  // a square lying on the table: no height at all
   for (int i = 0; i < 10; ++i) {
