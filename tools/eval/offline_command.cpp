@@ -268,6 +268,10 @@ int OfflineCommand(int argc, char** argv) {
   if (options.augment_mirror && options.augment_swaps) {
     return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
   }
+  if (options.up && (options.augment_mirror || options.augment_swaps)) {
+    // Their variants 4-7 turn Z over, which an upright frame never is.
+    return Usage("--up takes --augment-signs (its quarter turns), not --augment-mirror or swaps");
+  }
   if (options.poolings.empty() || options.distances.empty() || options.ks.empty() ||
       options.normalizations.empty() || options.votes.empty()) {
     return Usage("empty list");

@@ -248,7 +248,8 @@ class Evaluation {
       if (!taught.ok()) continue;
       // As the daemon's Teach: the camera views are cut out of the cleaned object.
       std::vector<PointCloud> cut;
-      for (const auto& eye : HemisphereViewpoints(taught->cloud, o_.camera_views)) {
+      for (const auto& eye : HemisphereViewpoints(taught->cloud, o_.camera_views, 3.0,
+                                                  o_.frame.up.value_or(Eigen::Vector3d::UnitZ()))) {
         cut.push_back(VisiblePart(taught->cloud, eye));
       }
       objects.push_back(std::move(taught).value());
@@ -431,6 +432,12 @@ int SensorCommand(int argc, char** argv) {
       } else if (a == "--up") {
         StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(value());
         if (!up.ok()) throw std::invalid_argument(up.status().message());
+        // The variants' cameras look at ModelNet10's models from above along z.
+        if (*up && ((*up)->normalized() - Eigen::Vector3d::UnitZ()).norm() > 1e-9) {
+          throw std::invalid_argument(
+              "--up: ModelNet10's models stand on z, and the variants' "
+              "cameras look from above along it: 0,0,1 or none");
+        }
         o.frame.up = *up;
       } else if (a == "--camera-views") {
         o.camera_views = std::stoul(value());
