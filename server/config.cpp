@@ -351,8 +351,8 @@ const std::vector<Option>& Options() {
              "along it, X the principal axis across it, so that a partial or noisy view cannot "
              "tip the frame over (0,0,1 for clouds in a z-up robot frame such as ROS's "
              "base_link, 0,-1,0 for a level camera's optical frame); none = the paper's "
-             "principal axes. Used by the cnn encoder (good and vfh make their own frames) and "
-             "for the pose; turning it on or off needs --reencode",
+             "principal axes. It frames the cnn's projections, vfh's viewpoint and the pose "
+             "(good makes its own frame); turning it on or off needs --reencode",
              "none or x,y,z",
              [](ServerConfig& c, const std::string& text) {
                StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(text);
