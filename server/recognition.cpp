@@ -242,8 +242,8 @@ StatusOr<InsertResult> Recognition::Teach(LearnedMemory& memory, const std::stri
   const CleanupOptions cut_cleanup = CutViewCleanup(config_.cleanup);
   for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
     const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
-    for (const Eigen::Vector3d& eye : HemisphereViewpoints(
-             whole, camera_views, 3.0, config_.frame.up.value_or(Eigen::Vector3d::UnitZ()))) {
+    for (const Eigen::Vector3d& eye :
+         HemisphereViewpoints(whole, camera_views, 3.0, config_.frame.above())) {
       StatusOr<PreparedObject> seen =
           PrepareObject(VisiblePart(whole, eye), config_.limits, cut_cleanup, config_.frame);
       if (seen.ok()) objects.push_back(std::move(seen).value());

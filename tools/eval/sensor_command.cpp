@@ -248,8 +248,8 @@ class Evaluation {
       if (!taught.ok()) continue;
       // As the daemon's Teach: the camera views are cut out of the cleaned object.
       std::vector<PointCloud> cut;
-      for (const auto& eye : HemisphereViewpoints(taught->cloud, o_.camera_views, 3.0,
-                                                  o_.frame.up.value_or(Eigen::Vector3d::UnitZ()))) {
+      for (const auto& eye :
+           HemisphereViewpoints(taught->cloud, o_.camera_views, 3.0, o_.frame.above())) {
         cut.push_back(VisiblePart(taught->cloud, eye));
       }
       objects.push_back(std::move(taught).value());

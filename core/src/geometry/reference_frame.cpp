@@ -162,27 +162,28 @@ StatusOr<ReferenceFrame> ComputeUprightFrame(const PointCloud& cloud, const Eige
   // Any orthonormal basis (a, b) of the plane across up; the 2x2 covariance there gives X.
   const Eigen::Vector3d a = z.unitOrthogonal(), b = z.cross(a);
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  double spread = 0;  // the whole variance
   for (const auto& d : centred) {
     const Eigen::Vector2d h(d.dot(a), d.dot(b));
     cov.noalias() += h * h.transpose();
+    spread += d.squaredNorm();
   }
   cov /= static_cast<double>(centred.size());
+  spread /= static_cast<double>(centred.size());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
   // Relative to the whole spread: a line along a tilted up has a rounding error's width across it.
-  double spread = 0;
-  for (const auto& d : centred) spread += d.squaredNorm();
-  spread /= static_cast<double>(centred.size());
   if (solver.info() != Eigen::Success || !(solver.eigenvalues()(1) > 1e-12 * spread)) {
     return InvalidArgument("the cloud has no spread across the up direction");
   }
   const Eigen::Vector2d e = solver.eigenvectors().col(1);  // largest
   Eigen::Vector3d x = (e(0) * a + e(1) * b).normalized();
+  const Eigen::Vector3d y = z.cross(x);
   std::vector<Eigen::Vector3d> q;
   q.reserve(centred.size());
-  for (const auto& d : centred) q.emplace_back(d.dot(x), d.dot(z.cross(x)), d.dot(z));
-  x *= SignOf(Pearson(q, 0, 2), ThirdMoment(q, 0));
-  frame.axes.col(0) = x;
-  frame.axes.col(1) = z.cross(x);
+  for (const auto& d : centred) q.emplace_back(d.dot(x), d.dot(y), d.dot(z));
+  const double sign = SignOf(Pearson(q, 0, 2), ThirdMoment(q, 0));
+  frame.axes.col(0) = sign * x;  // turning X over turns Y with it, about the fixed Z
+  frame.axes.col(1) = sign * y;
   frame.axes.col(2) = z;
   Eigen::Vector3d var = Eigen::Vector3d::Zero();
   for (const auto& d : centred) var += (frame.axes.transpose() * d).cwiseAbs2();

@@ -70,6 +70,8 @@ StatusOr<ReferenceFrame> ComputeUprightFrame(const PointCloud& cloud, const Eige
 struct FrameOptions {
   AxisSignRule signs = AxisSignRule::kPearsonPerAxis;
   std::optional<Eigen::Vector3d> up;
+  // Which side is above, for camera viewpoints: up, or the cloud frame's z without one.
+  Eigen::Vector3d above() const { return up.value_or(Eigen::Vector3d::UnitZ()); }
 };
 StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
                                                const FrameOptions& options);
