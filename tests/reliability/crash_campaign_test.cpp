@@ -1,9 +1,9 @@
 // Crash campaign: nothing acknowledged is ever lost, on both backends (an SQLite file; a database
 // on a real PostgreSQL server this suite starts). Each trial starts orthonetd on a fresh
 // database, lets 4 clients teach and correct concurrently (every request with a unique
-// request_id), SIGKILLs the daemon at a random moment, checks the store (SQLite: PRAGMA
-// integrity_check; PostgreSQL: no view without its category, the change log gapless), restarts
-// the daemon and checks that
+// request_id), SIGKILLs the daemon at a random moment after the first acknowledgement, checks the
+// store (SQLite: PRAGMA integrity_check; PostgreSQL: no view without its category, the change log
+// gapless), restarts the daemon and checks that
 //   - every acknowledged Teach/Correct is present, exactly once, under its category;
 //   - every request that reached the disk is there whole (no request half-present);
 //   - replaying an acknowledged request_id stores nothing and gives the first answer;
@@ -105,10 +105,12 @@ TEST_P(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
     std::mutex mu;
     std::vector<Attempt> attempts;
     std::atomic<bool> stop{false};
+    std::atomic<std::size_t> acknowledged{0};
+    std::atomic<int> running{kClients};
     std::vector<std::thread> clients;
     for (int c = 0; c < kClients; ++c) {
       clients.emplace_back([&, c] {
-        Client client(daemon.target(), ClientOptions{.timeout = std::chrono::seconds(5),
+        Client client(daemon.target(), ClientOptions{.timeout = std::chrono::seconds(30),
                                                      .client_name = "crash-" + std::to_string(c)});
         std::mt19937 local(static_cast<unsigned>(trial * 100 + c));
         // Each client owns the objects i with i % kClients == c, so a cloud has one category.
@@ -140,18 +142,30 @@ TEST_P(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
           }
           a.acknowledged = status.ok();
           a.view_ids = ids;
+          if (a.acknowledged) ++acknowledged;
           {
             std::lock_guard lock(mu);
             attempts.push_back(a);
           }
           if (!status.ok()) break;  // the daemon is gone
         }
+        --running;
       });
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50 + rng() % 400));
-    ASSERT_EQ(daemon.Kill(), -SIGKILL);
+    // The random moment counts from the first acknowledgement, not from the start: a slow
+    // machine (or the sanitizers) may not finish one Teach in the first half second, and a
+    // trial that kills before any acknowledgement checks nothing.
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (acknowledged == 0 && running > 0 && std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    const bool progressed = acknowledged > 0;
+    if (progressed) std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 400));
+    const int killed = daemon.Kill();
     stop = true;
     for (auto& t : clients) t.join();
+    ASSERT_TRUE(progressed) << "trial " << trial << ": nothing acknowledged before the kill\n"
+                            << daemon.Log();
+    ASSERT_EQ(killed, -SIGKILL);
 
     ASSERT_EQ(postgres ? PostgresConsistency(*server, name) : IntegrityCheck(db), "ok")
         << "trial " << trial;
