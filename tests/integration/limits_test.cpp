@@ -99,9 +99,9 @@ TEST_F(LimitsTest, ServesOnAUnixDomainSocket) {
   const std::string socket = "unix:" + (dir_ / "orthonetd.sock").string();
   daemon_->Start({"--listen", socket});
   Client c(socket, ClientOptions{.client_name = "local"});
-  ASSERT_TRUE(c.WaitForConnected(std::chrono::seconds(10))) << daemon_->Log();
+  ASSERT_TRUE(c.WaitForConnected(std::chrono::seconds(60))) << daemon_->Log();
   bool ready = false;
-  for (int i = 0; i < 100 && !ready; ++i) {
+  for (int i = 0; i < 1200 && !ready; ++i) {  // up to 60 s
     ready = c.GetMemoryInfo().ok();
     if (!ready) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }

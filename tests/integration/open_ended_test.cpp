@@ -45,7 +45,9 @@ class OpenEndedDaemonTest : public ::testing::Test {
   void Start(const std::vector<std::string>& args) {
     daemon_->Start(args);
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-    client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.client_name = "oe-test"});
+    client_ = std::make_unique<Client>(
+        daemon_->target(),
+        ClientOptions{.timeout = std::chrono::seconds(120), .client_name = "oe-test"});
   }
 
   // Runs `experiments` experiments on both agents and checks they agree in every detail.

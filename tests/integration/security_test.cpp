@@ -122,7 +122,7 @@ TEST_F(SecurityTest, SighupReloadsTheTokensAndABadFileKeepsTheOldOnes) {
   write_tokens("manage rotated-token-0123456789\n");
   ::kill(daemon_->pid(), SIGHUP);
   bool rotated = false;
-  for (int i = 0; i < 100 && !rotated; ++i) {
+  for (int i = 0; i < 1500 && !rotated; ++i) {  // up to 30 s
     rotated = new_operator.GetMemoryInfo().ok();
     if (!rotated) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -131,7 +131,7 @@ TEST_F(SecurityTest, SighupReloadsTheTokensAndABadFileKeepsTheOldOnes) {
 
   write_tokens("manage short\n");
   ::kill(daemon_->pid(), SIGHUP);
-  for (int i = 0; i < 100 && daemon_->Log().find("keeping the old tokens") == std::string::npos;
+  for (int i = 0; i < 1500 && daemon_->Log().find("keeping the old tokens") == std::string::npos;
        ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -154,9 +154,10 @@ TEST_F(SecurityTest, TlsServesTlsClientsOnly) {
   MakeCert("server");
   daemon_->Start({"--tls-cert", Path("server.pem"), "--tls-key", Path("server.key")});
   // WaitServing speaks plaintext, so wait for the log line instead.
-  for (int i = 0; i < 100 && daemon_->Log().find("serving") == std::string::npos; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < 1200 && daemon_->Log().find("serving") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // up to 60 s
   }
+  ASSERT_THAT(daemon_->Log(), HasSubstr("serving"));
   ASSERT_THAT(daemon_->Log(), HasSubstr("TLS on"));
   Client tls = Connect({.tls_root_ca = Read("ca.pem")});
   auto taught = tls.Teach("chair", {chair_});
@@ -172,9 +173,10 @@ TEST_F(SecurityTest, MutualTlsRequiresAClientCertificate) {
   MakeCert("robot");
   daemon_->Start({"--tls-cert", Path("server.pem"), "--tls-key", Path("server.key"),
                   "--tls-client-ca", Path("ca.pem")});
-  for (int i = 0; i < 100 && daemon_->Log().find("serving") == std::string::npos; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < 1200 && daemon_->Log().find("serving") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // up to 60 s
   }
+  ASSERT_THAT(daemon_->Log(), HasSubstr("serving"));
   ASSERT_THAT(daemon_->Log(), HasSubstr("client certificates required"));
   Client without = Connect({.tls_root_ca = Read("ca.pem")});
   EXPECT_FALSE(without.GetMemoryInfo().ok());

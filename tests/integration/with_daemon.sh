@@ -22,11 +22,17 @@ cleanup() {
   rm -rf "$dir"
 }
 trap cleanup EXIT
-for _ in $(seq 1 100); do
-  grep -q "serving" "$dir/orthonetd.log" && break
+# Up to 120 s (a sanitized daemon loading the CNN is slow); a daemon that never serves fails here,
+# with its log, not later in the client as UNAVAILABLE.
+serving=0
+for _ in $(seq 1 1200); do
+  grep -q "serving" "$dir/orthonetd.log" && { serving=1; break; }
   kill -0 "$pid" 2>/dev/null || { cat "$dir/orthonetd.log"; exit 1; }
   sleep 0.1
 done
+if [ "$serving" -ne 1 ]; then
+  echo "orthonetd did not start serving within 120 s:"; cat "$dir/orthonetd.log"; exit 1
+fi
 args=()
 for a in "$@"; do args+=("${a//@TARGET@/$target}"); done
 status=0

@@ -32,8 +32,11 @@ class DaemonFixture : public ::testing::Test {
     daemon_.reset();
     std::filesystem::remove_all(dir_);
   }
-  // Starts the daemon with `flags` and connects `client_` once it serves.
-  void Start(const std::vector<std::string>& flags = {}, ClientOptions options = {}) {
+  // Starts the daemon with `flags` and connects `client_` once it serves. The client's calls wait
+  // up to 120 s by default: a Teach of several views through the real CNN takes seconds under the
+  // sanitizers. Tests of deadlines pass their own options.
+  void Start(const std::vector<std::string>& flags = {},
+             ClientOptions options = {.timeout = std::chrono::seconds(120)}) {
     daemon_->Start(flags);
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
     client_ = std::make_unique<Client>(daemon_->target(), std::move(options));

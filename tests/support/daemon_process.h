@@ -78,7 +78,9 @@ class DaemonProcess {
   }
 
   // Waits until grpc.health.v1 says SERVING; false after the timeout or if the process died.
-  bool WaitServing(std::chrono::seconds timeout = std::chrono::seconds(30)) {
+  // The bound is generous (a sanitized daemon loading a large memory is slow); it costs nothing
+  // when the daemon is quick.
+  bool WaitServing(std::chrono::seconds timeout = std::chrono::seconds(120)) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < end) {
       if (!Running()) return false;
@@ -116,7 +118,7 @@ class DaemonProcess {
   int Kill() { return Signal(SIGKILL); }
 
   // Waits for a process that exits by itself (e.g. refused start-up); returns its exit code.
-  int WaitExit(std::chrono::seconds timeout = std::chrono::seconds(30)) {
+  int WaitExit(std::chrono::seconds timeout = std::chrono::seconds(120)) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (Running() && std::chrono::steady_clock::now() < end) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));

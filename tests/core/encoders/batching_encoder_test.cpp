@@ -98,9 +98,13 @@ std::future<StatusOr<Descriptor>> Occupy(const BatchingEncoder& e, const GatedEn
   return busy;
 }
 
-// Waits until the encoder has `n` objects queued (the callers' threads are running).
+// Waits until the encoder has `n` objects queued (the callers' threads are running); fails the
+// test instead of hanging if they never are.
 void WaitQueued(const BatchingEncoder& e, std::size_t n) {
-  while (e.counters().queued < n) std::this_thread::sleep_for(1ms);
+  const auto give_up = std::chrono::steady_clock::now() + 60s;
+  while (e.counters().queued < n && std::chrono::steady_clock::now() < give_up)
+    std::this_thread::sleep_for(1ms);
+  EXPECT_GE(e.counters().queued, n) << "callers never queued";
 }
 
 TEST(BatchingEncoder, ALoneCallerIsEncodedAtOnceWithTheInnerEncodersAnswer) {
@@ -210,12 +214,13 @@ TEST(BatchingEncoder, WorkWhoseDeadlinePassesBeforeItsTurnIsDroppedUnencoded) {
   EXPECT_EQ(staged_late.get().status().code(), StatusCode::kDeadlineExceeded);
   EXPECT_EQ(e.counters().expired, 1u);
   EXPECT_EQ(e.counters().queued, 0u);
-  // Passes while the object waits in the queue: dropped when its turn comes.
-  auto queued_late = std::async(std::launch::async, [&] {
-    return e.EncodeBatchBefore(one, std::chrono::steady_clock::now() + 20ms);
-  });
+  // Passes while the object waits in the queue: dropped when its turn comes. The deadline is
+  // taken before the caller's thread starts and leaves it time to queue on a loaded machine.
+  const auto deadline = std::chrono::steady_clock::now() + 500ms;
+  auto queued_late =
+      std::async(std::launch::async, [&] { return e.EncodeBatchBefore(one, deadline); });
   WaitQueued(e, 1);
-  std::this_thread::sleep_for(40ms);
+  std::this_thread::sleep_until(deadline + 50ms);
   inner.Open();
   EXPECT_TRUE(busy.get().ok());
   EXPECT_EQ(queued_late.get().status().code(), StatusCode::kDeadlineExceeded);
