@@ -102,13 +102,13 @@ if [ "$sanitize" -eq 1 ]; then
   fi
   phase "core, storage and daemon tests under TSan"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
-  # valgrind, the segmentation of mOSD's 45 frames minutes as well: they run under ASan above
-  # instead).
+  # valgrind, the segmentation of mOSD's 45 frames minutes as well, and libtorch, which trains
+  # the offline classifier, is not checked here either: they run under ASan above instead).
   vg="valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
     --show-possibly-lost=no -q"
   in_parallel "under valgrind memcheck" \
     "$vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'" \
-    "$vg build/tests/eval/orthonet_eval_tests --gtest_filter='-SceneSegmentationAccuracy.*'" \
+    "$vg build/tests/eval/orthonet_eval_tests --gtest_filter='-SceneSegmentationAccuracy.*:ClassifierEvaluation.*'" \
     "$vg build/tests/storage/orthonet_storage_tests" \
     "$vg build/tests/server/orthonet_server_tests" || exit 1
   phase "unit tests under valgrind memcheck"

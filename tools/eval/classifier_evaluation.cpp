@@ -9,7 +9,8 @@ namespace orthonet {
 
 StatusOr<ClassifierScore> EvaluateClassifier(
     const std::vector<std::vector<std::vector<float>>>& train_frames,
-    const std::vector<int>& train_truth, const std::vector<std::vector<float>>& test,
+    const std::vector<int>& train_truth,
+    const std::vector<std::vector<std::vector<float>>>& test_frames,
     const std::vector<int>& test_truth, const std::vector<std::string>& categories,
     const ClassifierEvaluation& options, bool progress) {
   const std::size_t nc = categories.size();
@@ -19,13 +20,13 @@ StatusOr<ClassifierScore> EvaluateClassifier(
   std::vector<std::size_t> seen(nc, 0);
   std::vector<float> rows;
   std::vector<int> labels;
-  std::vector<const std::vector<float>*> queries;
+  std::vector<const std::vector<std::vector<float>>*> queries;  // each query's frames
   std::vector<int> truth;
   for (std::size_t i = 0; i < train_frames.size(); ++i) {
     if (train_truth[i] < 0 || train_frames[i].empty()) continue;
     const auto t = static_cast<std::size_t>(train_truth[i]);
     if (every && seen[t]++ % every == 0) {
-      queries.push_back(&train_frames[i].front());  // scored in its own frame, as a query is
+      queries.push_back(&train_frames[i]);  // scored as a query is
       truth.push_back(train_truth[i]);
       continue;
     }
@@ -36,9 +37,9 @@ StatusOr<ClassifierScore> EvaluateClassifier(
     }
   }
   if (!every) {
-    for (std::size_t i = 0; i < test.size(); ++i) {
-      if (test_truth[i] < 0 || test[i].empty()) continue;
-      queries.push_back(&test[i]);
+    for (std::size_t i = 0; i < test_frames.size(); ++i) {
+      if (test_truth[i] < 0 || test_frames[i].empty()) continue;
+      queries.push_back(&test_frames[i]);
       truth.push_back(test_truth[i]);
     }
   }
@@ -70,11 +71,18 @@ StatusOr<ClassifierScore> EvaluateClassifier(
   double predict_ms = 0;
   for (std::size_t q = 0; q < queries.size(); ++q) {
     const auto p0 = std::chrono::steady_clock::now();
-    auto p = trained->Predict(*queries[q]);
+    const std::vector<std::vector<float>>& frames = *queries[q];
+    const std::size_t used = options.query_frames ? frames.size() : 1;
+    std::vector<float> mean(nc, 0.0f);
+    for (std::size_t f = 0; f < used; ++f) {
+      auto p = trained->Predict(frames[f]);
+      if (!p.ok()) return p.status();
+      for (std::size_t c = 0; c < nc; ++c) mean[c] += (*p)[c] / static_cast<float>(used);
+    }
     predict_ms +=
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - p0).count();
-    if (!p.ok()) return p.status();
-    const int predicted = static_cast<int>(std::max_element(p->begin(), p->end()) - p->begin());
+    const int predicted =
+        static_cast<int>(std::max_element(mean.begin(), mean.end()) - mean.begin());
     const int t = truth[q];
     ++total[t];
     ++score.confusion[t][predicted];

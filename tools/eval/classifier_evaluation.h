@@ -17,6 +17,11 @@ struct ClassifierEvaluation {
   // Train on every stored frame of an augmented train object (its four sign choices), not only
   // its own frame.
   bool all_frames = false;
+  // Score a query by the mean of the network's probabilities over every frame it has (its own
+  // and the variants an augmented memory stores: sign choices, or an upright frame's quarter
+  // turns), not by its own frame alone: the answer no longer depends on which way the frame's
+  // ambiguous axes happened to point. Costs one CNN pass per frame of each query.
+  bool query_frames = false;
   // 0: train on all train objects, score test. Otherwise every round(1 / validation)-th train
   // object of each category is held out, the rest train, and the held-out ones are scored.
   double validation = 0;
@@ -34,11 +39,12 @@ struct ClassifierScore {
   float final_loss = 0, final_train_accuracy = 0;
 };
 
-// train_frames[i]: train object i's descriptors, its own frame first (empty: not encoded);
-// train_truth[i] / test_truth[i]: category index, -1 for an object not encoded.
+// train_frames[i] / test_frames[i]: object i's descriptors, its own frame first (empty: not
+// encoded); train_truth[i] / test_truth[i]: category index, -1 for an object not encoded.
 StatusOr<ClassifierScore> EvaluateClassifier(
     const std::vector<std::vector<std::vector<float>>>& train_frames,
-    const std::vector<int>& train_truth, const std::vector<std::vector<float>>& test,
+    const std::vector<int>& train_truth,
+    const std::vector<std::vector<std::vector<float>>>& test_frames,
     const std::vector<int>& test_truth, const std::vector<std::string>& categories,
     const ClassifierEvaluation& options, bool progress);
 

@@ -90,6 +90,9 @@ constexpr const char* kUsageTail = R"( offline only:
   --mlp-batch N          default 32 (SGD with momentum 0.9)
   --mlp-frames F         own (default): each train object in its own frame; all: every stored
                          frame (with --augment-*) as a training row
+  --mlp-query-frames F   own (default): score a query in its own frame; all: by the mean of the
+                         network's probabilities over all its frames (with --augment-*: as many
+                         as a train object has; one CNN pass each)
   --mlp-validation F     hold out every round(1/F)-th train object of each category, train on the
                          rest and score those instead of test (to choose settings)
   --seed N               the network's seed (default 1): the same seed gives the same result
@@ -243,6 +246,11 @@ int OfflineCommand(int argc, char** argv) {
         const std::string v = value();
         if (v != "own" && v != "all") throw std::invalid_argument("--mlp-frames is own or all");
         mlp.all_frames = v == "all";
+      } else if (a == "--mlp-query-frames") {
+        const std::string v = value();
+        if (v != "own" && v != "all")
+          throw std::invalid_argument("--mlp-query-frames is own or all");
+        mlp.query_frames = v == "all";
       } else if (a == "--mlp-validation") {
         mlp.validation = std::stod(value());
         if (!(mlp.validation > 0 && mlp.validation < 1)) {
@@ -264,6 +272,10 @@ int OfflineCommand(int argc, char** argv) {
     mlp.network.threads = std::max(1u, options.threads);
     if (Status s = ValidateClassifierOptions(mlp.network); !s.ok()) return Usage(s.message());
     options.classifier = mlp;
+  }
+  if (mlp.query_frames && !options.augment_signs) {
+    return Usage(
+        "--mlp-query-frames all needs --augment-* (a query's other frames are its variants)");
   }
   if (options.augment_mirror && options.augment_swaps) {
     return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
@@ -372,6 +384,7 @@ int OfflineCommand(int argc, char** argv) {
                                  {"seed", o.seed},
                                  {"threads", o.threads},
                                  {"frames", mlp.all_frames ? "all" : "own"},
+                                 {"query_frames", mlp.query_frames ? "all" : "own"},
                                  {"validation", mlp.validation}});
     }
     std::cout << j.dump(2) << "\n";

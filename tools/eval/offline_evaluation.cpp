@@ -395,20 +395,28 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
       (options.cleanup.smoothing_radius > 0
            ? "/smooth=" + std::to_string(options.cleanup.smoothing_radius)
            : "");
-  if (options.cache_path.empty() ||
-      !ReadCache(options.cache_path + ".train", key, train, train_enc) ||
-      !ReadCache(options.cache_path + ".test", key, test, test_enc)) {
-    const int variants =
-        options.augment_signs ? (options.augment_mirror || options.augment_swaps ? 8 : 4) : 1;
-    train_enc = EncodeAll(train, encoder, options, "train", variants);
-    test_enc = EncodeAll(test, encoder, options, "test", 1);
-    if (!options.cache_path.empty()) {
-      WriteCache(options.cache_path + ".train", key, train, train_enc);
-      WriteCache(options.cache_path + ".test", key, test, test_enc);
+  const int variants =
+      options.augment_signs ? (options.augment_mirror || options.augment_swaps ? 8 : 4) : 1;
+  // A classifier that averages over a query's frames needs the test objects' variants too; the
+  // memory's search still reads only their own frame (the first).
+  const bool query_frames = cnn && options.classifier && options.classifier->query_frames;
+  const int test_variants = query_frames ? variants : 1;
+  const std::string test_key = key + (test_variants > 1 ? "/query-frames" : "");
+  // Each split is read from the cache where its key matches and encoded (and written) otherwise.
+  auto load = [&](const std::vector<ManifestEntry>& entries, const char* split,
+                  const std::string& split_key, int split_variants) {
+    std::vector<Encoded> enc;
+    const std::string path = options.cache_path + "." + split;
+    if (!options.cache_path.empty() && ReadCache(path, split_key, entries, enc)) {
+      if (options.progress) std::cerr << split << " features read from " << path << "\n";
+      return enc;
     }
-  } else if (options.progress) {
-    std::cerr << "features read from " << options.cache_path << ".{train,test}\n";
-  }
+    enc = EncodeAll(entries, encoder, options, split, split_variants);
+    if (!options.cache_path.empty()) WriteCache(path, split_key, entries, enc);
+    return enc;
+  };
+  train_enc = load(train, "train", key, variants);
+  test_enc = load(test, "test", test_key, test_variants);
   for (const auto* set : {&train_enc, &test_enc}) {
     for (const Encoded& e : *set) r.skipped += e.ok ? 0 : 1;
   }
@@ -431,10 +439,12 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   double pool_ms = 0;
   std::size_t pooled = 0;
   for (Pooling pooling : poolings) {
+    // An object's descriptor in its own frame: the first three views of its features.
     auto descriptor = [&](const Encoded& e) {
       if (!cnn) return e.features;
       const auto t0 = Clock::now();
-      std::vector<float> d = Pool(pooling, e.features, view_dim);
+      std::vector<float> d =
+          Pool(pooling, std::span<const float>(e.features).first(3 * view_dim), view_dim);
       pool_ms += Ms(Clock::now() - t0);
       ++pooled;
       return d;
@@ -443,16 +453,20 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
     // Augmented train rows hold several frames' views: each frame is pooled on its own, once per
     // pooling, into train_frames[object] (train_d stays empty).
     const bool per_frame = options.augment_signs && cnn;
+    auto pooled_frames = [&](const Encoded& e) {
+      std::vector<std::vector<float>> frames;
+      const std::size_t per = 3 * view_dim;
+      for (std::size_t v = 0; v * per < e.features.size(); ++v) {
+        frames.push_back(
+            Pool(pooling, std::span<const float>(e.features).subspan(v * per, per), view_dim));
+      }
+      return frames;
+    };
     std::vector<std::vector<std::vector<float>>> train_frames(per_frame ? train.size() : 0);
     for (std::size_t i = 0; i < train_enc.size(); ++i) {
       const Encoded& e = train_enc[i];
       train_d.push_back(e.ok && !per_frame ? descriptor(e) : std::vector<float>{});
-      if (!e.ok || !per_frame) continue;
-      const std::size_t per = 3 * view_dim;
-      for (std::size_t v = 0; v * per < e.features.size(); ++v) {
-        train_frames[i].push_back(
-            Pool(pooling, std::span<const float>(e.features).subspan(v * per, per), view_dim));
-      }
+      if (e.ok && per_frame) train_frames[i] = pooled_frames(e);
     }
     for (const Encoded& e : test_enc) test_d.push_back(e.ok ? descriptor(e) : std::vector<float>{});
     if (!options.export_path.empty() && pooling == poolings.front()) {
@@ -480,8 +494,14 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
           if (!train_d[i].empty()) frames[i] = {train_d[i]};
         }
       }
+      std::vector<std::vector<std::vector<float>>> test_frames(test.size());
+      for (std::size_t i = 0; i < test.size(); ++i) {
+        if (!test_enc[i].ok) continue;
+        test_frames[i] =
+            query_frames ? pooled_frames(test_enc[i]) : std::vector<std::vector<float>>{test_d[i]};
+      }
       StatusOr<ClassifierScore> score =
-          EvaluateClassifier(frames, train_truth, test_d, test_truth, r.categories,
+          EvaluateClassifier(frames, train_truth, test_frames, test_truth, r.categories,
                              *options.classifier, options.progress);
       if (!score.ok()) return score.status();
       r.classifier_scores.emplace_back(cnn ? PoolingName(pooling) : "-", std::move(score).value());
