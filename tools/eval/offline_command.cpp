@@ -273,9 +273,10 @@ int OfflineCommand(int argc, char** argv) {
     if (Status s = ValidateClassifierOptions(mlp.network); !s.ok()) return Usage(s.message());
     options.classifier = mlp;
   }
-  if (mlp.query_frames && !options.augment_signs) {
+  if (mlp.query_frames && (!options.augment_signs || settings.kind != "cnn")) {
     return Usage(
-        "--mlp-query-frames all needs --augment-* (a query's other frames are its variants)");
+        "--mlp-query-frames all needs --encoder cnn and --augment-* (a query's other frames are "
+        "its variants)");
   }
   if (options.augment_mirror && options.augment_swaps) {
     return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
