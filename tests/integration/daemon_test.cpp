@@ -31,9 +31,6 @@ struct Answer {
   bool operator==(const Answer&) const = default;
 };
 
-// Every call may wait this long: the real CNN takes seconds per Teach under the sanitizers.
-constexpr std::chrono::seconds kCallTimeout{120};
-
 class DaemonTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -62,8 +59,8 @@ class DaemonTest : public ::testing::Test {
   void StartDaemon(const std::vector<std::string>& flags = {}) {
     daemon_->Start(flags);
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-    client_ = std::make_unique<Client>(daemon_->target(),
-                                       ClientOptions{.timeout = kCallTimeout, .client_name = "it"});
+    client_ = std::make_unique<Client>(
+        daemon_->target(), ClientOptions{.timeout = testing::kDaemonWait, .client_name = "it"});
   }
 
   // For a memory taught under a setting whose fingerprint holds `setting` (a default daemon must
@@ -546,7 +543,8 @@ TEST_F(DaemonTest, CnnEncoderServesWithTheRealMobileNet) {
       "--unknown-distance", "0"};
   daemon_->Start(cnn);
   ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-  client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.timeout = kCallTimeout});
+  client_ =
+      std::make_unique<Client>(daemon_->target(), ClientOptions{.timeout = testing::kDaemonWait});
   auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.encoder(), "cnn");
@@ -569,7 +567,8 @@ TEST_F(DaemonTest, CnnEncoderServesWithTheRealMobileNet) {
   ASSERT_EQ(StopDaemon(), 0);
   daemon_->Start(cnn);
   ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-  client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.timeout = kCallTimeout});
+  client_ =
+      std::make_unique<Client>(daemon_->target(), ClientOptions{.timeout = testing::kDaemonWait});
   EXPECT_EQ(RecognizeAll(queries), before);
 }
 
@@ -585,7 +584,8 @@ TEST_F(DaemonTest, ReencodeMakesTheMemoryUsableWithNewEncoderSettings) {
   EXPECT_THAT(daemon_->Log(), HasSubstr("re-encoded 2 views"));
   daemon_->Start({"--good-bins", "7"});
   ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
-  client_ = std::make_unique<Client>(daemon_->target(), ClientOptions{.timeout = kCallTimeout});
+  client_ =
+      std::make_unique<Client>(daemon_->target(), ClientOptions{.timeout = testing::kDaemonWait});
   auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.descriptor_size(), 3u * 7 * 7);

@@ -47,7 +47,7 @@ class OpenEndedDaemonTest : public ::testing::Test {
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
     client_ = std::make_unique<Client>(
         daemon_->target(),
-        ClientOptions{.timeout = std::chrono::seconds(120), .client_name = "oe-test"});
+        ClientOptions{.timeout = testing::kDaemonWait, .client_name = "oe-test"});
   }
 
   // Runs `experiments` experiments on both agents and checks they agree in every detail.

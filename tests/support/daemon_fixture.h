@@ -32,11 +32,10 @@ class DaemonFixture : public ::testing::Test {
     daemon_.reset();
     std::filesystem::remove_all(dir_);
   }
-  // Starts the daemon with `flags` and connects `client_` once it serves. The client's calls wait
-  // up to 120 s by default: a Teach of several views through the real CNN takes seconds under the
-  // sanitizers. Tests of deadlines pass their own options.
+  // Starts the daemon with `flags` and connects `client_` once it serves; its calls wait up to
+  // kDaemonWait unless `options` says otherwise.
   void Start(const std::vector<std::string>& flags = {},
-             ClientOptions options = {.timeout = std::chrono::seconds(120)}) {
+             ClientOptions options = {.timeout = kDaemonWait}) {
     daemon_->Start(flags);
     ASSERT_TRUE(daemon_->WaitServing()) << daemon_->Log();
     client_ = std::make_unique<Client>(daemon_->target(), std::move(options));

@@ -26,6 +26,11 @@
 
 namespace orthonet::testing {
 
+// How long a test waits for a daemon to serve, to exit, or to answer one call: generous, since a
+// sanitized daemon loading a large memory or running a Teach through the real CNN takes seconds;
+// it costs nothing when the daemon is quick. Tests of deadlines set their own.
+inline constexpr std::chrono::seconds kDaemonWait{120};
+
 class DaemonProcess {
  public:
   DaemonProcess(std::string binary, std::string database, std::string log_path)
@@ -78,9 +83,7 @@ class DaemonProcess {
   }
 
   // Waits until grpc.health.v1 says SERVING; false after the timeout or if the process died.
-  // The bound is generous (a sanitized daemon loading a large memory is slow); it costs nothing
-  // when the daemon is quick.
-  bool WaitServing(std::chrono::seconds timeout = std::chrono::seconds(120)) {
+  bool WaitServing(std::chrono::seconds timeout = kDaemonWait) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < end) {
       if (!Running()) return false;
@@ -118,7 +121,7 @@ class DaemonProcess {
   int Kill() { return Signal(SIGKILL); }
 
   // Waits for a process that exits by itself (e.g. refused start-up); returns its exit code.
-  int WaitExit(std::chrono::seconds timeout = std::chrono::seconds(120)) {
+  int WaitExit(std::chrono::seconds timeout = kDaemonWait) {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (Running() && std::chrono::steady_clock::now() < end) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -397,9 +397,11 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
            : "");
   const int variants =
       options.augment_signs ? (options.augment_mirror || options.augment_swaps ? 8 : 4) : 1;
-  // A classifier that averages over a query's frames needs the test objects' variants too; the
-  // memory's search still reads only their own frame (the first).
-  const bool query_frames = cnn && options.classifier && options.classifier->query_frames;
+  // A classifier that averages over a query's frames needs the test objects' variants too (not
+  // when it scores held-out train objects, which have theirs); the memory's search still reads
+  // only their own frame (the first).
+  const bool query_frames = cnn && options.classifier && options.classifier->query_frames &&
+                            options.classifier->validation == 0;
   const int test_variants = query_frames ? variants : 1;
   const std::string test_key = key + (test_variants > 1 ? "/query-frames" : "");
   // Each split is read from the cache where its key matches and encoded (and written) otherwise.
