@@ -50,17 +50,27 @@ StoreBackend Sqlite() {
           }};
 }
 
-// PostgreSQL: one throwaway server for the whole program, a fresh database per test.
+// PostgreSQL: one throwaway server for the whole program, a fresh database per test; the
+// server is stopped and its folder removed when the program exits.
 testing::PostgresServer* SharedPostgres() {
-  static std::unique_ptr<testing::PostgresServer> server = []() {
-    auto dir = fs::temp_directory_path() / ("orthonet_store_pg_" + std::to_string(::getpid()));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    auto s = std::make_unique<testing::PostgresServer>(dir);
-    if (testing::PostgresServer::Unavailable() || !s->Init() || !s->Start()) return decltype(s)();
-    return s;
-  }();
-  return server.get();
+  struct Shared {
+    fs::path dir = fs::temp_directory_path() / ("orthonet_store_pg_" + std::to_string(::getpid()));
+    std::unique_ptr<testing::PostgresServer> server;
+    Shared() {
+      fs::remove_all(dir);
+      fs::create_directories(dir);
+      server = std::make_unique<testing::PostgresServer>(dir);
+      if (testing::PostgresServer::Unavailable() || !server->Init() || !server->Start())
+        server.reset();
+    }
+    ~Shared() {
+      server.reset();
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  };
+  static Shared shared;
+  return shared.server.get();
 }
 
 std::string DatabaseOf(const std::string& url) { return url.substr(url.rfind('/') + 1); }
