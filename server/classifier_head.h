@@ -89,6 +89,8 @@ class ClassifierHead {
   std::optional<HeadDecision> Decide(std::span<const float> descriptor,
                                      std::string_view memory_category) const;
   bool ready() const;
+  // Descriptors per stored view (the frames it is stored under).
+  std::size_t frames_per_view() const { return frames_per_view_; }
 
   // The memory's edits, after they were committed (the store updated its copy in the same
   // transaction): a forgotten category's output is never chosen again, a renamed one answers

@@ -561,7 +561,21 @@ grpc::Status RecognizerService::TrainClassifier(grpc::ServerContext* ctx,
     if (req->epochs() > 0) training.network.epochs = req->epochs();
     if (req->learning_rate() != 0) training.network.learning_rate = req->learning_rate();
     if (req->seed() != 0) training.network.seed = req->seed();
+    if (!req->frames().empty() && req->frames() != "own" && req->frames() != "all") {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              "frames is \"" + req->frames() +
+                  "\": own (each view's own frame), all (every frame it is stored under) or "
+                  "empty (all with frame_up, else own)"};
+    }
+    // Upright frames' quarter turns are the one axis a frame cannot settle: trained on all of
+    // them, the head stops depending on it (chosen on validation, trained_classifier.md).
+    training.all_frames =
+        req->frames().empty() ? config_.frame.up.has_value() : req->frames() == "all";
     ClassifierHead& head = call.memory->head();
+    if (training.all_frames && req->epochs() == 0 && head.frames_per_view() > 1) {
+      training.network.epochs =
+          std::max<std::size_t>(1, training.network.epochs / head.frames_per_view());
+    }
     if (Status s = head.StartTraining(training); !s.ok()) return ToGrpc(s);
     if (req->wait()) {
       // Until the caller's deadline (the server's clock), or for good without one.
@@ -579,6 +593,7 @@ grpc::Status RecognizerService::TrainClassifier(grpc::ServerContext* ctx,
     }
     FillClassifierInfo(config_, head, resp->mutable_info());
     call.detail = "epochs=" + std::to_string(training.network.epochs) +
+                  " frames=" + (training.all_frames ? "all" : "own") +
                   (req->wait() ? " waited" : "") + " client=" + ClientName(ctx);
     return grpc::Status::OK;
   });

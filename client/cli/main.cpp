@@ -48,9 +48,12 @@ usage:
   orthonet [global options] backup [FILE_NAME]    (a copy in the daemon's backup folder)
   orthonet [global options] stats                 (calls, errors, latency per RPC)
   orthonet [global options] train-classifier [--epochs N] [--hidden 1024,512 | --linear]
-                                   [--seed N] [--background]
+                                   [--seed N] [--frames own|all] [--background]
                                    (trains the classifier head on the memory and waits for it,
-                                   printing its progress; --background: start it and return)
+                                   printing its progress; --frames: each view's own frame or
+                                   every frame it is stored under, default all with the
+                                   daemon's frame_up, else own; --background: start it and
+                                   return)
   orthonet [global options] classifier            (the head: ready, training, what it knows)
 
 global options:
@@ -79,7 +82,7 @@ struct Args {
   std::uint32_t object = 0, max_objects = 0;
   std::uint32_t epochs = 0;
   std::uint64_t seed = 0;
-  std::string hidden;
+  std::string hidden, frames;
   bool linear = false, background = false;
   std::vector<std::string> files;
   orthonet::cli::ImportOptions import;
@@ -148,7 +151,7 @@ int main(int argc, char** argv) {
                arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views" ||
                arg == "--scene" || arg == "--object" || arg == "--image" ||
                arg == "--max-objects" || arg == "--roi" || arg == "--epochs" || arg == "--hidden" ||
-               arg == "--seed") {
+               arg == "--seed" || arg == "--frames") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       if (arg == "--target") a.target = v;
@@ -173,6 +176,7 @@ int main(int argc, char** argv) {
       if (arg == "--epochs") a.epochs = static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10));
       if (arg == "--seed") a.seed = std::strtoull(v, nullptr, 10);
       if (arg == "--hidden") a.hidden = v;
+      if (arg == "--frames") a.frames = v;
     } else if (arg.rfind("--", 0) == 0) {
       return Usage("unknown option " + arg);
     } else if (a.command.empty()) {
@@ -425,6 +429,7 @@ int main(int argc, char** argv) {
     }
     req.set_epochs(a.epochs);
     req.set_seed(a.seed);
+    req.set_frames(a.frames);
     auto started = client.TrainClassifier(req);
     if (!started.ok()) return Fail(started.status);
     orthonet::v1::GetClassifierInfoResponse info = started.response.info();

@@ -218,11 +218,48 @@ TEST_F(ClassifierHeadTest, BadTrainingRequestsAreRefusedAndChangeNothing) {
   EXPECT_EQ(info.response.views(), 7u);
 }
 
+// With frame_up a view's stored frames are its quarter turns about up, and by default each is a
+// training row (with the default epochs divided by the frames: as many row updates); "own" asks
+// for the view's own frame only, anything else is refused and leaves the head as it was.
+TEST_F(ClassifierHeadTest, UprightFramesTrainOnEveryQuarterTurnUnlessAskedForTheirOwn) {
+  Start({"--frame-up", "0,0,1", "--stored-frames", "all-signs"});
+  TeachEach("chair", 3);
+  TeachEach("table", 3);
+  const v1::GetClassifierInfoResponse all = Train(v1::TrainClassifierRequest{});
+  EXPECT_THAT(all.report(), HasSubstr("\"frames\":\"all\""));
+  EXPECT_THAT(all.report(), HasSubstr("\"training_rows\":24"));
+  EXPECT_EQ(all.epochs(), 50u);
+  EXPECT_EQ(all.trained_views(), 6u);
+
+  v1::TrainClassifierRequest own = Quick();
+  own.set_frames("own");
+  const v1::GetClassifierInfoResponse one = Train(own);
+  EXPECT_THAT(one.report(), HasSubstr("\"frames\":\"own\""));
+  EXPECT_THAT(one.report(), HasSubstr("\"training_rows\":6"));
+  EXPECT_EQ(one.epochs(), 40u);
+
+  v1::TrainClassifierRequest bad = Quick();
+  bad.set_frames("every");
+  auto refused = client_->TrainClassifier(bad);
+  EXPECT_EQ(refused.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.status.error_message(), HasSubstr("frames is \"every\": own"));
+  auto after = client_->GetClassifierInfo();
+  ASSERT_TRUE(after.ok());
+  EXPECT_TRUE(after.response.ready());
+  EXPECT_FALSE(after.response.training());
+  EXPECT_EQ(after.response.report(), one.report());
+  auto r = client_->Recognize(Objects("table", "test", 1)[0]);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.response.decided_by(), v1::DECIDER_HEAD);
+}
+
 TEST_F(ClassifierHeadTest, ReencodeRetrainsTheHeadAsItWasTrained) {
   Start();
   TeachEach("chair", 4);
   TeachEach("table", 4);
   const v1::GetClassifierInfoResponse first = Train();
+  // Without frame_up a head trains on each view's own frame.
+  EXPECT_THAT(first.report(), HasSubstr("\"frames\":\"own\""));
   ASSERT_EQ(daemon_->Stop(), 0);
   daemon_->Start({"--good-bins", "7", "--reencode"});
   ASSERT_EQ(daemon_->WaitExit(), 0) << daemon_->Log();
