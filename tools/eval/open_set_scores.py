@@ -11,8 +11,9 @@ taught and the new categories' objects for each score. Needs numpy (Debian: pyth
   tools/eval/open_set_scores.py /tmp/up.cache.train [--pooling concat|max] [--seeds 1,2,3]
                                 [--query-frames own|all]
 
-The daemon's novelty is approximated: its category scale leaves out one view (here: the object)
-and samples 32 views per category (here: all).
+As the daemon does, a taught object counts once, at its nearest stored frame, and the category
+scale asks each taught object in its own frame of the others; it samples 32 views per category
+for that, this script all of them. Paths are taken as CATEGORY/SPLIT/FILE (the shared manifest's).
 """
 import argparse
 import struct
@@ -66,7 +67,8 @@ def squared_euclidean(queries, memory):
 
 
 def gaussian(rows, shrink):
-    """Mean, principal axes and shrunk variances of rows (a covariance of rank <= rows)."""
+    """Mean, principal axes and variances of rows, with a variance floor of shrink x the mean
+    variance along the axes the rows span (a covariance of rank <= rows is not invertible)."""
     mean = rows.mean(0)
     _, s, axes = np.linalg.svd(rows - mean, full_matrices=False)
     var = s**2 / len(rows)
@@ -94,25 +96,34 @@ def softmax_head(memory, labels, classes, queries, steps=300, rate=0.05, l2=1e-3
     return q @ w + b
 
 
-def scores_for(memory, memory_cat, memory_obj, queries, known):
+def scores_for(memory, memory_cat, frames, queries, known):
+    """memory: the taught objects' rows, `frames` consecutive rows per object."""
     out = {}
     labels = np.array([list(known).index(c) for c in memory_cat])
     logits = softmax_head(memory, labels, len(known), queries)
     top = logits.max(1, keepdims=True)
     p = np.exp(logits - top)
-    out["linear softmax on the taught views: 1 - max probability"] = -(p / p.sum(1, keepdims=True)).max(1)
+    out["linear softmax on the taught views: 1 - max probability"] = (
+        -(p / p.sum(1, keepdims=True)).max(1))
     out["linear softmax: energy (-logsumexp of the logits)"] = -(np.log(p.sum(1)) + top[:, 0])
-    d = chi2(queries, memory)
-    mean3 = np.stack([np.sort(d[:, memory_cat == c], 1)[:, :3].mean(1) for c in known], 1)
+    objects = len(memory) // frames
+    object_cat = memory_cat[::frames]
+
+    def per_object(distances):
+        # As the daemon counts: each taught view once, at its nearest stored frame.
+        return distances.reshape(len(distances), objects, frames).min(2)
+
+    def mean_nearest(distances, cat, k=3):
+        return np.sort(distances[:, object_cat == cat], 1)[:, :k].mean(1)
+
+    d = per_object(chi2(queries, memory))
+    mean3 = np.stack([mean_nearest(d, c) for c in known], 1)
     out["chi2 distance, nearest view"] = d.min(1)
-    # The daemon's novelty: mean of 3 nearest over the category's leave-one-out median.
-    dm = chi2(memory, memory)
-    scale = []
-    for c in known:
-        rows = np.where(memory_cat == c)[0]
-        sub = dm[np.ix_(rows, rows)]
-        sub[memory_obj[rows][:, None] == memory_obj[rows][None, :]] = np.inf
-        scale.append(np.median(np.sort(sub, 1)[:, :3].mean(1)))
+    # The daemon's novelty: mean of 3 nearest over the category's leave-one-out median, each
+    # taught view asked in its own frame of the others.
+    dm = per_object(chi2(memory[::frames], memory))
+    np.fill_diagonal(dm, np.inf)
+    scale = [np.median(mean_nearest(dm[object_cat == c], c)) for c in known]
     novelty = mean3 / np.array(scale)[None, :]
     out["chi2 novelty (the daemon's rule)"] = novelty[np.arange(len(queries)), mean3.argmin(1)]
     for name, transform in [("l2-normalised", lambda a: a),
@@ -121,7 +132,7 @@ def scores_for(memory, memory_cat, memory_obj, queries, known):
         m = m / np.linalg.norm(m, axis=1, keepdims=True)
         q = transform(queries)
         q = q / np.linalg.norm(q, axis=1, keepdims=True)
-        e = squared_euclidean(q, m)
+        e = per_object(squared_euclidean(q, m))
         out[f"{name}: nearest view"] = e.min(1)
         out[f"{name}: mean of 3 nearest"] = np.sort(e, 1)[:, :3].mean(1)
         for shrink in (0.1, 0.5):
@@ -145,6 +156,8 @@ def main():
     parser.add_argument("--query-frames", choices=["own", "all"], default="own")
     args = parser.parse_args()
     paths, rows = read_cache(args.train_cache)
+    kept = [i for i, r in enumerate(rows) if len(r) > 0]  # objects that could not be encoded: none
+    paths, rows = [paths[i] for i in kept], [rows[i] for i in kept]
     x = np.stack(rows).reshape(len(rows), -1, VIEWS, FEATURES)
     x = x.reshape(*x.shape[:2], -1) if args.pooling == "concat" else x.max(axis=2)
     names = sorted({p.split("/")[-3] for p in paths})
@@ -165,10 +178,10 @@ def main():
                 asked += list(objects[:20])
         taught, asked = np.array(taught), np.array(asked)
         memory = x[taught].reshape(len(taught) * frames, -1)
-        memory_obj = np.repeat(taught, frames)
+        memory_cat = cat[np.repeat(taught, frames)]
         # With --query-frames all: each score averaged over the query's stored frames.
         query_frames = range(frames) if args.query_frames == "all" else [0]
-        per_frame = [scores_for(memory, cat[memory_obj], memory_obj, x[asked, f], known)
+        per_frame = [scores_for(memory, memory_cat, frames, x[asked, f], known)
                      for f in query_frames]
         found = {name: np.mean([s[name] for s in per_frame], 0) for name in per_frame[0]}
         is_known = np.isin(cat[asked], known)
