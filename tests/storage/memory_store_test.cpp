@@ -51,7 +51,8 @@ StoreBackend Sqlite() {
 }
 
 // PostgreSQL: one throwaway server for the whole program, a fresh database per test; the
-// server is stopped and its folder removed when the program exits.
+// server is stopped when the program exits, and its folder removed unless a test failed or the
+// server did not start (its log says why).
 testing::PostgresServer* SharedPostgres() {
   struct Shared {
     fs::path dir = fs::temp_directory_path() / ("orthonet_store_pg_" + std::to_string(::getpid()));
@@ -64,9 +65,10 @@ testing::PostgresServer* SharedPostgres() {
         server.reset();
     }
     ~Shared() {
+      const bool keep = !server || ::testing::UnitTest::GetInstance()->Failed();
       server.reset();
       std::error_code ec;
-      fs::remove_all(dir, ec);
+      if (!keep) fs::remove_all(dir, ec);
     }
   };
   static Shared shared;

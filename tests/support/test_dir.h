@@ -1,5 +1,6 @@
 // A fresh, empty folder per test (named after the test and the process), for databases and logs.
-// It is removed when its test ends, unless the test failed: then it is kept for its logs.
+// A folder its test leaves behind is removed when the test ends, unless the test failed: then
+// it is kept for its logs (fixtures that remove theirs in TearDown do so either way).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 namespace orthonet::testing {
