@@ -16,7 +16,8 @@ namespace orthonet {
 HeadTraining DefaultHeadTraining() {
   // Chosen on a validation split of ModelNet10's train objects (trained_classifier.md): the
   // cheapest of the configurations within one standard error of the best, a linear softmax
-  // over each view's own frame, its views max-pooled.
+  // over each view's own frame, its views max-pooled. (With frame_up, TrainClassifier trains
+  // on every stored frame instead: chosen there the same way.)
   HeadTraining t;
   t.network.hidden.clear();
   return t;

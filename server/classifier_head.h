@@ -30,8 +30,9 @@ namespace orthonet {
 // How a head is trained: the network, and which stored frames of each view are training rows.
 struct HeadTraining {
   ClassifierOptions network;
-  // Every stored frame of a view (its four sign choices under stored_frames = all-signs) is a
-  // training row; false: only the view's own frame, as a query arrives.
+  // Every stored frame of a view (its four sign choices under stored_frames = all-signs, its
+  // quarter turns with frame_up) is a training row; false: only the view's own frame, as a
+  // query arrives.
   bool all_frames = false;
   // A descriptor of concatenated views (the CNN's default cnn_pooling) is max-pooled over its
   // views first, as in the paper: a third of the input, as accurate (trained_classifier.md).

@@ -567,11 +567,12 @@ grpc::Status RecognizerService::TrainClassifier(grpc::ServerContext* ctx,
                   "\": own (each view's own frame), all (every frame it is stored under) or "
                   "empty (all with frame_up, else own)"};
     }
+    ClassifierHead& head = call.memory->head();
     // Upright frames' quarter turns are the one axis a frame cannot settle: trained on all of
     // them, the head stops depending on it (chosen on validation, trained_classifier.md).
-    training.all_frames =
-        req->frames().empty() ? config_.frame.up.has_value() : req->frames() == "all";
-    ClassifierHead& head = call.memory->head();
+    training.all_frames = req->frames().empty()
+                              ? config_.frame.up.has_value() && head.frames_per_view() > 1
+                              : req->frames() == "all";
     if (training.all_frames && req->epochs() == 0 && head.frames_per_view() > 1) {
       training.network.epochs =
           std::max<std::size_t>(1, training.network.epochs / head.frames_per_view());

@@ -429,6 +429,8 @@ int main(int argc, char** argv) {
     }
     req.set_epochs(a.epochs);
     req.set_seed(a.seed);
+    if (!a.frames.empty() && a.frames != "own" && a.frames != "all")
+      return Usage("--frames takes own or all");
     req.set_frames(a.frames);
     auto started = client.TrainClassifier(req);
     if (!started.ok()) return Fail(started.status);

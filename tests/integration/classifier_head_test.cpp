@@ -230,6 +230,15 @@ TEST_F(ClassifierHeadTest, UprightFramesTrainOnEveryQuarterTurnUnlessAskedForThe
   EXPECT_THAT(all.report(), HasSubstr("\"training_rows\":24"));
   EXPECT_EQ(all.epochs(), 50u);
   EXPECT_EQ(all.trained_views(), 6u);
+  // Epochs given are kept; own frames keep the default epochs.
+  v1::TrainClassifierRequest all_given = Quick();
+  all_given.set_frames("all");
+  const v1::GetClassifierInfoResponse given = Train(all_given);
+  EXPECT_THAT(given.report(), HasSubstr("\"training_rows\":24"));
+  EXPECT_EQ(given.epochs(), 40u);
+  v1::TrainClassifierRequest own_default;
+  own_default.set_frames("own");
+  EXPECT_EQ(Train(own_default).epochs(), 200u);
 
   v1::TrainClassifierRequest own = Quick();
   own.set_frames("own");

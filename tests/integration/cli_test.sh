@@ -64,6 +64,8 @@ out=$(o recognize "$shared"/datasets/modelnet10/toilet/train/toilet_0001.pcd)
 grep -q "decided by the head" <<<"$out" || fail "recognize with a head: $out"
 status=0; o train-classifier --hidden 0 2>/dev/null || status=$?
 [ "$status" = 2 ] || fail "train-classifier --hidden 0 should exit 2, got $status"
+status=0; o train-classifier --frames every 2>/dev/null || status=$?
+[ "$status" = 2 ] || fail "train-classifier --frames every should exit 2, got $status"
 
 # Exit statuses: 1 for a daemon error, 2 for bad usage.
 status=0; o forget --category nothing 2>/dev/null || status=$?
