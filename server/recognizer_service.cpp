@@ -565,7 +565,7 @@ grpc::Status RecognizerService::TrainClassifier(grpc::ServerContext* ctx,
       return {grpc::StatusCode::INVALID_ARGUMENT,
               "frames is \"" + req->frames() +
                   "\": own (each view's own frame), all (every frame it is stored under) or "
-                  "empty (all with frame_up, else own)"};
+                  "empty (all with frame_up and several stored frames, else own)"};
     }
     ClassifierHead& head = call.memory->head();
     // Upright frames' quarter turns are the one axis a frame cannot settle: trained on all of
@@ -573,7 +573,7 @@ grpc::Status RecognizerService::TrainClassifier(grpc::ServerContext* ctx,
     training.all_frames = req->frames().empty()
                               ? config_.frame.up.has_value() && head.frames_per_view() > 1
                               : req->frames() == "all";
-    if (training.all_frames && req->epochs() == 0 && head.frames_per_view() > 1) {
+    if (training.all_frames && req->epochs() == 0) {
       training.network.epochs =
           std::max<std::size_t>(1, training.network.epochs / head.frames_per_view());
     }

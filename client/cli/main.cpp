@@ -52,8 +52,8 @@ usage:
                                    (trains the classifier head on the memory and waits for it,
                                    printing its progress; --frames: each view's own frame or
                                    every frame it is stored under, default all with the
-                                   daemon's frame_up, else own; --background: start it and
-                                   return)
+                                   daemon's frame_up and several stored frames, else own;
+                                   --background: start it and return)
   orthonet [global options] classifier            (the head: ready, training, what it knows)
 
 global options:

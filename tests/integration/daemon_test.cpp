@@ -46,7 +46,6 @@ class DaemonTest : public ::testing::Test {
     if (HasFailure() || std::getenv("ORTHONET_SHOW_LOG"))
       std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
     daemon_.reset();
-    fs::remove_all(dir_);
   }
 
   // Closes our channel first: a connected client keeps the daemon's graceful shutdown waiting for

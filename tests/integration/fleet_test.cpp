@@ -55,7 +55,6 @@ class FleetTest : public ::testing::Test {
     clients_.clear();
     daemons_.clear();
     pg_.reset();
-    if (!dir_.empty()) fs::remove_all(dir_);
   }
   // Starts one more daemon on `database`; returns its index.
   std::size_t Start(const std::string& database, const std::vector<std::string>& args = {}) {

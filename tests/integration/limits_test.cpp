@@ -31,7 +31,6 @@ class LimitsTest : public ::testing::Test {
   void TearDown() override {
     if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
     daemon_.reset();
-    fs::remove_all(dir_);
   }
   Client Start(const std::vector<std::string>& args) {
     daemon_->Start(args);

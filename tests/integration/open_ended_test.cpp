@@ -40,7 +40,6 @@ class OpenEndedDaemonTest : public ::testing::Test {
     if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
     client_.reset();
     daemon_.reset();
-    fs::remove_all(dir_);
   }
   void Start(const std::vector<std::string>& args) {
     daemon_->Start(args);

@@ -43,7 +43,6 @@ class OperationsTest : public ::testing::Test {
     }
     clients_.clear();
     daemons_.clear();
-    fs::remove_all(dir_);
   }
   // Starts one more daemon on `database`; returns its index.
   std::size_t Start(const std::string& database, const std::vector<std::string>& args = {}) {

@@ -38,7 +38,6 @@ class SecurityTest : public ::testing::Test {
   void TearDown() override {
     if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
     daemon_.reset();
-    fs::remove_all(dir_);
   }
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
   std::string Read(const std::string& name) const {

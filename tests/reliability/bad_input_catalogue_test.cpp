@@ -253,7 +253,6 @@ TEST(BadInputCatalogue, EveryHostileRequestGetsItsStatusAndChangesNothing) {
   EXPECT_GE(cases.size(), 40u);
   EXPECT_EQ(c.Recognize(chair).response.category(), "chair");
   daemon.Kill();
-  fs::remove_all(dir);
 }
 
 }  // namespace

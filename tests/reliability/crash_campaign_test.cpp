@@ -232,7 +232,6 @@ TEST_P(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
     if (!HasFailure()) fs::remove_all(dir);
   }
   server.reset();
-  fs::remove_all(server_dir);
   std::cout << "crash campaign (" << GetParam() << "): " << trials << " trials, " << total_attempts
             << " requests sent, " << total_acked << " acknowledged (" << total_views
             << " views), lost " << lost << ", half-present " << partial << "\n";

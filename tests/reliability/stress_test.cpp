@@ -141,7 +141,6 @@ TEST(Stress, EightClientsMixingEveryWriteLeaveExactlyWhatWasAcknowledged) {
             << " categories at the end\n";
   EXPECT_EQ(unexpected, 0u);
   daemon.Kill();
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -26,7 +26,6 @@ class LearnedMemoryTest : public ::testing::Test {
     config.kind = "good";
     encoder_ = std::move(MakeEncoder(config)).value();
   }
-  void TearDown() override { fs::remove_all(dir_); }
   std::unique_ptr<MemoryStore> Store(const std::string& name = "memory.db") {
     return std::move(OpenMemoryStore((dir_ / name).string())).value();
   }

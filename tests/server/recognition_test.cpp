@@ -43,7 +43,6 @@ class RecognitionTest : public ::testing::Test {
             .value();
     recognition_ = std::make_unique<Recognition>(config_, *encoder_, nullptr);
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   std::uint64_t StoredViews() const { return *store_->CountViews(); }
 

@@ -117,7 +117,6 @@ class MemoryStoreTest : public ::testing::TestWithParam<StoreBackend> {
     dir_ = testing::FreshTestDir("orthonet_store_test");
     location_ = GetParam().location(dir_);
   }
-  void TearDown() override { fs::remove_all(dir_); }
   StatusOr<std::unique_ptr<MemoryStore>> Open(const StoreOptions& options = {}) {
     return OpenMemoryStore(location_, options);
   }

@@ -23,7 +23,6 @@ class SqliteStoreTest : public ::testing::Test {
     dir_ = testing::FreshTestDir("orthonet_sqlite_test");
     path_ = (dir_ / "memory.db").string();
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   fs::path dir_;
   std::string path_;

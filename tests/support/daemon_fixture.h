@@ -30,7 +30,6 @@ class DaemonFixture : public ::testing::Test {
     if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();
     client_.reset();
     daemon_.reset();
-    std::filesystem::remove_all(dir_);
   }
   // Starts the daemon with `flags` and connects `client_` once it serves; its calls wait up to
   // kDaemonWait unless `options` says otherwise.

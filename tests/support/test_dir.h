@@ -1,6 +1,5 @@
 // A fresh, empty folder per test (named after the test and the process), for databases and logs.
-// A folder its test leaves behind is removed when the test ends, unless the test failed: then
-// it is kept for its logs (fixtures that remove theirs in TearDown do so either way).
+// It is removed when its test ends, unless the test failed: then it is kept for its logs.
 #pragma once
 
 #include <gtest/gtest.h>

@@ -170,8 +170,8 @@ class Client:
 
     def train_classifier(self, wait=False, timeout=None, **settings):
         """Trains the classifier head (settings: the fields of TrainClassifierRequest, e.g.
-        epochs=50, hidden_layers=[256], linear=True, seed=3, frames="all"). wait=True returns when the training
-        is done, within `timeout` seconds (default: this client's timeout)."""
+        epochs=50, hidden_layers=[256], linear=True, seed=3, frames="all"). wait=True returns
+        when the training is done, within `timeout` seconds (default: this client's timeout)."""
         request = pb.TrainClassifierRequest(wait=wait, **settings)
         return self._stub.TrainClassifier(request, timeout=timeout or self.timeout,
                                           metadata=self._metadata)
