@@ -8,7 +8,7 @@
 #include <set>
 #include <type_traits>
 
-#include "orthonet/core/cnn_encoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {

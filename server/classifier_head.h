@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "classifier_mode.h"
-#include "orthonet/core/descriptor_classifier.h"
-#include "orthonet/core/encoder.h"
+#include "orthonet/core/classifier/descriptor_classifier.h"
+#include "orthonet/core/encoders/encoder.h"
 #include "orthonet/core/status.h"
 #include "orthonet/storage/memory_store.h"
 

@@ -7,9 +7,9 @@
 #include <limits>
 #include <sstream>
 
-#include "orthonet/core/encoder_defaults.h"
+#include "orthonet/core/encoders/encoder_defaults.h"
+#include "orthonet/core/encoders/view_renderer.h"
 #include "orthonet/core/status_macros.h"
-#include "orthonet/core/view_renderer.h"
 
 namespace orthonet {
 namespace {

@@ -13,17 +13,17 @@
 #include <vector>
 
 #include "classifier_mode.h"
-#include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/distance.h"
-#include "orthonet/core/encoder_factory.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/object_cleanup.h"
-#include "orthonet/core/open_set.h"
-#include "orthonet/core/scene_segmentation.h"
+#include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/geometry/object_cleanup.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/geometry/validation.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
+#include "orthonet/core/memory/distance.h"
+#include "orthonet/core/memory/instance_memory.h"
+#include "orthonet/core/memory/open_set.h"
+#include "orthonet/core/memory/vote_rule.h"
+#include "orthonet/core/scenes/scene_segmentation.h"
 #include "orthonet/core/status.h"
-#include "orthonet/core/stored_frames.h"
-#include "orthonet/core/validation.h"
-#include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
 

@@ -17,9 +17,10 @@
 #include <vector>
 
 #include "classifier_head.h"
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/open_set.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/memory/instance_memory.h"
+#include "orthonet/core/memory/open_set.h"
 #include "orthonet/storage/memory_store.h"
 
 namespace orthonet {

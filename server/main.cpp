@@ -20,7 +20,7 @@
 #include "housekeeping.h"
 #include "learned_memory.h"
 #include "model_locator.h"
-#include "orthonet/core/batching_encoder.h"
+#include "orthonet/core/encoders/batching_encoder.h"
 #include "orthonet/storage/memory_copy.h"
 #include "recognizer_service.h"
 #include "rpc_log.h"

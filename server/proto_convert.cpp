@@ -2,9 +2,9 @@
 
 #include <cmath>
 
-#include "orthonet/core/depth_image.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/point_cloud2.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/sensors/depth_image.h"
+#include "orthonet/core/sensors/point_cloud2.h"
 
 namespace orthonet {
 namespace {

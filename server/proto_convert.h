@@ -1,9 +1,9 @@
 // Translation between the wire types (orthonet.v1) and core's types.
 #pragma once
 
-#include "orthonet/core/cloud.h"
-#include "orthonet/core/reference_frame.h"
-#include "orthonet/core/scene_segmentation.h"
+#include "orthonet/core/geometry/cloud.h"
+#include "orthonet/core/geometry/reference_frame.h"
+#include "orthonet/core/scenes/scene_segmentation.h"
 #include "orthonet/core/status.h"
 #include "orthonet/v1/orthonet.pb.h"
 

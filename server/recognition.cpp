@@ -1,8 +1,8 @@
 #include "recognition.h"
 
-#include "orthonet/core/category_label.h"
+#include "orthonet/core/geometry/visible_points.h"
+#include "orthonet/core/memory/category_label.h"
 #include "orthonet/core/status_macros.h"
-#include "orthonet/core/visible_points.h"
 
 namespace orthonet {
 namespace {

@@ -14,10 +14,10 @@
 
 #include "config.h"
 #include "learned_memory.h"
-#include "orthonet/core/batching_encoder.h"
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/prepared_object.h"
-#include "orthonet/core/scene_segmentation.h"
+#include "orthonet/core/encoders/batching_encoder.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/scenes/scene_segmentation.h"
 #include "recent_views.h"
 
 namespace orthonet {

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <optional>
 
-#include "orthonet/core/batching_encoder.h"
-#include "orthonet/core/category_label.h"
+#include "orthonet/core/encoders/batching_encoder.h"
+#include "orthonet/core/memory/category_label.h"
 #include "orthonet/v1/status_code_name.h"
 #include "proto_convert.h"
 #include "rpc_log.h"

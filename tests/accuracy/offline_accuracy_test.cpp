@@ -4,8 +4,8 @@
 
 #include "manifest.h"
 #include "offline_evaluation.h"
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/good_descriptor.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/good_descriptor.h"
 #include "shared_data.h"
 
 namespace orthonet {

@@ -9,7 +9,7 @@
 
 #include "manifest.h"
 #include "offline_evaluation.h"
-#include "orthonet/core/cnn_encoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
 #include "shared_data.h"
 #include "test_dir.h"
 

@@ -6,7 +6,7 @@
 #include <map>
 
 #include "labelled_scene.h"
-#include "orthonet/core/scene_segmentation.h"
+#include "orthonet/core/scenes/scene_segmentation.h"
 #include "shared_data.h"
 
 namespace orthonet {

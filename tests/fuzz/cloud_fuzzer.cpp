@@ -9,12 +9,12 @@
 #include <iterator>
 #include <string>
 
-#include "orthonet/core/category_label.h"
-#include "orthonet/core/good_descriptor.h"
 #include "geometry/point_normals.h"
-#include "orthonet/core/prepared_object.h"
-#include "orthonet/core/projection.h"
-#include "orthonet/core/view_renderer.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/encoders/projection.h"
+#include "orthonet/core/encoders/view_renderer.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/memory/category_label.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace orthonet;

@@ -5,9 +5,9 @@
 #include <cstdint>
 #include <string_view>
 
-#include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace orthonet;

@@ -10,7 +10,7 @@
 #include "daemon_agent.h"
 #include "daemon_process.h"
 #include "memory_agent.h"
-#include "orthonet/core/encoder_factory.h"
+#include "orthonet/core/encoders/encoder_factory.h"
 #include "shared_data.h"
 #include "test_dir.h"
 

@@ -17,7 +17,7 @@
 #include "manifest.h"
 #include "orthonet/client/client.h"
 #include "orthonet/client/ros_clouds.h"
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 #include "shared_data.h"
 
 namespace orthonet {

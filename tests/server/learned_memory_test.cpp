@@ -10,7 +10,7 @@
 
 #include <filesystem>
 
-#include "orthonet/core/encoder_factory.h"
+#include "orthonet/core/encoders/encoder_factory.h"
 #include "test_dir.h"
 
 namespace orthonet {

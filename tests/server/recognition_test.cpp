@@ -9,9 +9,9 @@
 #include <chrono>
 #include <filesystem>
 
-#include "orthonet/core/encoder_factory.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/visible_points.h"
+#include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/visible_points.h"
 #include "shared_data.h"
 #include "test_dir.h"
 

@@ -4,7 +4,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 
 namespace orthonet::testing {
 

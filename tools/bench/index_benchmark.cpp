@@ -36,9 +36,9 @@
 #include <thread>
 #include <vector>
 
-#include "orthonet/core/cluster_index.h"
-#include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/distance.h"
+#include "orthonet/core/memory/cluster_index.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
+#include "orthonet/core/memory/distance.h"
 
 namespace {
 

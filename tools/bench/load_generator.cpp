@@ -16,8 +16,8 @@
 
 #include "manifest.h"
 #include "orthonet/client/client.h"
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 
 namespace {
 

@@ -10,14 +10,14 @@
 #include <map>
 #include <random>
 
-#include "orthonet/core/batching_encoder.h"
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/object_cleanup.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/prepared_object.h"
-#include "orthonet/core/projection.h"
+#include "orthonet/core/encoders/batching_encoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/encoders/projection.h"
+#include "orthonet/core/geometry/object_cleanup.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/memory/instance_memory.h"
 
 namespace orthonet {
 namespace {

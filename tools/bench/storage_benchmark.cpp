@@ -16,7 +16,7 @@
 #include <fstream>
 #include <random>
 
-#include "orthonet/core/instance_memory.h"
+#include "orthonet/core/memory/instance_memory.h"
 #include "orthonet/storage/memory_store.h"
 
 namespace orthonet {

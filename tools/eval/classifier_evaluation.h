@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/descriptor_classifier.h"
+#include "orthonet/core/classifier/descriptor_classifier.h"
 
 namespace orthonet {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/encoder_factory.h"
+#include "orthonet/core/encoders/encoder_factory.h"
 
 namespace orthonet {
 

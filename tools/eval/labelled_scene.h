@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

@@ -1,6 +1,6 @@
 #include "memory_agent.h"
 
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 
 namespace orthonet {
 

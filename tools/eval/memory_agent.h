@@ -9,11 +9,12 @@
 #include <unordered_map>
 
 #include "open_ended_protocol.h"
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/object_cleanup.h"
-#include "orthonet/core/open_set.h"
-#include "orthonet/core/validation.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/geometry/object_cleanup.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/geometry/validation.h"
+#include "orthonet/core/memory/instance_memory.h"
+#include "orthonet/core/memory/open_set.h"
 
 namespace orthonet {
 

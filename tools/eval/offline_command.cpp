@@ -11,10 +11,10 @@
 #include "eval_flags.h"
 #include "manifest.h"
 #include "offline_evaluation.h"
-#include "orthonet/core/encoder_factory.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/prepared_object.h"
-#include "orthonet/core/validation.h"
+#include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/geometry/validation.h"
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>

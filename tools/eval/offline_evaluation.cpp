@@ -12,10 +12,10 @@
 #include <unordered_map>
 #include <unordered_set>
 
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/memory/instance_memory.h"
 
 namespace orthonet {
 namespace {

@@ -11,13 +11,13 @@
 
 #include "classifier_evaluation.h"
 #include "manifest.h"
-#include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/distance.h"
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/object_cleanup.h"
-#include "orthonet/core/pooling.h"
-#include "orthonet/core/reference_frame.h"
-#include "orthonet/core/vote_rule.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/encoders/pooling.h"
+#include "orthonet/core/geometry/object_cleanup.h"
+#include "orthonet/core/geometry/reference_frame.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
+#include "orthonet/core/memory/distance.h"
+#include "orthonet/core/memory/vote_rule.h"
 
 namespace orthonet {
 

@@ -14,7 +14,7 @@
 #include "eval_flags.h"
 #include "memory_agent.h"
 #include "open_ended_protocol.h"
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 
 namespace orthonet {
 namespace {

@@ -17,13 +17,13 @@
 #include "eval_commands.h"
 #include "eval_flags.h"
 #include "labelled_scene.h"
-#include "orthonet/core/encoder_factory.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/object_cleanup.h"
-#include "orthonet/core/open_set.h"
-#include "orthonet/core/prepared_object.h"
-#include "orthonet/core/scene_segmentation.h"
-#include "orthonet/core/stored_frames.h"
+#include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/geometry/object_cleanup.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/memory/instance_memory.h"
+#include "orthonet/core/memory/open_set.h"
+#include "orthonet/core/scenes/scene_segmentation.h"
 
 namespace orthonet {
 namespace {

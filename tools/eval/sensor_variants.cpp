@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "orthonet/core/visible_points.h"
+#include "orthonet/core/geometry/visible_points.h"
 
 namespace orthonet {
 namespace {

@@ -6,7 +6,7 @@
 #include <random>
 #include <string>
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

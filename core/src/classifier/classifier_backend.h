@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "orthonet/core/descriptor_classifier.h"
+#include "orthonet/core/classifier/descriptor_classifier.h"
 
 namespace orthonet {
 

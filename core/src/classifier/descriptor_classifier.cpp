@@ -1,6 +1,6 @@
 // DescriptorClassifier's front end: it checks what it is given, then hands the work to the
 // backend module (classifier_backend.h), loaded on first use (classifier_module.h).
-#include "orthonet/core/descriptor_classifier.h"
+#include "orthonet/core/classifier/descriptor_classifier.h"
 
 #include <cmath>
 

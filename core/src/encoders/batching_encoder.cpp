@@ -1,4 +1,4 @@
-#include "orthonet/core/batching_encoder.h"
+#include "orthonet/core/encoders/batching_encoder.h"
 
 #include <algorithm>
 #include <future>

@@ -1,4 +1,4 @@
-#include "orthonet/core/cnn_encoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
 
 #include <openssl/evp.h>
 
@@ -17,7 +17,7 @@
 #include <sstream>
 
 #include "geometry/point_normals.h"
-#include "orthonet/core/projection.h"
+#include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {

@@ -1,6 +1,10 @@
-#include "orthonet/core/encoder.h"
+#include "orthonet/core/encoders/encoder.h"
+
+#include "orthonet/core/geometry/stored_frames.h"
 
 namespace orthonet {
+
+StoredFrames Encoder::default_stored_frames() const { return StoredFrames::kObject; }
 
 namespace {
 

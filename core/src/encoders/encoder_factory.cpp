@@ -1,4 +1,4 @@
-#include "orthonet/core/encoder_factory.h"
+#include "orthonet/core/encoders/encoder_factory.h"
 
 namespace orthonet {
 

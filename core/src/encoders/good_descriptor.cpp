@@ -1,4 +1,4 @@
-#include "orthonet/core/good_descriptor.h"
+#include "orthonet/core/encoders/good_descriptor.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

@@ -1,4 +1,4 @@
-#include "orthonet/core/pooling.h"
+#include "orthonet/core/encoders/pooling.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "orthonet/core/projection.h"
+#include "orthonet/core/encoders/projection.h"
 
 #include <algorithm>
 #include <cassert>

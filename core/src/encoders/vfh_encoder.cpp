@@ -1,5 +1,5 @@
 // Includes PCL's feature headers; kept apart from the rest of core for compile time.
-#include "orthonet/core/vfh_encoder.h"
+#include "orthonet/core/encoders/vfh_encoder.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/features/vfh.h>

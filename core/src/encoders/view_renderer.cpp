@@ -1,4 +1,4 @@
-#include "orthonet/core/view_renderer.h"
+#include "orthonet/core/encoders/view_renderer.h"
 
 #include <algorithm>
 #include <cmath>

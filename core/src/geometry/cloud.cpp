@@ -1,4 +1,4 @@
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 
 namespace orthonet {
 

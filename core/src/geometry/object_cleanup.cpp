@@ -1,4 +1,4 @@
-#include "orthonet/core/object_cleanup.h"
+#include "orthonet/core/geometry/object_cleanup.h"
 
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>

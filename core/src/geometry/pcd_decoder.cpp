@@ -1,5 +1,5 @@
 // The only translation unit of core that includes PCL's I/O headers (they are slow to compile).
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>

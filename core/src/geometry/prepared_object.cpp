@@ -1,4 +1,4 @@
-#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/geometry/prepared_object.h"
 
 #include "orthonet/core/status_macros.h"
 

@@ -1,4 +1,4 @@
-#include "orthonet/core/reference_frame.h"
+#include "orthonet/core/geometry/reference_frame.h"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>

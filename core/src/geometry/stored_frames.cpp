@@ -1,9 +1,9 @@
-#include "orthonet/core/stored_frames.h"
+#include "orthonet/core/geometry/stored_frames.h"
 
 #include <algorithm>
 #include <sstream>
 
-#include "orthonet/core/encoder.h"
+#include "orthonet/core/encoders/encoder.h"
 
 namespace orthonet {
 

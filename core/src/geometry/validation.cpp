@@ -1,4 +1,4 @@
-#include "orthonet/core/validation.h"
+#include "orthonet/core/geometry/validation.h"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "orthonet/core/visible_points.h"
+#include "orthonet/core/geometry/visible_points.h"
 
 #include <pcl/point_types.h>
 

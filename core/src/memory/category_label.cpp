@@ -1,4 +1,4 @@
-#include "orthonet/core/category_label.h"
+#include "orthonet/core/memory/category_label.h"
 
 #include <string>
 

@@ -1,4 +1,4 @@
-#include "orthonet/core/cluster_index.h"
+#include "orthonet/core/memory/cluster_index.h"
 
 #include "memory/run_on_threads.h"
 

@@ -1,4 +1,4 @@
-#include "orthonet/core/descriptor_matrix.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
 
 #include <algorithm>
 #include <cstdint>

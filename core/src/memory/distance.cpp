@@ -1,4 +1,4 @@
-#include "orthonet/core/distance.h"
+#include "orthonet/core/memory/distance.h"
 
 #include <algorithm>
 #include <cmath>

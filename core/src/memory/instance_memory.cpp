@@ -1,4 +1,4 @@
-#include "orthonet/core/instance_memory.h"
+#include "orthonet/core/memory/instance_memory.h"
 
 #include "memory/half_float.h"
 #include "memory/run_on_threads.h"

@@ -1,4 +1,4 @@
-#include "orthonet/core/open_set.h"
+#include "orthonet/core/memory/open_set.h"
 
 #include <algorithm>
 #include <cmath>

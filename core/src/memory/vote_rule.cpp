@@ -1,4 +1,4 @@
-#include "orthonet/core/vote_rule.h"
+#include "orthonet/core/memory/vote_rule.h"
 
 #include <algorithm>
 #include <limits>

@@ -1,4 +1,4 @@
-#include "orthonet/core/scene_segmentation.h"
+#include "orthonet/core/scenes/scene_segmentation.h"
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/filters/project_inliers.h>

@@ -1,4 +1,4 @@
-#include "orthonet/core/point_cloud2.h"
+#include "orthonet/core/sensors/point_cloud2.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/conversions.h>

@@ -1,4 +1,4 @@
-#include "orthonet/core/descriptor_classifier.h"
+#include "orthonet/core/classifier/descriptor_classifier.h"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 
 #include <cstdlib>
 
-#include "orthonet/core/descriptor_classifier.h"
+#include "orthonet/core/classifier/descriptor_classifier.h"
 
 namespace orthonet {
 namespace {

@@ -1,7 +1,7 @@
 // BatchingEncoder: the queue's rules (what joins a batch, the bound, deadlines, failure
 // isolation) on an inner encoder the test can hold busy, and equality with the real MobileNet-v2
 // when 8 threads share it.
-#include "orthonet/core/batching_encoder.h"
+#include "orthonet/core/encoders/batching_encoder.h"
 
 #include <gtest/gtest.h>
 
@@ -10,9 +10,9 @@
 #include <optional>
 #include <thread>
 
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/validation.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/validation.h"
 #include "shared_data.h"
 
 namespace orthonet {

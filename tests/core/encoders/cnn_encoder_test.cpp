@@ -7,10 +7,10 @@
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/distance.h"
-#include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/memory/distance.h"
 #include "shared_data.h"
 #include "transforms.h"
 

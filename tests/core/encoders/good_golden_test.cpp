@@ -5,8 +5,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 #include "shared_data.h"
 
 namespace orthonet {

@@ -2,9 +2,9 @@
 // an object leaves its descriptor (nearly) unchanged, far closer to itself than to other objects.
 #include <gtest/gtest.h>
 
-#include "orthonet/core/distance.h"
-#include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/memory/distance.h"
 #include "shared_data.h"
 #include "transforms.h"
 

@@ -1,8 +1,8 @@
 // Orthographic projections of simple synthetic shapes.
 #include <gtest/gtest.h>
 
-#include "orthonet/core/projection.h"
-#include "orthonet/core/reference_frame.h"
+#include "orthonet/core/encoders/projection.h"
+#include "orthonet/core/geometry/reference_frame.h"
 
 namespace orthonet {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "orthonet/core/view_renderer.h"
+#include "orthonet/core/encoders/view_renderer.h"
 
 namespace orthonet {
 namespace {

@@ -1,4 +1,4 @@
-#include "orthonet/core/object_cleanup.h"
+#include "orthonet/core/geometry/object_cleanup.h"
 
 #include <gtest/gtest.h>
 
@@ -8,8 +8,8 @@
 #include <set>
 #include <tuple>
 
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
 #include "shared_data.h"
 
 namespace orthonet {

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "orthonet/core/pcd_decoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
 #include "shared_data.h"
 
 namespace orthonet {

@@ -9,11 +9,11 @@
 #include <iostream>
 #include <numbers>
 
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/prepared_object.h"
-#include "orthonet/core/reference_frame.h"
-#include "orthonet/core/stored_frames.h"
-#include "orthonet/core/visible_points.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/prepared_object.h"
+#include "orthonet/core/geometry/reference_frame.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/geometry/visible_points.h"
 #include "shared_data.h"
 #include "transforms.h"
 

@@ -2,11 +2,11 @@
 // whose sign step went the other way still finds it (on the real MobileNet-v2).
 #include <gtest/gtest.h>
 
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/distance.h"
-#include "orthonet/core/instance_memory.h"
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/stored_frames.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/memory/distance.h"
+#include "orthonet/core/memory/instance_memory.h"
 #include "shared_data.h"
 
 namespace orthonet {

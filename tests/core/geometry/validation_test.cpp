@@ -4,8 +4,8 @@
 
 #include <limits>
 
-#include "orthonet/core/pcd_decoder.h"
-#include "orthonet/core/validation.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/validation.h"
 #include "shared_data.h"
 
 namespace orthonet {

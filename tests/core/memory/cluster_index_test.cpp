@@ -1,6 +1,6 @@
 // The inverted-file index: probing every list is the exact scan; on clustered data a few lists
 // find the exact nearest view; its row bookkeeping follows the memory's swap-with-last removal.
-#include "orthonet/core/cluster_index.h"
+#include "orthonet/core/memory/cluster_index.h"
 
 #include <gtest/gtest.h>
 

@@ -8,10 +8,10 @@
 #include <limits>
 #include <random>
 
-#include "orthonet/core/descriptor_matrix.h"
 #include "memory/distance_kernels.h"
 #include "memory/half_float.h"
-#include "orthonet/core/instance_memory.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
+#include "orthonet/core/memory/instance_memory.h"
 
 #if defined(__x86_64__)
 #include <immintrin.h>

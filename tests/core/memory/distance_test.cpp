@@ -3,7 +3,7 @@
 
 #include <random>
 
-#include "orthonet/core/distance.h"
+#include "orthonet/core/memory/distance.h"
 
 namespace orthonet {
 namespace {

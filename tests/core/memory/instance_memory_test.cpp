@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
-#include "orthonet/core/distance.h"
-#include "orthonet/core/instance_memory.h"
+#include "orthonet/core/memory/distance.h"
+#include "orthonet/core/memory/instance_memory.h"
 
 namespace orthonet {
 namespace {

@@ -1,6 +1,6 @@
 // The open-set calibration on synthetic memories whose geometry is known: two tight categories,
 // a query of neither, a query of one, a taught view unlike the rest of its category.
-#include "orthonet/core/open_set.h"
+#include "orthonet/core/memory/open_set.h"
 
 #include <gtest/gtest.h>
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "orthonet/core/vote_rule.h"
+#include "orthonet/core/memory/vote_rule.h"
 
 namespace orthonet {
 namespace {

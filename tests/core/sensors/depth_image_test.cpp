@@ -1,4 +1,4 @@
-#include "orthonet/core/depth_image.h"
+#include "orthonet/core/sensors/depth_image.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

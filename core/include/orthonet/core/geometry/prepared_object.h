@@ -5,10 +5,10 @@
 #include <memory>
 #include <vector>
 
-#include "orthonet/core/cloud.h"
-#include "orthonet/core/object_cleanup.h"
-#include "orthonet/core/reference_frame.h"
-#include "orthonet/core/validation.h"
+#include "orthonet/core/geometry/cloud.h"
+#include "orthonet/core/geometry/object_cleanup.h"
+#include "orthonet/core/geometry/reference_frame.h"
+#include "orthonet/core/geometry/validation.h"
 
 namespace orthonet {
 

@@ -4,10 +4,10 @@
 #include <memory>
 #include <string>
 
-#include "orthonet/core/cnn_encoder.h"
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/good_descriptor.h"
-#include "orthonet/core/vfh_encoder.h"
+#include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/encoders/good_descriptor.h"
+#include "orthonet/core/encoders/vfh_encoder.h"
 
 namespace orthonet {
 

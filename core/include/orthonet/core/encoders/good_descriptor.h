@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/encoder_defaults.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/encoders/encoder_defaults.h"
 
 namespace orthonet {
 

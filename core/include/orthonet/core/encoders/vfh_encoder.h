@@ -5,8 +5,8 @@
 // Z axis, so the descriptor follows the object frame rather than the sensor.
 #pragma once
 
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/encoder_defaults.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/encoders/encoder_defaults.h"
 
 namespace orthonet {
 

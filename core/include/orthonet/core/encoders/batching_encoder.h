@@ -16,7 +16,9 @@
 #include <mutex>
 #include <thread>
 
-#include "orthonet/core/encoder.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/memory/vote_rule.h"
 
 namespace orthonet {
 

@@ -14,8 +14,8 @@
 #include <span>
 #include <vector>
 
-#include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/distance.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
+#include "orthonet/core/memory/distance.h"
 
 namespace orthonet {
 

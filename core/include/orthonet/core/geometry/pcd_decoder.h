@@ -5,7 +5,7 @@
 #include <string>
 #include <string_view>
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

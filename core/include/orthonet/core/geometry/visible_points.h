@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 
 namespace orthonet {
 

@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "orthonet/core/distance.h"
+#include "orthonet/core/memory/distance.h"
 
 namespace orthonet {
 

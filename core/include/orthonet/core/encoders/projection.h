@@ -6,7 +6,7 @@
 #include <span>
 #include <vector>
 
-#include "orthonet/core/reference_frame.h"
+#include "orthonet/core/geometry/reference_frame.h"
 
 namespace orthonet {
 

@@ -7,7 +7,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "orthonet/core/projection.h"
+#include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

@@ -5,9 +5,9 @@
 // for the rules and frames, and the calibration of the thresholds; open-ended.md), not here.
 #pragma once
 
-#include "orthonet/core/pooling.h"
-#include "orthonet/core/stored_frames.h"
-#include "orthonet/core/vote_rule.h"
+#include "orthonet/core/encoders/pooling.h"
+#include "orthonet/core/geometry/stored_frames.h"
+#include "orthonet/core/memory/vote_rule.h"
 
 namespace orthonet {
 

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/cloud.h"
-#include "orthonet/core/object_cleanup.h"
+#include "orthonet/core/geometry/cloud.h"
+#include "orthonet/core/geometry/object_cleanup.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

@@ -2,7 +2,7 @@
 // what is wrong and what the caller can do about it.
 #pragma once
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

@@ -8,7 +8,7 @@
 
 #include <cstddef>
 
-#include "orthonet/core/cloud.h"
+#include "orthonet/core/geometry/cloud.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {

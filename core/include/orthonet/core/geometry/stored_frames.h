@@ -16,12 +16,12 @@
 #include <string_view>
 #include <vector>
 
-#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/encoders/descriptor.h"
+#include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {
 
-using Descriptor = std::vector<float>;  // as in encoder.h, which includes this file
 class Encoder;
 
 enum class StoredFrames {

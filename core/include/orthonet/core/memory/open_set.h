@@ -17,7 +17,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "orthonet/core/instance_memory.h"
+#include "orthonet/core/memory/instance_memory.h"
 
 namespace orthonet {
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/encoder.h"
-#include "orthonet/core/encoder_defaults.h"
-#include "orthonet/core/pooling.h"
-#include "orthonet/core/view_renderer.h"
+#include "orthonet/core/encoders/encoder.h"
+#include "orthonet/core/encoders/encoder_defaults.h"
+#include "orthonet/core/encoders/pooling.h"
+#include "orthonet/core/encoders/view_renderer.h"
 
 namespace orthonet {
 

@@ -14,10 +14,10 @@
 #include <unordered_map>
 #include <vector>
 
-#include "orthonet/core/cluster_index.h"
-#include "orthonet/core/descriptor_matrix.h"
-#include "orthonet/core/distance.h"
-#include "orthonet/core/vote_rule.h"
+#include "orthonet/core/memory/cluster_index.h"
+#include "orthonet/core/memory/descriptor_matrix.h"
+#include "orthonet/core/memory/distance.h"
+#include "orthonet/core/memory/vote_rule.h"
 
 namespace orthonet {
 

@@ -8,14 +8,16 @@
 #include <string>
 #include <vector>
 
-#include "orthonet/core/prepared_object.h"
+#include "orthonet/core/encoders/descriptor.h"
+#include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/status.h"
-#include "orthonet/core/stored_frames.h"
-#include "orthonet/core/vote_rule.h"
 
 namespace orthonet {
 
-using Descriptor = std::vector<float>;
+// The memory's policies that an encoder has defaults for (geometry/stored_frames.h,
+// memory/vote_rule.h): declared only, so that an encoder's users do not compile the memory's.
+enum class StoredFrames;
+struct NeighbourRule;
 
 // An object with the part of its encoding done that needs nothing shared (a CNN's three view
 // images), made by Encoder::Stage and only meaningful to the encoder that made it.
@@ -39,7 +41,7 @@ class Encoder {
   // encoder_defaults.h, the one place those values live.
   virtual float default_unknown_distance() const = 0;
   virtual NeighbourRule default_neighbour_rule() const = 0;
-  virtual StoredFrames default_stored_frames() const { return StoredFrames::kObject; }
+  virtual StoredFrames default_stored_frames() const;  // kObject unless overridden
 
   virtual StatusOr<Descriptor> Encode(const PreparedObject& object) const = 0;
 
