@@ -10,6 +10,22 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
+# ccache in front of the compilers where it is installed, set up so that a clone in another
+# folder hits what this one compiled: paths under the checkout are hashed relative to it
+# (base_dir), the build folder is not hashed (hash_dir), and -ffile-prefix-map takes the
+# checkout's path out of the debug information and __FILE__. Each tree logs its own hits to
+# ccache-stats.log (tests/run.sh prints them). A machine without ccache compiles directly.
+option(ORTHONET_CCACHE "Compile through ccache where it is installed" ON)
+find_program(ORTHONET_CCACHE_PROGRAM ccache)
+if(ORTHONET_CCACHE AND ORTHONET_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(_orthonet_ccache ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR}
+      CCACHE_NOHASHDIR=1 CCACHE_STATSLOG=${PROJECT_BINARY_DIR}/ccache-stats.log
+      ${ORTHONET_CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${_orthonet_ccache})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${_orthonet_ccache})
+  add_compile_options(-ffile-prefix-map=${PROJECT_SOURCE_DIR}/=)
+endif()
+
 option(ORTHONET_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ORTHONET_TSAN "Build with ThreadSanitizer (not together with ORTHONET_SANITIZE)" OFF)
 option(ORTHONET_BUILD_TESTS "Build the test suite" ON)

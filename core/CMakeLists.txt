@@ -71,9 +71,10 @@ if(NOT ORTHONET_FUZZ)
   target_link_libraries(orthonet_classifier PUBLIC orthonet_core
                                             PRIVATE orthonet_warnings ${CMAKE_DL_LIBS})
   target_include_directories(orthonet_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_compile_definitions(orthonet_classifier PRIVATE
-    ORTHONET_CLASSIFIER_MODULE_BUILD="$<TARGET_FILE:orthonet_torch_classifier>"
-    ORTHONET_CLASSIFIER_MODULE_RELATIVE="${CMAKE_INSTALL_LIBDIR}/orthonet/modules/$<TARGET_FILE_NAME:orthonet_torch_classifier>")
+  # On the one file that reads them: the build tree's path differs between clones, and a
+  # definition on the target would miss the compiler cache for every file of it.
+  set_source_files_properties(src/classifier/classifier_module.cpp PROPERTIES COMPILE_DEFINITIONS
+    "ORTHONET_CLASSIFIER_MODULE_BUILD=\"$<TARGET_FILE:orthonet_torch_classifier>\";ORTHONET_CLASSIFIER_MODULE_RELATIVE=\"${CMAKE_INSTALL_LIBDIR}/orthonet/modules/$<TARGET_FILE_NAME:orthonet_torch_classifier>\"")
   add_dependencies(orthonet_classifier orthonet_torch_classifier)
   set_target_properties(orthonet_classifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()

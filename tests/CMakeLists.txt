@@ -12,16 +12,18 @@ endif()
 set(ORTHONET_SHARED_DIR "${ORTHONET_SHARED_DIR_DEFAULT}" CACHE PATH
     "shared/ folder with models, datasets and golden vectors")
 
-add_library(orthonet_test_support INTERFACE)
-target_include_directories(orthonet_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_compile_definitions(orthonet_test_support INTERFACE
-  ORTHONET_SHARED_DIR="${ORTHONET_SHARED_DIR}")
+# The configured paths are compiled into one small file (build_paths.cpp), not into every test
+# source: they differ between clones, and the compiler cache hashes definitions.
+add_library(orthonet_test_support STATIC support/build_paths.cpp)
+target_include_directories(orthonet_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(orthonet_test_support PRIVATE orthonet_warnings)
+set_source_files_properties(support/build_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+  "ORTHONET_SHARED_DIR=\"${ORTHONET_SHARED_DIR}\";ORTHONETD_BUILT=\"$<TARGET_FILE:orthonetd>\"")
 
-# gtest suites that start the real orthonetd (its path compiled in) and talk to it.
+# gtest suites that start the real orthonetd (testing::OrthonetdPath()) and talk to it.
 function(orthonet_daemon_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} orthonet_test_support GTest::gtest_main GTest::gmock)
-  target_compile_definitions(${name} PRIVATE ORTHONETD_PATH="$<TARGET_FILE:orthonetd>")
   add_dependencies(${name} orthonetd)
   set(properties LABELS integration TIMEOUT 300)
   # ORTHONET_DAEMON_TEST_ENVIRONMENT (set around one call): an environment for that suite.

@@ -36,7 +36,7 @@ class DaemonTest : public ::testing::Test {
   void SetUp() override {
     dir_ = testing::FreshTestDir("orthonet_it");
     db_ = (dir_ / "memory.db").string();
-    daemon_ = std::make_unique<testing::DaemonProcess>(ORTHONETD_PATH, db_,
+    daemon_ = std::make_unique<testing::DaemonProcess>(testing::OrthonetdPath(), db_,
                                                        (dir_ / "orthonetd.log").string());
     auto manifest = ReadManifest(testing::ModelNetPath("manifest.csv"));
     ASSERT_TRUE(manifest.ok()) << manifest.status().ToString();

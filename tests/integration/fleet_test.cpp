@@ -60,7 +60,7 @@ class FleetTest : public ::testing::Test {
   std::size_t Start(const std::string& database, const std::vector<std::string>& args = {}) {
     const std::size_t i = daemons_.size();
     daemons_.push_back(std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, database, (dir_ / ("d" + std::to_string(i) + ".log")).string()));
+        testing::OrthonetdPath(), database, (dir_ / ("d" + std::to_string(i) + ".log")).string()));
     clients_.emplace_back();
     Restart(i, args);
     return i;
@@ -388,13 +388,13 @@ TEST_F(FleetTest, CopyMemorySqliteToPostgresAndBackAnswersIdentically) {
     EXPECT_EQ(daemons_[d]->Stop(), 0);
   }
   for (const auto& [from, to] : {std::pair{file, url_}, std::pair{url_, back}}) {
-    testing::DaemonProcess copy(ORTHONETD_PATH, file, (dir_ / "copy.log").string());
+    testing::DaemonProcess copy(testing::OrthonetdPath(), file, (dir_ / "copy.log").string());
     copy.Start({"--copy-memory", from, to});
     EXPECT_EQ(copy.WaitExit(std::chrono::seconds(120)), 0) << copy.Log();
     EXPECT_THAT(copy.Log(), HasSubstr("(identical in both)"));
   }
   // The same copy again is refused: TO must be empty.
-  testing::DaemonProcess again(ORTHONETD_PATH, file, (dir_ / "again.log").string());
+  testing::DaemonProcess again(testing::OrthonetdPath(), file, (dir_ / "again.log").string());
   again.Start({"--copy-memory", file, url_});
   EXPECT_EQ(again.WaitExit(std::chrono::seconds(120)), 1);
   EXPECT_THAT(again.Log(), HasSubstr("holds a memory already"));

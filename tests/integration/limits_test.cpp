@@ -22,7 +22,7 @@ class LimitsTest : public ::testing::Test {
   void SetUp() override {
     dir_ = testing::FreshTestDir("orthonet_limits");
     daemon_ = std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
+        testing::OrthonetdPath(), (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
     std::string error;
     ASSERT_TRUE(
         CloudFromPcdFile(testing::ModelNetPath("chair/train/chair_0001.pcd"), &chair_, &error))

@@ -24,7 +24,7 @@ class OpenEndedDaemonTest : public ::testing::Test {
   void SetUp() override {
     dir_ = testing::FreshTestDir("orthonet_oe");
     daemon_ = std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
+        testing::OrthonetdPath(), (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
     auto manifest = ReadManifest(testing::ModelNetPath("manifest.csv"));
     ASSERT_TRUE(manifest.ok()) << manifest.status().ToString();
     // Four categories, the first objects of each (all splits): a run of a few seconds.

@@ -48,7 +48,7 @@ class OperationsTest : public ::testing::Test {
   std::size_t Start(const std::string& database, const std::vector<std::string>& args = {}) {
     const std::size_t i = daemons_.size();
     daemons_.push_back(std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, database, (dir_ / ("d" + std::to_string(i) + ".log")).string()));
+        testing::OrthonetdPath(), database, (dir_ / ("d" + std::to_string(i) + ".log")).string()));
     daemons_[i]->Start(args);
     EXPECT_TRUE(daemons_[i]->WaitServing()) << daemons_[i]->Log();
     clients_.push_back(std::make_unique<Client>(

@@ -30,7 +30,7 @@ class SecurityTest : public ::testing::Test {
   void SetUp() override {
     dir_ = testing::FreshTestDir("orthonet_sec");
     daemon_ = std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
+        testing::OrthonetdPath(), (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
     ASSERT_TRUE(
         CloudFromPcdFile(testing::ModelNetPath("chair/train/chair_0001.pcd"), &chair_, &error_))
         << error_;

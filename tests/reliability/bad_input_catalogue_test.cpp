@@ -43,7 +43,7 @@ std::vector<float> Blob(int n) {
 
 TEST(BadInputCatalogue, EveryHostileRequestGetsItsStatusAndChangesNothing) {
   const fs::path dir = testing::FreshTestDir("orthonet_catalogue");
-  testing::DaemonProcess daemon(ORTHONETD_PATH, (dir / "memory.db").string(),
+  testing::DaemonProcess daemon(testing::OrthonetdPath(), (dir / "memory.db").string(),
                                 (dir / "orthonetd.log").string());
   daemon.Start({"--max-points", "100000", "--max-message-bytes", "8000000"});
   ASSERT_TRUE(daemon.WaitServing()) << daemon.Log();

@@ -98,7 +98,7 @@ TEST_P(CrashCampaign, NothingAcknowledgedIsLostAndNothingIsHalfPresent) {
     const std::string name = "trial" + std::to_string(trial);
     if (postgres) ASSERT_TRUE(server->CreateDatabase(name)) << server->error();
     const std::string db = postgres ? server->Url(name) : (dir / "memory.db").string();
-    testing::DaemonProcess daemon(ORTHONETD_PATH, db, (dir / "orthonetd.log").string());
+    testing::DaemonProcess daemon(testing::OrthonetdPath(), db, (dir / "orthonetd.log").string());
     daemon.Start();
     ASSERT_TRUE(daemon.WaitServing()) << daemon.Log();
 

@@ -22,7 +22,7 @@ TEST(DiskFull, TeachFailsClearlyRecognizeKeepsWorkingAndOnlyAcknowledgedViewsSur
   ASSERT_GE(objects.size(), 40u);
   const fs::path dir = testing::FreshTestDir("orthonet_disk_full");
   const std::string db = (dir / "memory.db").string();
-  testing::DaemonProcess daemon(ORTHONETD_PATH, db, (dir / "orthonetd.log").string());
+  testing::DaemonProcess daemon(testing::OrthonetdPath(), db, (dir / "orthonetd.log").string());
   daemon.Start();
   ASSERT_TRUE(daemon.WaitServing()) << daemon.Log();
   {

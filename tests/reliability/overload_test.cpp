@@ -43,7 +43,7 @@ class Overload : public ::testing::Test {
   void Start(const std::vector<std::string>& extra) {
     dir_ = testing::FreshTestDir("orthonet_overload");
     daemon_ = std::make_unique<testing::DaemonProcess>(
-        ORTHONETD_PATH, (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
+        testing::OrthonetdPath(), (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
     std::vector<std::string> args = {
         "--encoder", "cnn", "--cnn-model",
         testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx")};

@@ -43,7 +43,7 @@ class ReadOnlyDatabase : public ::testing::Test {
     // A copy of the daemon in the test's own folder: the unprivileged user may not be able to
     // reach the build tree (a checkout under /root, or in a 0700 folder made by mktemp -d).
     const fs::path binary = dir_ / "orthonetd";
-    fs::copy_file(ORTHONETD_PATH, binary);
+    fs::copy_file(testing::OrthonetdPath(), binary);
     fs::permissions(binary, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
                                 fs::perms::others_read | fs::perms::others_exec);
     daemon_ = std::make_unique<testing::DaemonProcess>(binary.string(), db_.string(),

@@ -31,7 +31,7 @@ TEST(Stress, EightClientsMixingEveryWriteLeaveExactlyWhatWasAcknowledged) {
   ASSERT_FALSE(objects.empty());
   const fs::path dir = testing::FreshTestDir("orthonet_stress");
   const std::string db = (dir / "memory.db").string();
-  testing::DaemonProcess daemon(ORTHONETD_PATH, db, (dir / "orthonetd.log").string());
+  testing::DaemonProcess daemon(testing::OrthonetdPath(), db, (dir / "orthonetd.log").string());
   daemon.Start();
   ASSERT_TRUE(daemon.WaitServing()) << daemon.Log();
 

@@ -1,6 +1,6 @@
 // A gtest fixture holding one real orthonetd (tests/support/daemon_process.h) with its database in
 // a fresh folder, and a client for it. The daemon's log is printed when a test failed; the folder
-// is removed afterwards. For suites linked with the client library and given ORTHONETD_PATH.
+// is removed afterwards. For suites linked with the client library.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -23,8 +23,8 @@ class DaemonFixture : public ::testing::Test {
 
   void SetUp() override {
     dir_ = FreshTestDir(prefix_);
-    daemon_ = std::make_unique<DaemonProcess>(ORTHONETD_PATH, (dir_ / "memory.db").string(),
-                                              (dir_ / "orthonetd.log").string());
+    daemon_ = std::make_unique<DaemonProcess>(
+        testing::OrthonetdPath(), (dir_ / "memory.db").string(), (dir_ / "orthonetd.log").string());
   }
   void TearDown() override {
     if (HasFailure()) std::cerr << "---- orthonetd log ----\n" << daemon_->Log();

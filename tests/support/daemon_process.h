@@ -21,6 +21,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include "build_paths.h"
 #include "free_port.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 
