@@ -23,7 +23,40 @@ for arg in "$@"; do
   esac
 done
 jobs=$(nproc)
-phase() { echo "==> $1 ($(( SECONDS - t0 )) s)"; t0=$SECONDS; }
+# Each phase's seconds (and, for a build, the tree's compiler-cache hits) go to a table printed
+# at the end, failed or not; .ci/run passes its own file with the dependencies' row in it.
+phase_log=${ORTHONET_PHASE_LOG:-$(mktemp)}
+phase() {
+  echo "==> $1 ($(( SECONDS - t0 )) s)"
+  printf '%s\t%s\t%s\n' "$1" "$(( SECONDS - t0 ))" "${2:-}" >>"$phase_log"
+  t0=$SECONDS
+}
+print_phases() {
+  echo "==> phases (seconds; compiler cache: hits of compiled files)"
+  awk -F'\t' '{ printf "  %-52s %6d  %s\n", $1, $2, $3; total += $2 }
+    END { printf "  %-52s %6d\n", "total", total }' "$phase_log"
+  [ -n "${ORTHONET_PHASE_LOG:-}" ] || rm -f "$phase_log"
+}
+trap print_phases EXIT
+# Builds tree $1 (further arguments go to cmake --build), its ccache log started afresh.
+build_tree() {
+  local dir=$1
+  shift
+  rm -f "$dir/ccache-stats.log"
+  cmake --build "$dir" -j "$jobs" "$@"
+}
+# "ccache N/M hit" for the last build of tree $1: what ccache logged there (the launcher that
+# CMakeLists.txt sets writes ccache-stats.log into each tree).
+cache_hits() {
+  if ! command -v ccache >/dev/null || [ ! -f "$1/ccache-stats.log" ]; then
+    echo "ccache: none"
+    return
+  fi
+  CCACHE_STATSLOG=$1/ccache-stats.log ccache --show-log-stats --print-stats | awk '
+    $1 == "direct_cache_hit" || $1 == "preprocessed_cache_hit" { hit += $2 }
+    $1 == "cache_miss" { miss += $2 }
+    END { n = hit + miss; printf "ccache %d/%d hit (%.0f%%)\n", hit, n, n ? 100 * hit / n : 0 }'
+}
 t0=$SECONDS
 # Runs each argument, a command line, $jobs at a time (the suites use free loopback ports and
 # their own temporary folders, as under ctest -j). A command's output is kept and printed when it
@@ -41,8 +74,8 @@ in_parallel() {
 }
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build build -j "$jobs"
-phase "build"
+build_tree build
+phase "build" "$(cache_hits build)"
 ctest --test-dir build --output-on-failure -j "$jobs"
 phase "tests"
 
@@ -61,8 +94,8 @@ if [ "$sanitize" -eq 1 ]; then
   sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1"
     "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" -DORTHONET_BUILD_BENCHMARKS=OFF)
   cmake -S . -B build-asan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_SANITIZE=ON >/dev/null
-  cmake --build build-asan -j "$jobs"
-  phase "sanitizer build"
+  build_tree build-asan
+  phase "sanitizer build" "$(cache_hits build-asan)"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j "$jobs"
   phase "tests under ASan+UBSan"
@@ -91,7 +124,7 @@ if [ "$sanitize" -eq 1 ]; then
     storage/orthonet_storage_tests integration/orthonet_security_tests
     reliability/orthonet_stress integration/orthonet_limits_tests
     reliability/orthonet_disk_full reliability/orthonet_bad_input_catalogue)
-  cmake --build build-tsan -j "$jobs" --target orthonetd "${tsan_suites[@]##*/}"
+  build_tree build-tsan --target orthonetd "${tsan_suites[@]##*/}"
   rm -f build-tsan/tsan-report.*
   # A suite fails on its exit status, and the phase also on any report left behind: a daemon
   # that a test kills (SIGKILL) may have stopped on a race the test never noticed.
@@ -100,7 +133,7 @@ if [ "$sanitize" -eq 1 ]; then
     echo "FAILED under TSan (a report's file name holds its process's PID)"
     exit 1
   fi
-  phase "core, storage and daemon tests under TSan"
+  phase "TSan build and core, storage and daemon tests under TSan" "$(cache_hits build-tsan)"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
   # valgrind, the segmentation of mOSD's 45 frames minutes as well, and libtorch, which trains
   # the offline classifier, is not checked here either: they run under ASan above instead).
@@ -114,5 +147,5 @@ if [ "$sanitize" -eq 1 ]; then
   phase "unit tests under valgrind memcheck"
   # libFuzzer on the decoding/validation/descriptor path, briefly (tests/fuzz/run.sh SECONDS for more).
   tests/fuzz/run.sh "${ORTHONET_FUZZ_SECONDS:-15}"
-  phase "fuzzing"
+  phase "fuzzing (build and run)" "$(cache_hits build-fuzz)"
 fi
