@@ -2,7 +2,7 @@
 # Runs the whole test suite: builds build/ if needed and runs ctest there. With --sanitize it also
 # builds build-asan/ with AddressSanitizer + UndefinedBehaviorSanitizer and runs the suite again,
 # and build-tsan/ with ThreadSanitizer for the core, storage and daemon suites (orthonetd itself
-# instrumented).
+# instrumented; the daemon suites of build/ drive it).
 #
 #   tests/run.sh              unit, storage, accuracy, integration, deploy and reflection-client tests
 #   tests/run.sh --sanitize   the same, then again under ASan+UBSan, core, storage and the
@@ -100,40 +100,53 @@ if [ "$sanitize" -eq 1 ]; then
     ctest --test-dir build-asan --output-on-failure -j "$jobs"
   phase "tests under ASan+UBSan"
   # ThreadSanitizer on core (the CNN batching queue with the real network, the threaded scan),
-  # storage, and the daemon: orthonetd is built instrumented and every daemon suite drives it
-  # (integration, operations: many clients, two daemons on one file, backup under load; sensor
-  # input, scenes: a frame's objects in one CNN batch; the classifier head, trained on a thread
-  # of the daemon while it serves; fleet: three daemons following one PostgreSQL memory, which
-  # is stopped and killed; limits, security, open-ended; stress, overload: 64 clients on the
-  # real CNN; crash campaign, disk full, the bad-input catalogue). Not the read-only suite: its
-  # daemon runs as "nobody", which may not write the reports to build-tsan/ (and it has no
-  # concurrency of its own). Debian's OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented:
-  # tests/tsan.supp says what is suppressed and why, and ignore_noninstrumented_modules=1 stops
-  # TSan from checking libc calls made from inside those libraries (their own hand-offs are
-  # invisible to it). Our code's reads and writes are checked everywhere.
+  # storage, and the daemon. build-tsan/ holds what must be instrumented: orthonetd and the two
+  # suites whose own threads TSan checks (core, storage). Every daemon suite is the release
+  # tree's binary, driving build-tsan's orthonetd ($ORTHONET_TEST_ORTHONETD), so that none of
+  # them is compiled a third time: integration, operations (many clients, two daemons on one
+  # file, backup under load); sensor input, scenes (a frame's objects in one CNN batch); the
+  # classifier head, trained on a thread of the daemon while it serves; fleet (three daemons
+  # following one PostgreSQL memory, which is stopped and killed); limits, security, open-ended;
+  # stress, overload (64 clients on the real CNN); crash campaign, disk full, the bad-input
+  # catalogue. Not the read-only suite: its daemon runs as "nobody", which may not write the
+  # reports to build-tsan/ (and it has no concurrency of its own). Debian's
+  # OpenCV/TBB/GDAL/OpenNI2 and gRPC/abseil are not instrumented: tests/tsan.supp says what is
+  # suppressed and why, and ignore_noninstrumented_modules=1 stops TSan from checking libc calls
+  # made from inside those libraries (their own hand-offs are invisible to it). Our code's reads
+  # and writes in the daemon, core and storage are checked everywhere.
   # Reports go to build-tsan/tsan-report.PID (the daemons' too: their temp folders are removed
   # by the tests) and are printed when a suite fails.
   export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1 suppressions=$PWD/tests/tsan.supp log_path=$PWD/build-tsan/tsan-report"
   cmake -S . -B build-tsan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_TSAN=ON >/dev/null
+  build_tree build-tsan --target orthonetd orthonet_core_tests orthonet_storage_tests
+  phase "TSan build (orthonetd, core and storage suites)" "$(cache_hits build-tsan)"
   # Longest first (as each ran under TSan in CI), so that the last two finish together.
-  tsan_suites=(core/orthonet_core_tests integration/orthonet_integration_tests
-    integration/orthonet_sensor_input_tests integration/orthonet_scene_tests
-    integration/orthonet_fleet_tests integration/orthonet_open_ended_tests
-    reliability/orthonet_overload reliability/orthonet_crash_campaign
-    integration/orthonet_classifier_head_tests integration/orthonet_operations_tests
-    storage/orthonet_storage_tests integration/orthonet_security_tests
-    reliability/orthonet_stress integration/orthonet_limits_tests
-    reliability/orthonet_disk_full reliability/orthonet_bad_input_catalogue)
-  build_tree build-tsan --target orthonetd "${tsan_suites[@]##*/}"
+  tsan_daemon="ORTHONET_TEST_ORTHONETD=$PWD/build-tsan/server/orthonetd build/tests"
+  tsan_suites=("build-tsan/tests/core/orthonet_core_tests"
+    "$tsan_daemon/integration/orthonet_integration_tests"
+    "$tsan_daemon/integration/orthonet_sensor_input_tests"
+    "$tsan_daemon/integration/orthonet_scene_tests"
+    "$tsan_daemon/integration/orthonet_fleet_tests"
+    "$tsan_daemon/integration/orthonet_open_ended_tests"
+    "$tsan_daemon/reliability/orthonet_overload"
+    "$tsan_daemon/reliability/orthonet_crash_campaign"
+    "$tsan_daemon/integration/orthonet_classifier_head_tests"
+    "$tsan_daemon/integration/orthonet_operations_tests"
+    "build-tsan/tests/storage/orthonet_storage_tests"
+    "$tsan_daemon/integration/orthonet_security_tests"
+    "$tsan_daemon/reliability/orthonet_stress"
+    "$tsan_daemon/integration/orthonet_limits_tests"
+    "$tsan_daemon/reliability/orthonet_disk_full"
+    "$tsan_daemon/reliability/orthonet_bad_input_catalogue")
   rm -f build-tsan/tsan-report.*
   # A suite fails on its exit status, and the phase also on any report left behind: a daemon
   # that a test kills (SIGKILL) may have stopped on a race the test never noticed.
-  if ! in_parallel "under TSan" "${tsan_suites[@]/#/build-tsan/tests/}" || compgen -G 'build-tsan/tsan-report.*' >/dev/null; then
+  if ! in_parallel "under TSan" "${tsan_suites[@]}" || compgen -G 'build-tsan/tsan-report.*' >/dev/null; then
     cat build-tsan/tsan-report.* 2>/dev/null || true
     echo "FAILED under TSan (a report's file name holds its process's PID)"
     exit 1
   fi
-  phase "TSan build and core, storage and daemon tests under TSan" "$(cache_hits build-tsan)"
+  phase "core, storage and daemon tests under TSan"
   # valgrind memcheck on the unit suites (the real-CNN tests take minutes per forward under
   # valgrind, the segmentation of mOSD's 45 frames minutes as well, and libtorch, which trains
   # the offline classifier, is not checked here either: they run under ASan above instead).
