@@ -1,6 +1,7 @@
 # core's tests, grouped as core/src is. Tests of core's own headers (normals, float16) see its
 # private include path.
 add_executable(orthonet_core_tests
+  status_test.cpp
   geometry/object_cleanup_test.cpp
   geometry/pcd_decoder_test.cpp
   geometry/point_normals_test.cpp

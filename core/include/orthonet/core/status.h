@@ -61,12 +61,15 @@ inline Status Unavailable(std::string m) { return {StatusCode::kUnavailable, std
 inline Status Internal(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
 inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::move(m)}; }
 
-// Either a value or a non-OK Status.
+// Either a value or a non-OK Status. Built from an OK Status (a bug: no value to hold), it holds
+// INTERNAL, as abseil's does, rather than being "not ok" with an OK status.
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : v_(std::move(value)) {}         // NOLINT: implicit by design
-  StatusOr(Status status) : v_(std::move(status)) {}  // NOLINT: implicit by design
+  StatusOr(T value) : v_(std::move(value)) {}  // NOLINT: implicit by design
+  StatusOr(Status status)                      // NOLINT: implicit by design
+      : v_(status.ok() ? Internal("StatusOr was given an OK status and no value")
+                       : std::move(status)) {}
 
   bool ok() const { return std::holds_alternative<T>(v_); }
   Status status() const { return ok() ? Status::Ok() : std::get<Status>(v_); }
