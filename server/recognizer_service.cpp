@@ -10,6 +10,7 @@
 #include "orthonet/core/memory/category_label.h"
 #include "orthonet/v1/status_code_name.h"
 #include "proto_convert.h"
+#include "rpc_guard.h"
 #include "rpc_log.h"
 
 namespace orthonet {
@@ -44,29 +45,6 @@ grpc::StatusCode ToGrpc(StatusCode code) {
 grpc::Status ToGrpc(const Status& s) {
   return s.ok() ? grpc::Status::OK : grpc::Status(ToGrpc(s.code()), s.message());
 }
-
-// Logs the RPC when it goes out of scope, with whatever status the handler returned.
-class RpcScope {
- public:
-  RpcScope(const char* method, grpc::ServerContext* ctx, RpcStats& stats)
-      : method_(method), ctx_(ctx), stats_(stats), start_(std::chrono::steady_clock::now()) {}
-  grpc::Status Done(grpc::Status status) {
-    const double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
-            .count();
-    const char* code = v1::StatusCodeName(status.error_code());
-    log::Rpc(method_, ctx_->peer(), code, ms, status.ok() ? detail : status.error_message());
-    stats_.Record(method_, code, ms);
-    return status;
-  }
-  std::string detail;
-
- private:
-  const char* method_;
-  grpc::ServerContext* ctx_;
-  RpcStats& stats_;
-  std::chrono::steady_clock::time_point start_;
-};
 
 const grpc::Status kLoading(grpc::StatusCode::UNAVAILABLE,
                             "orthonetd is still loading its memory; retry shortly");
@@ -214,9 +192,8 @@ grpc::Status RecognizerService::Allow(const grpc::ServerContext* ctx, Role neede
   return access->Check(ctx, needed, method);
 }
 
-// An exception escaping a handler would end the daemon for every client: each RPC is guarded, and
-// whatever slipped through becomes INTERNAL with nothing applied beyond what was committed. The
-// handler also holds a pass of the shutdown gate while it runs; once shutdown began it is refused.
+// Each RPC runs guarded (rpc_guard.h: logged and counted whatever it returns or throws) and holds
+// a pass of the shutdown gate while it runs; once shutdown began it is refused.
 template <typename Handler>
 grpc::Status RecognizerService::Serve(const RpcPolicy& policy, grpc::ServerContext* ctx,
                                       Handler&& handler) {
@@ -226,25 +203,18 @@ grpc::Status RecognizerService::Serve(const RpcPolicy& policy, grpc::ServerConte
     stats_.Record(policy.method, "UNAVAILABLE", 0.0);
     return kShuttingDown;
   }
-  try {
-    RpcScope rpc(policy.method, ctx, stats_);
-    if (grpc::Status a = Allow(ctx, policy.role, policy.method); !a.ok()) return rpc.Done(a);
+  return GuardRpc(policy.method, ctx->peer(), stats_, [&](std::string& detail) -> grpc::Status {
+    if (grpc::Status a = Allow(ctx, policy.role, policy.method); !a.ok()) return a;
     if (policy.writes) {
-      if (Status w = db_.CheckWritable(); !w.ok()) return rpc.Done(ToGrpc(w));
+      if (Status w = db_.CheckWritable(); !w.ok()) return ToGrpc(w);
     }
     Call call;
     call.memory = memory_.load();
-    if (policy.needs_memory && !call.memory) return rpc.Done(kLoading);
+    if (policy.needs_memory && !call.memory) return kLoading;
     grpc::Status status = handler(call);
-    rpc.detail = std::move(call.detail);
-    return rpc.Done(std::move(status));
-  } catch (const std::exception& e) {
-    log::Error(std::string(policy.method) + ": unexpected exception: " + e.what());
-    return {grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what()};
-  } catch (...) {
-    log::Error(std::string(policy.method) + ": unexpected exception");
-    return {grpc::StatusCode::INTERNAL, "internal error"};
-  }
+    detail = std::move(call.detail);
+    return status;
+  });
 }
 
 template <typename Response>
