@@ -3,12 +3,15 @@
 #include "orthonet/core/geometry/visible_points.h"
 #include "orthonet/core/memory/category_label.h"
 #include "orthonet/core/status_macros.h"
+#include "request_limits.h"
 
 namespace orthonet {
 namespace {
 
 Status CheckRequestId(const std::string& id) {
-  if (id.size() > 128) return InvalidArgument("request_id is longer than 128 characters");
+  if (id.size() > kMaxNameLength) {
+    return InvalidArgument("request_id is longer than " + kMaxNameLengthText + " characters");
+  }
   return Status::Ok();
 }
 

@@ -10,6 +10,7 @@
 #include "orthonet/core/memory/category_label.h"
 #include "orthonet/v1/status_code_name.h"
 #include "proto_convert.h"
+#include "request_limits.h"
 #include "rpc_guard.h"
 #include "rpc_log.h"
 
@@ -57,7 +58,7 @@ std::string ClientName(const grpc::ServerContext* ctx) {
   const auto& md = ctx->client_metadata();
   auto it = md.find("orthonet-client");
   if (it != md.end())
-    return std::string(it->second.data(), std::min<std::size_t>(it->second.size(), 128));
+    return std::string(it->second.data(), std::min(it->second.size(), kMaxNameLength));
   return ctx->peer();
 }
 
@@ -487,7 +488,7 @@ grpc::Status RecognizerService::Backup(grpc::ServerContext* ctx, const v1::Backu
       std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &utc);
       name = std::string("orthonet-backup-") + stamp + ".db";
     }
-    const bool valid = name.size() <= 128 && name[0] != '.' &&
+    const bool valid = name.size() <= kMaxNameLength && name[0] != '.' &&
                        name.find_first_not_of(
                            "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
                            "0123456789._-") == std::string::npos;
@@ -495,7 +496,8 @@ grpc::Status RecognizerService::Backup(grpc::ServerContext* ctx, const v1::Backu
       return {grpc::StatusCode::INVALID_ARGUMENT,
               "file_name '" + name +
                   "' must be a plain file name: letters, digits and ._- only, no folders, "
-                  "not starting with '.', at most 128 characters"};
+                  "not starting with '.', at most " +
+                  kMaxNameLengthText + " characters"};
     }
     if (backup_dir_.empty()) {
       return {grpc::StatusCode::FAILED_PRECONDITION,
