@@ -2,4 +2,4 @@ add_executable(orthonet_eval_tests open_ended_protocol_test.cpp thin_cloud_test.
   scene_segmentation_accuracy_test.cpp classifier_evaluation_test.cpp)
 target_link_libraries(orthonet_eval_tests PRIVATE
   orthonet_evaluation orthonet_test_support orthonet_warnings GTest::gtest_main)
-gtest_discover_tests(orthonet_eval_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS eval TIMEOUT 60)
+gtest_discover_tests(orthonet_eval_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;eval" TIMEOUT 60)

@@ -1,3 +1,5 @@
+# The reliability tier: ctest -L reliability.
+set(ORTHONET_DAEMON_TEST_LABEL reliability)
 # Crash campaign (SIGKILL under concurrent teaching): CI-sized by default, see the file's header.
 orthonet_daemon_test(orthonet_crash_campaign crash_campaign_test.cpp
   orthonet_client orthonet_evaluation SQLite::SQLite3)
