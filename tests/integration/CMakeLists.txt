@@ -48,7 +48,8 @@ if(NODE_EXECUTABLE AND EXISTS ${PROJECT_SOURCE_DIR}/tests/node/node_modules)
   set_tests_properties(node_reflection_client PROPERTIES LABELS integration TIMEOUT 120)
   # Every `sh grpcurl` block of README.md (its one example) and of docs/api.md (the walkthrough),
   # run verbatim against a fresh daemon through a grpcurl-compatible client on the same reflection
-  # library, once with lowerCamelCase and once with proto JSON field names: the docs cannot drift.
+  # library, once with lowerCamelCase and once with proto JSON field names, and what each block
+  # prints is compared with the output the page shows for it: the docs cannot drift.
   add_test(NAME readme_grpcurl_examples
     COMMAND ${PROJECT_SOURCE_DIR}/tests/node/readme_examples.sh $<TARGET_FILE:orthonetd>
       ${PROJECT_SOURCE_DIR}/README.md ${ORTHONET_SHARED_DIR})
@@ -57,6 +58,10 @@ if(NODE_EXECUTABLE AND EXISTS ${PROJECT_SOURCE_DIR}/tests/node/node_modules)
     COMMAND ${PROJECT_SOURCE_DIR}/tests/node/readme_examples.sh $<TARGET_FILE:orthonetd>
       ${PROJECT_SOURCE_DIR}/docs/api.md ${ORTHONET_SHARED_DIR})
   set_tests_properties(api_grpcurl_examples PROPERTIES LABELS integration TIMEOUT 240)
+  # The comparison of printed and documented outputs, on made-up pages that must pass or fail.
+  add_test(NAME documented_output_comparison
+    COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/node/documented_output_test.py)
+  set_tests_properties(documented_output_comparison PROPERTIES LABELS unit TIMEOUT 60)
 else()
   message(WARNING "node or tests/node/node_modules missing: run 'npm ci --prefix tests/node' to "
                   "enable the reflection-client test")

@@ -18,8 +18,12 @@
 #     SHARED_DIR/datasets/mosd/learn/learn0.pcd (what the grpcurl walkthrough tells the reader to
 #     copy, in a block that is not marked grpcurl).
 # Each command is printed ("$ ..." and "> ..." for continuation lines) before it runs, then its
-# output (stdout and stderr). Exit status: 0 when every command succeeded in every run; 1
-# otherwise, with the daemon's log; 2 on bad usage.
+# output (stdout and stderr). What a block printed is then compared with the output the file
+# documents for it (the plain ``` block right after it, where there is one) by
+# documented_output.py: field names in either JSON spelling, run-to-run values (recent-view ids,
+# times, latencies, byte counts, paths) masked, "..." for what the documentation abridges; so a
+# stale documented answer fails. Exit status: 0 when every command succeeded and every
+# documented output matched in every run; 1 otherwise, with the daemon's log; 2 on bad usage.
 # A command that is meant to fail must be written so that it does not stop the script: either
 # `! grpcurl ...`, which is run as `(! grpcurl ...)` so that it must really fail (bash's set -e
 # ignores a command negated with `!`), or `grpcurl ... || true`, which may fail or not.
@@ -43,9 +47,14 @@ if [ "${1:-}" = "--run" ]; then
   names=${ORTHONET_GRPCURL_JSON_NAMES:-camel}
   echo "readme_examples: running $(cat "$work/count") grpcurl block(s) from $(cat "$work/readme") against $target, JSON names: $names"
   status=0
-  (cd "$work/cwd" && PATH="$work/bin:$PATH" bash "$work/run.sh") || status=$?
+  rm -rf "$work/out"
+  mkdir "$work/out"
+  (cd "$work/cwd" && ORTHONET_DOC_OUT="$work/out" PATH="$work/bin:$PATH" bash "$work/run.sh") || status=$?
   if [ "$status" -eq 0 ]; then
-    echo "PASS readme examples ($names JSON names): $(cat "$work/count") grpcurl block(s) ran"
+    python3 "$here/documented_output.py" "$(cat "$work/readme")" "$work/out" || status=$?
+  fi
+  if [ "$status" -eq 0 ]; then
+    echo "PASS readme examples ($names JSON names): $(cat "$work/count") grpcurl block(s) ran, their documented outputs match"
   else
     echo "FAIL readme examples ($names JSON names, status $status)"
   fi
@@ -100,13 +109,15 @@ complete() {
 }
 
 script=$work/examples.sh
+# Each command's output goes to $ORTHONET_DOC_OUT/command.txt, is then printed (fd 3, the
+# console) and appended to LINE.txt, what its block printed (documented_output.py compares it).
 {
   echo 'set -euo pipefail'
-  echo 'exec 2>&1'
+  echo 'exec 3>&1 2>&1'
   echo 'readme_line=0'
   # shellcheck disable=SC2016 # expanded when the trap fires, in the examples' shell
   printf 'readme_file=%q\n' "${readme##*/}"
-  printf 'trap %q ERR\n' 'echo "FAIL: the command above ($readme_file block at line $readme_line) exited with status $?"'
+  printf 'trap %q ERR\n' 'status=$?; exec >&3 2>&3; cat "$ORTHONET_DOC_OUT/command.txt"; echo "FAIL: the command above ($readme_file block at line $readme_line) exited with status $status"'
 } >"$script"
 
 count=0
@@ -130,7 +141,9 @@ while IFS= read -r -d $'\036' record; do
         while IFS= read -r p; do printf ' %q' "$prefix$p"; prefix='> '; done <<<"${acc%$'\n'}"
         # bash's set -e ignores a command negated with "!", so a line "! grpcurl ..."
         # (a request meant to fail) runs in a subshell, whose status set -e does check.
-        if [[ $acc = '!'[[:space:]]* ]]; then printf '\n(\n%s)\n' "$acc"; else printf '\n%s' "$acc"; fi
+        printf '\nexec >"$ORTHONET_DOC_OUT/command.txt" 2>&1\n'
+        if [[ $acc = '!'[[:space:]]* ]]; then printf '(\n%s)\n' "$acc"; else printf '%s' "$acc"; fi
+        printf 'exec >&3 2>&3\ntee -a "$ORTHONET_DOC_OUT/%s.txt" <"$ORTHONET_DOC_OUT/command.txt"\n' "$line"
       } >>"$script"
     fi
     acc=''
