@@ -1,24 +1,33 @@
-# orthonet_server: the daemon's parts (config, the RPC service and its pipeline, recognition,
-# the learned memory and its classifier head, health, housekeeping, systemd notifications);
-# wires core, storage and the generated gRPC service. orthonetd is its main(); the server tests link the library.
+# orthonet_server: the daemon's parts in three rooms, each depending only on those below it:
+#   rpc/     the orthonet.v1 service (handlers that translate and call the app, all proto
+#            conversion, the RPC policy table, the guard, statistics, tokens, health, the
+#            shutdown gate);
+#   app/     what the daemon does on core and storage types (RecognitionPipeline, LearnedMemory
+#            and its ClassifierHead, Operations: reads, backup, training, re-encode, copy);
+#   daemon/  the process (main, configuration, signals, TLS, systemd, housekeeping).
+# orthonetd is daemon/main.cpp; the server tests link the library.
 find_package(nlohmann_json 3 REQUIRED)
 add_library(orthonet_server
-  access_control.cpp
-  classifier_head.cpp
-  classifier_mode.cpp
-  config.cpp
-  health_service.cpp
-  housekeeping.cpp
-  learned_memory.cpp
-  model_locator.cpp
-  proto_convert.cpp
-  recent_views.cpp
-  recognition.cpp
-  recognizer_service.cpp
-  request_gate.cpp
-  rpc_log.cpp
-  rpc_stats.cpp
-  systemd_notify.cpp)
+  app/classifier_head.cpp
+  app/classifier_mode.cpp
+  app/learned_memory.cpp
+  app/log.cpp
+  app/operations.cpp
+  app/recent_views.cpp
+  app/recognition_pipeline.cpp
+  app/stored_view_cloud.cpp
+  rpc/access_control.cpp
+  rpc/health_service.cpp
+  rpc/proto_convert.cpp
+  rpc/recognizer_service.cpp
+  rpc/request_gate.cpp
+  rpc/rpc_stats.cpp
+  daemon/config.cpp
+  daemon/housekeeping.cpp
+  daemon/model_locator.cpp
+  daemon/signals.cpp
+  daemon/systemd_notify.cpp
+  daemon/tls_credentials.cpp)
 target_include_directories(orthonet_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # sd_notify for Type=notify and the watchdog (Debian libsystemd-dev).
 find_package(PkgConfig REQUIRED)
@@ -29,6 +38,6 @@ target_link_libraries(orthonet_server
          spdlog::spdlog Threads::Threads
   PRIVATE orthonet_warnings PkgConfig::LIBSYSTEMD nlohmann_json::nlohmann_json)
 
-add_executable(orthonetd main.cpp)
+add_executable(orthonetd daemon/main.cpp)
 target_link_libraries(orthonetd PRIVATE orthonet_server orthonet_warnings gRPC::grpc++_reflection)
 install(TARGETS orthonetd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

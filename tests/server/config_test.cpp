@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "config.h"
+#include "daemon/config.h"
 
 namespace orthonet {
 namespace {

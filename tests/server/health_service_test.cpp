@@ -1,6 +1,6 @@
 // orthonetd's health service, served for real on a loopback port: NOT_SERVING from the first
 // instant (gRPC's built-in one starts SERVING), Watch follows Set() and ends at Shutdown().
-#include "health_service.h"
+#include "rpc/health_service.h"
 
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>

@@ -3,7 +3,7 @@
 // descriptors. One writes, the other catches up change by change (teach, rename, delete, forget),
 // ends at the writer's version, and a store replaced by an older memory is read again, not
 // skipped.
-#include "learned_memory.h"
+#include "app/learned_memory.h"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>

@@ -1,6 +1,6 @@
 // Where orthonetd finds its CNN model: the configured path alone when set, else the first folder
 // holding the default file; a miss names every place it looked and the way out (encoder = good).
-#include "model_locator.h"
+#include "daemon/model_locator.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

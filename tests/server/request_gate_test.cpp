@@ -1,6 +1,6 @@
 // The gate the daemon's shutdown waits on: it must count exactly the handlers that hold a pass
 // and let nothing new in once closed.
-#include "request_gate.h"
+#include "rpc/request_gate.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // GuardRpc: an RPC body's answer, error or exception is counted in GetStats's figures alike.
-#include "rpc_guard.h"
+#include "rpc/rpc_guard.h"
 
 #include <stdexcept>
 

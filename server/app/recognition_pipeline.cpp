@@ -1,0 +1,310 @@
+#include "app/recognition_pipeline.h"
+
+#include "app/request_limits.h"
+#include "app/stored_view_cloud.h"
+#include "orthonet/core/geometry/visible_points.h"
+#include "orthonet/core/memory/category_label.h"
+#include "orthonet/core/status_macros.h"
+
+namespace orthonet {
+namespace {
+
+Status CheckRequestId(const std::string& id) {
+  if (id.size() > kMaxNameLength) {
+    return InvalidArgument("request_id is longer than " + kMaxNameLengthText + " characters");
+  }
+  return Status::Ok();
+}
+
+// config's neighbours and vote_rule; "auto" (unset) takes the encoder's.
+NeighbourRule ResolveNeighbourRule(const ServerConfig& config, const Encoder& encoder) {
+  NeighbourRule rule = encoder.default_neighbour_rule();
+  if (config.neighbours) rule.neighbours = *config.neighbours;
+  if (config.vote_rule) rule.vote = *config.vote_rule;
+  return rule;
+}
+
+}  // namespace
+
+RecognitionPipeline::RecognitionPipeline(const ServerConfig& config, const Encoder& encoder,
+                                         const BatchingEncoder* queue)
+    : config_(config),
+      encoder_(encoder),
+      queue_(queue),
+      rule_(ResolveNeighbourRule(config, encoder)),
+      unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
+      recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)) {}
+
+Status RecognitionPipeline::RoomInQueue(std::size_t objects) const {
+  return queue_ ? queue_->CheckRoom(objects) : Status::Ok();
+}
+
+StatusOr<PreparedObject> RecognitionPipeline::Prepare(const CloudSource& cloud) const {
+  ORTHONET_ASSIGN_OR_RETURN(PointCloud decoded, cloud());
+  return PrepareObject(std::move(decoded), config_.limits, config_.cleanup, config_.frame);
+}
+
+std::shared_ptr<NewView> RecognitionPipeline::MakeView(const PreparedObject& object,
+                                                       Descriptor descriptor) {
+  auto view = std::make_shared<NewView>();
+  view->descriptor = std::move(descriptor);
+  const PointCloud& received = object.as_received();  // stored as received (see PreparedObject)
+  view->xyz = CloudToXyz(received);
+  for (const auto& c : received.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
+  view->frame_id = received.frame_id;
+  return view;
+}
+
+StatusOr<std::vector<Descriptor>> RecognitionPipeline::Encode(
+    const Caller& caller, BatchingEncoder::Arrival& arrival,
+    std::span<const PreparedObject* const> objects) const {
+  if (queue_) return queue_->Submit(objects, caller.deadline, &arrival);
+  return encoder_.EncodeBatchBefore(objects, caller.deadline);
+}
+
+StatusOr<std::vector<Descriptor>> RecognitionPipeline::EncodeToStore(
+    const Caller& caller, BatchingEncoder::Arrival& arrival,
+    std::span<const PreparedObject* const> objects, StoredFrames frames,
+    std::span<const Descriptor* const> own) const {
+  return EncodeForMemory(
+      objects, frames,
+      [&](std::span<const PreparedObject* const> all) { return Encode(caller, arrival, all); },
+      own);
+}
+
+ObjectAnswer RecognitionPipeline::Answer(const LearnedMemory& memory, const PreparedObject& object,
+                                         Descriptor descriptor, std::size_t top_k) {
+  std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor));
+  ObjectAnswer out;
+  out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
+                                       rule_.neighbours, rule_.vote, &out.memory_version);
+  // The head decides among its own categories; a category taught after its training (the
+  // memory's answer is one it does not know) and an unknown object stay the memory's.
+  Classification& c = out.classification;
+  if (config_.classifier != ClassifierMode::kMemory && c.known) {
+    if (std::optional<HeadDecision> d = memory.head().Decide(view->descriptor, c.category)) {
+      c.category = d->category;
+      c.confidence = d->probability;
+      out.head_decided = true;
+      out.head_probability = d->probability;
+    }
+  }
+  out.frame = object.frame;
+  out.frame_id = object.cloud.frame_id;
+  out.points = object.as_received().size();
+  out.points_used = object.cloud.size();
+  out.view_id = recent_.Put(std::move(view));
+  return out;
+}
+
+Status RecognitionPipeline::CheckHead(const LearnedMemory& memory) const {
+  if (config_.classifier != ClassifierMode::kHead || memory.head().ready()) return Status::Ok();
+  const std::string problem = memory.head().status().problem;
+  return FailedPrecondition(
+      "classifier = head but no trained head is loaded" +
+      (problem.empty() ? std::string() : " (" + problem + ")") +
+      ": call TrainClassifier, or run with classifier = auto to let the memory answer meanwhile");
+}
+
+StatusOr<ObjectAnswer> RecognitionPipeline::Recognize(const LearnedMemory& memory,
+                                                      const CloudSource& cloud, std::size_t top_k,
+                                                      const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(CheckHead(memory));
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
+  BatchingEncoder::Arrival arrival(queue_);
+  ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
+  const PreparedObject* one[] = {&object};
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptor, Encode(caller, arrival, one));
+  return Answer(memory, object, std::move(descriptor.front()), top_k);
+}
+
+StatusOr<SceneAnswer> RecognitionPipeline::RecognizeScene(const LearnedMemory& memory,
+                                                          const CloudSource& scene,
+                                                          const SceneOptions& options,
+                                                          std::size_t top_k, const Caller& caller) {
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
+  ORTHONET_RETURN_IF_ERROR(CheckHead(memory));
+  // A full queue refuses before the scene is even decoded; its objects are counted once known.
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
+  SceneAnswer out;
+  out.memory_version = memory.version();
+  auto t0 = Clock::now();
+  ORTHONET_ASSIGN_OR_RETURN(PointCloud cloud, scene());
+  out.scene_points = cloud.size();
+  out.decode_ms = ms(t0);
+  ORTHONET_ASSIGN_OR_RETURN(out.segmentation, SegmentScene(cloud, options));
+  std::vector<SceneObject> segments = std::move(out.segmentation.objects);
+  out.segmentation.objects.clear();
+  if (segments.empty()) return out;
+
+  t0 = Clock::now();
+  std::vector<PreparedObject> objects;
+  std::vector<std::vector<std::uint32_t>> indices;
+  const CleanupOptions cleanup = SceneObjectCleanup(config_.cleanup);
+  for (SceneObject& segment : segments) {
+    StatusOr<PreparedObject> object =
+        PrepareObject(std::move(segment.cloud), config_.limits, cleanup, config_.frame);
+    if (!object.ok()) {
+      ++out.refused;
+      continue;
+    }
+    objects.push_back(std::move(object).value());
+    indices.push_back(std::move(segment.indices));
+  }
+  out.prepare_ms = ms(t0);
+  if (objects.empty()) {
+    out.segmentation.diagnosis = std::to_string(out.refused) +
+                                 " clusters were found above the table, but none could be "
+                                 "described as an object (too few points, or a line of points)";
+    return out;
+  }
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(objects.size()));
+  BatchingEncoder::Arrival arrival(queue_);
+  std::vector<const PreparedObject*> batch;
+  for (const PreparedObject& o : objects) batch.push_back(&o);
+  t0 = Clock::now();
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptors, Encode(caller, arrival, batch));
+  out.encode_ms = ms(t0);
+  t0 = Clock::now();
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    out.objects.push_back(
+        {Answer(memory, objects[i], std::move(descriptors[i]), top_k), std::move(indices[i])});
+  }
+  out.classify_ms = ms(t0);
+  return out;
+}
+
+StatusOr<InsertResult> RecognitionPipeline::Store(LearnedMemory& memory,
+                                                  const std::string& category, ViewSource source,
+                                                  std::vector<NewView> views,
+                                                  const std::string& request_id,
+                                                  const Caller& caller) const {
+  // A request whose deadline has passed is not applied: the caller has stopped waiting.
+  if (caller.cancelled() || std::chrono::steady_clock::now() > caller.deadline) {
+    return DeadlineExceeded("deadline passed before the views were stored");
+  }
+  return memory.Store(category, source, views, caller.client, request_id);
+}
+
+StatusOr<InsertResult> RecognitionPipeline::Teach(LearnedMemory& memory,
+                                                  const std::string& category,
+                                                  std::span<const CloudSource> views,
+                                                  const std::string& request_id,
+                                                  const Caller& caller, std::size_t camera_views,
+                                                  std::span<const std::string> view_ids) {
+  ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
+  if (camera_views > kMaxCameraViews) {
+    return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
+                           std::to_string(kMaxCameraViews));
+  }
+  ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
+  if (views.empty() && view_ids.empty()) {
+    return InvalidArgument("views and view_ids are empty; send at least one view");
+  }
+  if (views.size() + view_ids.size() > config_.max_views_per_request) {
+    return InvalidArgument("too many views (" + std::to_string(views.size() + view_ids.size()) +
+                           "); at most " + std::to_string(config_.max_views_per_request) +
+                           " per Teach, split them over several calls");
+  }
+  // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
+  // forward for all views, in all their stored frames).
+  const StoredFrames frames = memory.frames();
+  // Recent views are taught from their clouds as received (stored with the view), framed again.
+  std::vector<CloudSource> sources(views.begin(), views.end());
+  for (const std::string& id : view_ids) {
+    std::shared_ptr<const NewView> recent = recent_.Get(id);
+    if (!recent) {
+      return NotFound("view_id '" + id + "' is unknown or has expired (recent views are kept " +
+                      std::to_string(config_.recent_views_ttl_seconds) +
+                      " s); recognize the object again or send its cloud (nothing was stored)");
+    }
+    sources.push_back([recent]() -> StatusOr<PointCloud> {
+      return CloudOfView(recent->xyz, recent->rgb, recent->frame_id);
+    });
+  }
+  ORTHONET_RETURN_IF_ERROR(RoomInQueue(sources.size() * (1 + camera_views) * FrameCount(frames)));
+  BatchingEncoder::Arrival arrival(queue_);
+  std::vector<PreparedObject> objects;
+  objects.reserve(sources.size() * (1 + camera_views));
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    StatusOr<PreparedObject> object = Prepare(sources[i]);
+    if (!object.ok()) {
+      const std::string which = i < views.size()
+                                    ? "views[" + std::to_string(i) + "]"
+                                    : "view_ids[" + std::to_string(i - views.size()) + "]";
+      return Status(object.status().code(),
+                    which + ": " + object.status().message() + " (nothing was stored)");
+    }
+    objects.push_back(std::move(object).value());
+  }
+  const std::size_t sent = objects.size();
+  const CleanupOptions cut_cleanup = CutViewCleanup(config_.cleanup);
+  for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
+    const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
+    for (const Eigen::Vector3d& eye :
+         HemisphereViewpoints(whole, camera_views, 3.0, config_.frame.above())) {
+      StatusOr<PreparedObject> seen =
+          PrepareObject(VisiblePart(whole, eye), config_.limits, cut_cleanup, config_.frame);
+      if (seen.ok()) objects.push_back(std::move(seen).value());
+    }
+  }
+  std::vector<const PreparedObject*> batch;
+  for (const PreparedObject& o : objects) batch.push_back(&o);
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptors,
+                            EncodeToStore(caller, arrival, batch, frames));
+  std::vector<NewView> stored;
+  stored.reserve(objects.size());
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    stored.push_back(std::move(*MakeView(objects[i], std::move(descriptors[i]))));
+  }
+  return Store(memory, category, ViewSource::kTeach, std::move(stored), request_id, caller);
+}
+
+StatusOr<InsertResult> RecognitionPipeline::Correct(
+    LearnedMemory& memory, const std::string& category, const std::string& view_id,
+    const CloudSource* cloud, const std::string& request_id, const Caller& caller) {
+  ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
+  ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
+  const StoredFrames frames = memory.frames();
+  std::shared_ptr<const NewView> recent;
+  if (!view_id.empty()) {
+    recent = recent_.Get(view_id);
+    if (!recent && !cloud) {
+      return NotFound(
+          "view_id '" + view_id + "' is unknown or has expired (recent views are kept " +
+          std::to_string(config_.recent_views_ttl_seconds) + " s); resend the object in cloud");
+    }
+  } else if (!cloud) {
+    return InvalidArgument("give the view_id of a recent Recognize or the object's cloud");
+  }
+  std::vector<NewView> views;
+  if (recent && frames == StoredFrames::kObject) {
+    views.push_back(*recent);  // its Recognize encoded it in its own frame: what is stored
+  } else {
+    // A recent view holds only its own frame's descriptor; under more stored frames its cloud
+    // (validated by its Recognize) is framed again the same way and encoded in the other frames.
+    const std::size_t encodes = FrameCount(frames) - (recent ? 1 : 0);
+    ORTHONET_RETURN_IF_ERROR(RoomInQueue(encodes));
+    BatchingEncoder::Arrival arrival(queue_);
+    StatusOr<PreparedObject> object =
+        recent ? PrepareObject(CloudOfView(recent->xyz, recent->rgb, recent->frame_id),
+                               config_.limits, config_.cleanup, config_.frame)
+               : Prepare(*cloud);
+    if (!object.ok()) return object.status();
+    const PreparedObject* one[] = {&*object};
+    const Descriptor* own[] = {recent ? &recent->descriptor : nullptr};
+    ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> d,
+                              EncodeToStore(caller, arrival, one, frames, own));
+    if (recent) {  // its xyz, colours and frame_id, with the descriptors of every frame
+      views.push_back(NewView{std::move(d.front()), recent->xyz, recent->rgb, recent->frame_id});
+    } else {
+      views.push_back(std::move(*MakeView(*object, std::move(d.front()))));
+    }
+  }
+  return Store(memory, category, ViewSource::kCorrect, std::move(views), request_id, caller);
+}
+
+}  // namespace orthonet

@@ -1,0 +1,396 @@
+#include "rpc/proto_convert.h"
+
+#include <cmath>
+
+#include "orthonet/core/classifier/descriptor_classifier.h"
+#include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/sensors/depth_image.h"
+#include "orthonet/core/sensors/point_cloud2.h"
+
+namespace orthonet {
+namespace {
+
+void Set(const Eigen::Vector3d& v, v1::Vector3* out) {
+  out->set_x(v.x());
+  out->set_y(v.y());
+  out->set_z(v.z());
+}
+
+StatusOr<PointCloud> DepthFromProto(const v1::DepthImage& msg, bool organized) {
+  DepthImage image;
+  image.width = msg.width();
+  image.height = msg.height();
+  image.encoding = msg.encoding();
+  image.is_bigendian = msg.is_bigendian();
+  image.step = msg.step();
+  image.data = msg.data();
+  image.fx = msg.fx();
+  image.fy = msg.fy();
+  image.cx = msg.cx();
+  image.cy = msg.cy();
+  image.crop_x = msg.crop_x();
+  image.crop_y = msg.crop_y();
+  image.mask = msg.mask();
+  image.rgb = msg.rgb();
+  image.min_depth = msg.min_depth();
+  image.max_depth = msg.max_depth();
+  return CloudFromDepthImage(image, 16'000'000, organized);
+}
+
+StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg, bool organized) {
+  PointCloud2Layout layout;
+  layout.height = msg.height();
+  layout.width = msg.width();
+  for (const v1::PointField& f : msg.fields()) {
+    if (f.datatype() > 255) {
+      return InvalidArgument("point_cloud2 field '" + f.name() + "' has datatype " +
+                             std::to_string(f.datatype()) +
+                             "; sensor_msgs/PointField's are 1 to 8");
+    }
+    layout.fields.push_back(
+        {f.name(), f.offset(), static_cast<std::uint8_t>(f.datatype()), f.count()});
+  }
+  layout.is_bigendian = msg.is_bigendian();
+  layout.point_step = msg.point_step();
+  layout.row_step = msg.row_step();
+  layout.data = msg.data();
+  layout.is_dense = msg.is_dense();
+  return CloudFromPointCloud2(layout, 16'000'000, organized);
+}
+
+}  // namespace
+
+StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg, bool organized) {
+  const bool has_xyz = msg.xyz_size() > 0, has_pcd = !msg.pcd().empty();
+  const bool has_depth = msg.has_depth(), has_pc2 = msg.has_point_cloud2();
+  if (has_xyz + has_pcd + has_depth + has_pc2 > 1) {
+    return InvalidArgument(
+        "cloud has more than one of xyz, pcd, depth and point_cloud2 set; send one of them");
+  }
+  if ((has_depth || has_pc2) && !msg.rgb().empty()) {
+    return InvalidArgument(
+        "rgb is only read with xyz; a depth image has its own rgb, a point_cloud2 its rgb field");
+  }
+  PointCloud cloud;
+  if (has_depth || has_pc2) {
+    StatusOr<PointCloud> decoded = has_depth ? DepthFromProto(msg.depth(), organized)
+                                             : PointCloud2FromProto(msg.point_cloud2(), organized);
+    if (!decoded.ok()) return decoded.status();
+    cloud = std::move(decoded).value();
+  } else if (has_pcd) {
+    if (!msg.rgb().empty()) {
+      return InvalidArgument("rgb is only read with xyz; a PCD file carries its own colour fields");
+    }
+    StatusOr<PointCloud> decoded = DecodePcd(msg.pcd());
+    if (!decoded.ok()) return decoded.status();
+    cloud = std::move(decoded).value();
+  } else {
+    if (msg.xyz_size() % 3 != 0) {
+      return InvalidArgument("xyz has " + std::to_string(msg.xyz_size()) +
+                             " values, not a multiple of 3 (x, y, z per point)");
+    }
+    cloud = CloudFromXyz(msg.xyz().data(), static_cast<std::size_t>(msg.xyz_size()));
+    const std::string& rgb = msg.rgb();
+    if (!rgb.empty()) {
+      if (rgb.size() != cloud.size() * 3) {
+        return InvalidArgument("rgb has " + std::to_string(rgb.size()) + " bytes for " +
+                               std::to_string(cloud.size()) +
+                               " points; send 3 bytes (r, g, b) per point or none");
+      }
+      cloud.rgb.resize(cloud.size());
+      for (std::size_t i = 0; i < cloud.size(); ++i) {
+        for (int k = 0; k < 3; ++k) cloud.rgb[i][k] = static_cast<std::uint8_t>(rgb[3 * i + k]);
+      }
+    }
+  }
+  cloud.frame_id = msg.frame_id();
+  return cloud;
+}
+
+void FillPose(const ReferenceFrame& frame, const std::string& frame_id, v1::Pose* pose) {
+  Set(frame.origin, pose->mutable_position());
+  Eigen::Quaterniond q = frame.orientation();
+  // q and -q are the same rotation: report the one with w >= 0 (and no negative zeros).
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  q.coeffs() += Eigen::Vector4d::Zero();
+  pose->mutable_orientation()->set_x(q.x());
+  pose->mutable_orientation()->set_y(q.y());
+  pose->mutable_orientation()->set_z(q.z());
+  pose->mutable_orientation()->set_w(q.w());
+  Set(frame.size(), pose->mutable_size());
+  Set(frame.box_center(), pose->mutable_box_center());
+  pose->set_frame_id(frame_id);
+}
+
+StatusOr<SceneOptions> SceneOptionsFromProto(const v1::SceneOptions& msg,
+                                             const SceneOptions& configured) {
+  SceneOptions o = configured;
+  auto finite = [](float v) { return std::isfinite(v) && v >= 0; };
+  if (msg.max_objects() > 0) {
+    if (msg.max_objects() > configured.max_objects) {
+      return InvalidArgument(
+          "options.max_objects is " + std::to_string(msg.max_objects()) +
+          "; at most scene_max_objects = " + std::to_string(configured.max_objects));
+    }
+    o.max_objects = msg.max_objects();
+  }
+  if (!finite(msg.min_object_size()) || !finite(msg.max_object_size())) {
+    return InvalidArgument("options.min_object_size and max_object_size must be >= 0 (0: config)");
+  }
+  if (msg.min_object_size() > 0) o.min_object_size = msg.min_object_size();
+  if (msg.max_object_size() > 0) o.max_object_size = msg.max_object_size();
+  if (o.min_object_size >= o.max_object_size) {
+    return InvalidArgument("options: min_object_size must be below max_object_size");
+  }
+  if (msg.min_object_points() > 0) o.min_object_points = msg.min_object_points();
+  if (o.min_object_points > o.max_object_points) {
+    return InvalidArgument("options.min_object_points is above scene_max_object_points");
+  }
+  if (msg.has_roi_min() != msg.has_roi_max()) {
+    return InvalidArgument("options: give both roi_min and roi_max, or neither");
+  }
+  if (msg.has_roi_min()) {
+    const Eigen::Vector3f lo(static_cast<float>(msg.roi_min().x()),
+                             static_cast<float>(msg.roi_min().y()),
+                             static_cast<float>(msg.roi_min().z()));
+    const Eigen::Vector3f hi(static_cast<float>(msg.roi_max().x()),
+                             static_cast<float>(msg.roi_max().y()),
+                             static_cast<float>(msg.roi_max().z()));
+    if (!lo.allFinite() || !hi.allFinite() || !(lo.array() <= hi.array()).all()) {
+      return InvalidArgument("options: the region of interest needs finite roi_min <= roi_max");
+    }
+    o.roi_min = lo;
+    o.roi_max = hi;
+  }
+  if (msg.has_plane()) {
+    const Eigen::Vector4f p(msg.plane().a(), msg.plane().b(), msg.plane().c(), msg.plane().d());
+    if (!p.allFinite() || p.head<3>().norm() == 0) {
+      return InvalidArgument("options.plane needs a finite, non-zero normal (a, b, c)");
+    }
+    o.plane = p;
+  }
+  return o;
+}
+
+void FillPlane(const Eigen::Vector4f& plane, v1::Plane* out) {
+  out->set_a(plane[0]);
+  out->set_b(plane[1]);
+  out->set_c(plane[2]);
+  out->set_d(plane[3]);
+}
+
+namespace {
+
+grpc::StatusCode ToGrpc(StatusCode code) {
+  switch (code) {
+    case StatusCode::kOk:
+      return grpc::StatusCode::OK;
+    case StatusCode::kInvalidArgument:
+      return grpc::StatusCode::INVALID_ARGUMENT;
+    case StatusCode::kNotFound:
+      return grpc::StatusCode::NOT_FOUND;
+    case StatusCode::kAlreadyExists:
+      return grpc::StatusCode::ALREADY_EXISTS;
+    case StatusCode::kFailedPrecondition:
+      return grpc::StatusCode::FAILED_PRECONDITION;
+    case StatusCode::kResourceExhausted:
+      return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case StatusCode::kDeadlineExceeded:
+      return grpc::StatusCode::DEADLINE_EXCEEDED;
+    case StatusCode::kUnavailable:
+      return grpc::StatusCode::UNAVAILABLE;
+    case StatusCode::kInternal:
+      return grpc::StatusCode::INTERNAL;
+    case StatusCode::kCancelled:
+      return grpc::StatusCode::CANCELLED;
+  }
+  return grpc::StatusCode::UNKNOWN;
+}
+
+}  // namespace
+
+grpc::Status ToGrpc(const Status& s) {
+  return s.ok() ? grpc::Status::OK : grpc::Status(ToGrpc(s.code()), s.message());
+}
+
+void FillRecognition(const ObjectAnswer& r, v1::RecognizeResponse* resp) {
+  const Classification& c = r.classification;
+  resp->set_category(c.category);
+  resp->set_known(c.known);
+  resp->set_distance(c.distance);
+  resp->set_confidence(c.confidence);
+  resp->set_novelty(c.novelty);
+  for (const Neighbour& n : c.candidates) {
+    v1::Candidate* cand = resp->add_candidates();
+    cand->set_category(n.category);
+    cand->set_distance(n.distance);
+    cand->set_nearest_view(n.view_id);
+  }
+  FillPose(r.frame, r.frame_id, resp->mutable_pose());
+  resp->set_view_id(r.view_id);
+  resp->set_decided_by(r.head_decided ? v1::DECIDER_HEAD : v1::DECIDER_MEMORY);
+  resp->set_head_probability(r.head_probability);
+}
+
+void FillScene(const SceneAnswer& r, bool return_indices, v1::RecognizeSceneResponse* resp) {
+  const SceneSegmentation& s = r.segmentation;
+  FillPlane(s.plane.coefficients, resp->mutable_plane());
+  resp->set_plane_inliers(s.plane.inliers);
+  resp->set_plane_given(s.plane.given);
+  for (const SceneAnswer::Object& o : r.objects) {
+    v1::SceneObject* out = resp->add_objects();
+    FillRecognition(o.recognized, out->mutable_recognition());
+    out->set_points(static_cast<std::uint32_t>(o.indices.size()));
+    if (return_indices) out->mutable_indices()->Add(o.indices.begin(), o.indices.end());
+  }
+  resp->set_diagnosis(s.diagnosis);
+  resp->set_memory_version(r.memory_version);
+  resp->set_scene_points(r.scene_points);
+  resp->set_finite_points(s.finite_points);
+  resp->set_above_points(s.above_points);
+  resp->set_too_small(static_cast<std::uint32_t>(s.too_small));
+  resp->set_too_large(static_cast<std::uint32_t>(s.too_large));
+  resp->set_beyond_max(static_cast<std::uint32_t>(s.beyond_max));
+  resp->set_refused(static_cast<std::uint32_t>(r.refused));
+  resp->set_organized(s.organized);
+  v1::SceneTimings* t = resp->mutable_timings();
+  t->set_decode_ms(r.decode_ms);
+  t->set_filter_ms(s.timings.filter_ms);
+  t->set_plane_ms(s.timings.plane_ms);
+  t->set_above_ms(s.timings.above_ms);
+  t->set_cluster_ms(s.timings.cluster_ms);
+  t->set_prepare_ms(r.prepare_ms);
+  t->set_encode_ms(r.encode_ms);
+  t->set_classify_ms(r.classify_ms);
+}
+
+void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info) {
+  info->set_name(c.name);
+  info->set_views(c.views);
+  info->set_taught_views(c.taught_views);
+  info->set_corrected_views(c.corrected_views);
+  info->set_created_at(c.created_at);
+  info->set_updated_at(c.updated_at);
+}
+
+void FillViewInfo(const ViewRecord& v, v1::ViewInfo* info) {
+  info->set_id(v.id);
+  info->set_source(ViewSourceName(v.source));
+  info->set_points(v.points);
+  info->set_frame_id(v.frame_id);
+  info->set_client(v.client);
+  info->set_request_id(v.request_id);
+  info->set_created_at(v.created_at);
+  info->set_encoder_fingerprint(v.encoder);
+}
+
+void FillClassifierInfo(ClassifierMode mode, const ClassifierHead& head,
+                        v1::GetClassifierInfoResponse* resp) {
+  const HeadStatus s = head.status();
+  resp->set_mode(ClassifierModeName(mode));
+  resp->set_ready(s.ready);
+  resp->set_training(s.training);
+  resp->set_epoch(static_cast<std::uint32_t>(s.progress.epoch));
+  resp->set_epochs(static_cast<std::uint32_t>(s.progress.epochs));
+  resp->set_loss(s.progress.loss);
+  resp->set_train_accuracy(s.progress.train_accuracy);
+  if (s.record) {
+    resp->set_trained_views(s.record->views);
+    resp->set_trained_last_view_id(s.record->last_view_id);
+    resp->set_encoder_fingerprint(s.record->encoder);
+    for (const std::string& c : s.record->categories) resp->add_categories(c);
+    resp->set_trained_at(s.record->trained_at);
+    resp->set_report(s.record->report);
+  }
+  resp->set_train_seconds(s.train_seconds);
+  resp->set_problem(s.problem);
+  resp->set_module_path(ClassifierModulePath());
+}
+
+ClassifierTrainingRequest TrainingRequestFromProto(const v1::TrainClassifierRequest& req) {
+  ClassifierTrainingRequest out;
+  out.linear = req.linear();
+  out.hidden_layers.assign(req.hidden_layers().begin(), req.hidden_layers().end());
+  out.epochs = req.epochs();
+  out.learning_rate = req.learning_rate();
+  out.seed = req.seed();
+  out.frames = req.frames();
+  out.wait = req.wait();
+  return out;
+}
+
+void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp) {
+  const ServerConfig& config = in.config;
+  const LearnedMemory& memory = in.memory;
+  const MemoryCounts counts = memory.Counts();
+  resp->set_categories(counts.categories);
+  resp->set_views(counts.views);
+  resp->set_encoder(in.encoder.name());
+  resp->set_encoder_fingerprint(memory.fingerprint());
+  resp->set_stored_frames(StoredFramesName(memory.frames()));
+  resp->set_descriptor_size(static_cast<std::uint32_t>(in.encoder.dimension()));
+  resp->set_distance(DistanceName(config.distance));
+  resp->set_unknown_distance(in.recognition.unknown_distance());
+  resp->set_novelty_threshold(memory.novelty_threshold());
+  resp->set_scene_max_points(config.scene.max_points);
+  resp->set_schema_version(static_cast<std::uint32_t>(in.store.schema_version));
+  resp->set_database_path(in.store.path);
+  resp->set_database_bytes(in.store.bytes);
+  resp->set_min_points(static_cast<std::uint32_t>(config.limits.min_points));
+  resp->set_max_points(static_cast<std::uint32_t>(config.limits.max_points));
+  resp->set_max_views_per_request(config.max_views_per_request);
+  resp->set_recent_views_capacity(config.recent_views);
+  resp->set_recent_views_ttl_seconds(config.recent_views_ttl_seconds);
+  resp->set_version(ORTHONET_VERSION);
+  resp->set_neighbours(static_cast<std::uint32_t>(in.recognition.rule().neighbours));
+  resp->set_vote_rule(VoteRuleName(in.recognition.rule().vote));
+  resp->set_backup_dir(in.backup_dir);
+  resp->set_memory_precision(PrecisionName(memory.search_options().precision));
+  resp->set_descriptor_ram_bytes(counts.views * memory.descriptor_bytes_per_view());
+  resp->set_search_threads(static_cast<std::uint32_t>(memory.search_options().threads));
+  resp->set_read_only(in.store.read_only);
+  resp->set_search_index(SearchIndexName(memory.search_options().index));
+  resp->set_index_lists(static_cast<std::uint32_t>(memory.index_lists()));
+  resp->set_index_probe(static_cast<std::uint32_t>(memory.search_options().index_probe));
+  resp->set_memory_version(memory.version());
+  resp->set_database_backend(in.store.backend);
+  resp->set_store_problem(in.store_problem);
+}
+
+void FillStats(const RpcStats& stats, const LearnedMemory* memory, std::uint64_t database_bytes,
+               const BatchingEncoder* queue, v1::GetStatsResponse* resp) {
+  resp->set_uptime_seconds(stats.uptime_seconds());
+  for (const MethodStats& m : stats.Snapshot()) {
+    v1::MethodStats* out = resp->add_methods();
+    out->set_method(m.method);
+    out->set_calls(m.calls);
+    out->set_errors(m.errors);
+    for (const auto& [code, n] : m.status_codes) (*out->mutable_status_codes())[code] = n;
+    out->set_latency_ms_mean(m.mean_ms);
+    out->set_latency_ms_p50(m.p50_ms);
+    out->set_latency_ms_p90(m.p90_ms);
+    out->set_latency_ms_p99(m.p99_ms);
+    out->set_latency_ms_max(m.max_ms);
+  }
+  if (memory != nullptr) {
+    const MemoryCounts counts = memory->Counts();
+    resp->set_categories(counts.categories);
+    resp->set_views(counts.views);
+  }
+  resp->set_database_bytes(database_bytes);
+  if (queue != nullptr) {
+    const BatchingCounters c = queue->counters();
+    v1::EncoderQueueStats* q = resp->mutable_encoder_queue();
+    q->set_batches(c.batches);
+    q->set_objects(c.objects);
+    q->set_rejected_objects(c.rejected);
+    q->set_expired_objects(c.expired);
+    q->set_largest_batch(c.largest_batch);
+    q->set_queued_objects(c.queued);
+    q->set_max_batch_objects(queue->options().max_batch_objects);
+    q->set_max_queued_objects(queue->options().max_queued_objects);
+    q->set_busy_microseconds(c.busy_us);
+  }
+}
+
+}  // namespace orthonet
