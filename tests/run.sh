@@ -52,10 +52,10 @@ cache_hits() {
     echo "ccache: none"
     return
   fi
-  CCACHE_STATSLOG=$1/ccache-stats.log ccache --show-log-stats --print-stats | awk '
-    $1 == "direct_cache_hit" || $1 == "preprocessed_cache_hit" { hit += $2 }
-    $1 == "cache_miss" { miss += $2 }
-    END { n = hit + miss; printf "ccache %d/%d hit (%.0f%%)\n", hit, n, n ? 100 * hit / n : 0 }'
+  # --show-log-stats reads only that tree's log (--print-stats would print the global counters,
+  # which every other build on the machine moves too); its first "Hits:" line is "Hits: H / N".
+  CCACHE_STATSLOG=$1/ccache-stats.log ccache --show-log-stats |
+    awk '/^ *Hits:/ { printf "ccache %d/%d hit\n", $2, $4; exit }'
 }
 t0=$SECONDS
 # Runs each argument, a command line, $jobs at a time (the suites use free loopback ports and
