@@ -5,6 +5,7 @@ add_library(orthonet_storage
   src/change_log.cpp
   src/memory_copy.cpp
   src/memory_store.cpp
+  src/store_rules.cpp
   src/postgres/pg_connection.cpp
   src/postgres/postgres_copy.cpp
   src/postgres/postgres_open.cpp

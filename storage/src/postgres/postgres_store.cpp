@@ -7,6 +7,7 @@
 #include <ctime>
 
 #include "../change_log.h"
+#include "../store_rules.h"
 #include "orthonet/core/status_macros.h"
 
 // The memory's operations on PostgreSQL: each write one transaction under the fleet's write lock,
@@ -62,19 +63,12 @@ StatusOr<InsertResult> PostgresStore::InsertViews(std::string_view category, Vie
                            "FROM requests WHERE request_id = $1",
                            Params().Text(request_id)));
     if (r.rows() == 1) {
-      InsertResult prior;
-      prior.category = r.Text(0, 0);
-      if (prior.category != category) {
-        return InvalidArgument("request_id '" + std::string(request_id) +
-                               "' was already used for category '" + prior.category +
-                               "'; use a new request_id for a new request");
-      }
-      prior.created = r.Int(0, 1) != 0;
-      prior.view_ids = SplitIds(r.Text(0, 2));
-      prior.category_views = U(r.Int(0, 3));
-      prior.version = U(r.Int(0, 4));
-      prior.replayed = true;
-      return prior;
+      return ReplayRequest({.category = r.Text(0, 0),
+                            .created = r.Int(0, 1) != 0,
+                            .view_ids = r.Text(0, 2),
+                            .category_views = U(r.Int(0, 3)),
+                            .version = U(r.Int(0, 4))},
+                           request_id, category);
     }
   }
   const std::int64_t now = Now();
@@ -205,9 +199,7 @@ StatusOr<std::vector<MemoryChange>> PostgresStore::ChangesAfter(std::uint64_t ve
   for (int i = 0; i < q.rows(); ++i) {
     std::optional<ChangeKind> kind = storage::ParseChangeKind(q.Text(i, 1));
     if (!kind) {
-      return FailedPrecondition("change " + std::to_string(q.Int(i, 0)) + " of " + shown_ +
-                                " has the unknown kind '" + q.Text(i, 1) +
-                                "' (written by a newer orthonetd?)");
+      return UnknownChangeKind(q.Int(i, 0), shown_, q.Text(i, 1));
     }
     out.push_back({U(q.Int(i, 0)), *kind, q.Text(i, 2), q.Text(i, 3), SplitIds(q.Text(i, 4))});
   }
@@ -324,8 +316,7 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> PostgresStore::GetC
       Result c, c_->Exec("SELECT id, name, created_at, updated_at FROM categories WHERE name = $1",
                          Params().Text(category)));
   if (c.rows() != 1) {
-    return NotFound("no category '" + std::string(category) +
-                    "' (ListCategories shows the learned ones; labels are case sensitive)");
+    return NoSuchCategory(category);
   }
   out.first.name = c.Text(0, 1);
   out.first.created_at = c.Int(0, 2);
@@ -360,7 +351,7 @@ StatusOr<ForgottenCategory> PostgresStore::DeleteCategory(std::string_view categ
   ORTHONET_ASSIGN_OR_RETURN(
       Result f, c_->Exec("SELECT id FROM categories WHERE name = $1", Params().Text(category)));
   if (f.rows() != 1) {
-    return NotFound("no category '" + std::string(category) + "'; nothing was removed");
+    return NoSuchCategory(category, "nothing was removed");
   }
   const std::int64_t id = f.Int(0, 0);
   ORTHONET_ASSIGN_OR_RETURN(
@@ -392,8 +383,7 @@ StatusOr<DeletedView> PostgresStore::DeleteView(std::uint64_t view_id) {
                                                "ON c.id = v.category_id WHERE v.id = $1",
                                                Params().Int(id)));
   if (f.rows() != 1) {
-    return NotFound("no stored view " + std::to_string(view_id) +
-                    "; GetCategory lists a category's view ids");
+    return NoSuchView(view_id);
   }
   const std::int64_t category_id = f.Int(0, 0);
   DeletedView result{f.Text(0, 1), 0, 0};
@@ -417,14 +407,14 @@ StatusOr<DeletedView> PostgresStore::DeleteView(std::uint64_t view_id) {
 
 StatusOr<RenameResult> PostgresStore::RenameCategory(std::string_view from, std::string_view to) {
   ORTHONET_RETURN_IF_ERROR(CheckWritable());
-  if (from == to) return InvalidArgument("'" + std::string(from) + "' is already its name");
+  ORTHONET_RETURN_IF_ERROR(CheckRename(from, to));
   std::lock_guard lock(mu_);
   pg::Transaction tx(*c_);
   ORTHONET_RETURN_IF_ERROR(BeginWrite(tx));
   ORTHONET_ASSIGN_OR_RETURN(
       Result f, c_->Exec("SELECT id FROM categories WHERE name = $1", Params().Text(from)));
   if (f.rows() != 1) {
-    return NotFound("no category '" + std::string(from) + "'; nothing was renamed");
+    return NoSuchCategory(from, "nothing was renamed");
   }
   const std::int64_t from_id = f.Int(0, 0);
   RenameResult result;

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "../change_log.h"
+#include "../store_rules.h"
 #include "orthonet/core/status_macros.h"
 #include "sqlite_files.h"
 #include "sqlite_statement.h"
@@ -38,19 +39,12 @@ StatusOr<InsertResult> SqliteStore::InsertViews(std::string_view category, ViewS
            "SELECT category, created, view_ids, category_views, version FROM requests "
            "WHERE request_id = ?");
     if (r.Bind(1, request_id).Step() == SQLITE_ROW) {
-      InsertResult prior;
-      prior.category = r.Text(0);
-      if (prior.category != category) {
-        return InvalidArgument("request_id '" + std::string(request_id) +
-                               "' was already used for category '" + prior.category +
-                               "'; use a new request_id for a new request");
-      }
-      prior.created = r.Int(1) != 0;
-      prior.view_ids = SplitIds(r.Text(2));
-      prior.category_views = static_cast<std::uint64_t>(r.Int(3));
-      prior.version = static_cast<std::uint64_t>(r.Int(4));
-      prior.replayed = true;
-      return prior;
+      return ReplayRequest({.category = r.Text(0),
+                            .created = r.Int(1) != 0,
+                            .view_ids = r.Text(2),
+                            .category_views = static_cast<std::uint64_t>(r.Int(3)),
+                            .version = static_cast<std::uint64_t>(r.Int(4))},
+                           request_id, category);
     }
   }
 
@@ -179,9 +173,7 @@ StatusOr<std::vector<MemoryChange>> SqliteStore::ChangesAfter(std::uint64_t vers
   while ((rc = q.Step()) == SQLITE_ROW) {
     std::optional<ChangeKind> kind = storage::ParseChangeKind(q.Text(1));
     if (!kind) {
-      return FailedPrecondition("change " + std::to_string(q.Int(0)) + " of " + path_ +
-                                " has the unknown kind '" + q.Text(1) +
-                                "' (written by a newer orthonetd?)");
+      return UnknownChangeKind(q.Int(0), path_, q.Text(1));
     }
     out.push_back(
         {static_cast<std::uint64_t>(q.Int(0)), *kind, q.Text(2), q.Text(3), SplitIds(q.Text(4))});
@@ -266,8 +258,7 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> SqliteStore::GetCat
   std::pair<CategoryRecord, std::vector<ViewRecord>> out;
   Stmt c(db_, "SELECT c.id, c.name, c.created_at, c.updated_at FROM categories c WHERE c.name = ?");
   if (c.Bind(1, category).Step() != SQLITE_ROW) {
-    return NotFound("no category '" + std::string(category) +
-                    "' (ListCategories shows the learned ones; labels are case sensitive)");
+    return NoSuchCategory(category);
   }
   out.first.name = c.Text(1);
   out.first.created_at = c.Int(2);
@@ -302,7 +293,7 @@ StatusOr<ForgottenCategory> SqliteStore::DeleteCategory(std::string_view categor
   ORTHONET_RETURN_IF_ERROR(tx.Begin());
   Stmt f(db_, "SELECT id FROM categories WHERE name = ?");
   if (f.Bind(1, category).Step() != SQLITE_ROW) {
-    return NotFound("no category '" + std::string(category) + "'; nothing was removed");
+    return NoSuchCategory(category, "nothing was removed");
   }
   const std::int64_t id = f.Int(0);
   Stmt d(db_, "DELETE FROM views WHERE category_id = ?");
@@ -333,8 +324,7 @@ StatusOr<DeletedView> SqliteStore::DeleteView(std::uint64_t view_id) {
          "SELECT c.id, c.name FROM views v JOIN categories c ON c.id = v.category_id "
          "WHERE v.id = ?");
   if (f.Bind(1, static_cast<std::int64_t>(view_id)).Step() != SQLITE_ROW) {
-    return NotFound("no stored view " + std::to_string(view_id) +
-                    "; GetCategory lists a category's view ids");
+    return NoSuchView(view_id);
   }
   const std::int64_t category_id = f.Int(0);
   DeletedView result{f.Text(1), 0};
@@ -359,13 +349,13 @@ StatusOr<DeletedView> SqliteStore::DeleteView(std::uint64_t view_id) {
 
 StatusOr<RenameResult> SqliteStore::RenameCategory(std::string_view from, std::string_view to) {
   ORTHONET_RETURN_IF_ERROR(CheckWritable());
-  if (from == to) return InvalidArgument("'" + std::string(from) + "' is already its name");
+  ORTHONET_RETURN_IF_ERROR(CheckRename(from, to));
   std::lock_guard lock(mu_);
   Transaction tx(db_);
   ORTHONET_RETURN_IF_ERROR(tx.Begin());
   Stmt f(db_, "SELECT id FROM categories WHERE name = ?");
   if (f.Bind(1, from).Step() != SQLITE_ROW) {
-    return NotFound("no category '" + std::string(from) + "'; nothing was renamed");
+    return NoSuchCategory(from, "nothing was renamed");
   }
   const std::int64_t from_id = f.Int(0);
   const std::int64_t now = static_cast<std::int64_t>(std::time(nullptr));
