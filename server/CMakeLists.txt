@@ -23,6 +23,7 @@ add_library(orthonet_server
   rpc/request_gate.cpp
   rpc/rpc_stats.cpp
   daemon/config.cpp
+  daemon/config_table.cpp
   daemon/housekeeping.cpp
   daemon/model_locator.cpp
   daemon/signals.cpp

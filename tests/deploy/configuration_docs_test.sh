@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# docs/configuration.md is generated from the configuration table (server/daemon/config.cpp): this fails
+# docs/configuration.md is generated from the configuration table (server/daemon/config_table.cpp): this fails
 # when the committed page is not what the built orthonetd prints, so a help text, a default or a
 # key cannot change without the page.
 #   tests/deploy/configuration_docs_test.sh BUILT_ORTHONETD docs/configuration.md
