@@ -20,6 +20,7 @@ add_library(orthonet_core
   src/encoders/batching_encoder.cpp
   src/encoders/cnn_encoder.cpp
   src/encoders/encoder.cpp
+  src/encoders/encoder_keys.cpp
   src/encoders/encoder_factory.cpp
   src/encoders/good_descriptor.cpp
   src/encoders/pooling.cpp

@@ -1,204 +1,22 @@
-// The typed entries of orthonetd's configuration table (config_table.cpp): each key knows how to
-// set its field from text, print it, and what --help and docs/configuration.md say of it. A key
-// is a number with its range, a bool, a word or enum from a named set, "auto" or a value, text.
+// orthonetd's configuration table (config_table.cpp): one typed key per setting, of the kinds in
+// orthonet/core/settings/setting_keys.h, which knows how to set its field from text, print it,
+// and what --help and docs/configuration.md say of it.
 #pragma once
 
-#include <functional>
-#include <limits>
-#include <optional>
-#include <sstream>
-#include <string>
 #include <vector>
 
 #include "app/server_config.h"
-#include "orthonet/core/status.h"
-#include "orthonet/core/status_macros.h"
+#include "orthonet/core/settings/setting_keys.h"
 
 namespace orthonet::config {
 
-// One key of the table: how to set it from text, how to print it, and what --help and
-// docs/configuration.md say of it.
-struct Option {
-  const char* key;
-  std::string help;
-  std::string values;  // what the value may be ("number from 1 to 256", "chi2, js, l2 or cosine")
-  std::function<Status(ServerConfig&, const std::string&)> set;
-  std::function<std::string(const ServerConfig&)> get;
-};
-
-// Where a key's value lives in the config (keys reach into nested settings).
-template <typename T>
-using Field = T& (*)(ServerConfig&);
-
-template <typename T>
-const T& Read(Field<T> field, const ServerConfig& c) {
-  return field(const_cast<ServerConfig&>(c));  // the field is only read
-}
-
-template <typename T>
-std::string Str(const T& v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
-template <typename T>
-Status ParseNumber(const std::string& key, const std::string& text, T& out) {
-  std::istringstream is(text);
-  T value{};
-  // A leading '-' would wrap around for unsigned types instead of failing.
-  if (text.empty() || text[0] == '-' || !(is >> value) || !is.eof() || value < T{}) {
-    return InvalidArgument("'" + key + "' needs a non-negative number, got '" + text + "'");
-  }
-  out = value;
-  return Status::Ok();
-}
-
-template <typename T>
-std::string RangeText(T min, T max) {
-  if (max == std::numeric_limits<T>::max()) {
-    return min == T{} ? "a number >= 0" : "a number >= " + Str(min);
-  }
-  return min == T{} ? "a number from 0 to " + Str(max)
-                    : "a number from " + Str(min) + " to " + Str(max);
-}
-
-template <typename T>
-Status CheckRange(const char* key, T value, T min, T max) {
-  if (value >= min && value <= max) return Status::Ok();
-  const std::string k = key;
-  if (max == std::numeric_limits<T>::max()) {
-    return InvalidArgument(k + " must be at least " + Str(min));
-  }
-  if (min == T{}) return InvalidArgument(k + " must be at most " + Str(max));
-  return InvalidArgument(k + " must be between " + Str(min) + " and " + Str(max));
-}
-
-// A non-negative number in [min, max].
-template <typename T>
-Option Number(const char* key, std::string help, Field<T> field, T min = T{},
-              T max = std::numeric_limits<T>::max()) {
-  return {key, std::move(help), RangeText(min, max),
-          [=](ServerConfig& c, const std::string& text) {
-            T value{};
-            ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
-            ORTHONET_RETURN_IF_ERROR(CheckRange(key, value, min, max));
-            field(c) = value;
-            return Status::Ok();
-          },
-          [=](const ServerConfig& c) { return Str(Read(field, c)); }};
-}
-
-// A number whose range core checks (with core's message).
-template <typename T>
-Option CheckedNumber(const char* key, std::string help, Field<T> field, std::string values,
-                     Status (*check)(T, const std::string&)) {
-  return {key, std::move(help), std::move(values),
-          [=](ServerConfig& c, const std::string& text) {
-            T value{};
-            ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
-            ORTHONET_RETURN_IF_ERROR(check(value, key));
-            field(c) = value;
-            return Status::Ok();
-          },
-          [=](const ServerConfig& c) { return Str(Read(field, c)); }};
-}
-
-inline Option Bool(const char* key, std::string help, Field<bool> field) {
-  return {key, std::move(help), "true or false",
-          [=](ServerConfig& c, const std::string& text) {
-            if (text != "true" && text != "false") {
-              return InvalidArgument(std::string(key) + " must be true or false");
-            }
-            field(c) = text == "true";
-            return Status::Ok();
-          },
-          [=](const ServerConfig& c) { return std::string(Read(field, c) ? "true" : "false"); }};
-}
-
-inline Option Text(const char* key, std::string help, Field<std::string> field,
-                   std::string values = "text") {
-  return {key, std::move(help), std::move(values),
-          [=](ServerConfig& c, const std::string& text) {
-            field(c) = text;
-            return Status::Ok();
-          },
-          [=](const ServerConfig& c) { return Read(field, c); }};
-}
-
-// One of a fixed set of words, kept as text (the log level, the encoder's name).
-inline Option Word(const char* key, std::string help, Field<std::string> field,
-                   std::vector<std::string> words, std::string values) {
-  return {key, std::move(help), values,
-          [=](ServerConfig& c, const std::string& text) {
-            for (const std::string& w : words) {
-              if (text == w) {
-                field(c) = text;
-                return Status::Ok();
-              }
-            }
-            return InvalidArgument(std::string(key) + " must be " + values);
-          },
-          [=](const ServerConfig& c) { return Read(field, c); }};
-}
-
-// An enum: parse gives its value or the error a person reads; name prints it.
-template <typename E>
-using EnumParse = std::function<StatusOr<E>(const std::string&)>;
-template <typename E>
-using EnumName = std::function<std::string(E)>;
-
-// The parse of a core enum whose parser answers std::optional: "KEY must be VALUES" otherwise.
-template <typename E, typename F>
-EnumParse<E> OrSay(const char* key, const std::string& values, F parse) {
-  return [=](const std::string& text) -> StatusOr<E> {
-    std::optional<E> v = parse(text);
-    if (!v) return InvalidArgument(std::string(key) + " must be " + values);
-    return *v;
-  };
-}
-
-template <typename E>
-Option Enum(const char* key, std::string help, Field<E> field, std::string values,
-            EnumParse<E> parse, EnumName<E> name) {
-  return {key, std::move(help), std::move(values),
-          [=](ServerConfig& c, const std::string& text) {
-            ORTHONET_ASSIGN_OR_RETURN(field(c), parse(text));
-            return Status::Ok();
-          },
-          [=](const ServerConfig& c) { return name(Read(field, c)); }};
-}
-
-// "auto" (unset: the encoder's default) or a value parsed by `parse`.
-template <typename T>
-Option Auto(const char* key, std::string help, Field<std::optional<T>> field, std::string values,
-            EnumParse<T> parse, EnumName<T> name) {
-  return {key, std::move(help), "auto or " + values,
-          [=](ServerConfig& c, const std::string& text) {
-            if (text == "auto") {
-              field(c).reset();
-              return Status::Ok();
-            }
-            ORTHONET_ASSIGN_OR_RETURN(field(c), parse(text));
-            return Status::Ok();
-          },
-          [=](const ServerConfig& c) {
-            const std::optional<T>& v = Read(field, c);
-            return v ? name(*v) : std::string("auto");
-          }};
-}
-
-template <typename T>
-EnumParse<T> NumberAtLeast(const char* key, T min) {
-  return [=](const std::string& text) -> StatusOr<T> {
-    T value{};
-    ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
-    if (value < min) {
-      return InvalidArgument(std::string(key) + " must be at least " + Str(min) + " (or auto)");
-    }
-    return value;
-  };
-}
+// The kinds of key (orthonet/core/settings/setting_keys.h), over ServerConfig.
+using K = settings::KeysOf<ServerConfig>;
+using Option = K::Key;
+using settings::NumberAtLeast;
+using settings::OrSay;
+using settings::ParseNumber;
+using settings::Str;
 
 // Every key, in the order --help lists them.
 const std::vector<Option>& Options();

@@ -1,384 +1,355 @@
 // orthonetd's configuration keys: one typed entry each (config_option.h), in --help's order.
 #include "daemon/config_option.h"
 #include "orthonet/core/encoders/encoder_defaults.h"
+#include "orthonet/core/encoders/encoder_keys.h"
 #include "orthonet/core/encoders/view_renderer.h"
 #include "orthonet/storage/memory_store.h"
 
 namespace orthonet::config {
 
 const std::vector<Option>& Options() {
-  static const std::vector<Option> options = {
-      Text(
-          "listen", "address to serve on: host:port, or unix:/path/to.sock",
-          [](ServerConfig& c) -> std::string& { return c.listen; }, "host:port or unix:PATH"),
-      Text(
-          "database",
-          "where the learned memory lives: an SQLite file (created if missing), or a PostgreSQL "
-          "database shared by a fleet of daemons, postgresql://USER@HOST:PORT/DATABASE (a libpq "
-          "URI; put the password in ~/.pgpass or PGPASSFILE, or PGPASSWORD, not in the URI)",
-          [](ServerConfig& c) -> std::string& { return c.database; },
-          "a file path or postgresql:// URI"),
-      Bool("read_only",
-           "true: serve an existing memory without ever writing the file (Recognize and the read "
-           "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
-           [](ServerConfig& c) -> bool& { return c.read_only; }),
-      Word(
-          "log_level", "what is logged: one line per RPC at info",
-          [](ServerConfig& c) -> std::string& { return c.log_level; },
-          {"trace", "debug", "info", "warn", "error", "off"},
-          "trace, debug, info, warn, error or off"),
-      Word(
-          "encoder",
-          "descriptor: cnn (OrthographicNet, needs the model: see cnn_model), good (weight-free "
-          "GOOD, no model file) or vfh (PCL's VFH, an evaluation baseline)",
-          [](ServerConfig& c) -> std::string& { return c.encoder.kind; }, {"cnn", "good", "vfh"},
-          "cnn, good or vfh"),
-      Number<int>(
-          "good_bins",
-          "GOOD histogram bins per side, 1 to 64, checked when GOOD is the encoder (descriptor "
-          "size 3*n*n)",
-          [](ServerConfig& c) -> int& { return c.encoder.good.bins; }),
-      Number<float>("good_threshold", "GOOD sign threshold, cloud units",
-                    [](ServerConfig& c) -> float& { return c.encoder.good.sign_threshold; }),
-      Number<float>("good_margin", "GOOD grid margin added to the largest box edge, cloud units",
-                    [](ServerConfig& c) -> float& { return c.encoder.good.margin; }),
-      Enum<GoodSignRule>(
-          "good_sign_rule", "per-axis (rotation invariant) or author (PCL PR #1907)",
-          [](ServerConfig& c) -> GoodSignRule& { return c.encoder.good.sign_rule; },
-          "per-axis or author", ParseGoodSignRule,
-          [](GoodSignRule r) {
-            return std::string(r == GoodSignRule::kAuthor ? "author" : "per-axis");
-          }),
-      {"cnn_model",
-       "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output); auto = "
-       "mobilenetv2-12-int8-dequant-f32.onnx from $ORTHONET_MODEL_DIR, else from "
-       "share/orthonet/models beside the binary's folder (/usr/share/orthonet/models when "
-       "installed from the package, build/share/orthonet/models in the build tree)",
-       "auto or a file path",
-       [](ServerConfig& c, const std::string& v) {
-         c.encoder.cnn.model_path = v == "auto" ? std::string() : v;
-         return Status::Ok();
-       },
-       [](const ServerConfig& c) {
-         return c.encoder.cnn.model_path.empty() ? std::string("auto") : c.encoder.cnn.model_path;
-       }},
-      Text(
-          "cnn_feature_output",
-          "name of the model's feature output (a spatial map is averaged over its positions)",
-          [](ServerConfig& c) -> std::string& { return c.encoder.cnn.feature_output; },
-          "an output name"),
-      Number<std::size_t>(
-          "cnn_feature_dim", "size of that output",
-          [](ServerConfig& c) -> std::size_t& { return c.encoder.cnn.feature_dim; }),
-      Number<int>("cnn_input", "projection image side = network input, pixels",
-                  [](ServerConfig& c) -> int& { return c.encoder.cnn.render.resolution; }),
-      Enum<ImageKind>(
-          "cnn_image", "projection image (density: the best measured)",
-          [](ServerConfig& c) -> ImageKind& { return c.encoder.cnn.render.kind; },
-          "density, depth, occupancy, composite or shaded", ParseImageKind,
-          [](ImageKind k) { return std::string(ImageKindName(k)); }),
-      CheckedNumber<int>(
-          "cnn_normal_neighbours",
-          "shaded images: the nearest points whose spread gives each point's normal",
-          [](ServerConfig& c) -> int& { return c.encoder.cnn.render.normal_neighbours; },
-          "a number from " + Str(kMinNormalNeighbours) + " to " + Str(kMaxNormalNeighbours),
-          CheckNormalNeighbours),
-      Number<float>("cnn_splat", "point disc radius, fraction of the image side",
-                    [](ServerConfig& c) -> float& { return c.encoder.cnn.render.splat_radius; }),
-      CheckedNumber<float>(
-          "cnn_margin", "blank border on each side of the object, fraction of the image side",
-          [](ServerConfig& c) -> float& { return c.encoder.cnn.render.margin; },
-          "a number from 0 to " + Str(kMaxMargin), CheckMargin),
-      Bool("cnn_invert", "true: white background (default), false: black",
-           [](ServerConfig& c) -> bool& { return c.encoder.cnn.render.invert; }),
-      Enum<Pooling>(
-          "cnn_pooling", "view pooling: concat (best measured), max (the paper's) or avg",
-          [](ServerConfig& c) -> Pooling& { return c.encoder.cnn.pooling; }, "concat, max or avg",
-          ParsePooling, [](Pooling p) { return std::string(PoolingName(p)); }),
-      Number<int>("cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
-                  [](ServerConfig& c) -> int& { return c.encoder.cnn.threads; }),
-      Number<std::uint32_t>(
-          "cnn_batch_objects",
-          "most objects (3 images each) in one CNN batch, gathered from concurrent requests (run "
-          "in forwards of 1, 2, 4 or 8 objects); 0 = no cross-request batching",
-          [](ServerConfig& c) -> std::uint32_t& { return c.cnn_batch_objects; }),
-      Number<std::uint32_t>(
-          "cnn_batch_wait_us",
-          "how long a CNN batch may wait for requests on their way (still being decoded, or from "
-          "the clients that were there when the last batch ended), in us; not for a lone client; "
-          "0 = batch only what is already waiting",
-          [](ServerConfig& c) -> std::uint32_t& { return c.cnn_batch_wait_us; }),
-      Number<std::uint32_t>(
-          "cnn_queue_objects",
-          "most objects waiting for the CNN (a Recognize is one, a Teach one per view and stored "
-          "frame: 4 per view with stored_frames = all-signs, 3 for a Correct of a recent view); a "
-          "request that would exceed it gets RESOURCE_EXHAUSTED, one larger than it is admitted "
-          "only when none is waiting",
-          [](ServerConfig& c) -> std::uint32_t& { return c.cnn_queue_objects; }),
-      Enum<DistanceKind>(
-          "distance", "nearest-neighbour distance (chi2: the paper's)",
-          [](ServerConfig& c) -> DistanceKind& { return c.distance; }, "chi2, js, l2 or cosine",
-          OrSay<DistanceKind>("distance", "chi2, js, l2 or cosine",
-                              [](const std::string& t) { return ParseDistance(t); }),
-          [](DistanceKind d) { return std::string(DistanceName(d)); }),
-      Auto<std::uint32_t>(
-          "neighbours",
-          "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by "
-          "vote_rule; auto = the encoder's measured best (cnn " +
-              Str(kCnnDefaults.rule.neighbours) + ", good " + Str(kGoodDefaults.rule.neighbours) +
-              ", vfh " + Str(kVfhDefaults.rule.neighbours) + ")",
-          [](ServerConfig& c) -> std::optional<std::uint32_t>& { return c.neighbours; },
-          "a number >= 1", NumberAtLeast<std::uint32_t>("neighbours", 1),
-          [](std::uint32_t k) { return Str(k); }),
-      Auto<VoteRule>(
-          "vote_rule",
-          "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
-          "whose own k nearest views are nearest on average); auto = the encoder's (cnn " +
-              std::string(VoteRuleName(kCnnDefaults.rule.vote)) + ", good " +
-              VoteRuleName(kGoodDefaults.rule.vote) + ", vfh " +
-              VoteRuleName(kVfhDefaults.rule.vote) + ")",
-          [](ServerConfig& c) -> std::optional<VoteRule>& { return c.vote_rule; },
-          "majority or local-mean", ParseVoteRule,
-          [](VoteRule r) { return std::string(VoteRuleName(r)); }),
-      Auto<StoredFrames>(
-          "stored_frames",
-          "frames each taught view is stored under: object (its own, the paper's) or all-signs "
-          "(all four sign choices of its axes, so a query whose sign step went the other way "
-          "still matches; 4x the CNN work per taught view and 4x the descriptors); auto = the "
-          "encoder's (cnn " +
-              std::string(StoredFramesName(kCnnDefaults.stored_frames)) + ", good " +
-              StoredFramesName(kGoodDefaults.stored_frames) + ", vfh " +
-              StoredFramesName(kVfhDefaults.stored_frames) + "); changing it needs --reencode",
-          [](ServerConfig& c) -> std::optional<StoredFrames>& { return c.stored_frames; },
-          "object or all-signs",
-          OrSay<StoredFrames>("stored_frames", "object, all-signs or auto",
-                              [](const std::string& t) { return ParseStoredFrames(t); }),
-          [](StoredFrames f) { return std::string(StoredFramesName(f)); }),
-      Option{"frame_up",
-             "the direction that is up in the clouds' coordinates, for upright object frames: Z "
-             "along it, X the principal axis across it, so that a partial or noisy view cannot "
-             "tip the frame over (0,0,1 for clouds in a z-up robot frame such as ROS's "
-             "base_link, 0,-1,0 for a level camera's optical frame); none = the paper's "
-             "principal axes. It frames the cnn's projections, vfh's viewpoint and the pose "
-             "(good makes its own frame); turning it on or off needs --reencode",
-             "none or x,y,z",
-             [](ServerConfig& c, const std::string& text) {
-               StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(text);
-               if (!up.ok()) return InvalidArgument("frame_up: " + up.status().message());
-               c.frame.up = *up;
-               return Status::Ok();
-             },
-             [](const ServerConfig& c) { return UpDirectionText(c.frame.up); }},
-      Auto<float>(
-          "unknown_distance",
-          "without unknown_calibration (or before it can calibrate): answer \"unknown\" when "
-          "the nearest view is farther; 0 = never; auto = the encoder's "
-          "calibrated default (good " +
-              Str(kGoodUnknownDistance) + "; cnn with chi2 and max pooling " +
-              Str(CnnUnknownDistance(Pooling::kMax)) + ", avg " +
-              Str(CnnUnknownDistance(Pooling::kAvg)) + ", concat " +
-              Str(CnnUnknownDistance(Pooling::kConcat)) + "; vfh " + Str(kVfhUnknownDistance) + ")",
-          [](ServerConfig& c) -> std::optional<float>& { return c.unknown_distance; },
-          "a number >= 0",
-          [](const std::string& t) -> StatusOr<float> {
-            float d = 0;
-            ORTHONET_RETURN_IF_ERROR(ParseNumber("unknown_distance", t, d));
-            return d;
-          },
-          [](float d) { return Str(d); }),
-      Bool("unknown_calibration",
-           "true: \"unknown\" is decided by the memory's own calibration (an answer's distance "
-           "over its category's typical distance between its own views, against a quantile of "
-           "the stored views' own; refreshed as views come and go), with unknown_distance only "
-           "until some category has two views; false: by unknown_distance alone",
-           [](ServerConfig& c) -> bool& { return c.unknown_calibration; }),
-      Number<double>(
-          "unknown_quantile",
-          "with unknown_calibration: objects like the taught ones answered unknown are about "
-          "1 - this",
-          [](ServerConfig& c) -> double& { return c.open_set.quantile; }, 0.5, 1.0),
-      Enum<ClassifierMode>(
-          "classifier",
-          "who answers Recognize: memory (the instance memory alone), head (the trained head, "
-          "TrainClassifier, for the categories it was trained on and the memory for the others; "
-          "Recognize fails while there is no head) or auto (head once there is one, else memory)",
-          [](ServerConfig& c) -> ClassifierMode& { return c.classifier; }, "memory, head or auto",
-          ParseClassifierMode, [](ClassifierMode m) { return std::string(ClassifierModeName(m)); }),
-      Number<std::uint32_t>(
-          "classifier_threads",
-          "threads of the classifier head's training and predictions (training runs beside "
-          "recognition: 1 leaves the other core to it)",
-          [](ServerConfig& c) -> std::uint32_t& { return c.classifier_threads; }, 1u, 256u),
-      Enum<DescriptorPrecision>(
-          "memory_precision",
-          "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
-          "or float32; the database keeps float32 either way",
-          [](ServerConfig& c) -> DescriptorPrecision& { return c.memory_precision; },
-          "float16 or float32",
-          OrSay<DescriptorPrecision>("memory_precision", "float32 or float16",
-                                     [](const std::string& t) { return ParsePrecision(t); }),
-          [](DescriptorPrecision p) { return std::string(PrecisionName(p)); }),
-      Number<std::uint32_t>(
-          "search_threads",
-          "threads of one nearest-view scan when the memory is large (over ~1.6k descriptors of "
-          "1280 values: views x stored frames); 0 = one per hardware thread",
-          [](ServerConfig& c) -> std::uint32_t& { return c.search_threads; }, 0u, 256u),
-      Enum<SearchIndex>(
-          "search_index",
-          "exact (every query against every stored view) or clusters (an inverted file of about "
-          "sqrt(descriptors) lists, built at start-up and at each reload once the memory holds "
-          "20000 descriptors, views x stored frames: approximate, for very large memories)",
-          [](ServerConfig& c) -> SearchIndex& { return c.search_index; }, "exact or clusters",
-          OrSay<SearchIndex>("search_index", "exact or clusters",
-                             [](const std::string& t) { return ParseSearchIndex(t); }),
-          [](SearchIndex i) { return std::string(SearchIndexName(i)); }),
-      Number<std::uint32_t>(
-          "index_probe", "lists of the cluster index a query scans (search_index = clusters)",
-          [](ServerConfig& c) -> std::uint32_t& { return c.index_probe; }, 1u, 65536u),
-      Number<std::size_t>(
-          "cleanup_max_points",
-          "a view with more points is voxel-downsampled (pcl::VoxelGrid) to about this many "
-          "before its frame; 0 = never",
-          [](ServerConfig& c) -> std::size_t& { return c.cleanup.max_points; }, std::size_t{0},
-          std::size_t{10'000'000}),
-      Number<std::size_t>(
-          "cleanup_outlier_neighbours",
-          "statistical outlier removal (pcl::StatisticalOutlierRemoval): neighbours a point's "
-          "mean distance is taken over; 0 = off",
-          [](ServerConfig& c) -> std::size_t& { return c.cleanup.outlier_neighbours; },
-          std::size_t{0}, std::size_t{256}),
-      Number<double>(
-          "cleanup_outlier_stddev",
-          "statistical outlier removal drops a point whose mean neighbour distance exceeds the "
-          "cloud's mean by this many standard deviations",
-          [](ServerConfig& c) -> double& { return c.cleanup.outlier_stddev; }, 0.1, 100.0),
-      Number<double>(
-          "cleanup_cluster_tolerance",
-          "Euclidean clusters (pcl::EuclideanClusterExtraction) this many median point spacings "
-          "apart are separate; the largest is kept with every cluster of at least "
-          "cleanup_cluster_keep_fraction of its size (stray background points of a segmentation "
-          "mask go); 0 = off",
-          [](ServerConfig& c) -> double& { return c.cleanup.cluster_tolerance; }, 0.0, 1000.0),
-      Number<double>(
-          "cleanup_cluster_keep_fraction",
-          "a cluster this large relative to the largest is part of the object",
-          [](ServerConfig& c) -> double& { return c.cleanup.cluster_keep_fraction; }, 0.0, 1.0),
-      Number<double>(
-          "cleanup_smoothing_radius",
-          "moving least squares (pcl::MovingLeastSquares): every point moves onto the surface "
-          "fitted to its neighbours within this many median point spacings (a depth sensor's "
-          "noise); the memory's fingerprint names it, so changing it needs --reencode; 0 = off",
-          [](ServerConfig& c) -> double& { return c.cleanup.smoothing_radius; }, 0.0, 100.0),
-      Number<std::size_t>(
-          "scene_max_points",
-          "RecognizeScene refuses larger scenes (points, NaNs of an organized cloud included)",
-          [](ServerConfig& c) -> std::size_t& { return c.scene.max_points; }, std::size_t{1}),
-      Number<float>(
-          "scene_plane_voxel",
-          "leaf of the voxel grid (pcl::VoxelGrid) the support plane is fitted on, cloud units",
-          [](ServerConfig& c) -> float& { return c.scene.plane_voxel; }, 1e-6f, 1e6f),
-      Number<float>(
-          "scene_plane_distance",
-          "RANSAC (pcl::SACSegmentation): a point this close to a plane is one of its inliers",
-          [](ServerConfig& c) -> float& { return c.scene.plane_distance; }, 1e-6f, 1e6f),
-      Number<std::uint32_t>(
-          "scene_plane_iterations", "RANSAC tries for the support plane",
-          [](ServerConfig& c) -> std::uint32_t& { return c.scene.plane_iterations; }, 1u,
-          1'000'000u),
-      Number<std::size_t>(
-          "scene_min_plane_points",
-          "a support plane has at least this many voxel-grid inliers; else the scene is refused "
-          "(FAILED_PRECONDITION)",
-          [](ServerConfig& c) -> std::size_t& { return c.scene.min_plane_points; }, std::size_t{3}),
-      Number<float>(
-          "scene_min_height",
-          "object points lie at least this high above the support plane (below: the table and "
-          "its noise)",
-          [](ServerConfig& c) -> float& { return c.scene.min_height; }),
-      Number<float>("scene_max_height",
-                    "object points lie at most this high above the support plane",
-                    [](ServerConfig& c) -> float& { return c.scene.max_height; }),
-      Number<float>(
-          "scene_cluster_tolerance",
-          "points of one object are at most this far from a neighbour (organized clouds: adjacent "
-          "pixels, scaled by depth^2 beyond 1 unit, as depth noise grows)",
-          [](ServerConfig& c) -> float& { return c.scene.cluster_tolerance; }, 1e-6f, 1e6f),
-      Number<float>(
-          "scene_merge_occluded",
-          "organized scenes: the parts of an object seen on both sides of a nearer one (or a "
-          "bowl's walls) are merged when at most this far apart, their tops level; 0 = off",
-          [](ServerConfig& c) -> float& { return c.scene.merge_occluded; }, 0.0f, 10.0f),
-      Bool("scene_split_stacked",
-           "a cluster with a level surface well below its top (a box standing on a box) is cut "
-           "above that surface",
-           [](ServerConfig& c) -> bool& { return c.scene.split_stacked; }),
-      Number<std::size_t>(
-          "scene_min_object_points", "a scene object has at least this many points",
-          [](ServerConfig& c) -> std::size_t& { return c.scene.min_object_points; }),
-      Number<std::size_t>(
-          "scene_max_object_points", "a scene object has at most this many points",
-          [](ServerConfig& c) -> std::size_t& { return c.scene.max_object_points; }),
-      Number<float>("scene_min_object_size",
-                    "a scene object's bounding box diagonal is at least this, cloud units",
-                    [](ServerConfig& c) -> float& { return c.scene.min_object_size; }),
-      Number<float>("scene_max_object_size",
-                    "a scene object's bounding box diagonal is at most this, cloud units",
-                    [](ServerConfig& c) -> float& { return c.scene.max_object_size; }),
-      Number<std::size_t>(
-          "scene_max_objects",
-          "RecognizeScene recognizes at most this many objects per scene, the largest first",
-          [](ServerConfig& c) -> std::size_t& { return c.scene.max_objects; }, std::size_t{1},
-          std::size_t{256}),
-      Number<std::size_t>("min_points", "fewest points accepted per view",
-                          [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
-      Number<std::size_t>("max_points", "most points accepted per view",
-                          [](ServerConfig& c) -> std::size_t& { return c.limits.max_points; }),
-      Number<std::uint32_t>(
-          "max_views_per_request", "most views in one Teach",
-          [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }, 1u),
-      Number<std::uint32_t>("max_message_bytes", "largest request accepted, bytes",
-                            [](ServerConfig& c) -> std::uint32_t& { return c.max_message_bytes; }),
-      Number<std::uint32_t>(
-          "max_rpc_threads",
-          "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",
-          [](ServerConfig& c) -> std::uint32_t& { return c.max_rpc_threads; }),
-      Number<std::uint32_t>("recent_views",
-                            "how many recent Recognize views Correct can refer to by view_id",
-                            [](ServerConfig& c) -> std::uint32_t& { return c.recent_views; }),
-      Number<std::uint32_t>(
-          "recent_views_ttl_seconds", "how long a recent view stays available to Correct",
-          [](ServerConfig& c) -> std::uint32_t& { return c.recent_views_ttl_seconds; }),
-      Number<std::uint32_t>(
-          "sync_interval_ms",
-          "how often to look at the memory's change log for what other processes sharing it "
-          "committed, in ms (0 = never); a PostgreSQL memory also wakes every daemon at once on "
-          "each commit",
-          [](ServerConfig& c) -> std::uint32_t& { return c.sync_interval_ms; }),
-      Number<std::uint32_t>(
-          "shutdown_grace_ms",
-          "on SIGTERM/SIGINT, how long calls already running may take to finish before they are "
-          "cancelled, in ms (new calls get UNAVAILABLE at once; idle connections do not wait)",
-          [](ServerConfig& c) -> std::uint32_t& { return c.shutdown_grace_ms; }),
-      Text(
-          "backup_dir", "folder the Backup RPC writes into (empty: the database's folder)",
-          [](ServerConfig& c) -> std::string& { return c.backup_dir; }, "a folder"),
-      Text(
-          "tokens_file",
-          "file of \"ROLE TOKEN\" lines (roles recognize, manage) that clients must send as "
-          "\"authorization: Bearer TOKEN\"; empty: no authorization",
-          [](ServerConfig& c) -> std::string& { return c.tokens_file; }, "a file path"),
-      Text(
-          "tls_cert", "TLS certificate chain (PEM) to serve with; empty: plaintext",
-          [](ServerConfig& c) -> std::string& { return c.tls_cert; }, "a file path"),
-      Text(
-          "tls_key", "private key (PEM) of tls_cert",
-          [](ServerConfig& c) -> std::string& { return c.tls_key; }, "a file path"),
-      Text(
-          "tls_client_ca",
-          "CA (PEM) that client certificates must be signed by (mutual TLS); empty: no client "
-          "certificates",
-          [](ServerConfig& c) -> std::string& { return c.tls_client_ca; }, "a file path"),
-  };
+  static const std::vector<Option> options = [] {
+    std::vector<Option> keys = {
+        K::Text(
+            "listen", "address to serve on: host:port, or unix:/path/to.sock",
+            [](ServerConfig& c) -> std::string& { return c.listen; }, "host:port or unix:PATH"),
+        K::Text(
+            "database",
+            "where the learned memory lives: an SQLite file (created if missing), or a PostgreSQL "
+            "database shared by a fleet of daemons, postgresql://USER@HOST:PORT/DATABASE (a libpq "
+            "URI; put the password in ~/.pgpass or PGPASSFILE, or PGPASSWORD, not in the URI)",
+            [](ServerConfig& c) -> std::string& { return c.database; },
+            "a file path or postgresql:// URI"),
+        K::Bool(
+            "read_only",
+            "true: serve an existing memory without ever writing the file (Recognize and the read "
+            "RPCs work; Teach, Correct and every change get FAILED_PRECONDITION)",
+            [](ServerConfig& c) -> bool& { return c.read_only; }),
+        K::Word(
+            "log_level", "what is logged: one line per RPC at info",
+            [](ServerConfig& c) -> std::string& { return c.log_level; },
+            {"trace", "debug", "info", "warn", "error", "off"},
+            "trace, debug, info, warn, error or off"),
+        K::Word(
+            "encoder",
+            "descriptor: cnn (OrthographicNet, needs the model: see cnn_model), good (weight-free "
+            "GOOD, no model file) or vfh (PCL's VFH, an evaluation baseline)",
+            [](ServerConfig& c) -> std::string& { return c.encoder.kind; }, {"cnn", "good", "vfh"},
+            "cnn, good or vfh"),
+    };
+    // The encoder's keys, the same entries orthonet-eval's flags use.
+    for (const EncoderKey& k : EncoderKeys()) {
+      keys.push_back(K::Lift<EncoderSettings>(
+          k, [](ServerConfig& c) -> EncoderSettings& { return c.encoder; }));
+    }
+    const std::vector<Option> rest = {
+        {"cnn_model",
+         "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output); auto = "
+         "mobilenetv2-12-int8-dequant-f32.onnx from $ORTHONET_MODEL_DIR, else from "
+         "share/orthonet/models beside the binary's folder (/usr/share/orthonet/models when "
+         "installed from the package, build/share/orthonet/models in the build tree)",
+         "auto or a file path",
+         [](ServerConfig& c, const std::string& v) {
+           c.encoder.cnn.model_path = v == "auto" ? std::string() : v;
+           return Status::Ok();
+         },
+         [](const ServerConfig& c) {
+           return c.encoder.cnn.model_path.empty() ? std::string("auto") : c.encoder.cnn.model_path;
+         }},
+        K::Number<std::uint32_t>(
+            "cnn_batch_objects",
+            "most objects (3 images each) in one CNN batch, gathered from concurrent requests (run "
+            "in forwards of 1, 2, 4 or 8 objects); 0 = no cross-request batching",
+            [](ServerConfig& c) -> std::uint32_t& { return c.cnn_batch_objects; }),
+        K::Number<std::uint32_t>(
+            "cnn_batch_wait_us",
+            "how long a CNN batch may wait for requests on their way (still being decoded, or from "
+            "the clients that were there when the last batch ended), in us; not for a lone client; "
+            "0 = batch only what is already waiting",
+            [](ServerConfig& c) -> std::uint32_t& { return c.cnn_batch_wait_us; }),
+        K::Number<std::uint32_t>(
+            "cnn_queue_objects",
+            "most objects waiting for the CNN (a Recognize is one, a Teach one per view and stored "
+            "frame: 4 per view with stored_frames = all-signs, 3 for a Correct of a recent view); "
+            "a "
+            "request that would exceed it gets RESOURCE_EXHAUSTED, one larger than it is admitted "
+            "only when none is waiting",
+            [](ServerConfig& c) -> std::uint32_t& { return c.cnn_queue_objects; }),
+        K::Enum<DistanceKind>(
+            "distance", "nearest-neighbour distance (chi2: the paper's)",
+            [](ServerConfig& c) -> DistanceKind& { return c.distance; }, "chi2, js, l2 or cosine",
+            OrSay<DistanceKind>("distance", "chi2, js, l2 or cosine",
+                                [](const std::string& t) { return ParseDistance(t); }),
+            [](DistanceKind d) { return std::string(DistanceName(d)); }),
+        K::Auto<std::uint32_t>(
+            "neighbours",
+            "1 = the nearest view decides (paper); k > 1 = the k nearest views decide, by "
+            "vote_rule; auto = the encoder's measured best (cnn " +
+                Str(kCnnDefaults.rule.neighbours) + ", good " + Str(kGoodDefaults.rule.neighbours) +
+                ", vfh " + Str(kVfhDefaults.rule.neighbours) + ")",
+            [](ServerConfig& c) -> std::optional<std::uint32_t>& { return c.neighbours; },
+            "a number >= 1", NumberAtLeast<std::uint32_t>("neighbours", 1),
+            [](std::uint32_t k) { return Str(k); }),
+        K::Auto<VoteRule>(
+            "vote_rule",
+            "with neighbours > 1: majority (the k nearest views vote) or local-mean (the category "
+            "whose own k nearest views are nearest on average); auto = the encoder's (cnn " +
+                std::string(VoteRuleName(kCnnDefaults.rule.vote)) + ", good " +
+                VoteRuleName(kGoodDefaults.rule.vote) + ", vfh " +
+                VoteRuleName(kVfhDefaults.rule.vote) + ")",
+            [](ServerConfig& c) -> std::optional<VoteRule>& { return c.vote_rule; },
+            "majority or local-mean", ParseVoteRule,
+            [](VoteRule r) { return std::string(VoteRuleName(r)); }),
+        K::Auto<StoredFrames>(
+            "stored_frames",
+            "frames each taught view is stored under: object (its own, the paper's) or all-signs "
+            "(all four sign choices of its axes, so a query whose sign step went the other way "
+            "still matches; 4x the CNN work per taught view and 4x the descriptors); auto = the "
+            "encoder's (cnn " +
+                std::string(StoredFramesName(kCnnDefaults.stored_frames)) + ", good " +
+                StoredFramesName(kGoodDefaults.stored_frames) + ", vfh " +
+                StoredFramesName(kVfhDefaults.stored_frames) + "); changing it needs --reencode",
+            [](ServerConfig& c) -> std::optional<StoredFrames>& { return c.stored_frames; },
+            "object or all-signs",
+            OrSay<StoredFrames>("stored_frames", "object, all-signs or auto",
+                                [](const std::string& t) { return ParseStoredFrames(t); }),
+            [](StoredFrames f) { return std::string(StoredFramesName(f)); }),
+        Option{"frame_up",
+               "the direction that is up in the clouds' coordinates, for upright object frames: Z "
+               "along it, X the principal axis across it, so that a partial or noisy view cannot "
+               "tip the frame over (0,0,1 for clouds in a z-up robot frame such as ROS's "
+               "base_link, 0,-1,0 for a level camera's optical frame); none = the paper's "
+               "principal axes. It frames the cnn's projections, vfh's viewpoint and the pose "
+               "(good makes its own frame); turning it on or off needs --reencode",
+               "none or x,y,z",
+               [](ServerConfig& c, const std::string& text) {
+                 StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(text);
+                 if (!up.ok()) return InvalidArgument("frame_up: " + up.status().message());
+                 c.frame.up = *up;
+                 return Status::Ok();
+               },
+               [](const ServerConfig& c) { return UpDirectionText(c.frame.up); }},
+        K::Auto<float>(
+            "unknown_distance",
+            "without unknown_calibration (or before it can calibrate): answer \"unknown\" when "
+            "the nearest view is farther; 0 = never; auto = the encoder's "
+            "calibrated default (good " +
+                Str(kGoodUnknownDistance) + "; cnn with chi2 and max pooling " +
+                Str(CnnUnknownDistance(Pooling::kMax)) + ", avg " +
+                Str(CnnUnknownDistance(Pooling::kAvg)) + ", concat " +
+                Str(CnnUnknownDistance(Pooling::kConcat)) + "; vfh " + Str(kVfhUnknownDistance) +
+                ")",
+            [](ServerConfig& c) -> std::optional<float>& { return c.unknown_distance; },
+            "a number >= 0",
+            [](const std::string& t) -> StatusOr<float> {
+              float d = 0;
+              ORTHONET_RETURN_IF_ERROR(ParseNumber("unknown_distance", t, d));
+              return d;
+            },
+            [](float d) { return Str(d); }),
+        K::Bool(
+            "unknown_calibration",
+            "true: \"unknown\" is decided by the memory's own calibration (an answer's distance "
+            "over its category's typical distance between its own views, against a quantile of "
+            "the stored views' own; refreshed as views come and go), with unknown_distance only "
+            "until some category has two views; false: by unknown_distance alone",
+            [](ServerConfig& c) -> bool& { return c.unknown_calibration; }),
+        K::Number<double>(
+            "unknown_quantile",
+            "with unknown_calibration: objects like the taught ones answered unknown are about "
+            "1 - this",
+            [](ServerConfig& c) -> double& { return c.open_set.quantile; }, 0.5, 1.0),
+        K::Enum<ClassifierMode>(
+            "classifier",
+            "who answers Recognize: memory (the instance memory alone), head (the trained head, "
+            "TrainClassifier, for the categories it was trained on and the memory for the others; "
+            "Recognize fails while there is no head) or auto (head once there is one, else memory)",
+            [](ServerConfig& c) -> ClassifierMode& { return c.classifier; }, "memory, head or auto",
+            ParseClassifierMode,
+            [](ClassifierMode m) { return std::string(ClassifierModeName(m)); }),
+        K::Number<std::uint32_t>(
+            "classifier_threads",
+            "threads of the classifier head's training and predictions (training runs beside "
+            "recognition: 1 leaves the other core to it)",
+            [](ServerConfig& c) -> std::uint32_t& { return c.classifier_threads; }, 1u, 256u),
+        K::Enum<DescriptorPrecision>(
+            "memory_precision",
+            "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
+            "or float32; the database keeps float32 either way",
+            [](ServerConfig& c) -> DescriptorPrecision& { return c.memory_precision; },
+            "float16 or float32",
+            OrSay<DescriptorPrecision>("memory_precision", "float32 or float16",
+                                       [](const std::string& t) { return ParsePrecision(t); }),
+            [](DescriptorPrecision p) { return std::string(PrecisionName(p)); }),
+        K::Number<std::uint32_t>(
+            "search_threads",
+            "threads of one nearest-view scan when the memory is large (over ~1.6k descriptors of "
+            "1280 values: views x stored frames); 0 = one per hardware thread",
+            [](ServerConfig& c) -> std::uint32_t& { return c.search_threads; }, 0u, 256u),
+        K::Enum<SearchIndex>(
+            "search_index",
+            "exact (every query against every stored view) or clusters (an inverted file of about "
+            "sqrt(descriptors) lists, built at start-up and at each reload once the memory holds "
+            "20000 descriptors, views x stored frames: approximate, for very large memories)",
+            [](ServerConfig& c) -> SearchIndex& { return c.search_index; }, "exact or clusters",
+            OrSay<SearchIndex>("search_index", "exact or clusters",
+                               [](const std::string& t) { return ParseSearchIndex(t); }),
+            [](SearchIndex i) { return std::string(SearchIndexName(i)); }),
+        K::Number<std::uint32_t>(
+            "index_probe", "lists of the cluster index a query scans (search_index = clusters)",
+            [](ServerConfig& c) -> std::uint32_t& { return c.index_probe; }, 1u, 65536u),
+        K::Number<std::size_t>(
+            "cleanup_max_points",
+            "a view with more points is voxel-downsampled (pcl::VoxelGrid) to about this many "
+            "before its frame; 0 = never",
+            [](ServerConfig& c) -> std::size_t& { return c.cleanup.max_points; }, std::size_t{0},
+            std::size_t{10'000'000}),
+        K::Number<std::size_t>(
+            "cleanup_outlier_neighbours",
+            "statistical outlier removal (pcl::StatisticalOutlierRemoval): neighbours a point's "
+            "mean distance is taken over; 0 = off",
+            [](ServerConfig& c) -> std::size_t& { return c.cleanup.outlier_neighbours; },
+            std::size_t{0}, std::size_t{256}),
+        K::Number<double>(
+            "cleanup_outlier_stddev",
+            "statistical outlier removal drops a point whose mean neighbour distance exceeds the "
+            "cloud's mean by this many standard deviations",
+            [](ServerConfig& c) -> double& { return c.cleanup.outlier_stddev; }, 0.1, 100.0),
+        K::Number<double>(
+            "cleanup_cluster_tolerance",
+            "Euclidean clusters (pcl::EuclideanClusterExtraction) this many median point spacings "
+            "apart are separate; the largest is kept with every cluster of at least "
+            "cleanup_cluster_keep_fraction of its size (stray background points of a segmentation "
+            "mask go); 0 = off",
+            [](ServerConfig& c) -> double& { return c.cleanup.cluster_tolerance; }, 0.0, 1000.0),
+        K::Number<double>(
+            "cleanup_cluster_keep_fraction",
+            "a cluster this large relative to the largest is part of the object",
+            [](ServerConfig& c) -> double& { return c.cleanup.cluster_keep_fraction; }, 0.0, 1.0),
+        K::Number<double>(
+            "cleanup_smoothing_radius",
+            "moving least squares (pcl::MovingLeastSquares): every point moves onto the surface "
+            "fitted to its neighbours within this many median point spacings (a depth sensor's "
+            "noise); the memory's fingerprint names it, so changing it needs --reencode; 0 = off",
+            [](ServerConfig& c) -> double& { return c.cleanup.smoothing_radius; }, 0.0, 100.0),
+        K::Number<std::size_t>(
+            "scene_max_points",
+            "RecognizeScene refuses larger scenes (points, NaNs of an organized cloud included)",
+            [](ServerConfig& c) -> std::size_t& { return c.scene.max_points; }, std::size_t{1}),
+        K::Number<float>(
+            "scene_plane_voxel",
+            "leaf of the voxel grid (pcl::VoxelGrid) the support plane is fitted on, cloud units",
+            [](ServerConfig& c) -> float& { return c.scene.plane_voxel; }, 1e-6f, 1e6f),
+        K::Number<float>(
+            "scene_plane_distance",
+            "RANSAC (pcl::SACSegmentation): a point this close to a plane is one of its inliers",
+            [](ServerConfig& c) -> float& { return c.scene.plane_distance; }, 1e-6f, 1e6f),
+        K::Number<std::uint32_t>(
+            "scene_plane_iterations", "RANSAC tries for the support plane",
+            [](ServerConfig& c) -> std::uint32_t& { return c.scene.plane_iterations; }, 1u,
+            1'000'000u),
+        K::Number<std::size_t>(
+            "scene_min_plane_points",
+            "a support plane has at least this many voxel-grid inliers; else the scene is refused "
+            "(FAILED_PRECONDITION)",
+            [](ServerConfig& c) -> std::size_t& { return c.scene.min_plane_points; },
+            std::size_t{3}),
+        K::Number<float>(
+            "scene_min_height",
+            "object points lie at least this high above the support plane (below: the table and "
+            "its noise)",
+            [](ServerConfig& c) -> float& { return c.scene.min_height; }),
+        K::Number<float>("scene_max_height",
+                         "object points lie at most this high above the support plane",
+                         [](ServerConfig& c) -> float& { return c.scene.max_height; }),
+        K::Number<float>(
+            "scene_cluster_tolerance",
+            "points of one object are at most this far from a neighbour (organized clouds: "
+            "adjacent "
+            "pixels, scaled by depth^2 beyond 1 unit, as depth noise grows)",
+            [](ServerConfig& c) -> float& { return c.scene.cluster_tolerance; }, 1e-6f, 1e6f),
+        K::Number<float>(
+            "scene_merge_occluded",
+            "organized scenes: the parts of an object seen on both sides of a nearer one (or a "
+            "bowl's walls) are merged when at most this far apart, their tops level; 0 = off",
+            [](ServerConfig& c) -> float& { return c.scene.merge_occluded; }, 0.0f, 10.0f),
+        K::Bool(
+            "scene_split_stacked",
+            "a cluster with a level surface well below its top (a box standing on a box) is cut "
+            "above that surface",
+            [](ServerConfig& c) -> bool& { return c.scene.split_stacked; }),
+        K::Number<std::size_t>(
+            "scene_min_object_points", "a scene object has at least this many points",
+            [](ServerConfig& c) -> std::size_t& { return c.scene.min_object_points; }),
+        K::Number<std::size_t>(
+            "scene_max_object_points", "a scene object has at most this many points",
+            [](ServerConfig& c) -> std::size_t& { return c.scene.max_object_points; }),
+        K::Number<float>("scene_min_object_size",
+                         "a scene object's bounding box diagonal is at least this, cloud units",
+                         [](ServerConfig& c) -> float& { return c.scene.min_object_size; }),
+        K::Number<float>("scene_max_object_size",
+                         "a scene object's bounding box diagonal is at most this, cloud units",
+                         [](ServerConfig& c) -> float& { return c.scene.max_object_size; }),
+        K::Number<std::size_t>(
+            "scene_max_objects",
+            "RecognizeScene recognizes at most this many objects per scene, the largest first",
+            [](ServerConfig& c) -> std::size_t& { return c.scene.max_objects; }, std::size_t{1},
+            std::size_t{256}),
+        K::Number<std::size_t>("min_points", "fewest points accepted per view",
+                               [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
+        K::Number<std::size_t>("max_points", "most points accepted per view",
+                               [](ServerConfig& c) -> std::size_t& { return c.limits.max_points; }),
+        K::Number<std::uint32_t>(
+            "max_views_per_request", "most views in one Teach",
+            [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }, 1u),
+        K::Number<std::uint32_t>("max_message_bytes", "largest request accepted, bytes",
+                                 [](ServerConfig& c) -> std::uint32_t& {
+                                   return c.max_message_bytes;
+                                 }),
+        K::Number<std::uint32_t>(
+            "max_rpc_threads",
+            "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",
+            [](ServerConfig& c) -> std::uint32_t& { return c.max_rpc_threads; }),
+        K::Number<std::uint32_t>("recent_views",
+                                 "how many recent Recognize views Correct can refer to by view_id",
+                                 [](ServerConfig& c) -> std::uint32_t& { return c.recent_views; }),
+        K::Number<std::uint32_t>(
+            "recent_views_ttl_seconds", "how long a recent view stays available to Correct",
+            [](ServerConfig& c) -> std::uint32_t& { return c.recent_views_ttl_seconds; }),
+        K::Number<std::uint32_t>(
+            "sync_interval_ms",
+            "how often to look at the memory's change log for what other processes sharing it "
+            "committed, in ms (0 = never); a PostgreSQL memory also wakes every daemon at once on "
+            "each commit",
+            [](ServerConfig& c) -> std::uint32_t& { return c.sync_interval_ms; }),
+        K::Number<std::uint32_t>(
+            "shutdown_grace_ms",
+            "on SIGTERM/SIGINT, how long calls already running may take to finish before they are "
+            "cancelled, in ms (new calls get UNAVAILABLE at once; idle connections do not wait)",
+            [](ServerConfig& c) -> std::uint32_t& { return c.shutdown_grace_ms; }),
+        K::Text(
+            "backup_dir", "folder the Backup RPC writes into (empty: the database's folder)",
+            [](ServerConfig& c) -> std::string& { return c.backup_dir; }, "a folder"),
+        K::Text(
+            "tokens_file",
+            "file of \"ROLE TOKEN\" lines (roles recognize, manage) that clients must send as "
+            "\"authorization: Bearer TOKEN\"; empty: no authorization",
+            [](ServerConfig& c) -> std::string& { return c.tokens_file; }, "a file path"),
+        K::Text(
+            "tls_cert", "TLS certificate chain (PEM) to serve with; empty: plaintext",
+            [](ServerConfig& c) -> std::string& { return c.tls_cert; }, "a file path"),
+        K::Text(
+            "tls_key", "private key (PEM) of tls_cert",
+            [](ServerConfig& c) -> std::string& { return c.tls_key; }, "a file path"),
+        K::Text(
+            "tls_client_ca",
+            "CA (PEM) that client certificates must be signed by (mutual TLS); empty: no client "
+            "certificates",
+            [](ServerConfig& c) -> std::string& { return c.tls_client_ca; }, "a file path"),
+    };
+    keys.insert(keys.end(), rest.begin(), rest.end());
+    return keys;
+  }();
   return options;
 }
 

@@ -3,29 +3,65 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "orthonet/core/encoders/encoder_keys.h"
+
 namespace orthonet {
 
-const char* const kEncoderFlagsUsage = R"( GOOD:
-  --good-bins N          bins per side (default 5)
-  --good-sign-rule R     per-axis (default) or author
-  --good-threshold T     sign threshold, cloud units (default 0.0015)
-  --good-margin M        grid margin, cloud units (default 0.02)
- CNN:
-  --model FILE           ONNX backbone (default ../shared/models/mobilenetv2-12-int8-dequant-f32.onnx)
-  --feature-output NAME  pooled-feature output (default feature); --feature-dim N (default 1280)
-  --map-pooling P        an output that is a spatial map [N,C,h,w] becomes C values by avg
+namespace {
+
+// The tools' older names of encoder keys, still accepted (the commands in docs/results use them):
+// --resolution is cnn_input, --no-invert is cnn_invert false.
+struct OldFlag {
+  const char* flag;
+  const char* key;
+  const char* fixed_value;  // nullptr: the flag takes a value
+};
+constexpr OldFlag kOldFlags[] = {
+    {"--feature-output", "cnn_feature_output", nullptr},
+    {"--feature-dim", "cnn_feature_dim", nullptr},
+    {"--resolution", "cnn_input", nullptr},
+    {"--image", "cnn_image", nullptr},
+    {"--normal-neighbours", "cnn_normal_neighbours", nullptr},
+    {"--splat", "cnn_splat", nullptr},
+    {"--margin", "cnn_margin", nullptr},
+    {"--no-invert", "cnn_invert", "false"},
+};
+
+// A key as a flag: "--" and '-' for '_', as orthonetd's --help spells its flags.
+std::string FlagOf(const std::string& key) {
+  std::string flag = "--" + key;
+  for (char& c : flag) c = c == '_' ? '-' : c;
+  return flag;
+}
+
+const EncoderKey* FindEncoderKey(const std::string& key) {
+  for (const EncoderKey& k : EncoderKeys()) {
+    if (key == k.key) return &k;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::string EncoderFlagsUsage() {
+  const EncoderSettings defaults = DefaultToolEncoderSettings();
+  std::ostringstream out;
+  out << " The encoder (the keys of orthonetd's configuration, docs/configuration.md):\n";
+  out << "  --cnn-model FILE       ONNX backbone (default " << defaults.cnn.model_path << ")\n";
+  for (const EncoderKey& k : EncoderKeys()) {
+    out << "  " << FlagOf(k.key) << " VALUE\n      " << k.help << "; " << k.values << " (default "
+        << k.get(defaults) << ")\n";
+  }
+  out << R"(  --map-pooling P        an output that is a spatial map [N,C,h,w] becomes C values by avg
                          (default), max or gemP (generalised mean, e.g. gem3), or stays whole
-                         with none (then --feature-dim is C*h*w)
-  --resolution PX        projection image side = network input (default 150)
-  --image KIND           density (default), depth, occupancy, composite or shaded
-  --normal-neighbours K  shaded images: points whose spread gives each normal (default 64)
-  --splat R              point disc radius, fraction of the image side (default 0.03)
-  --no-invert            black background instead of white
-  --margin F             blank border on each side of the object, fraction of the image side
-                         (default 0.24)
+                         with none (then --cnn-feature-dim is C*h*w)
   --stretch-depth        depth images: visible depth range of each view spread over the grey range
-  --cnn-threads N        OpenCV threads (default: OpenCV's choice)
+ Older names, still accepted: --model (--cnn-model), --feature-output, --feature-dim,
+ --resolution (--cnn-input), --image, --normal-neighbours, --splat, --margin, --no-invert
+ (--cnn-invert false).
 )";
+  return out.str();
+}
 
 std::vector<std::string> SplitList(const std::string& s) {
   std::vector<std::string> out;
@@ -60,48 +96,32 @@ bool ParseEncoderFlag(const std::string& a, const std::function<std::string()>& 
   auto check = [](const Status& s) {
     if (!s.ok()) throw std::invalid_argument(s.message());
   };
-  if (a == "--good-bins") {
-    settings.good.bins = std::stoi(value());
-  } else if (a == "--good-threshold") {
-    settings.good.sign_threshold = std::stof(value());
-  } else if (a == "--good-margin") {
-    settings.good.margin = std::stof(value());
-  } else if (a == "--good-sign-rule") {
-    StatusOr<GoodSignRule> r = ParseGoodSignRule(value());
-    check(r.status());
-    settings.good.sign_rule = *r;
-  } else if (a == "--model") {
+  if (a == "--cnn-model" || a == "--model") {
     settings.cnn.model_path = value();
-  } else if (a == "--feature-output") {
-    settings.cnn.feature_output = value();
-  } else if (a == "--feature-dim") {
-    settings.cnn.feature_dim = std::stoul(value());
-  } else if (a == "--map-pooling") {
+    return true;
+  }
+  if (a == "--map-pooling") {
     StatusOr<MapPooling> p = ParseMapPooling(value(), settings.cnn.gem_power);
     check(p.status());
     settings.cnn.map_pooling = *p;
-  } else if (a == "--resolution") {
-    settings.cnn.render.resolution = std::stoi(value());
-  } else if (a == "--image") {
-    StatusOr<ImageKind> k = ParseImageKind(value());
-    check(k.status());
-    settings.cnn.render.kind = *k;
-  } else if (a == "--normal-neighbours") {
-    settings.cnn.render.normal_neighbours = std::stoi(value());
-    check(CheckNormalNeighbours(settings.cnn.render.normal_neighbours, "--normal-neighbours"));
-  } else if (a == "--splat") {
-    settings.cnn.render.splat_radius = std::stof(value());
-  } else if (a == "--stretch-depth") {
-    settings.cnn.render.stretch_depth = true;
-  } else if (a == "--margin") {
-    settings.cnn.render.margin = std::stof(value());
-  } else if (a == "--no-invert") {
-    settings.cnn.render.invert = false;
-  } else if (a == "--cnn-threads") {
-    settings.cnn.threads = std::stoi(value());
-  } else {
-    return false;
+    return true;
   }
+  if (a == "--stretch-depth") {
+    settings.cnn.render.stretch_depth = true;
+    return true;
+  }
+  for (const OldFlag& old : kOldFlags) {
+    if (a == old.flag) {
+      check(FindEncoderKey(old.key)->set(settings, old.fixed_value ? old.fixed_value : value()));
+      return true;
+    }
+  }
+  if (a.rfind("--", 0) != 0) return false;
+  std::string key = a.substr(2);
+  for (char& c : key) c = c == '-' ? '_' : c;
+  const EncoderKey* k = FindEncoderKey(key);
+  if (k == nullptr) return false;
+  check(k->set(settings, value()));
   return true;
 }
 

@@ -14,8 +14,9 @@ namespace orthonet {
 // The defaults of the tools: the daemon's defaults, with the shared MobileNet-v2 as the model.
 EncoderSettings DefaultToolEncoderSettings();
 
-// If `flag` is an encoder flag, applies it (reading its value with `value`) and returns true.
-// Throws std::invalid_argument for a bad value.
+// If `flag` is an encoder flag (a key of EncoderKeys() spelt as orthonetd's flag, --cnn-model,
+// or an older name), applies it (reading its value with `value`) and returns true. Throws
+// std::invalid_argument, with the key's message, for a bad value.
 bool ParseEncoderFlag(const std::string& flag, const std::function<std::string()>& value,
                       EncoderSettings& settings);
 
@@ -29,7 +30,8 @@ std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag);
 // "a,b,c" -> {a, b, c} (empty items dropped).
 std::vector<std::string> SplitList(const std::string& s);
 
-// Usage lines for the encoder flags.
-extern const char* const kEncoderFlagsUsage;
+// Usage lines for the encoder flags: every key of EncoderKeys() (encoder_keys.h) as the flag
+// orthonetd takes for it (cnn_input: --cnn-input), with its help and the tools' default.
+std::string EncoderFlagsUsage();
 
 }  // namespace orthonet

@@ -98,7 +98,7 @@ constexpr const char* kUsageTail = R"( offline only:
   --seed N               the network's seed (default 1): the same seed gives the same result
 )";
 
-void PrintUsage(std::ostream& out) { out << kUsageHead << kEncoderFlagsUsage << kUsageTail; }
+void PrintUsage(std::ostream& out) { out << kUsageHead << EncoderFlagsUsage() << kUsageTail; }
 
 // A comma-separated list, each item through a StatusOr parser; a bad item throws its message.
 template <typename T>

@@ -58,7 +58,7 @@ options:
 )";
 
 void PrintUsage(std::ostream& out) {
-  out << kUsageHead << kEncoderFlagsUsage << "\n" << kProtocolDefinitions << "\n";
+  out << kUsageHead << EncoderFlagsUsage() << "\n" << kProtocolDefinitions << "\n";
 }
 
 int Usage(const std::string& e) {

@@ -51,7 +51,7 @@ options:
 )";
 
 int Usage(const std::string& e) {
-  std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kUsageHead << kEncoderFlagsUsage;
+  std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kUsageHead << EncoderFlagsUsage();
   return 2;
 }
 
@@ -134,7 +134,7 @@ int ScenesCommand(int argc, char** argv) {
           } else if (a == "--json") {
             o.json = true;
           } else if (a == "--help" || a == "-h") {
-            std::cout << kUsageHead << kEncoderFlagsUsage;
+            std::cout << kUsageHead << EncoderFlagsUsage();
             return 0;
           } else if (!ParseEncoderFlag(a, value, o.encoder)) {
             return Usage("unknown option '" + a + "'");

@@ -81,7 +81,7 @@ options:
   --quiet                  no progress on stderr
 )";
 
-void PrintUsage(std::ostream& out) { out << kUsageHead << kEncoderFlagsUsage; }
+void PrintUsage(std::ostream& out) { out << kUsageHead << EncoderFlagsUsage(); }
 
 int Usage(const std::string& e) {
   std::cerr << "orthonet-eval sensor: " << e << "\n\n";

@@ -1,0 +1,64 @@
+#include "orthonet/core/encoders/encoder_keys.h"
+
+#include "orthonet/core/encoders/view_renderer.h"
+
+namespace orthonet {
+
+const std::vector<EncoderKey>& EncoderKeys() {
+  using E = settings::KeysOf<EncoderSettings>;
+  using settings::Str;
+  static const std::vector<EncoderKey> keys = {
+      E::Number<int>(
+          "good_bins",
+          "GOOD histogram bins per side, 1 to 64, checked when GOOD is the encoder (descriptor "
+          "size 3*n*n)",
+          [](EncoderSettings& s) -> int& { return s.good.bins; }),
+      E::Number<float>("good_threshold", "GOOD sign threshold, cloud units",
+                       [](EncoderSettings& s) -> float& { return s.good.sign_threshold; }),
+      E::Number<float>("good_margin", "GOOD grid margin added to the largest box edge, cloud units",
+                       [](EncoderSettings& s) -> float& { return s.good.margin; }),
+      E::Enum<GoodSignRule>(
+          "good_sign_rule", "per-axis (rotation invariant) or author (PCL PR #1907)",
+          [](EncoderSettings& s) -> GoodSignRule& { return s.good.sign_rule; },
+          "per-axis or author", ParseGoodSignRule,
+          [](GoodSignRule r) {
+            return std::string(r == GoodSignRule::kAuthor ? "author" : "per-axis");
+          }),
+      E::Text(
+          "cnn_feature_output",
+          "name of the model's feature output (a spatial map is averaged over its positions)",
+          [](EncoderSettings& s) -> std::string& { return s.cnn.feature_output; },
+          "an output name"),
+      E::Number<std::size_t>("cnn_feature_dim", "size of that output",
+                             [](EncoderSettings& s) -> std::size_t& { return s.cnn.feature_dim; }),
+      E::Number<int>("cnn_input", "projection image side = network input, pixels",
+                     [](EncoderSettings& s) -> int& { return s.cnn.render.resolution; }),
+      E::Enum<ImageKind>(
+          "cnn_image", "projection image (density: the best measured)",
+          [](EncoderSettings& s) -> ImageKind& { return s.cnn.render.kind; },
+          "density, depth, occupancy, composite or shaded", ParseImageKind,
+          [](ImageKind k) { return std::string(ImageKindName(k)); }),
+      E::CheckedNumber<int>(
+          "cnn_normal_neighbours",
+          "shaded images: the nearest points whose spread gives each point's normal",
+          [](EncoderSettings& s) -> int& { return s.cnn.render.normal_neighbours; },
+          "a number from " + Str(kMinNormalNeighbours) + " to " + Str(kMaxNormalNeighbours),
+          CheckNormalNeighbours),
+      E::Number<float>("cnn_splat", "point disc radius, fraction of the image side",
+                       [](EncoderSettings& s) -> float& { return s.cnn.render.splat_radius; }),
+      E::CheckedNumber<float>(
+          "cnn_margin", "blank border on each side of the object, fraction of the image side",
+          [](EncoderSettings& s) -> float& { return s.cnn.render.margin; },
+          "a number from 0 to " + Str(kMaxMargin), CheckMargin),
+      E::Bool("cnn_invert", "true: white background (default), false: black",
+              [](EncoderSettings& s) -> bool& { return s.cnn.render.invert; }),
+      E::Enum<Pooling>(
+          "cnn_pooling", "view pooling: concat (best measured), max (the paper's) or avg",
+          [](EncoderSettings& s) -> Pooling& { return s.cnn.pooling; }, "concat, max or avg",
+          ParsePooling, [](Pooling p) { return std::string(PoolingName(p)); }),
+      E::Number<int>("cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
+                     [](EncoderSettings& s) -> int& { return s.cnn.threads; })};
+  return keys;
+}
+
+}  // namespace orthonet
