@@ -122,7 +122,7 @@ Status ClassifierHead::Reload() {
 }
 
 Status ClassifierHead::StartTraining(const HeadTraining& training) {
-  if (Status s = ValidateClassifierOptions(training.network); !s.ok()) return s;
+  if (Status s = training.network.Validate(); !s.ok()) return s;
   ORTHONET_RETURN_IF_ERROR(db_.CheckWritable());
   StatusOr<std::vector<CategoryRecord>> categories = db_.ListCategories();
   if (!categories.ok()) return categories.status();

@@ -10,6 +10,10 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
     MemoryStore& db, const Encoder& encoder, StoredFrames frames, const CleanupOptions& cleanup,
     const FrameOptions& frame, DistanceKind distance, SearchOptions search,
     std::optional<OpenSetOptions> open_set, unsigned classifier_threads) {
+  if (Status s = search.Validate(); !s.ok()) return s;
+  if (open_set) {
+    if (Status s = open_set->Validate(); !s.ok()) return s;
+  }
   const std::string expected = MemoryFingerprint(encoder.fingerprint(), frames, cleanup, frame);
   StatusOr<std::vector<std::pair<std::string, std::uint64_t>>> counts = db.EncoderCounts();
   if (!counts.ok()) return counts.status();

@@ -147,10 +147,14 @@ int Run(const ServerConfig& config) {
   // encoders run in the request threads.
   std::unique_ptr<BatchingEncoder> batching;
   if (config.encoder.kind == "cnn" && config.cnn_batch_objects > 0) {
-    batching = std::make_unique<BatchingEncoder>(
-        *encoder, BatchingOptions{.max_batch_objects = config.cnn_batch_objects,
+    const BatchingOptions options{.max_batch_objects = config.cnn_batch_objects,
                                   .max_wait = std::chrono::microseconds(config.cnn_batch_wait_us),
-                                  .max_queued_objects = config.cnn_queue_objects});
+                                  .max_queued_objects = config.cnn_queue_objects};
+    if (Status s = options.Validate(); !s.ok()) {
+      log::Error("configuration: " + s.message());
+      return 2;
+    }
+    batching = std::make_unique<BatchingEncoder>(*encoder, options);
     log::Info("CNN batching: up to " + std::to_string(config.cnn_batch_objects) +
               " objects per batch, " + std::to_string(config.cnn_queue_objects) + " may wait");
   }

@@ -2,6 +2,7 @@
 # private include path.
 add_executable(orthonet_core_tests
   status_test.cpp
+  options_validate_test.cpp
   geometry/object_cleanup_test.cpp
   geometry/pcd_decoder_test.cpp
   geometry/point_normals_test.cpp

@@ -270,7 +270,7 @@ int OfflineCommand(int argc, char** argv) {
   if (manifest_path.empty()) return Usage("--manifest is required");
   if (classifier_wanted) {
     mlp.network.threads = std::max(1u, options.threads);
-    if (Status s = ValidateClassifierOptions(mlp.network); !s.ok()) return Usage(s.message());
+    if (Status s = mlp.network.Validate(); !s.ok()) return Usage(s.message());
     options.classifier = mlp;
   }
   if (mlp.query_frames && (!options.augment_signs || settings.kind != "cnn")) {

@@ -153,7 +153,7 @@ int ScenesCommand(int argc, char** argv) {
   } catch (const std::exception& e) {
     return Usage(e.what());
   }
-  if (Status s = ValidateSceneOptions(o.scene); !s.ok()) return Usage(s.message());
+  if (Status s = o.scene.Validate(); !s.ok()) return Usage(s.message());
 
   std::unique_ptr<Encoder> encoder;
   if (o.recognition) {

@@ -10,7 +10,8 @@
 
 namespace orthonet {
 
-Status ValidateClassifierOptions(const ClassifierOptions& o) {
+Status ClassifierOptions::Validate() const {
+  const ClassifierOptions& o = *this;
   for (std::size_t h : o.hidden) {
     if (h == 0 || h > 16384) return InvalidArgument("hidden layer widths must be 1 to 16384");
   }
@@ -44,7 +45,7 @@ StatusOr<DescriptorClassifier> DescriptorClassifier::Train(
     std::span<const float> rows, std::span<const int> labels, std::size_t classes,
     const ClassifierOptions& options,
     const std::function<bool(const TrainingProgress&)>& progress) {
-  if (Status s = ValidateClassifierOptions(options); !s.ok()) return s;
+  if (Status s = options.Validate(); !s.ok()) return s;
   const std::size_t n = labels.size();
   if (n == 0 || rows.empty() || rows.size() % n != 0) {
     return InvalidArgument("training needs rows of equal size, one per label");

@@ -144,13 +144,11 @@ CnnEncoder::~CnnEncoder() = default;
 
 StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options) {
   if (options.model_path.empty()) return InvalidArgument("cnn encoder needs a model path");
+  if (Status s = options.Validate(); !s.ok()) return s;
   // The bytes that are hashed are the bytes that are loaded.
   std::optional<std::vector<uchar>> model = ReadFile(options.model_path);
   if (!model) return NotFound("cannot read CNN model " + options.model_path);
   const std::string sha = Sha256Hex(model->data(), model->size());
-  if (options.render.resolution < 16 || options.render.resolution > 1024) {
-    return InvalidArgument("CNN input size must be between 16 and 1024 pixels");
-  }
   ORTHONET_RETURN_IF_ERROR(CheckMargin(options.render.margin));
   ORTHONET_RETURN_IF_ERROR(CheckNormalNeighbours(options.render.normal_neighbours));
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);
@@ -349,6 +347,24 @@ Status CnnEncoder::WarmUp(std::size_t objects) const {
     if (!f.ok()) return f.status();
   }
   return Status::Ok();
+}
+
+Status CnnOptions::Validate() const {
+  if (feature_output.empty()) return InvalidArgument("cnn_feature_output must name an output");
+  if (feature_dim == 0) return InvalidArgument("cnn_feature_dim must be at least 1");
+  if (!(std::isfinite(gem_power) && gem_power > 0)) {
+    return InvalidArgument("the generalised mean's power must be a number above 0");
+  }
+  if (!(std::isfinite(scale) && scale > 0)) {
+    return InvalidArgument("the pixel scale must be a number above 0");
+  }
+  for (int c = 0; c < 3; ++c) {
+    if (!std::isfinite(mean[c]) || !(std::isfinite(std[c]) && std[c] > 0)) {
+      return InvalidArgument("the channel means must be numbers and the deviations above 0");
+    }
+  }
+  if (threads < 0) return InvalidArgument("cnn_threads must be >= 0 (0 = OpenCV's default)");
+  return render.Validate();
 }
 
 }  // namespace orthonet

@@ -9,10 +9,8 @@ StatusOr<GoodSignRule> ParseGoodSignRule(const std::string& name) {
 }
 
 StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) {
+  if (Status s = settings.Validate(); !s.ok()) return s;
   if (settings.kind == "good") {
-    if (settings.good.bins < 1 || settings.good.bins > 64) {
-      return InvalidArgument("good bins must be between 1 and 64");
-    }
     return std::unique_ptr<Encoder>(std::make_unique<GoodEncoder>(settings.good));
   }
   if (settings.kind == "vfh")
@@ -23,6 +21,13 @@ StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) 
     return std::unique_ptr<Encoder>(std::move(cnn).value());
   }
   return InvalidArgument("unknown encoder '" + settings.kind + "' (available: good, cnn, vfh)");
+}
+
+Status EncoderSettings::Validate() const {
+  if (kind == "good") return good.Validate();
+  if (kind == "vfh") return vfh.Validate();
+  if (kind == "cnn") return cnn.Validate();
+  return InvalidArgument("unknown encoder '" + kind + "' (available: good, cnn, vfh)");
 }
 
 }  // namespace orthonet

@@ -210,4 +210,15 @@ StatusOr<Descriptor> GoodEncoder::Encode(const PreparedObject& object) const {
   return std::move(r.descriptor);
 }
 
+Status GoodOptions::Validate() const {
+  if (bins < 1 || bins > 64) return InvalidArgument("good_bins must be between 1 and 64");
+  if (!(std::isfinite(sign_threshold) && sign_threshold >= 0)) {
+    return InvalidArgument("good_threshold must be a number >= 0 (cloud units)");
+  }
+  if (!(std::isfinite(margin) && margin >= 0)) {
+    return InvalidArgument("good_margin must be a number >= 0 (cloud units)");
+  }
+  return Status::Ok();
+}
+
 }  // namespace orthonet

@@ -63,4 +63,14 @@ StatusOr<Descriptor> VfhEncoder::Encode(const PreparedObject& object) const {
   return d;
 }
 
+Status VfhOptions::Validate() const {
+  if (!(std::isfinite(normal_radius) && normal_radius > 0)) {
+    return InvalidArgument("the VFH normal radius must be a number above 0");
+  }
+  if (!(std::isfinite(viewpoint_distance) && viewpoint_distance > 0)) {
+    return InvalidArgument("the VFH viewpoint distance must be a number above 0");
+  }
+  return Status::Ok();
+}
+
 }  // namespace orthonet

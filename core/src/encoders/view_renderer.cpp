@@ -5,6 +5,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 
 const char* ImageKindName(ImageKind kind) {
@@ -286,6 +288,17 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
     }
   }
   return out;
+}
+
+Status RenderOptions::Validate() const {
+  if (resolution < 16 || resolution > 1024) {
+    return InvalidArgument("cnn_input (the CNN's input size) must be between 16 and 1024 pixels");
+  }
+  if (!(std::isfinite(splat_radius) && splat_radius >= 0 && splat_radius <= 0.5f)) {
+    return InvalidArgument("cnn_splat must be between 0 and 0.5 (a fraction of the image side)");
+  }
+  ORTHONET_RETURN_IF_ERROR(CheckMargin(margin, "cnn_margin"));
+  return CheckNormalNeighbours(normal_neighbours, "cnn_normal_neighbours");
 }
 
 }  // namespace orthonet

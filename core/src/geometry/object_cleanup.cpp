@@ -237,4 +237,21 @@ PointCloud CleanObjectCloud(PointCloud cloud, const CleanupOptions& options, std
   return cloud;
 }
 
+Status CleanupOptions::Validate() const {
+  auto at_least = [](double v, double min) { return std::isfinite(v) && v >= min; };
+  if (!(std::isfinite(outlier_stddev) && outlier_stddev > 0)) {
+    return InvalidArgument("cleanup_outlier_stddev must be a number above 0");
+  }
+  if (!at_least(cluster_tolerance, 0)) {
+    return InvalidArgument("cleanup_cluster_tolerance must be a number >= 0 (0 = off)");
+  }
+  if (!(at_least(cluster_keep_fraction, 0) && cluster_keep_fraction <= 1)) {
+    return InvalidArgument("cleanup_cluster_keep_fraction must be between 0 and 1");
+  }
+  if (!at_least(smoothing_radius, 0)) {
+    return InvalidArgument("cleanup_smoothing_radius must be a number >= 0 (0 = off)");
+  }
+  return Status::Ok();
+}
+
 }  // namespace orthonet

@@ -194,6 +194,7 @@ StatusOr<ReferenceFrame> ComputeUprightFrame(const PointCloud& cloud, const Eige
 
 StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
                                                const FrameOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) return s;
   if (options.up) return ComputeUprightFrame(cloud, *options.up);
   return ComputeReferenceFrame(cloud, options.signs);
 }
@@ -223,6 +224,13 @@ std::vector<Eigen::Vector3f> ToLocalPoints(const PointCloud& cloud, const Refere
   local.reserve(cloud.size());
   for (const auto& p : cloud.points) local.push_back(frame.ToLocal(p).cast<float>());
   return local;
+}
+
+Status FrameOptions::Validate() const {
+  if (up && !(up->allFinite() && up->norm() > 0)) {
+    return InvalidArgument("frame_up must be a finite, non-zero vector (x,y,z), or none");
+  }
+  return Status::Ok();
 }
 
 }  // namespace orthonet

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 namespace {
 
@@ -16,6 +18,7 @@ std::string Str(const Eigen::Vector3f& p) {
 }  // namespace
 
 Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits) {
+  ORTHONET_RETURN_IF_ERROR(limits.Validate());
   const std::size_t n = cloud.size();
   if (n == 0) {
     return InvalidArgument(
@@ -75,6 +78,21 @@ Status ValidateCloud(const PointCloud& cloud, const ValidationLimits& limits) {
   }
   // A flat cloud (a billboard, a door, a sheet of paper) still has a frame: X and Y span the
   // plane, Z = X x Y is its normal. Only lines and points lack one.
+  return Status::Ok();
+}
+
+Status ValidationLimits::Validate() const {
+  if (min_points < 3) return InvalidArgument("min_points must be at least 3 (a frame needs 3)");
+  if (min_points > max_points) {
+    return InvalidArgument("min_points (" + std::to_string(min_points) + ") is above max_points (" +
+                           std::to_string(max_points) + ")");
+  }
+  if (!(std::isfinite(max_abs_coordinate) && max_abs_coordinate > 0)) {
+    return InvalidArgument("the largest coordinate accepted must be a number above 0");
+  }
+  if (!(std::isfinite(min_relative_spread) && min_relative_spread >= 0)) {
+    return InvalidArgument("the smallest relative spread accepted must be a number >= 0");
+  }
   return Status::Ok();
 }
 

@@ -216,4 +216,11 @@ std::vector<IndexHit> ClusterIndex::Search(std::span<const float> query, std::si
   return hits;
 }
 
+Status ClusterIndexOptions::Validate() const {
+  if (lists < 1 || sample_per_list < 1 || iterations < 1) {
+    return InvalidArgument("a cluster index needs at least 1 list, sample and iteration");
+  }
+  return Status::Ok();
+}
+
 }  // namespace orthonet

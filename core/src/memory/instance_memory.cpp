@@ -427,4 +427,9 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   return out;
 }
 
+Status SearchOptions::Validate() const {
+  if (index_probe < 1) return InvalidArgument("index_probe must be at least 1");
+  return Status::Ok();
+}
+
 }  // namespace orthonet

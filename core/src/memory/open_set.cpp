@@ -110,4 +110,17 @@ Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibr
   return c;
 }
 
+Status OpenSetOptions::Validate() const {
+  if (!(quantile > 0 && quantile < 1)) {
+    return InvalidArgument("unknown_quantile must be between 0 and 1");
+  }
+  if (!(std::isfinite(margin) && margin > 0)) {
+    return InvalidArgument("the open set's margin must be a number above 0");
+  }
+  if (sample_per_category < 1 || neighbours < 1) {
+    return InvalidArgument("the open set needs at least 1 sample per category and 1 neighbour");
+  }
+  return Status::Ok();
+}
+
 }  // namespace orthonet

@@ -409,7 +409,8 @@ CleanupOptions SceneObjectCleanup(CleanupOptions cleanup) {
   return cleanup;
 }
 
-Status ValidateSceneOptions(const SceneOptions& o) {
+Status SceneOptions::Validate() const {
+  const SceneOptions& o = *this;
   auto positive = [](float v) { return std::isfinite(v) && v > 0; };
   if (!positive(o.plane_voxel)) return InvalidArgument("scene_plane_voxel must be above 0");
   if (!positive(o.plane_distance)) return InvalidArgument("scene_plane_distance must be above 0");
@@ -442,7 +443,7 @@ Status ValidateSceneOptions(const SceneOptions& o) {
 }
 
 StatusOr<SceneSegmentation> SegmentScene(const PointCloud& scene, const SceneOptions& o) {
-  if (Status s = ValidateSceneOptions(o); !s.ok()) return s;
+  if (Status s = o.Validate(); !s.ok()) return s;
   if (scene.size() > o.max_points) {
     return InvalidArgument("scene has " + std::to_string(scene.size()) + " points; at most " +
                            std::to_string(o.max_points) +

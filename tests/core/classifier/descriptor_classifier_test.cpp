@@ -175,7 +175,7 @@ TEST(DescriptorClassifier, BadTrainingInputIsRefusedClearly) {
             StatusCode::kInvalidArgument);
   o = Small();
   o.epochs = 0;
-  EXPECT_EQ(ValidateClassifierOptions(o).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(o.Validate().code(), StatusCode::kInvalidArgument);
 
   auto c = DescriptorClassifier::Train(b.rows, b.labels, 2, Small());
   ASSERT_TRUE(c.ok());

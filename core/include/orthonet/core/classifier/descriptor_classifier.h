@@ -37,10 +37,11 @@ struct ClassifierOptions {
   // floats per view, and its views are max-pooled into one block first (the paper's pooling
   // over a concatenated descriptor).
   std::size_t max_pool = 0;
-};
 
-// Checks ranges; INVALID_ARGUMENT naming the bad field.
-Status ValidateClassifierOptions(const ClassifierOptions& options);
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
+};
 
 struct TrainingProgress {
   std::size_t epoch = 0;  // epochs done

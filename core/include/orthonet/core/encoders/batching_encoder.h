@@ -9,6 +9,8 @@
 // from the inner encoder alone (a batch is only a batch).
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -36,6 +38,10 @@ struct BatchingOptions {
   bool adaptive_wait = true;
   // Most objects waiting (not counting the batch being encoded); beyond it RESOURCE_EXHAUSTED.
   std::size_t max_queued_objects = 64;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 struct BatchingCounters {

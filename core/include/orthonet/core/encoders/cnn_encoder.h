@@ -4,6 +4,8 @@
 // into one descriptor. The default backbone is MobileNet-v2 with its 1280-d pooled feature.
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <array>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -44,6 +46,10 @@ struct CnnOptions {
   // Unknown threshold; < 0 = the calibrated default for the pooling (CnnUnknownDistance), 0 = never
   // unknown.
   float unknown_distance = -1;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 class CnnEncoder final : public Encoder {

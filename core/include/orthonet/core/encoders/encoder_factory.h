@@ -1,6 +1,8 @@
 // Builds the configured encoder from plain settings (so server and tools share one spelling).
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <memory>
 #include <string>
 
@@ -16,6 +18,10 @@ struct EncoderSettings {
   GoodOptions good;
   CnnOptions cnn;
   VfhOptions vfh;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings);

@@ -5,6 +5,8 @@
 // reproduces.
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <Eigen/Core>
 #include <array>
 #include <string>
@@ -30,6 +32,10 @@ struct GoodOptions {
   float sign_threshold = 0.0015f;  // points within +-t of a plane are not counted (cloud units)
   float margin = 0.02f;            // added to the largest box edge for the grid side (cloud units)
   GoodSignRule sign_rule = GoodSignRule::kPerAxis;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 struct GoodResult {

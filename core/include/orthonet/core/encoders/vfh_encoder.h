@@ -5,6 +5,8 @@
 // Z axis, so the descriptor follows the object frame rather than the sensor.
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include "orthonet/core/encoders/encoder.h"
 #include "orthonet/core/encoders/encoder_defaults.h"
 
@@ -13,6 +15,10 @@ namespace orthonet {
 struct VfhOptions {
   float normal_radius = 0.16f;      // fraction of the bounding-box diagonal
   float viewpoint_distance = 2.0f;  // viewpoint = centroid + this * diagonal * Z axis
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 class VfhEncoder final : public Encoder {

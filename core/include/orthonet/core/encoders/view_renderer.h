@@ -39,6 +39,10 @@ struct RenderOptions {
   // Shaded images: the points whose spread gives each point's normal (EstimateNormals). The best
   // of 16, 32 and 64 on ModelNet10 by leave-one-out (docs/results/modelnet10.md).
   int normal_neighbours = 64;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 // One 8-bit image per view, indexed by ViewPlane: one channel, three (BGR) for kComposite.

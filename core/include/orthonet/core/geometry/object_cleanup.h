@@ -40,6 +40,10 @@ struct CleanupOptions {
     return max_points > 0 || outlier_neighbours > 0 || cluster_tolerance > 0 ||
            smoothing_radius > 0;
   }
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 // What the daemon cleans with unless told otherwise (measured: docs/results/sensor_views.md).

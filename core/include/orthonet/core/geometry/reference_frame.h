@@ -72,6 +72,10 @@ struct FrameOptions {
   std::optional<Eigen::Vector3d> up;
   // Which side is above, for camera viewpoints: up, or the cloud frame's z without one.
   Eigen::Vector3d above() const { return up.value_or(Eigen::Vector3d::UnitZ()); }
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 StatusOr<ReferenceFrame> ComputeReferenceFrame(const PointCloud& cloud,
                                                const FrameOptions& options);

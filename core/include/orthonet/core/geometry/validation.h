@@ -18,6 +18,10 @@ struct ValidationLimits {
   // the 1st, or the cloud is collinear and has no stable reference frame. A flat cloud (no spread
   // along the 3rd) is accepted: its plane gives X and Y, its normal Z.
   double min_relative_spread = 1e-5;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 // Checks point count, finiteness, coordinate range, colour count and spread in two directions.

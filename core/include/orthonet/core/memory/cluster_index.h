@@ -9,6 +9,8 @@
 // probed list.
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -27,6 +29,10 @@ struct ClusterIndexOptions {
   std::uint32_t seed = 1;
   // Threads for learning and assigning; 0 = one per hardware thread.
   std::size_t threads = 0;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 struct IndexHit {

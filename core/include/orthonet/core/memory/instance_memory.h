@@ -5,6 +5,8 @@
 // writes and may share reads (see server/learned_memory.h).
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -55,6 +57,10 @@ struct SearchOptions {
   // kIndexMinDescriptors descriptors the scan stays exact (it takes a few ms there anyway).
   SearchIndex index = SearchIndex::kExact;
   std::size_t index_probe = 32;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 class InstanceMemory {

@@ -9,6 +9,8 @@
 // spread, do. Refreshed per category as views come and go. Measured: docs/results/sensor_views.md.
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <cstddef>
 #include <optional>
 #include <span>
@@ -31,6 +33,10 @@ struct OpenSetOptions {
   // Distances are means over this many nearest views of the category (a denser estimate of
   // how far the object is from it than the nearest view alone).
   std::size_t neighbours = 3;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 class OpenSetCalibration {

@@ -53,6 +53,10 @@ struct SceneOptions {
   float max_object_size = 1.0f;
   // The largest objects first, at most this many.
   std::size_t max_objects = 20;
+
+  // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
+  // calls it) and what it accepts.
+  Status Validate() const;
 };
 
 // The support plane: unit normal (a, b, c) pointing to the objects' side, and d.
@@ -99,8 +103,5 @@ StatusOr<SceneSegmentation> SegmentScene(const PointCloud& scene, const SceneOpt
 // How a scene's objects are cleaned: as `cleanup` says, less its clustering (an object of a scene
 // is one cluster already; clustering it again costs ~10 ms per object for nothing).
 CleanupOptions SceneObjectCleanup(CleanupOptions cleanup);
-
-// What is wrong with `options`, or OK.
-Status ValidateSceneOptions(const SceneOptions& options);
 
 }  // namespace orthonet
