@@ -6,6 +6,7 @@ add_library(orthonet_core
   src/status.cpp
   # geometry: the cloud, its validation and cleanup, its frame, the prepared object, the stored
   # frames, the points a camera sees
+  src/geometry/cleanup_keys.cpp
   src/geometry/cloud.cpp
   src/geometry/object_cleanup.cpp
   src/geometry/pcd_decoder.cpp
@@ -31,6 +32,7 @@ add_library(orthonet_core
   src/sensors/depth_image.cpp
   src/sensors/point_cloud2.cpp
   # scenes: the objects on a table, cut out of a whole frame
+  src/scenes/scene_keys.cpp
   src/scenes/scene_segmentation.cpp
   # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
   # memory, the vote rule, category labels

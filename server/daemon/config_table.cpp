@@ -3,6 +3,8 @@
 #include "orthonet/core/encoders/encoder_defaults.h"
 #include "orthonet/core/encoders/encoder_keys.h"
 #include "orthonet/core/encoders/view_renderer.h"
+#include "orthonet/core/geometry/cleanup_keys.h"
+#include "orthonet/core/scenes/scene_keys.h"
 #include "orthonet/storage/memory_store.h"
 
 namespace orthonet::config {
@@ -198,103 +200,18 @@ const std::vector<Option>& Options() {
         K::Number<std::uint32_t>(
             "index_probe", "lists of the cluster index a query scans (search_index = clusters)",
             [](ServerConfig& c) -> std::uint32_t& { return c.index_probe; }, 1u, 65536u),
-        K::Number<std::size_t>(
-            "cleanup_max_points",
-            "a view with more points is voxel-downsampled (pcl::VoxelGrid) to about this many "
-            "before its frame; 0 = never",
-            [](ServerConfig& c) -> std::size_t& { return c.cleanup.max_points; }, std::size_t{0},
-            std::size_t{10'000'000}),
-        K::Number<std::size_t>(
-            "cleanup_outlier_neighbours",
-            "statistical outlier removal (pcl::StatisticalOutlierRemoval): neighbours a point's "
-            "mean distance is taken over; 0 = off",
-            [](ServerConfig& c) -> std::size_t& { return c.cleanup.outlier_neighbours; },
-            std::size_t{0}, std::size_t{256}),
-        K::Number<double>(
-            "cleanup_outlier_stddev",
-            "statistical outlier removal drops a point whose mean neighbour distance exceeds the "
-            "cloud's mean by this many standard deviations",
-            [](ServerConfig& c) -> double& { return c.cleanup.outlier_stddev; }, 0.1, 100.0),
-        K::Number<double>(
-            "cleanup_cluster_tolerance",
-            "Euclidean clusters (pcl::EuclideanClusterExtraction) this many median point spacings "
-            "apart are separate; the largest is kept with every cluster of at least "
-            "cleanup_cluster_keep_fraction of its size (stray background points of a segmentation "
-            "mask go); 0 = off",
-            [](ServerConfig& c) -> double& { return c.cleanup.cluster_tolerance; }, 0.0, 1000.0),
-        K::Number<double>(
-            "cleanup_cluster_keep_fraction",
-            "a cluster this large relative to the largest is part of the object",
-            [](ServerConfig& c) -> double& { return c.cleanup.cluster_keep_fraction; }, 0.0, 1.0),
-        K::Number<double>(
-            "cleanup_smoothing_radius",
-            "moving least squares (pcl::MovingLeastSquares): every point moves onto the surface "
-            "fitted to its neighbours within this many median point spacings (a depth sensor's "
-            "noise); the memory's fingerprint names it, so changing it needs --reencode; 0 = off",
-            [](ServerConfig& c) -> double& { return c.cleanup.smoothing_radius; }, 0.0, 100.0),
-        K::Number<std::size_t>(
-            "scene_max_points",
-            "RecognizeScene refuses larger scenes (points, NaNs of an organized cloud included)",
-            [](ServerConfig& c) -> std::size_t& { return c.scene.max_points; }, std::size_t{1}),
-        K::Number<float>(
-            "scene_plane_voxel",
-            "leaf of the voxel grid (pcl::VoxelGrid) the support plane is fitted on, cloud units",
-            [](ServerConfig& c) -> float& { return c.scene.plane_voxel; }, 1e-6f, 1e6f),
-        K::Number<float>(
-            "scene_plane_distance",
-            "RANSAC (pcl::SACSegmentation): a point this close to a plane is one of its inliers",
-            [](ServerConfig& c) -> float& { return c.scene.plane_distance; }, 1e-6f, 1e6f),
-        K::Number<std::uint32_t>(
-            "scene_plane_iterations", "RANSAC tries for the support plane",
-            [](ServerConfig& c) -> std::uint32_t& { return c.scene.plane_iterations; }, 1u,
-            1'000'000u),
-        K::Number<std::size_t>(
-            "scene_min_plane_points",
-            "a support plane has at least this many voxel-grid inliers; else the scene is refused "
-            "(FAILED_PRECONDITION)",
-            [](ServerConfig& c) -> std::size_t& { return c.scene.min_plane_points; },
-            std::size_t{3}),
-        K::Number<float>(
-            "scene_min_height",
-            "object points lie at least this high above the support plane (below: the table and "
-            "its noise)",
-            [](ServerConfig& c) -> float& { return c.scene.min_height; }),
-        K::Number<float>("scene_max_height",
-                         "object points lie at most this high above the support plane",
-                         [](ServerConfig& c) -> float& { return c.scene.max_height; }),
-        K::Number<float>(
-            "scene_cluster_tolerance",
-            "points of one object are at most this far from a neighbour (organized clouds: "
-            "adjacent "
-            "pixels, scaled by depth^2 beyond 1 unit, as depth noise grows)",
-            [](ServerConfig& c) -> float& { return c.scene.cluster_tolerance; }, 1e-6f, 1e6f),
-        K::Number<float>(
-            "scene_merge_occluded",
-            "organized scenes: the parts of an object seen on both sides of a nearer one (or a "
-            "bowl's walls) are merged when at most this far apart, their tops level; 0 = off",
-            [](ServerConfig& c) -> float& { return c.scene.merge_occluded; }, 0.0f, 10.0f),
-        K::Bool(
-            "scene_split_stacked",
-            "a cluster with a level surface well below its top (a box standing on a box) is cut "
-            "above that surface",
-            [](ServerConfig& c) -> bool& { return c.scene.split_stacked; }),
-        K::Number<std::size_t>(
-            "scene_min_object_points", "a scene object has at least this many points",
-            [](ServerConfig& c) -> std::size_t& { return c.scene.min_object_points; }),
-        K::Number<std::size_t>(
-            "scene_max_object_points", "a scene object has at most this many points",
-            [](ServerConfig& c) -> std::size_t& { return c.scene.max_object_points; }),
-        K::Number<float>("scene_min_object_size",
-                         "a scene object's bounding box diagonal is at least this, cloud units",
-                         [](ServerConfig& c) -> float& { return c.scene.min_object_size; }),
-        K::Number<float>("scene_max_object_size",
-                         "a scene object's bounding box diagonal is at most this, cloud units",
-                         [](ServerConfig& c) -> float& { return c.scene.max_object_size; }),
-        K::Number<std::size_t>(
-            "scene_max_objects",
-            "RecognizeScene recognizes at most this many objects per scene, the largest first",
-            [](ServerConfig& c) -> std::size_t& { return c.scene.max_objects; }, std::size_t{1},
-            std::size_t{256}),
+    };
+    keys.insert(keys.end(), rest.begin(), rest.end());
+    // The cleanup's and the scene segmentation's keys, the same entries orthonet-eval uses.
+    for (const CleanupKey& k : CleanupKeys()) {
+      keys.push_back(
+          K::Lift<CleanupOptions>(k, [](ServerConfig& c) -> CleanupOptions& { return c.cleanup; }));
+    }
+    for (const SceneKey& k : SceneKeys()) {
+      keys.push_back(
+          K::Lift<SceneOptions>(k, [](ServerConfig& c) -> SceneOptions& { return c.scene; }));
+    }
+    const std::vector<Option> tail = {
         K::Number<std::size_t>("min_points", "fewest points accepted per view",
                                [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
         K::Number<std::size_t>("max_points", "most points accepted per view",
@@ -302,10 +219,9 @@ const std::vector<Option>& Options() {
         K::Number<std::uint32_t>(
             "max_views_per_request", "most views in one Teach",
             [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }, 1u),
-        K::Number<std::uint32_t>("max_message_bytes", "largest request accepted, bytes",
-                                 [](ServerConfig& c) -> std::uint32_t& {
-                                   return c.max_message_bytes;
-                                 }),
+        K::Number<std::uint32_t>(
+            "max_message_bytes", "largest request accepted, bytes",
+            [](ServerConfig& c) -> std::uint32_t& { return c.max_message_bytes; }),
         K::Number<std::uint32_t>(
             "max_rpc_threads",
             "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",
@@ -347,7 +263,7 @@ const std::vector<Option>& Options() {
             "certificates",
             [](ServerConfig& c) -> std::string& { return c.tls_client_ca; }, "a file path"),
     };
-    keys.insert(keys.end(), rest.begin(), rest.end());
+    keys.insert(keys.end(), tail.begin(), tail.end());
     return keys;
   }();
   return options;

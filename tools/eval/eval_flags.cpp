@@ -9,49 +9,32 @@ namespace orthonet {
 
 namespace {
 
-// The tools' older names of encoder keys, still accepted (the commands in docs/results use them):
-// --resolution is cnn_input, --no-invert is cnn_invert false.
-struct OldFlag {
-  const char* flag;
-  const char* key;
-  const char* fixed_value;  // nullptr: the flag takes a value
-};
-constexpr OldFlag kOldFlags[] = {
-    {"--feature-output", "cnn_feature_output", nullptr},
-    {"--feature-dim", "cnn_feature_dim", nullptr},
-    {"--resolution", "cnn_input", nullptr},
-    {"--image", "cnn_image", nullptr},
-    {"--normal-neighbours", "cnn_normal_neighbours", nullptr},
-    {"--splat", "cnn_splat", nullptr},
-    {"--margin", "cnn_margin", nullptr},
+// The tools' older names of encoder keys, still accepted (the commands in docs/results use them).
+constexpr FlagAlias kOldEncoderFlags[] = {
+    {"--feature-output", "cnn_feature_output"},
+    {"--feature-dim", "cnn_feature_dim"},
+    {"--resolution", "cnn_input"},
+    {"--image", "cnn_image"},
+    {"--normal-neighbours", "cnn_normal_neighbours"},
+    {"--splat", "cnn_splat"},
+    {"--margin", "cnn_margin"},
     {"--no-invert", "cnn_invert", "false"},
 };
 
-// A key as a flag: "--" and '-' for '_', as orthonetd's --help spells its flags.
-std::string FlagOf(const std::string& key) {
+}  // namespace
+
+std::string FlagOfKey(const std::string& key) {
   std::string flag = "--" + key;
   for (char& c : flag) c = c == '_' ? '-' : c;
   return flag;
 }
-
-const EncoderKey* FindEncoderKey(const std::string& key) {
-  for (const EncoderKey& k : EncoderKeys()) {
-    if (key == k.key) return &k;
-  }
-  return nullptr;
-}
-
-}  // namespace
 
 std::string EncoderFlagsUsage() {
   const EncoderSettings defaults = DefaultToolEncoderSettings();
   std::ostringstream out;
   out << " The encoder (the keys of orthonetd's configuration, docs/configuration.md):\n";
   out << "  --cnn-model FILE       ONNX backbone (default " << defaults.cnn.model_path << ")\n";
-  for (const EncoderKey& k : EncoderKeys()) {
-    out << "  " << FlagOf(k.key) << " VALUE\n      " << k.help << "; " << k.values << " (default "
-        << k.get(defaults) << ")\n";
-  }
+  out << KeyFlagsUsage(EncoderKeys(), defaults);
   out << R"(  --map-pooling P        an output that is a spatial map [N,C,h,w] becomes C values by avg
                          (default), max or gemP (generalised mean, e.g. gem3), or stays whole
                          with none (then --cnn-feature-dim is C*h*w)
@@ -110,19 +93,7 @@ bool ParseEncoderFlag(const std::string& a, const std::function<std::string()>& 
     settings.cnn.render.stretch_depth = true;
     return true;
   }
-  for (const OldFlag& old : kOldFlags) {
-    if (a == old.flag) {
-      check(FindEncoderKey(old.key)->set(settings, old.fixed_value ? old.fixed_value : value()));
-      return true;
-    }
-  }
-  if (a.rfind("--", 0) != 0) return false;
-  std::string key = a.substr(2);
-  for (char& c : key) c = c == '-' ? '_' : c;
-  const EncoderKey* k = FindEncoderKey(key);
-  if (k == nullptr) return false;
-  check(k->set(settings, value()));
-  return true;
+  return ParseKeyFlag(EncoderKeys(), kOldEncoderFlags, a, value, settings);
 }
 
 }  // namespace orthonet

@@ -4,10 +4,13 @@
 
 #include <functional>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/settings/setting_keys.h"
 
 namespace orthonet {
 
@@ -26,6 +29,60 @@ bool ParseEncoderFlag(const std::string& flag, const std::function<std::string()
 using FlagHandler = std::function<std::optional<int>(const std::string& name,
                                                      const std::function<std::string()>& value)>;
 std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag);
+
+// A tool's older name for a key, still accepted: --plane-voxel for scene_plane_voxel; a flag
+// without a value gives the key `fixed_value` (--no-split-stacked: scene_split_stacked false).
+struct FlagAlias {
+  const char* flag;
+  const char* key;
+  const char* fixed_value = nullptr;
+};
+
+// A key as a flag: "--" and '-' for '_', as orthonetd's --help spells its flags.
+std::string FlagOfKey(const std::string& key);
+
+// If `flag` is one of `keys` spelt as orthonetd's flag, or one of `aliases`, sets it in `part`
+// (reading its value with `value`) and returns true; throws std::invalid_argument with the key's
+// message for a bad value.
+template <typename Part>
+bool ParseKeyFlag(const std::vector<typename settings::KeysOf<Part>::Key>& keys,
+                  std::span<const FlagAlias> aliases, const std::string& flag,
+                  const std::function<std::string()>& value, Part& part) {
+  auto find = [&](const std::string& key) -> const typename settings::KeysOf<Part>::Key* {
+    for (const auto& k : keys) {
+      if (key == k.key) return &k;
+    }
+    return nullptr;
+  };
+  auto apply = [&](const typename settings::KeysOf<Part>::Key& k, const std::string& text) {
+    if (Status s = k.set(part, text); !s.ok()) throw std::invalid_argument(s.message());
+    return true;
+  };
+  for (const FlagAlias& alias : aliases) {
+    if (flag == alias.flag) {
+      if (const auto* k = find(alias.key)) {
+        return apply(*k, alias.fixed_value ? alias.fixed_value : value());
+      }
+    }
+  }
+  if (flag.rfind("--", 0) != 0) return false;
+  std::string key = flag.substr(2);
+  for (char& c : key) c = c == '-' ? '_' : c;
+  const auto* k = find(key);
+  return k != nullptr && apply(*k, value());
+}
+
+// Usage lines for `keys`, as flags, each with its help, what it accepts and `defaults`' value.
+template <typename Part>
+std::string KeyFlagsUsage(const std::vector<typename settings::KeysOf<Part>::Key>& keys,
+                          const Part& defaults) {
+  std::string out;
+  for (const auto& k : keys) {
+    out += "  " + FlagOfKey(k.key) + " VALUE\n      " + k.help + "; " + k.values + " (default " +
+           k.get(defaults) + ")\n";
+  }
+  return out;
+}
 
 // "a,b,c" -> {a, b, c} (empty items dropped).
 std::vector<std::string> SplitList(const std::string& s);

@@ -12,6 +12,7 @@
 #include "manifest.h"
 #include "offline_evaluation.h"
 #include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/geometry/cleanup_keys.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/geometry/validation.h"
@@ -54,8 +55,8 @@ options:
 
 constexpr const char* kUsageTail = R"( offline only:
   --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
-  --up X,Y,Z             upright object frames with this up direction (ModelNet10: 0,0,1), as
-                         orthonetd's frame_up; none (default): principal axes, the paper's
+  --frame-up X,Y,Z       upright object frames with this up direction (ModelNet10: 0,0,1), as
+                         orthonetd's frame_up (--up too); none (default): principal axes
   --augment-signs        store each train object under all four sign choices of its frame
                          (what orthonetd's stored_frames = all-signs, the CNN's default, does)
   --augment-mirror       and under the four of its mirror image (eight per object)
@@ -66,9 +67,9 @@ constexpr const char* kUsageTail = R"( offline only:
                          random subset): how accuracy depends on the cloud's density
   --cleanup              clean every object as orthonetd does by default (downsampling, main
                          clusters: core/object_cleanup.h) before its frame
-  --cleanup-smoothing-radius R
-                         also smooth every object before its frame (moving least squares within
-                         R spacings, orthonetd's key of that name; off by default there too)
+  --cleanup-KEY VALUE    orthonetd's cleanup_* keys, with its checks: --cleanup-smoothing-radius R
+                         also smooths every object before its frame (moving least squares within
+                         R spacings; off by default there too), the others change --cleanup's
   --cache FILE           keep the encoded features in FILE.train/FILE.test and reuse them when
                          the encoder fingerprint and the objects match (grids without a new
                          CNN pass)
@@ -168,7 +169,7 @@ int OfflineCommand(int argc, char** argv) {
         StatusOr<AxisSignRule> r = ParseAxisSignRule(value());
         check(r.status());
         options.sign_rule = *r;
-      } else if (a == "--up") {
+      } else if (a == "--frame-up" || a == "--up") {
         StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(value());
         check(up.status());
         options.up = *up;
@@ -209,8 +210,7 @@ int OfflineCommand(int argc, char** argv) {
         const double smoothing = options.cleanup.smoothing_radius;
         options.cleanup = SensorCleanupDefaults();
         options.cleanup.smoothing_radius = smoothing;
-      } else if (a == "--cleanup-smoothing-radius") {
-        options.cleanup.smoothing_radius = std::stod(value());
+      } else if (ParseKeyFlag(CleanupKeys(), {}, a, value, options.cleanup)) {
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
       else if (a == "--threads")

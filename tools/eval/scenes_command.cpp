@@ -23,6 +23,7 @@
 #include "orthonet/core/geometry/stored_frames.h"
 #include "orthonet/core/memory/instance_memory.h"
 #include "orthonet/core/memory/open_set.h"
+#include "orthonet/core/scenes/scene_keys.h"
 #include "orthonet/core/scenes/scene_segmentation.h"
 
 namespace orthonet {
@@ -38,17 +39,28 @@ options:
                            a list of numbers
   --encoder NAME           cnn (default, the daemon's), good or vfh
   --no-recognition         segmentation and timing only (no encoder)
-  --plane-voxel V, --plane-distance D, --min-height H, --max-height H,
-  --cluster-tolerance T, --min-object-points N, --min-object-size S, --merge-occluded G,
-  --no-split-stacked
-                           segmentation settings other than the daemon's defaults (its scene_*
-                           keys of the same names)
+  --scene-KEY VALUE        segmentation settings other than the daemon's defaults: each of its
+                           scene_* keys, listed below (older names still accepted:
+                           --plane-voxel, --min-height, --no-split-stacked, ...)
   --unorganized            cluster as if the frames were unorganized (Euclidean clusters of
                            points, not connected pixels)
   --verbose                per scene, each segment's overlap with the labels
   --iou X                  IoU a segment needs to match a true object (default 0.5)
   --json                   print the result as JSON
 )";
+
+// The older names of scene keys, still accepted (the commands in docs/results use them).
+constexpr FlagAlias kOldSceneFlags[] = {
+    {"--plane-voxel", "scene_plane_voxel"},
+    {"--plane-distance", "scene_plane_distance"},
+    {"--min-height", "scene_min_height"},
+    {"--max-height", "scene_max_height"},
+    {"--cluster-tolerance", "scene_cluster_tolerance"},
+    {"--min-object-points", "scene_min_object_points"},
+    {"--no-split-stacked", "scene_split_stacked", "false"},
+    {"--merge-occluded", "scene_merge_occluded"},
+    {"--min-object-size", "scene_min_object_size"},
+};
 
 int Usage(const std::string& e) {
   std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kUsageHead << EncoderFlagsUsage();
@@ -111,30 +123,14 @@ int ScenesCommand(int argc, char** argv) {
             o.encoder.kind = value();
           } else if (a == "--no-recognition") {
             o.recognition = false;
-          } else if (a == "--plane-voxel") {
-            o.scene.plane_voxel = std::stof(value());
-          } else if (a == "--plane-distance") {
-            o.scene.plane_distance = std::stof(value());
-          } else if (a == "--min-height") {
-            o.scene.min_height = std::stof(value());
-          } else if (a == "--max-height") {
-            o.scene.max_height = std::stof(value());
-          } else if (a == "--cluster-tolerance") {
-            o.scene.cluster_tolerance = std::stof(value());
-          } else if (a == "--min-object-points") {
-            o.scene.min_object_points = std::stoul(value());
-          } else if (a == "--no-split-stacked") {
-            o.scene.split_stacked = false;
-          } else if (a == "--merge-occluded") {
-            o.scene.merge_occluded = std::stof(value());
-          } else if (a == "--min-object-size") {
-            o.scene.min_object_size = std::stof(value());
+          } else if (ParseKeyFlag(SceneKeys(), kOldSceneFlags, a, value, o.scene)) {
           } else if (a == "--iou") {
             o.iou = std::stod(value());
           } else if (a == "--json") {
             o.json = true;
           } else if (a == "--help" || a == "-h") {
-            std::cout << kUsageHead << EncoderFlagsUsage();
+            std::cout << kUsageHead << " The segmentation (orthonetd's scene_* keys):\n"
+                      << KeyFlagsUsage(SceneKeys(), SceneOptions{}) << EncoderFlagsUsage();
             return 0;
           } else if (!ParseEncoderFlag(a, value, o.encoder)) {
             return Usage("unknown option '" + a + "'");

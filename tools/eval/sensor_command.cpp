@@ -17,6 +17,7 @@
 #include "eval_flags.h"
 #include "manifest.h"
 #include "orthonet/core/encoders/encoder_factory.h"
+#include "orthonet/core/geometry/cleanup_keys.h"
 #include "orthonet/core/geometry/object_cleanup.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/prepared_object.h"
@@ -57,13 +58,13 @@ options:
   --seeds LIST             seeds of the draws and variants (default 1)
   --known K                open set: teach K categories, ask all (default 0: closed set)
   --no-cleanup             skip the daemon's cleanup (orthonetd cleanup_* = 0)
-  --cleanup-max-points N, --cleanup-outlier-neighbours K, --cleanup-outlier-stddev S,
-  --cleanup-cluster-tolerance T, --cleanup-cluster-keep-fraction F,
-  --cleanup-smoothing-radius R
-                           cleanup settings other than the daemon's defaults (its keys of the
-                           same names)
-  --up X,Y,Z               upright object frames with this up direction (ModelNet10's is 0,0,1),
-                           as orthonetd's frame_up (default none: principal axes)
+  --cleanup-KEY VALUE      cleanup settings other than the daemon's defaults: each of its
+                           cleanup_* keys (--cleanup-max-points, --cleanup-outlier-neighbours,
+                           --cleanup-outlier-stddev, --cleanup-cluster-tolerance,
+                           --cleanup-cluster-keep-fraction, --cleanup-smoothing-radius), with the
+                           same checks
+  --frame-up X,Y,Z         upright object frames with this up direction (ModelNet10's is 0,0,1),
+                           as orthonetd's frame_up (default none: principal axes; --up too)
   --validation             ask train objects not taught instead of test objects (choosing
                            settings without looking at test)
   --camera-views V         also store every train object as the V views a camera sees from
@@ -417,19 +418,8 @@ int SensorCommand(int argc, char** argv) {
         o.cleanup = false;
       } else if (a == "--validation") {
         o.validation = true;
-      } else if (a == "--cleanup-max-points") {
-        o.cleanup_options.max_points = std::stoul(value());
-      } else if (a == "--cleanup-outlier-neighbours") {
-        o.cleanup_options.outlier_neighbours = std::stoul(value());
-      } else if (a == "--cleanup-outlier-stddev") {
-        o.cleanup_options.outlier_stddev = std::stod(value());
-      } else if (a == "--cleanup-cluster-tolerance") {
-        o.cleanup_options.cluster_tolerance = std::stod(value());
-      } else if (a == "--cleanup-cluster-keep-fraction") {
-        o.cleanup_options.cluster_keep_fraction = std::stod(value());
-      } else if (a == "--cleanup-smoothing-radius") {
-        o.cleanup_options.smoothing_radius = std::stod(value());
-      } else if (a == "--up") {
+      } else if (ParseKeyFlag(CleanupKeys(), {}, a, value, o.cleanup_options)) {
+      } else if (a == "--frame-up" || a == "--up") {
         StatusOr<std::optional<Eigen::Vector3d>> up = ParseUpDirection(value());
         if (!up.ok()) throw std::invalid_argument(up.status().message());
         // The variants' cameras look at ModelNet10's models from above along z.
