@@ -32,6 +32,7 @@ add_library(orthonet_core
   src/sensors/depth_image.cpp
   src/sensors/point_cloud2.cpp
   # scenes: the objects on a table, cut out of a whole frame
+  src/scenes/cluster_repair.cpp
   src/scenes/scene_keys.cpp
   src/scenes/scene_segmentation.cpp
   # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
