@@ -212,8 +212,9 @@ const std::vector<Option>& Options() {
           K::Lift<SceneOptions>(k, [](ServerConfig& c) -> SceneOptions& { return c.scene; }));
     }
     const std::vector<Option> tail = {
-        K::Number<std::size_t>("min_points", "fewest points accepted per view",
-                               [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }),
+        K::Number<std::size_t>(
+            "min_points", "fewest points accepted per view",
+            [](ServerConfig& c) -> std::size_t& { return c.limits.min_points; }, std::size_t{3}),
         K::Number<std::size_t>("max_points", "most points accepted per view",
                                [](ServerConfig& c) -> std::size_t& { return c.limits.max_points; }),
         K::Number<std::uint32_t>(

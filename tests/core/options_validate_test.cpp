@@ -109,7 +109,7 @@ TEST(OptionsValidate, EachStructRefusesOneBadField) {
 
   OpenSetOptions open_set;
   OpenSetOptions quantile = open_set;
-  quantile.quantile = 1.0;
+  quantile.quantile = 1.5;
   ExpectRefused(open_set, quantile, "unknown_quantile");
 
   SceneOptions scene;

@@ -217,7 +217,6 @@ std::vector<StatusOr<std::vector<Descriptor>>> BatchingEncoder::Run(
 
 Status BatchingOptions::Validate() const {
   if (max_batch_objects < 1) return InvalidArgument("cnn_batch_objects must be at least 1");
-  if (max_queued_objects < 1) return InvalidArgument("cnn_queue_objects must be at least 1");
   if (max_wait.count() < 0) return InvalidArgument("cnn_batch_wait_us must be >= 0");
   return Status::Ok();
 }

@@ -44,8 +44,9 @@ const std::vector<EncoderKey>& EncoderKeys() {
           [](EncoderSettings& s) -> int& { return s.cnn.render.normal_neighbours; },
           "a number from " + Str(kMinNormalNeighbours) + " to " + Str(kMaxNormalNeighbours),
           CheckNormalNeighbours),
-      E::Number<float>("cnn_splat", "point disc radius, fraction of the image side",
-                       [](EncoderSettings& s) -> float& { return s.cnn.render.splat_radius; }),
+      E::Number<float>(
+          "cnn_splat", "point disc radius, fraction of the image side",
+          [](EncoderSettings& s) -> float& { return s.cnn.render.splat_radius; }, 0.0f, 0.5f),
       E::CheckedNumber<float>(
           "cnn_margin", "blank border on each side of the object, fraction of the image side",
           [](EncoderSettings& s) -> float& { return s.cnn.render.margin; },

@@ -111,8 +111,8 @@ Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibr
 }
 
 Status OpenSetOptions::Validate() const {
-  if (!(quantile > 0 && quantile < 1)) {
-    return InvalidArgument("unknown_quantile must be between 0 and 1");
+  if (!(quantile > 0 && quantile <= 1)) {
+    return InvalidArgument("unknown_quantile must be above 0 and at most 1");
   }
   if (!(std::isfinite(margin) && margin > 0)) {
     return InvalidArgument("the open set's margin must be a number above 0");
