@@ -138,6 +138,11 @@ int OfflineCommand(int argc, char** argv) {
   std::string dump_dir;
   bool classifier_wanted = false;
   ClassifierEvaluation mlp;
+  // --cleanup starts from the daemon's cleanup and the --cleanup-* keys change it, in whichever
+  // order they come: the keys are checked as they are read and applied once all are read.
+  bool cleanup_defaults = false;
+  std::vector<std::pair<std::string, std::string>> cleanup_flags;
+  CleanupOptions checked_cleanup;  // where they are checked as they are read
   try {
     for (int i = 2; i < argc; ++i) {
       const std::string a = argv[i];
@@ -207,10 +212,10 @@ int OfflineCommand(int argc, char** argv) {
                                       std::to_string(least) + " (fewer are refused as an object)");
         }
       } else if (a == "--cleanup") {
-        const double smoothing = options.cleanup.smoothing_radius;
-        options.cleanup = SensorCleanupDefaults();
-        options.cleanup.smoothing_radius = smoothing;
-      } else if (ParseKeyFlag(CleanupKeys(), {}, a, value, options.cleanup)) {
+        cleanup_defaults = true;
+      } else if (std::string text; ParseKeyFlag(
+                     CleanupKeys(), {}, a, [&] { return text = value(); }, checked_cleanup)) {
+        cleanup_flags.emplace_back(a, text);
       } else if (a == "--limit-per-class")
         options.limit_per_class = std::stoul(value());
       else if (a == "--threads")
@@ -263,6 +268,11 @@ int OfflineCommand(int argc, char** argv) {
         return 0;
       } else
         throw std::invalid_argument("unknown option " + a);
+    }
+    if (cleanup_defaults) options.cleanup = SensorCleanupDefaults();
+    for (const auto& [flag, text] : cleanup_flags) {
+      ParseKeyFlag(
+          CleanupKeys(), {}, flag, [&text] { return text; }, options.cleanup);
     }
   } catch (const std::exception& e) {
     return Usage(e.what());
