@@ -34,7 +34,7 @@ phase() {
 print_phases() {
   echo "==> phases (seconds; compiler cache: hits of compiled files)"
   awk -F'\t' '{ printf "  %-52s %6d  %s\n", $1, $2, $3; total += $2 }
-    END { printf "  %-52s %6d\n", "total", total }' "$phase_log"
+    END { printf "  %-52s %6d\n", "total", total }' "$phase_log" || true
   [ -n "${ORTHONET_PHASE_LOG:-}" ] || rm -f "$phase_log"
 }
 trap print_phases EXIT

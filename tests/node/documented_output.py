@@ -5,8 +5,9 @@ documents for it, so that a stale documented answer fails a test:
     documented_output.py FILE.md OUT_DIR
 
 OUT_DIR holds LINE.txt for each block (LINE: the line of its opening fence), written by
-readme_examples.sh. A block's documented output is the plain ``` block that follows it with only
-blank lines between; a block without one is only run, not compared.
+readme_examples.sh. A block's documented output is the plain ``` (or ```json, ```text) block that
+follows it with only blank lines between; a block without one is only run, not compared, and a
+page where no block has one fails (nothing would be checked).
 
 Both sides are normalised before they are compared line by line:
   - JSON field names in lowerCamelCase become the proto names ("viewId" -> "view_id"): grpcurl
@@ -60,7 +61,8 @@ def documented_outputs(markdown):
             j = i + 1
             while j < len(lines) and not lines[j].strip():
                 j += 1
-            if j < len(lines) and re.fullmatch(r'```\s*', lines[j]):
+            # The output block: bare, or tagged with what it holds (json, text), not another command.
+            if j < len(lines) and re.fullmatch(r'```(json|text)?\s*', lines[j]):
                 k = j + 1
                 while k < len(lines) and not re.fullmatch(r'```\s*', lines[k]):
                     k += 1
@@ -130,6 +132,9 @@ def main():
             print('  printed (normalised):')
             print('\n'.join('    ' + l for l in actual))
     print(f'documented outputs of {markdown.name}: {compared - failed} of {compared} match')
+    if compared == 0:
+        print(f'FAIL {markdown.name}: no grpcurl block is followed by its documented output')
+        return 1
     return 1 if failed else 0
 
 

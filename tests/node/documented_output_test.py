@@ -72,6 +72,15 @@ class DocumentedOutput(unittest.TestCase):
     def test_a_distance_off_by_more_than_a_percent_fails(self):
         self.assertEqual(compare(PRINTED.replace('657.39', '700.1')), 1)
 
+    def test_a_page_with_no_documented_output_fails(self):
+        with tempfile.TemporaryDirectory() as d:
+            page = pathlib.Path(d) / 'page.md'
+            page.write_text(PAGE.split('```\n\n```')[0] + '```\n')
+            result = subprocess.run([sys.executable, str(HERE / 'documented_output.py'),
+                                     str(page), d], capture_output=True, text=True)
+            self.assertEqual(result.returncode, 1)
+            self.assertIn('no grpcurl block', result.stdout)
+
     def test_a_block_that_did_not_run_fails(self):
         with tempfile.TemporaryDirectory() as d:
             page = pathlib.Path(d) / 'page.md'
