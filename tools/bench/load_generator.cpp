@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "eval_flags.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
 #include "orthonet/core/encoders/cnn_encoder.h"
@@ -29,7 +30,7 @@ constexpr const char* kUsage = R"(usage: orthonet-bench --target HOST:PORT [opti
 Load generator for orthonetd. Per client count it runs that many threads, each with its own
 channel, sending Recognize (and, with --teach-fraction, Teach of one view) for --seconds, and
 prints requests/s and latency percentiles. If the daemon's memory is empty it first teaches
---memory-per-class train objects per category. With --model it also measures, in this process,
+--memory-per-class train objects per category. With --cnn-model it also measures, in this process,
 the raw CNN forward of 3 views (batch 3, what one Recognize needs) and the batched CNN throughput
 (--cnn-batch objects per forward) right before and right after each client count, and prints
 the ratios. Against a daemon with a CNN queue it also prints, from GetStats around each row, the
@@ -42,8 +43,10 @@ options:
   --seconds S            per client count (default 10)
   --teach-fraction F     share of requests that are Teach (default 0)
   --memory-per-class N   taught first if the memory is empty (default 10)
-  --model FILE           ONNX model for the in-process CNN reference (default: none)
-  --resolution PX        its input size (default 150, the daemon's default)
+  --cnn-model FILE       ONNX model for the in-process CNN reference (default: none); the
+                         other --cnn-* keys of orthonetd set it up as the daemon is
+                         (--cnn-input PX, --cnn-image KIND, ...: orthonet-eval offline --help
+                         lists them; --model and --resolution are the older names)
   --cnn-batch N          objects per batched forward for the throughput reference (default 8)
   --token TOKEN          bearer token (daemon with tokens_file)
 )";
@@ -72,11 +75,13 @@ std::vector<std::size_t> ParseList(const std::string& s) {
 
 int main(int argc, char** argv) {
   using namespace orthonet;
-  std::string target, manifest_path = "../shared/datasets/modelnet10/manifest.csv", model, token;
+  std::string target, manifest_path = "../shared/datasets/modelnet10/manifest.csv", token;
+  // The reference CNN, as orthonetd's cnn_* keys would set it up (no model: no reference).
+  EncoderSettings reference_cnn;
+  reference_cnn.kind = "cnn";
   std::vector<std::size_t> clients = {1, 2, 4, 8};
   double seconds = 10, teach_fraction = 0;
   std::size_t memory_per_class = 10, cnn_batch = 8;
-  int resolution = 150;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -96,11 +101,8 @@ int main(int argc, char** argv) {
         teach_fraction = std::stod(value());
       else if (a == "--memory-per-class")
         memory_per_class = std::stoul(value());
-      else if (a == "--model")
-        model = value();
-      else if (a == "--resolution")
-        resolution = std::stoi(value());
-      else if (a == "--cnn-batch")
+      else if (ParseEncoderFlag(a, value, reference_cnn)) {
+      } else if (a == "--cnn-batch")
         cnn_batch = std::stoul(value());
       else if (a == "--token")
         token = value();
@@ -162,11 +164,8 @@ int main(int argc, char** argv) {
   // the load on this shared, noisy machine, and a slowdown during the row shows on both sides.
   std::unique_ptr<CnnEncoder> cnn;
   std::vector<cv::Mat> three, many;
-  if (!model.empty()) {
-    CnnOptions cnn_options;
-    cnn_options.model_path = model;
-    cnn_options.render.resolution = resolution;
-    auto encoder = CnnEncoder::Load(cnn_options);
+  if (!reference_cnn.cnn.model_path.empty()) {
+    auto encoder = CnnEncoder::Load(reference_cnn.cnn);
     if (!encoder.ok()) {
       std::cerr << "orthonet-bench: " << encoder.status().message() << "\n";
       return 1;
@@ -194,8 +193,9 @@ int main(int argc, char** argv) {
   if (cnn) {
     std::vector<double> t3, tb;
     reference(t3, tb);  // warm-up: both batch sizes allocate their networks
-    std::cout << "raw CNN reference per row, in this process: the 3-view forward at " << resolution
-              << " px (median of 30) and a batch of " << cnn_batch
+    std::cout << "raw CNN reference per row, in this process: the 3-view forward at "
+              << reference_cnn.cnn.render.resolution << " px (median of 30) and a batch of "
+              << cnn_batch
               << " objects (median of 10), measured half just before and half just after the "
                  "row's load\n";
   }

@@ -48,7 +48,7 @@ def main():
     with scratch_daemon(a.build, ["--encoder", "cnn", "--cnn-model", MODEL]) as target:
         load = subprocess.run(
             [os.path.join(a.build, "tools/bench/orthonet-bench"), "--target", target,
-             "--model", MODEL, "--seconds", a.seconds],
+             "--cnn-model", MODEL, "--seconds", a.seconds],
             cwd=ROOT, check=True, capture_output=True, text=True).stdout
         queue = subprocess.run(
             [os.path.join(a.build, "client/orthonet"), "--target", target, "stats"],

@@ -1,11 +1,12 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 # Dataset manifests (shared format), the offline protocol, the open-ended simulated teacher
-# with its in-process agent and mOSD's labelled scenes: used by orthonet-eval and the accuracy
+# with its in-process agent, mOSD's labelled scenes, and the tools' flags for the settings they
+# share with orthonetd (eval_flags.cpp): used by orthonet-eval, orthonet-bench and the accuracy
 # tests. Core (and PCL's reader) only.
 add_library(orthonet_evaluation
   manifest.cpp offline_evaluation.cpp classifier_evaluation.cpp open_ended_protocol.cpp
-  memory_agent.cpp sensor_variants.cpp labelled_scene.cpp)
+  memory_agent.cpp sensor_variants.cpp labelled_scene.cpp eval_flags.cpp)
 target_include_directories(orthonet_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(orthonet_evaluation PUBLIC orthonet_core orthonet_classifier
   PRIVATE orthonet_warnings Threads::Threads ${PCL_LIBRARIES})
@@ -19,7 +20,7 @@ target_include_directories(orthonet_daemon_agent PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)
 
-add_executable(orthonet-eval main.cpp eval_flags.cpp offline_command.cpp open_ended_command.cpp
+add_executable(orthonet-eval main.cpp offline_command.cpp open_ended_command.cpp
   sensor_command.cpp scenes_command.cpp)
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
