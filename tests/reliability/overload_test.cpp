@@ -180,18 +180,22 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
       std::chrono::milliseconds(static_cast<int>(std::max(10 * handling_ms, 1000.0)));
   // Waiting behind `need` objects takes at least twice that deadline.
   const auto need = static_cast<std::uint64_t>(std::ceil(2 * deadline.count() / forward_ms));
-  constexpr int kPatients = 10, kViews = 16;
+  // Enough patients (a Teach of kViews objects each) that `need` objects wait with two of them
+  // to spare, at least 10 of them and all within the daemon's queue (--cnn-queue-objects 256
+  // above): a faster forward needs more of them (10 were too few at 13 ms a forward).
+  constexpr int kViews = 16, kQueueObjects = 256;
+  const int patients = std::max(10, static_cast<int>((need + kViews - 1) / kViews) + 2);
   std::cout << "a Recognize's handling " << handling_ms << " ms, forward " << forward_ms
             << " ms: hurried deadline " << deadline.count() << " ms, sent behind >= " << need
-            << " queued objects\n";
-  ASSERT_LE(need, (kPatients - 2u) * kViews) << "forwards too fast for this deadline";
+            << " queued objects, " << patients << " patients\n";
+  ASSERT_LE(patients * kViews, kQueueObjects - kViews) << "forwards too fast for this deadline";
   // Connected before it is needed: a channel's first connect counts against its call's deadline.
   Client hurried(daemon_->target(), ClientOptions{.timeout = deadline});
   ASSERT_TRUE(hurried.WaitForConnected(std::chrono::seconds(30)));
   std::vector<std::thread> busy;
   std::atomic<int> ok{0};
   const std::vector<v1::PointCloud> views(kViews, objects_[0]);
-  for (int i = 0; i < kPatients; ++i) {
+  for (int i = 0; i < patients; ++i) {
     busy.emplace_back([&] { ok += patient.Teach("first", views).ok(); });
   }
   // Should it still expire before it reaches the queue, the daemon counts nothing; so it is sent
@@ -214,7 +218,7 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   }
   for (auto& t : busy) t.join();
   EXPECT_GE(hurried_calls, 1) << "the queue never held " << need << " objects";
-  EXPECT_EQ(ok.load(), kPatients);
+  EXPECT_EQ(ok.load(), patients);
   // (Its turn may come after the last patient's answer.)
   const auto q = queue_when([](const auto& q) { return q.expired_objects() > 0; }, 100,
                             std::chrono::milliseconds(50));
@@ -223,7 +227,7 @@ TEST_F(Overload, WorkWhoseCallerGaveUpIsDroppedBeforeItCostsAForward) {
   EXPECT_GE(q.expired_objects(), 1u) << daemon_->Log();
   EXPECT_LE(q.expired_objects(), static_cast<std::uint64_t>(hurried_calls));
   // The first Teach's, the lone calls' and the patients': no hurried one.
-  EXPECT_EQ(q.objects(), 1u + 3u + kPatients * kViews);
+  EXPECT_EQ(q.objects(), 1u + 3u + static_cast<std::uint64_t>(patients * kViews));
   EXPECT_TRUE(patient.Recognize(objects_[1]).ok());
 }
 
