@@ -57,6 +57,7 @@ class Operations {
   // FAILED_PRECONDITION (read-only, say) when the store takes no writes now.
   Status CheckWritable() const { return store_.CheckWritable(); }
   StoreFacts Facts() const;
+  std::uint64_t StorageBytes() const { return store_.StorageBytes(); }
 
   StatusOr<std::vector<CategoryRecord>> ListCategories() const;
   // One category and its stored views; INVALID_ARGUMENT for an empty name, NOT_FOUND if none.

@@ -20,18 +20,9 @@ using config::Option;
 using config::Options;
 using config::Str;
 
-// A key as a flag: '-' for '_', as --help spells it.
-std::string Flag(std::string key) {
-  for (char& c : key) c = c == '_' ? '-' : c;
-  return key;
-}
+using settings::FlagOf;
 
-const Option* FindOption(const std::string& key) {
-  for (const Option& o : Options()) {
-    if (key == o.key) return &o;
-  }
-  return nullptr;
-}
+const Option* FindOption(const std::string& key) { return settings::FindKey(Options(), key); }
 
 std::string Trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
@@ -112,7 +103,7 @@ StatusOr<CommandLine> ParseCommandLine(int argc, char** argv) {
   }
   for (const auto& [key, value] : flags) {
     if (Status s = FindOption(key)->set(cl.config, value); !s.ok()) {
-      return InvalidArgument("--" + Flag(key) + ": " + s.message());
+      return InvalidArgument("--" + FlagOf(key) + ": " + s.message());
     }
   }
   // --help and --version answer whatever else the command line says.
@@ -161,7 +152,7 @@ std::string HelpText() {
         "keys (as flags: --key value, '-' or '_'), with defaults:\n";
   const ServerConfig defaults;
   for (const Option& o : Options()) {
-    os << "  --" << Flag(o.key) << " (default " << o.get(defaults) << "; " << o.values
+    os << "  --" << FlagOf(o.key) << " (default " << o.get(defaults) << "; " << o.values
        << ")\n      " << o.help << "\n";
   }
   return os.str();

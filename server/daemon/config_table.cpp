@@ -40,10 +40,8 @@ const std::vector<Option>& Options() {
             "cnn, good or vfh"),
     };
     // The encoder's keys, the same entries orthonet-eval's flags use.
-    for (const EncoderKey& k : EncoderKeys()) {
-      keys.push_back(K::Lift<EncoderSettings>(
-          k, [](ServerConfig& c) -> EncoderSettings& { return c.encoder; }));
-    }
+    K::LiftInto<EncoderSettings>(keys, EncoderKeys(),
+                                 [](ServerConfig& c) -> EncoderSettings& { return c.encoder; });
     const std::vector<Option> rest = {
         {"cnn_model",
          "ONNX backbone for encoder = cnn (e.g. MobileNet-v2, 1280-d 'feature' output); auto = "
@@ -203,14 +201,10 @@ const std::vector<Option>& Options() {
     };
     keys.insert(keys.end(), rest.begin(), rest.end());
     // The cleanup's and the scene segmentation's keys, the same entries orthonet-eval uses.
-    for (const CleanupKey& k : CleanupKeys()) {
-      keys.push_back(
-          K::Lift<CleanupOptions>(k, [](ServerConfig& c) -> CleanupOptions& { return c.cleanup; }));
-    }
-    for (const SceneKey& k : SceneKeys()) {
-      keys.push_back(
-          K::Lift<SceneOptions>(k, [](ServerConfig& c) -> SceneOptions& { return c.scene; }));
-    }
+    K::LiftInto<CleanupOptions>(keys, CleanupKeys(),
+                                [](ServerConfig& c) -> CleanupOptions& { return c.cleanup; });
+    K::LiftInto<SceneOptions>(keys, SceneKeys(),
+                              [](ServerConfig& c) -> SceneOptions& { return c.scene; });
     const std::vector<Option> tail = {
         K::Number<std::size_t>(
             "min_points", "fewest points accepted per view",

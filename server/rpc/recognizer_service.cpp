@@ -4,7 +4,6 @@
 #include <chrono>
 #include <optional>
 
-#include "app/log.h"
 #include "app/request_limits.h"
 #include "orthonet/core/encoders/batching_encoder.h"
 #include "orthonet/core/memory/category_label.h"
@@ -74,15 +73,8 @@ void RecognizerServiceImpl::SetStoreProblem(std::string problem) {
 grpc::Status RecognizerServiceImpl::AwaitVersion(const LearnedMemory& memory, std::uint64_t version,
                                                  const grpc::ServerContext* ctx) {
   if (version == 0 || memory.version() >= version) return grpc::Status::OK;
-  auto deadline = std::chrono::steady_clock::now() + kMaxVersionWait;
-  const auto client = ctx->deadline();
-  if (client != std::chrono::system_clock::time_point::max()) {
-    deadline =
-        std::min(deadline, std::chrono::steady_clock::now() +
-                               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                   client - std::chrono::system_clock::now()) -
-                               kVersionAnswerMargin);
-  }
+  const auto deadline = std::min(std::chrono::steady_clock::now() + kMaxVersionWait,
+                                 SteadyDeadline(ctx) - kVersionAnswerMargin);
   if (memory.WaitForVersion(version, deadline)) return grpc::Status::OK;
   return {grpc::StatusCode::UNAVAILABLE,
           "min_memory_version " + std::to_string(version) +
@@ -115,9 +107,7 @@ grpc::Status RecognizerServiceImpl::Serve(const RpcPolicy& policy, grpc::ServerC
                                           Handler&& handler) {
   std::optional<RequestGate::Pass> pass = gate_.Enter();
   if (!pass) {
-    log::Rpc(policy.method, ctx->peer(), "UNAVAILABLE", 0.0, kShuttingDown.error_message());
-    stats_.Record(policy.method, "UNAVAILABLE", 0.0);
-    return kShuttingDown;
+    return GuardRpc(policy.method, ctx->peer(), stats_, [](std::string&) { return kShuttingDown; });
   }
   return GuardRpc(policy.method, ctx->peer(), stats_, [&](std::string& detail) -> grpc::Status {
     if (grpc::Status a = Allow(ctx, policy.role, policy.method); !a.ok()) return a;
@@ -362,7 +352,7 @@ grpc::Status RecognizerServiceImpl::GetClassifierInfo(grpc::ServerContext* ctx,
 grpc::Status RecognizerServiceImpl::GetStats(grpc::ServerContext* ctx, const v1::GetStatsRequest*,
                                              v1::GetStatsResponse* resp) {
   return Serve(rpc::kGetStats, ctx, [&](Call& call) -> grpc::Status {
-    FillStats(stats_, call.memory, operations_.Facts().bytes, recognition_.queue(), resp);
+    FillStats(stats_, call.memory, operations_.StorageBytes(), recognition_.queue(), resp);
     return grpc::Status::OK;
   });
 }

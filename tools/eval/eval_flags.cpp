@@ -23,12 +23,6 @@ constexpr FlagAlias kOldEncoderFlags[] = {
 
 }  // namespace
 
-std::string FlagOfKey(const std::string& key) {
-  std::string flag = "--" + key;
-  for (char& c : flag) c = c == '_' ? '-' : c;
-  return flag;
-}
-
 std::string EncoderFlagsUsage() {
   const EncoderSettings defaults = DefaultToolEncoderSettings();
   std::ostringstream out;

@@ -38,9 +38,6 @@ struct FlagAlias {
   const char* fixed_value = nullptr;
 };
 
-// A key as a flag: "--" and '-' for '_', as orthonetd's --help spells its flags.
-std::string FlagOfKey(const std::string& key);
-
 // If `flag` is one of `keys` spelt as orthonetd's flag, or one of `aliases`, sets it in `part`
 // (reading its value with `value`) and returns true; throws std::invalid_argument with the key's
 // message for a bad value.
@@ -48,19 +45,13 @@ template <typename Part>
 bool ParseKeyFlag(const std::vector<typename settings::KeysOf<Part>::Key>& keys,
                   std::span<const FlagAlias> aliases, const std::string& flag,
                   const std::function<std::string()>& value, Part& part) {
-  auto find = [&](const std::string& key) -> const typename settings::KeysOf<Part>::Key* {
-    for (const auto& k : keys) {
-      if (key == k.key) return &k;
-    }
-    return nullptr;
-  };
   auto apply = [&](const typename settings::KeysOf<Part>::Key& k, const std::string& text) {
     if (Status s = k.set(part, text); !s.ok()) throw std::invalid_argument(s.message());
     return true;
   };
   for (const FlagAlias& alias : aliases) {
     if (flag == alias.flag) {
-      if (const auto* k = find(alias.key)) {
+      if (const auto* k = settings::FindKey(keys, alias.key)) {
         return apply(*k, alias.fixed_value ? alias.fixed_value : value());
       }
     }
@@ -68,7 +59,7 @@ bool ParseKeyFlag(const std::vector<typename settings::KeysOf<Part>::Key>& keys,
   if (flag.rfind("--", 0) != 0) return false;
   std::string key = flag.substr(2);
   for (char& c : key) c = c == '-' ? '_' : c;
-  const auto* k = find(key);
+  const auto* k = settings::FindKey(keys, key);
   return k != nullptr && apply(*k, value());
 }
 
@@ -78,8 +69,8 @@ std::string KeyFlagsUsage(const std::vector<typename settings::KeysOf<Part>::Key
                           const Part& defaults) {
   std::string out;
   for (const auto& k : keys) {
-    out += "  " + FlagOfKey(k.key) + " VALUE\n      " + k.help + "; " + k.values + " (default " +
-           k.get(defaults) + ")\n";
+    out += "  --" + settings::FlagOf(k.key) + " VALUE\n      " + k.help + "; " + k.values +
+           " (default " + k.get(defaults) + ")\n";
   }
   return out;
 }

@@ -8,7 +8,6 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
                                        const CleanupOptions& cleanup,
                                        const FrameOptions& frame_options) {
   ORTHONET_RETURN_IF_ERROR(cleanup.Validate());
-  ORTHONET_RETURN_IF_ERROR(frame_options.Validate());
   ORTHONET_RETURN_IF_ERROR(ValidateCloud(cloud, limits));
   PreparedObject object;
   if (cleanup.enabled()) {

@@ -84,6 +84,22 @@ EnumParse<T> NumberAtLeast(const char* key, T min) {
   };
 }
 
+// A key as a command-line flag, without the leading "--": '-' for '_' ("cnn_input" ->
+// "cnn-input"), as orthonetd and the tools spell them.
+inline std::string FlagOf(std::string key) {
+  for (char& c : key) c = c == '_' ? '-' : c;
+  return key;
+}
+
+// The entry of `keys` named `name`, or null.
+template <typename Key>
+const Key* FindKey(const std::vector<Key>& keys, const std::string& name) {
+  for (const Key& k : keys) {
+    if (name == k.key) return &k;
+  }
+  return nullptr;
+}
+
 // The kinds of key of one settings struct, `Config`.
 template <typename Config>
 struct KeysOf {
@@ -200,6 +216,13 @@ struct KeysOf {
               const std::optional<T>& v = Read(field, c);
               return v ? name(*v) : std::string("auto");
             }};
+  }
+
+  // Every key of a part of Config (its encoder's settings, say), as keys of Config, onto `out`.
+  template <typename Part>
+  static void LiftInto(std::vector<Key>& out,
+                       const std::vector<typename KeysOf<Part>::Key>& part_keys, Field<Part> part) {
+    for (const auto& k : part_keys) out.push_back(Lift<Part>(k, part));
   }
 
   // A key of a part of Config (its encoder's settings, say) as a key of Config.
