@@ -20,6 +20,9 @@ add_library(orthonet_core
   # projections, renderer and pooling
   src/encoders/batching_encoder.cpp
   src/encoders/cnn_encoder.cpp
+  src/encoders/colour_cue_encoder.cpp
+  src/encoders/colour_histogram.cpp
+  src/encoders/colour_view.cpp
   src/encoders/encoder.cpp
   src/encoders/encoder_keys.cpp
   src/encoders/encoder_factory.cpp

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/colour_cue_encoder.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {
@@ -24,7 +25,7 @@ HeadTraining DefaultHeadTraining() {
 }
 
 std::size_t ConcatenatedViewSize(const Encoder& encoder) {
-  const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
+  const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(encoder));
   return cnn && cnn->options().pooling == Pooling::kConcat ? cnn->options().feature_dim : 0;
 }
 
@@ -54,10 +55,12 @@ HeadTraining TrainingFromReport(const std::string& report) {
 }
 
 ClassifierHead::ClassifierHead(MemoryStore& db, std::string fingerprint, std::size_t dimension,
-                               std::size_t frames_per_view, std::size_t view_size, unsigned threads)
+                               std::size_t cue_dimension, std::size_t frames_per_view,
+                               std::size_t view_size, unsigned threads)
     : db_(db),
       fingerprint_(std::move(fingerprint)),
       dimension_(dimension),
+      shape_(dimension - std::min(cue_dimension, dimension)),
       frames_per_view_(frames_per_view),
       view_size_(view_size),
       threads_(threads == 0 ? 1 : threads) {}
@@ -98,7 +101,7 @@ Status ClassifierHead::Reload() {
       if (!c.ok()) {
         problem = "the stored head cannot be read (" + c.status().message() +
                   "); call TrainClassifier to train a new one";
-      } else if (c->input_size() != dimension_ || c->classes() != r.categories.size()) {
+      } else if (c->input_size() != shape_ || c->classes() != r.categories.size()) {
         problem = "the stored head does not fit this memory's descriptors; call TrainClassifier";
       } else {
         auto l = std::make_shared<Loaded>();
@@ -168,8 +171,10 @@ void ClassifierHead::Train(HeadTraining training) {
     if (v.encoder != fingerprint_ || v.descriptor.size() != dimension_ * frames_per_view_) return;
     ++views;
     last_id = std::max(last_id, v.id);
-    rows.insert(rows.end(), v.descriptor.begin(),
-                v.descriptor.begin() + static_cast<std::ptrdiff_t>(frames * dimension_));
+    for (std::size_t f = 0; f < frames; ++f) {
+      const auto from = v.descriptor.begin() + static_cast<std::ptrdiff_t>(f * dimension_);
+      rows.insert(rows.end(), from, from + static_cast<std::ptrdiff_t>(shape_));
+    }
     for (std::size_t f = 0; f < frames; ++f) labels_by_name.push_back(v.category);
   });
   if (!read.ok()) return fail(read.message());
@@ -261,7 +266,8 @@ std::optional<HeadDecision> ClassifierHead::Decide(std::span<const float> descri
           loaded->categories.end()) {
     return std::nullopt;
   }
-  StatusOr<std::vector<float>> p = loaded->classifier->Predict(descriptor);
+  if (descriptor.size() < shape_) return std::nullopt;
+  StatusOr<std::vector<float>> p = loaded->classifier->Predict(descriptor.first(shape_));
   if (!p.ok()) return std::nullopt;
   std::map<std::string, float> by_category;
   for (std::size_t i = 0; i < p->size(); ++i) {

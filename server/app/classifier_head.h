@@ -67,8 +67,11 @@ class ClassifierHead {
   // `fingerprint`: the memory's (MemoryFingerprint); `frames_per_view`: descriptors per stored
   // view, each `dimension` floats; `view_size`: the floats of one view in a descriptor of
   // concatenated views, 0 for any other descriptor.
+  // dimension: values per stored frame; the last cue_dimension of them (the colour cue) are not
+  // the head's input (its views pool over the shape part).
   ClassifierHead(MemoryStore& db, std::string fingerprint, std::size_t dimension,
-                 std::size_t frames_per_view, std::size_t view_size, unsigned threads);
+                 std::size_t cue_dimension, std::size_t frames_per_view, std::size_t view_size,
+                 unsigned threads);
   ~ClassifierHead();  // cancels a running training and waits for it
   ClassifierHead(const ClassifierHead&) = delete;
   ClassifierHead& operator=(const ClassifierHead&) = delete;
@@ -117,7 +120,8 @@ class ClassifierHead {
 
   MemoryStore& db_;
   const std::string fingerprint_;
-  const std::size_t dimension_, frames_per_view_, view_size_;
+  // shape_: the head's input, the first shape_ values of each frame's dimension_.
+  const std::size_t dimension_, shape_, frames_per_view_, view_size_;
   const unsigned threads_;
 
   mutable std::mutex mu_;

@@ -26,16 +26,17 @@ StatusOr<std::unique_ptr<LearnedMemory>> LearnedMemory::Load(
           "--reencode, or use a new database file");
     }
   }
-  std::unique_ptr<LearnedMemory> memory(
-      new LearnedMemory(db, expected, frames, encoder.dimension(), distance, search, open_set));
+  std::unique_ptr<LearnedMemory> memory(new LearnedMemory(db, expected, frames, encoder.dimension(),
+                                                          encoder.cue_dimension(), distance, search,
+                                                          open_set));
   ORTHONET_ASSIGN_OR_RETURN(const std::uint64_t version,
                             memory->ReadAll(memory->memory_, false, nullptr));
   memory->version_ = version;
   memory->memory_.BuildIndex();
   if (memory->calibration_) memory->calibration_->Refresh(memory->memory_);
-  memory->head_ =
-      std::make_unique<ClassifierHead>(db, expected, encoder.dimension(), FrameCount(frames),
-                                       ConcatenatedViewSize(encoder), classifier_threads);
+  memory->head_ = std::make_unique<ClassifierHead>(
+      db, expected, encoder.dimension(), encoder.cue_dimension(), FrameCount(frames),
+      ConcatenatedViewSize(encoder), classifier_threads);
   ORTHONET_RETURN_IF_ERROR(memory->head_->Reload());
   return memory;
 }
@@ -71,14 +72,16 @@ StatusOr<bool> LearnedMemory::Reload() {
   const std::uint64_t before = version_.load();
   std::size_t dim = 0;
   DistanceKind kind{};
+  std::size_t cue = 0;
   SearchOptions options;
   {
     std::shared_lock shared(mu_);
     dim = memory_.dimension();
+    cue = memory_.cue_dimension();
     kind = memory_.distance_kind();
     options = memory_.search_options();
   }
-  InstanceMemory fresh(dim, kind, options, FrameCount(frames_));
+  InstanceMemory fresh(dim, kind, options, FrameCount(frames_), cue);
   std::size_t skipped = 0;
   ORTHONET_ASSIGN_OR_RETURN(const std::uint64_t version, ReadAll(fresh, true, &skipped));
   fresh.BuildIndex();

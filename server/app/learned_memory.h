@@ -93,11 +93,12 @@ class LearnedMemory {
 
  private:
   LearnedMemory(MemoryStore& db, std::string fingerprint, StoredFrames frames, std::size_t dim,
-                DistanceKind distance, SearchOptions search, std::optional<OpenSetOptions> open_set)
+                std::size_t cue_dim, DistanceKind distance, SearchOptions search,
+                std::optional<OpenSetOptions> open_set)
       : db_(db),
         fingerprint_(std::move(fingerprint)),
         frames_(frames),
-        memory_(dim, distance, search, FrameCount(frames)),
+        memory_(dim, distance, search, FrameCount(frames), cue_dim),
         open_set_(open_set) {
     if (open_set_) calibration_ = OpenSetCalibration(*open_set_);
   }

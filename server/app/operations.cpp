@@ -36,8 +36,8 @@ Status RetrainHead(const ServerConfig& config, const Encoder& encoder, MemorySto
     return Internal("cannot read the classifier head: " + stored.status().message());
   if (!stored->has_value()) return Status::Ok();
   log::Info("retraining the classifier head on the new descriptors");
-  ClassifierHead head(store, fingerprint, encoder.dimension(), FrameCount(frames),
-                      ConcatenatedViewSize(encoder), config.classifier_threads);
+  ClassifierHead head(store, fingerprint, encoder.dimension(), encoder.cue_dimension(),
+                      FrameCount(frames), ConcatenatedViewSize(encoder), config.classifier_threads);
   if (Status t = head.StartTraining(TrainingFromReport((*stored)->report)); !t.ok()) {
     return Status(t.code(), "the classifier head was not retrained (" + t.message() +
                                 "); the memory is re-encoded, call TrainClassifier");

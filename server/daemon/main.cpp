@@ -23,6 +23,7 @@
 #include "daemon/systemd_notify.h"
 #include "daemon/tls_credentials.h"
 #include "orthonet/core/encoders/batching_encoder.h"
+#include "orthonet/core/encoders/colour_cue_encoder.h"
 #include "rpc/health_service.h"
 #include "rpc/recognizer_service.h"
 
@@ -301,7 +302,7 @@ int PrintVersion(const ServerConfig& config) {
     return 2;
   }
   std::cout << "encoder " << (*encoder)->fingerprint() << "\n";
-  if (const auto* cnn = dynamic_cast<const CnnEncoder*>(encoder->get())) {
+  if (const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder))) {
     std::cout << "model " << config.encoder.cnn.model_path << " sha256 " << cnn->model_sha256()
               << "\n";
   }

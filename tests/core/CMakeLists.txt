@@ -14,6 +14,7 @@ add_executable(orthonet_core_tests
   scenes/scene_segmentation_test.cpp
   encoders/batching_encoder_test.cpp
   encoders/cnn_encoder_test.cpp
+  encoders/colour_cue_test.cpp
   encoders/good_golden_test.cpp
   encoders/good_invariance_test.cpp
   encoders/projection_test.cpp

@@ -326,6 +326,42 @@ TEST_F(SensorInputTest, ObjectsOfCategoriesNeverTaughtAreAnsweredUnknown) {
   EXPECT_GE(known_right, 15);
 }
 
+// The colour cue through the daemon: two categories of the same real shape, one red and one
+// blue, are told apart by colour; a view without colour is answered on shape, and a Teach may
+// mix views with and without colour.
+TEST_F(SensorInputTest, ColourTellsApartTheSameShapeWhenTheCueIsOn) {
+  Start({"--colour-weight", "1", "--colour-cue", "histogram"});
+  const PointCloud bowl = KinectView("bowl.pcd");
+  ASSERT_FALSE(bowl.empty());
+  auto coloured = [&](std::optional<std::array<char, 3>> rgb, float shift) {
+    std::vector<float> xyz = CloudToXyz(bowl);
+    for (std::size_t i = 0; i < xyz.size(); i += 3) xyz[i] += shift;
+    v1::PointCloud c = Xyz(xyz);
+    if (rgb) {
+      std::string bytes;
+      for (std::size_t i = 0; i < bowl.size(); ++i) bytes.append(rgb->data(), 3);
+      c.set_rgb(bytes);
+    }
+    return c;
+  };
+  const std::array<char, 3> red = {char(200), 30, 30}, blue = {30, 30, char(200)};
+  ASSERT_TRUE(client_->Teach("red bowl", {coloured(red, 0), coloured(red, 0.05f)}).ok());
+  const auto mixed = client_->Teach("blue bowl", {coloured(blue, 0), coloured(std::nullopt, 0)});
+  ASSERT_TRUE(mixed.ok()) << mixed.status.error_message();
+  EXPECT_EQ(mixed.response.view_ids_size(), 2);
+  for (const auto& [rgb, category] : {std::pair{red, "red bowl"}, std::pair{blue, "blue bowl"}}) {
+    const auto r = client_->Recognize(coloured(rgb, 0.02f));
+    ASSERT_TRUE(r.ok()) << r.status.error_message();
+    EXPECT_EQ(r.response.category(), category);
+  }
+  const auto shape_only = client_->Recognize(coloured(std::nullopt, 0.02f));
+  ASSERT_TRUE(shape_only.ok()) << shape_only.status.error_message();
+  EXPECT_TRUE(shape_only.response.known());
+  const auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("+colour:hsv"));
+}
+
 TEST_F(SensorInputTest, BadSensorInputGetsAnActionableStatusAndLosesNothing) {
   Start();
   const DepthFrame frame = Rasterize(KinectView("bowl.pcd"));

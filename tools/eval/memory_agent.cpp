@@ -9,7 +9,8 @@ MemoryAgent::MemoryAgent(const InstancePool& pool, const Encoder& encoder,
     : pool_(pool),
       encoder_(encoder),
       settings_(settings),
-      memory_(encoder.dimension(), settings.distance, {}, FrameCount(settings.frames)) {
+      memory_(encoder.dimension(), settings.distance, {}, FrameCount(settings.frames),
+              encoder.cue_dimension()) {
   if (settings_.open_set) calibration_ = OpenSetCalibration(*settings_.open_set);
 }
 

@@ -11,6 +11,7 @@
 #include "eval_flags.h"
 #include "manifest.h"
 #include "offline_evaluation.h"
+#include "orthonet/core/encoders/colour_cue_encoder.h"
 #include "orthonet/core/encoders/encoder_factory.h"
 #include "orthonet/core/geometry/cleanup_keys.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
@@ -312,7 +313,7 @@ int OfflineCommand(int argc, char** argv) {
     return 1;
   }
   if (!dump_dir.empty()) {
-    const auto* cnn = dynamic_cast<const CnnEncoder*>(encoder->get());
+    const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder));
     if (!cnn) return Usage("--dump-views needs --encoder cnn");
     std::filesystem::create_directories(dump_dir);
     for (const ManifestEntry& e : SelectEntries(*manifest, "test", 1)) {

@@ -13,6 +13,7 @@
 #include <unordered_set>
 
 #include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/colour_cue_encoder.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/memory/instance_memory.h"
@@ -75,7 +76,7 @@ void EncodeOne(const ManifestEntry& entry, const Encoder& encoder, const CnnEnco
 // OpenCV's own threads.
 std::vector<Encoded> EncodeAll(const std::vector<ManifestEntry>& entries, const Encoder& encoder,
                                const OfflineOptions& options, const char* what, int variants) {
-  const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
+  const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(encoder));
   std::vector<Encoded> out(entries.size());
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex print;
@@ -369,7 +370,7 @@ StatusOr<OfflineResult> RunOffline(const std::vector<ManifestEntry>& manifest,
   const std::vector<ManifestEntry> test = SelectEntries(manifest, "test", options.limit_per_class);
   if (train.empty() || test.empty())
     return InvalidArgument("manifest has no train or no test rows");
-  const auto* cnn = dynamic_cast<const CnnEncoder*>(&encoder);
+  const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(encoder));
 
   OfflineResult r;
   r.encoder = encoder.fingerprint();

@@ -233,7 +233,8 @@ class Evaluation {
                           std::uint64_t seed) {
     const Draw draw = DrawSplit(all, o_, seed);
     InstanceMemory memory(encoder_.dimension(), DistanceKind::kChiSquared,
-                          SearchOptions{DescriptorPrecision::kFloat16}, FrameCount(frames_));
+                          SearchOptions{DescriptorPrecision::kFloat16}, FrameCount(frames_),
+                          encoder_.cue_dimension());
     RowResult r;
     r.row = row.name;
     r.seed = seed;

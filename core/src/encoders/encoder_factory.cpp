@@ -1,5 +1,10 @@
 #include "orthonet/core/encoders/encoder_factory.h"
 
+#include <cmath>
+
+#include "orthonet/core/encoders/colour_cue_encoder.h"
+#include "orthonet/core/status_macros.h"
+
 namespace orthonet {
 
 StatusOr<GoodSignRule> ParseGoodSignRule(const std::string& name) {
@@ -8,8 +13,9 @@ StatusOr<GoodSignRule> ParseGoodSignRule(const std::string& name) {
   return InvalidArgument("unknown GOOD sign rule '" + name + "' (use author or per-axis)");
 }
 
-StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) {
-  if (Status s = settings.Validate(); !s.ok()) return s;
+namespace {
+
+StatusOr<std::unique_ptr<Encoder>> MakeShapeEncoder(const EncoderSettings& settings) {
   if (settings.kind == "good") {
     return std::unique_ptr<Encoder>(std::make_unique<GoodEncoder>(settings.good));
   }
@@ -23,7 +29,19 @@ StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) 
   return InvalidArgument("unknown encoder '" + settings.kind + "' (available: good, cnn, vfh)");
 }
 
+}  // namespace
+
+StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) {
+  if (Status s = settings.Validate(); !s.ok()) return s;
+  ORTHONET_ASSIGN_OR_RETURN(std::unique_ptr<Encoder> shape, MakeShapeEncoder(settings));
+  if (settings.colour_weight == 0) return shape;
+  return ColourCueEncoder::Make(std::move(shape), settings.colour_cue, settings.colour_weight);
+}
+
 Status EncoderSettings::Validate() const {
+  if (!(std::isfinite(colour_weight) && colour_weight >= 0)) {
+    return InvalidArgument("colour_weight must be a number >= 0 (0: shape only)");
+  }
   if (kind == "good") return good.Validate();
   if (kind == "vfh") return vfh.Validate();
   if (kind == "cnn") return cnn.Validate();

@@ -1,6 +1,7 @@
 #include "orthonet/core/encoders/encoder_keys.h"
 
 #include "orthonet/core/encoders/view_renderer.h"
+#include "orthonet/core/status_macros.h"
 
 namespace orthonet {
 
@@ -57,6 +58,25 @@ const std::vector<EncoderKey>& EncoderKeys() {
           "cnn_pooling", "view pooling: concat (best measured), max (the paper's) or avg",
           [](EncoderSettings& s) -> Pooling& { return s.cnn.pooling; }, "concat, max or avg",
           ParsePooling, [](Pooling p) { return std::string(PoolingName(p)); }),
+      E::Number<float>(
+          "colour_weight",
+          "weight of the colour cue, in the encoder's distance units: views with colour are "
+          "compared on shape + weight x colour distance, a view without colour on shape alone; "
+          "0: shape only (the default: no gain measured, docs/results/colour.md)",
+          [](EncoderSettings& s) -> float& { return s.colour_weight; }),
+      E::Enum<ColourCue>(
+          "colour_cue",
+          "what describes a view's colour (with colour_weight > 0): histogram (its points' HSV "
+          "histogram) or image (the CNN's feature of the object as its camera saw it; cnn only, "
+          "one more image per object)",
+          [](EncoderSettings& s) -> ColourCue& { return s.colour_cue; }, "histogram or image",
+          [](const std::string& text) -> StatusOr<ColourCue> {
+            const std::optional<ColourCue> c = ParseColourCue(text);
+            if (!c)
+              return InvalidArgument("colour_cue must be image or histogram, got '" + text + "'");
+            return *c;
+          },
+          [](ColourCue c) { return std::string(ColourCueName(c)); }),
       E::Number<int>("cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
                      [](EncoderSettings& s) -> int& { return s.cnn.threads; })};
   return keys;

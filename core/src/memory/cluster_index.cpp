@@ -26,8 +26,8 @@ bool ByDistance(const IndexHit& a, const IndexHit& b) {
 }  // namespace
 
 ClusterIndex::ClusterIndex(std::size_t dimension, DistanceKind distance,
-                           DescriptorPrecision precision)
-    : dim_(dimension), distance_(distance), precision_(precision) {}
+                           DescriptorPrecision precision, std::size_t cue_dimension)
+    : dim_(dimension), distance_(distance), precision_(precision), cue_(cue_dimension) {}
 
 std::size_t ClusterIndex::smallest_list() const {
   std::size_t n = lists_.empty() ? 0 : std::numeric_limits<std::size_t>::max();
@@ -92,7 +92,8 @@ void ClusterIndex::Build(const DescriptorMatrix& rows, const ClusterIndexOptions
   }
   centroids_.assign(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(k * dim_));
   lists_.clear();
-  for (std::size_t c = 0; c < k; ++c) lists_.push_back({DescriptorMatrix(dim_, precision_), {}});
+  for (std::size_t c = 0; c < k; ++c)
+    lists_.push_back({DescriptorMatrix(dim_, precision_, cue_), {}});
 
   std::vector<std::uint32_t> assignment(sample.size());
   for (std::size_t it = 0; it < options.iterations && n > k; ++it) {

@@ -24,14 +24,23 @@ std::optional<DescriptorPrecision> ParsePrecision(std::string_view name) {
   return std::nullopt;
 }
 
-DescriptorMatrix::DescriptorMatrix(std::size_t dimension, DescriptorPrecision precision)
-    : dim_(dimension), precision_(precision) {}
+DescriptorMatrix::DescriptorMatrix(std::size_t dimension, DescriptorPrecision precision,
+                                   std::size_t cue_dimension)
+    : dim_(dimension), precision_(precision), cue_(std::min(cue_dimension, dimension)) {}
 
 std::size_t DescriptorMatrix::bytes_per_row() const {
   return dim_ * (precision_ == DescriptorPrecision::kFloat16 ? 2 : 4);
 }
 
 namespace {
+
+// Whether the last `cue` of `values` hold anything (all zero: the view has no cue).
+bool HasCue(const float* values, std::size_t dim, std::size_t cue) {
+  for (std::size_t i = dim - cue; i < dim; ++i) {
+    if (values[i] != 0) return true;
+  }
+  return false;
+}
 
 // Asks Linux to back a large block with 2 MiB pages. Filling 512 MB of fresh 4 KiB pages costs
 // 131k page faults (measured: most of a 100k-view start-up in a VM); huge pages cost 256.
@@ -75,6 +84,7 @@ void DescriptorMatrix::Append(std::span<const float> descriptor) {
   } else {
     f32_.insert(f32_.end(), descriptor.begin(), descriptor.end());
   }
+  if (cue_ > 0) has_cue_.push_back(HasCue(descriptor.data(), dim_, cue_) ? 1 : 0);
   ++rows_;
 }
 
@@ -87,11 +97,13 @@ void DescriptorMatrix::CopyRow(std::size_t from, std::size_t to) {
   } else {
     std::copy(f32_.begin() + f, f32_.begin() + f + n, f32_.begin() + t);
   }
+  if (cue_ > 0) has_cue_[to] = has_cue_[from];
 }
 
 void DescriptorMatrix::PopBack() {
   if (rows_ == 0) return;
   --rows_;
+  if (cue_ > 0) has_cue_.pop_back();
   if (precision_ == DescriptorPrecision::kFloat16) {
     f16_.resize(rows_ * dim_);
   } else {
@@ -103,6 +115,7 @@ void DescriptorMatrix::Clear() {
   rows_ = 0;
   f32_.clear();
   f16_.clear();
+  has_cue_.clear();
 }
 
 std::vector<float> DescriptorMatrix::Row(std::size_t r) const {
@@ -122,28 +135,27 @@ void DescriptorMatrix::DecodeHalfRow(std::size_t r, float* out) const {
 void DescriptorMatrix::Distances(DistanceKind kind, std::span<const float> query, std::size_t begin,
                                  std::size_t end, float* out) const {
   const float* q = query.data();
-  if (kind == DistanceKind::kChiSquared) {
-    if (precision_ == DescriptorPrecision::kFloat16) {
-      for (std::size_t r = begin; r < end; ++r) {
-        out[r - begin] = kernels::ChiSquaredF16(q, f16_.data() + r * dim_, dim_);
-      }
-    } else {
-      for (std::size_t r = begin; r < end; ++r) {
-        out[r - begin] = kernels::ChiSquaredF32(q, f32_.data() + r * dim_, dim_);
-      }
+  const std::size_t head = dim_ - cue_;
+  const bool query_cue = cue_ > 0 && HasCue(q, dim_, cue_);
+  // Row r's distance over [from, from + n) of its values.
+  auto part = [&](std::size_t r, std::size_t from, std::size_t n, float* scratch) {
+    if (kind == DistanceKind::kChiSquared) {
+      return precision_ == DescriptorPrecision::kFloat16
+                 ? kernels::ChiSquaredF16(q + from, f16_.data() + r * dim_ + from, n)
+                 : kernels::ChiSquaredF32(q + from, f32_.data() + r * dim_ + from, n);
     }
-    return;
-  }
-  if (precision_ == DescriptorPrecision::kFloat32) {
-    for (std::size_t r = begin; r < end; ++r) {
-      out[r - begin] = ComputeDistance(kind, q, f32_.data() + r * dim_, dim_);
+    if (precision_ == DescriptorPrecision::kFloat32) {
+      return ComputeDistance(kind, q + from, f32_.data() + r * dim_ + from, n);
     }
-    return;
-  }
-  std::vector<float> row(dim_);
+    for (std::size_t i = 0; i < n; ++i) scratch[i] = HalfToFloat(f16_[r * dim_ + from + i]);
+    return ComputeDistance(kind, q + from, scratch, n);
+  };
+  std::vector<float> scratch(
+      kind == DistanceKind::kChiSquared || precision_ == DescriptorPrecision::kFloat32 ? 0 : dim_);
   for (std::size_t r = begin; r < end; ++r) {
-    DecodeHalfRow(r, row.data());
-    out[r - begin] = ComputeDistance(kind, q, row.data(), dim_);
+    float d = part(r, 0, head, scratch.data());
+    if (query_cue && has_cue_[r]) d += part(r, head, cue_, scratch.data());
+    out[r - begin] = d;
   }
 }
 

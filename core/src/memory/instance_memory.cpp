@@ -22,12 +22,12 @@ std::optional<SearchIndex> ParseSearchIndex(std::string_view name) {
 }
 
 InstanceMemory::InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options,
-                               std::size_t frames)
+                               std::size_t frames, std::size_t cue_dimension)
     : dim_(dimension),
       frames_(frames),
       distance_(distance),
       options_(options),
-      matrix_(dimension, options.precision) {
+      matrix_(dimension, options.precision, cue_dimension) {
   if (frames_ == 0) throw std::invalid_argument("a stored view needs at least one frame");
   set_search_threads(options.threads);
 }
@@ -98,7 +98,8 @@ bool InstanceMemory::BuildIndex() {
   // The usual inverted-file rule: about sqrt(rows) lists, a power of two.
   const auto lists = std::size_t{1}
                      << static_cast<int>(std::lround(std::log2(std::sqrt(double(rows)))));
-  auto index = std::make_unique<ClusterIndex>(dim_, distance_, matrix_.precision());
+  auto index =
+      std::make_unique<ClusterIndex>(dim_, distance_, matrix_.precision(), matrix_.cue_dimension());
   index->Build(matrix_, {.lists = lists, .threads = options_.threads});
   index_ = std::move(index);
   return true;

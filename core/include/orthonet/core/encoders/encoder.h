@@ -36,6 +36,9 @@ class Encoder {
   // Descriptors with different fingerprints are never compared.
   virtual std::string fingerprint() const = 0;
   virtual std::size_t dimension() const = 0;
+  // The last values of the descriptor that are an optional cue (colour: all zero when the object
+  // had none), compared only where both sides have one (InstanceMemory). Default: none.
+  virtual std::size_t cue_dimension() const { return 0; }
   // What the encoder runs with when a setting is "auto" (the daemon's unknown_distance,
   // neighbours and vote_rule, stored_frames): each encoder returns its entry of
   // encoder_defaults.h, the one place those values live.

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "orthonet/core/encoders/cnn_encoder.h"
+#include "orthonet/core/encoders/colour_cue_encoder.h"
 #include "orthonet/core/encoders/encoder.h"
 #include "orthonet/core/encoders/good_descriptor.h"
 #include "orthonet/core/encoders/vfh_encoder.h"
@@ -18,6 +19,10 @@ struct EncoderSettings {
   GoodOptions good;
   CnnOptions cnn;
   VfhOptions vfh;
+  // The colour cue's weight (ColourCueEncoder) in the encoder's distance units; 0 = shape only,
+  // the default: neither cue helped on the validation folds (docs/results/colour.md).
+  float colour_weight = 0;
+  ColourCue colour_cue = ColourCue::kHistogram;
 
   // OK when every field is in its range; else INVALID_ARGUMENT naming the setting (as orthonetd
   // calls it) and what it accepts.

@@ -42,8 +42,10 @@ struct IndexHit {
 
 class ClusterIndex {
  public:
+  // cue_dimension: as DescriptorMatrix's (the lists compare the cue as the memory does).
   ClusterIndex(std::size_t dimension, DistanceKind distance,
-               DescriptorPrecision precision = DescriptorPrecision::kFloat32);
+               DescriptorPrecision precision = DescriptorPrecision::kFloat32,
+               std::size_t cue_dimension = 0);
 
   std::size_t lists() const { return lists_.size(); }
   std::size_t rows() const { return list_of_row_.size(); }
@@ -81,6 +83,7 @@ class ClusterIndex {
   std::size_t dim_;
   DistanceKind distance_;
   DescriptorPrecision precision_;
+  std::size_t cue_ = 0;
   std::vector<float> centroids_;  // lists x dim_, row major
   std::vector<List> lists_;
   std::vector<std::uint32_t> list_of_row_;  // row -> list

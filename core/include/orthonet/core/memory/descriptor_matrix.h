@@ -22,9 +22,14 @@ std::optional<DescriptorPrecision> ParsePrecision(std::string_view name);
 
 class DescriptorMatrix {
  public:
-  DescriptorMatrix(std::size_t dimension, DescriptorPrecision precision);
+  // `cue_dimension`: the last values of each row are an optional cue (colour): a row whose cue
+  // values are all zero has none, and the cue is compared only when the query and the row both
+  // have one (a view without colour is compared with a coloured one on shape alone).
+  DescriptorMatrix(std::size_t dimension, DescriptorPrecision precision,
+                   std::size_t cue_dimension = 0);
 
   std::size_t dimension() const { return dim_; }
+  std::size_t cue_dimension() const { return cue_; }
   DescriptorPrecision precision() const { return precision_; }
   std::size_t rows() const { return rows_; }
   std::size_t bytes_per_row() const;
@@ -40,7 +45,8 @@ class DescriptorMatrix {
   // Row r as floats (what the scan compares against).
   std::vector<float> Row(std::size_t r) const;
 
-  // out[r - begin] = distance(query, row r) for r in [begin, end).
+  // out[r - begin] = distance(query, row r) for r in [begin, end): over the values before the cue,
+  // plus over the cue's when both have one.
   void Distances(DistanceKind kind, std::span<const float> query, std::size_t begin,
                  std::size_t end, float* out) const;
 
@@ -50,6 +56,8 @@ class DescriptorMatrix {
 
   std::size_t dim_;
   DescriptorPrecision precision_;
+  std::size_t cue_;
+  std::vector<std::uint8_t> has_cue_;  // per row, when cue_ > 0
   std::size_t rows_ = 0;
   std::vector<float> f32_;
   std::vector<std::uint16_t> f16_;

@@ -74,12 +74,15 @@ class InstanceMemory {
 
   // `frames`: descriptors per stored view (StoredFrames: 1, or 4 for all sign choices). A view
   // is as near to a query as the nearest of its descriptors, and counts once in every vote.
+  // `cue_dimension`: the last values of a descriptor that are an optional cue, compared only
+  // where the query and the view both have one (Encoder::cue_dimension, DescriptorMatrix).
   InstanceMemory(std::size_t dimension, DistanceKind distance, SearchOptions options = {},
-                 std::size_t frames = 1);
+                 std::size_t frames = 1, std::size_t cue_dimension = 0);
 
   // Values of one descriptor: a query has this many, a stored view frames() times as many.
   std::size_t dimension() const { return dim_; }
   std::size_t frames() const { return frames_; }
+  std::size_t cue_dimension() const { return matrix_.cue_dimension(); }
   DistanceKind distance_kind() const { return distance_; }
   std::size_t num_views() const { return view_ids_.size() / frames_; }
   std::size_t num_categories() const;
