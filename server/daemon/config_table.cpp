@@ -157,7 +157,8 @@ const std::vector<Option>& Options() {
         K::Number<double>(
             "unknown_quantile",
             "with unknown_calibration: objects like the taught ones answered unknown are about "
-            "1 - this",
+            "1 - this; a category turns objects away only from n views, n + 1 >= 1 / (1 - this) "
+            "(19 at 0.95)",
             [](ServerConfig& c) -> double& { return c.open_set.quantile; }, 0.5, 1.0),
         K::Enum<ClassifierMode>(
             "classifier",

@@ -271,10 +271,9 @@ TEST_F(SensorInputTest, RealKinectObjectsAreRecognizedAfterAMoveAndStrayPoints) 
   }
 }
 
-// The daemon's default CNN and calibrated "unknown": taught five ModelNet10 categories, it says
-// "unknown" to many objects of the five others and to few of its own, and still returns the
-// candidates. (Measured on these fixed objects: 13 of 25 new and 3 of 25 known are unknown, 18
-// of 25 known right; with unknown_calibration = false none is unknown and 21 known are right.)
+// The daemon's default CNN and calibrated "unknown": taught five ModelNet10 categories of 20
+// views (a category needs 19 to turn an object away), it says "unknown" to many objects of the
+// five others and to few of its own, and still returns the candidates.
 TEST_F(SensorInputTest, ObjectsOfCategoriesNeverTaughtAreAnsweredUnknown) {
   Start({"--encoder", "cnn", "--cnn-model",
          testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx")});
@@ -293,7 +292,7 @@ TEST_F(SensorInputTest, ObjectsOfCategoriesNeverTaughtAreAnsweredUnknown) {
   };
   const std::vector<std::string> taught = {"bathtub", "bed", "chair", "monitor", "sofa"};
   const std::vector<std::string> never = {"desk", "dresser", "night_stand", "table", "toilet"};
-  for (const std::string& c : taught) ASSERT_TRUE(client_->Teach(c, objects(c, "train", 10)).ok());
+  for (const std::string& c : taught) ASSERT_TRUE(client_->Teach(c, objects(c, "train", 20)).ok());
   const auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_GT(info.response.novelty_threshold(), 1.0f);

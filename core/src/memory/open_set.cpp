@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace orthonet {
 namespace {
@@ -23,12 +24,14 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
   if (all_changed_) {
     loo_.clear();
     nearest_scale_.clear();
+    views_.clear();
     changed_ = memory.CategoryNames();
   }
   for (const std::string& c : changed_) {
     // One leave-one-out pass gives both: the mean over `neighbours` and the nearest alone.
     const std::vector<std::vector<float>> nearest =
         memory.LeaveOneOutDistances(c, options_.sample_per_category, options_.neighbours);
+    views_[c] = memory.CategoryViews(c);
     if (nearest.empty()) {
       loo_.erase(c);
       nearest_scale_.erase(c);
@@ -80,6 +83,17 @@ bool OpenSetCalibration::NearATaughtView(std::string_view category, float neares
   return it != nearest_scale_.end() && nearest <= it->second;
 }
 
+bool OpenSetCalibration::CanTurnAway(std::string_view category) const {
+  auto it = views_.find(std::string(category));
+  return it != views_.end() && it->second >= MinViewsToDecide(options_.quantile);
+}
+
+std::size_t OpenSetCalibration::MinViewsToDecide(double quantile) {
+  if (!(quantile < 1)) return std::numeric_limits<std::size_t>::max();
+  // n + 1 >= 1 / (1 - q), with a little slack so that 0.95 gives 19, not 20 from rounding.
+  return static_cast<std::size_t>(std::max(1.0, std::ceil(1.0 / (1.0 - quantile) - 1 - 1e-9)));
+}
+
 std::optional<float> OpenSetCalibration::Novelty(std::string_view category, float distance) const {
   if (!calibrated()) return std::nullopt;
   auto it = scale_.find(std::string(category));
@@ -101,7 +115,7 @@ Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibr
   const std::optional<float> novelty = calibration->Novelty(c.category, d);
   if (!novelty) return c;
   c.novelty = *novelty;
-  if (*novelty > calibration->threshold() &&
+  if (*novelty > calibration->threshold() && calibration->CanTurnAway(c.category) &&
       !calibration->NearATaughtView(c.category, c.distance)) {
     c.known = false;
     c.category = "unknown";

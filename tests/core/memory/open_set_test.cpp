@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <random>
 
 namespace orthonet {
@@ -102,12 +103,33 @@ TEST(OpenSet, NeedsACategoryOfTwoViewsAndFollowsChanges) {
   cal.MarkChanged("a");
   cal.Refresh(m);
   ASSERT_TRUE(cal.calibrated());
-  // 2.4 from a, whose views are about 0.1 apart: far beyond its spread.
+  // 2.4 from a, whose views are about 0.1 apart: far beyond its spread, but three views cannot
+  // turn an object away; the novelty is reported.
+  Classification few = ClassifyOpenSet(m, &cal, q, 3, 0, 1, VoteRule::kMajority);
+  EXPECT_TRUE(few.known);
+  EXPECT_EQ(few.category, "a");
+  EXPECT_GT(few.novelty, cal.threshold());
+  // With 19 views (the fewest for a test at 0.95) the same object is unknown.
+  for (std::uint64_t id = 5; id < 21; ++id) {
+    const float t = static_cast<float>(id);
+    m.Add(id, "a", std::vector<float>{0.1f * std::cos(t), 0.1f * std::sin(t)});
+  }
+  cal.MarkChanged("a");
+  cal.Refresh(m);
+  ASSERT_EQ(m.CategoryViews("a"), 19u);
   EXPECT_FALSE(ClassifyOpenSet(m, &cal, q, 3, 0, 1, VoteRule::kMajority).known);
   m.RemoveCategory("a");
   cal.MarkChanged("a");
   cal.Refresh(m);
   EXPECT_FALSE(cal.calibrated());
+}
+
+TEST(OpenSet, TheFewestViewsToTurnAnObjectAwayFollowTheQuantile) {
+  EXPECT_EQ(OpenSetCalibration::MinViewsToDecide(0.95), 19u);
+  EXPECT_EQ(OpenSetCalibration::MinViewsToDecide(0.9), 9u);
+  EXPECT_EQ(OpenSetCalibration::MinViewsToDecide(0.99), 99u);
+  EXPECT_EQ(OpenSetCalibration::MinViewsToDecide(0.5), 1u);
+  EXPECT_EQ(OpenSetCalibration::MinViewsToDecide(1.0), std::numeric_limits<std::size_t>::max());
 }
 
 }  // namespace

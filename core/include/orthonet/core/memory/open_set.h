@@ -7,6 +7,11 @@
 // number) of the stored views' own leave-one-out novelties: about 1 - quantile of objects like the
 // taught ones come out unknown, and a new category's objects, far from every category for its own
 // spread, do. Refreshed per category as views come and go. Measured: docs/results/sensor_views.md.
+// A category of few views cannot turn an object away: with n views, a conformal test at level
+// 1 - quantile can reject nothing until n + 1 >= 1 / (1 - quantile) (19 views at 0.95), and
+// the few views a person teaches (often of one instance) say little about the category's spread,
+// so objects like them were answered unknown (docs/results/colour.md). Their answers are known,
+// with the novelty still reported.
 #pragma once
 
 #include "orthonet/core/status.h"
@@ -58,6 +63,12 @@ class OpenSetCalibration {
   // category's views typically are from each other's nearest: such an object is known whatever
   // its novelty (a taught view that is unlike the rest of its category is still taught).
   bool NearATaughtView(std::string_view category, float nearest) const;
+  // Whether the category has views enough (MinViewsToDecide) for its novelty to turn an object
+  // away.
+  bool CanTurnAway(std::string_view category) const;
+  // The fewest views of a category with which the quantile's test can reject: the smallest n
+  // with n + 1 >= 1 / (1 - quantile).
+  static std::size_t MinViewsToDecide(double quantile);
   // An answer's novelty: the query's mean distance to the category's `neighbours` nearest views
   // (InstanceMemory::DistanceToCategory) over the category's scale (a category with a single view
   // takes the median of the others' scales). nullopt when not calibrated.
@@ -72,6 +83,7 @@ class OpenSetCalibration {
   // the median of its views' distance to their nearest other view.
   std::unordered_map<std::string, std::vector<float>> loo_;
   std::unordered_map<std::string, float> scale_, nearest_scale_;
+  std::unordered_map<std::string, std::size_t> views_;  // per category, at the last refresh
   float fallback_scale_ = 0;
   float threshold_ = 0;
 };
