@@ -8,3 +8,7 @@ add_test(NAME settings_flags_match_daemon_keys
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/settings_flags_test.sh $<TARGET_FILE:orthonetd>
     $<TARGET_FILE:orthonet-eval>)
 set_tests_properties(settings_flags_match_daemon_keys PROPERTIES LABELS "unit;eval" TIMEOUT 60)
+# orthonet-eval rgbd through a scratch orthonetd on wrgbd_dev's real colour + depth crops.
+add_test(NAME eval_rgbd_through_daemon
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rgbd_through_daemon_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(eval_rgbd_through_daemon PROPERTIES LABELS "integration;eval" TIMEOUT 300)

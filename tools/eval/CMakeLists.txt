@@ -21,8 +21,8 @@ target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)
 
 add_executable(orthonet-eval main.cpp offline_command.cpp open_ended_command.cpp
-  sensor_command.cpp scenes_command.cpp)
+  sensor_command.cpp scenes_command.cpp rgbd_command.cpp)
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
-  nlohmann_json::nlohmann_json opencv_imgcodecs)
+  nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 install(TARGETS orthonet-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

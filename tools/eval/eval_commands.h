@@ -7,5 +7,6 @@ int OfflineCommand(int argc, char** argv);
 int OpenEndedCommand(int argc, char** argv);
 int SensorCommand(int argc, char** argv);
 int ScenesCommand(int argc, char** argv);
+int RgbdCommand(int argc, char** argv);
 
 }  // namespace orthonet

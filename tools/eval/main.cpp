@@ -16,6 +16,8 @@ usage:
                                                        examples, new categories
   orthonet-eval scenes [options]                       segmentation and recognition of whole
                                                        tabletop frames (mOSD)
+  orthonet-eval rgbd --target HOST:PORT [options]    colour + depth crops through a live
+                                                       orthonetd, split by instance
   orthonet-eval MODE --help                            the options of a mode
 )";
 
@@ -27,6 +29,7 @@ int main(int argc, char** argv) {
   if (mode == "open-ended") return orthonet::OpenEndedCommand(argc, argv);
   if (mode == "sensor") return orthonet::SensorCommand(argc, argv);
   if (mode == "scenes") return orthonet::ScenesCommand(argc, argv);
+  if (mode == "rgbd") return orthonet::RgbdCommand(argc, argv);
   if (mode == "--help" || mode == "-h") {
     std::cout << kUsage;
     return 0;

@@ -11,6 +11,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -47,6 +48,9 @@ options:
   --verbose                per scene, each segment's overlap with the labels
   --iou X                  IoU a segment needs to match a true object (default 0.5)
   --json                   print the result as JSON
+  --teach-per-category N   recognition: teach N drawn found objects per category per fold
+                           (default 0: all of the fold's)
+  --draws D                with --teach-per-category: draws per fold (default 1)
 )";
 
 // The older names of scene keys, still accepted (the commands in docs/results use them).
@@ -72,6 +76,8 @@ struct Options {
   std::vector<int> scenes;
   bool recognition = true, json = false, unorganized = false, verbose = false;
   double iou = 0.5;
+  // Few-shot: per fold, teach this many of each category's found objects (drawn), 0 = all.
+  std::size_t teach_per_category = 0, draws = 1;
   SceneOptions scene;
   EncoderSettings encoder = [] {
     EncoderSettings e = DefaultToolEncoderSettings();
@@ -128,6 +134,14 @@ int ScenesCommand(int argc, char** argv) {
             o.iou = std::stod(value());
           } else if (a == "--json") {
             o.json = true;
+          } else if (a == "--teach-per-category") {
+            if (Status s = settings::ParseNumber(a, value(), o.teach_per_category); !s.ok()) {
+              return Usage(s.message());
+            }
+          } else if (a == "--draws") {
+            if (Status s = settings::ParseNumber(a, value(), o.draws); !s.ok() || o.draws == 0) {
+              return Usage("--draws needs a number >= 1");
+            }
           } else if (a == "--help" || a == "-h") {
             std::cout << kUsageHead << " The segmentation (orthonetd's scene_* keys):\n"
                       << KeyFlagsUsage(SceneKeys(), SceneOptions{}) << EncoderFlagsUsage();
@@ -244,19 +258,32 @@ int ScenesCommand(int argc, char** argv) {
   if (encoder && !found.empty()) {
     const StoredFrames frames = encoder->default_stored_frames();
     const NeighbourRule rule = encoder->default_neighbour_rule();
-    for (int fold = 0; fold < 2; ++fold) {
+    for (std::size_t run = 0; run < 2 * o.draws; ++run) {
+      const int fold = static_cast<int>(run % 2);
       InstanceMemory memory(encoder->dimension(), DistanceKind::kChiSquared,
-                            SearchOptions{DescriptorPrecision::kFloat16}, FrameCount(frames));
+                            SearchOptions{DescriptorPrecision::kFloat16}, FrameCount(frames),
+                            encoder->cue_dimension());
       std::vector<const PreparedObject*> teach, ask;
       std::vector<const Found*> teach_of, ask_of;
+      std::vector<const Found*> pool;
       for (const Found& f : found) {
         if ((f.scene % 2) == fold) {
-          teach.push_back(&f.object);
-          teach_of.push_back(&f);
+          pool.push_back(&f);
         } else {
           ask.push_back(&f.object);
           ask_of.push_back(&f);
         }
+      }
+      if (o.teach_per_category > 0) {
+        std::mt19937 rng(static_cast<std::uint32_t>(run + 1));
+        std::shuffle(pool.begin(), pool.end(), rng);
+        std::map<std::string, std::size_t> taken;
+        std::erase_if(pool,
+                      [&](const Found* f) { return ++taken[f->category] > o.teach_per_category; });
+      }
+      for (const Found* f : pool) {
+        teach.push_back(&f->object);
+        teach_of.push_back(f);
       }
       if (teach.empty() || ask.empty()) continue;
       StatusOr<std::vector<Descriptor>> d = EncodeForMemory(teach, frames, *encoder);

@@ -1,0 +1,280 @@
+// orthonet-eval rgbd: real Kinect colour + depth crops (the UW RGB-D Object Dataset's files, as
+// ../shared/datasets/wrgbd_dev holds them) sent to a live orthonetd as DepthImage requests with
+// their mask and colour, split by instance as a robot meets new objects: per fold one instance of
+// every category is held out, the others are taught (every frame, or N drawn frames per
+// category), and every frame of the held-out instances is asked. Through the public API only.
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "daemon_agent.h"
+#include "eval_commands.h"
+#include "eval_flags.h"
+#include "orthonet/client/client.h"
+#include "orthonet/core/settings/setting_keys.h"
+
+namespace orthonet {
+namespace {
+
+constexpr const char* kUsage = R"(usage: orthonet-eval rgbd --target HOST:PORT [options]
+
+Recognition of real colour + depth crops through a live orthonetd (Teach, Recognize; the
+categories apple and ball are forgotten before each fold, so point it at a scratch daemon).
+Folds: every way of holding out one instance per category; the rest are taught.
+
+options:
+  --target HOST:PORT       the daemon (required)
+  --dataset DIR            default ../shared/datasets/wrgbd_dev/rgbd-dataset
+  --per-category N         teach N frames per category drawn from the taught instances
+                           (default 0: every frame)
+  --draws D                draws of the N frames per fold (default 5; 1 when N is 0)
+  --no-colour              send the depth and mask only (no rgb)
+  --json                   print the result as JSON
+)";
+
+struct Frame {
+  std::string category, instance, stem;  // stem: path without the _crop.png
+};
+
+std::vector<Frame> ListFrames(const std::filesystem::path& root) {
+  std::vector<Frame> frames;
+  for (const auto& cat : std::filesystem::directory_iterator(root)) {
+    if (!cat.is_directory()) continue;
+    for (const auto& inst : std::filesystem::directory_iterator(cat.path())) {
+      if (!inst.is_directory()) continue;
+      for (const auto& f : std::filesystem::directory_iterator(inst.path())) {
+        const std::string name = f.path().filename().string();
+        const std::string suffix = "_crop.png";
+        if (name.size() <= suffix.size() ||
+            name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+          continue;
+        }
+        const std::string stem = f.path().string();
+        frames.push_back({cat.path().filename().string(), inst.path().filename().string(),
+                          stem.substr(0, stem.size() - suffix.size())});
+      }
+    }
+  }
+  std::sort(frames.begin(), frames.end(),
+            [](const Frame& a, const Frame& b) { return a.stem < b.stem; });
+  return frames;
+}
+
+// The frame as DepthImage (the dataset's depthToCloud.m intrinsics, its README).
+StatusOr<v1::PointCloud> LoadFrame(const Frame& f, bool colour) {
+  const cv::Mat rgb = cv::imread(f.stem + "_crop.png", cv::IMREAD_COLOR);
+  const cv::Mat depth = cv::imread(f.stem + "_depthcrop.png", cv::IMREAD_UNCHANGED);
+  const cv::Mat mask = cv::imread(f.stem + "_maskcrop.png", cv::IMREAD_GRAYSCALE);
+  if (depth.empty() || depth.type() != CV_16UC1 || mask.empty() || mask.size() != depth.size()) {
+    return InvalidArgument(f.stem + ": missing or unreadable depth or mask crop");
+  }
+  std::ifstream loc(f.stem + "_loc.txt");
+  int x = 0, y = 0;
+  char comma = 0;
+  if (!(loc >> x >> comma >> y)) return InvalidArgument(f.stem + "_loc.txt: not x,y");
+  v1::PointCloud cloud;
+  v1::DepthImage* d = cloud.mutable_depth();
+  d->set_width(static_cast<std::uint32_t>(depth.cols));
+  d->set_height(static_cast<std::uint32_t>(depth.rows));
+  d->set_encoding("16UC1");
+  d->set_data(std::string(reinterpret_cast<const char*>(depth.data), depth.total() * 2));
+  d->set_fx(570.3);
+  d->set_fy(570.3);
+  d->set_cx(320);
+  d->set_cy(240);
+  d->set_crop_x(static_cast<std::uint32_t>(x));
+  d->set_crop_y(static_cast<std::uint32_t>(y));
+  d->set_mask(std::string(reinterpret_cast<const char*>(mask.data), mask.total()));
+  if (colour && !rgb.empty() && rgb.size() == depth.size()) {
+    cv::Mat converted;
+    cv::cvtColor(rgb, converted, cv::COLOR_BGR2RGB);
+    d->set_rgb(std::string(reinterpret_cast<const char*>(converted.data), converted.total() * 3));
+  }
+  return cloud;
+}
+
+struct Tally {
+  std::size_t asked = 0, right = 0, unknown = 0, refused = 0;
+  double accuracy() const { return asked ? double(right) / double(asked) : 0; }
+};
+
+}  // namespace
+
+int RgbdCommand(int argc, char** argv) {
+  std::string target, dataset = "../shared/datasets/wrgbd_dev/rgbd-dataset";
+  std::size_t per_category = 0, draws = 0;
+  bool colour = true, json = false;
+  auto usage = [](const std::string& e) {
+    std::cerr << "orthonet-eval rgbd: " << e << "\n\n" << kUsage;
+    return 2;
+  };
+  const std::optional<int> done =
+      ParseFlags(argc, argv, [&](const std::string& a, const auto& value) -> std::optional<int> {
+        auto count = [&](std::size_t& out) -> std::optional<int> {
+          if (Status s = settings::ParseNumber(a, value(), out); !s.ok()) return usage(s.message());
+          return std::nullopt;
+        };
+        if (a == "--target") {
+          target = value();
+        } else if (a == "--dataset") {
+          dataset = value();
+        } else if (a == "--per-category") {
+          return count(per_category);
+        } else if (a == "--draws") {
+          return count(draws);
+        } else if (a == "--no-colour") {
+          colour = false;
+        } else if (a == "--json") {
+          json = true;
+        } else if (a == "--help" || a == "-h") {
+          std::cout << kUsage;
+          return 0;
+        } else {
+          return usage("unknown option '" + a + "'");
+        }
+        return std::nullopt;
+      });
+  if (done) return *done;
+  if (target.empty()) return usage("--target is required");
+  if (draws == 0) draws = per_category == 0 ? 1 : 5;
+
+  const std::vector<Frame> frames = ListFrames(dataset);
+  std::map<std::string, std::set<std::string>> instances;
+  for (const Frame& f : frames) instances[f.category].insert(f.instance);
+  if (instances.size() < 2) {
+    std::cerr << dataset << ": needs at least two categories of frames\n";
+    return 1;
+  }
+  std::map<std::string, v1::PointCloud> clouds;
+  for (const Frame& f : frames) {
+    StatusOr<v1::PointCloud> c = LoadFrame(f, colour);
+    if (!c.ok()) {
+      std::cerr << c.status().message() << "\n";
+      return 1;
+    }
+    clouds[f.stem] = std::move(*c);
+  }
+
+  // Folds: every choice of one held-out instance per category.
+  std::vector<std::map<std::string, std::string>> folds(1);
+  for (const auto& [category, names] : instances) {
+    std::vector<std::map<std::string, std::string>> next;
+    for (const auto& fold : folds) {
+      for (const std::string& n : names) {
+        auto f = fold;
+        f[category] = n;
+        next.push_back(std::move(f));
+      }
+    }
+    folds = std::move(next);
+  }
+
+  ClientOptions options;
+  options.timeout = std::chrono::minutes(5);
+  options.client_name = "orthonet-eval-rgbd";
+  Client client(target, options);
+  if (!client.WaitForConnected(std::chrono::seconds(30))) {
+    std::cerr << "no daemon at " << target << "\n";
+    return 1;
+  }
+  Tally total;
+  std::vector<double> per_draw;
+  std::map<std::string, Tally> per_instance;
+  for (std::size_t fi = 0; fi < folds.size(); ++fi) {
+    for (std::size_t draw = 0; draw < draws; ++draw) {
+      std::mt19937 rng(static_cast<std::uint32_t>(1000 * draw + fi + 1));
+      Tally tally;
+      for (const auto& [category, names] : instances) {
+        (void)names;
+        client.ForgetCategory(category);  // NOT_FOUND when not taught yet: fine
+        std::vector<const Frame*> taught;
+        for (const Frame& f : frames) {
+          if (f.category == category && f.instance != folds[fi].at(category)) taught.push_back(&f);
+        }
+        if (per_category > 0 && per_category < taught.size()) {
+          std::shuffle(taught.begin(), taught.end(), rng);
+          taught.resize(per_category);
+        }
+        // Teach in batches: one request holds at most a few dozen views.
+        for (std::size_t begin = 0; begin < taught.size(); begin += 32) {
+          std::vector<v1::PointCloud> views;
+          for (std::size_t k = begin; k < std::min(taught.size(), begin + 32); ++k) {
+            views.push_back(clouds.at(taught[k]->stem));
+          }
+          const auto r = client.Teach(category, views);
+          if (!r.ok()) {
+            std::cerr << "Teach " << category << ": " << r.status.error_message() << "\n";
+            return 1;
+          }
+        }
+      }
+      for (const Frame& f : frames) {
+        if (f.instance != folds[fi].at(f.category)) continue;
+        const auto r = client.Recognize(clouds.at(f.stem));
+        Tally& t = per_instance[f.instance];
+        for (Tally* x : {&tally, &t}) {
+          ++x->asked;
+          if (!r.ok()) {
+            ++x->refused;
+          } else if (!r.response.known()) {
+            ++x->unknown;
+          } else if (r.response.category() == f.category) {
+            ++x->right;
+          }
+        }
+      }
+      per_draw.push_back(tally.accuracy());
+      total.asked += tally.asked;
+      total.right += tally.right;
+      total.unknown += tally.unknown;
+      total.refused += tally.refused;
+      if (!json) {
+        std::cerr << "fold " << fi + 1 << "/" << folds.size() << " draw " << draw + 1 << ": "
+                  << tally.right << "/" << tally.asked << " right, " << tally.unknown
+                  << " unknown\n";
+      }
+    }
+  }
+  double mean = 0;
+  for (double a : per_draw) mean += a;
+  mean /= static_cast<double>(per_draw.size());
+  const auto [lo, hi] = std::minmax_element(per_draw.begin(), per_draw.end());
+  if (json) {
+    nlohmann::json out = {{"per_category", per_category}, {"draws", draws},
+                          {"folds", folds.size()},        {"colour", colour},
+                          {"mean_accuracy", mean},        {"min_accuracy", *lo},
+                          {"max_accuracy", *hi},          {"asked", total.asked},
+                          {"right", total.right},         {"unknown", total.unknown},
+                          {"refused", total.refused}};
+    for (const auto& [name, t] : per_instance) {
+      out["instances"][name] = {{"asked", t.asked}, {"right", t.right}, {"unknown", t.unknown}};
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << std::fixed << std::setprecision(3) << "taught "
+            << (per_category ? std::to_string(per_category) + " per category" : "every frame")
+            << ", rgb " << (colour ? "sent" : "not sent") << ": mean accuracy " << mean << " (min "
+            << *lo << ", max " << *hi << ") over " << per_draw.size() << " fold draws; "
+            << total.unknown << " of " << total.asked << " known objects answered unknown, "
+            << total.refused << " refused\n";
+  for (const auto& [name, t] : per_instance) {
+    std::cout << "  " << name << ": " << t.right << "/" << t.asked << " right, " << t.unknown
+              << " unknown\n";
+  }
+  return 0;
+}
+
+}  // namespace orthonet
