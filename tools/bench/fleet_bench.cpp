@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "eval_flags.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
 
@@ -167,22 +168,27 @@ int main(int argc, char** argv) {
   std::string manifest_path = "../shared/datasets/modelnet10/manifest.csv";
   int teaches = 1000, clients = 1;
   double seconds = 10;
-  for (int i = 2; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--targets") {
-      targets = Split(v);
-    } else if (a == "--manifest") {
-      manifest_path = v;
-    } else if (a == "--teaches") {
-      teaches = std::stoi(v);
-    } else if (a == "--clients") {
-      clients = std::stoi(v);
-    } else if (a == "--seconds") {
-      seconds = std::stod(v);
-    } else {
-      std::cerr << "unknown option " << a << "\n" << kUsage;
-      return 2;
+  try {
+    for (int i = 2; i + 1 < argc; i += 2) {
+      const std::string a = argv[i], v = argv[i + 1];
+      if (a == "--targets") {
+        targets = Split(v);
+      } else if (a == "--manifest") {
+        manifest_path = v;
+      } else if (a == "--teaches") {
+        teaches = FlagNumber<int>(a, v);
+      } else if (a == "--clients") {
+        clients = FlagNumber<int>(a, v);
+      } else if (a == "--seconds") {
+        seconds = FlagNumber<double>(a, v);
+      } else {
+        std::cerr << "unknown option " << a << "\n" << kUsage;
+        return 2;
+      }
     }
+  } catch (const std::invalid_argument& e) {
+    std::cerr << e.what() << "\n" << kUsage;
+    return 2;
   }
   if (targets.empty() || (mode == "lag" && targets.size() < 2)) {
     std::cerr << "--targets: lag needs two or more, throughput one or more\n" << kUsage;

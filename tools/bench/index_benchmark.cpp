@@ -36,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include "eval_flags.h"
 #include "orthonet/core/memory/cluster_index.h"
 #include "orthonet/core/memory/descriptor_matrix.h"
 #include "orthonet/core/memory/distance.h"
@@ -81,10 +82,11 @@ bool ReadExport(const std::string& path, Rows& train, Rows& test) {
   return static_cast<bool>(in) && train.size() > 0 && test.size() > 0 && train.dim == test.dim;
 }
 
-std::vector<std::size_t> ParseList(const std::string& s) {
+std::vector<std::size_t> ParseList(const std::string& flag, const std::string& s) {
   std::vector<std::size_t> out;
   std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stoul(item));
+  for (std::string item; std::getline(ss, item, ',');)
+    out.push_back(orthonet::FlagNumber<std::size_t>(flag, item));
   return out;
 }
 
@@ -156,28 +158,29 @@ int main(int argc, char** argv) {
       if (a == "--descriptors")
         path = value();
       else if (a == "--views")
-        views = std::stoul(value());
+        views = orthonet::FlagNumber<std::size_t>(a, value());
       else if (a == "--sigma")
-        sigma = std::stod(value());
+        sigma = orthonet::FlagNumber<double>(a, value());
       else if (a == "--m")
-        m = std::stoul(value());
+        m = orthonet::FlagNumber<std::size_t>(a, value());
       else if (a == "--ef-construction")
-        ef_construction = std::stoul(value());
+        ef_construction = orthonet::FlagNumber<std::size_t>(a, value());
       else if (a == "--ef")
-        efs = ParseList(value());
+        efs = ParseList(a, value());
       else if (a == "--candidates")
-        candidates = std::stoul(value());
+        candidates = orthonet::FlagNumber<std::size_t>(a, value());
       else if (a == "--index") {
         const std::string v = value();
         run_hnsw = v.find("hnsw") != std::string::npos;
         run_ivf = v.find("ivf") != std::string::npos;
         if (!run_hnsw && !run_ivf) throw std::invalid_argument("--index: hnsw and/or ivf");
       } else if (a == "--lists")
-        lists = std::stoul(value());
+        lists = orthonet::FlagNumber<std::size_t>(a, value());
       else if (a == "--probe")
-        probes = ParseList(value());
+        probes = ParseList(a, value());
       else if (a == "--threads")
-        threads = std::max(1u, static_cast<unsigned>(std::stoul(value())));
+        threads =
+            std::max(1u, static_cast<unsigned>(orthonet::FlagNumber<std::size_t>(a, value())));
       else if (a == "--help")
         return Usage("help") - 2;
       else

@@ -63,11 +63,11 @@ double Percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
-std::vector<std::size_t> ParseList(const std::string& s) {
+std::vector<std::size_t> ParseList(const std::string& flag, const std::string& s) {
   std::vector<std::size_t> out;
   std::stringstream ss(s);
   std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stoul(item));
+  while (std::getline(ss, item, ',')) out.push_back(orthonet::FlagNumber<std::size_t>(flag, item));
   return out;
 }
 
@@ -94,16 +94,16 @@ int main(int argc, char** argv) {
       else if (a == "--manifest")
         manifest_path = value();
       else if (a == "--clients")
-        clients = ParseList(value());
+        clients = ParseList(a, value());
       else if (a == "--seconds")
-        seconds = std::stod(value());
+        seconds = FlagNumber<double>(a, value());
       else if (a == "--teach-fraction")
-        teach_fraction = std::stod(value());
+        teach_fraction = FlagNumber<double>(a, value());
       else if (a == "--memory-per-class")
-        memory_per_class = std::stoul(value());
+        memory_per_class = FlagNumber<std::size_t>(a, value());
       else if (ParseEncoderFlag(a, value, reference_cnn)) {
       } else if (a == "--cnn-batch")
-        cnn_batch = std::stoul(value());
+        cnn_batch = FlagNumber<std::size_t>(a, value());
       else if (a == "--token")
         token = value();
       else if (a == "--help" || a == "-h") {

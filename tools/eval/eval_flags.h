@@ -26,6 +26,18 @@ bool ParseEncoderFlag(const std::string& flag, const std::function<std::string()
 // The flags of one mode, argv[2] on: `flag(name, value)` handles one, `value()` taking the next
 // argument (std::invalid_argument when there is none). A handler that returns a code ends the
 // parsing with it (--help: 0, an unknown flag: 2). Exceptions pass to the caller.
+// A flag's number, read as orthonetd reads its keys' (settings::ParseNumber: the whole text, a
+// number >= 0, so that "12abc" or "-1" is refused rather than read as 12 or a huge count); throws
+// std::invalid_argument naming the flag, as the commands report a bad flag.
+template <typename T>
+T FlagNumber(const std::string& flag, const std::string& text) {
+  T out{};
+  if (Status s = settings::ParseNumber(flag, text, out); !s.ok()) {
+    throw std::invalid_argument(s.message());
+  }
+  return out;
+}
+
 using FlagHandler = std::function<std::optional<int>(const std::string& name,
                                                      const std::function<std::string()>& value)>;
 std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag);

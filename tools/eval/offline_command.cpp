@@ -192,7 +192,8 @@ int OfflineCommand(int argc, char** argv) {
         }
       } else if (a == "--k") {
         options.ks.clear();
-        for (const auto& p : SplitList(value())) options.ks.push_back(std::stoul(p));
+        for (const auto& p : SplitList(value()))
+          options.ks.push_back(FlagNumber<std::size_t>(a, p));
       } else if (a == "--vote") {
         options.votes = ParseEach(value(), ParseVoteRule);
       } else if (a == "--leave-one-out") {
@@ -208,7 +209,7 @@ int OfflineCommand(int argc, char** argv) {
         // stoul would take "-5" (wrapped around) and "512abc"; only whole numbers (up to nine
         // digits, more than any cloud the daemon accepts) do.
         if (v.empty() || v.size() > 9 || v.find_first_not_of("0123456789") != std::string::npos ||
-            (options.points_per_object = std::stoul(v)) < least) {
+            (options.points_per_object = FlagNumber<std::size_t>(a, v)) < least) {
           throw std::invalid_argument("--points must be a whole number of at least " +
                                       std::to_string(least) + " (fewer are refused as an object)");
         }
@@ -218,9 +219,9 @@ int OfflineCommand(int argc, char** argv) {
                      CleanupKeys(), {}, a, [&] { return text = value(); }, checked_cleanup)) {
         cleanup_flags.emplace_back(a, text);
       } else if (a == "--limit-per-class")
-        options.limit_per_class = std::stoul(value());
+        options.limit_per_class = FlagNumber<std::size_t>(a, value());
       else if (a == "--threads")
-        options.threads = static_cast<unsigned>(std::stoul(value()));
+        options.threads = static_cast<unsigned>(FlagNumber<std::size_t>(a, value()));
       else if (a == "--json")
         json = true;
       else if (a == "--quiet")
@@ -236,18 +237,19 @@ int OfflineCommand(int argc, char** argv) {
         const std::string v = value();
         mlp.network.hidden.clear();
         if (v != "none") {
-          for (const auto& p : SplitList(v)) mlp.network.hidden.push_back(std::stoul(p));
+          for (const auto& p : SplitList(v))
+            mlp.network.hidden.push_back(FlagNumber<std::size_t>(a, p));
         }
       } else if (a == "--mlp-epochs")
-        mlp.network.epochs = std::stoul(value());
+        mlp.network.epochs = FlagNumber<std::size_t>(a, value());
       else if (a == "--mlp-lr")
-        mlp.network.learning_rate = std::stof(value());
+        mlp.network.learning_rate = FlagNumber<float>(a, value());
       else if (a == "--mlp-decay")
-        mlp.network.decay = std::stof(value());
+        mlp.network.decay = FlagNumber<float>(a, value());
       else if (a == "--mlp-dropout")
-        mlp.network.dropout = std::stof(value());
+        mlp.network.dropout = FlagNumber<float>(a, value());
       else if (a == "--mlp-batch")
-        mlp.network.batch_size = std::stoul(value());
+        mlp.network.batch_size = FlagNumber<std::size_t>(a, value());
       else if (a == "--mlp-frames") {
         const std::string v = value();
         if (v != "own" && v != "all") throw std::invalid_argument("--mlp-frames is own or all");
@@ -258,12 +260,12 @@ int OfflineCommand(int argc, char** argv) {
           throw std::invalid_argument("--mlp-query-frames is own or all");
         mlp.query_frames = v == "all";
       } else if (a == "--mlp-validation") {
-        mlp.validation = std::stod(value());
+        mlp.validation = FlagNumber<double>(a, value());
         if (!(mlp.validation > 0 && mlp.validation < 1)) {
           throw std::invalid_argument("--mlp-validation must be in (0, 1)");
         }
       } else if (a == "--seed")
-        mlp.network.seed = std::stoull(value());
+        mlp.network.seed = FlagNumber<std::uint64_t>(a, value());
       else if (a == "--help" || a == "-h") {
         PrintUsage(std::cout);
         return 0;

@@ -169,20 +169,20 @@ int OpenEndedCommand(int argc, char** argv) {
       } else if (a == "--erase-daemon-memory") {
         erase = true;
       } else if (a == "--experiments") {
-        experiments = std::stoul(value());
+        experiments = FlagNumber<std::size_t>(a, value());
       } else if (a == "--seed") {
-        protocol.seed = std::stoull(value());
+        protocol.seed = FlagNumber<std::uint64_t>(a, value());
       } else if (a == "--initial-instances") {
-        protocol.initial_instances = std::stoul(value());
+        protocol.initial_instances = FlagNumber<std::size_t>(a, value());
       } else if (a == "--threshold") {
         thresholds.clear();
-        for (const auto& t : SplitList(value())) thresholds.push_back(std::stod(t));
+        for (const auto& t : SplitList(value())) thresholds.push_back(FlagNumber<double>(a, t));
       } else if (a == "--window-factor") {
-        protocol.window_factor = std::stoul(value());
+        protocol.window_factor = FlagNumber<std::size_t>(a, value());
       } else if (a == "--give-up") {
-        protocol.give_up = std::stoul(value());
+        protocol.give_up = FlagNumber<std::size_t>(a, value());
       } else if (a == "--limit-per-class") {
-        limit_per_class = std::stoul(value());
+        limit_per_class = FlagNumber<std::size_t>(a, value());
       } else if (a == "--distance") {
         const std::string d = value();
         auto kind = ParseDistance(d);
@@ -192,7 +192,7 @@ int OpenEndedCommand(int argc, char** argv) {
         const std::string k = value();
         neighbours = 0;
         if (k != "auto") {
-          neighbours = std::stoul(k);
+          neighbours = FlagNumber<std::size_t>(a, k);
           if (neighbours == 0) return Usage("--neighbours must be positive (or auto)");
         }
       } else if (a == "--vote") {
@@ -213,7 +213,7 @@ int OpenEndedCommand(int argc, char** argv) {
         }
       } else if (a == "--unknown-distance") {
         const std::string d = value();
-        if (d != "auto") unknown_distance = std::stof(d);
+        if (d != "auto") unknown_distance = FlagNumber<float>(a, d);
       } else if (a == "--json") {
         json = true;
       } else if (a == "--trace-all") {

@@ -131,7 +131,7 @@ int ScenesCommand(int argc, char** argv) {
             o.recognition = false;
           } else if (ParseKeyFlag(SceneKeys(), kOldSceneFlags, a, value, o.scene)) {
           } else if (a == "--iou") {
-            o.iou = std::stod(value());
+            o.iou = FlagNumber<double>(a, value());
           } else if (a == "--json") {
             o.json = true;
           } else if (a == "--teach-per-category") {
@@ -158,7 +158,8 @@ int ScenesCommand(int argc, char** argv) {
       }
     }
     if (scenes != "all" && scenes != "even" && scenes != "odd") {
-      for (const std::string& s : SplitList(scenes)) o.scenes.push_back(std::stoi(s));
+      for (const std::string& s : SplitList(scenes))
+        o.scenes.push_back(FlagNumber<int>("--scenes", s));
     }
   } catch (const std::exception& e) {
     return Usage(e.what());

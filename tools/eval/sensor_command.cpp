@@ -407,14 +407,15 @@ int SensorCommand(int argc, char** argv) {
       } else if (a == "--rows") {
         rows = value();
       } else if (a == "--train-per-class") {
-        o.train_per_class = std::stoul(value());
+        o.train_per_class = FlagNumber<std::size_t>(a, value());
       } else if (a == "--test-per-class") {
-        o.test_per_class = std::stoul(value());
+        o.test_per_class = FlagNumber<std::size_t>(a, value());
       } else if (a == "--seeds") {
         o.seeds.clear();
-        for (const std::string& s : SplitList(value())) o.seeds.push_back(std::stoull(s));
+        for (const std::string& s : SplitList(value()))
+          o.seeds.push_back(FlagNumber<std::uint64_t>(a, s));
       } else if (a == "--known") {
-        o.known = std::stoul(value());
+        o.known = FlagNumber<std::size_t>(a, value());
       } else if (a == "--no-cleanup") {
         o.cleanup = false;
       } else if (a == "--validation") {
@@ -431,15 +432,15 @@ int SensorCommand(int argc, char** argv) {
         }
         o.frame.up = *up;
       } else if (a == "--camera-views") {
-        o.camera_views = std::stoul(value());
+        o.camera_views = FlagNumber<std::size_t>(a, value());
       } else if (a == "--neighbours") {
-        o.neighbours = std::stoul(value());
+        o.neighbours = FlagNumber<std::size_t>(a, value());
       } else if (a == "--vote") {
         StatusOr<VoteRule> v = ParseVoteRule(value());
         if (!v.ok()) throw std::invalid_argument(v.status().message());
         o.vote = *v;
       } else if (a == "--unknown-distance") {
-        o.unknown_distance = std::stof(value());
+        o.unknown_distance = FlagNumber<float>(a, value());
       } else if (a == "--open-set") {
         const std::string v = value();
         if (v != "calibrated" && v != "distance") {
@@ -447,11 +448,11 @@ int SensorCommand(int argc, char** argv) {
         }
         o.calibrated = v == "calibrated";
       } else if (a == "--open-set-quantile") {
-        o.open_set.quantile = std::stod(value());
+        o.open_set.quantile = FlagNumber<double>(a, value());
       } else if (a == "--open-set-neighbours") {
-        o.open_set.neighbours = std::stoul(value());
+        o.open_set.neighbours = FlagNumber<std::size_t>(a, value());
       } else if (a == "--open-set-margin") {
-        o.open_set.margin = std::stod(value());
+        o.open_set.margin = FlagNumber<double>(a, value());
       } else if (a == "--json") {
         o.json = true;
       } else if (a == "--quiet") {
