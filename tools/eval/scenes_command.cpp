@@ -5,9 +5,12 @@
 // the other (and the other way round), the scene type as category, through the daemon's pipeline
 // (cleanup, stored frames, float16 memory, vote rule, calibrated unknown). Time per stage.
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <functional>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -51,6 +54,9 @@ options:
   --teach-per-category N   recognition: teach N drawn found objects per category per fold
                            (default 0: all of the fold's)
   --draws D                with --teach-per-category: draws per fold (default 1)
+  --size-weight W          recognition: append the objects' metric extents (largest first)
+                           times W to every descriptor frame (a measurement of size as a cue;
+                           not an orthonetd setting; default 0: none)
 )";
 
 // The older names of scene keys, still accepted (the commands in docs/results use them).
@@ -66,6 +72,30 @@ constexpr FlagAlias kOldSceneFlags[] = {
     {"--min-object-size", "scene_min_object_size"},
 };
 
+// `d` (frames blocks of one descriptor each) with the object's extents in its own frame, largest
+// first, times `weight` after each block; `d` itself when the weight is 0.
+Descriptor WithSize(const Descriptor& d, std::size_t frames, const PreparedObject& object,
+                    float weight) {
+  if (!(weight > 0)) return d;
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
+  Eigen::Vector3f hi = -lo;
+  for (const Eigen::Vector3f& p : object.local) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  std::array<float, 3> extent = {hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()};
+  std::sort(extent.begin(), extent.end(), std::greater<>());
+  const std::size_t dim = d.size() / frames;
+  Descriptor out;
+  out.reserve(d.size() + 3 * frames);
+  for (std::size_t f = 0; f < frames; ++f) {
+    out.insert(out.end(), d.begin() + static_cast<std::ptrdiff_t>(f * dim),
+               d.begin() + static_cast<std::ptrdiff_t>((f + 1) * dim));
+    for (float e : extent) out.push_back(weight * e);
+  }
+  return out;
+}
+
 int Usage(const std::string& e) {
   std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kUsageHead << EncoderFlagsUsage();
   return 2;
@@ -78,6 +108,10 @@ struct Options {
   double iou = 0.5;
   // Few-shot: per fold, teach this many of each category's found objects (drawn), 0 = all.
   std::size_t teach_per_category = 0, draws = 1;
+  // Size as a cue (issue 42, item 4; measured, not in the daemon): each descriptor frame gains
+  // the object's three extents in metres, largest first, times this weight (chi-squared: shape +
+  // weight x relative size difference). 0: none.
+  float size_weight = 0;
   SceneOptions scene;
   EncoderSettings encoder = [] {
     EncoderSettings e = DefaultToolEncoderSettings();
@@ -138,6 +172,8 @@ int ScenesCommand(int argc, char** argv) {
             if (Status s = settings::ParseNumber(a, value(), o.teach_per_category); !s.ok()) {
               return Usage(s.message());
             }
+          } else if (a == "--size-weight") {
+            o.size_weight = FlagNumber<float>(a, value());
           } else if (a == "--draws") {
             if (Status s = settings::ParseNumber(a, value(), o.draws); !s.ok() || o.draws == 0) {
               return Usage("--draws needs a number >= 1");
@@ -261,7 +297,8 @@ int ScenesCommand(int argc, char** argv) {
     const NeighbourRule rule = encoder->default_neighbour_rule();
     for (std::size_t run = 0; run < 2 * o.draws; ++run) {
       const int fold = static_cast<int>(run % 2);
-      InstanceMemory memory(encoder->dimension(), DistanceKind::kChiSquared,
+      const std::size_t size_values = o.size_weight > 0 ? 3 : 0;
+      InstanceMemory memory(encoder->dimension() + size_values, DistanceKind::kChiSquared,
                             SearchOptions{DescriptorPrecision::kFloat16}, FrameCount(frames),
                             encoder->cue_dimension());
       std::vector<const PreparedObject*> teach, ask;
@@ -289,12 +326,16 @@ int ScenesCommand(int argc, char** argv) {
       if (teach.empty() || ask.empty()) continue;
       StatusOr<std::vector<Descriptor>> d = EncodeForMemory(teach, frames, *encoder);
       if (!d.ok()) return Usage(d.status().message());
-      for (std::size_t i = 0; i < teach.size(); ++i)
-        memory.Add(i + 1, teach_of[i]->category, (*d)[i]);
+      for (std::size_t i = 0; i < teach.size(); ++i) {
+        memory.Add(i + 1, teach_of[i]->category,
+                   WithSize((*d)[i], FrameCount(frames), *teach[i], o.size_weight));
+      }
       OpenSetCalibration calibration;
       calibration.Refresh(memory);
       StatusOr<std::vector<Descriptor>> q = encoder->EncodeBatch(ask);
       if (!q.ok()) return Usage(q.status().message());
+      for (std::size_t i = 0; i < ask.size(); ++i)
+        (*q)[i] = WithSize((*q)[i], 1, *ask[i], o.size_weight);
       for (std::size_t i = 0; i < ask.size(); ++i) {
         const Classification c =
             ClassifyOpenSet(memory, &calibration, (*q)[i], 3, encoder->default_unknown_distance(),

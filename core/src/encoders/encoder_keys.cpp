@@ -62,7 +62,8 @@ const std::vector<EncoderKey>& EncoderKeys() {
           "colour_weight",
           "weight of the colour cue, in the encoder's distance units: views with colour are "
           "compared on shape + weight x colour distance, a view without colour on shape alone; "
-          "0: shape only (the default: no gain measured, docs/results/colour.md)",
+          "0: shape only (the default: it helps with objects seen again and hurts with new ones, "
+          "docs/results/colour.md)",
           [](EncoderSettings& s) -> float& { return s.colour_weight; }),
       E::Enum<ColourCue>(
           "colour_cue",

@@ -20,7 +20,8 @@ struct EncoderSettings {
   CnnOptions cnn;
   VfhOptions vfh;
   // The colour cue's weight (ColourCueEncoder) in the encoder's distance units; 0 = shape only,
-  // the default: neither cue helped on the validation folds (docs/results/colour.md).
+  // the default: the image cue helps where taught objects come back and hurts on new instances
+  // (docs/results/colour.md), so it is the deployment's choice.
   float colour_weight = 0;
   ColourCue colour_cue = ColourCue::kHistogram;
 
