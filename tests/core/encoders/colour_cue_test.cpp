@@ -1,9 +1,12 @@
 // The colour cue: the points' HSV histogram, the camera's colour view, the encoder that appends
-// either to a shape descriptor, and the memory comparing the cue only where both sides have one.
+// either to a shape descriptor (the image cue on the real MobileNet-v2), and the memory comparing
+// the cue only where both sides have one.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numeric>
+#include <span>
 
 #include "orthonet/core/encoders/colour_cue_encoder.h"
 #include "orthonet/core/encoders/colour_histogram.h"
@@ -12,6 +15,7 @@
 #include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/memory/descriptor_matrix.h"
 #include "orthonet/core/memory/instance_memory.h"
+#include "shared_data.h"
 
 namespace orthonet {
 namespace {
@@ -120,6 +124,62 @@ TEST(ColourCueEncoder, AppendsTheCueAndZerosWithoutColour) {
   EXPECT_THAT(MakeEncoder(s).status().message(), HasSubstr("needs the cnn encoder"));
   s.colour_weight = -1.0f;
   EXPECT_EQ(MakeEncoder(s).status().code(), StatusCode::kInvalidArgument);
+}
+
+// The image cue on the real MobileNet-v2: the CNN's feature of the colour view is appended times
+// the weight, a batch gives each object the answer it gets alone, a view without colour gets
+// zeros, and two colours of one shape are farther apart than one colour moved.
+TEST(ColourCueEncoder, TheImageCueIsTheCnnsFeatureOfTheColourView) {
+  EncoderSettings s;
+  s.kind = "cnn";
+  s.cnn.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");
+  s.colour_cue = ColourCue::kImage;
+  s.colour_weight = 2.0f;
+  StatusOr<std::unique_ptr<Encoder>> e = MakeEncoder(s);
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  const std::size_t shape = ShapeEncoder(**e).dimension(), cue = (*e)->cue_dimension();
+  EXPECT_EQ(cue, s.cnn.feature_dim);
+  EXPECT_EQ((*e)->dimension(), shape + cue);
+  EXPECT_THAT((*e)->fingerprint(), HasSubstr("+colour:image-v1,w=2"));
+  auto prepared = [](std::optional<std::array<std::uint8_t, 3>> colour, float shift) {
+    PointCloud c;
+    for (int i = 0; i < 30; ++i) {
+      for (int j = 0; j < 30; ++j) {
+        const float x = 0.004f * static_cast<float>(i - 15),
+                    y = 0.004f * static_cast<float>(j - 15);
+        c.points.emplace_back(x + shift, y, 0.6f - 0.5f * (x * x + y * y) / 0.06f);
+        if (colour)
+          c.rgb.push_back((i / 5 + j / 5) % 2 ? *colour
+                                              : std::array<std::uint8_t, 3>{250, 250, 250});
+      }
+    }
+    StatusOr<PreparedObject> o = PrepareObject(std::move(c), ValidationLimits{});
+    EXPECT_TRUE(o.ok()) << o.status().message();
+    return std::move(o).value();
+  };
+  const PreparedObject red = prepared(std::array<std::uint8_t, 3>{200, 20, 20}, 0);
+  const PreparedObject red_moved = prepared(std::array<std::uint8_t, 3>{200, 20, 20}, 0.01f);
+  const PreparedObject blue = prepared(std::array<std::uint8_t, 3>{20, 20, 200}, 0);
+  const PreparedObject grey = prepared(std::nullopt, 0);
+  const PreparedObject* all[] = {&red, &red_moved, &blue, &grey};
+  StatusOr<std::vector<Descriptor>> batch = (*e)->EncodeBatch(all);
+  ASSERT_TRUE(batch.ok()) << batch.status().message();
+  ASSERT_EQ(batch->size(), 4u);
+  StatusOr<Descriptor> alone = (*e)->Encode(blue);
+  ASSERT_TRUE(alone.ok());
+  ASSERT_EQ(alone->size(), shape + cue);
+  for (std::size_t k = 0; k < alone->size(); ++k) {
+    ASSERT_NEAR((*batch)[2][k], (*alone)[k], 1e-3f * (1 + std::abs((*alone)[k]))) << k;
+  }
+  auto cue_of = [&](const Descriptor& d) { return std::span<const float>(d).subspan(shape); };
+  auto sum = [](std::span<const float> v) { return std::accumulate(v.begin(), v.end(), 0.0f); };
+  EXPECT_GT(sum(cue_of((*batch)[0])), 0.0f);
+  EXPECT_EQ(sum(cue_of((*batch)[3])), 0.0f);
+  const float same = ComputeDistance(DistanceKind::kChiSquared, cue_of((*batch)[0]).data(),
+                                     cue_of((*batch)[1]).data(), cue);
+  const float other = ComputeDistance(DistanceKind::kChiSquared, cue_of((*batch)[0]).data(),
+                                      cue_of((*batch)[2]).data(), cue);
+  EXPECT_LT(same, other);
 }
 
 }  // namespace
