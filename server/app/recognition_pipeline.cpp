@@ -2,6 +2,9 @@
 
 #include "app/request_limits.h"
 #include "app/stored_view_cloud.h"
+
+#include <Eigen/Geometry>
+
 #include "orthonet/core/geometry/visible_points.h"
 #include "orthonet/core/memory/category_label.h"
 #include "orthonet/core/status_macros.h"
@@ -39,17 +42,40 @@ Status RecognitionPipeline::RoomInQueue(std::size_t objects) const {
   return queue_ ? queue_->CheckRoom(objects) : Status::Ok();
 }
 
+Status RecognitionPipeline::CheckUp(const PointCloud& cloud) const {
+  if (!cloud.up || config_.frame.up) return Status::Ok();
+  return InvalidArgument(
+      "this daemon frames objects by their principal axes (frame_up none), so its memory cannot "
+      "use a cloud's up; leave up out, or start orthonetd with frame_up set (e.g. --frame-up "
+      "0,0,1) and --reencode its memory");
+}
+
 StatusOr<PreparedObject> RecognitionPipeline::Prepare(const CloudSource& cloud) const {
   ORTHONET_ASSIGN_OR_RETURN(PointCloud decoded, cloud());
+  ORTHONET_RETURN_IF_ERROR(CheckUp(decoded));
   return PrepareObject(std::move(decoded), config_.limits, config_.cleanup, config_.frame);
 }
 
 std::shared_ptr<NewView> RecognitionPipeline::MakeView(const PreparedObject& object,
-                                                       Descriptor descriptor) {
+                                                       Descriptor descriptor) const {
   auto view = std::make_shared<NewView>();
   view->descriptor = std::move(descriptor);
   const PointCloud& received = object.as_received();  // stored as received (see PreparedObject)
   view->xyz = CloudToXyz(received);
+  if (received.up && config_.frame.up) {
+    // Turned so that its up is frame_up: a re-encode, or a Teach of this recent view, frames it
+    // as it was framed here (the upright frame turns with the cloud).
+    const Eigen::Matrix3f turn =
+        Eigen::Quaternionf::FromTwoVectors(*received.up, config_.frame.up->cast<float>())
+            .toRotationMatrix();
+    for (std::size_t i = 0; i + 2 < view->xyz.size(); i += 3) {
+      const Eigen::Vector3f p =
+          turn * Eigen::Vector3f(view->xyz[i], view->xyz[i + 1], view->xyz[i + 2]);
+      view->xyz[i] = p.x();
+      view->xyz[i + 1] = p.y();
+      view->xyz[i + 2] = p.z();
+    }
+  }
   for (const auto& c : received.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
   view->frame_id = received.frame_id;
   return view;
@@ -133,6 +159,7 @@ StatusOr<SceneAnswer> RecognitionPipeline::RecognizeScene(const LearnedMemory& m
   out.memory_version = memory.version();
   auto t0 = Clock::now();
   ORTHONET_ASSIGN_OR_RETURN(PointCloud cloud, scene());
+  ORTHONET_RETURN_IF_ERROR(CheckUp(cloud));
   out.scene_points = cloud.size();
   out.decode_ms = ms(t0);
   ORTHONET_ASSIGN_OR_RETURN(out.segmentation, SegmentScene(cloud, options));
@@ -145,6 +172,7 @@ StatusOr<SceneAnswer> RecognitionPipeline::RecognizeScene(const LearnedMemory& m
   std::vector<std::vector<std::uint32_t>> indices;
   const CleanupOptions cleanup = SceneObjectCleanup(config_.cleanup);
   for (SceneObject& segment : segments) {
+    segment.cloud.up = cloud.up;  // the scene's objects share its up
     StatusOr<PreparedObject> object =
         PrepareObject(std::move(segment.cloud), config_.limits, cleanup, config_.frame);
     if (!object.ok()) {
@@ -244,10 +272,14 @@ StatusOr<InsertResult> RecognitionPipeline::Teach(LearnedMemory& memory,
   const CleanupOptions cut_cleanup = CutViewCleanup(config_.cleanup);
   for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
     const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
-    for (const Eigen::Vector3d& eye :
-         HemisphereViewpoints(whole, camera_views, 3.0, config_.frame.above())) {
+    // Seen from above its own up where it came with one (and stored turned like it).
+    const std::optional<Eigen::Vector3f> up = objects[i].as_received().up;
+    const Eigen::Vector3d above = up ? up->cast<double>() : config_.frame.above();
+    for (const Eigen::Vector3d& eye : HemisphereViewpoints(whole, camera_views, 3.0, above)) {
+      PointCloud part = VisiblePart(whole, eye);
+      part.up = up;
       StatusOr<PreparedObject> seen =
-          PrepareObject(VisiblePart(whole, eye), config_.limits, cut_cleanup, config_.frame);
+          PrepareObject(std::move(part), config_.limits, cut_cleanup, config_.frame);
       if (seen.ok()) objects.push_back(std::move(seen).value());
     }
   }

@@ -123,7 +123,10 @@ class RecognitionPipeline {
       const Caller& caller, BatchingEncoder::Arrival& arrival,
       std::span<const PreparedObject* const> objects, StoredFrames frames,
       std::span<const Descriptor* const> own = {}) const;
-  static std::shared_ptr<NewView> MakeView(const PreparedObject& object, Descriptor descriptor);
+  // A view sent with its own up is stored turned so that its up is the daemon's frame_up.
+  std::shared_ptr<NewView> MakeView(const PreparedObject& object, Descriptor descriptor) const;
+  // INVALID_ARGUMENT for a cloud with its own up on a daemon without frame_up.
+  Status CheckUp(const PointCloud& cloud) const;
   StatusOr<InsertResult> Store(LearnedMemory& memory, const std::string& category,
                                ViewSource source, std::vector<NewView> views,
                                const std::string& request_id, const Caller& caller) const;

@@ -6,6 +6,7 @@
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/sensors/depth_image.h"
 #include "orthonet/core/sensors/point_cloud2.h"
+#include "orthonet/core/status_macros.h"
 
 namespace orthonet {
 namespace {
@@ -60,6 +61,21 @@ StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg, bool organ
 
 }  // namespace
 
+namespace {
+
+// PointCloud.up as a unit vector; INVALID_ARGUMENT for a zero-length or non-finite one.
+StatusOr<Eigen::Vector3f> UpFromProto(const v1::Vector3& v) {
+  const Eigen::Vector3d up(v.x(), v.y(), v.z());
+  if (!up.allFinite() || !(up.norm() > 1e-9)) {
+    return InvalidArgument(
+        "up must be a direction of finite numbers with a length above 0 (the "
+        "way up in the cloud's coordinates, e.g. {\"z\": 1}), or left out");
+  }
+  return Eigen::Vector3f(up.normalized().cast<float>());
+}
+
+}  // namespace
+
 StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg, bool organized) {
   const bool has_xyz = msg.xyz_size() > 0, has_pcd = !msg.pcd().empty();
   const bool has_depth = msg.has_depth(), has_pc2 = msg.has_point_cloud2();
@@ -104,6 +120,9 @@ StatusOr<PointCloud> CloudFromProto(const v1::PointCloud& msg, bool organized) {
     }
   }
   cloud.frame_id = msg.frame_id();
+  if (msg.has_up()) {
+    ORTHONET_ASSIGN_OR_RETURN(cloud.up, UpFromProto(msg.up()));
+  }
   return cloud;
 }
 

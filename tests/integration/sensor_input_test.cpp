@@ -19,6 +19,7 @@
 #include "orthonet/client/ros_clouds.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "shared_data.h"
+#include "transforms.h"
 
 namespace orthonet {
 namespace {
@@ -359,6 +360,102 @@ TEST_F(SensorInputTest, ColourTellsApartTheSameShapeWhenTheCueIsOn) {
   const auto info = client_->GetMemoryInfo();
   ASSERT_TRUE(info.ok());
   EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("+colour:hsv"));
+}
+
+// A cloud's own up (PointCloud.up, a robot's TF) on a daemon with frame_up: a ModelNet10 chair
+// turned on its side and sent with the up it now has is framed as the upright chair is (same
+// answer, same distance, its pose turned with it); taught that way it is stored turned back, so
+// the upright chair sent without an up finds it at distance 0, and so does one taught by the
+// view_id of a Recognize sent with an up. Without an up the turned chair is framed about the
+// daemon's z and lands farther.
+TEST_F(SensorInputTest, ACloudsOwnUpFramesItUprightLikeTheDaemonsUp) {
+  Start({"--encoder", "cnn", "--cnn-model",
+         testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx"), "--frame-up",
+         "0,0,1"});
+  auto load = [](const std::string& rel) {
+    StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath(rel));
+    EXPECT_TRUE(c.ok()) << c.status().message();
+    return c.ok() ? std::move(c).value() : PointCloud{};
+  };
+  for (const char* c : {"chair", "table"}) {
+    std::vector<v1::PointCloud> views;
+    for (int i = 1; i <= 3; ++i) {
+      views.push_back(Xyz(
+          CloudToXyz(load(std::string(c) + "/train/" + c + "_000" + std::to_string(i) + ".pcd"))));
+    }
+    ASSERT_TRUE(client_->Teach(c, views).ok());
+  }
+  // On its side: z goes to -y, and a turn about the new up.
+  const Eigen::Matrix3d turn = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()))
+                                   .toRotationMatrix();
+  const Eigen::Vector3d up = turn * Eigen::Vector3d::UnitZ();
+  auto turned = [&](const PointCloud& c, bool with_up) {
+    v1::PointCloud msg = Xyz(CloudToXyz(testing::Transform(c, turn, Eigen::Vector3d::Zero(), 1)));
+    if (with_up) {
+      msg.mutable_up()->set_x(2 * up.x());  // any length
+      msg.mutable_up()->set_y(2 * up.y());
+      msg.mutable_up()->set_z(2 * up.z());
+    }
+    return msg;
+  };
+  const PointCloud chair = load("chair/test/chair_0890.pcd");
+  const auto upright = client_->Recognize(Xyz(CloudToXyz(chair)));
+  const auto with_up = client_->Recognize(turned(chair, true));
+  const auto without = client_->Recognize(turned(chair, false));
+  ASSERT_TRUE(upright.ok() && with_up.ok() && without.ok()) << with_up.status.error_message();
+  EXPECT_EQ(with_up.response.category(), upright.response.category());
+  EXPECT_NEAR(with_up.response.distance(), upright.response.distance(),
+              0.02 * upright.response.distance() + 1e-3);
+  EXPECT_GT(without.response.distance(), with_up.response.distance());
+  const auto& p = upright.response.pose().position();
+  const Eigen::Vector3d moved = turn * Eigen::Vector3d(p.x(), p.y(), p.z());
+  const auto& q = with_up.response.pose().position();
+  EXPECT_NEAR(q.x(), moved.x(), 1e-3);
+  EXPECT_NEAR(q.y(), moved.y(), 1e-3);
+  EXPECT_NEAR(q.z(), moved.z(), 1e-3);
+
+  const PointCloud other = load("chair/train/chair_0004.pcd");
+  ASSERT_TRUE(client_->Teach("chair", {turned(other, true)}).ok());
+  const auto found = client_->Recognize(Xyz(CloudToXyz(other)));
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(found.response.category(), "chair");
+  EXPECT_NEAR(found.response.distance(), 0.0f, 1.0f);
+  // A recent view sent with an up is kept turned too: taught by its view_id, it is framed as
+  // when it was recognized.
+  const PointCloud third = load("chair/train/chair_0005.pcd");
+  const auto seen = client_->Recognize(turned(third, true));
+  ASSERT_TRUE(seen.ok());
+  ASSERT_TRUE(client_->TeachViews("chair", {seen.response.view_id()}).ok());
+  const auto again = client_->Recognize(Xyz(CloudToXyz(third)));
+  ASSERT_TRUE(again.ok());
+  EXPECT_NEAR(again.response.distance(), 0.0f, 1.0f);
+}
+
+// A cloud's up on a daemon without frame_up, or an up that is no direction: INVALID_ARGUMENT,
+// and nothing is stored.
+TEST_F(SensorInputTest, AnUpTheDaemonCannotUseIsRefusedAndNothingIsStored) {
+  Start();
+  const PointCloud bowl = KinectView("bowl.pcd");
+  v1::PointCloud with_up = Xyz(CloudToXyz(bowl));
+  with_up.mutable_up()->set_z(1);
+  const auto refused = client_->Teach("bowl", {with_up});
+  EXPECT_EQ(refused.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.status.error_message(), HasSubstr("--frame-up"));
+  EXPECT_THAT(refused.status.error_message(), HasSubstr("nothing was stored"));
+  EXPECT_EQ(client_->Recognize(with_up).status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  v1::PointCloud zero = Xyz(CloudToXyz(bowl));
+  zero.mutable_up();  // present, all zero
+  v1::PointCloud nan = Xyz(CloudToXyz(bowl));
+  nan.mutable_up()->set_x(std::numeric_limits<double>::quiet_NaN());
+  for (const v1::PointCloud& bad : {zero, nan}) {
+    const auto r = client_->Recognize(bad);
+    EXPECT_EQ(r.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(r.status.error_message(), HasSubstr("up must be a direction"));
+  }
+  const auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 0u);
 }
 
 TEST_F(SensorInputTest, BadSensorInputGetsAnActionableStatusAndLosesNothing) {

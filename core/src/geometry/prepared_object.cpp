@@ -9,6 +9,9 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
                                        const FrameOptions& frame_options) {
   ORTHONET_RETURN_IF_ERROR(cleanup.Validate());
   ORTHONET_RETURN_IF_ERROR(ValidateCloud(cloud, limits));
+  // The cloud's own up (a robot's, per request) before the setting's (a daemon's frame_up).
+  FrameOptions options = frame_options;
+  if (cloud.up) options.up = cloud.up->cast<double>();
   PreparedObject object;
   if (cleanup.enabled()) {
     CleanupReport report;
@@ -21,7 +24,7 @@ StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits&
       }
     }
   }
-  StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, frame_options);
+  StatusOr<ReferenceFrame> frame = ComputeReferenceFrame(cloud, options);
   if (!frame.ok()) return frame.status();
   object.local = ToLocalPoints(cloud, *frame);
   object.frame = *frame;

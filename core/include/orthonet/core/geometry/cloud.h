@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,9 @@ struct PointCloud {
   // Empty, or one (r, g, b) per point.
   std::vector<std::array<std::uint8_t, 3>> rgb;
   std::string frame_id;
+  // The direction that is up (against gravity) in these coordinates, unit length, when the sender
+  // knows it (a robot's TF or IMU): PrepareObject frames the object upright about it.
+  std::optional<Eigen::Vector3f> up;
   // An organized cloud (a depth frame, as scenes are decoded): width x height points in row-major
   // pixel order, the pixels without depth kept as NaN. 0 x 0: unorganized.
   std::uint32_t width = 0, height = 0;

@@ -24,8 +24,8 @@ struct PreparedObject {
 };
 
 // Validates the cloud, cleans it (CleanObjectCloud; default options: none) and computes its
-// frame (principal axes, or upright when `frame.up` is set). The validation limits apply to the
-// cloud as received.
+// frame (principal axes, or upright about the cloud's own `up` when it has one, else about
+// `frame.up` when that is set). The validation limits apply to the cloud as received.
 StatusOr<PreparedObject> PrepareObject(PointCloud cloud, const ValidationLimits& limits,
                                        const CleanupOptions& cleanup = {},
                                        const FrameOptions& frame = {});
