@@ -2,6 +2,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,8 @@
 #include <iomanip>
 #include <iostream>
 #include <iterator>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -64,6 +67,9 @@ global options:
   --client NAME        name stored with taught views (default: the user name)
   --token TOKEN        bearer token, for a daemon with tokens_file (default $ORTHONET_TOKEN)
   --tls-ca FILE        connect with TLS, trusting this CA (PEM) for the daemon's certificate
+  --up X,Y,Z           the direction that is up in the files' coordinates, sent with every
+                       cloud of teach, recognize, correct and scene (PointCloud.up; needs a
+                       daemon with frame_up set)
   -h, --help           this text
 
 Exit status: 0 on success, 1 when the daemon returned an error, 2 on bad usage.
@@ -78,6 +84,7 @@ struct Args {
   std::string token = std::getenv("ORTHONET_TOKEN") ? std::getenv("ORTHONET_TOKEN") : "";
   std::uint32_t top_k = 0;
   std::uint32_t camera_views = 0;
+  std::optional<std::array<double, 3>> up;  // --up
   std::string scene, image, roi;
   std::uint32_t object = 0, max_objects = 0;
   std::uint32_t epochs = 0;
@@ -116,11 +123,28 @@ void PrintStored(const R& r) {
             << " view(s)\n";
 }
 
-bool LoadFile(const std::string& path, orthonet::v1::PointCloud* cloud) {
+// "x,y,z": three numbers (the daemon checks that they are a direction).
+std::optional<std::array<double, 3>> ParseUp(const std::string& text) {
+  std::array<double, 3> up{};
+  std::istringstream in(text);
+  char comma = 0;
+  if (!(in >> up[0] >> comma) || comma != ',' || !(in >> up[1] >> comma) || comma != ',' ||
+      !(in >> up[2]) || !in.eof()) {
+    return std::nullopt;
+  }
+  return up;
+}
+
+bool LoadFile(const std::string& path, const Args& a, orthonet::v1::PointCloud* cloud) {
   std::string error;
   if (!orthonet::CloudFromPcdFile(path, cloud, &error)) {
     std::cerr << "orthonet: " << error << "\n";
     return false;
+  }
+  if (a.up) {
+    cloud->mutable_up()->set_x((*a.up)[0]);
+    cloud->mutable_up()->set_y((*a.up)[1]);
+    cloud->mutable_up()->set_z((*a.up)[2]);
   }
   return true;
 }
@@ -151,7 +175,7 @@ int main(int argc, char** argv) {
                arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views" ||
                arg == "--scene" || arg == "--object" || arg == "--image" ||
                arg == "--max-objects" || arg == "--roi" || arg == "--epochs" || arg == "--hidden" ||
-               arg == "--seed" || arg == "--frames") {
+               arg == "--seed" || arg == "--frames" || arg == "--up") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       if (arg == "--target") a.target = v;
@@ -177,6 +201,8 @@ int main(int argc, char** argv) {
       if (arg == "--seed") a.seed = std::strtoull(v, nullptr, 10);
       if (arg == "--hidden") a.hidden = v;
       if (arg == "--frames") a.frames = v;
+      if (arg == "--up" && !(a.up = ParseUp(v)))
+        return Usage("--up needs X,Y,Z, got '" + std::string(v) + "'");
     } else if (arg.rfind("--", 0) == 0) {
       return Usage("unknown option " + arg);
     } else if (a.command.empty()) {
@@ -205,7 +231,7 @@ int main(int argc, char** argv) {
     if (a.category.empty()) return Usage("teach needs --category");
     if (a.object == 0) return Usage("teach --scene needs --object N (1 = the first object)");
     orthonet::v1::PointCloud cloud;
-    if (!LoadFile(a.scene, &cloud)) return 2;
+    if (!LoadFile(a.scene, a, &cloud)) return 2;
     auto scene = client.RecognizeScene(cloud);
     if (!scene.ok()) return Fail(scene.status);
     if (a.object > static_cast<std::uint32_t>(scene.response.objects_size())) {
@@ -221,7 +247,7 @@ int main(int argc, char** argv) {
   } else if (a.command == "scene") {
     if (a.files.size() != 1) return Usage("scene needs exactly one PCD file");
     orthonet::v1::PointCloud cloud;
-    if (!LoadFile(a.files[0], &cloud)) return 2;
+    if (!LoadFile(a.files[0], a, &cloud)) return 2;
     orthonet::v1::SceneOptions options;
     options.set_max_objects(a.max_objects);
     options.set_top_k(a.top_k);
@@ -278,7 +304,7 @@ int main(int argc, char** argv) {
     if (a.files.empty()) return Usage("teach needs at least one PCD file");
     std::vector<orthonet::v1::PointCloud> views(a.files.size());
     for (std::size_t i = 0; i < a.files.size(); ++i) {
-      if (!LoadFile(a.files[i], &views[i])) return 2;
+      if (!LoadFile(a.files[i], a, &views[i])) return 2;
     }
     auto r = client.Teach(a.category, views, a.request_id, a.camera_views);
     if (!r.ok()) return Fail(r.status);
@@ -286,7 +312,7 @@ int main(int argc, char** argv) {
   } else if (a.command == "recognize") {
     if (a.files.size() != 1) return Usage("recognize needs exactly one PCD file");
     orthonet::v1::PointCloud cloud;
-    if (!LoadFile(a.files[0], &cloud)) return 2;
+    if (!LoadFile(a.files[0], a, &cloud)) return 2;
     auto r = client.Recognize(cloud, a.top_k);
     if (!r.ok()) return Fail(r.status);
     if (a.json) {
@@ -312,7 +338,7 @@ int main(int argc, char** argv) {
       r = client.CorrectView(a.view_id, a.category, a.request_id);
     } else if (a.files.size() == 1) {
       orthonet::v1::PointCloud cloud;
-      if (!LoadFile(a.files[0], &cloud)) return 2;
+      if (!LoadFile(a.files[0], a, &cloud)) return 2;
       r = client.CorrectCloud(cloud, a.category, a.request_id);
     } else {
       return Usage("correct needs --view-id or one PCD file");

@@ -93,6 +93,9 @@ class PythonClientTest(unittest.TestCase):
             (lambda: c.correct("chair", view_id="0" * 32), grpc.StatusCode.NOT_FOUND, "resend"),
             (lambda: c.forget_category("nothing"), grpc.StatusCode.NOT_FOUND, "nothing"),
             (lambda: c.delete_view(999999), grpc.StatusCode.NOT_FOUND, "GetCategory"),
+            # The test's daemon has no frame_up: a cloud's up is refused, saying what to start.
+            (lambda: c.recognize(orthonet.with_up(pcd("chair", "test", "chair_0890.pcd"), 0, 0, 1)),
+             grpc.StatusCode.INVALID_ARGUMENT, "--frame-up"),
         ]
         for call, code, text in cases:
             with self.assertRaises(grpc.RpcError) as e:

@@ -20,6 +20,13 @@ def cloud_from_xyz(points, frame_id=""):
     return pb.PointCloud(xyz=flat, frame_id=frame_id)
 
 
+def with_up(cloud, x, y, z):
+    """Sets the cloud's up (PointCloud.up: the direction that is up in its coordinates, from the
+    robot's TF; for a daemon with frame_up set) and returns the cloud."""
+    cloud.up.x, cloud.up.y, cloud.up.z = float(x), float(y), float(z)
+    return cloud
+
+
 def cloud_from_pcd_file(path, frame_id=""):
     """A PointCloud carrying a PCD file's bytes (the daemon decodes it)."""
     with open(path, "rb") as f:
