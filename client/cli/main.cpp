@@ -100,6 +100,18 @@ int Usage(const std::string& error) {
   return 2;
 }
 
+// The whole of `text` as a number of type T, >= 0 ("12abc", "-1" and "" are refused, not read as
+// 12, a huge count or 0); nullopt otherwise.
+template <typename T>
+std::optional<T> WholeNumber(const std::string& text) {
+  std::istringstream in(text);
+  T value{};
+  if (text.empty() || text[0] == '-' || !(in >> value) || !in.eof() || value < T{}) {
+    return std::nullopt;
+  }
+  return value;
+}
+
 int Fail(const grpc::Status& s) {
   std::cerr << "orthonet: " << orthonet::v1::StatusCodeName(s.error_code()) << ": "
             << s.error_message() << "\n";
@@ -178,8 +190,15 @@ int main(int argc, char** argv) {
                arg == "--seed" || arg == "--frames" || arg == "--up") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
+      // A number flag's value, whole and >= 0.
+      auto set = [&](auto& field) {
+        const auto n = WholeNumber<std::decay_t<decltype(field)>>(v);
+        if (n) field = *n;
+        return n.has_value();
+      };
+      auto bad = [&] { return Usage(arg + " needs a number >= 0, got '" + std::string(v) + "'"); };
       if (arg == "--target") a.target = v;
-      if (arg == "--timeout") a.timeout = std::atof(v);
+      if (arg == "--timeout" && !set(a.timeout)) return bad();
       if (arg == "--request-id") a.request_id = v;
       if (arg == "--client") a.client = v;
       if (arg == "--category") a.category = v;
@@ -188,17 +207,17 @@ int main(int argc, char** argv) {
       if (arg == "--token") a.token = v;
       if (arg == "--tls-ca") a.tls_ca = v;
       if (arg == "--split") a.import.split = v;
-      if (arg == "--batch") a.import.batch = std::strtoul(v, nullptr, 10);
-      if (arg == "--limit-per-class") a.import.limit_per_class = std::strtoul(v, nullptr, 10);
-      if (arg == "--top-k") a.top_k = static_cast<std::uint32_t>(std::atoi(v));
-      if (arg == "--camera-views") a.camera_views = static_cast<std::uint32_t>(std::atoi(v));
+      if (arg == "--batch" && !set(a.import.batch)) return bad();
+      if (arg == "--limit-per-class" && !set(a.import.limit_per_class)) return bad();
+      if (arg == "--top-k" && !set(a.top_k)) return bad();
+      if (arg == "--camera-views" && !set(a.camera_views)) return bad();
       if (arg == "--scene") a.scene = v;
       if (arg == "--roi") a.roi = v;
       if (arg == "--image") a.image = v;
-      if (arg == "--object") a.object = static_cast<std::uint32_t>(std::atoi(v));
-      if (arg == "--max-objects") a.max_objects = static_cast<std::uint32_t>(std::atoi(v));
-      if (arg == "--epochs") a.epochs = static_cast<std::uint32_t>(std::strtoul(v, nullptr, 10));
-      if (arg == "--seed") a.seed = std::strtoull(v, nullptr, 10);
+      if (arg == "--object" && !set(a.object)) return bad();
+      if (arg == "--max-objects" && !set(a.max_objects)) return bad();
+      if (arg == "--epochs" && !set(a.epochs)) return bad();
+      if (arg == "--seed" && !set(a.seed)) return bad();
       if (arg == "--hidden") a.hidden = v;
       if (arg == "--frames") a.frames = v;
       if (arg == "--up" && !(a.up = ParseUp(v)))
@@ -385,10 +404,9 @@ int main(int argc, char** argv) {
                 << " views)\n";
     }
   } else if (a.command == "delete-view") {
-    char* end = nullptr;
-    const unsigned long long id = std::strtoull(a.view_id.c_str(), &end, 10);
-    if (a.view_id.empty() || *end != '\0') return Usage("delete-view needs --view-id N (a number)");
-    auto r = client.DeleteView(id);
+    const std::optional<std::uint64_t> id = WholeNumber<std::uint64_t>(a.view_id);
+    if (!id) return Usage("delete-view needs --view-id N (a number)");
+    auto r = client.DeleteView(*id);
     if (!r.ok()) return Fail(r.status);
     if (a.json) {
       PrintJson(r.response);
@@ -448,9 +466,10 @@ int main(int argc, char** argv) {
     req.set_linear(a.linear);
     for (std::size_t p = 0; p < a.hidden.size();) {
       const std::size_t q = std::min(a.hidden.find(',', p), a.hidden.size());
-      const unsigned long width = std::strtoul(a.hidden.substr(p, q - p).c_str(), nullptr, 10);
-      if (width == 0) return Usage("--hidden takes widths like 1024,512,256,128");
-      req.add_hidden_layers(static_cast<std::uint32_t>(width));
+      const std::optional<std::uint32_t> width =
+          WholeNumber<std::uint32_t>(a.hidden.substr(p, q - p));
+      if (!width || *width == 0) return Usage("--hidden takes widths like 1024,512,256,128");
+      req.add_hidden_layers(*width);
       p = q + 1;
     }
     req.set_epochs(a.epochs);
