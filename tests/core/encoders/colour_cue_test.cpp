@@ -128,8 +128,9 @@ TEST(ColourCueEncoder, AppendsTheCueAndZerosWithoutColour) {
 
 // The image cue on the real MobileNet-v2: the CNN's feature of the colour view is appended times
 // the weight, a batch gives each object the answer it gets alone, a view without colour gets
-// zeros, and two colours of one shape are farther apart than one colour moved.
-TEST(ColourCueEncoder, TheImageCueIsTheCnnsFeatureOfTheColourView) {
+// zeros, and two colours of one shape are farther apart than one colour moved. ("RealCnn" in the
+// name keeps it out of CI's valgrind run, as the other tests on the real network.)
+TEST(ColourCueEncoder, OnTheRealCnnTheImageCueIsTheFeatureOfTheColourView) {
   EncoderSettings s;
   s.kind = "cnn";
   s.cnn.model_path = testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx");
