@@ -68,13 +68,9 @@ std::shared_ptr<NewView> RecognitionPipeline::MakeView(const PreparedObject& obj
     const Eigen::Matrix3f turn =
         Eigen::Quaternionf::FromTwoVectors(*received.up, config_.frame.up->cast<float>())
             .toRotationMatrix();
-    for (std::size_t i = 0; i + 2 < view->xyz.size(); i += 3) {
-      const Eigen::Vector3f p =
-          turn * Eigen::Vector3f(view->xyz[i], view->xyz[i + 1], view->xyz[i + 2]);
-      view->xyz[i] = p.x();
-      view->xyz[i + 1] = p.y();
-      view->xyz[i + 2] = p.z();
-    }
+    Eigen::Map<Eigen::Matrix3Xf> points(view->xyz.data(), 3,
+                                        static_cast<Eigen::Index>(view->xyz.size() / 3));
+    points = turn * points;
   }
   for (const auto& c : received.rgb) view->rgb.insert(view->rgb.end(), c.begin(), c.end());
   view->frame_id = received.frame_id;

@@ -11,6 +11,17 @@
 namespace orthonet {
 namespace {
 
+// PointCloud.up as a unit vector; INVALID_ARGUMENT for a zero-length or non-finite one.
+StatusOr<Eigen::Vector3f> UpFromProto(const v1::Vector3& v) {
+  const Eigen::Vector3d up(v.x(), v.y(), v.z());
+  if (!up.allFinite() || !(up.norm() > 1e-9)) {
+    return InvalidArgument(
+        "up must be a direction of finite numbers with a length above 0 (the "
+        "way up in the cloud's coordinates, e.g. {\"z\": 1}), or left out");
+  }
+  return Eigen::Vector3f(up.normalized().cast<float>());
+}
+
 void Set(const Eigen::Vector3d& v, v1::Vector3* out) {
   out->set_x(v.x());
   out->set_y(v.y());
@@ -57,21 +68,6 @@ StatusOr<PointCloud> PointCloud2FromProto(const v1::PointCloud2& msg, bool organ
   layout.data = msg.data();
   layout.is_dense = msg.is_dense();
   return CloudFromPointCloud2(layout, 16'000'000, organized);
-}
-
-}  // namespace
-
-namespace {
-
-// PointCloud.up as a unit vector; INVALID_ARGUMENT for a zero-length or non-finite one.
-StatusOr<Eigen::Vector3f> UpFromProto(const v1::Vector3& v) {
-  const Eigen::Vector3d up(v.x(), v.y(), v.z());
-  if (!up.allFinite() || !(up.norm() > 1e-9)) {
-    return InvalidArgument(
-        "up must be a direction of finite numbers with a length above 0 (the "
-        "way up in the cloud's coordinates, e.g. {\"z\": 1}), or left out");
-  }
-  return Eigen::Vector3f(up.normalized().cast<float>());
 }
 
 }  // namespace

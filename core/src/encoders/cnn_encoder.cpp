@@ -288,17 +288,12 @@ std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {
 }
 
 StatusOr<Descriptor> CnnEncoder::Encode(const PreparedObject& object) const {
-  const PreparedObject* one[] = {&object};
-  StatusOr<std::vector<Descriptor>> d = EncodeBatch(one);
-  if (!d.ok()) return d.status();
-  return std::move(d->front());
+  return EncodeOneByStaging(*this, object);
 }
 
 StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeBatch(
     std::span<const PreparedObject* const> objects) const {
-  StatusOr<StagedBatch> staged = StageAll(*this, objects);
-  if (!staged.ok()) return staged.status();
-  return EncodeStaged(staged->objects);
+  return EncodeByStaging(*this, objects);
 }
 
 StatusOr<std::unique_ptr<StagedObject>> CnnEncoder::Stage(const PreparedObject& object) const {

@@ -71,17 +71,12 @@ StoredFrames ColourCueEncoder::default_stored_frames() const {
 }
 
 StatusOr<Descriptor> ColourCueEncoder::Encode(const PreparedObject& object) const {
-  const PreparedObject* one[] = {&object};
-  StatusOr<std::vector<Descriptor>> d = EncodeBatch(one);
-  if (!d.ok()) return d.status();
-  return std::move(d->front());
+  return EncodeOneByStaging(*this, object);
 }
 
 StatusOr<std::vector<Descriptor>> ColourCueEncoder::EncodeBatch(
     std::span<const PreparedObject* const> objects) const {
-  StatusOr<StagedBatch> staged = StageAll(*this, objects);
-  if (!staged.ok()) return staged.status();
-  return EncodeStaged(staged->objects);
+  return EncodeByStaging(*this, objects);
 }
 
 StatusOr<std::unique_ptr<StagedObject>> ColourCueEncoder::Stage(

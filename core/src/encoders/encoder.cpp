@@ -65,4 +65,18 @@ StatusOr<StagedBatch> StageAll(const Encoder& encoder,
   return batch;
 }
 
+StatusOr<std::vector<Descriptor>> EncodeByStaging(const Encoder& encoder,
+                                                  std::span<const PreparedObject* const> objects) {
+  StatusOr<StagedBatch> staged = StageAll(encoder, objects);
+  if (!staged.ok()) return staged.status();
+  return encoder.EncodeStaged(staged->objects);
+}
+
+StatusOr<Descriptor> EncodeOneByStaging(const Encoder& encoder, const PreparedObject& object) {
+  const PreparedObject* one[] = {&object};
+  StatusOr<std::vector<Descriptor>> d = EncodeByStaging(encoder, one);
+  if (!d.ok()) return d.status();
+  return std::move(d->front());
+}
+
 }  // namespace orthonet

@@ -209,15 +209,11 @@ std::vector<float> InstanceMemory::NearestViewDistances(std::span<const float> q
                                                         std::size_t skip, std::size_t k) const {
   std::vector<float> views;  // each view at its nearest frame
   views.reserve(firsts.size());
-  float d = 0;
+  std::vector<float> d(frames_);
   for (std::size_t first : firsts) {
     if (first == skip) continue;
-    float nearest = std::numeric_limits<float>::infinity();
-    for (std::size_t f = 0; f < frames_; ++f) {
-      matrix_.Distances(distance_, query, first + f, first + f + 1, &d);
-      nearest = std::min(nearest, d);
-    }
-    views.push_back(nearest);
+    matrix_.Distances(distance_, query, first, first + frames_, d.data());  // a view's frames
+    views.push_back(*std::min_element(d.begin(), d.end()));
   }
   k = std::min(std::max<std::size_t>(k, 1), views.size());
   std::partial_sort(views.begin(), views.begin() + static_cast<std::ptrdiff_t>(k), views.end());

@@ -24,14 +24,12 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
   if (all_changed_) {
     loo_.clear();
     nearest_scale_.clear();
-    views_.clear();
     changed_ = memory.CategoryNames();
   }
   for (const std::string& c : changed_) {
     // One leave-one-out pass gives both: the mean over `neighbours` and the nearest alone.
     const std::vector<std::vector<float>> nearest =
         memory.LeaveOneOutDistances(c, options_.sample_per_category, options_.neighbours);
-    views_[c] = memory.CategoryViews(c);
     if (nearest.empty()) {
       loo_.erase(c);
       nearest_scale_.erase(c);
@@ -83,11 +81,6 @@ bool OpenSetCalibration::NearATaughtView(std::string_view category, float neares
   return it != nearest_scale_.end() && nearest <= it->second;
 }
 
-bool OpenSetCalibration::CanTurnAway(std::string_view category) const {
-  auto it = views_.find(std::string(category));
-  return it != views_.end() && it->second >= MinViewsToDecide(options_.quantile);
-}
-
 std::size_t OpenSetCalibration::MinViewsToDecide(double quantile) {
   if (!(quantile < 1)) return std::numeric_limits<std::size_t>::max();
   // n + 1 >= 1 / (1 - q), with a little slack so that 0.95 gives 19, not 20 from rounding.
@@ -115,7 +108,8 @@ Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibr
   const std::optional<float> novelty = calibration->Novelty(c.category, d);
   if (!novelty) return c;
   c.novelty = *novelty;
-  if (*novelty > calibration->threshold() && calibration->CanTurnAway(c.category) &&
+  if (*novelty > calibration->threshold() &&
+      calibration->CanTurnAway(memory.CategoryViews(c.category)) &&
       !calibration->NearATaughtView(c.category, c.distance)) {
     c.known = false;
     c.category = "unknown";

@@ -80,4 +80,10 @@ struct StagedBatch {
 StatusOr<StagedBatch> StageAll(const Encoder& encoder,
                                std::span<const PreparedObject* const> objects);
 
+// EncodeBatch and Encode for an encoder whose work is Stage then EncodeStaged (the CNN, the
+// colour cue): the batch staged and encoded at once, and one object as a batch of one.
+StatusOr<std::vector<Descriptor>> EncodeByStaging(const Encoder& encoder,
+                                                  std::span<const PreparedObject* const> objects);
+StatusOr<Descriptor> EncodeOneByStaging(const Encoder& encoder, const PreparedObject& object);
+
 }  // namespace orthonet

@@ -46,7 +46,8 @@ struct OpenSetOptions {
 
 class OpenSetCalibration {
  public:
-  explicit OpenSetCalibration(OpenSetOptions options = {}) : options_(options) {}
+  explicit OpenSetCalibration(OpenSetOptions options = {})
+      : options_(options), min_views_(MinViewsToDecide(options.quantile)) {}
 
   // The category's views changed (taught, deleted, renamed from or to): its scale is recomputed
   // at the next Refresh.
@@ -63,9 +64,9 @@ class OpenSetCalibration {
   // category's views typically are from each other's nearest: such an object is known whatever
   // its novelty (a taught view that is unlike the rest of its category is still taught).
   bool NearATaughtView(std::string_view category, float nearest) const;
-  // Whether the category has views enough (MinViewsToDecide) for its novelty to turn an object
-  // away.
-  bool CanTurnAway(std::string_view category) const;
+  // Whether a category of this many views has views enough (MinViewsToDecide) for its novelty
+  // to turn an object away.
+  bool CanTurnAway(std::size_t category_views) const { return category_views >= min_views_; }
   // The fewest views of a category with which the quantile's test can reject: the smallest n
   // with n + 1 >= 1 / (1 - quantile).
   static std::size_t MinViewsToDecide(double quantile);
@@ -77,13 +78,13 @@ class OpenSetCalibration {
 
  private:
   OpenSetOptions options_;
+  std::size_t min_views_;
   bool all_changed_ = true;
   std::vector<std::string> changed_;
   // Per category: its leave-one-out distances (means over `neighbours`) and their median, and
   // the median of its views' distance to their nearest other view.
   std::unordered_map<std::string, std::vector<float>> loo_;
   std::unordered_map<std::string, float> scale_, nearest_scale_;
-  std::unordered_map<std::string, std::size_t> views_;  // per category, at the last refresh
   float fallback_scale_ = 0;
   float threshold_ = 0;
 };
