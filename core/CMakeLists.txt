@@ -39,14 +39,16 @@ add_library(orthonet_core
   src/scenes/scene_keys.cpp
   src/scenes/scene_segmentation.cpp
   # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
-  # memory, the vote rule, category labels
+  # memory, the vote rule, category labels, a track's fusion and key views
   src/memory/category_label.cpp
   src/memory/cluster_index.cpp
   src/memory/descriptor_matrix.cpp
   src/memory/distance.cpp
   src/memory/distance_kernels.cpp
   src/memory/instance_memory.cpp
+  src/memory/key_views.cpp
   src/memory/open_set.cpp
+  src/memory/track_fusion.cpp
   src/memory/vote_rule.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

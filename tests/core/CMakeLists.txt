@@ -24,6 +24,7 @@ add_executable(orthonet_core_tests
   memory/distance_test.cpp
   memory/instance_memory_test.cpp
   memory/open_set_test.cpp
+  memory/track_fusion_test.cpp
   memory/vote_rule_test.cpp)
 target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(orthonet_core_tests PRIVATE

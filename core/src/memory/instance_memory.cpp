@@ -424,6 +424,36 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   return out;
 }
 
+std::vector<CategoryScore> InstanceMemory::ScoreCategories(std::span<const float> query,
+                                                           std::size_t rank_neighbours,
+                                                           std::size_t novelty_neighbours) const {
+  std::vector<CategoryScore> out;
+  if (view_ids_.empty() || query.size() != dim_) return out;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const std::size_t n = category_names_.size();
+  std::vector<float> best(n, kInf);
+  std::vector<std::size_t> best_row(n, 0);
+  LocalMeanScores rank(n, rank_neighbours);
+  const bool same = rank_neighbours == novelty_neighbours;
+  LocalMeanScores novelty(same ? 0 : n, novelty_neighbours);
+  VisitViewDistances(query, [&](std::size_t row, float d) {
+    const std::uint32_t c = row_category_[row];
+    if (d < best[c]) {
+      best[c] = d;
+      best_row[c] = row;
+    }
+    rank.Add(d, c);
+    if (!same) novelty.Add(d, c);
+  });
+  for (std::uint32_t c = 0; c < n; ++c) {
+    if (!(best[c] < kInf)) continue;
+    const float r = rank.Score(c);
+    out.push_back({category_names_[c], category_counts_[c], best[c], view_ids_[best_row[c]], r,
+                   same ? r : novelty.Score(c)});
+  }
+  return out;
+}
+
 Status SearchOptions::Validate() const {
   if (index_probe < 1) return InvalidArgument("index_probe must be at least 1");
   return Status::Ok();

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "two_rings.h"
+
 #include <algorithm>
 #include <limits>
 #include <random>
@@ -11,19 +13,7 @@
 namespace orthonet {
 namespace {
 
-// L2 on 2-D points: category "a" around (0, 0), "b" around (10, 0), each a ring of radius ~1.
-InstanceMemory TwoRings(int per_category) {
-  InstanceMemory m(2, DistanceKind::kL2);
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<float> jitter(-0.1f, 0.1f);
-  std::uint64_t id = 1;
-  for (int i = 0; i < per_category; ++i) {
-    const float t = 6.2831853f * static_cast<float>(i) / static_cast<float>(per_category);
-    m.Add(id++, "a", std::vector<float>{std::cos(t) + jitter(rng), std::sin(t) + jitter(rng)});
-    m.Add(id++, "b", std::vector<float>{10 + std::cos(t) + jitter(rng), std::sin(t) + jitter(rng)});
-  }
-  return m;
-}
+using testing::TwoRings;
 
 TEST(OpenSet, AQueryFarFromEveryCategoryIsUnknownAndOneLikeTheTaughtIsKnown) {
   InstanceMemory m = TwoRings(40);

@@ -39,6 +39,16 @@ struct Classification {
   std::vector<Neighbour> candidates;  // best view per category, nearest first, at most top_k
 };
 
+// One category as one query sees it (InstanceMemory::ScoreCategories).
+struct CategoryScore {
+  std::string category;
+  std::size_t views = 0;  // the category's stored views
+  float nearest = 0;      // distance to its nearest view
+  std::uint64_t nearest_view = 0;
+  float rank_mean = 0;     // local mean over its rank_neighbours nearest views (LocalMeanCount)
+  float novelty_mean = 0;  // the same over novelty_neighbours (DistanceToCategory)
+};
+
 enum class SearchIndex {
   kExact,     // every query is compared with every stored view
   kClusters,  // an inverted file (ClusterIndex) once the memory is large: approximate
@@ -145,6 +155,13 @@ class InstanceMemory {
   // means. Each candidate is reported with its own nearest view.
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
                           std::size_t neighbours = 1, VoteRule rule = VoteRule::kMajority) const;
+
+  // Every category that holds views, scored from one scan: its nearest view and the local means
+  // over its rank_neighbours and novelty_neighbours nearest views. What a track keeps of each of
+  // its views (track_fusion.h). In the order the categories were first taught.
+  std::vector<CategoryScore> ScoreCategories(std::span<const float> query,
+                                             std::size_t rank_neighbours,
+                                             std::size_t novelty_neighbours) const;
 
  private:
   std::size_t dim_;
