@@ -34,7 +34,8 @@ add_library(orthonet_core
   # sensors: depth images and ROS PointCloud2 layouts, back-projected and decoded
   src/sensors/depth_image.cpp
   src/sensors/point_cloud2.cpp
-  # scenes: the objects on a table, cut out of a whole frame
+  # scenes: the objects on a table, cut out of a whole frame, and followed from frame to frame
+  src/scenes/box_association.cpp
   src/scenes/cluster_repair.cpp
   src/scenes/scene_keys.cpp
   src/scenes/scene_segmentation.cpp
@@ -55,6 +56,9 @@ target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 target_link_libraries(orthonet_core
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE orthonet_warnings opencv_dnn opencv_imgproc opencv_rgbd OpenSSL::Crypto ${PCL_LIBRARIES})
+# dlib's assignment (header only, Debian libdlib-dev) matches a frame's objects to those followed.
+find_path(DLIB_INCLUDE_DIR dlib/optimization/max_cost_assignment.h REQUIRED)
+target_include_directories(orthonet_core SYSTEM PRIVATE ${DLIB_INCLUDE_DIR})
 # PCL is an implementation detail of the PCD reader and the normals: its headers stay private.
 target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})

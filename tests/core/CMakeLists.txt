@@ -11,6 +11,7 @@ add_executable(orthonet_core_tests
   geometry/validation_test.cpp
   sensors/depth_image_test.cpp
   sensors/point_cloud2_test.cpp
+  scenes/box_association_test.cpp
   scenes/scene_segmentation_test.cpp
   encoders/batching_encoder_test.cpp
   encoders/cnn_encoder_test.cpp
