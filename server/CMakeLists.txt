@@ -15,7 +15,9 @@ add_library(orthonet_server
   app/operations.cpp
   app/recent_views.cpp
   app/recognition_pipeline.cpp
+  app/scene_streams.cpp
   app/stored_view_cloud.cpp
+  app/track_store.cpp
   rpc/access_control.cpp
   rpc/health_service.cpp
   rpc/proto_convert.cpp

@@ -67,6 +67,10 @@ Reply<v1::RecognizeSceneResponse> Client::RecognizeScene(const v1::PointCloud& s
   return Call(&v1::Recognizer::Stub::RecognizeScene, req);
 }
 
+Reply<v1::RecognizeSceneResponse> Client::RecognizeScene(const v1::RecognizeSceneRequest& request) {
+  return Call(&v1::Recognizer::Stub::RecognizeScene, request);
+}
+
 Reply<v1::TeachResponse> Client::TeachViews(const std::string& category,
                                             const std::vector<std::string>& view_ids,
                                             const std::string& request_id) {
@@ -75,6 +79,36 @@ Reply<v1::TeachResponse> Client::TeachViews(const std::string& category,
   for (const auto& id : view_ids) req.add_view_ids(id);
   req.set_request_id(request_id);
   return Call(&v1::Recognizer::Stub::Teach, req);
+}
+
+Reply<v1::RecognizeResponse> Client::RecognizeInTrack(const v1::PointCloud& cloud,
+                                                      const std::string& track_id,
+                                                      std::uint32_t top_k) {
+  v1::RecognizeRequest req;
+  *req.mutable_cloud() = cloud;
+  req.set_top_k(top_k);
+  req.set_track_id(track_id);
+  return Recognize(req);
+}
+
+Reply<v1::TeachResponse> Client::TeachTrack(const std::string& category,
+                                            const std::string& track_id,
+                                            const std::string& request_id) {
+  v1::TeachRequest req;
+  req.set_category(category);
+  req.set_track_id(track_id);
+  req.set_request_id(request_id);
+  return Call(&v1::Recognizer::Stub::Teach, req);
+}
+
+Reply<v1::CorrectResponse> Client::CorrectTrack(const std::string& track_id,
+                                                const std::string& category,
+                                                const std::string& request_id) {
+  v1::CorrectRequest req;
+  req.set_track_id(track_id);
+  req.set_category(category);
+  req.set_request_id(request_id);
+  return Call(&v1::Recognizer::Stub::Correct, req);
 }
 
 Reply<v1::CorrectResponse> Client::CorrectView(const std::string& view_id,

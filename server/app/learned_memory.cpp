@@ -281,6 +281,26 @@ Classification LearnedMemory::Classify(std::span<const float> query, std::size_t
                          unknown_distance, neighbours, rule);
 }
 
+Classification LearnedMemory::ClassifyTrack(std::span<TrackView> views, std::size_t top_k,
+                                            float unknown_distance, std::size_t neighbours,
+                                            const TrackFusionOptions& options,
+                                            std::uint64_t* version) const {
+  std::shared_lock lock(mu_);
+  const std::uint64_t now = version_.load();
+  if (version) *version = now;
+  const std::size_t novelty = calibration_ ? calibration_->neighbours() : neighbours;
+  std::vector<const ViewEvidence*> evidence;
+  for (TrackView& v : views) {
+    if (v.evidence_version != now || v.evidence.categories.empty()) {
+      v.evidence = {memory_.ScoreCategories(v.view->descriptor, neighbours, novelty)};
+      v.evidence_version = now;
+    }
+    evidence.push_back(&v.evidence);
+  }
+  return FuseTrack(evidence, calibration_ ? &*calibration_ : nullptr, top_k, unknown_distance,
+                   options);
+}
+
 float LearnedMemory::novelty_threshold() const {
   std::shared_lock lock(mu_);
   return calibration_ ? calibration_->threshold() : 0.0f;

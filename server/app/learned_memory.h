@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "app/classifier_head.h"
+#include "app/track_store.h"
 #include "orthonet/core/encoders/encoder.h"
 #include "orthonet/core/geometry/stored_frames.h"
 #include "orthonet/core/memory/instance_memory.h"
@@ -62,6 +63,14 @@ class LearnedMemory {
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
                           std::size_t neighbours, VoteRule rule,
                           std::uint64_t* version = nullptr) const;
+  // A track's answer (FuseTrack, with this memory's calibration; none when the open set is off)
+  // on one memory version: the views whose evidence is of another version are scored again
+  // first (InstanceMemory::ScoreCategories, ranked over `neighbours`, the novelty over the
+  // calibration's), and their evidence updated in `views`.
+  Classification ClassifyTrack(std::span<TrackView> views, std::size_t top_k,
+                               float unknown_distance, std::size_t neighbours,
+                               const TrackFusionOptions& options,
+                               std::uint64_t* version = nullptr) const;
   // The calibrated novelty threshold; 0 when the open set is off or the memory has no category of
   // two views yet.
   float novelty_threshold() const;

@@ -7,6 +7,7 @@
 
 #include "orthonet/core/geometry/visible_points.h"
 #include "orthonet/core/memory/category_label.h"
+#include "orthonet/core/memory/key_views.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {
@@ -27,6 +28,24 @@ NeighbourRule ResolveNeighbourRule(const ServerConfig& config, const Encoder& en
   return rule;
 }
 
+TrackLimits TrackLimitsOf(const ServerConfig& config) {
+  TrackLimits limits;
+  limits.max_tracks = config.track_max;
+  limits.views_per_track = config.track_views;
+  limits.ttl = std::chrono::seconds(config.track_ttl_seconds);
+  limits.max_bytes = std::size_t{config.track_memory_mb} << 20;
+  return limits;
+}
+
+StreamLimits StreamLimitsOf(const ServerConfig& config) {
+  StreamLimits limits;
+  limits.max_streams = config.stream_max;
+  limits.max_missed = config.stream_missed_frames;
+  limits.gate = config.stream_gate;
+  limits.ttl = std::chrono::seconds(config.track_ttl_seconds);
+  return limits;
+}
+
 }  // namespace
 
 RecognitionPipeline::RecognitionPipeline(const ServerConfig& config, const Encoder& encoder,
@@ -36,7 +55,9 @@ RecognitionPipeline::RecognitionPipeline(const ServerConfig& config, const Encod
       queue_(queue),
       rule_(ResolveNeighbourRule(config, encoder)),
       unknown_distance_(config.unknown_distance.value_or(encoder.default_unknown_distance())),
-      recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)) {}
+      recent_(config.recent_views, std::chrono::seconds(config.recent_views_ttl_seconds)),
+      tracks_(TrackLimitsOf(config)),
+      streams_(StreamLimitsOf(config)) {}
 
 Status RecognitionPipeline::RoomInQueue(std::size_t objects) const {
   return queue_ ? queue_->CheckRoom(objects) : Status::Ok();
@@ -95,7 +116,8 @@ StatusOr<std::vector<Descriptor>> RecognitionPipeline::EncodeToStore(
 }
 
 ObjectAnswer RecognitionPipeline::Answer(const LearnedMemory& memory, const PreparedObject& object,
-                                         Descriptor descriptor, std::size_t top_k) {
+                                         Descriptor descriptor, std::size_t top_k,
+                                         std::shared_ptr<const NewView>* kept) {
   std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor));
   ObjectAnswer out;
   out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
@@ -115,8 +137,41 @@ ObjectAnswer RecognitionPipeline::Answer(const LearnedMemory& memory, const Prep
   out.frame_id = object.cloud.frame_id;
   out.points = object.as_received().size();
   out.points_used = object.cloud.size();
+  if (kept) *kept = view;
   out.view_id = recent_.Put(std::move(view));
   return out;
+}
+
+TrackAnswer RecognitionPipeline::AnswerTrack(const LearnedMemory& memory,
+                                             const std::string& track_id,
+                                             std::shared_ptr<const NewView> view,
+                                             std::size_t top_k) {
+  TrackAnswer out;
+  out.track_id = track_id;
+  std::vector<TrackView> views = tracks_.Add(track_id, {std::move(view), {}, 0}, &out.restarted);
+  TrackFusionOptions fusion;
+  fusion.fusion = config_.track_fusion;
+  fusion.rank_by_mean = rule_.neighbours > 1 && rule_.vote == VoteRule::kLocalMean;
+  out.classification = memory.ClassifyTrack(views, top_k == 0 ? 3 : top_k, unknown_distance_,
+                                            rule_.neighbours, fusion);
+  out.views = views.size();
+  tracks_.UpdateEvidence(track_id, views);  // the next call scores only its own view
+  return out;
+}
+
+StatusOr<std::vector<CloudSource>> RecognitionPipeline::KeyViewsOf(const std::string& track_id) {
+  ORTHONET_RETURN_IF_ERROR(ValidateTrackId(track_id));
+  ORTHONET_ASSIGN_OR_RETURN(std::vector<TrackView> views, tracks_.Get(track_id));
+  std::vector<std::span<const float>> descriptors;
+  for (const TrackView& v : views) descriptors.push_back(v.view->descriptor);
+  std::vector<CloudSource> sources;
+  for (std::size_t i : SelectKeyViews(descriptors, config_.distance, config_.track_key_views)) {
+    std::shared_ptr<const NewView> view = views[i].view;
+    sources.push_back([view]() -> StatusOr<PointCloud> {
+      return CloudOfView(view->xyz, view->rgb, view->frame_id);
+    });
+  }
+  return sources;
 }
 
 Status RecognitionPipeline::CheckHead(const LearnedMemory& memory) const {
@@ -130,20 +185,26 @@ Status RecognitionPipeline::CheckHead(const LearnedMemory& memory) const {
 
 StatusOr<ObjectAnswer> RecognitionPipeline::Recognize(const LearnedMemory& memory,
                                                       const CloudSource& cloud, std::size_t top_k,
-                                                      const Caller& caller) {
+                                                      const Caller& caller,
+                                                      const std::string& track_id) {
+  if (!track_id.empty()) ORTHONET_RETURN_IF_ERROR(ValidateTrackId(track_id));
   ORTHONET_RETURN_IF_ERROR(CheckHead(memory));
   ORTHONET_RETURN_IF_ERROR(RoomInQueue(1));
   BatchingEncoder::Arrival arrival(queue_);
   ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
   const PreparedObject* one[] = {&object};
   ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptor, Encode(caller, arrival, one));
-  return Answer(memory, object, std::move(descriptor.front()), top_k);
+  std::shared_ptr<const NewView> view;
+  ObjectAnswer out = Answer(memory, object, std::move(descriptor.front()), top_k, &view);
+  if (!track_id.empty()) out.track = AnswerTrack(memory, track_id, std::move(view), top_k);
+  return out;
 }
 
 StatusOr<SceneAnswer> RecognitionPipeline::RecognizeScene(const LearnedMemory& memory,
                                                           const CloudSource& scene,
                                                           const SceneOptions& options,
-                                                          std::size_t top_k, const Caller& caller) {
+                                                          std::size_t top_k, const Caller& caller,
+                                                          const SceneTracking* tracking) {
   using Clock = std::chrono::steady_clock;
   auto ms = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -193,9 +254,23 @@ StatusOr<SceneAnswer> RecognitionPipeline::RecognizeScene(const LearnedMemory& m
   ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptors, Encode(caller, arrival, batch));
   out.encode_ms = ms(t0);
   t0 = Clock::now();
+  std::vector<std::shared_ptr<const NewView>> views(objects.size());
   for (std::size_t i = 0; i < objects.size(); ++i) {
-    out.objects.push_back(
-        {Answer(memory, objects[i], std::move(descriptors[i]), top_k), std::move(indices[i])});
+    out.objects.push_back({Answer(memory, objects[i], std::move(descriptors[i]), top_k, &views[i]),
+                           std::move(indices[i])});
+  }
+  if (tracking) {
+    // Boxes in the fixed frame, matched to the stream's; each object's view joins its track.
+    std::vector<WorldBox> boxes;
+    for (const SceneAnswer::Object& o : out.objects) {
+      const ReferenceFrame& f = o.recognized.frame;
+      boxes.push_back({(tracking->world_from_camera * f.box_center()).cast<float>(),
+                       static_cast<float>(f.size().norm())});
+    }
+    const std::vector<std::string> ids = streams_.Associate(tracking->stream_id, boxes);
+    for (std::size_t i = 0; i < out.objects.size(); ++i) {
+      out.objects[i].recognized.track = AnswerTrack(memory, ids[i], std::move(views[i]), top_k);
+    }
   }
   out.classify_ms = ms(t0);
   return out;
@@ -213,24 +288,35 @@ StatusOr<InsertResult> RecognitionPipeline::Store(LearnedMemory& memory,
   return memory.Store(category, source, views, caller.client, request_id);
 }
 
-StatusOr<InsertResult> RecognitionPipeline::Teach(LearnedMemory& memory,
-                                                  const std::string& category,
-                                                  std::span<const CloudSource> views,
-                                                  const std::string& request_id,
-                                                  const Caller& caller, std::size_t camera_views,
-                                                  std::span<const std::string> view_ids) {
+StatusOr<InsertResult> RecognitionPipeline::Teach(
+    LearnedMemory& memory, const std::string& category, std::span<const CloudSource> views,
+    const std::string& request_id, const Caller& caller, std::size_t camera_views,
+    std::span<const std::string> view_ids, const std::string& track_id) {
+  return StoreSources(memory, category, ViewSource::kTeach, views, request_id, caller, camera_views,
+                      view_ids, track_id);
+}
+
+StatusOr<InsertResult> RecognitionPipeline::StoreSources(
+    LearnedMemory& memory, const std::string& category, ViewSource source,
+    std::span<const CloudSource> views, const std::string& request_id, const Caller& caller,
+    std::size_t camera_views, std::span<const std::string> view_ids, const std::string& track_id) {
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
   if (camera_views > kMaxCameraViews) {
     return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
                            std::to_string(kMaxCameraViews));
   }
   ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
-  if (views.empty() && view_ids.empty()) {
-    return InvalidArgument("views and view_ids are empty; send at least one view");
+  if (views.empty() && view_ids.empty() && track_id.empty()) {
+    return InvalidArgument("views, view_ids and track_id are empty; send at least one view");
   }
-  if (views.size() + view_ids.size() > config_.max_views_per_request) {
-    return InvalidArgument("too many views (" + std::to_string(views.size() + view_ids.size()) +
-                           "); at most " + std::to_string(config_.max_views_per_request) +
+  std::vector<CloudSource> track_views;
+  if (!track_id.empty()) {
+    ORTHONET_ASSIGN_OR_RETURN(track_views, KeyViewsOf(track_id));
+  }
+  const std::size_t asked = views.size() + view_ids.size() + track_views.size();
+  if (asked > config_.max_views_per_request) {
+    return InvalidArgument("too many views (" + std::to_string(asked) + "); at most " +
+                           std::to_string(config_.max_views_per_request) +
                            " per Teach, split them over several calls");
   }
   // Every view is checked before any is encoded, and all are encoded in one batch (one CNN
@@ -249,6 +335,7 @@ StatusOr<InsertResult> RecognitionPipeline::Teach(LearnedMemory& memory,
       return CloudOfView(recent->xyz, recent->rgb, recent->frame_id);
     });
   }
+  sources.insert(sources.end(), track_views.begin(), track_views.end());
   ORTHONET_RETURN_IF_ERROR(RoomInQueue(sources.size() * (1 + camera_views) * FrameCount(frames)));
   BatchingEncoder::Arrival arrival(queue_);
   std::vector<PreparedObject> objects;
@@ -256,9 +343,11 @@ StatusOr<InsertResult> RecognitionPipeline::Teach(LearnedMemory& memory,
   for (std::size_t i = 0; i < sources.size(); ++i) {
     StatusOr<PreparedObject> object = Prepare(sources[i]);
     if (!object.ok()) {
-      const std::string which = i < views.size()
-                                    ? "views[" + std::to_string(i) + "]"
-                                    : "view_ids[" + std::to_string(i - views.size()) + "]";
+      const std::size_t recent = views.size() + view_ids.size();
+      const std::string which =
+          i < views.size() ? "views[" + std::to_string(i) + "]"
+          : i < recent     ? "view_ids[" + std::to_string(i - views.size()) + "]"
+                           : "track " + track_id + " key view " + std::to_string(i - recent);
       return Status(object.status().code(),
                     which + ": " + object.status().message() + " (nothing was stored)");
     }
@@ -288,12 +377,20 @@ StatusOr<InsertResult> RecognitionPipeline::Teach(LearnedMemory& memory,
   for (std::size_t i = 0; i < objects.size(); ++i) {
     stored.push_back(std::move(*MakeView(objects[i], std::move(descriptors[i]))));
   }
-  return Store(memory, category, ViewSource::kTeach, std::move(stored), request_id, caller);
+  return Store(memory, category, source, std::move(stored), request_id, caller);
 }
 
 StatusOr<InsertResult> RecognitionPipeline::Correct(
     LearnedMemory& memory, const std::string& category, const std::string& view_id,
-    const CloudSource* cloud, const std::string& request_id, const Caller& caller) {
+    const CloudSource* cloud, const std::string& request_id, const Caller& caller,
+    const std::string& track_id) {
+  if (!track_id.empty()) {
+    if (!view_id.empty() || cloud) {
+      return InvalidArgument("give one of view_id, cloud and track_id");
+    }
+    return StoreSources(memory, category, ViewSource::kCorrect, {}, request_id, caller, 0, {},
+                        track_id);
+  }
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
   ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
   const StoredFrames frames = memory.frames();
@@ -306,7 +403,8 @@ StatusOr<InsertResult> RecognitionPipeline::Correct(
           std::to_string(config_.recent_views_ttl_seconds) + " s); resend the object in cloud");
     }
   } else if (!cloud) {
-    return InvalidArgument("give the view_id of a recent Recognize or the object's cloud");
+    return InvalidArgument(
+        "give the view_id of a recent Recognize, the object's cloud or a track_id");
   }
   std::vector<NewView> views;
   if (recent && frames == StoredFrames::kObject) {

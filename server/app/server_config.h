@@ -16,6 +16,7 @@
 #include "orthonet/core/memory/distance.h"
 #include "orthonet/core/memory/instance_memory.h"
 #include "orthonet/core/memory/open_set.h"
+#include "orthonet/core/memory/track_fusion.h"
 #include "orthonet/core/memory/vote_rule.h"
 #include "orthonet/core/scenes/scene_segmentation.h"
 #include "orthonet/core/status.h"
@@ -103,6 +104,20 @@ struct ServerConfig {
   std::uint32_t cnn_queue_objects = 256;
   std::uint32_t recent_views = 4096;
   std::uint32_t recent_views_ttl_seconds = 900;
+  // Tracks (RecognizeRequest.track_id, app/track_store.h): their bounds, how a track's views
+  // answer together, and how many key views a Teach or Correct by track stores.
+  std::uint32_t track_max = 1024;
+  std::uint32_t track_views = 32;
+  std::uint32_t track_ttl_seconds = 60;
+  std::uint32_t track_memory_mb = 256;
+  TrackFusion track_fusion = TrackFusion::kMeanScore;
+  std::uint32_t track_key_views = 8;
+  // Camera streams of RecognizeScene (app/scene_streams.h): how many are followed, how many
+  // frames an object may go unseen and keep its track_id, and how far (x its box diagonal) its
+  // box may move between frames.
+  std::uint32_t stream_max = 64;
+  std::uint32_t stream_missed_frames = 5;
+  float stream_gate = 0.5f;
   // How often to look for commits of other processes sharing the database file (0 = never).
   std::uint32_t sync_interval_ms = 100;
   // On SIGTERM/SIGINT, how long the calls already running may take to finish before they are

@@ -229,6 +229,53 @@ const std::vector<Option>& Options() {
             "recent_views_ttl_seconds", "how long a recent view stays available to Correct",
             [](ServerConfig& c) -> std::uint32_t& { return c.recent_views_ttl_seconds; }),
         K::Number<std::uint32_t>(
+            "track_max",
+            "most tracks (RecognizeRequest.track_id) held at once; beyond it the least recently "
+            "seen is forgotten",
+            [](ServerConfig& c) -> std::uint32_t& { return c.track_max; }, 1u),
+        K::Number<std::uint32_t>(
+            "track_views",
+            "most views a track holds and answers from; beyond it its oldest view is dropped",
+            [](ServerConfig& c) -> std::uint32_t& { return c.track_views; }, 1u, 1024u),
+        K::Number<std::uint32_t>(
+            "track_ttl_seconds", "how long a track not seen again is kept",
+            [](ServerConfig& c) -> std::uint32_t& { return c.track_ttl_seconds; }, 1u),
+        K::Number<std::uint32_t>(
+            "track_memory_mb",
+            "RAM all tracks may hold together, MiB (views' clouds, colours, descriptors); beyond "
+            "it the least recently seen tracks are forgotten",
+            [](ServerConfig& c) -> std::uint32_t& { return c.track_memory_mb; }, 1u),
+        K::Enum<TrackFusion>(
+            "track_fusion",
+            "how a track's views answer together: mean (every category's score averaged over the "
+            "views), vote (each view's answer is a vote), ratio (each view's scores over its best, "
+            "averaged), novelty (each view's novelty for every category, averaged) or best (each "
+            "category's best score over the views)",
+            [](ServerConfig& c) -> TrackFusion& { return c.track_fusion; },
+            "mean, vote, ratio, novelty or best",
+            OrSay<TrackFusion>("track_fusion", "mean, vote, ratio, novelty or best",
+                               [](const std::string& t) { return ParseTrackFusion(t); }),
+            [](TrackFusion f) { return std::string(TrackFusionName(f)); }),
+        K::Number<std::uint32_t>(
+            "track_key_views",
+            "most views a Teach or Correct by track_id stores: the track's key views, picked to "
+            "cover how different its views are",
+            [](ServerConfig& c) -> std::uint32_t& { return c.track_key_views; }, 1u, 64u),
+        K::Number<std::uint32_t>(
+            "stream_max",
+            "most camera streams (RecognizeSceneRequest.stream_id) followed at once; beyond it "
+            "the least recently seen is let go",
+            [](ServerConfig& c) -> std::uint32_t& { return c.stream_max; }, 1u),
+        K::Number<std::uint32_t>(
+            "stream_missed_frames",
+            "frames of its stream an object may go unseen (occluded) and keep its track_id",
+            [](ServerConfig& c) -> std::uint32_t& { return c.stream_missed_frames; }),
+        K::Number<float>(
+            "stream_gate",
+            "farthest an object's box centre may move between frames of its stream and keep its "
+            "track_id, in its box diagonals (in the fixed frame of world_from_camera)",
+            [](ServerConfig& c) -> float& { return c.stream_gate; }, 0.01f, 10.0f),
+        K::Number<std::uint32_t>(
             "sync_interval_ms",
             "how often to look at the memory's change log for what other processes sharing it "
             "committed, in ms (0 = never); a PostgreSQL memory also wakes every daemon at once on "

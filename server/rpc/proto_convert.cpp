@@ -228,6 +228,20 @@ grpc::Status ToGrpc(const Status& s) {
   return s.ok() ? grpc::Status::OK : grpc::Status(ToGrpc(s.code()), s.message());
 }
 
+namespace {
+
+void FillCandidates(const std::vector<Neighbour>& candidates,
+                    google::protobuf::RepeatedPtrField<v1::Candidate>* out) {
+  for (const Neighbour& n : candidates) {
+    v1::Candidate* cand = out->Add();
+    cand->set_category(n.category);
+    cand->set_distance(n.distance);
+    cand->set_nearest_view(n.view_id);
+  }
+}
+
+}  // namespace
+
 void FillRecognition(const ObjectAnswer& r, v1::RecognizeResponse* resp) {
   const Classification& c = r.classification;
   resp->set_category(c.category);
@@ -235,16 +249,23 @@ void FillRecognition(const ObjectAnswer& r, v1::RecognizeResponse* resp) {
   resp->set_distance(c.distance);
   resp->set_confidence(c.confidence);
   resp->set_novelty(c.novelty);
-  for (const Neighbour& n : c.candidates) {
-    v1::Candidate* cand = resp->add_candidates();
-    cand->set_category(n.category);
-    cand->set_distance(n.distance);
-    cand->set_nearest_view(n.view_id);
-  }
+  FillCandidates(c.candidates, resp->mutable_candidates());
   FillPose(r.frame, r.frame_id, resp->mutable_pose());
   resp->set_view_id(r.view_id);
   resp->set_decided_by(r.head_decided ? v1::DECIDER_HEAD : v1::DECIDER_MEMORY);
   resp->set_head_probability(r.head_probability);
+  if (r.track) {
+    const Classification& f = r.track->classification;
+    v1::TrackAnswer* t = resp->mutable_track();
+    t->set_track_id(r.track->track_id);
+    t->set_category(f.category);
+    t->set_known(f.known);
+    t->set_confidence(f.confidence);
+    t->set_novelty(f.novelty);
+    FillCandidates(f.candidates, t->mutable_candidates());
+    t->set_views(static_cast<std::uint32_t>(r.track->views));
+    t->set_restarted(r.track->restarted);
+  }
 }
 
 void FillScene(const SceneAnswer& r, bool return_indices, v1::RecognizeSceneResponse* resp) {
@@ -257,6 +278,7 @@ void FillScene(const SceneAnswer& r, bool return_indices, v1::RecognizeSceneResp
     FillRecognition(o.recognized, out->mutable_recognition());
     out->set_points(static_cast<std::uint32_t>(o.indices.size()));
     if (return_indices) out->mutable_indices()->Add(o.indices.begin(), o.indices.end());
+    if (o.recognized.track) out->set_track_id(o.recognized.track->track_id);
   }
   resp->set_diagnosis(s.diagnosis);
   resp->set_memory_version(r.memory_version);
@@ -334,6 +356,36 @@ ClassifierTrainingRequest TrainingRequestFromProto(const v1::TrainClassifierRequ
   return out;
 }
 
+StatusOr<SceneTracking> SceneTrackingFromProto(const v1::RecognizeSceneRequest& req) {
+  SceneTracking out;
+  out.stream_id = req.stream_id();
+  if (out.stream_id.size() > 100) {
+    return InvalidArgument("stream_id must be at most 100 characters (it has " +
+                           std::to_string(out.stream_id.size()) + ")");
+  }
+  if (Status s = ValidateTrackId(out.stream_id); !s.ok()) {
+    return InvalidArgument("stream_id may hold letters, digits and \"_-.:/\" only; '" +
+                           out.stream_id + "' does not");
+  }
+  if (!req.has_world_from_camera()) return out;
+  const v1::Vector3& t = req.world_from_camera().translation();
+  const v1::Quaternion& q = req.world_from_camera().rotation();
+  const Eigen::Vector3d translation(t.x(), t.y(), t.z());
+  Eigen::Quaterniond rotation(q.w(), q.x(), q.y(), q.z());
+  if (!translation.allFinite() || !rotation.coeffs().allFinite()) {
+    return InvalidArgument("world_from_camera has a NaN or infinite value");
+  }
+  const double norm = rotation.norm();
+  if (std::abs(norm - 1.0) > 0.01) {
+    return InvalidArgument(
+        "world_from_camera.rotation must be a unit quaternion (x, y, z, w), "
+        "its norm is " +
+        std::to_string(norm) + "; an unset rotation is not the identity: send w = 1");
+  }
+  out.world_from_camera = Eigen::Translation3d(translation) * rotation.normalized();
+  return out;
+}
+
 void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp) {
   const ServerConfig& config = in.config;
   const LearnedMemory& memory = in.memory;
@@ -370,6 +422,18 @@ void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp
   resp->set_memory_version(memory.version());
   resp->set_database_backend(in.store.backend);
   resp->set_store_problem(in.store_problem);
+  const TrackLimits& tracks = in.recognition.track_limits();
+  resp->set_track_max(static_cast<std::uint32_t>(tracks.max_tracks));
+  resp->set_track_views(static_cast<std::uint32_t>(tracks.views_per_track));
+  resp->set_track_ttl_seconds(static_cast<std::uint32_t>(tracks.ttl.count()));
+  resp->set_track_memory_bytes(tracks.max_bytes);
+  resp->set_track_key_views(config.track_key_views);
+  const TrackUsage held = in.recognition.track_usage();
+  resp->set_tracks_held(static_cast<std::uint32_t>(held.tracks));
+  resp->set_track_views_held(held.views);
+  resp->set_track_bytes_held(held.bytes);
+  resp->set_tracks_evicted(held.evicted);
+  resp->set_tracks_expired(held.expired);
 }
 
 void FillStats(const RpcStats& stats, const LearnedMemory* memory, std::uint64_t database_bytes,

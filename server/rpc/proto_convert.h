@@ -67,6 +67,10 @@ struct MemoryInfoSources {
   const std::string& backup_dir;
   std::string store_problem;
 };
+// A RecognizeScene request's stream and camera pose (INVALID_ARGUMENT for a bad stream_id, a
+// NaN or a rotation that is not a unit quaternion). Call only with a stream_id.
+StatusOr<SceneTracking> SceneTrackingFromProto(const v1::RecognizeSceneRequest& req);
+
 void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp);
 // GetStats: the RPCs' figures, the memory's size (when loaded) and the CNN queue's counters.
 void FillStats(const RpcStats& stats, const LearnedMemory* memory, std::uint64_t database_bytes,

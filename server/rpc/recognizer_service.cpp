@@ -133,14 +133,18 @@ grpc::Status RecognizerServiceImpl::Recognize(grpc::ServerContext* ctx,
     }
     const CloudSource cloud = [&] { return CloudFromProto(req->cloud()); };
     StatusOr<ObjectAnswer> r =
-        recognition_.Recognize(*call.memory, cloud, req->top_k(), CallerOf(ctx));
+        recognition_.Recognize(*call.memory, cloud, req->top_k(), CallerOf(ctx), req->track_id());
     if (!r.ok()) return ToGrpc(r.status());
     FillRecognition(*r, resp);
     resp->set_memory_version(r->memory_version);
     const Classification& c = r->classification;
-    call.detail = "category=" + c.category + " distance=" + std::to_string(c.distance) +
-                  " points=" + std::to_string(r->points) +
-                  (r->points_used != r->points ? " cleaned=" + std::to_string(r->points_used) : "");
+    call.detail =
+        "category=" + c.category + " distance=" + std::to_string(c.distance) +
+        " points=" + std::to_string(r->points) +
+        (r->points_used != r->points ? " cleaned=" + std::to_string(r->points_used) : "") +
+        (r->track ? " track=" + r->track->track_id + ":" + r->track->classification.category + "/" +
+                        std::to_string(r->track->views)
+                  : "");
     return grpc::Status::OK;
   });
 }
@@ -155,14 +159,26 @@ grpc::Status RecognizerServiceImpl::RecognizeScene(grpc::ServerContext* ctx,
     if (grpc::Status s = AwaitVersion(*call.memory, req->min_memory_version(), ctx); !s.ok()) {
       return s;
     }
+    std::optional<SceneTracking> tracking;
+    if (!req->stream_id().empty() || req->has_world_from_camera()) {
+      if (req->stream_id().empty()) {
+        return {grpc::StatusCode::INVALID_ARGUMENT,
+                "world_from_camera needs a stream_id (the stream whose objects it follows)"};
+      }
+      StatusOr<SceneTracking> t = SceneTrackingFromProto(*req);
+      if (!t.ok()) return ToGrpc(t.status());
+      tracking = std::move(*t);
+    }
     const CloudSource cloud = [&] { return CloudFromProto(req->cloud(), /*organized=*/true); };
-    StatusOr<SceneAnswer> r = recognition_.RecognizeScene(*call.memory, cloud, *options,
-                                                          req->options().top_k(), CallerOf(ctx));
+    StatusOr<SceneAnswer> r =
+        recognition_.RecognizeScene(*call.memory, cloud, *options, req->options().top_k(),
+                                    CallerOf(ctx), tracking ? &*tracking : nullptr);
     if (!r.ok()) return ToGrpc(r.status());
     FillScene(*r, req->options().return_indices(), resp);
     std::string labels;
     for (const SceneAnswer::Object& o : r->objects) {
-      labels += (labels.empty() ? "" : ",") + o.recognized.classification.category;
+      labels += (labels.empty() ? "" : ",") + o.recognized.classification.category +
+                (o.recognized.track ? "@" + o.recognized.track->track_id : "");
     }
     call.detail = "objects=" + std::to_string(r->objects.size()) + " [" + labels +
                   "] points=" + std::to_string(r->scene_points);
@@ -181,7 +197,7 @@ grpc::Status RecognizerServiceImpl::Teach(grpc::ServerContext* ctx, const v1::Te
     const std::vector<std::string> view_ids(req->view_ids().begin(), req->view_ids().end());
     StatusOr<InsertResult> r =
         recognition_.Teach(*call.memory, req->category(), views, req->request_id(), CallerOf(ctx),
-                           req->camera_views(), view_ids);
+                           req->camera_views(), view_ids, req->track_id());
     if (!r.ok()) return ToGrpc(r.status());
     FillStored(*r, resp);
     call.detail = StoredDetail(*r, req->request_id());
@@ -195,9 +211,9 @@ grpc::Status RecognizerServiceImpl::Correct(grpc::ServerContext* ctx, const v1::
     const bool has_cloud =
         req->has_cloud() && (req->cloud().xyz_size() > 0 || !req->cloud().pcd().empty());
     const CloudSource cloud = [&] { return CloudFromProto(req->cloud()); };
-    StatusOr<InsertResult> r =
-        recognition_.Correct(*call.memory, req->category(), req->view_id(),
-                             has_cloud ? &cloud : nullptr, req->request_id(), CallerOf(ctx));
+    StatusOr<InsertResult> r = recognition_.Correct(*call.memory, req->category(), req->view_id(),
+                                                    has_cloud ? &cloud : nullptr, req->request_id(),
+                                                    CallerOf(ctx), req->track_id());
     if (!r.ok()) return ToGrpc(r.status());
     FillStored(*r, resp);
     call.detail = StoredDetail(*r, req->request_id());

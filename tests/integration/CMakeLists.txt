@@ -7,6 +7,9 @@ orthonet_daemon_test(orthonet_operations_tests operations_test.cpp orthonet_clie
 orthonet_daemon_test(orthonet_sensor_input_tests sensor_input_test.cpp orthonet_client orthonet_evaluation)
 # Whole frames: real mOSD scenes, depth images, teaching a scene's object by view_id, bad scenes.
 orthonet_daemon_test(orthonet_scene_tests scene_test.cpp orthonet_client orthonet_evaluation)
+# Tracks: views of one object answering together, Teach by track, a restart, a moving camera's
+# scene objects keeping their ids, bad poses.
+orthonet_daemon_test(orthonet_tracks_tests tracks_test.cpp orthonet_client orthonet_daemon_agent)
 # The trained classifier head: training, deciding, edits, restarts, --reencode, bad requests.
 # Under ASan, LeakSanitizer's exit-time tracer crashes ("Tracer caught signal 11") on a bogus
 # dynamic-TLS range in a daemon that dlopen'ed the libtorch module and also links libpq's

@@ -13,6 +13,7 @@
 #include "orthonet/core/encoders/encoder_factory.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/visible_points.h"
+#include "pipeline_fixture.h"
 #include "shared_data.h"
 #include "test_dir.h"
 
@@ -31,29 +32,9 @@ CloudSource FromFile(const std::string& relative, int* decodes = nullptr) {
   };
 }
 
-class RecognitionTest : public ::testing::Test {
+class RecognitionTest : public testing::PipelineFixture {
  protected:
-  void SetUp() override {
-    dir_ = testing::FreshTestDir("orthonet_recognition_test");
-    config_.encoder.kind = "good";
-    encoder_ = std::move(MakeEncoder(config_.encoder)).value();
-    store_ = std::move(OpenMemoryStore((dir_ / "memory.db").string())).value();
-    memory_ =
-        std::move(LearnedMemory::Load(*store_, *encoder_, StoredFrames::kObject, config_.cleanup,
-                                      config_.frame, DistanceKind::kChiSquared))
-            .value();
-    recognition_ = std::make_unique<RecognitionPipeline>(config_, *encoder_, nullptr);
-  }
-
-  std::uint64_t StoredViews() const { return *store_->CountViews(); }
-
-  fs::path dir_;
-  ServerConfig config_;
-  std::unique_ptr<Encoder> encoder_;
-  std::unique_ptr<MemoryStore> store_;
-  std::unique_ptr<LearnedMemory> memory_;
-  std::unique_ptr<RecognitionPipeline> recognition_;
-  Caller caller_{.client = "test"};
+  RecognitionTest() : PipelineFixture("orthonet_recognition_test") {}
 };
 
 TEST_F(RecognitionTest, ATaughtObjectIsRecognizedAndItsViewIsOnDisk) {

@@ -14,8 +14,9 @@ target_link_libraries(orthonet_evaluation PUBLIC orthonet_core orthonet_classifi
 target_include_directories(orthonet_evaluation SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_evaluation PRIVATE ${PCL_DEFINITIONS})
 
-# The open-ended agent that is a live orthonetd, through the client library.
-add_library(orthonet_daemon_agent daemon_agent.cpp)
+# What the evaluation sends a live orthonetd, through the client library: the open-ended agent,
+# and the frames of a moving camera (moving_camera.cpp, also for the tracks tests).
+add_library(orthonet_daemon_agent daemon_agent.cpp moving_camera.cpp)
 target_include_directories(orthonet_daemon_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)

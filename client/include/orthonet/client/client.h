@@ -46,6 +46,17 @@ class Client {
   Reply<v1::RecognizeResponse> Recognize(const v1::PointCloud& cloud, std::uint32_t top_k = 0);
   // With every field of the request (min_memory_version: read another daemon's write).
   Reply<v1::RecognizeResponse> Recognize(const v1::RecognizeRequest& request);
+  // A view of the object the client tracks as `track_id`: the response's `track` answers from
+  // every view of that track so far (RecognizeRequest.track_id).
+  Reply<v1::RecognizeResponse> RecognizeInTrack(const v1::PointCloud& cloud,
+                                                const std::string& track_id,
+                                                std::uint32_t top_k = 0);
+  // Teach a track's key views (TeachRequest.track_id): a turntable sequence in one call.
+  Reply<v1::TeachResponse> TeachTrack(const std::string& category, const std::string& track_id,
+                                      const std::string& request_id = "");
+  // Correct a track: its key views are stored under `category`.
+  Reply<v1::CorrectResponse> CorrectTrack(const std::string& track_id, const std::string& category,
+                                          const std::string& request_id = "");
   // camera_views: TeachRequest.camera_views (for complete models).
   Reply<v1::TeachResponse> Teach(const std::string& category,
                                  const std::vector<v1::PointCloud>& views,
@@ -54,6 +65,9 @@ class Client {
   // Every object on the table in a whole frame, each recognized (see RecognizeScene).
   Reply<v1::RecognizeSceneResponse> RecognizeScene(const v1::PointCloud& scene,
                                                    const v1::SceneOptions& options = {});
+  // With every field of the request: stream_id and world_from_camera follow the objects of a
+  // camera stream from frame to frame (SceneObject.track_id, each object's track answer).
+  Reply<v1::RecognizeSceneResponse> RecognizeScene(const v1::RecognizeSceneRequest& request);
   // Teach views of recent Recognize / RecognizeScene answers by their view_ids (no cloud resent).
   Reply<v1::TeachResponse> TeachViews(const std::string& category,
                                       const std::vector<std::string>& view_ids,
