@@ -35,13 +35,18 @@ usage:
                                    (teach a dataset: columns path, category, split; progress bar)
   orthonet [global options] teach --category NAME --scene FILE.pcd --object N
                                    (the N-th object `scene FILE.pcd` lists)
+  orthonet [global options] teach --category NAME --track ID
+                                   (the key views of a track that recognize --track built)
   orthonet [global options] recognize [--top-k N] FILE.pcd
+  orthonet [global options] recognize --track ID [--top-k N] FILE.pcd [...]
+                                   (the files are views of one object, sent in order as the
+                                   track ID: each view's answer and the track's so far)
   orthonet [global options] scene [--image OUT.png] [--max-objects N] [--top-k N]
                                    [--roi XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX] FILE.pcd
                                    (every object on the table in a whole frame, one line each;
                                    --image draws them over the camera's view; --roi: only the
                                    points in that box of the cloud's frame)
-  orthonet [global options] correct --category NAME (--view-id ID | FILE.pcd)
+  orthonet [global options] correct --category NAME (--view-id ID | --track ID | FILE.pcd)
   orthonet [global options] categories
   orthonet [global options] info
   orthonet [global options] category --category NAME      (its views, with ids)
@@ -80,7 +85,7 @@ struct Args {
       std::getenv("ORTHONET_TARGET") ? std::getenv("ORTHONET_TARGET") : "127.0.0.1:50051";
   double timeout = 30;
   bool json = false;
-  std::string request_id, client, category, new_name, view_id, command, tls_ca;
+  std::string request_id, client, category, new_name, view_id, command, tls_ca, track;
   std::string token = std::getenv("ORTHONET_TOKEN") ? std::getenv("ORTHONET_TOKEN") : "";
   std::uint32_t top_k = 0;
   std::uint32_t camera_views = 0;
@@ -182,12 +187,12 @@ int main(int argc, char** argv) {
     } else if (arg == "--background") {
       a.background = true;
     } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
-               arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--top-k" ||
-               arg == "--new-name" || arg == "--token" || arg == "--tls-ca" || arg == "--split" ||
-               arg == "--batch" || arg == "--limit-per-class" || arg == "--camera-views" ||
-               arg == "--scene" || arg == "--object" || arg == "--image" ||
-               arg == "--max-objects" || arg == "--roi" || arg == "--epochs" || arg == "--hidden" ||
-               arg == "--seed" || arg == "--frames" || arg == "--up") {
+               arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--track" ||
+               arg == "--top-k" || arg == "--new-name" || arg == "--token" || arg == "--tls-ca" ||
+               arg == "--split" || arg == "--batch" || arg == "--limit-per-class" ||
+               arg == "--camera-views" || arg == "--scene" || arg == "--object" ||
+               arg == "--image" || arg == "--max-objects" || arg == "--roi" || arg == "--epochs" ||
+               arg == "--hidden" || arg == "--seed" || arg == "--frames" || arg == "--up") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       // A number flag's value, whole and >= 0.
@@ -203,6 +208,7 @@ int main(int argc, char** argv) {
       if (arg == "--client") a.client = v;
       if (arg == "--category") a.category = v;
       if (arg == "--view-id") a.view_id = v;
+      if (arg == "--track") a.track = v;
       if (arg == "--new-name") a.new_name = v;
       if (arg == "--token") a.token = v;
       if (arg == "--tls-ca") a.tls_ca = v;
@@ -317,6 +323,32 @@ int main(int argc, char** argv) {
       }
       if (!a.image.empty()) std::cout << "picture written to " << a.image << "\n";
     }
+  } else if (a.command == "teach" && !a.track.empty()) {
+    if (a.category.empty()) return Usage("teach needs --category");
+    if (!a.files.empty()) return Usage("teach --track takes no files (the track holds the views)");
+    auto r = client.TeachTrack(a.category, a.track, a.request_id);
+    if (!r.ok()) return Fail(r.status);
+    a.json ? PrintJson(r.response) : PrintStored(r.response);
+  } else if (a.command == "recognize" && !a.track.empty()) {
+    if (a.files.empty()) return Usage("recognize --track needs at least one PCD file");
+    for (std::size_t i = 0; i < a.files.size(); ++i) {
+      orthonet::v1::PointCloud cloud;
+      if (!LoadFile(a.files[i], a, &cloud)) return 2;
+      auto r = client.RecognizeInTrack(cloud, a.track, a.top_k);
+      if (!r.ok()) return Fail(r.status);
+      const auto& x = r.response;
+      if (a.json) {
+        PrintJson(x);
+        continue;
+      }
+      const auto& t = x.track();
+      std::cout << a.files[i] << ": " << x.category() << (x.known() ? "" : " (?)")
+                << "  confidence " << std::setprecision(2) << std::fixed << x.confidence()
+                << "   track " << t.track_id() << " (" << t.views() << " views): " << t.category()
+                << (t.known() ? "" : " (not close to anything taught)") << "  confidence "
+                << t.confidence() << (t.restarted() ? "  (expired before: restarted)" : "") << "\n"
+                << std::defaultfloat << std::setprecision(6);
+    }
   } else if (a.command == "teach") {
     if (a.category.empty()) return Usage("teach needs --category");
     a.files = orthonet::cli::ExpandPcdPaths(a.files);
@@ -353,7 +385,12 @@ int main(int argc, char** argv) {
   } else if (a.command == "correct") {
     if (a.category.empty()) return Usage("correct needs --category");
     orthonet::Reply<orthonet::v1::CorrectResponse> r;
-    if (!a.view_id.empty()) {
+    if (!a.track.empty()) {
+      if (!a.view_id.empty() || !a.files.empty()) {
+        return Usage("correct takes one of --view-id, --track and a PCD file");
+      }
+      r = client.CorrectTrack(a.track, a.category, a.request_id);
+    } else if (!a.view_id.empty()) {
       r = client.CorrectView(a.view_id, a.category, a.request_id);
     } else if (a.files.size() == 1) {
       orthonet::v1::PointCloud cloud;

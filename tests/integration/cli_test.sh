@@ -55,6 +55,24 @@ status=0; o teach --category box --scene "$scene" --object 99 2>/dev/null || sta
 [ "$status" = 1 ] || fail "teach --object beyond the scene's objects should exit 1, got $status"
 o forget --category box >/dev/null
 
+# A track: three views of one object in one call, each answered with the track's answer so far;
+# then taught by the track (its key views) and corrected by it.
+m=$shared/datasets/modelnet10
+out=$(o recognize --track bed-1 "$m"/bed/test/bed_05{16,17,18}.pcd)
+echo "$out"
+[ "$(grep -c 'track bed-1 (' <<<"$out")" = 3 ] || fail "recognize --track prints a line per view: $out"
+grep -q "track bed-1 (3 views)" <<<"$out" || fail "the third view's track holds 3 views: $out"
+out=$(o teach --category bunk --track bed-1)
+grep -q "stored [1-3] view(s) in 'bunk' (new category)" <<<"$out" || fail "teach --track: $out"
+out=$(o correct --category cot --track bed-1)
+grep -q "in 'cot'" <<<"$out" || fail "correct --track: $out"
+status=0; o teach --category bunk --track never-seen 2>/dev/null || status=$?
+[ "$status" = 1 ] || fail "teach --track of an unknown track should exit 1, got $status"
+status=0; o correct --category cot --track bed-1 --view-id 123 2>/dev/null || status=$?
+[ "$status" = 2 ] || fail "correct with --track and --view-id should exit 2, got $status"
+o forget --category bunk >/dev/null
+o forget --category cot >/dev/null
+
 # The classifier head: trained (waiting, with progress), then it decides for what it knows.
 out=$(o train-classifier --epochs 100 --hidden 32 2>/dev/null)
 echo "$out"

@@ -167,6 +167,36 @@ class PythonClientTest(unittest.TestCase):
         self.assertEqual(e.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)
         self.assertIn("no support plane", e.exception.details())
 
+    def test_5b_tracks(self):
+        c = self.client
+        pcd = lambda name: orthonet.cloud_from_pcd_file(
+            os.path.join(SHARED, "datasets/modelnet10/bed/test", name))
+        for i, name in enumerate(["bed_0516.pcd", "bed_0517.pcd", "bed_0518.pcd"]):
+            r = c.recognize(pcd(name), track_id="py-bed")
+            self.assertEqual(r.track.track_id, "py-bed")
+            self.assertEqual(r.track.views, i + 1)
+        taught = c.teach("py-bunk", track_id="py-bed")
+        self.assertGreaterEqual(taught.stored_views, 1)
+        corrected = c.correct("py-cot", track_id="py-bed")
+        self.assertGreaterEqual(corrected.stored_views, 1)
+        scene = orthonet.cloud_from_pcd_file(os.path.join(SHARED, "datasets/mosd/learn/learn0.pcd"))
+        ids = None
+        for _ in range(2):
+            found = c.recognize_scene(scene, stream_id="py-cam",
+                                      world_from_camera=(0, 0, 0, 0, 0, 0, 1))
+            now = sorted(o.track_id for o in found.objects)
+            self.assertTrue(all(i.startswith("py-cam/") for i in now))
+            self.assertEqual(ids or now, now)
+            ids = now
+        with self.assertRaises(grpc.RpcError) as e:
+            c.teach("py-bunk", track_id="never-seen")
+        self.assertEqual(e.exception.code(), grpc.StatusCode.NOT_FOUND)
+        with self.assertRaises(grpc.RpcError) as e:
+            c.recognize_scene(scene, stream_id="py-cam", world_from_camera=(0, 0, 0, 0, 0, 0, 0))
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        c.forget_category("py-bunk")
+        c.forget_category("py-cot")
+
     def test_6_classifier_head(self):
         c = self.client
         categories = sorted(x.name for x in c.list_categories().categories)

@@ -118,33 +118,50 @@ class Client:
     def _call(self, method, request):
         return method(request, timeout=self.timeout, metadata=self._metadata)
 
-    def recognize(self, cloud, top_k=0, min_memory_version=0):
+    def recognize(self, cloud, top_k=0, min_memory_version=0, track_id=""):
         """min_memory_version: the memory_version a write returned (perhaps through another
-        daemon of the same memory); the answer waits until this daemon serves it."""
+        daemon of the same memory); the answer waits until this daemon serves it.
+        track_id: the object this view is of, as the caller tracks it; the response's `track`
+        answers from all of that track's views so far."""
         return self._call(self._stub.Recognize,
                           pb.RecognizeRequest(cloud=cloud, top_k=top_k,
-                                              min_memory_version=min_memory_version))
+                                              min_memory_version=min_memory_version,
+                                              track_id=track_id))
 
-    def recognize_scene(self, scene, **options):
+    def recognize_scene(self, scene, stream_id="", world_from_camera=None, **options):
         """Every object on the table in a whole frame, each recognized. options: the fields of
-        SceneOptions (max_objects, min_object_size, return_indices, top_k, ...)."""
-        return self._call(self._stub.RecognizeScene,
-                          pb.RecognizeSceneRequest(cloud=scene,
-                                                   options=pb.SceneOptions(**options)))
+        SceneOptions (max_objects, min_object_size, return_indices, top_k, ...).
+        stream_id: follow the objects of this camera stream from frame to frame (each object's
+        track_id and track answer); world_from_camera: the camera's pose then, a pb.Transform
+        or (tx, ty, tz, qx, qy, qz, qw)."""
+        request = pb.RecognizeSceneRequest(cloud=scene, options=pb.SceneOptions(**options),
+                                           stream_id=stream_id)
+        if world_from_camera is not None:
+            if not isinstance(world_from_camera, pb.Transform):
+                tx, ty, tz, qx, qy, qz, qw = world_from_camera
+                world_from_camera = pb.Transform(
+                    translation=pb.Vector3(x=tx, y=ty, z=tz),
+                    rotation=pb.Quaternion(x=qx, y=qy, z=qz, w=qw))
+            request.world_from_camera.CopyFrom(world_from_camera)
+        return self._call(self._stub.RecognizeScene, request)
 
-    def teach(self, category, views=(), request_id="", camera_views=0, view_ids=()):
+    def teach(self, category, views=(), request_id="", camera_views=0, view_ids=(),
+              track_id=""):
         """camera_views: also store each (complete) view as that many camera views of it.
-        view_ids: views of recent recognize / recognize_scene answers, taught without resending."""
+        view_ids: views of recent recognize / recognize_scene answers, taught without resending.
+        track_id: a track of recognize calls; its key views are taught."""
         return self._call(self._stub.Teach,
                           pb.TeachRequest(category=category, views=list(views),
                                           request_id=request_id, camera_views=camera_views,
-                                          view_ids=list(view_ids)))
+                                          view_ids=list(view_ids), track_id=track_id))
 
-    def correct(self, category, view_id="", cloud=None, request_id=""):
-        """Stores the view of a recent recognize (view_id) or a cloud under the right category."""
-        if not view_id and cloud is None:
-            raise ValueError("give the view_id of a recent recognize or the cloud")
-        request = pb.CorrectRequest(category=category, view_id=view_id, request_id=request_id)
+    def correct(self, category, view_id="", cloud=None, request_id="", track_id=""):
+        """Stores the view of a recent recognize (view_id), a cloud, or a track's key views
+        (track_id) under the right category."""
+        if not view_id and cloud is None and not track_id:
+            raise ValueError("give the view_id of a recent recognize, the cloud or a track_id")
+        request = pb.CorrectRequest(category=category, view_id=view_id, request_id=request_id,
+                                    track_id=track_id)
         if cloud is not None:
             request.cloud.CopyFrom(cloud)
         return self._call(self._stub.Correct, request)
