@@ -6,7 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)
 # tests. Core (and PCL's reader) only.
 add_library(orthonet_evaluation
   manifest.cpp offline_evaluation.cpp classifier_evaluation.cpp open_ended_protocol.cpp
-  memory_agent.cpp sensor_variants.cpp labelled_scene.cpp eval_flags.cpp)
+  memory_agent.cpp sensor_variants.cpp labelled_scene.cpp eval_flags.cpp auroc.cpp)
 target_include_directories(orthonet_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(orthonet_evaluation PUBLIC orthonet_core orthonet_classifier
   PRIVATE orthonet_warnings Threads::Threads ${PCL_LIBRARIES})
@@ -22,7 +22,8 @@ target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)
 
 add_executable(orthonet-eval main.cpp offline_command.cpp open_ended_command.cpp
-  sensor_command.cpp scenes_command.cpp rgbd_command.cpp)
+  sensor_command.cpp scenes_command.cpp rgbd_command.cpp tracks_command.cpp
+  scene_track_command.cpp)
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
   nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)

@@ -8,5 +8,7 @@ int OpenEndedCommand(int argc, char** argv);
 int SensorCommand(int argc, char** argv);
 int ScenesCommand(int argc, char** argv);
 int RgbdCommand(int argc, char** argv);
+int TracksCommand(int argc, char** argv);
+int SceneTrackCommand(int argc, char** argv);
 
 }  // namespace orthonet

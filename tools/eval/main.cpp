@@ -18,6 +18,12 @@ usage:
                                                        tabletop frames (mOSD)
   orthonet-eval rgbd --target HOST:PORT [options]    colour + depth crops through a live
                                                        orthonetd, split by instance
+  orthonet-eval tracks --target HOST:PORT --manifest FILE [options]
+                                                       tracks of partial views through a live
+                                                       orthonetd, closed and open set
+  orthonet-eval scene-track --target HOST:PORT [options]
+                                                       objects followed over a moving camera's
+                                                       frames (CLEAR-MOT counts)
   orthonet-eval MODE --help                            the options of a mode
 )";
 
@@ -30,6 +36,8 @@ int main(int argc, char** argv) {
   if (mode == "sensor") return orthonet::SensorCommand(argc, argv);
   if (mode == "scenes") return orthonet::ScenesCommand(argc, argv);
   if (mode == "rgbd") return orthonet::RgbdCommand(argc, argv);
+  if (mode == "tracks") return orthonet::TracksCommand(argc, argv);
+  if (mode == "scene-track") return orthonet::SceneTrackCommand(argc, argv);
   if (mode == "--help" || mode == "-h") {
     std::cout << kUsage;
     return 0;

@@ -41,12 +41,54 @@ options:
                            (default 0: every frame)
   --draws D                draws of the N frames per fold (default 5; 1 when N is 0)
   --no-colour              send the depth and mask only (no rgb)
+  --tracks L1,L2,...       also send the held-out frames as tracks (RecognizeRequest.track_id):
+                           each video's frames in turntable order, in runs of the largest L;
+                           reports the track's answer after L1, L2, ... frames
+  --teach-track K          teach per category one run of K consecutive frames of one video of a
+                           taught instance, as a track (Teach by track_id: its key views)
+                           instead of --per-category drawn frames
+  --teach-whole-track      with --teach-track: teach all K frames as views instead
+  --tracks-only            with --tracks: skip the pass that asks every frame on its own
   --json                   print the result as JSON
 )";
 
 struct Frame {
   std::string category, instance, stem;  // stem: path without the _crop.png
+  int video = 0, number = 0;             // the file name's last two numbers
 };
+
+// "<category>_<instance>_<video>_<frame>": the last two numbers.
+void ParseVideoAndNumber(Frame& f) {
+  const std::string name = std::filesystem::path(f.stem).filename().string();
+  const std::size_t last = name.rfind('_');
+  const std::size_t before = last == std::string::npos ? last : name.rfind('_', last - 1);
+  if (before == std::string::npos) return;
+  f.video = std::atoi(name.substr(before + 1, last - before - 1).c_str());
+  f.number = std::atoi(name.substr(last + 1).c_str());
+}
+
+// Consecutive runs (turntable order) of at most `length` frames of each video of the instances
+// `held_out` names.
+std::vector<std::vector<const Frame*>> Runs(const std::vector<Frame>& frames,
+                                            const std::map<std::string, std::string>& held_out,
+                                            std::size_t length) {
+  std::map<std::pair<std::string, int>, std::vector<const Frame*>> videos;
+  for (const Frame& f : frames) {
+    if (f.instance == held_out.at(f.category)) videos[{f.instance, f.video}].push_back(&f);
+  }
+  std::vector<std::vector<const Frame*>> runs;
+  for (auto& [key, v] : videos) {
+    (void)key;
+    std::sort(v.begin(), v.end(),
+              [](const Frame* a, const Frame* b) { return a->number < b->number; });
+    for (std::size_t begin = 0; begin < v.size(); begin += length) {
+      runs.emplace_back(
+          v.begin() + static_cast<std::ptrdiff_t>(begin),
+          v.begin() + static_cast<std::ptrdiff_t>(std::min(v.size(), begin + length)));
+    }
+  }
+  return runs;
+}
 
 std::vector<Frame> ListFrames(const std::filesystem::path& root) {
   std::vector<Frame> frames;
@@ -64,6 +106,7 @@ std::vector<Frame> ListFrames(const std::filesystem::path& root) {
         const std::string stem = f.path().string();
         frames.push_back({cat.path().filename().string(), inst.path().filename().string(),
                           stem.substr(0, stem.size() - suffix.size())});
+        ParseVideoAndNumber(frames.back());
       }
     }
   }
@@ -114,8 +157,9 @@ struct Tally {
 
 int RgbdCommand(int argc, char** argv) {
   std::string target, dataset = "../shared/datasets/wrgbd_dev/rgbd-dataset";
-  std::size_t per_category = 0, draws = 0;
-  bool colour = true, json = false;
+  std::size_t per_category = 0, draws = 0, teach_track = 0;
+  std::vector<std::size_t> track_lengths;
+  bool colour = true, json = false, teach_whole_track = false, tracks_only = false;
   auto usage = [](const std::string& e) {
     std::cerr << "orthonet-eval rgbd: " << e << "\n\n" << kUsage;
     return 2;
@@ -134,6 +178,23 @@ int RgbdCommand(int argc, char** argv) {
           return count(per_category);
         } else if (a == "--draws") {
           return count(draws);
+        } else if (a == "--tracks") {
+          std::stringstream in(value());
+          std::string item;
+          while (std::getline(in, item, ',')) {
+            std::size_t n = 0;
+            if (Status s = settings::ParseNumber(a, item, n); !s.ok() || n == 0) {
+              return usage("--tracks needs lengths >= 1, e.g. 1,3,5,10");
+            }
+            track_lengths.push_back(n);
+          }
+          std::sort(track_lengths.begin(), track_lengths.end());
+        } else if (a == "--teach-track") {
+          return count(teach_track);
+        } else if (a == "--tracks-only") {
+          tracks_only = true;
+        } else if (a == "--teach-whole-track") {
+          teach_whole_track = true;
         } else if (a == "--no-colour") {
           colour = false;
         } else if (a == "--json") {
@@ -148,7 +209,8 @@ int RgbdCommand(int argc, char** argv) {
       });
   if (done) return *done;
   if (target.empty()) return usage("--target is required");
-  if (draws == 0) draws = per_category == 0 ? 1 : 5;
+  if (draws == 0) draws = per_category == 0 && teach_track == 0 ? 1 : 5;
+  if (teach_track > 0 && per_category > 0) return usage("give --per-category or --teach-track");
 
   const std::vector<Frame> frames = ListFrames(dataset);
   std::map<std::string, std::set<std::string>> instances;
@@ -191,6 +253,12 @@ int RgbdCommand(int argc, char** argv) {
   }
   Tally total;
   std::vector<double> per_draw;
+  // Per track length: the track's answers after that many frames, and the last view's own.
+  struct TrackTally {
+    std::size_t asked = 0, right = 0, unknown = 0, view_right = 0;
+  };
+  std::map<std::size_t, TrackTally> by_length;
+  std::size_t stored_views = 0, teachings = 0;
   std::map<std::string, Tally> per_instance;
   for (std::size_t fi = 0; fi < folds.size(); ++fi) {
     for (std::size_t draw = 0; draw < draws; ++draw) {
@@ -203,7 +271,40 @@ int RgbdCommand(int argc, char** argv) {
         for (const Frame& f : frames) {
           if (f.category == category && f.instance != folds[fi].at(category)) taught.push_back(&f);
         }
-        if (per_category > 0 && per_category < taught.size()) {
+        if (teach_track > 0) {
+          // One run of consecutive frames of one video of one taught instance.
+          std::map<std::pair<std::string, int>, std::vector<const Frame*>> videos;
+          for (const Frame* f : taught) videos[{f->instance, f->video}].push_back(f);
+          auto v = videos.begin();
+          std::advance(v, std::uniform_int_distribution<std::size_t>(0, videos.size() - 1)(rng));
+          std::vector<const Frame*>& run = v->second;
+          std::sort(run.begin(), run.end(),
+                    [](const Frame* a, const Frame* b) { return a->number < b->number; });
+          const std::size_t k = std::min(teach_track, run.size());
+          const std::size_t start =
+              std::uniform_int_distribution<std::size_t>(0, run.size() - k)(rng);
+          taught.assign(run.begin() + static_cast<std::ptrdiff_t>(start),
+                        run.begin() + static_cast<std::ptrdiff_t>(start + k));
+          if (!teach_whole_track) {
+            const std::string id =
+                "eval-teach-" + category + "-" + std::to_string(fi) + "-" + std::to_string(draw);
+            for (const Frame* f : taught) {
+              if (const auto r = client.RecognizeInTrack(clouds.at(f->stem), id); !r.ok()) {
+                std::cerr << "Recognize " << f->stem << ": " << r.status.error_message() << "\n";
+                return 1;
+              }
+            }
+            const auto r = client.TeachTrack(category, id);
+            if (!r.ok()) {
+              std::cerr << "Teach by track " << category << ": " << r.status.error_message()
+                        << "\n";
+              return 1;
+            }
+            stored_views += r.response.stored_views();
+            ++teachings;
+            continue;
+          }
+        } else if (per_category > 0 && per_category < taught.size()) {
           std::shuffle(taught.begin(), taught.end(), rng);
           taught.resize(per_category);
         }
@@ -218,9 +319,33 @@ int RgbdCommand(int argc, char** argv) {
             std::cerr << "Teach " << category << ": " << r.status.error_message() << "\n";
             return 1;
           }
+          stored_views += r.response.stored_views();
+        }
+        if (teach_track == 0 || teach_whole_track) ++teachings;
+      }
+      if (!track_lengths.empty()) {
+        for (const auto& run : Runs(frames, folds[fi], track_lengths.back())) {
+          const std::string id = "eval-" + std::to_string(fi) + "-" + std::to_string(draw) + "-" +
+                                 run.front()->stem.substr(run.front()->stem.rfind('/') + 1);
+          for (std::size_t n = 0; n < run.size(); ++n) {
+            const auto r = client.RecognizeInTrack(clouds.at(run[n]->stem), id);
+            const auto at = std::find(track_lengths.begin(), track_lengths.end(), n + 1);
+            if (at == track_lengths.end()) continue;
+            TrackTally& t = by_length[n + 1];
+            ++t.asked;
+            if (!r.ok()) continue;
+            const auto& track = r.response.track();
+            if (!track.known()) {
+              ++t.unknown;
+            } else if (track.category() == run[n]->category) {
+              ++t.right;
+            }
+            if (r.response.known() && r.response.category() == run[n]->category) ++t.view_right;
+          }
         }
       }
       for (const Frame& f : frames) {
+        if (tracks_only && !track_lengths.empty()) break;
         if (f.instance != folds[fi].at(f.category)) continue;
         const auto r = client.Recognize(clouds.at(f.stem));
         Tally& t = per_instance[f.instance];
@@ -261,6 +386,17 @@ int RgbdCommand(int argc, char** argv) {
     for (const auto& [name, t] : per_instance) {
       out["instances"][name] = {{"asked", t.asked}, {"right", t.right}, {"unknown", t.unknown}};
     }
+    out["teach_track"] = teach_track;
+    out["teach_whole_track"] = teach_whole_track;
+    out["stored_views_per_category"] = teachings ? double(stored_views) / double(teachings) : 0.0;
+    for (const auto& [n, t] : by_length) {
+      out["tracks"][std::to_string(n)] = {
+          {"asked", t.asked},
+          {"right", t.right},
+          {"unknown", t.unknown},
+          {"accuracy", t.asked ? double(t.right) / double(t.asked) : 0.0},
+          {"view_accuracy", t.asked ? double(t.view_right) / double(t.asked) : 0.0}};
+    }
     std::cout << out.dump(2) << "\n";
     return 0;
   }
@@ -273,6 +409,13 @@ int RgbdCommand(int argc, char** argv) {
   for (const auto& [name, t] : per_instance) {
     std::cout << "  " << name << ": " << t.right << "/" << t.asked << " right, " << t.unknown
               << " unknown\n";
+  }
+  std::cout << "stored views per category taught: "
+            << (teachings ? double(stored_views) / double(teachings) : 0.0) << "\n";
+  for (const auto& [n, t] : by_length) {
+    std::cout << "  track after " << n << " frame(s): " << t.right << "/" << t.asked << " right ("
+              << (t.asked ? double(t.right) / double(t.asked) : 0.0) << "), " << t.unknown
+              << " unknown; that frame alone " << t.view_right << "/" << t.asked << "\n";
   }
   return 0;
 }

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <string>
 
+#include "auroc.h"
 #include "eval_commands.h"
 #include "eval_flags.h"
 #include "manifest.h"
@@ -193,16 +194,6 @@ class CloudCache {
  private:
   std::map<std::string, PointCloud> clouds_;
 };
-
-// AUROC of `score` separating positives (higher) from negatives: the Mann-Whitney statistic.
-double Auroc(const std::vector<double>& positives, const std::vector<double>& negatives) {
-  if (positives.empty() || negatives.empty()) return -1;
-  double wins = 0;
-  for (double p : positives) {
-    for (double n : negatives) wins += p > n ? 1.0 : (p == n ? 0.5 : 0.0);
-  }
-  return wins / (static_cast<double>(positives.size()) * static_cast<double>(negatives.size()));
-}
 
 struct RowResult {
   std::string row;
