@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <limits>
+#include <thread>
 
 #include "daemon_fixture.h"
 #include "labelled_scene.h"
@@ -105,6 +106,23 @@ TEST_F(TracksTest, ATrackAnswersTogetherTeachesItsKeyViewsAndARestartForgetsOnly
   ASSERT_TRUE(restarted.ok());
   EXPECT_EQ(restarted.response.track().views(), 1u);
   EXPECT_EQ(client_->GetCategory("sofa").response.views_size(), 3);
+}
+
+TEST_F(TracksTest, ATrackPastItsTtlIsNotFoundSayingSoAndStartsAgain) {
+  Start({"--track-ttl-seconds", "1"});
+  ASSERT_TRUE(client_->Teach("chair", {Whole("chair/train/chair_0001.pcd")}).ok());
+  ASSERT_TRUE(client_->RecognizeInTrack(Whole("chair/train/chair_0002.pcd"), "short").ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const auto late = client_->TeachTrack("chair", "short");
+  EXPECT_EQ(late.status.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(late.status.error_message(), HasSubstr("expired"));
+  EXPECT_THAT(late.status.error_message(), HasSubstr("track_ttl_seconds (1 s)"));
+  EXPECT_EQ(client_->GetCategory("chair").response.views_size(), 1);
+  const auto again = client_->RecognizeInTrack(Whole("chair/train/chair_0002.pcd"), "short");
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again.response.track().restarted());
+  EXPECT_EQ(again.response.track().views(), 1u);
+  EXPECT_EQ(client_->GetMemoryInfo().response.tracks_expired(), 1u);
 }
 
 TEST_F(TracksTest, AMovingCamerasObjectsKeepTheirTrackIdsWhenItsPoseIsSent) {
