@@ -281,6 +281,26 @@ Classification LearnedMemory::Classify(std::span<const float> query, std::size_t
                          unknown_distance, neighbours, rule);
 }
 
+Classification LearnedMemory::ClassifyWithEvidence(std::span<const float> query, std::size_t top_k,
+                                                   float unknown_distance, std::size_t neighbours,
+                                                   VoteRule rule, ViewEvidence* evidence,
+                                                   std::uint64_t* version) const {
+  std::shared_lock lock(mu_);
+  if (version) *version = version_.load();
+  const OpenSetCalibration* calibration = calibration_ ? &*calibration_ : nullptr;
+  const std::size_t novelty = calibration ? calibration->neighbours() : neighbours;
+  evidence->categories = memory_.ScoreCategories(query, neighbours, novelty);
+  const bool local_mean = neighbours > 1 && rule == VoteRule::kLocalMean;
+  if ((local_mean || neighbours == 1) && memory_.index_lists() == 0) {
+    // The fused answer of this one view is ClassifyOpenSet's (track_fusion_test).
+    const ViewEvidence* one[] = {evidence};
+    TrackFusionOptions options;
+    options.rank_by_mean = local_mean;
+    return FuseTrack(one, calibration, top_k, unknown_distance, options);
+  }
+  return ClassifyOpenSet(memory_, calibration, query, top_k, unknown_distance, neighbours, rule);
+}
+
 Classification LearnedMemory::ClassifyTrack(std::span<TrackView> views, std::size_t top_k,
                                             float unknown_distance, std::size_t neighbours,
                                             const TrackFusionOptions& options,

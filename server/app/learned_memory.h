@@ -63,6 +63,12 @@ class LearnedMemory {
   Classification Classify(std::span<const float> query, std::size_t top_k, float unknown_distance,
                           std::size_t neighbours, VoteRule rule,
                           std::uint64_t* version = nullptr) const;
+  // Classify, and the query's evidence for a track (ScoreCategories, as ClassifyTrack takes it)
+  // on the same memory version. One scan gives both where the single answer is the fused answer
+  // of one view (the local mean or the nearest view decides, exact search); else two.
+  Classification ClassifyWithEvidence(std::span<const float> query, std::size_t top_k,
+                                      float unknown_distance, std::size_t neighbours, VoteRule rule,
+                                      ViewEvidence* evidence, std::uint64_t* version) const;
   // A track's answer (FuseTrack, with this memory's calibration; none when the open set is off)
   // on one memory version: the views whose evidence is of another version are scored again
   // first (InstanceMemory::ScoreCategories, ranked over `neighbours`, the novelty over the

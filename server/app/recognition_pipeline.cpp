@@ -117,11 +117,20 @@ StatusOr<std::vector<Descriptor>> RecognitionPipeline::EncodeToStore(
 
 ObjectAnswer RecognitionPipeline::Answer(const LearnedMemory& memory, const PreparedObject& object,
                                          Descriptor descriptor, std::size_t top_k,
-                                         std::shared_ptr<const NewView>* kept) {
+                                         TrackView* track) {
   std::shared_ptr<NewView> view = MakeView(object, std::move(descriptor));
   ObjectAnswer out;
-  out.classification = memory.Classify(view->descriptor, top_k == 0 ? 3 : top_k, unknown_distance_,
-                                       rule_.neighbours, rule_.vote, &out.memory_version);
+  const std::size_t k = top_k == 0 ? 3 : top_k;
+  if (track) {
+    out.classification =
+        memory.ClassifyWithEvidence(view->descriptor, k, unknown_distance_, rule_.neighbours,
+                                    rule_.vote, &track->evidence, &out.memory_version);
+    track->evidence_version = out.memory_version;
+    track->view = view;
+  } else {
+    out.classification = memory.Classify(view->descriptor, k, unknown_distance_, rule_.neighbours,
+                                         rule_.vote, &out.memory_version);
+  }
   // The head decides among its own categories; a category taught after its training (the
   // memory's answer is one it does not know) and an unknown object stay the memory's.
   Classification& c = out.classification;
@@ -137,18 +146,16 @@ ObjectAnswer RecognitionPipeline::Answer(const LearnedMemory& memory, const Prep
   out.frame_id = object.cloud.frame_id;
   out.points = object.as_received().size();
   out.points_used = object.cloud.size();
-  if (kept) *kept = view;
   out.view_id = recent_.Put(std::move(view));
   return out;
 }
 
 TrackAnswer RecognitionPipeline::AnswerTrack(const LearnedMemory& memory,
-                                             const std::string& track_id,
-                                             std::shared_ptr<const NewView> view,
+                                             const std::string& track_id, TrackView view,
                                              std::size_t top_k) {
   TrackAnswer out;
   out.track_id = track_id;
-  std::vector<TrackView> views = tracks_.Add(track_id, {std::move(view), {}, 0}, &out.restarted);
+  std::vector<TrackView> views = tracks_.Add(track_id, std::move(view), &out.restarted);
   TrackFusionOptions fusion;
   fusion.fusion = config_.track_fusion;
   fusion.rank_by_mean = rule_.neighbours > 1 && rule_.vote == VoteRule::kLocalMean;
@@ -194,9 +201,10 @@ StatusOr<ObjectAnswer> RecognitionPipeline::Recognize(const LearnedMemory& memor
   ORTHONET_ASSIGN_OR_RETURN(PreparedObject object, Prepare(cloud));
   const PreparedObject* one[] = {&object};
   ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptor, Encode(caller, arrival, one));
-  std::shared_ptr<const NewView> view;
+  if (track_id.empty()) return Answer(memory, object, std::move(descriptor.front()), top_k);
+  TrackView view;
   ObjectAnswer out = Answer(memory, object, std::move(descriptor.front()), top_k, &view);
-  if (!track_id.empty()) out.track = AnswerTrack(memory, track_id, std::move(view), top_k);
+  out.track = AnswerTrack(memory, track_id, std::move(view), top_k);
   return out;
 }
 
@@ -254,9 +262,10 @@ StatusOr<SceneAnswer> RecognitionPipeline::RecognizeScene(const LearnedMemory& m
   ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> descriptors, Encode(caller, arrival, batch));
   out.encode_ms = ms(t0);
   t0 = Clock::now();
-  std::vector<std::shared_ptr<const NewView>> views(objects.size());
+  std::vector<TrackView> views(objects.size());
   for (std::size_t i = 0; i < objects.size(); ++i) {
-    out.objects.push_back({Answer(memory, objects[i], std::move(descriptors[i]), top_k, &views[i]),
+    out.objects.push_back({Answer(memory, objects[i], std::move(descriptors[i]), top_k,
+                                  tracking ? &views[i] : nullptr),
                            std::move(indices[i])});
   }
   if (tracking) {

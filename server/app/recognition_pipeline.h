@@ -150,12 +150,12 @@ class RecognitionPipeline {
   StatusOr<PreparedObject> Prepare(const CloudSource& cloud) const;
   // The answer for one encoded object, its view kept for Correct under a new view_id (and
   // returned in `kept`).
+  // With `track`: the view, with its evidence from the same scan, to add to a track.
   ObjectAnswer Answer(const LearnedMemory& memory, const PreparedObject& object,
-                      Descriptor descriptor, std::size_t top_k,
-                      std::shared_ptr<const NewView>* kept = nullptr);
+                      Descriptor descriptor, std::size_t top_k, TrackView* track = nullptr);
   // Adds the view to the track and answers for the whole track.
-  TrackAnswer AnswerTrack(const LearnedMemory& memory, const std::string& track_id,
-                          std::shared_ptr<const NewView> view, std::size_t top_k);
+  TrackAnswer AnswerTrack(const LearnedMemory& memory, const std::string& track_id, TrackView view,
+                          std::size_t top_k);
   // The track's key views as clouds to frame again (NOT_FOUND when it is gone).
   StatusOr<std::vector<CloudSource>> KeyViewsOf(const std::string& track_id);
   // Teach's work, for Teach and for Correct by track.

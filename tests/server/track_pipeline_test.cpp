@@ -91,6 +91,30 @@ TEST_F(TrackPipelineTest, ATrackAnswersFromAllItsViewsAndFollowsTheMemory) {
   EXPECT_EQ(recognition_->track_usage().views, 4u);
 }
 
+// A view sent in a track gets the answer it gets alone (from the scan that also scores it for
+// the track).
+TEST_F(TrackPipelineTest, AViewInATrackIsAnsweredAsItIsAlone) {
+  TeachWhole("chair", {"chair/train/chair_0001.pcd", "chair/train/chair_0002.pcd"});
+  TeachWhole("table", {"table/train/table_0001.pcd"});
+  for (const CloudSource& v : PartialViews("chair/train/chair_0003.pcd", 3)) {
+    StatusOr<ObjectAnswer> alone = recognition_->Recognize(*memory_, v, 0, caller_);
+    StatusOr<ObjectAnswer> tracked = recognition_->Recognize(*memory_, v, 0, caller_, "c3");
+    ASSERT_TRUE(alone.ok() && tracked.ok());
+    const Classification& a = alone->classification;
+    const Classification& t = tracked->classification;
+    EXPECT_EQ(t.category, a.category);
+    EXPECT_EQ(t.known, a.known);
+    EXPECT_FLOAT_EQ(t.distance, a.distance);
+    EXPECT_FLOAT_EQ(t.confidence, a.confidence);
+    ASSERT_EQ(t.candidates.size(), a.candidates.size());
+    for (std::size_t i = 0; i < a.candidates.size(); ++i) {
+      EXPECT_EQ(t.candidates[i].category, a.candidates[i].category);
+      EXPECT_EQ(t.candidates[i].view_id, a.candidates[i].view_id);
+      EXPECT_FLOAT_EQ(t.candidates[i].distance, a.candidates[i].distance);
+    }
+  }
+}
+
 TEST_F(TrackPipelineTest, TeachAndCorrectByTrackStoreItsKeyViewsOnDisk) {
   TeachWhole("chair", {"chair/train/chair_0001.pcd"});
   const std::vector<CloudSource> sofa = PartialViews("sofa/train/sofa_0001.pcd", 6);
