@@ -7,6 +7,7 @@ usage: PYTHONPATH=build/client/python track_soak.py HOST:PORT DAEMON_PID PCD [op
   --tracks N     track ids (default 1000)
   --views V      views per track (default 3)
   --clients C    concurrent clients (default 4)
+  --no-tracks    the same load without track ids (the baseline of the RSS)
 Prints one JSON object.
 """
 import argparse
@@ -40,6 +41,7 @@ def main():
     p.add_argument("--tracks", type=int, default=1000)
     p.add_argument("--views", type=int, default=3)
     p.add_argument("--clients", type=int, default=4)
+    p.add_argument("--no-tracks", action="store_true")
     a = p.parse_args()
     cloud = orthonet.cloud_from_pcd_file(a.pcd)
     with orthonet.Client(a.target, timeout=120, client_name="track-soak") as c:
@@ -52,7 +54,7 @@ def main():
         with orthonet.Client(a.target, timeout=120, client_name="track-soak") as c:
             for track in range(first, a.tracks, a.clients):
                 for _ in range(a.views):
-                    c.recognize(cloud, track_id=f"soak-{track}")
+                    c.recognize(cloud, track_id="" if a.no_tracks else f"soak-{track}")
 
     start = time.monotonic()
     with concurrent.futures.ThreadPoolExecutor(a.clients) as pool:
@@ -61,7 +63,7 @@ def main():
     with orthonet.Client(a.target, timeout=120, client_name="track-soak") as c:
         after = {"rss_kib": rss_kib(a.pid), **track_info(c)}
         c.forget_category("soak")
-    print(json.dumps({"tracks": a.tracks, "views": a.views, "clients": a.clients,
+    print(json.dumps({"tracks": 0 if a.no_tracks else a.tracks, "views": a.views, "clients": a.clients,
                       "seconds": round(seconds, 1),
                       "recognize_per_second": round(a.tracks * a.views / seconds, 1),
                       "before": before, "after": after}, indent=2))

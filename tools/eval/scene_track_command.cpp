@@ -39,6 +39,8 @@ options:
   --turn-deg D             the camera turns D degrees about the scene's centre per frame
                            (default 2)
   --step-cm S              and steps S cm sideways per frame (default 1)
+  --pan-deg P              and pans P degrees about its own vertical axis per frame, as a
+                           robot's head turning (default 0)
   --noise-mm M             Gaussian noise along each point's ray from the camera (a depth
                            sensor's), sigma M mm (default 2), on top of the frame's own
   --remove-at K            the first ground-truth object is taken away from frame K on
@@ -69,7 +71,7 @@ double Iou(const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>
 int SceneTrackCommand(int argc, char** argv) {
   std::string target, dataset = "../shared/datasets/mosd/learn", stream = "eval-scene-track";
   std::size_t scene_number = 0, frames = 10, remove_at = 6, add_at = 3;
-  double turn_deg = 2, step_cm = 1, noise_mm = 2;
+  double turn_deg = 2, step_cm = 1, pan_deg = 0, noise_mm = 2;
   bool pose = true, json = false;
   auto usage = [](const std::string& e) {
     std::cerr << "orthonet-eval scene-track: " << e << "\n\n" << kUsage;
@@ -95,6 +97,8 @@ int SceneTrackCommand(int argc, char** argv) {
           return number(turn_deg);
         } else if (a == "--step-cm") {
           return number(step_cm);
+        } else if (a == "--pan-deg") {
+          return number(pan_deg);
         } else if (a == "--noise-mm") {
           return number(noise_mm);
         } else if (a == "--remove-at") {
@@ -166,7 +170,8 @@ int SceneTrackCommand(int argc, char** argv) {
     const Eigen::Isometry3d world_from_camera =
         Eigen::Translation3d(centre) *
         Eigen::AngleAxisd(kd * turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()) *
-        Eigen::Translation3d(-centre) * Eigen::Translation3d(kd * step_cm / 100.0, 0, 0);
+        Eigen::Translation3d(-centre) * Eigen::Translation3d(kd * step_cm / 100.0, 0, 0) *
+        Eigen::AngleAxisd(kd * pan_deg * M_PI / 180.0, Eigen::Vector3d::UnitY());
     v1::RecognizeSceneRequest req;
     *req.mutable_cloud() =
         MovedFrame(scene->cloud, world_from_camera.inverse(), hidden, noise_mm / 1000.0, &rng);
