@@ -128,6 +128,9 @@ pcl::Indices MainClusters(const PointCloud& cloud, double tolerance_spacings,
   pcl::Indices all(cloud.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   if (!(spacing > 0)) return all;  // duplicated points: nothing to measure distances by
+  // The clusters are the same whatever order a radius search gives its neighbours in, and not
+  // sorting them is cheaper (the spacing above needed them sorted).
+  tree->setSortedResults(false);
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
   ec.setClusterTolerance(tolerance_spacings * spacing);
   ec.setMinClusterSize(1);
