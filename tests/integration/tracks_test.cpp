@@ -1,8 +1,8 @@
 // Tracks through the real orthonetd and the real C++ client: views of one object sent with a
-// track_id answer together, a Teach by track stores its key views on disk, and a restart forgets
-// the tracks (saying so) but not what they taught; a real mOSD frame seen by a moving camera keeps
-// each object's track_id when the camera's pose is sent; bad poses and ids get clear statuses
-// and change nothing.
+// track_id answer together, a Teach by track stores its key views on disk, and a SIGKILL and a
+// restart forget the tracks (saying so) but not what they taught; a track past its TTL; a real
+// mOSD frame seen by a moving camera keeps each object's track_id when the camera's pose is sent;
+// bad poses and ids get clear statuses and change nothing.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -60,7 +60,7 @@ class TracksTest : public testing::DaemonFixture {
   }
 };
 
-TEST_F(TracksTest, ATrackAnswersTogetherTeachesItsKeyViewsAndARestartForgetsOnlyTheTrack) {
+TEST_F(TracksTest, ATrackAnswersTogetherTeachesItsKeyViewsAndAKillForgetsOnlyTheTrack) {
   Start({"--unknown-distance", "0", "--track-key-views", "3"});
   ASSERT_TRUE(client_
                   ->Teach("chair", {Whole("chair/train/chair_0001.pcd"),
@@ -91,9 +91,10 @@ TEST_F(TracksTest, ATrackAnswersTogetherTeachesItsKeyViewsAndARestartForgetsOnly
   EXPECT_EQ(again.response.track().category(), "sofa");
   EXPECT_EQ(again.response.track().views(), 6u);
 
-  // A restart forgets the track (and says what happened); the taught views are on disk.
+  // A SIGKILL right after the acknowledged Teach: the restarted daemon has forgotten the track
+  // (and says what happened), and the taught views are on disk.
   client_.reset();
-  ASSERT_EQ(daemon_->Stop(), 0);
+  daemon_->Kill();
   Start({"--unknown-distance", "0", "--track-key-views", "3"});
   const auto category = client_->GetCategory("sofa");
   ASSERT_TRUE(category.ok());
