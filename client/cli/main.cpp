@@ -46,6 +46,9 @@ usage:
                                    (every object on the table in a whole frame, one line each;
                                    --image draws them over the camera's view; --roi: only the
                                    points in that box of the cloud's frame)
+  orthonet [global options] scene --stream ID [options] FRAME.pcd [...]
+                                   (the frames of one still camera in order: each object's
+                                   track_id and its track's answer over the frames so far)
   orthonet [global options] correct --category NAME (--view-id ID | --track ID | FILE.pcd)
   orthonet [global options] categories
   orthonet [global options] info
@@ -85,7 +88,7 @@ struct Args {
       std::getenv("ORTHONET_TARGET") ? std::getenv("ORTHONET_TARGET") : "127.0.0.1:50051";
   double timeout = 30;
   bool json = false;
-  std::string request_id, client, category, new_name, view_id, command, tls_ca, track;
+  std::string request_id, client, category, new_name, view_id, command, tls_ca, track, stream;
   std::string token = std::getenv("ORTHONET_TOKEN") ? std::getenv("ORTHONET_TOKEN") : "";
   std::uint32_t top_k = 0;
   std::uint32_t camera_views = 0;
@@ -188,11 +191,12 @@ int main(int argc, char** argv) {
       a.background = true;
     } else if (arg == "--target" || arg == "--timeout" || arg == "--request-id" ||
                arg == "--client" || arg == "--category" || arg == "--view-id" || arg == "--track" ||
-               arg == "--top-k" || arg == "--new-name" || arg == "--token" || arg == "--tls-ca" ||
-               arg == "--split" || arg == "--batch" || arg == "--limit-per-class" ||
-               arg == "--camera-views" || arg == "--scene" || arg == "--object" ||
-               arg == "--image" || arg == "--max-objects" || arg == "--roi" || arg == "--epochs" ||
-               arg == "--hidden" || arg == "--seed" || arg == "--frames" || arg == "--up") {
+               arg == "--stream" || arg == "--top-k" || arg == "--new-name" || arg == "--token" ||
+               arg == "--tls-ca" || arg == "--split" || arg == "--batch" ||
+               arg == "--limit-per-class" || arg == "--camera-views" || arg == "--scene" ||
+               arg == "--object" || arg == "--image" || arg == "--max-objects" || arg == "--roi" ||
+               arg == "--epochs" || arg == "--hidden" || arg == "--seed" || arg == "--frames" ||
+               arg == "--up") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       // A number flag's value, whole and >= 0.
@@ -209,6 +213,7 @@ int main(int argc, char** argv) {
       if (arg == "--category") a.category = v;
       if (arg == "--view-id") a.view_id = v;
       if (arg == "--track") a.track = v;
+      if (arg == "--stream") a.stream = v;
       if (arg == "--new-name") a.new_name = v;
       if (arg == "--token") a.token = v;
       if (arg == "--tls-ca") a.tls_ca = v;
@@ -270,9 +275,10 @@ int main(int argc, char** argv) {
     if (!r.ok()) return Fail(r.status);
     a.json ? PrintJson(r.response) : PrintStored(r.response);
   } else if (a.command == "scene") {
-    if (a.files.size() != 1) return Usage("scene needs exactly one PCD file");
-    orthonet::v1::PointCloud cloud;
-    if (!LoadFile(a.files[0], a, &cloud)) return 2;
+    if (a.files.empty() || (a.files.size() > 1 && a.stream.empty())) {
+      return Usage("scene needs one PCD file (or, with --stream, the stream's frames in order)");
+    }
+    if (a.files.size() > 1 && !a.image.empty()) return Usage("--image draws one frame");
     orthonet::v1::SceneOptions options;
     options.set_max_objects(a.max_objects);
     options.set_top_k(a.top_k);
@@ -291,37 +297,50 @@ int main(int argc, char** argv) {
       options.mutable_roi_max()->set_y(b[4]);
       options.mutable_roi_max()->set_z(b[5]);
     }
-    auto r = client.RecognizeScene(cloud, options);
-    if (!r.ok()) return Fail(r.status);
-    if (!a.image.empty()) {
-      std::string error;
-      if (!orthonet::cli::DrawScene(a.files[0], r.response, a.image, &error)) {
-        std::cerr << "orthonet: " << error << "\n";
-        return 1;
+    for (const std::string& file : a.files) {
+      orthonet::v1::RecognizeSceneRequest request;
+      if (!LoadFile(file, a, request.mutable_cloud())) return 2;
+      *request.mutable_options() = options;
+      request.set_stream_id(a.stream);
+      auto r = client.RecognizeScene(request);
+      if (!r.ok()) return Fail(r.status);
+      if (!a.image.empty()) {
+        std::string error;
+        if (!orthonet::cli::DrawScene(file, r.response, a.image, &error)) {
+          std::cerr << "orthonet: " << error << "\n";
+          return 1;
+        }
       }
-    }
-    if (a.json) {
-      PrintJson(r.response);
-    } else {
-      const auto& x = r.response;
-      std::cout << x.objects_size() << " object(s) on a plane of " << x.plane_inliers()
-                << " grid points (" << x.plane().a() << ", " << x.plane().b() << ", "
-                << x.plane().c() << ", " << x.plane().d() << ")\n";
-      if (!x.diagnosis().empty()) std::cout << x.diagnosis() << "\n";
-      int n = 0;
-      for (const auto& o : x.objects()) {
-        const auto& r1 = o.recognition();
-        const auto& p = r1.pose();
-        std::cout << std::setw(2) << ++n << "  " << std::left << std::setw(20)
-                  << (r1.category() + (r1.known() ? "" : " (?)")) << std::right << "  confidence "
-                  << std::setprecision(2) << std::fixed << r1.confidence() << "  at ("
-                  << std::setprecision(3) << p.position().x() << ", " << p.position().y() << ", "
-                  << p.position().z() << ")  size (" << p.size().x() << ", " << p.size().y() << ", "
-                  << p.size().z() << ")  " << o.points() << " points  view_id " << r1.view_id()
-                  << "\n"
-                  << std::defaultfloat << std::setprecision(6);
+      if (a.json) {
+        PrintJson(r.response);
+      } else {
+        const auto& x = r.response;
+        if (a.files.size() > 1) std::cout << file << ": ";
+        std::cout << x.objects_size() << " object(s) on a plane of " << x.plane_inliers()
+                  << " grid points (" << x.plane().a() << ", " << x.plane().b() << ", "
+                  << x.plane().c() << ", " << x.plane().d() << ")\n";
+        if (!x.diagnosis().empty()) std::cout << x.diagnosis() << "\n";
+        int n = 0;
+        for (const auto& o : x.objects()) {
+          const auto& r1 = o.recognition();
+          const auto& p = r1.pose();
+          std::cout << std::setw(2) << ++n << "  " << std::left << std::setw(20)
+                    << (r1.category() + (r1.known() ? "" : " (?)")) << std::right << "  confidence "
+                    << std::setprecision(2) << std::fixed << r1.confidence() << "  at ("
+                    << std::setprecision(3) << p.position().x() << ", " << p.position().y() << ", "
+                    << p.position().z() << ")  size (" << p.size().x() << ", " << p.size().y()
+                    << ", " << p.size().z() << ")  " << o.points() << " points  view_id "
+                    << r1.view_id();
+          if (!o.track_id().empty()) {
+            const auto& t = r1.track();
+            std::cout << "\n    track " << o.track_id() << " (" << t.views()
+                      << " views): " << t.category() << (t.known() ? "" : " (?)") << "  confidence "
+                      << std::setprecision(2) << t.confidence();
+          }
+          std::cout << "\n" << std::defaultfloat << std::setprecision(6);
+        }
+        if (!a.image.empty()) std::cout << "picture written to " << a.image << "\n";
       }
-      if (!a.image.empty()) std::cout << "picture written to " << a.image << "\n";
     }
   } else if (a.command == "teach" && !a.track.empty()) {
     if (a.category.empty()) return Usage("teach needs --category");

@@ -54,6 +54,12 @@ grep -q "stored 1 view(s) in 'box' (new category)" <<<"$out" || fail "teach --sc
 status=0; o teach --category box --scene "$scene" --object 99 2>/dev/null || status=$?
 [ "$status" = 1 ] || fail "teach --object beyond the scene's objects should exit 1, got $status"
 o forget --category box >/dev/null
+# A still camera's stream: the second frame's objects continue the first's tracks.
+out=$(o scene --stream cli-cam "$scene" "$scene")
+echo "$out"
+[ "$(grep -c 'track cli-cam/[0-9]* (2 views)' <<<"$out")" -ge 2 ] || fail "scene --stream: $out"
+status=0; o scene "$scene" "$scene" 2>/dev/null || status=$?
+[ "$status" = 2 ] || fail "scene with two frames and no --stream should exit 2, got $status"
 
 # A track: three views of one object in one call, each answered with the track's answer so far;
 # then taught by the track (its key views) and corrected by it.
