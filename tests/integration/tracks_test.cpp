@@ -13,8 +13,8 @@
 #include <thread>
 
 #include "daemon_fixture.h"
+#include "daemon_requests.h"
 #include "labelled_scene.h"
-#include "moving_camera.h"
 #include "orthonet/client/client.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/visible_points.h"
@@ -25,22 +25,12 @@ namespace {
 
 using ::testing::HasSubstr;
 
-v1::PointCloud ToProto(const PointCloud& c) {
-  v1::PointCloud out;
-  for (const auto& p : c.points) {
-    out.add_xyz(p.x());
-    out.add_xyz(p.y());
-    out.add_xyz(p.z());
-  }
-  return out;
-}
-
 // What a camera sees of a ModelNet object from `count` viewpoints above it.
 std::vector<v1::PointCloud> PartialViews(const std::string& relative, std::size_t count) {
   const PointCloud whole = LoadPcdFile(testing::ModelNetPath(relative)).value();
   std::vector<v1::PointCloud> views;
   for (const Eigen::Vector3d& eye : HemisphereViewpoints(whole, count)) {
-    views.push_back(ToProto(VisiblePart(whole, eye)));
+    views.push_back(CloudToProto(VisiblePart(whole, eye)));
   }
   return views;
 }

@@ -15,8 +15,9 @@ target_include_directories(orthonet_evaluation SYSTEM PRIVATE ${PCL_INCLUDE_DIRS
 target_compile_definitions(orthonet_evaluation PRIVATE ${PCL_DEFINITIONS})
 
 # What the evaluation sends a live orthonetd, through the client library: the open-ended agent,
-# and the frames of a moving camera (moving_camera.cpp, also for the tracks tests).
-add_library(orthonet_daemon_agent daemon_agent.cpp moving_camera.cpp)
+# and clouds and a moving camera's frames as messages (daemon_requests.cpp, also for the tracks
+# tests).
+add_library(orthonet_daemon_agent daemon_agent.cpp daemon_requests.cpp)
 target_include_directories(orthonet_daemon_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(orthonet_daemon_agent
   PUBLIC orthonet_evaluation orthonet_client PRIVATE orthonet_warnings)

@@ -179,9 +179,7 @@ int RgbdCommand(int argc, char** argv) {
         } else if (a == "--draws") {
           return count(draws);
         } else if (a == "--tracks") {
-          std::stringstream in(value());
-          std::string item;
-          while (std::getline(in, item, ',')) {
+          for (const std::string& item : SplitList(value())) {
             std::size_t n = 0;
             if (Status s = settings::ParseNumber(a, item, n); !s.ok() || n == 0) {
               return usage("--tracks needs lengths >= 1, e.g. 1,3,5,10");

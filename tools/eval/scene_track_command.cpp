@@ -16,10 +16,10 @@
 #include <set>
 #include <string>
 
+#include "daemon_requests.h"
 #include "eval_commands.h"
 #include "eval_flags.h"
 #include "labelled_scene.h"
-#include "moving_camera.h"
 #include "orthonet/client/client.h"
 #include "orthonet/core/settings/setting_keys.h"
 

@@ -12,15 +12,16 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
-#include <sstream>
 #include <string>
 
 #include "auroc.h"
+#include "daemon_requests.h"
 #include "eval_commands.h"
 #include "eval_flags.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/reference_frame.h"
 #include "orthonet/core/settings/setting_keys.h"
 #include "sensor_variants.h"
 
@@ -46,22 +47,6 @@ options:
                            frame_up)
   --json                   print the result as JSON
 )";
-
-v1::PointCloud ToProto(const PointCloud& c, const std::optional<std::array<double, 3>>& up) {
-  v1::PointCloud out;
-  out.mutable_xyz()->Reserve(static_cast<int>(c.size() * 3));
-  for (const auto& p : c.points) {
-    out.add_xyz(p.x());
-    out.add_xyz(p.y());
-    out.add_xyz(p.z());
-  }
-  if (up) {
-    out.mutable_up()->set_x((*up)[0]);
-    out.mutable_up()->set_y((*up)[1]);
-    out.mutable_up()->set_z((*up)[2]);
-  }
-  return out;
-}
 
 // After L views: the track's answers, the last view's own, and for the open set the track's
 // novelty of known and of new objects.
@@ -90,7 +75,7 @@ int TracksCommand(int argc, char** argv) {
   std::string target, manifest;
   std::size_t train_per_class = 20, test_per_class = 10, views = 5, known = 0;
   std::vector<std::uint64_t> seeds = {1};
-  std::optional<std::array<double, 3>> up;
+  std::optional<Eigen::Vector3d> up;
   bool validation = false, json = false;
   auto usage = [](const std::string& e) {
     std::cerr << "orthonet-eval tracks: " << e << "\n\n" << kUsage;
@@ -116,21 +101,15 @@ int TracksCommand(int argc, char** argv) {
           return count(known);
         } else if (a == "--seeds") {
           seeds.clear();
-          std::stringstream in(value());
-          std::string item;
-          while (std::getline(in, item, ',')) {
+          for (const std::string& item : SplitList(value())) {
             std::uint64_t s = 0;
             if (Status st = settings::ParseNumber(a, item, s); !st.ok()) return usage(st.message());
             seeds.push_back(s);
           }
         } else if (a == "--up") {
-          std::array<double, 3> v{};
-          char c1 = 0, c2 = 0;
-          std::stringstream in(value());
-          if (!(in >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',') {
-            return usage("--up needs X,Y,Z");
-          }
-          up = v;
+          StatusOr<std::optional<Eigen::Vector3d>> parsed = ParseUpDirection(value());
+          if (!parsed.ok() || !*parsed) return usage("--up needs X,Y,Z (not all zero)");
+          up = **parsed;
         } else if (a == "--validation") {
           validation = true;
         } else if (a == "--json") {
@@ -196,7 +175,7 @@ int TracksCommand(int argc, char** argv) {
               std::cerr << cloud.status().message() << "\n";
               return 1;
             }
-            batch.push_back(ToProto(SeenFromAbove(*cloud, rng), up));
+            batch.push_back(CloudToProto(SeenFromAbove(*cloud, rng), up));
           }
           const auto r = client.Teach(c, batch);
           if (!r.ok()) {
@@ -227,7 +206,7 @@ int TracksCommand(int argc, char** argv) {
       const bool is_new = !is_known.count(category);
       std::vector<double> own;
       for (std::size_t v = 1; v <= views; ++v) {
-        const auto r = client.RecognizeInTrack(ToProto(SeenFromAbove(*cloud, rng), up), track);
+        const auto r = client.RecognizeInTrack(CloudToProto(SeenFromAbove(*cloud, rng), up), track);
         AtLength& a = at[v];
         ++a.asked;
         if (!r.ok()) {

@@ -1,9 +1,25 @@
-#include "moving_camera.h"
+#include "daemon_requests.h"
 
 #include <cstring>
 #include <limits>
 
 namespace orthonet {
+
+v1::PointCloud CloudToProto(const PointCloud& cloud, const std::optional<Eigen::Vector3d>& up) {
+  v1::PointCloud out;
+  out.mutable_xyz()->Reserve(static_cast<int>(cloud.size() * 3));
+  for (const auto& p : cloud.points) {
+    out.add_xyz(p.x());
+    out.add_xyz(p.y());
+    out.add_xyz(p.z());
+  }
+  if (up) {
+    out.mutable_up()->set_x(up->x());
+    out.mutable_up()->set_y(up->y());
+    out.mutable_up()->set_z(up->z());
+  }
+  return out;
+}
 
 v1::PointCloud MovedFrame(const PointCloud& frame, const Eigen::Isometry3d& camera_from_world,
                           const std::vector<bool>& hidden, double noise, std::mt19937_64* rng) {
