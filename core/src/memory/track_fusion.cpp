@@ -32,19 +32,16 @@ std::optional<TrackFusion> ParseTrackFusion(std::string_view name) {
 
 namespace {
 
-// A category's evidence summed over the views that saw it.
+// A category's evidence over the views that saw it.
 struct Fused {
   std::size_t views = 0;  // stored views of the category
   std::size_t seen = 0;   // track views that scored it
-  double score = 0, nearest = 0, novelty_mean_sum = 0;
-  float best = std::numeric_limits<float>::infinity();  // kBestView
+  double sum = 0;         // of the views' contributions (the fusion's per-view score)
+  float best = std::numeric_limits<float>::infinity();  // the smallest contribution
+  double nearest = 0;
   float min_nearest = std::numeric_limits<float>::infinity();
   std::uint64_t nearest_view = 0;
   std::size_t votes = 0;
-  float mean_score() const {
-    return best_view ? best : static_cast<float>(score / static_cast<double>(seen));
-  }
-  bool best_view = false;
   float mean_nearest() const { return static_cast<float>(nearest / static_cast<double>(seen)); }
 };
 
@@ -56,36 +53,45 @@ Classification FuseTrack(std::span<const ViewEvidence* const> views,
   Classification out;
   std::map<std::string, Fused> fused;
   const bool calibrated = calibration && calibration->calibrated();
+  // The score a view's answer ranks categories by.
+  auto rank = [&](const CategoryScore& c) {
+    return options.rank_by_mean ? c.rank_mean : c.nearest;
+  };
   for (const ViewEvidence* v : views) {
-    const CategoryScore* own = nullptr;  // this view's own winner, for the vote
-    float view_best = std::numeric_limits<float>::infinity();
+    const CategoryScore* own = nullptr;  // this view's own answer: its vote, its best score
     for (const CategoryScore& c : v->categories) {
-      view_best = std::min(view_best, options.rank_by_mean ? c.rank_mean : c.nearest);
+      const float s = rank(c);
+      if (!own || s < rank(*own) || (s == rank(*own) && c.category < own->category)) own = &c;
     }
+    if (!own) continue;
+    const float view_best = rank(*own);
+    ++fused[own->category].votes;
     for (const CategoryScore& c : v->categories) {
       Fused& f = fused[c.category];
       f.views = c.views;
       ++f.seen;
-      const float s = options.rank_by_mean ? c.rank_mean : c.nearest;
+      const float s = rank(c);
+      float contribution = s;
       if (options.fusion == TrackFusion::kMeanRatio) {
-        f.score += view_best > 0 ? s / view_best : 1.0f;
+        contribution = view_best > 0 ? s / view_best : 1.0f;
       } else if (options.fusion == TrackFusion::kMeanNovelty && calibrated) {
-        f.score += calibration->Novelty(c.category, c.novelty_mean).value_or(s);
-      } else {
-        f.score += s;
+        contribution = calibration->Novelty(c.category, c.novelty_mean).value_or(s);
       }
-      f.best_view = options.fusion == TrackFusion::kBestView;
-      f.best = std::min(f.best, s);
+      f.sum += contribution;
+      f.best = std::min(f.best, contribution);
       f.nearest += c.nearest;
       if (c.nearest < f.min_nearest) {
         f.min_nearest = c.nearest;
         f.nearest_view = c.nearest_view;
       }
-      const float own_score = own ? (options.rank_by_mean ? own->rank_mean : own->nearest) : 0;
-      if (!own || s < own_score || (s == own_score && c.category < own->category)) own = &c;
     }
-    if (own) ++fused[own->category].votes;
   }
+  // The fused score: the best view's under kBestView, else the mean over the views.
+  auto score = [&](const Fused& f) {
+    return options.fusion == TrackFusion::kBestView
+               ? f.best
+               : static_cast<float>(f.sum / static_cast<double>(f.seen));
+  };
   if (fused.empty()) return out;
 
   std::vector<const std::pair<const std::string, Fused>*> ranked;
@@ -94,7 +100,7 @@ Classification FuseTrack(std::span<const ViewEvidence* const> views,
   // Ties broken by name so that answers do not depend on the order categories were taught.
   std::sort(ranked.begin(), ranked.end(), [&](const auto* a, const auto* b) {
     if (vote && a->second.votes != b->second.votes) return a->second.votes > b->second.votes;
-    const float sa = a->second.mean_score(), sb = b->second.mean_score();
+    const float sa = score(a->second), sb = score(b->second);
     return sa != sb ? sa < sb : a->first < b->first;
   });
   for (std::size_t i = 0; i < ranked.size() && i < std::max<std::size_t>(top_k, 1); ++i) {
@@ -127,8 +133,8 @@ Classification FuseTrack(std::span<const ViewEvidence* const> views,
   }
   if (!out.known) return out;
   out.category = winner;
-  const float s1 = w.mean_score();
-  const float s2 = ranked.size() > 1                       ? ranked[1]->second.mean_score()
+  const float s1 = score(w);
+  const float s2 = ranked.size() > 1                       ? score(ranked[1]->second)
                    : (!calibrated && unknown_distance > 0) ? unknown_distance
                                                            : std::numeric_limits<float>::infinity();
   if (s2 == std::numeric_limits<float>::infinity()) {
