@@ -281,6 +281,11 @@ Classification LearnedMemory::Classify(std::span<const float> query, std::size_t
                          unknown_distance, neighbours, rule);
 }
 
+ViewEvidence LearnedMemory::EvidenceOf(std::span<const float> query, std::size_t neighbours) const {
+  const std::size_t novelty = calibration_ ? calibration_->neighbours() : neighbours;
+  return {memory_.ScoreCategories(query, neighbours, novelty)};
+}
+
 Classification LearnedMemory::ClassifyWithEvidence(std::span<const float> query, std::size_t top_k,
                                                    float unknown_distance, std::size_t neighbours,
                                                    VoteRule rule, ViewEvidence* evidence,
@@ -288,8 +293,7 @@ Classification LearnedMemory::ClassifyWithEvidence(std::span<const float> query,
   std::shared_lock lock(mu_);
   if (version) *version = version_.load();
   const OpenSetCalibration* calibration = calibration_ ? &*calibration_ : nullptr;
-  const std::size_t novelty = calibration ? calibration->neighbours() : neighbours;
-  evidence->categories = memory_.ScoreCategories(query, neighbours, novelty);
+  *evidence = EvidenceOf(query, neighbours);
   const bool local_mean = neighbours > 1 && rule == VoteRule::kLocalMean;
   if ((local_mean || neighbours == 1) && memory_.index_lists() == 0) {
     // The fused answer of this one view is ClassifyOpenSet's (track_fusion_test).
@@ -308,11 +312,10 @@ Classification LearnedMemory::ClassifyTrack(std::span<TrackView> views, std::siz
   std::shared_lock lock(mu_);
   const std::uint64_t now = version_.load();
   if (version) *version = now;
-  const std::size_t novelty = calibration_ ? calibration_->neighbours() : neighbours;
   std::vector<const ViewEvidence*> evidence;
   for (TrackView& v : views) {
     if (v.evidence_version != now || v.evidence.categories.empty()) {
-      v.evidence = {memory_.ScoreCategories(v.view->descriptor, neighbours, novelty)};
+      v.evidence = EvidenceOf(v.view->descriptor, neighbours);
       v.evidence_version = now;
     }
     evidence.push_back(&v.evidence);

@@ -117,6 +117,9 @@ class LearnedMemory {
         open_set_(open_set) {
     if (open_set_) calibration_ = OpenSetCalibration(*open_set_);
   }
+  // A track's view of `query` (under the shared lock): every category scored, ranked over
+  // `neighbours` and the novelty over the calibration's.
+  ViewEvidence EvidenceOf(std::span<const float> query, std::size_t neighbours) const;
   // After a change under the exclusive lock: the changed categories' calibration.
   void Recalibrate(std::initializer_list<std::string_view> categories);
   // Fills `into` from disk and returns the version it read; views of another fingerprint

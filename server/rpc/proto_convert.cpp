@@ -356,7 +356,15 @@ ClassifierTrainingRequest TrainingRequestFromProto(const v1::TrainClassifierRequ
   return out;
 }
 
-StatusOr<SceneTracking> SceneTrackingFromProto(const v1::RecognizeSceneRequest& req) {
+StatusOr<std::optional<SceneTracking>> SceneTrackingFromProto(
+    const v1::RecognizeSceneRequest& req) {
+  if (req.stream_id().empty()) {
+    if (req.has_world_from_camera()) {
+      return InvalidArgument(
+          "world_from_camera needs a stream_id (the stream whose objects it follows)");
+    }
+    return std::optional<SceneTracking>();
+  }
   SceneTracking out;
   out.stream_id = req.stream_id();
   if (out.stream_id.size() > 100) {
@@ -367,7 +375,7 @@ StatusOr<SceneTracking> SceneTrackingFromProto(const v1::RecognizeSceneRequest& 
     return InvalidArgument("stream_id may hold letters, digits and \"_-.:/\" only; '" +
                            out.stream_id + "' does not");
   }
-  if (!req.has_world_from_camera()) return out;
+  if (!req.has_world_from_camera()) return std::optional<SceneTracking>(std::move(out));
   const v1::Vector3& t = req.world_from_camera().translation();
   const v1::Quaternion& q = req.world_from_camera().rotation();
   const Eigen::Vector3d translation(t.x(), t.y(), t.z());
@@ -383,7 +391,7 @@ StatusOr<SceneTracking> SceneTrackingFromProto(const v1::RecognizeSceneRequest& 
         std::to_string(norm) + "; an unset rotation is not the identity: send w = 1");
   }
   out.world_from_camera = Eigen::Translation3d(translation) * rotation.normalized();
-  return out;
+  return std::optional<SceneTracking>(std::move(out));
 }
 
 void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp) {

@@ -4,6 +4,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <optional>
 #include <string>
 
 #include "app/classifier_head.h"
@@ -67,9 +68,9 @@ struct MemoryInfoSources {
   const std::string& backup_dir;
   std::string store_problem;
 };
-// A RecognizeScene request's stream and camera pose (INVALID_ARGUMENT for a bad stream_id, a
-// NaN or a rotation that is not a unit quaternion). Call only with a stream_id.
-StatusOr<SceneTracking> SceneTrackingFromProto(const v1::RecognizeSceneRequest& req);
+// A RecognizeScene request's stream and camera pose; nullopt without a stream. INVALID_ARGUMENT
+// for a bad stream_id, a pose without one, a NaN or a rotation that is not a unit quaternion.
+StatusOr<std::optional<SceneTracking>> SceneTrackingFromProto(const v1::RecognizeSceneRequest& req);
 
 void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp);
 // GetStats: the RPCs' figures, the memory's size (when loaded) and the CNN queue's counters.

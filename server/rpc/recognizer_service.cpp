@@ -159,20 +159,12 @@ grpc::Status RecognizerServiceImpl::RecognizeScene(grpc::ServerContext* ctx,
     if (grpc::Status s = AwaitVersion(*call.memory, req->min_memory_version(), ctx); !s.ok()) {
       return s;
     }
-    std::optional<SceneTracking> tracking;
-    if (!req->stream_id().empty() || req->has_world_from_camera()) {
-      if (req->stream_id().empty()) {
-        return {grpc::StatusCode::INVALID_ARGUMENT,
-                "world_from_camera needs a stream_id (the stream whose objects it follows)"};
-      }
-      StatusOr<SceneTracking> t = SceneTrackingFromProto(*req);
-      if (!t.ok()) return ToGrpc(t.status());
-      tracking = std::move(*t);
-    }
+    StatusOr<std::optional<SceneTracking>> tracking = SceneTrackingFromProto(*req);
+    if (!tracking.ok()) return ToGrpc(tracking.status());
     const CloudSource cloud = [&] { return CloudFromProto(req->cloud(), /*organized=*/true); };
     StatusOr<SceneAnswer> r =
         recognition_.RecognizeScene(*call.memory, cloud, *options, req->options().top_k(),
-                                    CallerOf(ctx), tracking ? &*tracking : nullptr);
+                                    CallerOf(ctx), *tracking ? &**tracking : nullptr);
     if (!r.ok()) return ToGrpc(r.status());
     FillScene(*r, req->options().return_indices(), resp);
     std::string labels;
