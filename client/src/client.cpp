@@ -145,6 +145,12 @@ Reply<v1::GetCategoryResponse> Client::GetCategory(const std::string& category) 
   return Call(&v1::Recognizer::Stub::GetCategory, req);
 }
 
+Reply<v1::GetViewImagesResponse> Client::GetViewImages(std::uint64_t view_id) {
+  v1::GetViewImagesRequest req;
+  req.set_view_id(view_id);
+  return Call(&v1::Recognizer::Stub::GetViewImages, req);
+}
+
 Reply<v1::ForgetCategoryResponse> Client::ForgetCategory(const std::string& category) {
   v1::ForgetCategoryRequest req;
   req.set_category(category);

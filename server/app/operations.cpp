@@ -9,6 +9,7 @@
 #include "app/log.h"
 #include "app/request_limits.h"
 #include "app/stored_view_cloud.h"
+#include "orthonet/core/encoders/view_renderer.h"
 #include "orthonet/core/geometry/stored_frames.h"
 #include "orthonet/core/status_macros.h"
 
@@ -26,6 +27,14 @@ std::string DatedBackupName() {
   gmtime_r(&now, &utc);
   std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &utc);
   return std::string("orthonet-backup-") + stamp + ".db";
+}
+
+// Stored views were validated when taught; only what their frame itself needs is required when
+// they are prepared again (re-encoding, drawing one).
+ValidationLimits StoredViewLimits(ValidationLimits limits) {
+  limits.min_points = 3;
+  limits.max_points = std::numeric_limits<std::size_t>::max();
+  return limits;
 }
 
 // A stored head was trained on the old descriptors: it is trained again, as it was, on the new.
@@ -86,6 +95,17 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> Operations::GetCate
     const std::string& name) const {
   ORTHONET_RETURN_IF_ERROR(CheckExistingLabel(name));
   return store_.GetCategory(name);
+}
+
+StatusOr<StoredViewImages> Operations::RenderStoredView(std::uint64_t view_id) const {
+  ORTHONET_ASSIGN_OR_RETURN(StoredViewCloud stored, store_.LoadViewCloud(view_id));
+  ORTHONET_ASSIGN_OR_RETURN(
+      PreparedObject object,
+      PrepareObject(CloudOfView(stored.raw.xyz, stored.raw.rgb, stored.raw.frame_id),
+                    StoredViewLimits(config_.limits), config_.cleanup, config_.frame));
+  return StoredViewImages{.category = std::move(stored.category),
+                          .points = stored.raw.xyz.size() / 3,
+                          .images = RenderObject(object, config_.encoder.cnn.render)};
 }
 
 StatusOr<BackupWritten> Operations::Backup(std::string file_name) const {
@@ -161,10 +181,7 @@ StatusOr<std::uint64_t> Operations::Reencode(const ServerConfig& config, const E
   const std::string fingerprint =
       MemoryFingerprint(encoder.fingerprint(), frames, config.cleanup, config.frame);
   log::Info("re-encoding " + RedactedLocation(config.database) + " with " + fingerprint);
-  // Views were validated when taught; only what the frame itself needs is required now.
-  ValidationLimits relaxed = config.limits;
-  relaxed.min_points = 3;
-  relaxed.max_points = std::numeric_limits<std::size_t>::max();
+  const ValidationLimits relaxed = StoredViewLimits(config.limits);
   const auto t0 = std::chrono::steady_clock::now();
   StatusOr<std::uint64_t> n = store.Reencode(
       fingerprint,

@@ -5,9 +5,11 @@
 // (tests/server/operations_test.cpp).
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -28,6 +30,13 @@ struct StoreFacts {
   int schema_version = 0;
   std::uint64_t bytes = 0;
   bool read_only = false;
+};
+
+// A stored view drawn as the CNN sees it (GetViewImages).
+struct StoredViewImages {
+  std::string category;
+  std::uint64_t points = 0;       // of the cloud as taught
+  std::array<cv::Mat, 3> images;  // indexed by ViewPlane: front, top, right side
 };
 
 struct BackupWritten {
@@ -63,6 +72,11 @@ class Operations {
   // One category and its stored views; INVALID_ARGUMENT for an empty name, NOT_FOUND if none.
   StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> GetCategory(
       const std::string& name) const;
+
+  // One stored view's three orthographic projections, rendered from its cloud as taught with
+  // config's cleanup and frame and the cnn_* image settings (whichever encoder runs): the images
+  // the CNN sees. NOT_FOUND if there is no such view.
+  StatusOr<StoredViewImages> RenderStoredView(std::uint64_t view_id) const;
 
   // A consistent copy of the memory in backup_dir() as `file_name` (empty: a dated name): a plain
   // file name of at most kMaxNameLength characters, never overwriting a file.

@@ -1,5 +1,6 @@
 // AccessControl: optional bearer-token authorization with two roles, checked per RPC.
-//   recognize: Recognize, ListCategories, GetCategory, GetMemoryInfo (what a robot needs to look);
+//   recognize: Recognize, ListCategories, GetCategory, GetViewImages, GetMemoryInfo (what a robot
+//              needs to look);
 //   manage:    everything, including Teach, Correct, Rename, Forget, DeleteView, Backup.
 // Tokens come from a file of "ROLE TOKEN" lines ('#' comments); without a file everybody may do
 // everything (the default, for a daemon that listens on loopback only). Health and reflection

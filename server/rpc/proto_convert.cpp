@@ -2,7 +2,10 @@
 
 #include <cmath>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "orthonet/core/classifier/descriptor_classifier.h"
+#include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/sensors/depth_image.h"
 #include "orthonet/core/sensors/point_cloud2.h"
@@ -308,6 +311,27 @@ void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info) {
   info->set_corrected_views(c.corrected_views);
   info->set_created_at(c.created_at);
   info->set_updated_at(c.updated_at);
+}
+
+Status FillViewImages(std::uint64_t view_id, const StoredViewImages& drawn,
+                      v1::GetViewImagesResponse* resp) {
+  resp->set_view_id(view_id);
+  resp->set_category(drawn.category);
+  resp->set_points(drawn.points);
+  for (ViewPlane plane : kAllViews) {
+    const cv::Mat& image = drawn.images[static_cast<std::size_t>(plane)];
+    std::vector<std::uint8_t> png;
+    if (!cv::imencode(".png", image, png)) {
+      return Internal("cannot encode the " + std::string(ViewPlaneName(plane)) + " image of view " +
+                      std::to_string(view_id) + " as PNG");
+    }
+    v1::ViewImage* out = resp->add_images();
+    out->set_plane(ViewPlaneName(plane));
+    out->set_width(static_cast<std::uint32_t>(image.cols));
+    out->set_height(static_cast<std::uint32_t>(image.rows));
+    out->set_png(png.data(), png.size());
+  }
+  return Status::Ok();
 }
 
 void FillViewInfo(const ViewRecord& v, v1::ViewInfo* info) {

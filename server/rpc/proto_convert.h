@@ -54,6 +54,9 @@ void FillStored(const InsertResult& r, Response* resp) {
 }
 void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info);
 void FillViewInfo(const ViewRecord& v, v1::ViewInfo* info);
+// The view's images as PNG files; INTERNAL if OpenCV cannot encode one.
+Status FillViewImages(std::uint64_t view_id, const StoredViewImages& drawn,
+                      v1::GetViewImagesResponse* resp);
 void FillClassifierInfo(ClassifierMode mode, const ClassifierHead& head,
                         v1::GetClassifierInfoResponse* resp);
 ClassifierTrainingRequest TrainingRequestFromProto(const v1::TrainClassifierRequest& req);

@@ -14,6 +14,8 @@
 namespace orthonet {
 namespace {
 
+const grpc::Status kNoViewId(grpc::StatusCode::INVALID_ARGUMENT,
+                             "view_id is missing; GetCategory lists a category's view ids");
 const grpc::Status kLoading(grpc::StatusCode::UNAVAILABLE,
                             "orthonetd is still loading its memory; retry shortly");
 const grpc::Status kShuttingDown(grpc::StatusCode::UNAVAILABLE,
@@ -259,6 +261,19 @@ grpc::Status RecognizerServiceImpl::GetCategory(grpc::ServerContext* ctx,
   });
 }
 
+grpc::Status RecognizerServiceImpl::GetViewImages(grpc::ServerContext* ctx,
+                                                  const v1::GetViewImagesRequest* req,
+                                                  v1::GetViewImagesResponse* resp) {
+  return Serve(rpc::kGetViewImages, ctx, [&](Call& call) -> grpc::Status {
+    if (req->view_id() == 0) return kNoViewId;
+    StatusOr<StoredViewImages> drawn = operations_.RenderStoredView(req->view_id());
+    if (!drawn.ok()) return ToGrpc(drawn.status());
+    if (Status s = FillViewImages(req->view_id(), *drawn, resp); !s.ok()) return ToGrpc(s);
+    call.detail = "view=" + std::to_string(req->view_id()) + " category=" + drawn->category;
+    return grpc::Status::OK;
+  });
+}
+
 grpc::Status RecognizerServiceImpl::ForgetCategory(grpc::ServerContext* ctx,
                                                    const v1::ForgetCategoryRequest* req,
                                                    v1::ForgetCategoryResponse* resp) {
@@ -279,10 +294,7 @@ grpc::Status RecognizerServiceImpl::DeleteView(grpc::ServerContext* ctx,
                                                const v1::DeleteViewRequest* req,
                                                v1::DeleteViewResponse* resp) {
   return Serve(rpc::kDeleteView, ctx, [&](Call& call) -> grpc::Status {
-    if (req->view_id() == 0) {
-      return {grpc::StatusCode::INVALID_ARGUMENT,
-              "view_id is missing; GetCategory lists a category's view ids"};
-    }
+    if (req->view_id() == 0) return kNoViewId;
     StatusOr<DeletedView> r = call.memory->DeleteView(req->view_id());
     if (!r.ok()) return ToGrpc(r.status());
     resp->set_view_id(req->view_id());

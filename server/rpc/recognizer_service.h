@@ -57,6 +57,8 @@ class RecognizerServiceImpl final : public v1::Recognizer::Service {
                              v1::GetMemoryInfoResponse* resp) override;
   grpc::Status GetCategory(grpc::ServerContext* ctx, const v1::GetCategoryRequest* req,
                            v1::GetCategoryResponse* resp) override;
+  grpc::Status GetViewImages(grpc::ServerContext* ctx, const v1::GetViewImagesRequest* req,
+                             v1::GetViewImagesResponse* resp) override;
   grpc::Status ForgetCategory(grpc::ServerContext* ctx, const v1::ForgetCategoryRequest* req,
                               v1::ForgetCategoryResponse* resp) override;
   grpc::Status DeleteView(grpc::ServerContext* ctx, const v1::DeleteViewRequest* req,

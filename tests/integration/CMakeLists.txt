@@ -1,5 +1,6 @@
 # Teach/recognize/restart, SIGKILL durability, bad input, memory management.
-orthonet_daemon_test(orthonet_integration_tests daemon_test.cpp orthonet_client orthonet_evaluation)
+orthonet_daemon_test(orthonet_integration_tests daemon_test.cpp orthonet_client orthonet_evaluation
+  opencv_imgcodecs)
 # Operations: many clients, two daemons on one file, Backup, systemd notifications.
 orthonet_daemon_test(orthonet_operations_tests operations_test.cpp orthonet_client orthonet_evaluation)
 # What a robot sends: depth images, ROS PointCloud2, real Kinect views, objects never taught, bad

@@ -13,6 +13,9 @@
 #include <map>
 #include <random>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "daemon_process.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
@@ -370,6 +373,51 @@ TEST_F(DaemonTest, CorrectByViewIdAndByCloud) {
     if (c.name() == "chair") EXPECT_EQ(c.corrected_views(), 1u);
     if (c.name() == "table") EXPECT_EQ(c.taught_views(), 1u);
   }
+}
+
+// GetViewImages draws a stored view as the CNN would see it, after a restart too (from the cloud
+// on disk), at the daemon's image size: dark object pixels on a white background, three planes.
+TEST_F(DaemonTest, StoredViewsAreDrawnAsTheCnnSeesThem) {
+  StartDaemon({"--cnn-input", "96"});
+  auto taught = client_->Teach("chair", {Pcd(Objects("chair", "train", 1)[0])});
+  ASSERT_TRUE(taught.ok()) << taught.status.error_message();
+  const std::uint64_t id = taught.response.view_ids(0);
+  ASSERT_EQ(StopDaemon(), 0);
+  StartDaemon({"--cnn-input", "96"});
+  auto drawn = client_->GetViewImages(id);
+  ASSERT_TRUE(drawn.ok()) << drawn.status.error_message();
+  EXPECT_EQ(drawn.response.view_id(), id);
+  EXPECT_EQ(drawn.response.category(), "chair");
+  EXPECT_GT(drawn.response.points(), 100u);
+  ASSERT_EQ(drawn.response.images_size(), 3);
+  const std::array<std::string, 3> planes = {"front", "top", "right-side"};
+  for (int i = 0; i < 3; ++i) {
+    const v1::ViewImage& image = drawn.response.images(i);
+    EXPECT_EQ(image.plane(), planes[static_cast<std::size_t>(i)]);
+    EXPECT_EQ(image.width(), 96u);
+    EXPECT_EQ(image.height(), 96u);
+    const std::vector<std::uint8_t> png(image.png().begin(), image.png().end());
+    const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(decoded.empty()) << image.plane() << " is not a PNG";
+    EXPECT_EQ(decoded.cols, 96);
+    EXPECT_EQ(decoded.type(), CV_8UC1);
+    double lo = 0, hi = 0;
+    cv::minMaxLoc(decoded, &lo, &hi);
+    EXPECT_EQ(hi, 255) << image.plane() << ": no background";
+    EXPECT_LT(lo, 128) << image.plane() << ": no object";
+  }
+  auto zero = client_->GetViewImages(0);
+  EXPECT_EQ(zero.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  auto missing = client_->GetViewImages(id + 1000);
+  EXPECT_EQ(missing.status.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(missing.status.error_message(), HasSubstr("GetCategory lists"));
+  auto stats = client_->GetStats();
+  ASSERT_TRUE(stats.ok());
+  bool counted = false;
+  for (const auto& m : stats.response.methods()) {
+    counted = counted || (m.method() == "GetViewImages" && m.calls() == 3);
+  }
+  EXPECT_TRUE(counted) << stats.response.DebugString();
 }
 
 TEST_F(DaemonTest, OperatorsForgetDeleteAndRenameAndTheEditsSurviveSigkill) {

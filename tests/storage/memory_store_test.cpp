@@ -158,6 +158,34 @@ TEST_P(MemoryStoreTest, CreatesSchemaAndRoundTripsViews) {
   EXPECT_EQ((*cats)[0].corrected_views, 1u);
 }
 
+// GetViewImages reads one view's cloud back as taught: its points, colour, frame and category.
+TEST_P(MemoryStoreTest, LoadsOneViewsCloudAsTaughtOrNotFound) {
+  auto db = Open();
+  ASSERT_TRUE(db.ok()) << db.status().ToString();
+  NewView coloured = View(0.4f, 3);
+  coloured.rgb = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  auto r = (*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", std::vector{View(0.1f), coloured},
+                              "", "");
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  auto plain = (*db)->LoadViewCloud(r->view_ids[0]);
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_EQ(plain->category, "mug");
+  EXPECT_EQ(plain->raw.id, r->view_ids[0]);
+  EXPECT_EQ(plain->raw.xyz, View(0.1f).xyz);
+  EXPECT_TRUE(plain->raw.rgb.empty());
+  EXPECT_EQ(plain->raw.frame_id, "camera");
+  auto with_colour = (*db)->LoadViewCloud(r->view_ids[1]);
+  ASSERT_TRUE(with_colour.ok()) << with_colour.status().ToString();
+  EXPECT_EQ(with_colour->raw.rgb, coloured.rgb);
+  EXPECT_EQ(with_colour->raw.xyz, coloured.xyz);
+
+  auto missing = (*db)->LoadViewCloud(r->view_ids[1] + 100);
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+  EXPECT_THAT(missing.status().message(), ::testing::HasSubstr("GetCategory lists"));
+  ASSERT_TRUE((*db)->DeleteView(r->view_ids[0]).ok());
+  EXPECT_EQ((*db)->LoadViewCloud(r->view_ids[0]).status().code(), StatusCode::kNotFound);
+}
+
 TEST_P(MemoryStoreTest, SurvivesReopen) {
   std::vector<std::uint64_t> ids;
   {

@@ -175,6 +175,10 @@ class Client:
     def get_category(self, category):
         return self._call(self._stub.GetCategory, pb.GetCategoryRequest(category=category))
 
+    def get_view_images(self, view_id):
+        """A stored view's three projections as PNG bytes (response.images[i].png)."""
+        return self._call(self._stub.GetViewImages, pb.GetViewImagesRequest(view_id=view_id))
+
     def forget_category(self, category):
         return self._call(self._stub.ForgetCategory, pb.ForgetCategoryRequest(category=category))
 

@@ -16,7 +16,6 @@
 #include <optional>
 #include <sstream>
 
-#include "geometry/point_normals.h"
 #include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/status_macros.h"
 
@@ -279,12 +278,7 @@ std::vector<std::size_t> CnnEncoder::NetworkBatchSizes() const {
 }
 
 std::array<cv::Mat, 3> CnnEncoder::Render(const PreparedObject& object) const {
-  const RenderOptions& render = options_.render;
-  if (!NeedsNormals(render.kind))
-    return RenderViews(ProjectOrthographic(object.local, object.frame), render);
-  const std::vector<Eigen::Vector3f> normals =
-      EstimateNormals(object.local, render.normal_neighbours);
-  return RenderViews(ProjectOrthographic(object.local, object.frame, normals), render);
+  return RenderObject(object, options_.render);
 }
 
 StatusOr<Descriptor> CnnEncoder::Encode(const PreparedObject& object) const {

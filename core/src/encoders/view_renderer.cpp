@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "geometry/point_normals.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {
@@ -299,6 +300,14 @@ Status RenderOptions::Validate() const {
   }
   ORTHONET_RETURN_IF_ERROR(CheckMargin(margin, "cnn_margin"));
   return CheckNormalNeighbours(normal_neighbours, "cnn_normal_neighbours");
+}
+
+std::array<cv::Mat, 3> RenderObject(const PreparedObject& object, const RenderOptions& options) {
+  if (!NeedsNormals(options.kind))
+    return RenderViews(ProjectOrthographic(object.local, object.frame), options);
+  const std::vector<Eigen::Vector3f> normals =
+      EstimateNormals(object.local, options.normal_neighbours);
+  return RenderViews(ProjectOrthographic(object.local, object.frame, normals), options);
 }
 
 }  // namespace orthonet

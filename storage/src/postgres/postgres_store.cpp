@@ -180,6 +180,17 @@ StatusOr<std::vector<LoadedView>> PostgresStore::LoadViews(
   return out;
 }
 
+StatusOr<StoredViewCloud> PostgresStore::LoadViewCloud(std::uint64_t view_id) const {
+  std::lock_guard lock(mu_);
+  ORTHONET_ASSIGN_OR_RETURN(
+      Result q, c_->Exec("SELECT c.name, v.cloud_xyz, coalesce(v.cloud_rgb, ''::bytea), v.frame_id "
+                         "FROM views v JOIN categories c ON c.id = v.category_id WHERE v.id = $1",
+                         Params().Int(static_cast<std::int64_t>(view_id))));
+  if (q.rows() == 0) return NoSuchView(view_id);
+  return StoredViewCloud{q.Text(0, 0),
+                         RawView{view_id, q.Floats(0, 1), q.Bytes(0, 2), q.Text(0, 3)}};
+}
+
 StatusOr<std::uint64_t> PostgresStore::MemoryVersion() const {
   std::lock_guard lock(mu_);
   ORTHONET_ASSIGN_OR_RETURN(Result v, c_->Exec("SELECT coalesce(max(seq), 0) FROM changes"));

@@ -35,6 +35,7 @@ class PostgresStore final : public MemoryStore {
                                      std::string_view client, std::string_view request_id) override;
   StatusOr<std::uint64_t> ReadSnapshot(const std::function<void(LoadedView&&)>& fn) const override;
   StatusOr<std::vector<LoadedView>> LoadViews(std::span<const std::uint64_t> ids) const override;
+  StatusOr<StoredViewCloud> LoadViewCloud(std::uint64_t view_id) const override;
   StatusOr<std::uint64_t> MemoryVersion() const override;
   StatusOr<std::vector<MemoryChange>> ChangesAfter(std::uint64_t version,
                                                    std::size_t limit) const override;

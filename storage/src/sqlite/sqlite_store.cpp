@@ -154,6 +154,17 @@ StatusOr<std::vector<LoadedView>> SqliteStore::LoadViews(std::span<const std::ui
   return out;
 }
 
+StatusOr<StoredViewCloud> SqliteStore::LoadViewCloud(std::uint64_t view_id) const {
+  std::lock_guard lock(mu_);
+  Stmt q(db_,
+         "SELECT c.name, v.cloud_xyz, v.cloud_rgb, v.frame_id FROM views v "
+         "JOIN categories c ON c.id = v.category_id WHERE v.id = ?");
+  const int rc = q.Bind(1, static_cast<std::int64_t>(view_id)).Step();
+  if (rc == SQLITE_DONE) return NoSuchView(view_id);
+  if (rc != SQLITE_ROW) return q.Error("cannot read view " + std::to_string(view_id));
+  return StoredViewCloud{q.Text(0), RawView{view_id, q.Floats(1), q.Bytes(2), q.Text(3)}};
+}
+
 StatusOr<std::uint64_t> SqliteStore::MemoryVersion() const {
   std::lock_guard lock(mu_);
   Stmt v(db_, "SELECT coalesce(max(seq), 0) FROM changes");

@@ -42,6 +42,7 @@ class SqliteStore final : public MemoryStore {
   // One read transaction.
   StatusOr<std::uint64_t> ReadSnapshot(const std::function<void(LoadedView&&)>& fn) const override;
   StatusOr<std::vector<LoadedView>> LoadViews(std::span<const std::uint64_t> ids) const override;
+  StatusOr<StoredViewCloud> LoadViewCloud(std::uint64_t view_id) const override;
   StatusOr<std::uint64_t> MemoryVersion() const override;
   StatusOr<std::vector<MemoryChange>> ChangesAfter(std::uint64_t version,
                                                    std::size_t limit) const override;

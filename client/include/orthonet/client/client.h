@@ -82,6 +82,8 @@ class Client {
   Reply<v1::GetMemoryInfoResponse> GetMemoryInfo();
   // Memory management.
   Reply<v1::GetCategoryResponse> GetCategory(const std::string& category);
+  // A stored view's three projections as PNG images (what the CNN sees of it).
+  Reply<v1::GetViewImagesResponse> GetViewImages(std::uint64_t view_id);
   Reply<v1::ForgetCategoryResponse> ForgetCategory(const std::string& category);
   Reply<v1::DeleteViewResponse> DeleteView(std::uint64_t view_id);
   Reply<v1::RenameCategoryResponse> RenameCategory(const std::string& category,

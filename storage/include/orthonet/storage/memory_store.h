@@ -64,6 +64,12 @@ struct RawView {
   std::string frame_id;
 };
 
+// One stored view's raw cloud with its category (GetViewImages draws what the encoder saw).
+struct StoredViewCloud {
+  std::string category;
+  RawView raw;
+};
+
 struct CategoryRecord {
   std::string name;
   std::uint64_t views = 0;
@@ -229,6 +235,8 @@ class MemoryStore {
   }
   // The stored views among `ids` (views removed since are left out), in id order.
   virtual StatusOr<std::vector<LoadedView>> LoadViews(std::span<const std::uint64_t> ids) const = 0;
+  // One stored view's cloud as taught and its category; NOT_FOUND (NoSuchView) if there is none.
+  virtual StatusOr<StoredViewCloud> LoadViewCloud(std::uint64_t view_id) const = 0;
 
   // The change log: the memory version (the last committed change; 0 for none), and up to
   // `limit` changes after `version`, in order.

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "orthonet/core/encoders/projection.h"
+#include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/status.h"
 
 namespace orthonet {
@@ -47,6 +48,9 @@ struct RenderOptions {
 
 // One 8-bit image per view, indexed by ViewPlane: one channel, three (BGR) for kComposite.
 std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderOptions& options);
+// A prepared object's three views: its points projected in its own frame (with normals where the
+// kind needs them) and rendered as RenderViews does. What the CNN sees of the object.
+std::array<cv::Mat, 3> RenderObject(const PreparedObject& object, const RenderOptions& options);
 
 // The widest RenderOptions::margin accepted: the object keeps at least a fifth of the side.
 inline constexpr float kMaxMargin = 0.4f;
