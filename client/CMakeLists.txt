@@ -6,12 +6,22 @@ target_link_libraries(orthonet_client PUBLIC orthonet_proto gRPC::grpc++
                                       PRIVATE $<BUILD_INTERFACE:orthonet_warnings>)
 set_target_properties(orthonet_client PROPERTIES EXPORT_NAME client)
 
-add_executable(orthonet cli/main.cpp cli/bulk_import.cpp cli/scene_picture.cpp)
+# The picture of a scene's answer, for the CLI and the console (not the library): PCL reads the
+# frame, OpenCV draws it.
+add_library(orthonet_scene_picture STATIC scene_picture/scene_picture.cpp)
+target_include_directories(orthonet_scene_picture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(orthonet_scene_picture SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_compile_definitions(orthonet_scene_picture PUBLIC ${PCL_DEFINITIONS})
+target_link_libraries(orthonet_scene_picture PUBLIC orthonet_proto ${PCL_LIBRARIES} opencv_core
+  PRIVATE orthonet_warnings Eigen3::Eigen opencv_imgproc opencv_imgcodecs)
+
+add_executable(orthonet cli/main.cpp cli/bulk_import.cpp)
 # The CLI (not the library) reads PCD files with PCL and draws scene pictures with OpenCV.
-target_link_libraries(orthonet PRIVATE orthonet_client orthonet_warnings ${PCL_LIBRARIES}
-  Eigen3::Eigen opencv_imgproc opencv_imgcodecs)
+target_link_libraries(orthonet PRIVATE orthonet_client orthonet_scene_picture orthonet_warnings
+  ${PCL_LIBRARIES} Eigen3::Eigen)
 target_include_directories(orthonet SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet PRIVATE ${PCL_DEFINITIONS})
+
 install(TARGETS orthonet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 # orthonet-dev: the client library, the generated API it includes, and a CMake package

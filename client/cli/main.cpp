@@ -18,9 +18,12 @@
 #include <vector>
 
 #include "bulk_import.h"
+#include "common/whole_number.h"
 #include "orthonet/client/client.h"
 #include "orthonet/v1/status_code_name.h"
-#include "scene_picture.h"
+#include "scene_picture/scene_picture.h"
+
+using orthonet::WholeNumber;
 
 namespace {
 
@@ -106,18 +109,6 @@ struct Args {
 int Usage(const std::string& error) {
   std::cerr << "orthonet: " << error << "\n\n" << kUsage;
   return 2;
-}
-
-// The whole of `text` as a number of type T, >= 0 ("12abc", "-1" and "" are refused, not read as
-// 12, a huge count or 0); nullopt otherwise.
-template <typename T>
-std::optional<T> WholeNumber(const std::string& text) {
-  std::istringstream in(text);
-  T value{};
-  if (text.empty() || text[0] == '-' || !(in >> value) || !in.eof() || value < T{}) {
-    return std::nullopt;
-  }
-  return value;
 }
 
 int Fail(const grpc::Status& s) {
@@ -306,7 +297,7 @@ int main(int argc, char** argv) {
       if (!r.ok()) return Fail(r.status);
       if (!a.image.empty()) {
         std::string error;
-        if (!orthonet::cli::DrawScene(file, r.response, a.image, &error)) {
+        if (!orthonet::DrawSceneFile(file, r.response, a.image, &error)) {
           std::cerr << "orthonet: " << error << "\n";
           return 1;
         }

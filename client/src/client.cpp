@@ -6,21 +6,24 @@
 
 namespace orthonet {
 
-Client::Client(const std::string& target, ClientOptions options) : options_(std::move(options)) {
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target,
+                                           const ClientOptions& options) {
   grpc::ChannelArguments args;
-  args.SetMaxSendMessageSize(options_.max_message_bytes);
-  args.SetMaxReceiveMessageSize(options_.max_message_bytes);
+  args.SetMaxSendMessageSize(options.max_message_bytes);
+  args.SetMaxReceiveMessageSize(options.max_message_bytes);
   std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
-  if (!options_.tls_root_ca.empty()) {
+  if (!options.tls_root_ca.empty()) {
     grpc::SslCredentialsOptions tls;
-    tls.pem_root_certs = options_.tls_root_ca;
-    tls.pem_cert_chain = options_.tls_cert;
-    tls.pem_private_key = options_.tls_key;
+    tls.pem_root_certs = options.tls_root_ca;
+    tls.pem_cert_chain = options.tls_cert;
+    tls.pem_private_key = options.tls_key;
     credentials = grpc::SslCredentials(tls);
   }
-  channel_ = grpc::CreateCustomChannel(target, credentials, args);
-  stub_ = v1::Recognizer::NewStub(channel_);
+  return grpc::CreateCustomChannel(target, credentials, args);
 }
+
+Client::Client(const std::string& target, ClientOptions options)
+    : Client(MakeChannel(target, options), options) {}
 
 Client::Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options)
     : channel_(std::move(channel)),

@@ -28,6 +28,10 @@ struct ClientOptions {
   std::string tls_root_ca{}, tls_cert{}, tls_key{};
 };
 
+// A channel to `target` as ClientOptions asks (TLS when tls_root_ca is set, message sizes), for
+// a process that makes many Clients over one connection (one per caller's token, say).
+std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target, const ClientOptions& options);
+
 // The outcome of one call: the gRPC status, and the response when status is OK.
 template <typename Response>
 struct Reply {

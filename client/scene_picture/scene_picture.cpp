@@ -1,4 +1,4 @@
-#include "scene_picture.h"
+#include "scene_picture/scene_picture.h"
 
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
@@ -11,7 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace orthonet::cli {
+namespace orthonet {
 namespace {
 
 using Project = std::function<cv::Point2f(const Eigen::Vector3f&)>;
@@ -51,8 +51,9 @@ Project FitPinhole(const pcl::PointCloud<pcl::PointXYZRGB>& cloud) {
   };
 }
 
-void DrawObject(cv::Mat& image, const v1::SceneObject& object, const cv::Scalar& colour, int n,
-                const Project& project) {
+// Draws one object and returns the rectangle its box covers.
+cv::Rect DrawObject(cv::Mat& image, const v1::SceneObject& object, const cv::Scalar& colour, int n,
+                    const Project& project) {
   const v1::RecognizeResponse& r = object.recognition();
   const v1::Pose& pose = r.pose();
   const Eigen::Quaternionf q(
@@ -91,25 +92,33 @@ void DrawObject(cv::Mat& image, const v1::SceneObject& object, const cv::Scalar&
   const cv::Point at(static_cast<int>(top.x), std::max(14, static_cast<int>(top.y) - 6));
   cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
   cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv::LINE_AA);
+  std::vector<cv::Point2f> corners(corner.begin(), corner.end());
+  return cv::boundingRect(corners) & cv::Rect(0, 0, image.cols, image.rows);
 }
 
 }  // namespace
 
-bool DrawScene(const std::string& pcd_path, const v1::RecognizeSceneResponse& scene,
-               const std::string& png_path, std::string* error) {
-  pcl::PointCloud<pcl::PointXYZRGB> cloud;
+std::optional<SceneFrame> ReadSceneFrame(const std::string& pcd_path, std::string* error) {
+  SceneFrame frame;
   pcl::PCLPointCloud2 header;
   if (pcl::io::loadPCDFile(pcd_path, header) < 0) {
-    *error = "cannot read " + pcd_path;
-    return false;
+    *error = "cannot read " + pcd_path + " as a PCD file";
+    return std::nullopt;
   }
-  pcl::fromPCLPointCloud2(header, cloud);
-  bool colour = false;
-  for (const auto& f : header.fields) colour = colour || f.name == "rgb" || f.name == "rgba";
+  pcl::fromPCLPointCloud2(header, frame.cloud);
+  for (const auto& f : header.fields)
+    frame.colour = frame.colour || f.name == "rgb" || f.name == "rgba";
+  return frame;
+}
+
+std::optional<ScenePicture> DrawScene(const SceneFrame& frame,
+                                      const v1::RecognizeSceneResponse& scene, std::string* error) {
+  const pcl::PointCloud<pcl::PointXYZRGB>& cloud = frame.cloud;
+  const bool colour = frame.colour;
   if (cloud.size() != scene.scene_points()) {
-    *error = pcd_path + " has " + std::to_string(cloud.size()) + " points, the answer was for " +
+    *error = "the frame has " + std::to_string(cloud.size()) + " points, the answer was for " +
              std::to_string(scene.scene_points());
-    return false;
+    return std::nullopt;
   }
   cv::Mat image;
   Project project;
@@ -174,15 +183,30 @@ bool DrawScene(const std::string& pcd_path, const v1::RecognizeSceneResponse& sc
       }
     }
   }
+  ScenePicture picture;
   for (int k = 0; k < scene.objects_size(); ++k) {
-    DrawObject(image, scene.objects(k), kPalette[static_cast<std::size_t>(k) % kPalette.size()],
-               k + 1, project);
+    picture.boxes.push_back(DrawObject(image, scene.objects(k),
+                                       kPalette[static_cast<std::size_t>(k) % kPalette.size()],
+                                       k + 1, project));
   }
-  if (!cv::imwrite(png_path, image)) {
+  picture.image = image;
+  return picture;
+}
+
+bool DrawSceneFile(const std::string& pcd_path, const v1::RecognizeSceneResponse& scene,
+                   const std::string& png_path, std::string* error) {
+  std::optional<SceneFrame> frame = ReadSceneFrame(pcd_path, error);
+  if (!frame) return false;
+  std::optional<ScenePicture> picture = DrawScene(*frame, scene, error);
+  if (!picture) {
+    *error = pcd_path + ": " + *error;
+    return false;
+  }
+  if (!cv::imwrite(png_path, picture->image)) {
     *error = "cannot write " + png_path;
     return false;
   }
   return true;
 }
 
-}  // namespace orthonet::cli
+}  // namespace orthonet
