@@ -22,6 +22,8 @@ target_link_libraries(orthonet PRIVATE orthonet_client orthonet_scene_picture or
 target_include_directories(orthonet SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet PRIVATE ${PCL_DEFINITIONS})
 
+# orthonet-console: the teaching console in a browser (docs/operations.md#teaching-console).
+add_subdirectory(console)
 install(TARGETS orthonet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 # orthonet-dev: the client library, the generated API it includes, and a CMake package
