@@ -59,17 +59,34 @@ install(CODE "
 install(FILES ${PROJECT_BINARY_DIR}/deploy/orthonetd.service.installed
         DESTINATION ${ORTHONET_SYSTEMD_UNIT_DIR} RENAME orthonetd.service COMPONENT runtime)
 install(FILES orthonetd.conf DESTINATION ${ORTHONET_CONFIG_DIR} COMPONENT runtime)
+# The teaching console's unit, installed disabled (postinst enables nothing), its binary path
+# fixed as orthonetd's.
+if(TARGET orthonet-console)
+  install(CODE "
+    file(READ \"${CMAKE_CURRENT_SOURCE_DIR}/orthonet-console.service\" _unit)
+    string(REPLACE \"/usr/bin/orthonet-console\" \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/orthonet-console\" _unit \"\${_unit}\")
+    file(WRITE \"${PROJECT_BINARY_DIR}/deploy/orthonet-console.service.installed\" \"\${_unit}\")"
+    COMPONENT runtime)
+  install(FILES ${PROJECT_BINARY_DIR}/deploy/orthonet-console.service.installed
+          DESTINATION ${ORTHONET_SYSTEMD_UNIT_DIR} RENAME orthonet-console.service COMPONENT runtime)
+endif()
 
 # --- Manual pages, from each program's --help (Debian package help2man) -----------------------
 find_program(ORTHONET_HELP2MAN help2man)
 set(_man ${PROJECT_BINARY_DIR}/deploy/man)
 set(_pages)
 if(ORTHONET_HELP2MAN)
-  foreach(_prog orthonetd orthonet orthonet-eval)
+  set(_programs orthonetd orthonet orthonet-eval)
+  if(TARGET orthonet-console)
+    list(APPEND _programs orthonet-console)
+  endif()
+  foreach(_prog ${_programs})
     if(_prog STREQUAL "orthonetd")
       set(_name "OrthographicNet object category learning and recognition daemon (gRPC)")
     elseif(_prog STREQUAL "orthonet")
       set(_name "command-line client of the orthonetd recognition daemon")
+    elseif(_prog STREQUAL "orthonet-console")
+      set(_name "teaching console: a web page that shows and teaches orthonetd's memory")
     else()
       set(_name "evaluate object descriptors and open-ended learning on a labelled dataset")
     endif()
@@ -144,8 +161,9 @@ MobileNet-v2 per view, instance-based learning). Robots and tools talk to it
 over gRPC; the learned memory lives in SQLite under /var/lib/orthonet.
 
 This package has the daemon with its systemd unit and configuration, the
-orthonet command-line client, orthonet-eval, the Python client and the
-MobileNet-v2 model.")
+orthonet command-line client, orthonet-eval, the Python client, the
+MobileNet-v2 model and orthonet-console, a teaching page for a browser
+(its systemd unit installed disabled).")
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME orthonet-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS "libgrpc++-dev, libprotobuf-dev, protobuf-compiler-grpc")

@@ -2,6 +2,12 @@ add_test(NAME systemd_unit_verify
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh $<TARGET_FILE:orthonetd>
     ${PROJECT_SOURCE_DIR}/deploy/orthonetd.service)
 set_tests_properties(systemd_unit_verify PROPERTIES SKIP_RETURN_CODE 77 LABELS deploy)
+if(TARGET orthonet-console)
+  add_test(NAME systemd_console_unit_verify
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh $<TARGET_FILE:orthonet-console>
+      ${PROJECT_SOURCE_DIR}/deploy/orthonet-console.service)
+  set_tests_properties(systemd_console_unit_verify PROPERTIES SKIP_RETURN_CODE 77 LABELS deploy)
+endif()
 
 # The shipped config file parses and every key in it is known to this orthonetd.
 add_test(NAME default_config_parses

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Checks deploy/orthonetd.service with systemd's own tools, offline: no running systemd (works in
-# a container or CI) and no installed /usr/bin/orthonetd.
+# Checks a unit of deploy/ (orthonetd.service by default, orthonet-console.service) with
+# systemd's own tools, offline: no running systemd (works in a container or CI) and no installed
+# binary.
 #
-# Usage: tests/deploy/check_unit.sh PATH_TO_BUILT_ORTHONETD [UNIT_FILE]
+# Usage: tests/deploy/check_unit.sh PATH_TO_BUILT_BINARY [UNIT_FILE]
 #
 # 1. `systemd-analyze verify` on a copy of the unit whose ExecStart points at the built binary
 #    (verify insists that the command exists and is executable). Fails on a non-zero status or on
@@ -19,20 +20,22 @@ set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 unit_src="$(realpath -m "${2:-$here/../../deploy/orthonetd.service}")"
-installed_exec="/usr/bin/orthonetd"
 
 if [[ $# -lt 1 || $# -gt 2 ]]; then
   echo "usage: $0 PATH_TO_BUILT_ORTHONETD [UNIT_FILE]" >&2
   exit 2
 fi
 if [[ ! -f "$1" || ! -x "$1" ]]; then
-  echo "FAIL: '$1' is not an executable file (build orthonetd first)" >&2
+  echo "FAIL: '$1' is not an executable file (build it first)" >&2
   exit 2
 fi
 if [[ ! -f "$unit_src" ]]; then
   echo "FAIL: unit file '$unit_src' not found" >&2
   exit 2
 fi
+unit_name="$(basename "$unit_src")"
+# The binary the unit starts once installed: the first word of its ExecStart=.
+installed_exec="$(sed -n 's/^ExecStart=\([^ ]*\).*/\1/p' "$unit_src" | head -1)"
 if ! command -v systemd-analyze >/dev/null 2>&1; then
   echo "SKIP: systemd-analyze not found; install the Debian package 'systemd' to run this check" >&2
   exit 77
@@ -46,7 +49,7 @@ quoted="\"${quoted//%/%%}\""
 
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
-unit="$tmp/orthonetd.service"  # keep the real name: messages are matched on it
+unit="$tmp/$unit_name"  # keep the real name: messages are matched on it
 
 # Rewrite only the executable of ExecStart, keeping its arguments (plain string operations, so
 # no character in the path can be taken for sed syntax).
@@ -75,7 +78,7 @@ own=()
 other=()
 if [[ -n "$output" ]]; then
   while IFS= read -r line; do
-    if [[ "$line" == *"$tmp"* || "$line" == *orthonetd.service* ]]; then own+=("$line"); else other+=("$line"); fi
+    if [[ "$line" == *"$tmp"* || "$line" == *"$unit_name"* ]]; then own+=("$line"); else other+=("$line"); fi
   done <<<"$output"
 fi
 for line in "${other[@]}"; do echo "note (not about this unit, ignored): $line"; done

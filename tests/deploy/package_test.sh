@@ -23,10 +23,11 @@ command -v lintian >/dev/null || { echo "$0: lintian missing (deploy/setup.sh --
 
 work=$(mktemp -d)
 pid=""
+console_pid=""
 installed=0
 # A failed check still leaves the machine without the packages.
 cleanup() {
-  if [ -n "$pid" ]; then kill "$pid" 2>/dev/null; wait "$pid" 2>/dev/null || true; fi
+  for p in $pid $console_pid; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null || true; done
   if [ "$installed" -eq 1 ]; then
     DEBIAN_FRONTEND=noninteractive apt-get purge -y -q orthonet orthonet-dev orthonet-classifier >/dev/null 2>&1 || true
   fi
@@ -83,7 +84,9 @@ for f in /usr/bin/orthonetd /usr/bin/orthonet /usr/bin/orthonet-eval "$model" \
   /usr/lib/python3/dist-packages/orthonet/v1/orthonet_pb2_grpc.py \
   /usr/include/orthonet/client/client.h /usr/include/orthonet/v1/orthonet.grpc.pb.h \
   /usr/lib/liborthonet_client.a /usr/lib/cmake/orthonet/orthonetConfig.cmake \
-  /usr/share/man/man1/orthonetd.1.gz /usr/share/man/man1/orthonet.1.gz; do
+  /usr/share/man/man1/orthonetd.1.gz /usr/share/man/man1/orthonet.1.gz \
+  /usr/bin/orthonet-console /lib/systemd/system/orthonet-console.service \
+  /usr/share/man/man1/orthonet-console.1.gz; do
   [ -e "$f" ] || fail "$f is not installed"
 done
 echo "ok   installed files are where they belong"
@@ -99,6 +102,15 @@ verify=$(systemd-analyze verify --man=no --recursive-errors=no /lib/systemd/syst
   { echo "$verify"; fail "systemd-analyze verify"; }
 if grep -q orthonetd <<<"$verify"; then echo "$verify"; fail "systemd-analyze verify complains"; fi
 echo "ok   no problems"
+
+step "systemd-analyze verify /lib/systemd/system/orthonet-console.service; installed disabled"
+verify=$(systemd-analyze verify --man=no --recursive-errors=no /lib/systemd/system/orthonet-console.service 2>&1) ||
+  { echo "$verify"; fail "systemd-analyze verify"; }
+if grep -q orthonet-console <<<"$verify"; then echo "$verify"; fail "systemd-analyze verify complains"; fi
+for unit in orthonetd orthonet-console; do
+  ! ls /etc/systemd/system/*.wants/$unit.service >/dev/null 2>&1 || fail "the install enabled $unit"
+done
+echo "ok   no problems; neither unit enabled"
 
 step "orthonetd --version (installed)"
 version=$(/usr/bin/orthonetd --config /etc/orthonet/orthonetd.conf --version)
@@ -162,6 +174,23 @@ cli --json recognize "$m"/chair/train/chair_0001.pcd | grep -q '"decided_by": "D
 cli --json classifier | grep -q '"module_path": "/usr/lib/orthonet/modules/liborthonet_torch_classifier.so"' ||
   { cli --json classifier; fail "the head did not come from the installed module"; }
 echo "ok   a classifier head trained with the installed module, and it decides"
+
+step "the installed orthonet-console shows the installed daemon's memory"
+cport=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+/usr/bin/orthonet-console --target "$target" --listen "127.0.0.1:$cport" >"$work/console.log" 2>&1 &
+console_pid=$!
+for _ in $(seq 1 100); do grep -q "serving" "$work/console.log" && break; sleep 0.1; done
+get() {  # URL [HEADER VALUE]: the body (python3 is on every machine this test runs on; curl is not)
+  python3 -c 'import sys, urllib.request as u; r = u.Request(sys.argv[1], headers=dict([sys.argv[2:4]]) if len(sys.argv) > 3 else {}); print(u.urlopen(r, timeout=30).read().decode())' "$@"
+}
+page=$(get "http://127.0.0.1:$cport/") || { cat "$work/console.log"; fail "the console serves no page"; }
+grep -q "<title>orthonet console</title>" <<<"$page" || fail "the console's page is not the console"
+categories=$(get "http://127.0.0.1:$cport/api/categories" X-Orthonet-Console 1)
+grep -q '"name":"chair"' <<<"$categories" || { echo "$categories"; fail "the console does not list chair"; }
+kill "$console_pid"
+wait "$console_pid" || true
+console_pid=""
+echo "ok   the page, and the memory's categories through it"
 
 step "the Python client from dist-packages"
 # Byte code is written as for any user (the purge check below then covers its removal).
