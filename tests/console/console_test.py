@@ -315,6 +315,17 @@ class ConsoleTest(unittest.TestCase):
         self.assertEqual(refused.status, 403)
         self.assertIn("box", self.memory())
 
+    def test_5b_a_stream_keeps_its_objects_tracks(self):
+        self.set_value("stream", "desk")
+        tracks = []
+        for _ in range(2):
+            self.upload_frame()
+            rows = self.browser.find_elements(By.CSS_SELECTOR, "#objects tbody tr")
+            tracks.append([r.find_elements(By.TAG_NAME, "td")[4].text for r in rows])
+        self.assertEqual(tracks[0], tracks[1])
+        self.assertTrue(all(t.startswith("desk/") for t in tracks[0]), tracks)
+        self.set_value("stream", "")
+
     def test_6_depth_image_upload(self):
         path = os.path.join(self.dir, "table.png")
         depth_png(path)
