@@ -24,6 +24,7 @@ add_library(orthonet_server
   rpc/recognizer_service.cpp
   rpc/request_gate.cpp
   rpc/rpc_stats.cpp
+  rpc/stream_frames.cpp
   daemon/config.cpp
   daemon/config_table.cpp
   daemon/housekeeping.cpp

@@ -148,6 +148,14 @@ Reply<v1::GetCategoryResponse> Client::GetCategory(const std::string& category) 
   return Call(&v1::Recognizer::Stub::GetCategory, req);
 }
 
+Reply<v1::GetStreamFrameResponse> Client::GetStreamFrame(const std::string& stream_id,
+                                                         std::uint64_t after_frame) {
+  v1::GetStreamFrameRequest req;
+  req.set_stream_id(stream_id);
+  req.set_after_frame(after_frame);
+  return Call(&v1::Recognizer::Stub::GetStreamFrame, req);
+}
+
 Reply<v1::GetViewImagesResponse> Client::GetViewImages(std::uint64_t view_id) {
   v1::GetViewImagesRequest req;
   req.set_view_id(view_id);

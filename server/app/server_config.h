@@ -118,6 +118,9 @@ struct ServerConfig {
   std::uint32_t stream_max = 64;
   std::uint32_t stream_missed_frames = 5;
   float stream_gate = 0.5f;
+  // RAM for the streams' last frames kept for GetStreamFrame (rpc/stream_frames.h), MiB; 0 =
+  // none kept.
+  std::uint32_t stream_frames_mb = 64;
   // How often to look for commits of other processes sharing the database file (0 = never).
   std::uint32_t sync_interval_ms = 100;
   // On SIGTERM/SIGINT, how long the calls already running may take to finish before they are

@@ -276,6 +276,12 @@ const std::vector<Option>& Options() {
             "track_id, in its box diagonals (in the fixed frame of world_from_camera)",
             [](ServerConfig& c) -> float& { return c.stream_gate; }, 0.01f, 10.0f),
         K::Number<std::uint32_t>(
+            "stream_frames_mb",
+            "RAM for each stream's last frame and its answer, kept for GetStreamFrame (the "
+            "teaching console follows a robot's stream with it), MiB; beyond it the least "
+            "recently updated streams' frames are let go; 0 = none kept",
+            [](ServerConfig& c) -> std::uint32_t& { return c.stream_frames_mb; }),
+        K::Number<std::uint32_t>(
             "sync_interval_ms",
             "how often to look at the memory's change log for what other processes sharing it "
             "committed, in ms (0 = never); a PostgreSQL memory also wakes every daemon at once on "

@@ -16,6 +16,17 @@ namespace {
 
 const grpc::Status kNoViewId(grpc::StatusCode::INVALID_ARGUMENT,
                              "view_id is missing; GetCategory lists a category's view ids");
+// GetStreamFrame's NOT_FOUND: which streams have a frame, or why none has.
+Status NoStreamFrame(const std::string& stream, const StreamFrames& frames) {
+  if (!frames.enabled()) {
+    return NotFound("no stream frames are kept (stream_frames_mb = 0)");
+  }
+  std::string kept;
+  for (const std::string& s : frames.Streams()) kept += (kept.empty() ? "" : ", ") + s;
+  return NotFound("no frame of stream '" + stream + "' is kept; streams with a frame: " +
+                  (kept.empty() ? "none (a RecognizeScene with stream_id keeps its frame)" : kept));
+}
+
 const grpc::Status kLoading(grpc::StatusCode::UNAVAILABLE,
                             "orthonetd is still loading its memory; retry shortly");
 const grpc::Status kShuttingDown(grpc::StatusCode::UNAVAILABLE,
@@ -65,6 +76,7 @@ RecognizerServiceImpl::RecognizerServiceImpl(const ServerConfig& config, const E
       encoder_(encoder),
       recognition_(config, encoder, queue),
       operations_(config, db),
+      stream_frames_(config.stream_max, std::size_t{config.stream_frames_mb} << 20),
       access_(std::make_shared<const AccessControl>(std::move(access))) {}
 
 void RecognizerServiceImpl::SetStoreProblem(std::string problem) {
@@ -169,6 +181,11 @@ grpc::Status RecognizerServiceImpl::RecognizeScene(grpc::ServerContext* ctx,
                                     CallerOf(ctx), *tracking ? &**tracking : nullptr);
     if (!r.ok()) return ToGrpc(r.status());
     FillScene(*r, req->options().return_indices(), resp);
+    if (!req->stream_id().empty() && stream_frames_.enabled()) {
+      v1::RecognizeSceneResponse kept;  // with the indices a watcher draws the objects by
+      FillScene(*r, /*return_indices=*/true, &kept);
+      stream_frames_.Put(req->stream_id(), req->cloud(), kept);
+    }
     std::string labels;
     for (const SceneAnswer::Object& o : r->objects) {
       labels += (labels.empty() ? "" : ",") + o.recognized.classification.category +
@@ -176,6 +193,27 @@ grpc::Status RecognizerServiceImpl::RecognizeScene(grpc::ServerContext* ctx,
     }
     call.detail = "objects=" + std::to_string(r->objects.size()) + " [" + labels +
                   "] points=" + std::to_string(r->scene_points);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status RecognizerServiceImpl::GetStreamFrame(grpc::ServerContext* ctx,
+                                                   const v1::GetStreamFrameRequest* req,
+                                                   v1::GetStreamFrameResponse* resp) {
+  return Serve(rpc::kGetStreamFrame, ctx, [&](Call& call) -> grpc::Status {
+    if (req->stream_id().empty())
+      return {grpc::StatusCode::INVALID_ARGUMENT, "stream_id is missing"};
+    std::shared_ptr<const StreamFrames::Frame> frame = stream_frames_.Get(req->stream_id());
+    if (!frame) return ToGrpc(NoStreamFrame(req->stream_id(), stream_frames_));
+    resp->set_stream_id(req->stream_id());
+    resp->set_frame(frame->number);
+    resp->set_received_ms(frame->received_ms);
+    resp->set_unchanged(req->after_frame() == frame->number);
+    if (!resp->unchanged()) {
+      *resp->mutable_cloud() = frame->cloud;
+      *resp->mutable_scene() = frame->scene;
+    }
+    call.detail = "stream=" + req->stream_id() + " frame=" + std::to_string(frame->number);
     return grpc::Status::OK;
   });
 }
@@ -244,6 +282,10 @@ grpc::Status RecognizerServiceImpl::GetMemoryInfo(grpc::ServerContext* ctx,
                     .backup_dir = operations_.backup_dir(),
                     .store_problem = std::move(problem)},
                    resp);
+    const auto [streams, bytes] = stream_frames_.Usage();
+    resp->set_stream_frames(static_cast<std::uint32_t>(streams));
+    resp->set_stream_frames_bytes(bytes);
+    resp->set_stream_frames_max_bytes(stream_frames_.max_bytes());
     return grpc::Status::OK;
   });
 }

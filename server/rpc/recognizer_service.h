@@ -21,6 +21,7 @@
 #include "rpc/request_gate.h"
 #include "rpc/rpc_policy.h"
 #include "rpc/rpc_stats.h"
+#include "rpc/stream_frames.h"
 
 namespace orthonet {
 
@@ -59,6 +60,8 @@ class RecognizerServiceImpl final : public v1::Recognizer::Service {
                            v1::GetCategoryResponse* resp) override;
   grpc::Status GetViewImages(grpc::ServerContext* ctx, const v1::GetViewImagesRequest* req,
                              v1::GetViewImagesResponse* resp) override;
+  grpc::Status GetStreamFrame(grpc::ServerContext* ctx, const v1::GetStreamFrameRequest* req,
+                              v1::GetStreamFrameResponse* resp) override;
   grpc::Status ForgetCategory(grpc::ServerContext* ctx, const v1::ForgetCategoryRequest* req,
                               v1::ForgetCategoryResponse* resp) override;
   grpc::Status DeleteView(grpc::ServerContext* ctx, const v1::DeleteViewRequest* req,
@@ -100,6 +103,8 @@ class RecognizerServiceImpl final : public v1::Recognizer::Service {
   std::atomic<LearnedMemory*> memory_{nullptr};
   RecognitionPipeline recognition_;
   Operations operations_;
+  // Each camera stream's last frame and answer (GetStreamFrame).
+  StreamFrames stream_frames_;
   mutable std::mutex store_mu_;
   std::string store_problem_;
   mutable std::mutex access_mu_;

@@ -23,6 +23,7 @@ inline constexpr RpcPolicy kCorrect{"Correct", Role::kManage, true, true};
 inline constexpr RpcPolicy kListCategories{"ListCategories", Role::kRecognize, false, true};
 inline constexpr RpcPolicy kGetMemoryInfo{"GetMemoryInfo", Role::kRecognize, false, true};
 inline constexpr RpcPolicy kGetCategory{"GetCategory", Role::kRecognize, false, true};
+inline constexpr RpcPolicy kGetStreamFrame{"GetStreamFrame", Role::kRecognize, false, true};
 inline constexpr RpcPolicy kGetViewImages{"GetViewImages", Role::kRecognize, false, true};
 inline constexpr RpcPolicy kForgetCategory{"ForgetCategory", Role::kManage, true, true};
 inline constexpr RpcPolicy kDeleteView{"DeleteView", Role::kManage, true, true};

@@ -175,6 +175,11 @@ class Client:
     def get_category(self, category):
         return self._call(self._stub.GetCategory, pb.GetCategoryRequest(category=category))
 
+    def get_stream_frame(self, stream_id, after_frame=0):
+        """A camera stream's last frame (response.cloud) and its answer (response.scene)."""
+        return self._call(self._stub.GetStreamFrame,
+                          pb.GetStreamFrameRequest(stream_id=stream_id, after_frame=after_frame))
+
     def get_view_images(self, view_id):
         """A stored view's three projections as PNG bytes (response.images[i].png)."""
         return self._call(self._stub.GetViewImages, pb.GetViewImagesRequest(view_id=view_id))

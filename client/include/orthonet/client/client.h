@@ -86,6 +86,10 @@ class Client {
   Reply<v1::GetMemoryInfoResponse> GetMemoryInfo();
   // Memory management.
   Reply<v1::GetCategoryResponse> GetCategory(const std::string& category);
+  // A camera stream's last frame and its answer (after_frame: the frame already held; when it is
+  // still the last, the answer says unchanged and carries none).
+  Reply<v1::GetStreamFrameResponse> GetStreamFrame(const std::string& stream_id,
+                                                   std::uint64_t after_frame = 0);
   // A stored view's three projections as PNG images (what the CNN sees of it).
   Reply<v1::GetViewImagesResponse> GetViewImages(std::uint64_t view_id);
   Reply<v1::ForgetCategoryResponse> ForgetCategory(const std::string& category);
