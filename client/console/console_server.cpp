@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "common/whole_number.h"
 #include "frame_upload.h"
 #include "page_files.h"
 #include "status_reply.h"
@@ -62,6 +63,30 @@ bool LoopbackOrOwn(std::string host, const std::string& listen_host) {
     host = host.substr(0, colon);
   }
   return host == "localhost" || host == "127.0.0.1" || host == "::1" || host == listen_host;
+}
+
+// What the page gets for a frame and its answer: the picture (a PNG data URL) with each object's
+// box in it, and the answer without the point indices (the picture shows the points already).
+// `why_not` says why there is no `frame` to draw.
+json DrawnAnswer(const std::optional<SceneFrame>& frame, std::string why_not,
+                 v1::RecognizeSceneResponse scene) {
+  json out;
+  std::optional<ScenePicture> picture;
+  if (frame) picture = DrawScene(*frame, scene, &why_not);
+  std::vector<std::uint8_t> png;
+  if (picture && cv::imencode(".png", picture->image, png)) {
+    out["picture"] = "data:image/png;base64," + Base64(png);
+    out["width"] = picture->image.cols;
+    out["height"] = picture->image.rows;
+    out["boxes"] = json::array();
+    for (const cv::Rect& b : picture->boxes) out["boxes"].push_back({b.x, b.y, b.width, b.height});
+  } else {
+    out["picture"] = nullptr;
+    out["warning"] = "the daemon answered, but the frame cannot be drawn: " + why_not;
+  }
+  for (v1::SceneObject& object : *scene.mutable_objects()) object.clear_indices();
+  out["scene"] = json::parse(ToJson(scene));
+  return out;
 }
 
 }  // namespace
@@ -172,13 +197,29 @@ void ConsoleServer::Routes() {
     Answer(ClientFor(req).GetCategory(req.get_param_value("name")), flags_.target, res);
   });
   http_.Get("/api/view-images", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string id = req.get_param_value("id");
-    char* end = nullptr;
-    const unsigned long long view = std::strtoull(id.c_str(), &end, 10);
-    if (id.empty() || *end != '\0' || id[0] == '-') {
-      return ReplyError(400, "INVALID_ARGUMENT", "id must be a stored view's number", res);
+    const auto view = WholeNumber<std::uint64_t>(req.get_param_value("id"));
+    if (!view) return ReplyError(400, "INVALID_ARGUMENT", "id must be a stored view's number", res);
+    Answer(ClientFor(req).GetViewImages(*view), flags_.target, res);
+  });
+  http_.Get("/api/stream", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string after = req.get_param_value("after");
+    const std::optional<std::uint64_t> frame_number =
+        after.empty() ? std::optional<std::uint64_t>(0) : WholeNumber<std::uint64_t>(after);
+    if (!frame_number)
+      return ReplyError(400, "INVALID_ARGUMENT", "after must be a frame number", res);
+    auto reply = ClientFor(req).GetStreamFrame(req.get_param_value("id"), *frame_number);
+    if (!reply.ok()) return ReplyDaemonError(reply.status, flags_.target, res);
+    const v1::GetStreamFrameResponse& r = reply.response;
+    json out = {{"unchanged", true}};
+    if (!r.unchanged()) {
+      std::string why_not;
+      const std::optional<SceneFrame> frame = FrameOfCloud(r.cloud(), &why_not);
+      out = DrawnAnswer(frame, why_not, r.scene());
     }
-    Answer(ClientFor(req).GetViewImages(view), flags_.target, res);
+    out["stream"] = r.stream_id();
+    out["frame"] = r.frame();
+    out["received_ms"] = r.received_ms();
+    ReplyJson(out.dump(), res);
   });
   http_.Post("/api/scene",
              [this](const httplib::Request& req, httplib::Response& res) { Scene(req, res); });
@@ -202,13 +243,11 @@ void ConsoleServer::Routes() {
   http_.Post("/api/delete-view", [this](const httplib::Request& req, httplib::Response& res) {
     const auto body = Body(req, res);
     if (!body) return;
-    const std::string id = Text(*body, "view_id");
-    char* end = nullptr;
-    const unsigned long long view = std::strtoull(id.c_str(), &end, 10);
-    if (id.empty() || *end != '\0' || id[0] == '-') {
+    const auto view = WholeNumber<std::uint64_t>(Text(*body, "view_id"));
+    if (!view) {
       return ReplyError(400, "INVALID_ARGUMENT", "view_id must be a stored view's number", res);
     }
-    Answer(ClientFor(req).DeleteView(view), flags_.target, res);
+    Answer(ClientFor(req).DeleteView(*view), flags_.target, res);
   });
 }
 
@@ -235,25 +274,8 @@ void ConsoleServer::Scene(const httplib::Request& req, httplib::Response& res) c
   auto reply = ClientFor(req).RecognizeScene(request);
   if (!reply.ok()) return ReplyDaemonError(reply.status, flags_.target, res);
 
-  json out;
   if (!frame->picture) frame->picture = ReadPcdForPicture(frame->pcd, &error);
-  std::optional<ScenePicture> picture;
-  if (frame->picture) picture = DrawScene(*frame->picture, reply.response, &error);
-  std::vector<std::uint8_t> png;
-  if (picture && cv::imencode(".png", picture->image, png)) {
-    out["picture"] = "data:image/png;base64," + Base64(png);
-    out["width"] = picture->image.cols;
-    out["height"] = picture->image.rows;
-    out["boxes"] = json::array();
-    for (const cv::Rect& b : picture->boxes) out["boxes"].push_back({b.x, b.y, b.width, b.height});
-  } else {
-    out["picture"] = nullptr;
-    out["warning"] = "the daemon answered, but the frame cannot be drawn: " + error;
-  }
-  // The page draws the points already; their indices would only make the answer large.
-  for (v1::SceneObject& object : *reply.response.mutable_objects()) object.clear_indices();
-  out["scene"] = json::parse(ToJson(reply.response));
-  ReplyJson(out.dump(), res);
+  ReplyJson(DrawnAnswer(frame->picture, error, reply.response).dump(), res);
 }
 
 }  // namespace orthonet::console

@@ -9,6 +9,8 @@
 //   GET  /api/view-images?id=N         GetViewImages (the three projections as PNG, base64)
 //   POST /api/scene (multipart)        RecognizeScene of a frame, with its picture and each
 //                                      object's box in the picture
+//   GET  /api/stream?id=S&after=N      GetStreamFrame: a robot's stream's last frame, drawn so
+//                                      (or unchanged: true while N is still the last)
 //   POST /api/teach, /api/correct      {"category", "view_id"}: Teach / Correct by view_id
 //   POST /api/rename                   {"category", "new_name"}
 //   POST /api/forget                   {"category"}

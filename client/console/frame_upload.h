@@ -25,6 +25,11 @@ struct UploadedFrame {
 // same size. Nullopt with `error` set (a message for the page) when the form is not one.
 std::optional<UploadedFrame> ReadUploadedFrame(const httplib::Request& req, std::string* error);
 
+// Any frame the daemon was sent (a stream's, GetStreamFrame) as the picture's points: a PCD file,
+// xyz (+ rgb), a depth image (16UC1 or 32FC1, with its colour) or a PointCloud2 (FLOAT32 x y z,
+// rgb or rgba). Nullopt with `error` set for one that cannot be drawn.
+std::optional<SceneFrame> FrameOfCloud(const v1::PointCloud& cloud, std::string* error);
+
 // A PCD upload's points for the picture, read through a private temporary file (PCL reads
 // files); nullopt with `error` set when PCL cannot read it.
 std::optional<SceneFrame> ReadPcdForPicture(const std::string& pcd, std::string* error);

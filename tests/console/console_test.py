@@ -54,12 +54,12 @@ def wait_for_line(log_path, text, process, seconds=120):
         raise RuntimeError(f"{text!r} never appeared:\n{f.read()}")
 
 
-def depth_png(path, width=320, height=240):
-    """A 16-bit PNG of millimetres: a table 1 m below a camera looking straight down, with a
-    12 cm box on it (fx = fy = 260, centred), written by hand with zlib (no imaging library)."""
+def table_depth(width=320, height=240):
+    """Millimetres, row by row: a table 1 m below a camera looking straight down, with a 12 cm
+    box on it (fx = fy = 260, centred)."""
     rows = []
     for v in range(height):
-        row = bytearray(b"\x00")  # filter type: none
+        row = []
         for u in range(width):
             x, y = (u - width / 2) / 260.0, (v - height / 2) / 260.0
             depth = 1000
@@ -67,8 +67,14 @@ def depth_png(path, width=320, height=240):
                 depth = 0  # beyond the table: no depth
             elif abs(x - 0.05) < 0.06 and abs(y) < 0.06:
                 depth = 880  # the box's top, 12 cm above the table
-            row += struct.pack(">H", depth)
-        rows.append(bytes(row))
+            row.append(depth)
+        rows.append(row)
+    return rows
+
+
+def depth_png(path, width=320, height=240):
+    """table_depth as a 16-bit PNG, written by hand with zlib (no imaging library)."""
+    rows = [b"\x00" + struct.pack(f">{width}H", *row) for row in table_depth(width, height)]
     def chunk(kind, data):
         body = kind + data
         return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
@@ -325,6 +331,47 @@ class ConsoleTest(unittest.TestCase):
         self.assertEqual(tracks[0], tracks[1])
         self.assertTrue(all(t.startswith("desk/") for t in tracks[0]), tracks)
         self.set_value("stream", "")
+
+    def test_5c_following_a_robots_stream(self):
+        # The robot sends its frames to the daemon (another mOSD frame than the uploads'); the
+        # page follows the stream by its name.
+        with open(os.path.join(SHARED, "datasets/mosd/learn/learn1.pcd"), "rb") as f:
+            frame = orthonet.pb.PointCloud(pcd=f.read())
+        self.grpc.recognize_scene(frame, stream_id="robot-cam")
+        self.set_value("follow-stream", "robot-cam")
+        self.el("follow").click()
+        self.wait(lambda: self.el("follow-state").text.startswith('frame 1 of "robot-cam"'))
+        self.wait(lambda: self.el("scene-picture").get_attribute("naturalWidth") not in (None, "0"))
+        self.el("object-box-1").click()
+        self.set_value("category-name", "cylinder")
+        self.clear_message()
+        self.el("teach").click()
+        self.assertIn("The stream's next frame is answered with it", self.message("info"))
+        self.assertEqual(len(self.grpc.get_category("cylinder").views), 2)
+        self.grpc.recognize_scene(frame, stream_id="robot-cam")
+        self.wait(lambda: self.el("follow-state").text.startswith('frame 2 of "robot-cam"'))
+        first = self.browser.find_elements(By.CSS_SELECTOR, "#objects tbody tr")[0]
+        self.assertEqual(first.find_elements(By.TAG_NAME, "td")[1].text, "cylinder")
+        # A robot's depth image is drawn too (a DepthImage, not a file).
+        rows = table_depth()
+        depth = orthonet.pb.DepthImage(
+            width=320, height=240, encoding="16UC1", fx=260, fy=260, cx=160, cy=120,
+            data=b"".join(struct.pack(f"<{len(r)}H", *r) for r in rows))
+        self.grpc.recognize_scene(orthonet.pb.PointCloud(depth=depth), stream_id="robot-depth")
+        self.el("follow").click()  # stop
+        self.set_value("follow-stream", "robot-depth")
+        self.el("follow").click()
+        self.wait(lambda: self.el("follow-state").text.startswith('frame 1 of "robot-depth"'))
+        self.wait(lambda: self.el("scene-summary").text.startswith("1 object(s)"))
+        self.assertTrue(self.el("scene-picture").is_displayed())
+        self.el("follow").click()
+        # A stream nobody sends: the daemon's NOT_FOUND names the streams it has.
+        self.set_value("follow-stream", "nobody")
+        self.clear_message()
+        self.el("follow").click()
+        text = self.message("error")
+        self.assertIn("robot-cam", text)
+        self.el("follow").click()
 
     def test_6_depth_image_upload(self):
         path = os.path.join(self.dir, "table.png")

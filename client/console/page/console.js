@@ -2,7 +2,10 @@
 // what it answers. Everything the daemon says is put on the page as text, never as HTML.
 'use strict';
 
-const state = { console: null, frame: null, scene: null, chosen: -1, category: null, timer: null };
+const state = {
+  console: null, frame: null, scene: null, chosen: -1, category: null, timer: null,
+  following: null, followTimer: null, streamFrame: 0,
+};
 
 const $ = (id) => document.getElementById(id);
 
@@ -187,12 +190,49 @@ async function store(correct) {
   const viewId = objects[state.chosen].recognition.viewId;
   const stored = await post(correct ? '/api/correct' : '/api/teach', { category, view_id: viewId });
   const n = state.chosen + 1;
-  // The frame again: every object's answer now comes from the memory with this view in it.
-  await recognizeFrame(state.frame);
+  // An uploaded frame again: every object's answer now comes from the memory with this view in
+  // it. A followed stream's next frame is answered so by the daemon anyway.
+  if (state.frame) await recognizeFrame(state.frame);
   showInfo((correct ? 'Corrected' : 'Taught') + ' object ' + n + ' as "' + stored.category +
            '": stored view ' + (stored.viewIds || []).join(', ') + ', "' + stored.category +
            '" now holds ' + stored.categoryViews + ' view(s) (memory version ' +
-           stored.memoryVersion + '). The frame was recognized again.');
+           stored.memoryVersion + ').' + (state.frame ? ' The frame was recognized again.' :
+             " The stream's next frame is answered with it."));
+}
+
+// --- Following a robot's stream ---------------------------------------------------------
+
+function stopFollowing() {
+  clearInterval(state.followTimer);
+  state.following = null;
+  $('follow').textContent = 'Follow';
+  $('follow-state').textContent = '';
+}
+
+async function pollStream() {
+  const stream = state.following;
+  const answer = await api('/api/stream?id=' + encodeURIComponent(stream) + '&after=' + state.streamFrame);
+  setDaemonState(true, 'daemon up');
+  if (stream !== state.following || answer.unchanged) return;
+  state.streamFrame = answer.frame;
+  state.frame = null;
+  state.scene = answer;
+  drawScene(answer);
+  $('follow-state').textContent = 'frame ' + answer.frame + ' of "' + stream + '", received ' +
+    new Date(Number(answer.received_ms)).toLocaleTimeString();
+}
+
+function follow() {
+  if (state.following) return stopFollowing();
+  const stream = $('follow-stream').value.trim();
+  if (!stream) throw new Error("type the stream_id the robot sends its frames with");
+  state.following = stream;
+  state.streamFrame = 0;
+  state.chosen = -1;
+  $('follow').textContent = 'Stop';
+  $('follow-state').textContent = 'waiting for a frame of "' + stream + '"';
+  run(pollStream);
+  state.followTimer = setInterval(() => run(pollStream), 1000);
 }
 
 // --- Memory -------------------------------------------------------------------------------
@@ -372,10 +412,15 @@ document.addEventListener('DOMContentLoaded', () => {
   $('frame-form').addEventListener('submit', (event) => {
     event.preventDefault();
     run(async () => {
+      stopFollowing();
       state.chosen = -1;
       $('message').hidden = true;
       await recognizeFrame(frameForm());
     });
+  });
+  $('follow-form').addEventListener('submit', (event) => {
+    event.preventDefault();
+    run(follow);
   });
   $('teach').addEventListener('click', () => run(() => store(false)));
   $('correct').addEventListener('click', () => run(() => store(true)));
