@@ -442,9 +442,12 @@ class ConsoleTest(unittest.TestCase):
         text = self.message("error")
         self.assertIn("cannot reach orthonetd at " + self.target, text)
         self.assertEqual(self.el("daemon-state").text, "daemon down")
-        # Back up: the page recovers by itself and the memory is as it was.
+        # Back up: the page recovers by itself and the memory is as it was (asked on a new
+        # channel: the old one's first call may still meet the stopped daemon's closed socket).
         self.start_daemon()
         self.wait(lambda: self.el("daemon-state").text == "daemon up")
+        self.grpc.close()
+        type(self).grpc = orthonet.Client(self.target, timeout=60, token=MANAGE_TOKEN)
         self.assertEqual(self.memory(), before)
 
 
