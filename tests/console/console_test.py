@@ -26,6 +26,7 @@ import orthonet
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
+from selenium.common.exceptions import TimeoutException
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support import expected_conditions
 from selenium.webdriver.support.ui import WebDriverWait
@@ -141,7 +142,18 @@ class ConsoleTest(unittest.TestCase):
         return self.browser.find_element(By.ID, element_id)
 
     def wait(self, condition, seconds=90):
-        return WebDriverWait(self.browser, seconds).until(lambda b: condition())
+        try:
+            return WebDriverWait(self.browser, seconds).until(lambda b: condition())
+        except TimeoutException:
+            # What the page showed, and the two processes' logs' ends: why it never came.
+            page = self.browser.execute_script(
+                "return ['message', 'scene-summary', 'follow-state', 'daemon-state']"
+                ".map(id => id + ': ' + document.getElementById(id).textContent).join('\\n');")
+            logs = ""
+            for path in (self.console_log, self.daemon_log):
+                with open(path, errors="replace") as f:
+                    logs += f"---- {os.path.basename(path)} (end)\n" + "".join(f.readlines()[-15:])
+            raise AssertionError(f"waited {seconds} s in vain; the page shows:\n{page}\n{logs}")
 
     def clear_message(self):
         self.browser.execute_script(
@@ -169,19 +181,20 @@ class ConsoleTest(unittest.TestCase):
         return out
 
     def upload(self, path, kind="pcd"):
+        """Sends a frame through the page. The summary is emptied first, so that a wait for the
+        answer cannot be met by the previous frame's (a loaded machine answers slowly, and the
+        Recognize button ignores clicks while an upload is in flight)."""
         self.clear_message()
+        self.browser.execute_script("document.getElementById('scene-summary').textContent = '';")
         self.el("frame-kind").send_keys("depth image" if kind == "depth" else "PCD file")
         self.el("frame-file").clear()
         self.el("frame-file").send_keys(path)
         self.el("recognize").click()
 
     def upload_frame(self):
-        rows = self.browser.find_elements(By.CSS_SELECTOR, "#objects tbody tr")
-        before = rows[0] if rows else None
         self.upload(os.path.join(SHARED, FRAME))
-        # The table is filled anew (a new first row) once the answer is drawn.
-        self.wait(lambda: self.browser.find_elements(By.CSS_SELECTOR, "#objects tbody tr")
-                  and self.browser.find_elements(By.CSS_SELECTOR, "#objects tbody tr")[0] != before
+        # The summary is written once the answer is drawn.
+        self.wait(lambda: "object(s) on the table" in self.el("scene-summary").text
                   and self.el("scene-picture").get_attribute("naturalWidth") not in (None, "0"))
 
     def shot(self, name):
