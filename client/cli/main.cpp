@@ -56,6 +56,10 @@ usage:
   orthonet [global options] categories
   orthonet [global options] info
   orthonet [global options] category --category NAME      (its views, with ids)
+  orthonet [global options] view-images --view-id ID [--image PREFIX]
+                                   (a stored view's three projections, as the CNN sees them:
+                                   PREFIX-front.png, -top.png, -right-side.png; default
+                                   PREFIX view-ID)
   orthonet [global options] forget --category NAME        (removes it and all its views)
   orthonet [global options] delete-view --view-id ID      (a stored view's id)
   orthonet [global options] rename --category NAME --new-name NAME   (merges if NAME exists)
@@ -450,6 +454,23 @@ int main(int argc, char** argv) {
       std::cout << "forgot " << r.response.category() << " (" << r.response.removed_views()
                 << " views)\n";
     }
+  } else if (a.command == "view-images") {
+    const std::optional<std::uint64_t> id = WholeNumber<std::uint64_t>(a.view_id);
+    if (!id) return Usage("view-images needs --view-id N (a number)");
+    auto r = client.GetViewImages(*id);
+    if (!r.ok()) return Fail(r.status);
+    const std::string prefix = a.image.empty() ? "view-" + std::to_string(*id) : a.image;
+    for (const auto& image : r.response.images()) {
+      const std::string path = prefix + "-" + image.plane() + ".png";
+      std::ofstream out(path, std::ios::binary);
+      if (!out.write(image.png().data(), static_cast<std::streamsize>(image.png().size()))) {
+        std::cerr << "orthonet: cannot write " << path << "\n";
+        return 1;
+      }
+      std::cout << path << " (" << image.width() << " x " << image.height() << ")\n";
+    }
+    std::cout << "view " << *id << " of " << r.response.category() << ", " << r.response.points()
+              << " points\n";
   } else if (a.command == "delete-view") {
     const std::optional<std::uint64_t> id = WholeNumber<std::uint64_t>(a.view_id);
     if (!id) return Usage("delete-view needs --view-id N (a number)");

@@ -33,6 +33,18 @@ grep -q "stored 2 view(s) in 'chair'" <<<"$out" || fail "folder teach: $out"
 o categories | grep -q "^chair *8 views" || fail "chair should hold 8 views"
 
 o category --category chair | grep -c "^  view " | grep -qx 8 || fail "category listing"
+# A stored view as the CNN sees it: three PNG files.
+first=$(o category --category chair | sed -n 's/^  view \([0-9]*\) .*/\1/p' | head -1)
+pictures=$(mktemp -d)
+out=$(o view-images --view-id "$first" --image "$pictures/chair")
+grep -q "view $first of chair" <<<"$out" || fail "view-images: $out"
+for plane in front top right-side; do
+  [ "$(head -c 4 "$pictures/chair-$plane.png" | tail -c 3)" = PNG ] || fail "no $plane PNG"
+done
+rm -rf "$pictures"
+status=0
+o view-images --view-id 999999 2>/dev/null || status=$?
+[ "$status" -eq 1 ] || fail "view-images of no view: exit $status, expected 1"
 o rename --category chair --new-name seat >/dev/null
 o forget --category seat | grep -q "forgot seat (8 views)" || fail "forget"
 o stats | grep -q "^Teach" || fail "stats lists Teach"
