@@ -144,12 +144,40 @@ class DaemonProcess {
   }
   int Signal(int sig) {
     if (pid_ <= 0) return Decode(exit_status_);
+    // Under ThreadSanitizer a SIGTERM can be lost: the kernel may deliver it to a library's
+    // uninstrumented thread that left it unblocked (daemon/signals.cpp), where TSan defers the
+    // forwarding handler until that thread next calls an intercepted function, which a thread
+    // parked in a raw futex never does (seen once in CI: the signal thread still in sigwait
+    // after 8 minutes, a second SIGTERM stopped it cleanly). A SIGTERM the daemon has not logged
+    // within 5 s is therefore sent again; one it logged is never repeated.
+    const std::size_t seen = sig == SIGTERM ? Count(Log(), "received SIGTERM") : 0;
     ::kill(pid_, sig);
     int status = 0;
-    ::waitpid(pid_, &status, 0);
+    for (int tries = 1;; ++tries) {
+      const auto resend = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+      pid_t r = 0;
+      while ((r = ::waitpid(pid_, &status, WNOHANG)) == 0 &&
+             std::chrono::steady_clock::now() < resend) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      if (r != 0) break;
+      const bool lost = sig == SIGTERM && tries < 10 && Count(Log(), "received SIGTERM") == seen;
+      if (!lost) {
+        ::waitpid(pid_, &status, 0);  // it is stopping: wait as long as it takes
+        break;
+      }
+      ::kill(pid_, sig);
+    }
     pid_ = -1;
     exit_status_ = status;
     return Decode(status);
+  }
+  static std::size_t Count(const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) {
+      ++n;
+    }
+    return n;
   }
 
   std::string binary_, database_, log_;
