@@ -332,6 +332,16 @@ class ConsoleTest(unittest.TestCase):
         refused.read()
         conn.close()
         self.assertEqual(refused.status, 403)
+        # A page of another name resolving to loopback (DNS rebinding) is refused too.
+        conn = http.client.HTTPConnection(host, port, timeout=10)
+        conn.request("POST", "/api/forget", body=json.dumps({"category": "box"}),
+                     headers={"Content-Type": "application/json", "Host": "evil.example",
+                              "X-Orthonet-Console": "1",
+                              "Authorization": "Bearer " + MANAGE_TOKEN})
+        rebound = conn.getresponse()
+        self.assertEqual(rebound.status, 403)
+        self.assertIn("addressed to", json.loads(rebound.read())["error"])
+        conn.close()
         self.assertIn("box", self.memory())
 
     def test_5b_a_stream_keeps_its_objects_tracks(self):
