@@ -50,14 +50,19 @@ std::vector<std::string> SplitList(const std::string& s) {
   return out;
 }
 
-std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag) {
-  for (int i = 2; i < argc; ++i) {
-    const std::string name = argv[i];
-    const std::function<std::string()> value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(name + " needs a value");
-      return argv[++i];
-    };
-    if (std::optional<int> code = flag(name, value)) return code;
+std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag,
+                              const std::function<int(const std::string&)>& usage) {
+  try {
+    for (int i = 2; i < argc; ++i) {
+      const std::string name = argv[i];
+      const std::function<std::string()> value = [&]() -> std::string {
+        if (i + 1 >= argc) throw std::invalid_argument(name + " needs a value");
+        return argv[++i];
+      };
+      if (std::optional<int> code = flag(name, value)) return code;
+    }
+  } catch (const std::invalid_argument& e) {
+    return usage(e.what());
   }
   return std::nullopt;
 }

@@ -25,7 +25,8 @@ bool ParseEncoderFlag(const std::string& flag, const std::function<std::string()
 
 // The flags of one mode, argv[2] on: `flag(name, value)` handles one, `value()` taking the next
 // argument (std::invalid_argument when there is none). A handler that returns a code ends the
-// parsing with it (--help: 0, an unknown flag: 2). Exceptions pass to the caller.
+// parsing with it (--help: 0, an unknown flag: 2). A std::invalid_argument from a handler (a
+// missing value, a bad FlagNumber) ends it with `usage(its message)`.
 // A flag's number, read as orthonetd reads its keys' (settings::ParseNumber: the whole text, a
 // number >= 0, so that "12abc" or "-1" is refused rather than read as 12 or a huge count); throws
 // std::invalid_argument naming the flag, as the commands report a bad flag.
@@ -40,7 +41,8 @@ T FlagNumber(const std::string& flag, const std::string& text) {
 
 using FlagHandler = std::function<std::optional<int>(const std::string& name,
                                                      const std::function<std::string()>& value)>;
-std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag);
+std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag,
+                              const std::function<int(const std::string&)>& usage);
 
 // A tool's older name for a key, still accepted: --plane-voxel for scene_plane_voxel; a flag
 // without a value gives the key `fixed_value` (--no-split-stacked: scene_split_stacked false).

@@ -164,20 +164,17 @@ int RgbdCommand(int argc, char** argv) {
     std::cerr << "orthonet-eval rgbd: " << e << "\n\n" << kUsage;
     return 2;
   };
-  const std::optional<int> done =
-      ParseFlags(argc, argv, [&](const std::string& a, const auto& value) -> std::optional<int> {
-        auto count = [&](std::size_t& out) -> std::optional<int> {
-          if (Status s = settings::ParseNumber(a, value(), out); !s.ok()) return usage(s.message());
-          return std::nullopt;
-        };
+  const std::optional<int> done = ParseFlags(
+      argc, argv,
+      [&](const std::string& a, const auto& value) -> std::optional<int> {
         if (a == "--target") {
           target = value();
         } else if (a == "--dataset") {
           dataset = value();
         } else if (a == "--per-category") {
-          return count(per_category);
+          per_category = FlagNumber<std::size_t>(a, value());
         } else if (a == "--draws") {
-          return count(draws);
+          draws = FlagNumber<std::size_t>(a, value());
         } else if (a == "--tracks") {
           for (const std::string& item : SplitList(value())) {
             std::size_t n = 0;
@@ -188,7 +185,7 @@ int RgbdCommand(int argc, char** argv) {
           }
           std::sort(track_lengths.begin(), track_lengths.end());
         } else if (a == "--teach-track") {
-          return count(teach_track);
+          teach_track = FlagNumber<std::size_t>(a, value());
         } else if (a == "--tracks-only") {
           tracks_only = true;
         } else if (a == "--teach-whole-track") {
@@ -204,7 +201,8 @@ int RgbdCommand(int argc, char** argv) {
           return usage("unknown option '" + a + "'");
         }
         return std::nullopt;
-      });
+      },
+      usage);
   if (done) return *done;
   if (target.empty()) return usage("--target is required");
   if (draws == 0) draws = per_category == 0 && teach_track == 0 ? 1 : 5;

@@ -77,12 +77,9 @@ int SceneTrackCommand(int argc, char** argv) {
     std::cerr << "orthonet-eval scene-track: " << e << "\n\n" << kUsage;
     return 2;
   };
-  const std::optional<int> done =
-      ParseFlags(argc, argv, [&](const std::string& a, const auto& value) -> std::optional<int> {
-        auto number = [&](auto& out) -> std::optional<int> {
-          if (Status s = settings::ParseNumber(a, value(), out); !s.ok()) return usage(s.message());
-          return std::nullopt;
-        };
+  const std::optional<int> done = ParseFlags(
+      argc, argv,
+      [&](const std::string& a, const auto& value) -> std::optional<int> {
         if (a == "--target") {
           target = value();
         } else if (a == "--dataset") {
@@ -90,21 +87,21 @@ int SceneTrackCommand(int argc, char** argv) {
         } else if (a == "--stream") {
           stream = value();
         } else if (a == "--scene") {
-          return number(scene_number);
+          scene_number = FlagNumber<std::size_t>(a, value());
         } else if (a == "--frames") {
-          return number(frames);
+          frames = FlagNumber<std::size_t>(a, value());
         } else if (a == "--turn-deg") {
-          return number(turn_deg);
+          turn_deg = FlagNumber<double>(a, value());
         } else if (a == "--step-cm") {
-          return number(step_cm);
+          step_cm = FlagNumber<double>(a, value());
         } else if (a == "--pan-deg") {
-          return number(pan_deg);
+          pan_deg = FlagNumber<double>(a, value());
         } else if (a == "--noise-mm") {
-          return number(noise_mm);
+          noise_mm = FlagNumber<double>(a, value());
         } else if (a == "--remove-at") {
-          return number(remove_at);
+          remove_at = FlagNumber<std::size_t>(a, value());
         } else if (a == "--add-at") {
-          return number(add_at);
+          add_at = FlagNumber<std::size_t>(a, value());
         } else if (a == "--no-pose") {
           pose = false;
         } else if (a == "--json") {
@@ -116,7 +113,8 @@ int SceneTrackCommand(int argc, char** argv) {
           return usage("unknown option '" + a + "'");
         }
         return std::nullopt;
-      });
+      },
+      usage);
   if (done) return *done;
   if (target.empty()) return usage("--target is required");
 

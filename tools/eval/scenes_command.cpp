@@ -149,8 +149,9 @@ int ScenesCommand(int argc, char** argv) {
   Options o;
   std::string scenes = "all";
   try {
-    const std::optional<int> done =
-        ParseFlags(argc, argv, [&](const std::string& a, const auto& value) -> std::optional<int> {
+    const std::optional<int> done = ParseFlags(
+        argc, argv,
+        [&](const std::string& a, const auto& value) -> std::optional<int> {
           if (a == "--dataset") {
             o.dataset = value();
           } else if (a == "--scenes") {
@@ -186,7 +187,8 @@ int ScenesCommand(int argc, char** argv) {
             return Usage("unknown option '" + a + "'");
           }
           return std::nullopt;
-        });
+        },
+        Usage);
     if (done) return *done;
     for (int n = 0; n < 45; ++n) {
       if (scenes == "all" || (scenes == "even" && n % 2 == 0) || (scenes == "odd" && n % 2 == 1)) {

@@ -81,30 +81,25 @@ int TracksCommand(int argc, char** argv) {
     std::cerr << "orthonet-eval tracks: " << e << "\n\n" << kUsage;
     return 2;
   };
-  const std::optional<int> done =
-      ParseFlags(argc, argv, [&](const std::string& a, const auto& value) -> std::optional<int> {
-        auto count = [&](std::size_t& out) -> std::optional<int> {
-          if (Status s = settings::ParseNumber(a, value(), out); !s.ok()) return usage(s.message());
-          return std::nullopt;
-        };
+  const std::optional<int> done = ParseFlags(
+      argc, argv,
+      [&](const std::string& a, const auto& value) -> std::optional<int> {
         if (a == "--target") {
           target = value();
         } else if (a == "--manifest") {
           manifest = value();
         } else if (a == "--train-per-class") {
-          return count(train_per_class);
+          train_per_class = FlagNumber<std::size_t>(a, value());
         } else if (a == "--test-per-class") {
-          return count(test_per_class);
+          test_per_class = FlagNumber<std::size_t>(a, value());
         } else if (a == "--views") {
-          return count(views);
+          views = FlagNumber<std::size_t>(a, value());
         } else if (a == "--known") {
-          return count(known);
+          known = FlagNumber<std::size_t>(a, value());
         } else if (a == "--seeds") {
           seeds.clear();
           for (const std::string& item : SplitList(value())) {
-            std::uint64_t s = 0;
-            if (Status st = settings::ParseNumber(a, item, s); !st.ok()) return usage(st.message());
-            seeds.push_back(s);
+            seeds.push_back(FlagNumber<std::uint64_t>(a, item));
           }
         } else if (a == "--up") {
           StatusOr<std::optional<Eigen::Vector3d>> parsed = ParseUpDirection(value());
@@ -121,7 +116,8 @@ int TracksCommand(int argc, char** argv) {
           return usage("unknown option '" + a + "'");
         }
         return std::nullopt;
-      });
+      },
+      usage);
   if (done) return *done;
   if (target.empty() || manifest.empty()) return usage("--target and --manifest are required");
   if (views == 0 || seeds.empty()) return usage("--views and --seeds need at least 1");
