@@ -182,9 +182,11 @@ grpc::Status RecognizerServiceImpl::RecognizeScene(grpc::ServerContext* ctx,
     if (!r.ok()) return ToGrpc(r.status());
     FillScene(*r, req->options().return_indices(), resp);
     if (!req->stream_id().empty() && stream_frames_.enabled()) {
-      v1::RecognizeSceneResponse kept;  // with the indices a watcher draws the objects by
-      FillScene(*r, /*return_indices=*/true, &kept);
-      stream_frames_.Put(req->stream_id(), req->cloud(), kept);
+      // Kept with the indices a watcher draws the objects by: the answer itself when it has them.
+      v1::RecognizeSceneResponse with_indices;
+      if (!req->options().return_indices()) FillScene(*r, /*return_indices=*/true, &with_indices);
+      stream_frames_.Put(req->stream_id(), req->cloud(),
+                         req->options().return_indices() ? *resp : with_indices);
     }
     std::string labels;
     for (const SceneAnswer::Object& o : r->objects) {
