@@ -55,6 +55,21 @@ def wait_for_line(log_path, text, process, seconds=120):
         raise RuntimeError(f"{text!r} never appeared:\n{f.read()}")
 
 
+def read_reply(sock):
+    """One HTTP reply, read whole: its headers and its body may come in separate segments."""
+    data = b""
+    while b"\r\n\r\n" not in data and (chunk := sock.recv(65536)):
+        data += chunk
+    head, _, body = data.partition(b"\r\n\r\n")
+    length = 0
+    for line in head.split(b"\r\n"):
+        if line.lower().startswith(b"content-length:"):
+            length = int(line.split(b":", 1)[1])
+    while len(body) < length and (chunk := sock.recv(65536)):
+        body += chunk
+    return (head + b"\r\n\r\n" + body).decode(errors="replace")
+
+
 def table_depth(width=320, height=240):
     """Millimetres, row by row: a table 1 m below a camera looking straight down, with a 12 cm
     box on it (fx = fy = 260, centred)."""
@@ -320,7 +335,7 @@ class ConsoleTest(unittest.TestCase):
             s.sendall((f"POST /api/scene HTTP/1.1\r\nHost: {host}:{port}\r\n"
                        "X-Orthonet-Console: 1\r\nContent-Type: multipart/form-data; boundary=x\r\n"
                        f"Content-Length: {2 << 30}\r\n\r\n").encode())
-            reply = s.recv(65536).decode(errors="replace")
+            reply = read_reply(s)
         self.assertIn("413", reply.split("\r\n")[0])
         self.assertIn("larger than this console accepts", reply)
         # A request from another site's page (no console header) is refused.
