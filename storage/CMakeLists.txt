@@ -1,16 +1,22 @@
 # orthonet_storage: the learned memory on disk. Knows nothing of gRPC. The daemon and the tools
-# see MemoryStore (include/); src/sqlite/ and src/postgres/ are its backends, the only places that
-# know SQL.
+# see MemoryStore (include/); src/sql/ holds the memory's rules once (SqlMemoryStore) over a
+# dialect, and src/sqlite/ and src/postgres/ are the backends: each a dialect plus what only it
+# does (opening, waiting for changes, backups).
 add_library(orthonet_storage
   src/change_log.cpp
   src/memory_copy.cpp
   src/memory_store.cpp
   src/store_rules.cpp
   src/postgres/pg_connection.cpp
-  src/postgres/postgres_copy.cpp
+  src/postgres/postgres_dialect.cpp
   src/postgres/postgres_open.cpp
   src/postgres/postgres_store.cpp
-  src/sqlite/sqlite_copy.cpp
+  src/sql/sql_dialect.cpp
+  src/sql/sql_memory_copy.cpp
+  src/sql/sql_memory_reads.cpp
+  src/sql/sql_memory_store.cpp
+  src/sql/sql_schema.cpp
+  src/sqlite/sqlite_dialect.cpp
   src/sqlite/sqlite_files.cpp
   src/sqlite/sqlite_open.cpp
   src/sqlite/sqlite_schema.cpp

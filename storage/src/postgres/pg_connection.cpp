@@ -1,5 +1,6 @@
 #include "pg_connection.h"
 
+#include <cstdlib>
 #include <cstring>
 
 namespace orthonet::pg {
@@ -12,6 +13,11 @@ std::int64_t Result::Int(int row, int col) const {
   // Sign-extend the narrower integer types.
   if (n > 0 && n < 8 && (p[0] & 0x80)) v |= ~std::uint64_t{0} << (8 * n);
   return static_cast<std::int64_t>(v);
+}
+
+std::uint64_t Result::changed() const {
+  const char* n = r_ ? PQcmdTuples(r_.get()) : "";
+  return std::strtoull(n, nullptr, 10);
 }
 
 std::string Result::Text(int row, int col) const {
@@ -114,7 +120,7 @@ Status Connection::ErrorStatus(const PGresult* r, std::string_view what) const {
   return Internal(text);
 }
 
-StatusOr<Result> Connection::Exec(const char* sql, const Params& params) {
+StatusOr<Result> Connection::Exec(const char* sql, const Params& params, std::string_view what) {
   if (!in_transaction_) {
     if (Status s = EnsureConnected(); !s.ok()) return s;
   }
@@ -133,7 +139,7 @@ StatusOr<Result> Connection::Exec(const char* sql, const Params& params) {
     st = r ? PQresultStatus(r) : PGRES_FATAL_ERROR;
   }
   if (st != PGRES_COMMAND_OK && st != PGRES_TUPLES_OK) {
-    Status s = ErrorStatus(r, "PostgreSQL");
+    Status s = ErrorStatus(r, what);
     PQclear(r);
     return s;
   }
@@ -146,33 +152,6 @@ Status Connection::ExecScript(const char* sql, std::string_view what) {
   Status s = st == PGRES_COMMAND_OK || st == PGRES_TUPLES_OK ? Status::Ok() : ErrorStatus(r, what);
   PQclear(r);
   return s;
-}
-
-Status Transaction::Begin(const char* begin) {
-  if (Status s = c_.EnsureConnected(); !s.ok()) return s;
-  StatusOr<Result> r = c_.Exec(begin);
-  if (!r.ok()) return r.status();
-  open_ = true;
-  c_.set_in_transaction(true);
-  return Status::Ok();
-}
-
-Status Transaction::Commit() {
-  StatusOr<Result> r = c_.Exec("COMMIT");
-  open_ = false;
-  c_.set_in_transaction(false);
-  if (!r.ok()) {
-    // The commit's outcome is unknown when the connection broke during it; a retry with the
-    // same request id is answered from the first commit if there was one.
-    return r.status();
-  }
-  return Status::Ok();
-}
-
-Transaction::~Transaction() {
-  if (!open_) return;
-  PQclear(PQexec(c_.raw(), "ROLLBACK"));
-  c_.set_in_transaction(false);
 }
 
 }  // namespace orthonet::pg

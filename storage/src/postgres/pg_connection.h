@@ -1,7 +1,6 @@
-// libpq in the shapes the PostgreSQL store uses: a connection that reconnects when it finds
-// itself broken, statements with parameters and binary results, a transaction that rolls back
-// unless committed, and the one mapping of PostgreSQL's errors onto statuses. Private to
-// storage/.
+// libpq in the shapes the PostgreSQL backend uses: a connection that reconnects when it finds
+// itself broken, statements with parameters and binary results, and the one mapping of
+// PostgreSQL's errors onto statuses. Private to storage/.
 #pragma once
 
 #include <libpq-fe.h>
@@ -23,10 +22,18 @@ class Result {
   Result() = default;
   explicit Result(PGresult* r) : r_(r, &PQclear) {}
   int rows() const { return r_ ? PQntuples(r_.get()) : 0; }
+  int columns() const { return r_ ? PQnfields(r_.get()) : 0; }
+  Oid type(int col) const { return PQftype(r_.get(), col); }
+  // Rows an INSERT, UPDATE or DELETE changed.
+  std::uint64_t changed() const;
   bool IsNull(int row, int col) const { return PQgetisnull(r_.get(), row, col) != 0; }
   // A big-endian integer of 1, 2, 4 or 8 bytes (the column's binary form).
   std::int64_t Int(int row, int col) const;
   std::string Text(int row, int col) const;
+  const char* Value(int row, int col) const { return PQgetvalue(r_.get(), row, col); }
+  std::size_t Length(int row, int col) const {
+    return static_cast<std::size_t>(PQgetlength(r_.get(), row, col));
+  }
   std::vector<float> Floats(int row, int col) const;
   std::vector<std::uint8_t> Bytes(int row, int col) const;
 
@@ -65,8 +72,9 @@ class Connection {
 
   // Runs one statement (binary results). Outside a transaction a broken connection is reset
   // first, and a statement that found it broken runs once more after a reset; a failure maps
-  // through the rules in ErrorStatus.
-  StatusOr<Result> Exec(const char* sql, const Params& params = {});
+  // through the rules in ErrorStatus, its message starting with `what`.
+  StatusOr<Result> Exec(const char* sql, const Params& params = {},
+                        std::string_view what = "PostgreSQL");
   // Several statements without parameters or results (schema migrations).
   Status ExecScript(const char* sql, std::string_view what);
   PGconn* raw() { return conn_; }
@@ -86,22 +94,6 @@ class Connection {
   std::string shown_;
   bool in_transaction_ = false;
   std::function<Status(Connection&)> on_connect_;
-};
-
-// BEGIN ... COMMIT on a connection; rolls back in the destructor unless committed.
-class Transaction {
- public:
-  explicit Transaction(Connection& c) : c_(c) {}
-  ~Transaction();
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-  // `begin`: "BEGIN" or e.g. "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY".
-  Status Begin(const char* begin = "BEGIN");
-  Status Commit();
-
- private:
-  Connection& c_;
-  bool open_ = false;
 };
 
 // The message every "PostgreSQL is down" status carries.

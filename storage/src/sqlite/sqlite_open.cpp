@@ -6,7 +6,9 @@
 #include <cerrno>
 #include <cstring>
 
+#include "../sql/sql_schema.h"
 #include "orthonet/core/status_macros.h"
+#include "sqlite_dialect.h"
 #include "sqlite_files.h"
 #include "sqlite_schema.h"
 #include "sqlite_statement.h"
@@ -44,10 +46,13 @@ StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Open(const std::string& path
   ORTHONET_RETURN_IF_ERROR(
       sqlite::Exec(raw, "PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON", "pragmas"));
   {
-    std::lock_guard lock(db->mu_);
-    ORTHONET_RETURN_IF_ERROR(sqlite::Migrate(raw, path));
+    std::lock_guard lock(db->mutex());
+    sql::Transaction tx(db->dialect());
+    ORTHONET_RETURN_IF_ERROR(tx.Begin(sql::TransactionKind::kWrite));
+    ORTHONET_ASSIGN_OR_RETURN(const int version, sqlite::StoredSchemaVersion(raw, path));
+    ORTHONET_RETURN_IF_ERROR(sql::Migrate(db->dialect(), version));
+    ORTHONET_RETURN_IF_ERROR(tx.Commit());
   }
-  db->schema_version_ = kSchemaVersion;
   return db;
 }
 
@@ -92,8 +97,8 @@ StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::OpenReadOnly(const std::stri
     }
     if (!s.ok()) return s;
     db->immutable_ = immutable;
-    ORTHONET_RETURN_IF_ERROR(sqlite::CheckSchema(db->db_, path));
-    db->schema_version_ = kSchemaVersion;
+    ORTHONET_ASSIGN_OR_RETURN(const int version, sqlite::StoredSchemaVersion(db->db_, path));
+    ORTHONET_RETURN_IF_ERROR(sql::CheckReadOnlySchema(path, version));
     return db;
   }
   return Internal("unreachable");
@@ -110,6 +115,7 @@ StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Connect(const std::string& p
     return FailedPrecondition("cannot open database " + path + (read_only ? " read-only: " : ": ") +
                               msg);
   }
+  // Owned by the store's dialect from here on, closed with it.
   std::unique_ptr<SqliteStore> db(new SqliteStore(path, name, raw, read_only));
   db->poll_ = std::max(options.change_poll_interval, std::chrono::milliseconds(1));
   sqlite3_busy_timeout(raw, options.busy_timeout_ms);
@@ -117,14 +123,9 @@ StatusOr<std::unique_ptr<SqliteStore>> SqliteStore::Connect(const std::string& p
   return db;
 }
 
-Status SqliteStore::CheckWritable() const {
-  if (!read_only_) return Status::Ok();
-  return FailedPrecondition(
-      "this memory is read-only (orthonetd runs with read_only = true on " + path_ +
-      "): it recognises but does not learn; restart orthonetd without read_only, on a writable "
-      "file, to teach, correct or change it");
-}
-
-SqliteStore::~SqliteStore() { sqlite3_close_v2(db_); }
+SqliteStore::SqliteStore(std::string path, std::string open_name, sqlite3* db, bool read_only)
+    : SqlMemoryStore(std::make_unique<sqlite::Dialect>(db), std::move(path), read_only),
+      open_name_(std::move(open_name)),
+      db_(db) {}
 
 }  // namespace orthonet

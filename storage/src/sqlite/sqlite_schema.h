@@ -1,6 +1,6 @@
-// The SQLite memory's schema: its tables, the migrations that build them version by version, and
-// the checks that refuse a file which is not an orthonet memory or comes from a newer orthonet.
-// Private to storage/.
+// How an SQLite file is told to be an orthonet memory, and its schema version read (the schema
+// itself is sql_schema.cpp's, the same for every backend): the checks that refuse a file which
+// is not an orthonet memory or comes from a newer orthonet. Private to storage/.
 #pragma once
 
 #include <sqlite3.h>
@@ -20,10 +20,5 @@ inline constexpr int kApplicationId = 0x4F52544E;
 Status Identify(sqlite3* db, const std::string& path, bool read_only);
 // The schema version the file holds (0 for a new file); refuses one newer than this build.
 StatusOr<int> StoredSchemaVersion(sqlite3* db, const std::string& path);
-// Brings the file to MemoryStore::kSchemaVersion in one transaction (nothing to do when it is
-// there already).
-Status Migrate(sqlite3* db, const std::string& path);
-// A read-only memory is never migrated: its schema must be the one this build writes.
-Status CheckSchema(sqlite3* db, const std::string& path);
 
 }  // namespace orthonet::sqlite

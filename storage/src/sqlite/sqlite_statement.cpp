@@ -78,28 +78,4 @@ Status Stmt::Error(std::string_view what) const {
   return Internal(std::string(what) + ": " + sqlite3_errmsg(db_));
 }
 
-ReadTransaction::~ReadTransaction() {
-  if (open_) sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
-}
-
-Status ReadTransaction::Begin() {
-  Status s = Exec(db_, "BEGIN", "cannot start a read");
-  open_ = s.ok();
-  return s;
-}
-
-Transaction::~Transaction() {
-  if (!done_) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
-}
-
-Status Transaction::Begin() {
-  return Exec(db_, "BEGIN IMMEDIATE", "cannot start a write transaction");
-}
-
-Status Transaction::Commit() {
-  Status s = Exec(db_, "COMMIT", "cannot commit");
-  if (s.ok()) done_ = true;
-  return s;
-}
-
 }  // namespace orthonet::sqlite

@@ -1,6 +1,6 @@
-// The SQLite C API in the shapes the store uses: a prepared statement that finalises itself, a
-// write transaction that rolls back unless committed, and the one mapping of SQLite's errors
-// onto statuses. Private to storage/.
+// The SQLite C API in the shapes the backend uses outside its dialect (opening, identifying and
+// backing up a file): a prepared statement that finalises itself, and the one mapping of
+// SQLite's errors onto statuses, which the dialect uses too. Private to storage/.
 #pragma once
 
 #include <sqlite3.h>
@@ -47,36 +47,6 @@ class Stmt {
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
   int rc_;
-};
-
-// BEGIN ... COMMIT around reads that must see one snapshot (WAL readers never block the writer);
-// ends in the destructor.
-class ReadTransaction {
- public:
-  explicit ReadTransaction(sqlite3* db) : db_(db) {}
-  ~ReadTransaction();
-  ReadTransaction(const ReadTransaction&) = delete;
-  ReadTransaction& operator=(const ReadTransaction&) = delete;
-  Status Begin();
-
- private:
-  sqlite3* db_;
-  bool open_ = false;
-};
-
-// BEGIN IMMEDIATE ... COMMIT; rolls back in the destructor unless committed.
-class Transaction {
- public:
-  explicit Transaction(sqlite3* db) : db_(db) {}
-  ~Transaction();
-  Transaction(const Transaction&) = delete;
-  Transaction& operator=(const Transaction&) = delete;
-  Status Begin();
-  Status Commit();
-
- private:
-  sqlite3* db_;
-  bool done_ = false;
 };
 
 }  // namespace orthonet::sqlite

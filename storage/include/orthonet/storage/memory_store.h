@@ -1,11 +1,12 @@
 // MemoryStore: what orthonetd needs of the place its learned memory lives — load it, append
 // views, edit it, apply a request id once, follow other writers' commits, back it up. The daemon
-// and the tools see only this interface; a backend (SQLite: storage/src/sqlite/, PostgreSQL:
-// storage/src/postgres/) holds the SQL. Every write is one transaction that is durable before the
-// call returns: a write that returned OK survives a crash of the process and a power loss. Every
-// write also appends one entry to the memory's change log, in commit order; the entry's sequence
-// number is the memory version that write created, so that a process holding the memory in RAM
-// can replay other processes' writes instead of reloading. Implementations are thread safe.
+// and the tools see only this interface; storage/src/sql/ holds the SQL once, over a dialect per
+// backend (SQLite: storage/src/sqlite/, PostgreSQL: storage/src/postgres/). Every write is one
+// transaction that is durable before the call returns: a write that returned OK survives a crash
+// of the process and a power loss. Every write also appends one entry to the memory's change
+// log, in commit order; the entry's sequence number is the memory version that write created, so
+// that a process holding the memory in RAM can replay other processes' writes instead of
+// reloading. Implementations are thread safe.
 #pragma once
 
 #include <chrono>
