@@ -49,6 +49,7 @@ add_library(orthonet_core
   src/memory/instance_memory.cpp
   src/memory/key_views.cpp
   src/memory/open_set.cpp
+  src/memory/open_set_keys.cpp
   src/memory/track_fusion.cpp
   src/memory/vote_rule.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -4,6 +4,7 @@
 #include "orthonet/core/encoders/encoder_keys.h"
 #include "orthonet/core/encoders/view_renderer.h"
 #include "orthonet/core/geometry/cleanup_keys.h"
+#include "orthonet/core/memory/open_set_keys.h"
 #include "orthonet/core/scenes/scene_keys.h"
 #include "orthonet/storage/memory_store.h"
 
@@ -154,12 +155,12 @@ const std::vector<Option>& Options() {
             "the stored views' own; refreshed as views come and go), with unknown_distance only "
             "until some category has two views; false: by unknown_distance alone",
             [](ServerConfig& c) -> bool& { return c.unknown_calibration; }),
-        K::Number<double>(
-            "unknown_quantile",
-            "with unknown_calibration: objects like the taught ones answered unknown are about "
-            "1 - this; a category turns objects away only from n views, n + 1 >= 1 / (1 - this) "
-            "(19 at 0.95)",
-            [](ServerConfig& c) -> double& { return c.open_set.quantile; }, 0.5, 1.0),
+    };
+    keys.insert(keys.end(), rest.begin(), rest.end());
+    // The calibrated open set's keys, the same entries orthonet-eval's flags use.
+    K::LiftInto<OpenSetOptions>(keys, OpenSetKeys(),
+                                [](ServerConfig& c) -> OpenSetOptions& { return c.open_set; });
+    const std::vector<Option> more = {
         K::Enum<ClassifierMode>(
             "classifier",
             "who answers Recognize: memory (the instance memory alone), head (the trained head, "
@@ -200,7 +201,7 @@ const std::vector<Option>& Options() {
             "index_probe", "lists of the cluster index a query scans (search_index = clusters)",
             [](ServerConfig& c) -> std::uint32_t& { return c.index_probe; }, 1u, 65536u),
     };
-    keys.insert(keys.end(), rest.begin(), rest.end());
+    keys.insert(keys.end(), more.begin(), more.end());
     // The cleanup's and the scene segmentation's keys, the same entries orthonet-eval uses.
     K::LiftInto<CleanupOptions>(keys, CleanupKeys(),
                                 [](ServerConfig& c) -> CleanupOptions& { return c.cleanup; });

@@ -26,6 +26,7 @@
 #include "orthonet/core/geometry/visible_points.h"
 #include "orthonet/core/memory/instance_memory.h"
 #include "orthonet/core/memory/open_set.h"
+#include "orthonet/core/memory/open_set_keys.h"
 #include "orthonet/core/status_macros.h"
 #include "sensor_variants.h"
 
@@ -76,14 +77,20 @@ options:
   --unknown-distance D     override the encoder's unknown distance (0: never unknown)
   --open-set MODE          calibrated (default: the daemon's, open_set.h) or distance (the
                            encoder's absolute unknown distance)
-  --open-set-quantile Q, --open-set-margin M
-                           the calibration's quantile (default 0.95) and margin (default 1)
-  --open-set-neighbours K  novelty from the mean of the K nearest views of the category
+  --unknown-KEY VALUE      the calibration's settings, as orthonetd's unknown_* keys (below;
+                           --open-set-quantile, --open-set-margin and --open-set-neighbours too)
   --json                   print the result as JSON
   --quiet                  no progress on stderr
 )";
 
-void PrintUsage(std::ostream& out) { out << kUsageHead << EncoderFlagsUsage(); }
+// Older names of the open set's keys, still taken.
+constexpr FlagAlias kOpenSetAliases[] = {{"--open-set-quantile", "unknown_quantile"},
+                                         {"--open-set-margin", "unknown_margin"},
+                                         {"--open-set-neighbours", "unknown_neighbours"}};
+
+void PrintUsage(std::ostream& out) {
+  out << kUsageHead << KeyFlagsUsage(OpenSetKeys(), OpenSetOptions{}) << EncoderFlagsUsage();
+}
 
 int Usage(const std::string& e) {
   std::cerr << "orthonet-eval sensor: " << e << "\n\n";
@@ -438,12 +445,7 @@ int SensorCommand(int argc, char** argv) {
           throw std::invalid_argument("--open-set is calibrated or distance, not " + v);
         }
         o.calibrated = v == "calibrated";
-      } else if (a == "--open-set-quantile") {
-        o.open_set.quantile = FlagNumber<double>(a, value());
-      } else if (a == "--open-set-neighbours") {
-        o.open_set.neighbours = FlagNumber<std::size_t>(a, value());
-      } else if (a == "--open-set-margin") {
-        o.open_set.margin = FlagNumber<double>(a, value());
+      } else if (ParseKeyFlag(OpenSetKeys(), kOpenSetAliases, a, value, o.open_set)) {
       } else if (a == "--json") {
         o.json = true;
       } else if (a == "--quiet") {
