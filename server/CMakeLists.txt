@@ -20,6 +20,7 @@ add_library(orthonet_server
   app/track_store.cpp
   rpc/access_control.cpp
   rpc/health_service.cpp
+  rpc/operator_replies.cpp
   rpc/proto_convert.cpp
   rpc/recognizer_service.cpp
   rpc/request_gate.cpp
