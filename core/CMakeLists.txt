@@ -63,6 +63,15 @@ target_include_directories(orthonet_core SYSTEM PRIVATE ${DLIB_INCLUDE_DIR})
 # PCL is an implementation detail of the PCD reader and the normals: its headers stay private.
 target_include_directories(orthonet_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})
+# Every Recognize's cleanup compiles PCL's search and filter templates here (PCL_NO_PRECOMPILE)
+# instead of calling Debian's PCL libraries, whose FLANN enters an OpenMP region for every single
+# neighbour query: a ModelNet10 chair's cleanup takes 1.4 ms instead of 2.5, with bit-identical
+# output (docs/results/performance.md). The scene segmentation gains 8% that way for 87 s more
+# compiling, so it stays on the libraries. PCL's MLS template then trips GCC's
+# maybe-uninitialized (clang has no such warning), which is PCL's to fix, not ours.
+set_source_files_properties(src/geometry/object_cleanup.cpp PROPERTIES
+  COMPILE_DEFINITIONS PCL_NO_PRECOMPILE
+  COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 set_target_properties(orthonet_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The trained classifier over descriptors (paper V-B): a front end in orthonet_classifier, and
