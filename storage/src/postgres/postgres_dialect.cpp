@@ -112,10 +112,12 @@ Status Dialect::Begin(sql::TransactionKind kind) {
           .status());
   c_->set_in_transaction(true);
   if (!write) return Status::Ok();
-  return c_
-      ->Exec("SELECT pg_advisory_xact_lock($1)", Params().Int(kWriteLock),
-             "cannot take the memory's write lock")
-      .status();
+  Status locked = c_->Exec("SELECT pg_advisory_xact_lock($1)", Params().Int(kWriteLock),
+                           "cannot take the memory's write lock")
+                      .status();
+  // A Begin that fails leaves no transaction open: the caller will not roll it back.
+  if (!locked.ok()) Rollback();
+  return locked;
 }
 
 Status Dialect::Commit() {

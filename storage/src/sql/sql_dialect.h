@@ -114,6 +114,7 @@ class Dialect {
   // Several statements without parameters or results (schema migrations).
   virtual Status Script(std::string_view sql, std::string_view what) = 0;
 
+  // A Begin that fails leaves no transaction open.
   virtual Status Begin(TransactionKind kind) = 0;
   virtual Status Commit() = 0;
   // Ends the open transaction, if any, undoing what it wrote.
