@@ -28,3 +28,9 @@ endif()
 add_executable(orthonet-fleet-bench fleet_bench.cpp)
 target_link_libraries(orthonet-fleet-bench PRIVATE
   orthonet_client orthonet_evaluation orthonet_warnings Threads::Threads)
+
+# The CNN engines side by side: OpenCV DNN against libtorch float32 and bfloat16, each with its
+# ModelNet10 accuracy (issue 44; docs/results/performance.md).
+add_executable(orthonet-cnn-engines cnn_engines.cpp torch_mobilenet.cpp)
+target_link_libraries(orthonet-cnn-engines PRIVATE
+  orthonet_evaluation orthonet_core orthonet_warnings torch ${OpenCV_LIBS})

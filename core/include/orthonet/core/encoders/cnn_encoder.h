@@ -84,13 +84,16 @@ class CnnEncoder final : public Encoder {
   std::vector<std::size_t> NetworkBatchSizes() const;
   // sha256 of the model file, hex.
   const std::string& model_sha256() const { return model_sha256_; }
+  // The network's input for these view images: N x 3 x side x side floats, scaled and normalised
+  // per channel as the model expects (what Forward feeds OpenCV DNN; another engine takes the
+  // same).
+  cv::Mat Blob(const std::vector<cv::Mat>& images) const;
 
  private:
   // The OpenCV DNN networks, one per batch size, and the model bytes they are read from
   // (cnn_encoder.cpp): OpenCV DNN stays out of this header.
   struct Networks;
   CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, std::string sha);
-  cv::Mat Blob(const std::vector<cv::Mat>& images) const;
   // One row of C values per image of a [N, C, h, w] output, by options_.map_pooling.
   cv::Mat PoolMap(const cv::Mat& map) const;
 
