@@ -10,6 +10,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,10 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 
 struct Engine {
   std::string name;
-  std::function<std::vector<float>(const cv::Mat& blob)> features;
+  // The object's features from its view images (OpenCV DNN makes its own blob from them, as the
+  // daemon does) or from the blob made once for the other engines.
+  std::function<std::vector<float>(const std::vector<cv::Mat>& views, const cv::Mat& blob)>
+      features;
   double interleaved_ms = 0;
 };
 
@@ -108,11 +112,16 @@ int Run(int argc, char** argv) {
   const TorchMobileNet float32(model, torch::kFloat), bfloat16(model, torch::kBFloat16);
   std::vector<Engine> engines = {
       {"OpenCV DNN float32 (today)",
-       [&](const cv::Mat&) { return std::vector<float>(); }},  // filled below from Forward
+       [&](const std::vector<cv::Mat>& views, const cv::Mat&) {
+         StatusOr<cv::Mat> out = (*cnn)->Forward(views, options.feature_output);
+         if (!out.ok()) throw std::runtime_error(out.status().message());
+         return std::vector<float>(out->ptr<float>(), out->ptr<float>() + out->total());
+       }},
       {"libtorch float32, channels last",
-       [&](const cv::Mat& blob) { return FromTorch(float32, blob); }},
-      {"libtorch bfloat16, channels last",
-       [&](const cv::Mat& blob) { return FromTorch(bfloat16, blob); }}};
+       [&](const std::vector<cv::Mat>&, const cv::Mat& blob) { return FromTorch(float32, blob); }},
+      {"libtorch bfloat16, channels last", [&](const std::vector<cv::Mat>&, const cv::Mat& blob) {
+         return FromTorch(bfloat16, blob);
+       }}};
 
   struct Object {
     std::string category;
@@ -133,19 +142,11 @@ int Run(int argc, char** argv) {
     const std::array<cv::Mat, 3> rendered = (*cnn)->Render(*prepared);
     const std::vector<cv::Mat> views(rendered.begin(), rendered.end());
     Object o{e.category, e.split == "test", {}};
-    Clock::time_point t = Clock::now();
-    StatusOr<cv::Mat> opencv = (*cnn)->Forward(views, options.feature_output);
-    if (!opencv.ok()) {
-      std::cerr << opencv.status().message() << "\n";
-      return 1;
-    }
-    o.features.emplace_back(opencv->ptr<float>(), opencv->ptr<float>() + opencv->total());
-    engines[0].interleaved_ms += Ms(Clock::now() - t);
     const cv::Mat blob = (*cnn)->Blob(views);
-    for (std::size_t k = 1; k < engines.size(); ++k) {
-      t = Clock::now();
-      o.features.push_back(engines[k].features(blob));
-      engines[k].interleaved_ms += Ms(Clock::now() - t);
+    for (Engine& engine : engines) {
+      const Clock::time_point t = Clock::now();
+      o.features.push_back(engine.features(views, blob));
+      engine.interleaved_ms += Ms(Clock::now() - t);
     }
     if (first_blob.empty()) {
       first_blob = blob;
@@ -189,11 +190,7 @@ int Run(int argc, char** argv) {
     std::vector<double> alone;
     for (int i = 0; i < 33; ++i) {
       const Clock::time_point t = Clock::now();
-      if (k == 0) {
-        (void)(*cnn)->Forward(first_views, options.feature_output);
-      } else {
-        (void)engines[k].features(first_blob);
-      }
+      (void)engines[k].features(first_views, first_blob);
       if (i >= 3) alone.push_back(Ms(Clock::now() - t));
     }
     std::nth_element(alone.begin(), alone.begin() + 15, alone.end());

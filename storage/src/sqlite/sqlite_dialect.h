@@ -32,8 +32,6 @@ class Dialect final : public sql::Dialect {
   Status SchemaMigrated() override;
   const sql::SchemaTypes& types() const override;
 
-  sqlite3* db() const { return db_; }
-
  private:
   sqlite3* db_;
 };
