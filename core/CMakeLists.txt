@@ -23,12 +23,14 @@ add_library(orthonet_core
   src/encoders/colour_cue_encoder.cpp
   src/encoders/colour_histogram.cpp
   src/encoders/colour_view.cpp
+  src/encoders/convolution_chain.cpp
   src/encoders/encoder.cpp
   src/encoders/encoder_keys.cpp
   src/encoders/encoder_factory.cpp
   src/encoders/good_descriptor.cpp
   src/encoders/pooling.cpp
   src/encoders/projection.cpp
+  src/encoders/torch_cnn_module.cpp
   src/encoders/vfh_encoder.cpp
   src/encoders/view_renderer.cpp
   # sensors: depth images and ROS PointCloud2 layouts, back-projected and decoded
@@ -51,12 +53,15 @@ add_library(orthonet_core
   src/memory/open_set.cpp
   src/memory/open_set_keys.cpp
   src/memory/track_fusion.cpp
-  src/memory/vote_rule.cpp)
+  src/memory/vote_rule.cpp
+  # modules: finding and opening the libtorch modules (the CNN engine's and the classifier's)
+  src/modules/module_loader.cpp)
 target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(orthonet_core
   PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc opencv_rgbd OpenSSL::Crypto ${PCL_LIBRARIES})
+  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc opencv_rgbd OpenSSL::Crypto ${PCL_LIBRARIES}
+          ${CMAKE_DL_LIBS})
 # dlib's assignment (header only, Debian libdlib-dev) matches a frame's objects to those followed.
 find_path(DLIB_INCLUDE_DIR dlib/optimization/max_cost_assignment.h REQUIRED)
 target_include_directories(orthonet_core SYSTEM PRIVATE ${DLIB_INCLUDE_DIR})
@@ -66,7 +71,7 @@ target_compile_definitions(orthonet_core PRIVATE ${PCL_DEFINITIONS})
 # Every Recognize's cleanup compiles PCL's search and filter templates here (PCL_NO_PRECOMPILE)
 # instead of calling Debian's PCL libraries, whose FLANN enters an OpenMP region for every single
 # neighbour query: a ModelNet10 chair's cleanup takes 1.4 ms instead of 2.5, with bit-identical
-# output (docs/results/performance.md). The scene segmentation gains 8% that way for 87 s more
+# output (docs/results/speed.md). The scene segmentation gains 8% that way for 87 s more
 # compiling, so it stays on the libraries. PCL's MLS template then trips GCC's
 # maybe-uninitialized (clang has no such warning), which is PCL's to fix, not ours.
 set_source_files_properties(src/geometry/object_cleanup.cpp PROPERTIES
@@ -74,30 +79,40 @@ set_source_files_properties(src/geometry/object_cleanup.cpp PROPERTIES
   COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 set_target_properties(orthonet_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# A libtorch module, two levels below LIBDIR (a private module, not a library for ldconfig), in
+# the orthonet-classifier package (deploy/CMakeLists.txt): libtorch only comes with it. `loader`,
+# the one file that finds it, is told where it is built and installed (MACRO_BUILD and
+# MACRO_RELATIVE) on that file alone: the build tree's path differs between clones, and a
+# definition on a target would miss the compiler cache for every file of it.
+function(orthonet_torch_module target source loader macro)
+  add_library(${target} MODULE ${source})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                               ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(${target} PRIVATE orthonet_warnings torch)
+  set_target_properties(${target} PROPERTIES CXX_VISIBILITY_PRESET hidden)
+  install(TARGETS ${target}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orthonet/modules COMPONENT classifier)
+  set_source_files_properties(${loader} PROPERTIES COMPILE_DEFINITIONS
+    "${macro}_BUILD=\"$<TARGET_FILE:${target}>\";${macro}_RELATIVE=\"${CMAKE_INSTALL_LIBDIR}/orthonet/modules/$<TARGET_FILE_NAME:${target}>\"")
+endfunction()
+
 # The trained classifier over descriptors (paper V-B): a front end in orthonet_classifier, and
 # its libtorch backend in a module that the front end loads on first use, so that libtorch (1 s
 # and 60 MB of private memory to load, docs/results/trained_classifier.md) costs nothing to a
-# process that never trains or loads a classifier. Neither is part of the fuzz tree.
+# process that never trains or loads a classifier. The CNN's libtorch engine (cnn_engine,
+# encoders/torch_cnn_backend.h) is a module for the same reason, loaded only by an encoder that
+# asks for it. None of them is part of the fuzz tree.
 if(NOT ORTHONET_FUZZ)
-  add_library(orthonet_torch_classifier MODULE src/classifier/torch_classifier.cpp)
-  target_include_directories(orthonet_torch_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
-                                                               ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(orthonet_torch_classifier PRIVATE orthonet_warnings torch)
-  set_target_properties(orthonet_torch_classifier PROPERTIES CXX_VISIBILITY_PRESET hidden)
-  # Its own Debian package (orthonet-classifier, deploy/CMakeLists.txt): libtorch only comes
-  # with it. Two levels below LIBDIR: a private module, not a library for ldconfig.
-  install(TARGETS orthonet_torch_classifier
-          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/orthonet/modules COMPONENT classifier)
+  orthonet_torch_module(orthonet_torch_classifier src/classifier/torch_classifier.cpp
+                        src/classifier/classifier_module.cpp ORTHONET_CLASSIFIER_MODULE)
+  orthonet_torch_module(orthonet_torch_cnn src/encoders/torch_cnn.cpp
+                        src/encoders/torch_cnn_module.cpp ORTHONET_TORCH_CNN_MODULE)
+  add_dependencies(orthonet_core orthonet_torch_cnn)
 
   add_library(orthonet_classifier src/classifier/descriptor_classifier.cpp
                                   src/classifier/classifier_module.cpp)
-  target_link_libraries(orthonet_classifier PUBLIC orthonet_core
-                                            PRIVATE orthonet_warnings ${CMAKE_DL_LIBS})
+  target_link_libraries(orthonet_classifier PUBLIC orthonet_core PRIVATE orthonet_warnings)
   target_include_directories(orthonet_classifier PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  # On the one file that reads them: the build tree's path differs between clones, and a
-  # definition on the target would miss the compiler cache for every file of it.
-  set_source_files_properties(src/classifier/classifier_module.cpp PROPERTIES COMPILE_DEFINITIONS
-    "ORTHONET_CLASSIFIER_MODULE_BUILD=\"$<TARGET_FILE:orthonet_torch_classifier>\";ORTHONET_CLASSIFIER_MODULE_RELATIVE=\"${CMAKE_INSTALL_LIBDIR}/orthonet/modules/$<TARGET_FILE_NAME:orthonet_torch_classifier>\"")
   add_dependencies(orthonet_classifier orthonet_torch_classifier)
   set_target_properties(orthonet_classifier PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endif()

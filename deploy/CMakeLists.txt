@@ -180,8 +180,10 @@ set(CPACK_DEBIAN_CLASSIFIER_PACKAGE_DEPENDS "orthonet (= ${PROJECT_VERSION})")
 # OpenBLAS trains about five times faster than the reference BLAS libtorch falls back to.
 set(CPACK_DEBIAN_CLASSIFIER_PACKAGE_RECOMMENDS "libopenblas0-pthread")
 set(CPACK_COMPONENT_CLASSIFIER_DESCRIPTION
-    "trained classifier head for the orthonet recognition daemon
-The libtorch module that orthonetd loads to train and run the paper's trained
-classifier over its learned memory (TrainClassifier; docs/api.md). Without
-this package the daemon recognizes by its memory alone.")
+    "libtorch modules for the orthonet recognition daemon
+The libtorch modules that orthonetd loads: its faster CNN engine (cnn_engine
+auto or torch; the same descriptors as OpenCV DNN's), and the one that trains
+and runs the paper's classifier over its learned memory (TrainClassifier;
+docs/api.md). Without this package the daemon runs its CNN on OpenCV DNN and
+recognizes by its memory alone.")
 include(CPack)

@@ -46,6 +46,17 @@ Opened Open(const ServerConfig& config) {
     o.exit_code = 2;
     return o;
   }
+  if (const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder))) {
+    std::ostringstream engine;
+    engine << "cnn engine: " << CnnEngineName(cnn->engine());
+    if (cnn->engine() != CnnEngine::kOpenCv) {
+      engine << " (features within " << cnn->engine_difference() << " of opencv's on the probe)";
+    }
+    log::Info(engine.str());
+    if (!cnn->engine_fallback().empty()) {
+      log::Warn("cnn_engine auto runs opencv: " + cnn->engine_fallback());
+    }
+  }
   StoreOptions db_options;
   db_options.read_only = config.read_only;
   // A read-only memory must exist already: never create it.
@@ -305,6 +316,8 @@ int PrintVersion(const ServerConfig& config) {
   if (const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder))) {
     std::cout << "model " << config.encoder.cnn.model_path << " sha256 " << cnn->model_sha256()
               << "\n";
+    std::cout << "cnn engine " << CnnEngineName(cnn->engine()) << " (relative difference "
+              << cnn->engine_difference() << " from opencv)\n";
   }
   return 0;
 }

@@ -91,6 +91,7 @@ void FillMemoryInfo(const MemoryInfoSources& in, v1::GetMemoryInfoResponse* resp
   resp->set_views(counts.views);
   resp->set_encoder(in.encoder.name());
   resp->set_encoder_fingerprint(memory.fingerprint());
+  resp->set_cnn_engine(in.encoder.network_engine());
   resp->set_stored_frames(StoredFramesName(memory.frames()));
   resp->set_descriptor_size(static_cast<std::uint32_t>(in.encoder.dimension()));
   resp->set_distance(DistanceName(config.distance));

@@ -39,9 +39,10 @@ target_link_libraries(orthonet_classifier_tests PRIVATE
   orthonet_classifier orthonet_warnings GTest::gtest_main)
 gtest_discover_tests(orthonet_classifier_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-# Without the module (the optional package not installed): its own process, since the module is
-# looked for once per process.
-add_executable(orthonet_classifier_missing_module_tests classifier/missing_module_test.cpp)
-target_link_libraries(orthonet_classifier_missing_module_tests PRIVATE
-  orthonet_classifier orthonet_warnings GTest::gtest_main GTest::gmock)
-gtest_discover_tests(orthonet_classifier_missing_module_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+# Without the libtorch modules (the optional package not installed): their own processes, since a
+# module is looked for once per process (ctest runs each test in a process of its own).
+add_executable(orthonet_missing_module_tests classifier/missing_module_test.cpp
+                                             encoders/missing_torch_engine_test.cpp)
+target_link_libraries(orthonet_missing_module_tests PRIVATE
+  orthonet_classifier orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock)
+gtest_discover_tests(orthonet_missing_module_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

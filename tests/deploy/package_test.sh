@@ -118,6 +118,10 @@ echo "$version"
 sha=$(sha256sum "$model" | cut -d' ' -f1)
 grep -q "^encoder cnn/" <<<"$version" || fail "--version names no cnn encoder"
 grep -qx "model $model sha256 $sha" <<<"$version" || fail "--version does not give the model's sha256"
+grep -q "^cnn engine opencv " <<<"$version" || fail "--version: the default cnn_engine is not opencv"
+# With orthonet-classifier installed, cnn_engine auto finds its libtorch CNN module.
+/usr/bin/orthonetd --config /etc/orthonet/orthonetd.conf --cnn-engine auto --version | grep -q "^cnn engine torch " ||
+  fail "--version: cnn_engine auto did not run the installed libtorch engine"
 
 step "the installed orthonetd, moved where no model is beside it, says where it looked"
 mkdir -p "$work/elsewhere/bin"

@@ -14,8 +14,12 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <random>
 #include <sstream>
+#include <thread>
 
+#include "encoders/convolution_chain.h"
+#include "encoders/torch_cnn_module.h"
 #include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/status_macros.h"
 
@@ -81,7 +85,53 @@ struct RenderedViews final : StagedObject {
   std::array<cv::Mat, 3> images;
 };
 
+// How far the libtorch network's features may be from OpenCV's on the probe images (the L2 norm
+// of the difference over that of OpenCV's): float32 differs in the order of summation only,
+// bfloat16 keeps 8 bits of mantissa. A misread network (a lost residual, a wrong group count)
+// differs by the order of 1. MobileNet-v2's measured differences: docs/results/speed.md.
+constexpr double kFloat32Tolerance = 1e-4;
+constexpr double kBFloat16Tolerance = 0.25;
+
+// Views that exercise every channel of the network: a blank one and two of seeded noise.
+std::vector<cv::Mat> ProbeImages(int side) {
+  std::vector<cv::Mat> images = {cv::Mat(side, side, CV_8U, cv::Scalar(255))};
+  std::mt19937 random(44);
+  std::uniform_int_distribution<int> pixel(0, 255);
+  for (int k = 0; k < 2; ++k) {
+    cv::Mat noise(side, side, CV_8U);
+    for (int i = 0; i < noise.rows; ++i) {
+      for (int j = 0; j < noise.cols; ++j)
+        noise.at<uchar>(i, j) = static_cast<uchar>(pixel(random));
+    }
+    images.push_back(noise);
+  }
+  return images;
+}
+
 }  // namespace
+
+const char* CnnEngineName(CnnEngine engine) {
+  switch (engine) {
+    case CnnEngine::kAuto:
+      return "auto";
+    case CnnEngine::kOpenCv:
+      return "opencv";
+    case CnnEngine::kTorch:
+      return "torch";
+    case CnnEngine::kTorchBf16:
+      return "torch-bf16";
+  }
+  return "?";
+}
+
+StatusOr<CnnEngine> ParseCnnEngine(const std::string& name) {
+  for (CnnEngine e :
+       {CnnEngine::kAuto, CnnEngine::kOpenCv, CnnEngine::kTorch, CnnEngine::kTorchBf16}) {
+    if (name == CnnEngineName(e)) return e;
+  }
+  return InvalidArgument("cnn_engine must be auto, opencv, torch or torch-bf16, got '" + name +
+                         "'");
+}
 
 std::string MapPoolingName(MapPooling pooling, float gem_power) {
   switch (pooling) {
@@ -126,6 +176,7 @@ struct CnnEncoder::Networks {
   std::vector<uchar> model;  // the ONNX bytes that were hashed, for further networks
   std::mutex mu;             // cv::dnn::Net::forward is not reentrant
   std::map<std::size_t, cv::dnn::Net> by_size;  // images per batch -> network
+  std::unique_ptr<TorchCnn> torch;              // the feature output's, with a libtorch engine
 
   // The network kept for batches of `images` images (the caller holds mu).
   cv::dnn::Net& For(std::size_t images, const std::string& path) {
@@ -167,11 +218,75 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
                            std::to_string(probe->cols) + " values, configured feature_dim is " +
                            std::to_string(options.feature_dim));
   }
+  if (options.engine != CnnEngine::kOpenCv) {
+    const CnnEngine wanted =
+        options.engine == CnnEngine::kAuto ? CnnEngine::kTorch : options.engine;
+    if (Status torch = encoder->UseTorch(wanted); !torch.ok()) {
+      if (options.engine != CnnEngine::kAuto) {
+        return Status(torch.code(), "cnn_engine " + std::string(CnnEngineName(options.engine)) +
+                                        ": " + torch.message() +
+                                        " (cnn_engine opencv runs any model)");
+      }
+      encoder->engine_fallback_ = torch.message();
+    }
+  }
   return encoder;
+}
+
+Status CnnEncoder::UseTorch(CnnEngine engine) {
+  ORTHONET_ASSIGN_OR_RETURN(const TorchCnnBackend* backend, LoadTorchCnnBackend());
+  const unsigned threads = options_.threads > 0 ? static_cast<unsigned>(options_.threads)
+                                                : std::max(1u, std::thread::hardware_concurrency());
+  const TorchPrecision precision =
+      engine == CnnEngine::kTorchBf16 ? TorchPrecision::kBFloat16 : TorchPrecision::kFloat32;
+  std::unique_ptr<TorchCnn> torch;
+  {
+    std::lock_guard lock(networks_->mu);
+    const std::vector<ChainConvolution> chain =
+        ReadConvolutionChain(networks_->by_size.at(kImagesPerObject));
+    if (chain.empty()) return FailedPrecondition("the model is not a chain of convolutions");
+    ORTHONET_ASSIGN_OR_RETURN(torch, backend->build(chain, precision, threads));
+  }
+  if (static_cast<std::size_t>(torch->channels()) != options_.feature_dim) {
+    return FailedPrecondition("the model's last convolution has " +
+                              std::to_string(torch->channels()) + " channels, not the " +
+                              std::to_string(options_.feature_dim) + " of cnn_feature_dim");
+  }
+  const std::vector<cv::Mat> probe = ProbeImages(options_.render.resolution);
+  ORTHONET_ASSIGN_OR_RETURN(const cv::Mat reference, Forward(probe, options_.feature_output));
+  const cv::Mat blob = Blob(probe);
+  cv::Mat features(reference.rows, reference.cols, CV_32F);
+  ORTHONET_RETURN_IF_ERROR(
+      torch->Features({blob.ptr<float>(), blob.total()}, static_cast<std::int64_t>(probe.size()),
+                      options_.render.resolution, {features.ptr<float>(), features.total()}));
+  const double error = cv::norm(features, reference, cv::NORM_L2) /
+                       std::max(cv::norm(reference, cv::NORM_L2), 1e-12);
+  const double tolerance =
+      precision == TorchPrecision::kBFloat16 ? kBFloat16Tolerance : kFloat32Tolerance;
+  engine_difference_ = error;
+  if (!(error <= tolerance)) {
+    std::ostringstream os;
+    os << "libtorch's network (the model's convolutions, the last one averaged over its "
+          "positions) does not reproduce output '"
+       << options_.feature_output << "' (relative difference " << error
+       << " against OpenCV DNN, at most " << tolerance << " allowed)";
+    return FailedPrecondition(os.str());
+  }
+  {
+    std::lock_guard lock(networks_->mu);
+    networks_->torch = std::move(torch);
+  }
+  engine_ = engine;
+  SetFingerprint();
+  return Status::Ok();
 }
 
 CnnEncoder::CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, std::string sha)
     : options_(std::move(options)), model_sha256_(std::move(sha)), networks_(std::move(networks)) {
+  SetFingerprint();
+}
+
+void CnnEncoder::SetFingerprint() {
   std::ostringstream os;
   os << "cnn/v1/model=sha256:" << model_sha256_.substr(0, 16) << "/out=" << options_.feature_output
      << "/" << (options_.rgb ? "rgb" : "bgr") << "/scale=" << options_.scale
@@ -182,6 +297,8 @@ CnnEncoder::CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, s
   if (options_.map_pooling != MapPooling::kAvg) {
     os << "/map=" << MapPoolingName(options_.map_pooling, options_.gem_power);
   }
+  // libtorch float32 computes OpenCV's features (UseTorch checks it), so only bfloat16's differ.
+  if (engine_ == CnnEngine::kTorchBf16) os << "/engine=" << CnnEngineName(engine_);
   fingerprint_ = os.str();
 }
 
@@ -228,6 +345,14 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
   try {
     const cv::Mat blob = Blob(images);
     std::lock_guard lock(networks_->mu);
+    if (networks_->torch && output == options_.feature_output) {
+      cv::Mat features(static_cast<int>(images.size()), static_cast<int>(options_.feature_dim),
+                       CV_32F);
+      ORTHONET_RETURN_IF_ERROR(networks_->torch->Features(
+          {blob.ptr<float>(), blob.total()}, static_cast<std::int64_t>(images.size()),
+          options_.render.resolution, {features.ptr<float>(), features.total()}));
+      return features;
+    }
     cv::dnn::Net& net = networks_->For(images.size(), options_.model_path);
     net.setInput(blob);
     out = net.forward(output).clone();
@@ -352,7 +477,7 @@ Status CnnOptions::Validate() const {
       return InvalidArgument("the channel means must be numbers and the deviations above 0");
     }
   }
-  if (threads < 0) return InvalidArgument("cnn_threads must be >= 0 (0 = OpenCV's default)");
+  if (threads < 0) return InvalidArgument("cnn_threads must be >= 0 (0 = the libraries' default)");
   return render.Validate();
 }
 

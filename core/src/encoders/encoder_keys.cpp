@@ -78,7 +78,17 @@ const std::vector<EncoderKey>& EncoderKeys() {
             return *c;
           },
           [](ColourCue c) { return std::string(ColourCueName(c)); }),
-      E::Number<int>("cnn_threads", "OpenCV DNN threads; 0 = OpenCV's default (all cores)",
+      E::Enum<CnnEngine>(
+          "cnn_engine",
+          "what runs the network: opencv (any ONNX model; the default), torch (libtorch float32, "
+          "from the orthonet-classifier package: the same features and fingerprint as opencv, "
+          "2.2x as fast on idle cores, slow in the tail when other processes load them), "
+          "torch-bf16 (bfloat16: faster still, its own fingerprint) or auto (torch where its "
+          "module loads, else opencv); docs/results/speed.md",
+          [](EncoderSettings& s) -> CnnEngine& { return s.cnn.engine; },
+          "auto, opencv, torch or torch-bf16", ParseCnnEngine,
+          [](CnnEngine e) { return std::string(CnnEngineName(e)); }),
+      E::Number<int>("cnn_threads", "CNN threads (OpenCV DNN's or libtorch's); 0 = all cores",
                      [](EncoderSettings& s) -> int& { return s.cnn.threads; })};
   return keys;
 }

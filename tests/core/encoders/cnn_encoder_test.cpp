@@ -1,5 +1,6 @@
 // The CNN encoder on the real ImageNet MobileNet-v2 from ../shared/models: feature size, batching,
 // known ImageNet images, invariance of object descriptors on real ModelNet10 clouds.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -135,8 +136,15 @@ double RelativeDifference(const Descriptor& a, const Descriptor& b) {
   return diff / scale;
 }
 
+// The networks per batch size are OpenCV DNN's (the default engine, named here as it matters).
+CnnOptions OpenCvOptions() {
+  CnnOptions o = DefaultOptions();
+  o.engine = CnnEngine::kOpenCv;
+  return o;
+}
+
 TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
-  auto enc = LoadOrDie(DefaultOptions());
+  auto enc = LoadOrDie(OpenCvOptions());
   ASSERT_TRUE(enc);
   EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3}));  // Load's own forward
   std::vector<PreparedObject> objects;
@@ -173,12 +181,101 @@ TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
 }
 
 TEST(CnnEncoder, WarmUpPlansTheNetworkOfEveryChunkSize) {
-  auto enc = LoadOrDie(DefaultOptions());
+  auto enc = LoadOrDie(OpenCvOptions());
   ASSERT_TRUE(enc);
   ASSERT_TRUE(enc->WarmUp(5).ok());  // chunks of 1, 2 and 4 objects
   EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12}));
   ASSERT_TRUE(enc->WarmUp(64).ok());  // never chunks above 8 objects
   EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12, 24}));
+}
+
+// The build tree has the libtorch module, so auto runs libtorch float32: the same descriptors
+// as OpenCV DNN's (to float rounding) under the same fingerprint, whether one object or a batch.
+TEST(CnnEncoder, TheTorchEngineGivesOpenCvsDescriptorsUnderItsFingerprint) {
+  auto opencv = LoadOrDie(OpenCvOptions());
+  CnnOptions auto_options = DefaultOptions();
+  auto_options.engine = CnnEngine::kAuto;
+  auto automatic = LoadOrDie(auto_options);
+  CnnOptions torch_options = DefaultOptions();
+  torch_options.engine = CnnEngine::kTorch;
+  auto torch = LoadOrDie(torch_options);
+  ASSERT_TRUE(opencv && automatic && torch);
+  EXPECT_EQ(opencv->engine(), CnnEngine::kOpenCv);
+  EXPECT_EQ(automatic->engine(), CnnEngine::kTorch);
+  EXPECT_EQ(automatic->engine_fallback(), "");
+  EXPECT_EQ(torch->network_engine(), "torch");
+  EXPECT_LT(torch->engine_difference(), 1e-4);
+  EXPECT_EQ(torch->fingerprint(), opencv->fingerprint());
+  std::vector<PreparedObject> objects;
+  for (const char* rel : {"chair/test/chair_0890.pcd", "table/test/table_0393.pcd",
+                          "monitor/test/monitor_0466.pcd"}) {
+    objects.push_back(Prepare(rel));
+  }
+  std::vector<const PreparedObject*> batch;
+  for (const PreparedObject& o : objects) batch.push_back(&o);
+  StatusOr<std::vector<Descriptor>> by_torch = torch->EncodeBatch(batch);
+  ASSERT_TRUE(by_torch.ok()) << by_torch.status().ToString();
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const Descriptor reference = opencv->Encode(objects[i]).value();
+    EXPECT_LT(RelativeDifference((*by_torch)[i], reference), 1e-4) << "object " << i;
+    EXPECT_LT(RelativeDifference(torch->Encode(objects[i]).value(), reference), 1e-4);
+  }
+  EXPECT_GT(RelativeDifference((*by_torch)[0], (*by_torch)[1]), 0.05);
+}
+
+// bfloat16 keeps 8 bits of mantissa: its descriptors are near OpenCV's but not the same numbers,
+// so its memories carry their own fingerprint.
+TEST(CnnEncoder, TheBFloat16EngineIsNearButHasItsOwnFingerprint) {
+  auto opencv = LoadOrDie(OpenCvOptions());
+  CnnOptions o = DefaultOptions();
+  o.engine = CnnEngine::kTorchBf16;
+  auto bf16 = LoadOrDie(o);
+  ASSERT_TRUE(opencv && bf16);
+  EXPECT_EQ(bf16->fingerprint(), opencv->fingerprint() + "/engine=torch-bf16");
+  const PreparedObject chair = Prepare("chair/test/chair_0890.pcd");
+  const PreparedObject table = Prepare("table/test/table_0393.pcd");
+  const Descriptor reference = opencv->Encode(chair).value();
+  const Descriptor near = bf16->Encode(chair).value();
+  const Descriptor other = opencv->Encode(table).value();
+  EXPECT_GT(RelativeDifference(near, reference), 0.0);
+  // Closer to the same chair through OpenCV than that chair is to a table.
+  const auto chi2 = [](const Descriptor& a, const Descriptor& b) {
+    return ChiSquaredDistance(a.data(), b.data(), a.size());
+  };
+  EXPECT_LT(chi2(near, reference), 0.2f * chi2(reference, other));
+}
+
+// An output the libtorch engine does not compute (it averages the last convolution's map; here
+// the map's maximum is asked for) is refused when asked for by name, and auto runs OpenCV.
+TEST(CnnEncoder, AnOutputTheTorchEngineCannotComputeIsRefusedOrRunByOpenCv) {
+  CnnOptions o = DefaultOptions();
+  o.feature_output = "onnx_node!Conv_95_relu6";
+  o.map_pooling = MapPooling::kMax;
+  o.engine = CnnEngine::kOpenCv;
+  StatusOr<std::unique_ptr<CnnEncoder>> opencv = CnnEncoder::Load(o);
+  ASSERT_TRUE(opencv.ok()) << opencv.status().ToString();
+  o.engine = CnnEngine::kTorch;
+  StatusOr<std::unique_ptr<CnnEncoder>> torch = CnnEncoder::Load(o);
+  ASSERT_FALSE(torch.ok());
+  EXPECT_EQ(torch.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(torch.status().message(), ::testing::HasSubstr("cnn_engine torch: "));
+  EXPECT_THAT(torch.status().message(), ::testing::HasSubstr("cnn_engine opencv runs any model"));
+  o.engine = CnnEngine::kAuto;
+  StatusOr<std::unique_ptr<CnnEncoder>> automatic = CnnEncoder::Load(o);
+  ASSERT_TRUE(automatic.ok()) << automatic.status().ToString();
+  EXPECT_EQ((*automatic)->engine(), CnnEngine::kOpenCv);
+  EXPECT_NE((*automatic)->engine_fallback(), "");
+  EXPECT_EQ((*automatic)->fingerprint(), (*opencv)->fingerprint());
+}
+
+TEST(CnnEncoder, EngineNamesReadBackAndAWrongOneSaysTheChoices) {
+  for (CnnEngine e :
+       {CnnEngine::kAuto, CnnEngine::kOpenCv, CnnEngine::kTorch, CnnEngine::kTorchBf16}) {
+    EXPECT_EQ(ParseCnnEngine(CnnEngineName(e)).value(), e);
+  }
+  const StatusOr<CnnEngine> bad = ParseCnnEngine("tpu");
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(bad.status().message(), ::testing::HasSubstr("auto, opencv, torch or torch-bf16"));
 }
 
 TEST(CnnEncoder, RefusesAnObjectStagedByAnotherEncoder) {

@@ -68,6 +68,8 @@ class BatchingEncoder final : public Encoder {
   std::string name() const override { return inner_.name(); }
   std::string fingerprint() const override { return inner_.fingerprint(); }
   std::size_t dimension() const override { return inner_.dimension(); }
+  std::size_t cue_dimension() const override { return inner_.cue_dimension(); }
+  std::string network_engine() const override { return inner_.network_engine(); }
   float default_unknown_distance() const override { return inner_.default_unknown_distance(); }
   NeighbourRule default_neighbour_rule() const override { return inner_.default_neighbour_rule(); }
   StoredFrames default_stored_frames() const override { return inner_.default_stored_frames(); }

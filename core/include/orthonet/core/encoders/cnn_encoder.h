@@ -1,7 +1,8 @@
 // CnnEncoder: OrthographicNet's object representation (paper sections III-IV). The three
 // orthographic projections are rendered as images, run through an ImageNet-pretrained CNN as one
-// batch of 3 (OpenCV DNN, any ONNX backbone), and the three view features are pooled element-wise
-// into one descriptor. The default backbone is MobileNet-v2 with its 1280-d pooled feature.
+// batch of 3 (OpenCV DNN or libtorch, see CnnEngine), and the three view features are pooled
+// element-wise into one descriptor. The default backbone is MobileNet-v2 with its 1280-d pooled
+// feature.
 #pragma once
 
 #include "orthonet/core/status.h"
@@ -27,6 +28,18 @@ enum class MapPooling { kAvg, kMax, kGem, kNone };
 std::string MapPoolingName(MapPooling pooling, float gem_power);
 StatusOr<MapPooling> ParseMapPooling(const std::string& name, float& gem_power);
 
+// What runs the network. OpenCV DNN reads any ONNX backbone; libtorch (a module, in the
+// orthonet-classifier package) rebuilds a MobileNet-style chain of convolutions and runs it on
+// oneDNN's kernels, in float32 (the same features to about 1e-6, so the same fingerprint) or in
+// bfloat16 (its own fingerprint). auto: libtorch float32 where its module loads and reproduces
+// OpenCV's features, else OpenCV. OpenCV is the default: libtorch's forward is 2.2x as fast on
+// an idle machine but its tail latency suffers when other processes want the cores
+// (docs/results/speed.md).
+enum class CnnEngine { kAuto, kOpenCv, kTorch, kTorchBf16 };
+// "auto", "opencv", "torch" or "torch-bf16".
+const char* CnnEngineName(CnnEngine engine);
+StatusOr<CnnEngine> ParseCnnEngine(const std::string& name);
+
 struct CnnOptions {
   std::string model_path;                  // ONNX file
   std::string feature_output = "feature";  // name of the feature output (or of a spatial map)
@@ -37,7 +50,8 @@ struct CnnOptions {
   float scale = 1.0f / 255.0f;                // pixel scale before mean/std
   std::array<float, 3> mean = {0.485f, 0.456f, 0.406f};  // per channel, in network order
   std::array<float, 3> std = {0.229f, 0.224f, 0.225f};
-  int threads = 0;  // cv::setNumThreads; 0 = leave OpenCV's default
+  int threads = 0;  // cv::setNumThreads and libtorch's; 0 = the libraries' defaults
+  CnnEngine engine = CnnEngine::kOpenCv;
   // render.resolution is the network input size. Defaults: point-density images and
   // concatenated view features, the best configuration measured on ModelNet10
   // (docs/results/modelnet10.md).
@@ -61,6 +75,7 @@ class CnnEncoder final : public Encoder {
   std::string name() const override { return "cnn"; }
   std::string fingerprint() const override { return fingerprint_; }
   std::size_t dimension() const override;
+  std::string network_engine() const override { return CnnEngineName(engine_); }
   float default_unknown_distance() const override;
   NeighbourRule default_neighbour_rule() const override { return kCnnDefaults.rule; }
   StoredFrames default_stored_frames() const override { return kCnnDefaults.stored_frames; }
@@ -80,6 +95,13 @@ class CnnEncoder final : public Encoder {
   // The three view images of an object, as the network sees them (before normalisation).
   std::array<cv::Mat, 3> Render(const PreparedObject& object) const;
   const CnnOptions& options() const { return options_; }
+  // The engine that runs the feature output (never kAuto), and, where auto or a libtorch engine
+  // fell back to OpenCV, why (else empty).
+  CnnEngine engine() const { return engine_; }
+  const std::string& engine_fallback() const { return engine_fallback_; }
+  // A libtorch engine's features against OpenCV DNN's on probe images when it was chosen: the
+  // L2 norm of the difference over OpenCV's (0 for opencv).
+  double engine_difference() const { return engine_difference_; }
   // Images per batch of each network planned so far (one network per batch size), ascending.
   std::vector<std::size_t> NetworkBatchSizes() const;
   // sha256 of the model file, hex.
@@ -96,10 +118,18 @@ class CnnEncoder final : public Encoder {
   CnnEncoder(CnnOptions options, std::unique_ptr<Networks> networks, std::string sha);
   // One row of C values per image of a [N, C, h, w] output, by options_.map_pooling.
   cv::Mat PoolMap(const cv::Mat& map) const;
+  // Builds the libtorch network of `engine` from the OpenCV one and checks that it reproduces
+  // the feature output; the error says why not.
+  Status UseTorch(CnnEngine engine);
+  // The fingerprint, from the options and the engine.
+  void SetFingerprint();
 
   CnnOptions options_;
   std::string model_sha256_;
   std::string fingerprint_;
+  CnnEngine engine_ = CnnEngine::kOpenCv;
+  std::string engine_fallback_;
+  double engine_difference_ = 0;
   std::unique_ptr<Networks> networks_;
 };
 

@@ -36,6 +36,7 @@ class ColourCueEncoder final : public Encoder {
   std::string fingerprint() const override;
   std::size_t dimension() const override { return shape_->dimension() + cue_dimension(); }
   std::size_t cue_dimension() const override;
+  std::string network_engine() const override { return shape_->network_engine(); }
   float default_unknown_distance() const override { return shape_->default_unknown_distance(); }
   NeighbourRule default_neighbour_rule() const override;
   StoredFrames default_stored_frames() const override;

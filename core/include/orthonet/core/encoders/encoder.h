@@ -36,6 +36,8 @@ class Encoder {
   // Descriptors with different fingerprints are never compared.
   virtual std::string fingerprint() const = 0;
   virtual std::size_t dimension() const = 0;
+  // What runs the encoder's network ("opencv", "torch", ...); empty for encoders without one.
+  virtual std::string network_engine() const { return {}; }
   // The last values of the descriptor that are an optional cue (colour: all zero when the object
   // had none), compared only where both sides have one (InstanceMemory). Default: none.
   virtual std::size_t cue_dimension() const { return 0; }
