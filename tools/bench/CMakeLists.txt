@@ -29,8 +29,8 @@ add_executable(orthonet-fleet-bench fleet_bench.cpp)
 target_link_libraries(orthonet-fleet-bench PRIVATE
   orthonet_client orthonet_evaluation orthonet_warnings Threads::Threads)
 
-# The CNN engines side by side: OpenCV DNN against libtorch float32 and bfloat16, each with its
-# ModelNet10 accuracy (issue 44; docs/results/performance.md).
-add_executable(orthonet-cnn-engines cnn_engines.cpp torch_mobilenet.cpp)
+# The daemon's CNN engines side by side: OpenCV DNN against libtorch float32 and bfloat16, each
+# with its ModelNet10 accuracy (issue 44; docs/results/speed.md).
+add_executable(orthonet-cnn-engines cnn_engines.cpp)
 target_link_libraries(orthonet-cnn-engines PRIVATE
-  orthonet_evaluation orthonet_core orthonet_warnings torch ${OpenCV_LIBS})
+  orthonet_evaluation orthonet_core orthonet_warnings ${OpenCV_LIBS})

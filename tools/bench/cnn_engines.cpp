@@ -1,15 +1,15 @@
-// orthonet-cnn-engines: the CNN engines side by side in one run (issue 44): OpenCV DNN float (what
-// the daemon runs) against libtorch float32 and bfloat16 on the same rendered views, each with its
-// ModelNet10 full-split accuracy (1-NN, chi2, the three views' features concatenated, the
-// object's own frame) beside its forward time per object.
+// orthonet-cnn-engines: the daemon's CNN engines (cnn_engine) side by side in one run (issue 44):
+// OpenCV DNN float32 against libtorch float32 and bfloat16 on the same rendered views, each with
+// its ModelNet10 full-split accuracy (1-NN, chi2, the three views' features concatenated, the
+// object's own frame), the test answers that differ from OpenCV's, and its forward time.
 #include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <functional>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -19,7 +19,6 @@
 #include "orthonet/core/encoders/cnn_encoder.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/prepared_object.h"
-#include "torch_mobilenet.h"
 
 namespace orthonet {
 namespace {
@@ -29,8 +28,9 @@ constexpr const char* kUsage = R"(usage: orthonet-cnn-engines [options]
 Runs every object of the manifest through the daemon's preparation (validation, the default
 cleanup, the object's frame) and rendering, then through each CNN engine in turn on the same
 input, and prints each engine's 1-NN chi2 accuracy on the test split (train as the memory) and
-its time per object (3 views): as measured in the interleaved run, and as the median of 30
-forwards of one object on their own.
+the test answers that differ from OpenCV DNN's, and its time per object (3 views): as measured
+in the interleaved run, and as the median and 90th percentile of 30 forwards of one object on
+their own.
 
   --manifest FILE     default ../shared/datasets/modelnet10/manifest.csv
   --cnn-model FILE    default ../shared/models/mobilenetv2-12-int8-dequant-f32.onnx
@@ -42,20 +42,16 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 
 struct Engine {
   std::string name;
-  // The object's features from its view images (OpenCV DNN makes its own blob from them, as the
-  // daemon does) or from the blob made once for the other engines.
-  std::function<std::vector<float>(const std::vector<cv::Mat>& views, const cv::Mat& blob)>
-      features;
+  std::unique_ptr<CnnEncoder> cnn;
   double interleaved_ms = 0;
-};
 
-std::vector<float> FromTorch(const TorchMobileNet& net, const cv::Mat& blob) {
-  const torch::Tensor in =
-      torch::from_blob(const_cast<float*>(blob.ptr<float>()),
-                       {blob.size[0], blob.size[1], blob.size[2], blob.size[3]});
-  const torch::Tensor out = net.Features(in);
-  return std::vector<float>(out.data_ptr<float>(), out.data_ptr<float>() + out.numel());
-}
+  // The three views' features, as the daemon's encoder computes them.
+  std::vector<float> Features(const std::vector<cv::Mat>& views) const {
+    StatusOr<cv::Mat> out = cnn->Forward(views, cnn->options().feature_output);
+    if (!out.ok()) throw std::runtime_error(out.status().message());
+    return std::vector<float>(out->ptr<float>(), out->ptr<float>() + out->total());
+  }
+};
 
 double Chi2(const std::vector<float>& a, const std::vector<float>& b) {
   double d = 0;
@@ -101,27 +97,22 @@ int Run(int argc, char** argv) {
     std::cerr << entries.status().message() << "\n";
     return 1;
   }
-  CnnOptions options;
-  options.model_path = model;
-  StatusOr<std::unique_ptr<CnnEncoder>> cnn = CnnEncoder::Load(options);
-  if (!cnn.ok()) {
-    std::cerr << cnn.status().message() << "\n";
-    return 1;
+  std::vector<Engine> engines;
+  for (const auto& [engine, name] : std::vector<std::pair<CnnEngine, std::string>>{
+           {CnnEngine::kOpenCv, "OpenCV DNN float32"},
+           {CnnEngine::kTorch, "libtorch float32"},
+           {CnnEngine::kTorchBf16, "libtorch bfloat16"}}) {
+    CnnOptions options;
+    options.model_path = model;
+    options.engine = engine;
+    StatusOr<std::unique_ptr<CnnEncoder>> cnn = CnnEncoder::Load(options);
+    if (!cnn.ok()) {
+      std::cerr << "cnn_engine " << CnnEngineName(engine) << ": " << cnn.status().message() << "\n";
+      return 1;
+    }
+    engines.push_back({name + " (cnn_engine " + CnnEngineName(engine) + ")", std::move(*cnn)});
   }
-  torch::InferenceMode inference;
-  const TorchMobileNet float32(model, torch::kFloat), bfloat16(model, torch::kBFloat16);
-  std::vector<Engine> engines = {
-      {"OpenCV DNN float32 (today)",
-       [&](const std::vector<cv::Mat>& views, const cv::Mat&) {
-         StatusOr<cv::Mat> out = (*cnn)->Forward(views, options.feature_output);
-         if (!out.ok()) throw std::runtime_error(out.status().message());
-         return std::vector<float>(out->ptr<float>(), out->ptr<float>() + out->total());
-       }},
-      {"libtorch float32, channels last",
-       [&](const std::vector<cv::Mat>&, const cv::Mat& blob) { return FromTorch(float32, blob); }},
-      {"libtorch bfloat16, channels last", [&](const std::vector<cv::Mat>&, const cv::Mat& blob) {
-         return FromTorch(bfloat16, blob);
-       }}};
+  const CnnEncoder& renderer = *engines.front().cnn;
 
   struct Object {
     std::string category;
@@ -130,7 +121,6 @@ int Run(int argc, char** argv) {
   };
   std::vector<Object> objects;
   std::map<std::string, std::size_t> taken;
-  cv::Mat first_blob;
   std::vector<cv::Mat> first_views;
   for (const ManifestEntry& e : *entries) {
     if (per_class > 0 && taken[e.category + e.split]++ >= per_class) continue;
@@ -139,19 +129,15 @@ int Run(int argc, char** argv) {
     StatusOr<PreparedObject> prepared =
         PrepareObject(std::move(cloud).value(), ValidationLimits{}, SensorCleanupDefaults());
     if (!prepared.ok()) continue;
-    const std::array<cv::Mat, 3> rendered = (*cnn)->Render(*prepared);
+    const std::array<cv::Mat, 3> rendered = renderer.Render(*prepared);
     const std::vector<cv::Mat> views(rendered.begin(), rendered.end());
     Object o{e.category, e.split == "test", {}};
-    const cv::Mat blob = (*cnn)->Blob(views);
     for (Engine& engine : engines) {
       const Clock::time_point t = Clock::now();
-      o.features.push_back(engine.features(views, blob));
+      o.features.push_back(engine.Features(views));
       engine.interleaved_ms += Ms(Clock::now() - t);
     }
-    if (first_blob.empty()) {
-      first_blob = blob;
-      first_views = views;
-    }
+    if (first_views.empty()) first_views = views;
     objects.push_back(std::move(o));
   }
   if (objects.empty()) {
@@ -160,12 +146,14 @@ int Run(int argc, char** argv) {
   }
   std::printf("%zu objects of %s, model %s\n\n", objects.size(), manifest.c_str(), model.c_str());
   std::printf(
-      "| engine | test accuracy | class mean | ms per object, interleaved | ms per object, alone "
-      "(median of 30) |\n");
-  std::printf("| --- | --- | --- | --- | --- |\n");
+      "| engine | test accuracy | class mean | answers unlike OpenCV's | ms per object, "
+      "interleaved "
+      "| ms per object, alone: median, p90 of 30 |\n");
+  std::printf("| --- | --- | --- | --- | --- | --- |\n");
+  std::vector<const Object*> opencv_answers;  // engine 0's nearest train object per test object
   for (std::size_t k = 0; k < engines.size(); ++k) {
     std::map<std::string, std::pair<int, int>> per;  // right, asked
-    int right = 0, asked = 0;
+    int right = 0, asked = 0, unlike = 0;
     for (const Object& q : objects) {
       if (!q.test) continue;
       double best = 1e300;
@@ -179,6 +167,8 @@ int Run(int argc, char** argv) {
         }
       }
       const bool ok = winner && winner->category == q.category;
+      if (k == 0) opencv_answers.push_back(winner);
+      unlike += winner != opencv_answers[static_cast<std::size_t>(asked)];
       right += ok;
       ++asked;
       per[q.category].first += ok;
@@ -190,13 +180,14 @@ int Run(int argc, char** argv) {
     std::vector<double> alone;
     for (int i = 0; i < 33; ++i) {
       const Clock::time_point t = Clock::now();
-      (void)engines[k].features(first_views, first_blob);
+      (void)engines[k].Features(first_views);
       if (i >= 3) alone.push_back(Ms(Clock::now() - t));
     }
-    std::nth_element(alone.begin(), alone.begin() + 15, alone.end());
-    std::printf("| %s | %.4f (%d/%d) | %.4f | %.2f | %.2f |\n", engines[k].name.c_str(),
-                asked ? static_cast<double>(right) / asked : 0.0, right, asked, class_mean,
-                engines[k].interleaved_ms / static_cast<double>(objects.size()), alone[15]);
+    std::sort(alone.begin(), alone.end());
+    std::printf("| %s | %.4f (%d/%d) | %.4f | %d | %.2f | %.2f, %.2f |\n", engines[k].name.c_str(),
+                asked ? static_cast<double>(right) / asked : 0.0, right, asked, class_mean, unlike,
+                engines[k].interleaved_ms / static_cast<double>(objects.size()), alone[15],
+                alone[27]);
   }
   return 0;
 }

@@ -46,7 +46,8 @@ options:
   --cnn-model FILE       ONNX model for the in-process CNN reference (default: none); the
                          other --cnn-* keys of orthonetd set it up as the daemon is
                          (--cnn-input PX, --cnn-image KIND, ...: orthonet-eval offline --help
-                         lists them; --model and --resolution are the older names)
+                         lists them; --model and --resolution are the older names);
+                         its --cnn-engine is the daemon's unless given
   --cnn-batch N          objects per batched forward for the throughput reference (default 8)
   --token TOKEN          bearer token (daemon with tokens_file)
 )";
@@ -158,6 +159,15 @@ int main(int argc, char** argv) {
   std::cout << "daemon " << target << ": encoder " << info.response.encoder_fingerprint() << ", "
             << info.response.views() << " views; " << queries.size() << " query clouds; "
             << std::thread::hardware_concurrency() << " hardware threads here\n";
+  if (!info.response.cnn_engine().empty()) {
+    std::cout << "daemon's cnn_engine: " << info.response.cnn_engine() << "\n";
+    // The reference runs what the daemon runs, unless --cnn-engine chose.
+    if (reference_cnn.cnn.engine == CnnEngine::kAuto) {
+      if (StatusOr<CnnEngine> e = ParseCnnEngine(info.response.cnn_engine()); e.ok()) {
+        reference_cnn.cnn.engine = *e;
+      }
+    }
+  }
 
   // In-process CNN reference, measured right before and right after each client count's load
   // (the daemon is idle then), so that each row's ratios compare numbers taken within seconds of
@@ -171,6 +181,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     cnn = std::move(encoder).value();
+    std::cout << "reference's cnn_engine: " << CnnEngineName(cnn->engine()) << "\n";
     auto cloud = LoadPcdFile(SelectEntries(*manifest, "test", 1).front().path);
     auto object = PrepareObject(std::move(cloud).value(), ValidationLimits{});
     const std::array<cv::Mat, 3> views = cnn->Render(*object);
