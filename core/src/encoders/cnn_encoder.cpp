@@ -263,7 +263,6 @@ Status CnnEncoder::UseTorch(CnnEngine engine) {
                        std::max(cv::norm(reference, cv::NORM_L2), 1e-12);
   const double tolerance =
       precision == TorchPrecision::kBFloat16 ? kBFloat16Tolerance : kFloat32Tolerance;
-  engine_difference_ = error;
   if (!(error <= tolerance)) {
     std::ostringstream os;
     os << "libtorch's network (the model's convolutions, the last one averaged over its "
@@ -277,6 +276,7 @@ Status CnnEncoder::UseTorch(CnnEngine engine) {
     networks_->torch = std::move(torch);
   }
   engine_ = engine;
+  engine_difference_ = error;
   SetFingerprint();
   return Status::Ok();
 }

@@ -22,13 +22,22 @@ namespace {
 // libtorch's parallel loops keeps an OpenMP team of its own, and with a second team in the
 // process (the loading thread's, from converting the weights, or a second network's) a forward
 // took 12-16 ms instead of 6.1 on this 2-core machine, from whichever thread it was called
-// (docs/results/speed.md). The thread lives as long as the process: never joined, so that
-// no exit-time destructor waits for it.
+// (docs/results/speed.md). The thread ends with the process's static objects: LeakSanitizer's
+// exit-time scan crashed on it while it was still waiting.
 class LibtorchThread {
  public:
   static LibtorchThread& Get() {
-    static LibtorchThread* thread = new LibtorchThread;
-    return *thread;
+    static LibtorchThread thread;
+    return thread;
+  }
+
+  ~LibtorchThread() {
+    {
+      std::lock_guard lock(mu_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
   }
 
   // Runs `work` there and waits for its status.
@@ -44,16 +53,15 @@ class LibtorchThread {
   }
 
  private:
-  LibtorchThread() {
-    std::thread([this] { Serve(); }).detach();
-  }
+  LibtorchThread() = default;
 
   void Serve() {
     for (;;) {
       std::packaged_task<Status()> task;
       {
         std::unique_lock lock(mu_);
-        wake_.wait(lock, [&] { return !tasks_.empty(); });
+        wake_.wait(lock, [&] { return stop_ || !tasks_.empty(); });
+        if (tasks_.empty()) return;
         task = std::move(tasks_.front());
         tasks_.pop_front();
       }
@@ -64,6 +72,8 @@ class LibtorchThread {
   std::mutex mu_;
   std::condition_variable wake_;
   std::deque<std::packaged_task<Status()>> tasks_;
+  bool stop_ = false;
+  std::thread thread_{[this] { Serve(); }};  // last: it starts once the members above exist
 };
 
 Status OnLibtorchThread(const std::function<Status()>& work) {
