@@ -38,6 +38,15 @@ struct Opened {
   int exit_code = 0;
 };
 
+// "torch (relative difference 1.7e-06 from opencv)": the engine, and how far its features were
+// from OpenCV DNN's on the probe images (0 for opencv), for the log and --version.
+std::string DescribeEngine(const CnnEncoder& cnn) {
+  std::ostringstream os;
+  os << CnnEngineName(cnn.engine()) << " (relative difference " << cnn.engine_difference()
+     << " from opencv)";
+  return os.str();
+}
+
 Opened Open(const ServerConfig& config) {
   Opened o;
   StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(config.encoder);
@@ -47,12 +56,7 @@ Opened Open(const ServerConfig& config) {
     return o;
   }
   if (const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder))) {
-    std::ostringstream engine;
-    engine << "cnn engine: " << CnnEngineName(cnn->engine());
-    if (cnn->engine() != CnnEngine::kOpenCv) {
-      engine << " (features within " << cnn->engine_difference() << " of opencv's on the probe)";
-    }
-    log::Info(engine.str());
+    log::Info("cnn engine: " + DescribeEngine(*cnn));
     if (!cnn->engine_fallback().empty()) {
       log::Warn("cnn_engine auto runs opencv: " + cnn->engine_fallback());
     }
@@ -316,8 +320,7 @@ int PrintVersion(const ServerConfig& config) {
   if (const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder))) {
     std::cout << "model " << config.encoder.cnn.model_path << " sha256 " << cnn->model_sha256()
               << "\n";
-    std::cout << "cnn engine " << CnnEngineName(cnn->engine()) << " (relative difference "
-              << cnn->engine_difference() << " from opencv)\n";
+    std::cout << "cnn engine " << DescribeEngine(*cnn) << "\n";
   }
   return 0;
 }

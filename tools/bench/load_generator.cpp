@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
   std::vector<std::size_t> clients = {1, 2, 4, 8};
   double seconds = 10, teach_fraction = 0;
   std::size_t memory_per_class = 10, cnn_batch = 8;
+  bool engine_given = false;  // --cnn-engine, else the reference runs the daemon's engine
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -103,6 +104,7 @@ int main(int argc, char** argv) {
       else if (a == "--memory-per-class")
         memory_per_class = FlagNumber<std::size_t>(a, value());
       else if (ParseEncoderFlag(a, value, reference_cnn)) {
+        engine_given = engine_given || a == "--cnn-engine";
       } else if (a == "--cnn-batch")
         cnn_batch = FlagNumber<std::size_t>(a, value());
       else if (a == "--token")
@@ -162,7 +164,7 @@ int main(int argc, char** argv) {
   if (!info.response.cnn_engine().empty()) {
     std::cout << "daemon's cnn_engine: " << info.response.cnn_engine() << "\n";
     // The reference runs what the daemon runs, unless --cnn-engine chose.
-    if (reference_cnn.cnn.engine == CnnEngine::kAuto) {
+    if (!engine_given) {
       if (StatusOr<CnnEngine> e = ParseCnnEngine(info.response.cnn_engine()); e.ok()) {
         reference_cnn.cnn.engine = *e;
       }

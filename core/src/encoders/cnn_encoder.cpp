@@ -14,7 +14,6 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
-#include <random>
 #include <sstream>
 #include <thread>
 
@@ -95,14 +94,10 @@ constexpr double kBFloat16Tolerance = 0.25;
 // Views that exercise every channel of the network: a blank one and two of seeded noise.
 std::vector<cv::Mat> ProbeImages(int side) {
   std::vector<cv::Mat> images = {cv::Mat(side, side, CV_8U, cv::Scalar(255))};
-  std::mt19937 random(44);
-  std::uniform_int_distribution<int> pixel(0, 255);
+  cv::RNG random(44);
   for (int k = 0; k < 2; ++k) {
     cv::Mat noise(side, side, CV_8U);
-    for (int i = 0; i < noise.rows; ++i) {
-      for (int j = 0; j < noise.cols; ++j)
-        noise.at<uchar>(i, j) = static_cast<uchar>(pixel(random));
-    }
+    random.fill(noise, cv::RNG::UNIFORM, 0, 256);
     images.push_back(noise);
   }
   return images;
