@@ -5,11 +5,13 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/surface/mls.h>
+
+#include <boost/pending/disjoint_sets.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 namespace orthonet {
 namespace {
@@ -98,17 +100,38 @@ PointCloud DownsampleTo(const PointCloud& cloud, std::size_t target) {
 // voxel grid) have close pairs with wide gaps between, and clusters joined at the nearest
 // neighbour's distance fall apart into hundreds of pieces.
 constexpr int kSpacingNeighbours = 8;
+constexpr int kSearched = kSpacingNeighbours + 1;  // a point is its own nearest
 
-double MedianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
-                     const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree) {
+// Every point's kSearched nearest points (fewer in a smaller cloud), squared distances ascending.
+struct NearestPoints {
+  std::vector<int> indices;  // kSearched per point
+  std::vector<float> squared;
+  std::vector<int> found;  // per point
+};
+
+NearestPoints FindNearest(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                          const pcl::search::KdTree<pcl::PointXYZ>& tree) {
+  NearestPoints out;
+  out.indices.resize(cloud.size() * kSearched);
+  out.squared.resize(cloud.size() * kSearched);
+  out.found.resize(cloud.size());
+  pcl::Indices idx(kSearched);
+  std::vector<float> sq(kSearched);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const int n = tree.nearestKSearch(cloud[i], kSearched, idx, sq);
+    std::copy_n(idx.begin(), n, out.indices.begin() + static_cast<std::ptrdiff_t>(i * kSearched));
+    std::copy_n(sq.begin(), n, out.squared.begin() + static_cast<std::ptrdiff_t>(i * kSearched));
+    out.found[i] = n;
+  }
+  return out;
+}
+
+double MedianSpacing(const NearestPoints& nearest) {
   std::vector<float> kth;
-  kth.reserve(cloud->size());
-  pcl::Indices idx(kSpacingNeighbours + 1);
-  std::vector<float> sq(kSpacingNeighbours + 1);
-  for (std::size_t i = 0; i < cloud->size(); ++i) {
-    if (tree->nearestKSearch((*cloud)[i], kSpacingNeighbours + 1, idx, sq) ==
-        kSpacingNeighbours + 1) {
-      kth.push_back(std::sqrt(sq[kSpacingNeighbours]));
+  kth.reserve(nearest.found.size());
+  for (std::size_t i = 0; i < nearest.found.size(); ++i) {
+    if (nearest.found[i] == kSearched) {
+      kth.push_back(std::sqrt(nearest.squared[i * kSearched + kSpacingNeighbours]));
     }
   }
   if (kth.empty()) return 0;
@@ -117,37 +140,63 @@ double MedianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
   return *mid;
 }
 
-// The largest Euclidean cluster and every cluster of at least keep_fraction of its size, in the
-// cloud's point order.
+// The largest Euclidean cluster (points joined by steps shorter than the tolerance) and every
+// cluster of at least keep_fraction of its size, in the cloud's point order: the clusters of
+// pcl::EuclideanClusterExtraction, without a radius search from every point. The neighbours that
+// the spacing needed already join most points; a step that they miss and that joins two of their
+// groups starts (or ends) at a point outside the largest one, so only those points search their
+// radius. A clean object then needs no radius search at all (measured: docs/results/speed.md).
 pcl::Indices MainClusters(const PointCloud& cloud, double tolerance_spacings,
                           double keep_fraction) {
   const auto pc = ToPcl(cloud);
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   tree->setInputCloud(pc);
-  const double spacing = MedianSpacing(pc, tree);
+  const NearestPoints nearest = FindNearest(*pc, *tree);
+  const double spacing = MedianSpacing(nearest);
+  const int n = static_cast<int>(cloud.size());
   pcl::Indices all(cloud.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  std::iota(all.begin(), all.end(), 0);
   if (!(spacing > 0)) return all;  // duplicated points: nothing to measure distances by
-  // The clusters are the same whatever order a radius search gives its neighbours in, and not
-  // sorting them is cheaper (the spacing above needed them sorted).
-  tree->setSortedResults(false);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(tolerance_spacings * spacing);
-  ec.setMinClusterSize(1);
-  ec.setMaxClusterSize(std::numeric_limits<int>::max());
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(pc);
-  std::vector<pcl::PointIndices> clusters;
-  ec.extract(clusters);  // largest first
-  if (clusters.size() <= 1) return all;
-  const double largest = static_cast<double>(clusters.front().indices.size());
-  pcl::Indices keep;
-  for (const auto& c : clusters) {
-    if (static_cast<double>(c.indices.size()) >= keep_fraction * largest) {
-      keep.insert(keep.end(), c.indices.begin(), c.indices.end());
+  const double tolerance = tolerance_spacings * spacing;
+  // What pcl::KdTreeFLANN's radius search keeps: squared distances below this float.
+  const auto within = static_cast<float>(tolerance * tolerance);
+  std::vector<int> rank(cloud.size()), parent(cloud.size());
+  boost::disjoint_sets<int*, int*> clusters(rank.data(), parent.data());
+  for (int i = 0; i < n; ++i) clusters.make_set(i);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < nearest.found[static_cast<std::size_t>(i)]; ++j) {
+      const std::size_t at = static_cast<std::size_t>(i) * kSearched + static_cast<std::size_t>(j);
+      if (nearest.squared[at] < within) clusters.union_set(i, nearest.indices[at]);
     }
   }
-  std::sort(keep.begin(), keep.end());
+  auto sizes = [&] {
+    std::vector<int> size(cloud.size(), 0);
+    for (int i = 0; i < n; ++i) ++size[static_cast<std::size_t>(clusters.find_set(i))];
+    return size;
+  };
+  std::vector<int> size = sizes();
+  const int largest = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
+  if (size[static_cast<std::size_t>(largest)] < n) {
+    // The clusters are the same whatever order a radius search gives its neighbours in.
+    tree->setSortedResults(false);
+    pcl::Indices found;
+    std::vector<float> sq;
+    for (int i = 0; i < n; ++i) {
+      if (clusters.find_set(i) == clusters.find_set(largest)) continue;
+      tree->radiusSearch((*pc)[static_cast<std::size_t>(i)], tolerance, found, sq);
+      for (int j : found) clusters.union_set(i, j);
+    }
+    size = sizes();
+  }
+  const int most = *std::max_element(size.begin(), size.end());
+  if (most == n) return all;
+  pcl::Indices keep;
+  for (int i = 0; i < n; ++i) {
+    if (static_cast<double>(size[static_cast<std::size_t>(clusters.find_set(i))]) >=
+        keep_fraction * most) {
+      keep.push_back(i);
+    }
+  }
   return keep;
 }
 
@@ -167,7 +216,7 @@ bool Smooth(PointCloud& cloud, double radius_spacings) {
   const auto pc = ToPcl(cloud);
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   tree->setInputCloud(pc);
-  const double spacing = MedianSpacing(pc, tree);
+  const double spacing = MedianSpacing(FindNearest(*pc, *tree));
   if (!(spacing > 0)) return false;
   pcl::MovingLeastSquares<pcl::PointXYZ, pcl::PointXYZ> mls;
   mls.setInputCloud(pc);

@@ -97,6 +97,128 @@ TEST(ObjectCleanup, NeverLeavesFewerThanTheMinimum) {
   EXPECT_EQ(CleanObjectCloud(c, o, 16).size(), 16u);
 }
 
+// The cluster step by its definition, point pair by point pair: the spacing is the median
+// distance of a point to its 8th nearest other point, two points nearer than tolerance x spacing
+// are in one cluster (squared distances summed in float and compared with the squared tolerance
+// as a float, as PCL's radius search does), and the largest cluster is kept with every cluster of
+// at least keep_fraction of its size, in the cloud's order.
+std::vector<std::size_t> ClustersByDefinition(const PointCloud& c, double tolerance,
+                                              double keep_fraction) {
+  const std::size_t n = c.size();
+  auto squared = [&](std::size_t a, std::size_t b) {
+    float sum = 0;
+    for (int d = 0; d < 3; ++d) {
+      const float diff = c.points[a][d] - c.points[b][d];
+      sum += diff * diff;
+    }
+    return sum;
+  };
+  std::vector<float> kth;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<float> sq;
+    for (std::size_t j = 0; j < n; ++j) sq.push_back(squared(i, j));
+    std::nth_element(sq.begin(), sq.begin() + 8, sq.end());  // [0] is the point itself
+    kth.push_back(std::sqrt(sq[8]));
+  }
+  std::nth_element(kth.begin(), kth.begin() + static_cast<std::ptrdiff_t>(n / 2), kth.end());
+  const double radius = tolerance * kth[n / 2];
+  const auto within = static_cast<float>(radius * radius);
+  std::vector<std::size_t> cluster(n, n);
+  std::vector<std::size_t> size;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (cluster[seed] != n) continue;
+    std::vector<std::size_t> todo{seed};
+    cluster[seed] = size.size();
+    size.push_back(1);
+    while (!todo.empty()) {
+      const std::size_t a = todo.back();
+      todo.pop_back();
+      for (std::size_t b = 0; b < n; ++b) {
+        if (cluster[b] == n && squared(a, b) < within) {
+          cluster[b] = cluster[seed];
+          ++size.back();
+          todo.push_back(b);
+        }
+      }
+    }
+  }
+  const double largest = static_cast<double>(*std::max_element(size.begin(), size.end()));
+  std::vector<std::size_t> keep;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (static_cast<double>(size[cluster[i]]) >= keep_fraction * largest) keep.push_back(i);
+  }
+  return keep;
+}
+
+// Every 4th point: a sparse sampling that leaves an object's parts apart.
+PointCloud Thinned(const PointCloud& c) {
+  PointCloud out;
+  for (std::size_t i = 0; i < c.size(); i += 4) out.points.push_back(c.points[i]);
+  return out;
+}
+
+// Blobs of points at random places and spreads, with points scattered among them.
+PointCloud Blobs(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> place(0, 1), spread(0.01f, 0.08f);
+  PointCloud c;
+  for (int blob = 0; blob < 6; ++blob) {
+    const Eigen::Vector3f centre(place(rng), place(rng), place(rng));
+    std::normal_distribution<float> around(0, spread(rng));
+    const int points = 20 + static_cast<int>(place(rng) * 200);
+    for (int i = 0; i < points; ++i) {
+      c.points.push_back(centre + Eigen::Vector3f(around(rng), around(rng), around(rng)));
+    }
+  }
+  for (int i = 0; i < 30; ++i) c.points.emplace_back(place(rng), place(rng), place(rng));
+  return c;
+}
+
+// A coarse sheet (20 x 20 points 1 apart) and a fine one (10 x 10 points 0.25 apart) 2 above it:
+// each point's 8 nearest lie in its own sheet, yet at the coarse sheet's spacing (the median,
+// sqrt 2) and tolerance 2 the two are one cluster (2 < 2.83).
+PointCloud TwoSheets() {
+  PointCloud c;
+  for (int i = 0; i < 400; ++i) c.points.emplace_back(i % 20, i / 20, 0);
+  for (int i = 0; i < 100; ++i)
+    c.points.emplace_back(8 + 0.25f * (i % 10), 8 + 0.25f * (i / 10), 2);
+  return c;
+}
+
+TEST(ObjectCleanup, KeepsTheClustersThatTheirDefinitionGives) {
+  std::vector<std::pair<std::string, PointCloud>> clouds = {
+      {"chair with stray points", WithStrayPoints(Load("chair/test/chair_0890.pcd"), 31, 7)},
+      {"thinned chair", Thinned(Load("chair/test/chair_0890.pcd"))},
+      {"thinned desk", Thinned(Load("desk/test/desk_0201.pcd"))},
+      {"thinned table", Thinned(Load("table/test/table_0393.pcd"))},
+      {"thinned bed", WithStrayPoints(Thinned(Load("bed/test/bed_0516.pcd")), 12, 3)},
+      {"two sheets", TwoSheets()}};
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    clouds.emplace_back("blobs " + std::to_string(seed), Blobs(seed));
+  }
+  std::size_t cases_that_removed = 0;
+  for (const auto& [name, cloud] : clouds) {
+    for (const double tolerance : {1.0, 2.0, 3.0}) {
+      for (const double keep_fraction : {0.01, 0.3}) {
+        CleanupOptions o;
+        o.cluster_tolerance = tolerance;
+        o.cluster_keep_fraction = keep_fraction;
+        const std::vector<std::size_t> keep = ClustersByDefinition(cloud, tolerance, keep_fraction);
+        PointCloud expected;
+        for (std::size_t i : keep) expected.points.push_back(cloud.points[i]);
+        if (keep.size() < 3) expected = cloud;  // a step that would leave too few is skipped
+        const PointCloud cleaned = CleanObjectCloud(cloud, o, 3);
+        EXPECT_EQ(cleaned.points, expected.points)
+            << name << ", tolerance " << tolerance << ", keep " << keep_fraction << ": "
+            << cleaned.size() << " points kept, " << expected.size() << " by the definition";
+        if (expected.size() < cloud.size()) ++cases_that_removed;
+      }
+    }
+  }
+  // The clouds must exercise the merging of groups, not only clouds of one piece.
+  EXPECT_GE(cases_that_removed, 30u);
+}
+
 // A wall seen by a depth sensor: points on a plane, 4 mm of noise across it, colours.
 PointCloud NoisyWall(std::uint64_t seed) {
   PointCloud wall;
