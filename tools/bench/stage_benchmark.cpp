@@ -27,11 +27,13 @@ std::string Shared(const std::string& rel) {
   return std::string(env ? env : ORTHONET_SHARED_DIR) + "/" + rel;
 }
 
+std::string FileBytes(const std::string& rel) {
+  std::ifstream in(Shared(rel), std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 const std::string& PcdBytes() {
-  static const std::string bytes = [] {
-    std::ifstream in(Shared("datasets/modelnet10/chair/test/chair_0890.pcd"), std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }();
+  static const std::string bytes = FileBytes("datasets/modelnet10/chair/test/chair_0890.pcd");
   return bytes;
 }
 
@@ -56,6 +58,14 @@ void BM_DecodePcd(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(DecodePcd(PcdBytes()));
 }
 BENCHMARK(BM_DecodePcd);
+
+// A whole Kinect frame as RecognizeScene gets it: mOSD's learn33 (640 x 480, x y z rgba, binary
+// compressed, the frame with the most objects).
+void BM_DecodeScenePcd(benchmark::State& state) {
+  static const std::string bytes = FileBytes("datasets/mosd/learn/learn33.pcd");
+  for (auto _ : state) benchmark::DoNotOptimize(DecodePcd(bytes));
+}
+BENCHMARK(BM_DecodeScenePcd)->Unit(benchmark::kMillisecond);
 
 void BM_ValidateAndFrame(benchmark::State& state) {
   const PointCloud cloud = *DecodePcd(PcdBytes());

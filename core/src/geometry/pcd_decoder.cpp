@@ -97,6 +97,68 @@ std::uint32_t ReadU32(const char* p) {
 
 StatusOr<PointCloud> DecodeChecked(std::string_view bytes);
 
+// Where the header ends: after the first line whose first word starts with DATA (PCL's reader
+// stops there; CheckHeaderSize found it in the first 4,096 bytes), or the input's end.
+std::size_t HeaderEnd(std::string_view bytes) {
+  std::size_t line = 0;
+  while (line < std::min<std::size_t>(bytes.size(), 4096)) {
+    const std::size_t newline = bytes.find('\n', line);
+    const std::size_t end = newline == std::string_view::npos ? bytes.size() : newline + 1;
+    const std::string_view text = bytes.substr(line, end - line);
+    const std::size_t word = text.find_first_not_of(" \t\r");
+    if (word != std::string_view::npos && text.substr(word, 4) == "DATA") return end;
+    line = end;
+  }
+  return bytes.size();
+}
+
+// The first field that pcl::fromPCLPointCloud2 would read into a pcl::PointXYZRGB's colour (its
+// FieldMatches for rgb: "rgba" as UINT32, or "rgb" as FLOAT32 or UINT32, one value each), or null.
+const pcl::PCLPointField* ColourField(const pcl::PCLPointCloud2& blob) {
+  for (const pcl::PCLPointField& f : blob.fields) {
+    if (f.count != 1) continue;
+    if (f.name == "rgba" && f.datatype == pcl::PCLPointField::UINT32) return &f;
+    if (f.name == "rgb" &&
+        (f.datatype == pcl::PCLPointField::FLOAT32 || f.datatype == pcl::PCLPointField::UINT32)) {
+      return &f;
+    }
+  }
+  return nullptr;
+}
+
+// The points (and colours) read from the blob's rows as pcl::fromPCLPointCloud2 into a
+// pcl::PointXYZ(RGB) cloud and a copy from it would give them, without that cloud in between
+// (a Kinect frame decodes in about two thirds of the time: docs/results/speed.md). False where
+// x, y or z is not one float32 (pcl's conversion then decides).
+bool ReadRows(const pcl::PCLPointCloud2& blob, bool has_rgb, PointCloud& cloud) {
+  std::uint32_t offset[3];
+  const char* const names[3] = {"x", "y", "z"};
+  for (int axis = 0; axis < 3; ++axis) {
+    const pcl::PCLPointField& f =
+        blob.fields[static_cast<std::size_t>(pcl::getFieldIndex(blob, names[axis]))];
+    if (f.count != 1) return false;
+    offset[axis] = f.offset;
+  }
+  const pcl::PCLPointField* colour = has_rgb ? ColourField(blob) : nullptr;
+  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
+  cloud.points.resize(n);
+  if (has_rgb) cloud.rgb.assign(n, {0, 0, 0});  // no colour field pcl can read: black, as pcl
+  std::size_t i = 0;
+  for (std::uint32_t row = 0; row < blob.height; ++row) {
+    const std::uint8_t* point = blob.data.data() + std::size_t{row} * blob.row_step;
+    for (std::uint32_t col = 0; col < blob.width; ++col, ++i, point += blob.point_step) {
+      Eigen::Vector3f& p = cloud.points[i];
+      for (int axis = 0; axis < 3; ++axis) std::memcpy(&p[axis], point + offset[axis], 4);
+      if (colour) {
+        // Packed as pcl::PointXYZRGB holds it, little-endian: blue, green, red, alpha.
+        const std::uint8_t* c = point + colour->offset;
+        cloud.rgb[i] = {c[2], c[1], c[0]};
+      }
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 StatusOr<PointCloud> DecodePcd(std::string_view bytes) {
@@ -123,7 +185,8 @@ StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
   int version = 0, data_type = 0;
   unsigned int data_idx = 0;
   pcl::PCDReader reader;
-  std::istringstream stream{std::string(bytes)};
+  // The header's lines only, not a copy of the whole frame.
+  std::istringstream stream{std::string(bytes.substr(0, HeaderEnd(bytes)))};
   if (reader.readHeader(stream, blob, origin, orientation, version, data_type, data_idx) < 0) {
     return InvalidArgument(
         "PCD header could not be parsed (check FIELDS/SIZE/TYPE/COUNT/WIDTH/"
@@ -191,20 +254,23 @@ StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
   if (body == 0 || blob.width * blob.height == 0) return cloud;
   const bool has_rgb =
       pcl::getFieldIndex(blob, "rgb") >= 0 || pcl::getFieldIndex(blob, "rgba") >= 0;
-  if (has_rgb) {
-    pcl::PointCloud<pcl::PointXYZRGB> pc;
-    pcl::fromPCLPointCloud2(blob, pc);
-    cloud.points.reserve(pc.size());
-    cloud.rgb.reserve(pc.size());
-    for (const auto& p : pc) {
-      cloud.points.emplace_back(p.x, p.y, p.z);
-      cloud.rgb.push_back({p.r, p.g, p.b});
+  if (!ReadRows(blob, has_rgb, cloud)) {
+    cloud = PointCloud{};
+    if (has_rgb) {
+      pcl::PointCloud<pcl::PointXYZRGB> pc;
+      pcl::fromPCLPointCloud2(blob, pc);
+      cloud.points.reserve(pc.size());
+      cloud.rgb.reserve(pc.size());
+      for (const auto& p : pc) {
+        cloud.points.emplace_back(p.x, p.y, p.z);
+        cloud.rgb.push_back({p.r, p.g, p.b});
+      }
+    } else {
+      pcl::PointCloud<pcl::PointXYZ> pc;
+      pcl::fromPCLPointCloud2(blob, pc);
+      cloud.points.reserve(pc.size());
+      for (const auto& p : pc) cloud.points.emplace_back(p.x, p.y, p.z);
     }
-  } else {
-    pcl::PointCloud<pcl::PointXYZ> pc;
-    pcl::fromPCLPointCloud2(blob, pc);
-    cloud.points.reserve(pc.size());
-    for (const auto& p : pc) cloud.points.emplace_back(p.x, p.y, p.z);
   }
   if (blob.height > 1) {  // organized: NaNs are kept in place (validation refuses them in objects)
     cloud.width = blob.width;

@@ -40,6 +40,62 @@ TEST(PcdDecoder, ReadsAscii) {
   EXPECT_EQ(c->points[2], Eigen::Vector3f(-7, 8.5f, 9));
 }
 
+// Colour as pcl::PointXYZRGB packs it: rgba as UINT32 0xAARRGGBB, rgb as UINT32 (or FLOAT32
+// with the same bits).
+TEST(PcdDecoder, ReadsColourFromRgbaAndRgbFields) {
+  StatusOr<PointCloud> rgba = DecodePcd(
+      "VERSION 0.7\nFIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\n"
+      "HEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3 4294934528\n4 5 6 660510\n");
+  ASSERT_TRUE(rgba.ok()) << rgba.status().ToString();
+  ASSERT_EQ(rgba->rgb.size(), 2u);
+  EXPECT_EQ(rgba->rgb[0], (std::array<std::uint8_t, 3>{255, 128, 0}));  // 0xFFFF8000
+  EXPECT_EQ(rgba->rgb[1], (std::array<std::uint8_t, 3>{10, 20, 30}));   // 0x000A141E
+  EXPECT_EQ(rgba->points[1], Eigen::Vector3f(4, 5, 6));
+  StatusOr<PointCloud> rgb = DecodePcd(
+      "VERSION 0.7\nFIELDS rgb x y z\nSIZE 4 4 4 4\nTYPE U F F F\nCOUNT 1 1 1 1\nWIDTH 1\n"
+      "HEIGHT 1\nPOINTS 1\nDATA ascii\n660510 7 8 9\n");
+  ASSERT_TRUE(rgb.ok()) << rgb.status().ToString();
+  EXPECT_EQ(rgb->rgb.at(0), (std::array<std::uint8_t, 3>{10, 20, 30}));
+  EXPECT_EQ(rgb->points.at(0), Eigen::Vector3f(7, 8, 9));
+}
+
+// A colour field PCL cannot read into pcl::PointXYZRGB (three bytes here) leaves every point
+// black, as PCL's conversion does; the points are still read.
+TEST(PcdDecoder, AColourFieldOfAnotherLayoutGivesBlack) {
+  StatusOr<PointCloud> c = DecodePcd(
+      "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 1\nTYPE F F F U\nCOUNT 1 1 1 3\nWIDTH 1\n"
+      "HEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3 10 20 30\n");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->points.at(0), Eigen::Vector3f(1, 2, 3));
+  EXPECT_EQ(c->rgb.at(0), (std::array<std::uint8_t, 3>{0, 0, 0}));
+}
+
+// A whole Kinect frame (mOSD learn33: 640 x 480, x y z rgba, binary_compressed) decodes to the
+// same points and colours, bit for bit, as through pcl::fromPCLPointCloud2 into a
+// pcl::PointXYZRGB cloud, which the decoder used before it read the rows itself: the FNV-1a
+// hash of the points' float bytes and then the colours' bytes was taken from that decoder.
+TEST(PcdDecoder, AKinectFrameDecodesAsThroughPclsConversion) {
+  StatusOr<PointCloud> c = LoadPcdFile(testing::SharedPath("datasets/mosd/learn/learn33.pcd"));
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_EQ(c->size(), 640u * 480u);
+  EXPECT_EQ(c->width, 640u);
+  EXPECT_EQ(c->height, 480u);
+  ASSERT_EQ(c->rgb.size(), c->size());
+  std::size_t finite = 0;
+  for (const auto& p : c->points) finite += p.allFinite();
+  EXPECT_EQ(finite, 179131u);
+  std::uint64_t hash = 1469598103934665603ull;
+  auto mix = [&](const void* data, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      hash ^= static_cast<const unsigned char*>(data)[i];
+      hash *= 1099511628211ull;
+    }
+  };
+  for (const auto& p : c->points) mix(p.data(), 12);
+  for (const auto& rgb : c->rgb) mix(rgb.data(), 3);
+  EXPECT_EQ(hash, 0x24011a42c2f4393cull);
+}
+
 TEST(PcdDecoder, RefusesGarbageAndEmpty) {
   EXPECT_EQ(DecodePcd("").status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(DecodePcd("hello, I am not a point cloud").status().code(),
