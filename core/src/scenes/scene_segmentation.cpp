@@ -140,9 +140,22 @@ Cloud::Ptr TableHull(const Cloud::Ptr& grid, const pcl::Indices& inliers,
 // plane (fitted to the hull) faces the viewpoint; it is placed on the objects' side of ours.
 pcl::Indices AbovePlane(const Cloud::Ptr& cloud, const pcl::Indices& finite, const Cloud::Ptr& hull,
                         const Eigen::Vector4f& plane, const SceneOptions& o) {
+  // The prism projects every point it is given onto its plane before it looks at heights; most
+  // of a frame (the table, the floor, the walls) is not at an object's height, so only points
+  // near those heights go in. The hull lies on `plane` (TableHull projected it there), so the
+  // prism's own plane, fitted to the hull, is `plane` to float rounding; the margin keeps every
+  // point the prism would keep (docs/results/speed.md).
+  const float margin = 1e-3f * (o.max_height - o.min_height);
+  auto candidates = std::make_shared<pcl::Indices>();
+  for (int i : finite) {
+    const float h =
+        plane.head<3>().dot((*cloud)[static_cast<std::size_t>(i)].getVector3fMap()) + plane[3];
+    if (h >= o.min_height - margin && h <= o.max_height + margin) candidates->push_back(i);
+  }
+  if (candidates->empty()) return {};
   pcl::ExtractPolygonalPrismData<pcl::PointXYZ> prism;
   prism.setInputCloud(cloud);
-  prism.setIndices(std::make_shared<pcl::Indices>(finite));
+  prism.setIndices(candidates);
   prism.setInputPlanarHull(hull);
   prism.setHeightLimits(o.min_height, o.max_height);
   // A viewpoint on the objects' side: one metre along the normal from the hull's first point.
