@@ -157,9 +157,10 @@ pcl::Indices MainClusters(const PointCloud& cloud, double tolerance_spacings,
   pcl::Indices all(cloud.size());
   std::iota(all.begin(), all.end(), 0);
   if (!(spacing > 0)) return all;  // duplicated points: nothing to measure distances by
-  const double tolerance = tolerance_spacings * spacing;
-  // What pcl::KdTreeFLANN's radius search keeps: squared distances below this float.
-  const auto within = static_cast<float>(tolerance * tolerance);
+  // As pcl::EuclideanClusterExtraction rounds it, and what pcl::KdTreeFLANN's radius search then
+  // keeps: squared distances below the float of its square.
+  const auto tolerance = static_cast<float>(tolerance_spacings * spacing);
+  const auto within = static_cast<float>(static_cast<double>(tolerance) * tolerance);
   std::vector<int> rank(cloud.size()), parent(cloud.size());
   boost::disjoint_sets<int*, int*> clusters(rank.data(), parent.data());
   for (int i = 0; i < n; ++i) clusters.make_set(i);

@@ -99,8 +99,9 @@ TEST(ObjectCleanup, NeverLeavesFewerThanTheMinimum) {
 
 // The cluster step by its definition, point pair by point pair: the spacing is the median
 // distance of a point to its 8th nearest other point, two points nearer than tolerance x spacing
-// are in one cluster (squared distances summed in float and compared with the squared tolerance
-// as a float, as PCL's radius search does), and the largest cluster is kept with every cluster of
+// are in one cluster (squared distances summed in float and compared with the square of the
+// tolerance rounded to float, as pcl::EuclideanClusterExtraction and its radius search do), and
+// the largest cluster is kept with every cluster of
 // at least keep_fraction of its size, in the cloud's order.
 std::vector<std::size_t> ClustersByDefinition(const PointCloud& c, double tolerance,
                                               double keep_fraction) {
@@ -121,8 +122,8 @@ std::vector<std::size_t> ClustersByDefinition(const PointCloud& c, double tolera
     kth.push_back(std::sqrt(sq[8]));
   }
   std::nth_element(kth.begin(), kth.begin() + static_cast<std::ptrdiff_t>(n / 2), kth.end());
-  const double radius = tolerance * kth[n / 2];
-  const auto within = static_cast<float>(radius * radius);
+  const auto radius = static_cast<float>(tolerance * kth[n / 2]);  // PCL's float tolerance
+  const auto within = static_cast<float>(static_cast<double>(radius) * radius);
   std::vector<std::size_t> cluster(n, n);
   std::vector<std::size_t> size;
   for (std::size_t seed = 0; seed < n; ++seed) {
@@ -198,7 +199,7 @@ TEST(ObjectCleanup, KeepsTheClustersThatTheirDefinitionGives) {
   }
   std::size_t cases_that_removed = 0;
   for (const auto& [name, cloud] : clouds) {
-    for (const double tolerance : {1.0, 2.0, 3.0}) {
+    for (const double tolerance : {1.0, 1.5, 2.0, 3.0}) {
       for (const double keep_fraction : {0.01, 0.3}) {
         CleanupOptions o;
         o.cluster_tolerance = tolerance;

@@ -22,11 +22,11 @@ struct CleanupOptions {
   // above the cloud's mean is dropped. 0 neighbours = off.
   std::size_t outlier_neighbours = 0;
   double outlier_stddev = 2.0;
-  // Euclidean clusters (pcl::EuclideanClusterExtraction) with this tolerance, in multiples of the
-  // cloud's spacing (the median distance of a point to its 8th nearest neighbour, a radius that
-  // holds 8 points on the surface): the largest cluster is kept, with every
-  // other cluster of at least `cluster_keep_fraction` of its points (an object's parts that a
-  // sparse sampling leaves apart, a chair's legs). 0 = off.
+  // Euclidean clusters (those of pcl::EuclideanClusterExtraction) with this tolerance, in multiples
+  // of the cloud's spacing (the median distance of a point to its 8th nearest neighbour, a radius
+  // that holds 8 points on the surface): the largest cluster is kept, with every other cluster of
+  // at least `cluster_keep_fraction` of its points (an object's parts that a sparse sampling leaves
+  // apart, a chair's legs). 0 = off.
   double cluster_tolerance = 0;
   double cluster_keep_fraction = 0.1;
   // Moving least squares (pcl::MovingLeastSquares, second-order polynomial): every point moves
