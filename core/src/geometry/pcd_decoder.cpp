@@ -37,36 +37,38 @@ Status CheckHeaderSize(std::string_view bytes) {
     std::istringstream ls(line);
     std::string key;
     ls >> key;
+    // The largest of every such line: PCL's reader takes a line for its key by the key's first
+    // letters (POINTSX is POINTS) and sizes a buffer at each POINTS line.
     auto read = [&](std::uint64_t& v) {
       long double value = -1;
       ls >> value;
       if (!ls || value < 0 || value > 1e12) return false;
-      v = static_cast<std::uint64_t>(value);
+      v = std::max(v, static_cast<std::uint64_t>(value));
       return true;
     };
-    if (key == "WIDTH" && !read(width)) return InvalidArgument("PCD header has a bad WIDTH line");
-    if (key == "HEIGHT" && !read(height))
-      return InvalidArgument("PCD header has a bad HEIGHT line");
-    if (key == "POINTS" && !read(points))
-      return InvalidArgument("PCD header has a bad POINTS line");
-    if (key == "SIZE" || key == "COUNT") {
+    auto is = [&](const char* name) { return key.rfind(name, 0) == 0; };
+    if (is("WIDTH") && !read(width)) return InvalidArgument("PCD header has a bad WIDTH line");
+    if (is("HEIGHT") && !read(height)) return InvalidArgument("PCD header has a bad HEIGHT line");
+    if (is("POINTS") && !read(points)) return InvalidArgument("PCD header has a bad POINTS line");
+    if (is("SIZE") || is("COUNT")) {
       // Each value must be a small whole number: PCL multiplies them into its buffer size.
-      std::vector<std::uint64_t>& out = key == "SIZE" ? sizes : counts;
+      std::vector<std::uint64_t>& out = is("SIZE") ? sizes : counts;
       std::string token;
       while (ls >> token) {
         const bool digits =
             token.size() <= 6 && token.find_first_not_of("0123456789") == std::string::npos;
         const std::uint64_t v = digits ? std::stoull(token) : 0;
         const bool ok =
-            key == "SIZE" ? (v == 1 || v == 2 || v == 4 || v == 8) : (v >= 1 && v <= 100000);
+            is("SIZE") ? (v == 1 || v == 2 || v == 4 || v == 8) : (v >= 1 && v <= 100000);
         if (!ok) {
-          return InvalidArgument("PCD header has a bad " + key + " value '" + token.substr(0, 20) +
+          return InvalidArgument("PCD header has a bad " + key.substr(0, 20) + " value '" +
+                                 token.substr(0, 20) +
                                  "' (SIZE: 1, 2, 4 or 8; COUNT: 1 to 100000)");
         }
         out.push_back(v);
       }
     }
-    if (key == "DATA") {
+    if (is("DATA")) {
       saw_data = true;
       break;
     }
@@ -97,15 +99,16 @@ std::uint32_t ReadU32(const char* p) {
 
 StatusOr<PointCloud> DecodeChecked(std::string_view bytes);
 
-// Where the header ends: after the first line whose first word starts with DATA (PCL's reader
-// stops there; CheckHeaderSize found it in the first 4,096 bytes), or the input's end.
+// Where the header ends: after the first line whose first word starts with DATA (where
+// CheckHeaderSize stopped, in the first 4,096 bytes), or the input's end. PCL's reader reads no
+// further line then, not even a keyword line after DATA that no check has seen.
 std::size_t HeaderEnd(std::string_view bytes) {
   std::size_t line = 0;
   while (line < std::min<std::size_t>(bytes.size(), 4096)) {
     const std::size_t newline = bytes.find('\n', line);
     const std::size_t end = newline == std::string_view::npos ? bytes.size() : newline + 1;
     const std::string_view text = bytes.substr(line, end - line);
-    const std::size_t word = text.find_first_not_of(" \t\r");
+    const std::size_t word = text.find_first_not_of(" \t\n\v\f\r");  // as `>>` skips
     if (word != std::string_view::npos && text.substr(word, 4) == "DATA") return end;
     line = end;
   }
@@ -192,6 +195,9 @@ StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
         "PCD header could not be parsed (check FIELDS/SIZE/TYPE/COUNT/WIDTH/"
         "HEIGHT/POINTS/DATA lines)");
   }
+  // The rows are packed (both body readers write them so); PCL's reader sets row_step at the WIDTH
+  // line, from the point size known by then, which a later SIZE or COUNT line can shrink.
+  blob.row_step = blob.point_step * blob.width;
   if (pcl::getFieldIndex(blob, "x") < 0 || pcl::getFieldIndex(blob, "y") < 0 ||
       pcl::getFieldIndex(blob, "z") < 0) {
     return InvalidArgument("PCD has no x y z fields");

@@ -205,5 +205,43 @@ TEST(PcdDecoder, HugeSizesOrCountsAreRefusedBeforeAllocating) {
       << counts.status().message();
 }
 
+// Found in review: PCL's reader sets the row length at the WIDTH line from the point size known
+// then; a SIZE line after it that shrinks the points made every row after the first be read
+// beyond the data. The rows are read as packed.
+TEST(PcdDecoder, ASizeLineAfterTheWidthStillReadsEachPoint) {
+  std::string pcd =
+      "VERSION 0.7\nFIELDS x y z a\nWIDTH 100\nHEIGHT 10\nSIZE 4 4 4 1\nTYPE F F F U\n"
+      "COUNT 1 1 1 1\nPOINTS 1000\nDATA binary\n";
+  for (int i = 0; i < 1000; ++i) {
+    const float xyz[3] = {static_cast<float>(i), 1, 2};
+    pcd.append(reinterpret_cast<const char*>(xyz), sizeof xyz);
+    pcd.push_back('\x07');
+  }
+  StatusOr<PointCloud> c = DecodePcd(pcd);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_EQ(c->size(), 1000u);
+  for (int i : {0, 99, 100, 999}) {
+    EXPECT_EQ(c->points[static_cast<std::size_t>(i)], Eigen::Vector3f(static_cast<float>(i), 1, 2));
+  }
+}
+
+// Found in review: PCL's reader takes a key by its first letters and reads lines after DATA,
+// which the size check did not look at. A POINTSX line counts as POINTS, and nothing after the
+// first DATA line (here one that starts with a form feed) reaches PCL's reader.
+TEST(PcdDecoder, KeysAreMatchedAsPclMatchesThemAndNothingAfterDataIsRead) {
+  StatusOr<PointCloud> prefixed = DecodePcd(
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+      "POINTSX 4000000000\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  ASSERT_FALSE(prefixed.ok());
+  EXPECT_NE(prefixed.status().message().find("refusing to allocate"), std::string::npos)
+      << prefixed.status().message();
+  StatusOr<PointCloud> after_data = DecodePcd(
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+      "POINTS 1\n\fDATA ascii\nPOINTS 4000000000\n1 2 3\n");
+  if (after_data.ok()) {
+    EXPECT_LE(after_data->size(), 1u);
+  }
+}
+
 }  // namespace
 }  // namespace orthonet
