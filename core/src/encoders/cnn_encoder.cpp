@@ -103,6 +103,14 @@ std::vector<cv::Mat> ProbeImages(int side) {
   return images;
 }
 
+// libtorch's features of a blob of `images` views of side x side: images x channels floats.
+StatusOr<cv::Mat> TorchFeatures(const TorchCnn& torch, const cv::Mat& blob, int images, int side) {
+  cv::Mat features(images, static_cast<int>(torch.channels()), CV_32F);
+  ORTHONET_RETURN_IF_ERROR(torch.Features({blob.ptr<float>(), blob.total()}, images, side,
+                                          {features.ptr<float>(), features.total()}));
+  return features;
+}
+
 }  // namespace
 
 const char* CnnEngineName(CnnEngine engine) {
@@ -249,11 +257,9 @@ Status CnnEncoder::UseTorch(CnnEngine engine) {
   }
   const std::vector<cv::Mat> probe = ProbeImages(options_.render.resolution);
   ORTHONET_ASSIGN_OR_RETURN(const cv::Mat reference, Forward(probe, options_.feature_output));
-  const cv::Mat blob = Blob(probe);
-  cv::Mat features(reference.rows, reference.cols, CV_32F);
-  ORTHONET_RETURN_IF_ERROR(
-      torch->Features({blob.ptr<float>(), blob.total()}, static_cast<std::int64_t>(probe.size()),
-                      options_.render.resolution, {features.ptr<float>(), features.total()}));
+  ORTHONET_ASSIGN_OR_RETURN(const cv::Mat features,
+                            TorchFeatures(*torch, Blob(probe), static_cast<int>(probe.size()),
+                                          options_.render.resolution));
   const double error = cv::norm(features, reference, cv::NORM_L2) /
                        std::max(cv::norm(reference, cv::NORM_L2), 1e-12);
   const double tolerance =
@@ -341,12 +347,8 @@ StatusOr<cv::Mat> CnnEncoder::Forward(const std::vector<cv::Mat>& images,
     const cv::Mat blob = Blob(images);
     std::lock_guard lock(networks_->mu);
     if (networks_->torch && output == options_.feature_output) {
-      cv::Mat features(static_cast<int>(images.size()), static_cast<int>(options_.feature_dim),
-                       CV_32F);
-      ORTHONET_RETURN_IF_ERROR(networks_->torch->Features(
-          {blob.ptr<float>(), blob.total()}, static_cast<std::int64_t>(images.size()),
-          options_.render.resolution, {features.ptr<float>(), features.total()}));
-      return features;
+      return TorchFeatures(*networks_->torch, blob, static_cast<int>(images.size()),
+                           options_.render.resolution);
     }
     cv::dnn::Net& net = networks_->For(images.size(), options_.model_path);
     net.setInput(blob);

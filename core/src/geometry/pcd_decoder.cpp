@@ -25,15 +25,17 @@ constexpr std::uint64_t kMaxHeaderPoints = 50'000'000;
 // (ASCII and compressed bodies expand; a body cannot be much larger than what was sent).
 constexpr std::uint64_t kBodyAllowance = 64ull << 20;
 
-// PCL sizes its buffers from the header alone, so check the declared size first.
-Status CheckHeaderSize(std::string_view bytes) {
+// PCL sizes its buffers from the header alone, so check the declared size first. The header is its
+// lines up to the first whose key is DATA, in the first 4,096 bytes; returns where that line ends,
+// which is all PCL's reader gets: no line after it that this check has not seen.
+StatusOr<std::size_t> CheckHeader(std::string_view bytes) {
   const std::size_t end = std::min<std::size_t>(bytes.size(), 4096);
   std::istringstream header{std::string(bytes.substr(0, end))};
   std::string line;
   std::uint64_t width = 1, height = 1, points = 0;
   std::vector<std::uint64_t> sizes, counts;
-  bool saw_data = false;
-  while (std::getline(header, line)) {
+  std::size_t header_end = 0;
+  for (std::streamoff start = 0; std::getline(header, line); start = header.tellg()) {
     std::istringstream ls(line);
     std::string key;
     ls >> key;
@@ -69,11 +71,12 @@ Status CheckHeaderSize(std::string_view bytes) {
       }
     }
     if (is("DATA")) {
-      saw_data = true;
+      const std::size_t newline = bytes.find('\n', static_cast<std::size_t>(start));
+      header_end = newline == std::string_view::npos ? bytes.size() : newline + 1;
       break;
     }
   }
-  if (!saw_data) return InvalidArgument("PCD header has no DATA line (is this a PCD file?)");
+  if (header_end == 0) return InvalidArgument("PCD header has no DATA line (is this a PCD file?)");
   if (width > kMaxHeaderPoints || height > kMaxHeaderPoints || width * height > kMaxHeaderPoints ||
       points > kMaxHeaderPoints) {
     return InvalidArgument("PCD header declares more than " + std::to_string(kMaxHeaderPoints) +
@@ -88,7 +91,7 @@ Status CheckHeaderSize(std::string_view bytes) {
                            " bytes of point data for a " + std::to_string(bytes.size()) +
                            "-byte file; refusing to allocate that much");
   }
-  return Status::Ok();
+  return header_end;
 }
 
 std::uint32_t ReadU32(const char* p) {
@@ -98,22 +101,6 @@ std::uint32_t ReadU32(const char* p) {
 }
 
 StatusOr<PointCloud> DecodeChecked(std::string_view bytes);
-
-// Where the header ends: after the first line whose first word starts with DATA (where
-// CheckHeaderSize stopped, in the first 4,096 bytes), or the input's end. PCL's reader reads no
-// further line then, not even a keyword line after DATA that no check has seen.
-std::size_t HeaderEnd(std::string_view bytes) {
-  std::size_t line = 0;
-  while (line < std::min<std::size_t>(bytes.size(), 4096)) {
-    const std::size_t newline = bytes.find('\n', line);
-    const std::size_t end = newline == std::string_view::npos ? bytes.size() : newline + 1;
-    const std::string_view text = bytes.substr(line, end - line);
-    const std::size_t word = text.find_first_not_of(" \t\n\v\f\r");  // as `>>` skips
-    if (word != std::string_view::npos && text.substr(word, 4) == "DATA") return end;
-    line = end;
-  }
-  return bytes.size();
-}
 
 // The first field that pcl::fromPCLPointCloud2 would read into a pcl::PointXYZRGB's colour (its
 // FieldMatches for rgb: "rgba" as UINT32, or "rgb" as FLOAT32 or UINT32, one value each), or null.
@@ -180,7 +167,7 @@ namespace {
 
 StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
   if (bytes.empty()) return InvalidArgument("PCD data is empty");
-  ORTHONET_RETURN_IF_ERROR(CheckHeaderSize(bytes));
+  ORTHONET_ASSIGN_OR_RETURN(const std::size_t header_end, CheckHeader(bytes));
 
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f origin;
@@ -189,7 +176,7 @@ StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
   unsigned int data_idx = 0;
   pcl::PCDReader reader;
   // The header's lines only, not a copy of the whole frame.
-  std::istringstream stream{std::string(bytes.substr(0, HeaderEnd(bytes)))};
+  std::istringstream stream{std::string(bytes.substr(0, header_end))};
   if (reader.readHeader(stream, blob, origin, orientation, version, data_type, data_idx) < 0) {
     return InvalidArgument(
         "PCD header could not be parsed (check FIELDS/SIZE/TYPE/COUNT/WIDTH/"
