@@ -9,9 +9,8 @@
 #include <filesystem>
 
 #include "app/recognition_pipeline.h"
+#include "modelnet_pcd.h"
 #include "orthonet/core/encoders/encoder_factory.h"
-#include "orthonet/core/geometry/pcd_decoder.h"
-#include "shared_data.h"
 #include "test_dir.h"
 
 namespace orthonet {
@@ -19,11 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-CloudSource FromFile(const std::string& relative) {
-  const std::string path = testing::ModelNetPath(relative);
-  return [path] { return LoadPcdFile(path); };
-}
 
 class OperationsTest : public ::testing::Test {
  protected:
@@ -38,9 +32,9 @@ class OperationsTest : public ::testing::Test {
                                       config_.frame, DistanceKind::kChiSquared))
             .value();
     RecognitionPipeline pipeline(config_, *encoder_, nullptr);
-    const CloudSource chairs[] = {FromFile("chair/train/chair_0001.pcd"),
-                                  FromFile("chair/train/chair_0002.pcd")};
-    const CloudSource tables[] = {FromFile("table/train/table_0001.pcd")};
+    const CloudSource chairs[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd"),
+                                  testing::ModelNetPcdSource("chair/train/chair_0002.pcd")};
+    const CloudSource tables[] = {testing::ModelNetPcdSource("table/train/table_0001.pcd")};
     ASSERT_TRUE(pipeline.Teach(*memory_, "chair", chairs, "", caller_).ok());
     ASSERT_TRUE(pipeline.Teach(*memory_, "table", tables, "", caller_).ok());
   }
@@ -140,8 +134,8 @@ TEST_F(OperationsTest, ReencodeMakesEveryViewAgainUnderTheNewFingerprint) {
                           all_signs.frame, DistanceKind::kChiSquared);
   ASSERT_TRUE(reloaded.ok()) << reloaded.status().ToString();
   RecognitionPipeline pipeline(all_signs, *encoder_, nullptr);
-  StatusOr<ObjectAnswer> r =
-      pipeline.Recognize(**reloaded, FromFile("chair/train/chair_0001.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> r = pipeline.Recognize(
+      **reloaded, testing::ModelNetPcdSource("chair/train/chair_0001.pcd"), 0, caller_);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->classification.category, "chair");
 }

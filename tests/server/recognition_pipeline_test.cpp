@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 
+#include "modelnet_pcd.h"
 #include "orthonet/core/encoders/encoder_factory.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
 #include "orthonet/core/geometry/visible_points.h"
@@ -23,33 +24,24 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-// A cloud source that counts its decodes (a refused request must not decode at all).
-CloudSource FromFile(const std::string& relative, int* decodes = nullptr) {
-  const std::string path = testing::ModelNetPath(relative);
-  return [path, decodes] {
-    if (decodes) ++*decodes;
-    return LoadPcdFile(path);
-  };
-}
-
 class RecognitionTest : public testing::PipelineFixture {
  protected:
   RecognitionTest() : PipelineFixture("orthonet_recognition_test") {}
 };
 
 TEST_F(RecognitionTest, ATaughtObjectIsRecognizedAndItsViewIsOnDisk) {
-  const CloudSource chairs[] = {FromFile("chair/train/chair_0001.pcd"),
-                                FromFile("chair/train/chair_0002.pcd")};
+  const CloudSource chairs[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd"),
+                                testing::ModelNetPcdSource("chair/train/chair_0002.pcd")};
   StatusOr<InsertResult> taught = recognition_->Teach(*memory_, "chair", chairs, "", caller_);
   ASSERT_TRUE(taught.ok()) << taught.status().ToString();
   EXPECT_TRUE(taught->created);
   EXPECT_EQ(taught->view_ids.size(), 2u);
-  const CloudSource table[] = {FromFile("table/train/table_0001.pcd")};
+  const CloudSource table[] = {testing::ModelNetPcdSource("table/train/table_0001.pcd")};
   ASSERT_TRUE(recognition_->Teach(*memory_, "table", table, "", caller_).ok());
   EXPECT_EQ(StoredViews(), 3u);
 
-  StatusOr<ObjectAnswer> r =
-      recognition_->Recognize(*memory_, FromFile("chair/train/chair_0001.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> r = recognition_->Recognize(
+      *memory_, testing::ModelNetPcdSource("chair/train/chair_0001.pcd"), 0, caller_);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->classification.category, "chair");
   EXPECT_TRUE(r->classification.known);
@@ -70,7 +62,7 @@ TEST_F(RecognitionTest, AViewIsDescribedCleanedAndStoredAsReceived) {
     for (int i = 0; i < 30; ++i) c->points.emplace_back(200.0f + i, 5.0f * (i % 3), 7.0f * (i % 5));
     return c;
   };
-  const CloudSource clean[] = {FromFile("chair/train/chair_0001.pcd")};
+  const CloudSource clean[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd")};
   ASSERT_TRUE(recognition_->Teach(*memory_, "chair", clean, "", caller_).ok());
   const CloudSource stray[] = {with_stray};
   ASSERT_TRUE(recognition_->Teach(*memory_, "chair", stray, "", caller_).ok());
@@ -91,7 +83,7 @@ TEST_F(RecognitionTest, AViewIsDescribedCleanedAndStoredAsReceived) {
 // A complete model taught with camera views is stored as itself and as what a camera sees of it
 // from above; a view a camera sees then lies nearer to the memory than to the model alone.
 TEST_F(RecognitionTest, ACompleteModelTaughtWithCameraViewsMatchesWhatACameraSees) {
-  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
+  const CloudSource chair[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd")};
   StatusOr<InsertResult> alone = recognition_->Teach(*memory_, "alone", chair, "", caller_);
   ASSERT_TRUE(alone.ok());
   StatusOr<InsertResult> taught =
@@ -108,7 +100,7 @@ TEST_F(RecognitionTest, ACompleteModelTaughtWithCameraViewsMatchesWhatACameraSee
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_LT(r->points, 1024u);
   EXPECT_EQ(r->classification.candidates.front().category, "with-views");
-  const CloudSource too_many[] = {FromFile("chair/train/chair_0001.pcd")};
+  const CloudSource too_many[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd")};
   StatusOr<InsertResult> refused =
       recognition_->Teach(*memory_, "chair", too_many, "", caller_, 17);
   ASSERT_FALSE(refused.ok());
@@ -116,10 +108,10 @@ TEST_F(RecognitionTest, ACompleteModelTaughtWithCameraViewsMatchesWhatACameraSee
 }
 
 TEST_F(RecognitionTest, CorrectStoresARecentViewByItsIdWithoutItsCloud) {
-  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
+  const CloudSource chair[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd")};
   ASSERT_TRUE(recognition_->Teach(*memory_, "chair", chair, "", caller_).ok());
-  StatusOr<ObjectAnswer> r =
-      recognition_->Recognize(*memory_, FromFile("table/train/table_0001.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> r = recognition_->Recognize(
+      *memory_, testing::ModelNetPcdSource("table/train/table_0001.pcd"), 0, caller_);
   ASSERT_TRUE(r.ok());
   StatusOr<InsertResult> corrected =
       recognition_->Correct(*memory_, "table", r->view_id, nullptr, "", caller_);
@@ -132,14 +124,14 @@ TEST_F(RecognitionTest, CorrectStoresARecentViewByItsIdWithoutItsCloud) {
   EXPECT_EQ(table->second[0].source, ViewSource::kCorrect);
   EXPECT_EQ(table->second[0].points, 1024u);
   // The same table is now recognized as one.
-  StatusOr<ObjectAnswer> again =
-      recognition_->Recognize(*memory_, FromFile("table/train/table_0001.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> again = recognition_->Recognize(
+      *memory_, testing::ModelNetPcdSource("table/train/table_0001.pcd"), 0, caller_);
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->classification.category, "table");
 }
 
 TEST_F(RecognitionTest, CorrectByCloudAndTheErrorsOfACorrectWithNeither) {
-  const CloudSource cloud = FromFile("table/train/table_0002.pcd");
+  const CloudSource cloud = testing::ModelNetPcdSource("table/train/table_0002.pcd");
   StatusOr<InsertResult> corrected =
       recognition_->Correct(*memory_, "table", "", &cloud, "", caller_);
   ASSERT_TRUE(corrected.ok()) << corrected.status().ToString();
@@ -160,15 +152,15 @@ TEST_F(RecognitionTest, CorrectByCloudAndTheErrorsOfACorrectWithNeither) {
 }
 
 TEST_F(RecognitionTest, RetriesWithARequestIdStoreNothingTwice) {
-  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
+  const CloudSource chair[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd")};
   StatusOr<InsertResult> first = recognition_->Teach(*memory_, "chair", chair, "teach-1", caller_);
   StatusOr<InsertResult> retry = recognition_->Teach(*memory_, "chair", chair, "teach-1", caller_);
   ASSERT_TRUE(first.ok() && retry.ok());
   EXPECT_FALSE(first->replayed);
   EXPECT_TRUE(retry->replayed);
   EXPECT_EQ(retry->view_ids, first->view_ids);
-  StatusOr<ObjectAnswer> r =
-      recognition_->Recognize(*memory_, FromFile("chair/train/chair_0002.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> r = recognition_->Recognize(
+      *memory_, testing::ModelNetPcdSource("chair/train/chair_0002.pcd"), 0, caller_);
   ASSERT_TRUE(r.ok());
   StatusOr<InsertResult> c1 =
       recognition_->Correct(*memory_, "chair", r->view_id, nullptr, "correct-1", caller_);
@@ -183,7 +175,7 @@ TEST_F(RecognitionTest, RetriesWithARequestIdStoreNothingTwice) {
 
 TEST_F(RecognitionTest, BadRequestsAreRefusedBeforeAnythingIsDecodedOrStored) {
   int decodes = 0;
-  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd", &decodes)};
+  const CloudSource chair[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd", &decodes)};
   EXPECT_EQ(recognition_->Teach(*memory_, "", chair, "", caller_).status().code(),
             StatusCode::kInvalidArgument);
   EXPECT_EQ(
@@ -193,7 +185,7 @@ TEST_F(RecognitionTest, BadRequestsAreRefusedBeforeAnythingIsDecodedOrStored) {
             StatusCode::kInvalidArgument);
   EXPECT_EQ(decodes, 0);
   // One bad view among good ones: nothing is stored, and the message names it.
-  const CloudSource mixed[] = {FromFile("chair/train/chair_0001.pcd"),
+  const CloudSource mixed[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd"),
                                [] { return StatusOr<PointCloud>(PointCloud{}); }};
   StatusOr<InsertResult> r = recognition_->Teach(*memory_, "chair", mixed, "", caller_);
   EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
@@ -210,10 +202,10 @@ TEST_F(RecognitionTest, BadRequestsAreRefusedBeforeAnythingIsDecodedOrStored) {
 TEST_F(RecognitionTest, ACallerWhoseDeadlinePassedGetsNothingStored) {
   Caller late = caller_;
   late.deadline = std::chrono::steady_clock::now() - std::chrono::seconds(1);
-  const CloudSource chair[] = {FromFile("chair/train/chair_0001.pcd")};
+  const CloudSource chair[] = {testing::ModelNetPcdSource("chair/train/chair_0001.pcd")};
   EXPECT_EQ(recognition_->Teach(*memory_, "chair", chair, "", late).status().code(),
             StatusCode::kDeadlineExceeded);
-  const CloudSource cloud = FromFile("chair/train/chair_0001.pcd");
+  const CloudSource cloud = testing::ModelNetPcdSource("chair/train/chair_0001.pcd");
   EXPECT_EQ(recognition_->Correct(*memory_, "chair", "", &cloud, "", late).status().code(),
             StatusCode::kDeadlineExceeded);
   EXPECT_EQ(StoredViews(), 0u);
@@ -225,8 +217,8 @@ TEST_F(RecognitionTest, UnderAllSignsACorrectOfARecentViewStoresAllFourFrames) {
       std::move(LearnedMemory::Load(*store, *encoder_, StoredFrames::kAllSigns, config_.cleanup,
                                     config_.frame, DistanceKind::kChiSquared))
           .value();
-  StatusOr<ObjectAnswer> r =
-      recognition_->Recognize(*memory, FromFile("table/train/table_0001.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> r = recognition_->Recognize(
+      *memory, testing::ModelNetPcdSource("table/train/table_0001.pcd"), 0, caller_);
   ASSERT_TRUE(r.ok());
   ASSERT_TRUE(recognition_->Correct(*memory, "table", r->view_id, nullptr, "", caller_).ok());
   std::vector<LoadedView> views;
@@ -234,8 +226,8 @@ TEST_F(RecognitionTest, UnderAllSignsACorrectOfARecentViewStoresAllFourFrames) {
   ASSERT_EQ(views.size(), 1u);
   EXPECT_EQ(views[0].descriptor.size(), 4 * encoder_->dimension());
   // Its own frame's descriptor is the one its Recognize encoded: the same cloud is found at 0.
-  StatusOr<ObjectAnswer> again =
-      recognition_->Recognize(*memory, FromFile("table/train/table_0001.pcd"), 0, caller_);
+  StatusOr<ObjectAnswer> again = recognition_->Recognize(
+      *memory, testing::ModelNetPcdSource("table/train/table_0001.pcd"), 0, caller_);
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->classification.category, "table");
   EXPECT_FLOAT_EQ(again->classification.distance, 0.0f);

@@ -8,18 +8,11 @@
 #include <set>
 #include <tuple>
 
-#include "orthonet/core/geometry/pcd_decoder.h"
+#include "modelnet_pcd.h"
 #include "orthonet/core/geometry/prepared_object.h"
-#include "shared_data.h"
 
 namespace orthonet {
 namespace {
-
-PointCloud Load(const std::string& relative) {
-  StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath(relative));
-  EXPECT_TRUE(c.ok()) << c.status().message();
-  return c.ok() ? std::move(c).value() : PointCloud{};
-}
 
 using Key = std::tuple<float, float, float>;
 std::set<Key> Keys(const PointCloud& c) {
@@ -46,7 +39,7 @@ PointCloud WithStrayPoints(PointCloud cloud, std::size_t count, std::uint64_t se
 }
 
 TEST(ObjectCleanup, RemovesStrayPointsAndKeepsTheObject) {
-  const PointCloud chair = Load("chair/test/chair_0890.pcd");
+  const PointCloud chair = testing::LoadModelNetPcd("chair/test/chair_0890.pcd");
   const PointCloud sent = WithStrayPoints(chair, 31, 7);
   CleanupReport report;
   const PointCloud cleaned = CleanObjectCloud(sent, SensorCleanupDefaults(), 16, &report);
@@ -62,7 +55,8 @@ TEST(ObjectCleanup, RemovesStrayPointsAndKeepsTheObject) {
 }
 
 TEST(ObjectCleanup, OffLeavesTheCloudAlone) {
-  const PointCloud sent = WithStrayPoints(Load("chair/test/chair_0890.pcd"), 31, 7);
+  const PointCloud sent =
+      WithStrayPoints(testing::LoadModelNetPcd("chair/test/chair_0890.pcd"), 31, 7);
   const PointCloud out = CleanObjectCloud(sent, CleanupOptions{}, 16);
   EXPECT_EQ(out.points, sent.points);
 }
@@ -188,11 +182,13 @@ PointCloud TwoSheets() {
 
 TEST(ObjectCleanup, KeepsTheClustersThatTheirDefinitionGives) {
   std::vector<std::pair<std::string, PointCloud>> clouds = {
-      {"chair with stray points", WithStrayPoints(Load("chair/test/chair_0890.pcd"), 31, 7)},
-      {"thinned chair", Thinned(Load("chair/test/chair_0890.pcd"))},
-      {"thinned desk", Thinned(Load("desk/test/desk_0201.pcd"))},
-      {"thinned table", Thinned(Load("table/test/table_0393.pcd"))},
-      {"thinned bed", WithStrayPoints(Thinned(Load("bed/test/bed_0516.pcd")), 12, 3)},
+      {"chair with stray points",
+       WithStrayPoints(testing::LoadModelNetPcd("chair/test/chair_0890.pcd"), 31, 7)},
+      {"thinned chair", Thinned(testing::LoadModelNetPcd("chair/test/chair_0890.pcd"))},
+      {"thinned desk", Thinned(testing::LoadModelNetPcd("desk/test/desk_0201.pcd"))},
+      {"thinned table", Thinned(testing::LoadModelNetPcd("table/test/table_0393.pcd"))},
+      {"thinned bed",
+       WithStrayPoints(Thinned(testing::LoadModelNetPcd("bed/test/bed_0516.pcd")), 12, 3)},
       {"two sheets", TwoSheets()}};
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     clouds.emplace_back("blobs " + std::to_string(seed), Blobs(seed));
@@ -260,7 +256,7 @@ TEST(ObjectCleanup, SmoothingTakesNoiseAcrossTheSurfaceOffAndKeepsEveryPoint) {
 }
 
 TEST(ObjectCleanup, SmoothingBringsANoisyModelCloserToItsSurface) {
-  const PointCloud chair = Load("chair/test/chair_0890.pcd");
+  const PointCloud chair = testing::LoadModelNetPcd("chair/test/chair_0890.pcd");
   Eigen::Vector3f lo = chair.points.front(), hi = lo;
   for (const auto& p : chair.points) {
     lo = lo.cwiseMin(p);
@@ -283,7 +279,8 @@ TEST(ObjectCleanup, SmoothingBringsANoisyModelCloserToItsSurface) {
 }
 
 TEST(ObjectCleanup, PreparedObjectKeepsTheCloudAsReceived) {
-  const PointCloud sent = WithStrayPoints(Load("chair/test/chair_0890.pcd"), 31, 7);
+  const PointCloud sent =
+      WithStrayPoints(testing::LoadModelNetPcd("chair/test/chair_0890.pcd"), 31, 7);
   StatusOr<PreparedObject> o = PrepareObject(sent, ValidationLimits{}, SensorCleanupDefaults());
   ASSERT_TRUE(o.ok()) << o.status().message();
   EXPECT_EQ(o->as_received().points, sent.points);

@@ -9,27 +9,20 @@
 #include <iostream>
 #include <numbers>
 
-#include "orthonet/core/geometry/pcd_decoder.h"
+#include "modelnet_pcd.h"
 #include "orthonet/core/geometry/prepared_object.h"
 #include "orthonet/core/geometry/reference_frame.h"
 #include "orthonet/core/geometry/stored_frames.h"
 #include "orthonet/core/geometry/visible_points.h"
-#include "shared_data.h"
 #include "transforms.h"
 
 namespace orthonet {
 namespace {
 
-PointCloud Load(const std::string& rel) {
-  StatusOr<PointCloud> c = LoadPcdFile(testing::ModelNetPath(rel));
-  EXPECT_TRUE(c.ok()) << c.status().ToString();
-  return c.ok() ? std::move(c).value() : PointCloud{};
-}
-
 class FrameOnRealClouds : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(FrameOnRealClouds, IsRightHandedAndOrthonormal) {
-  const PointCloud cloud = Load(GetParam());
+  const PointCloud cloud = testing::LoadModelNetPcd(GetParam());
   StatusOr<ReferenceFrame> f = ComputeReferenceFrame(cloud);
   ASSERT_TRUE(f.ok());
   EXPECT_TRUE((f->axes.transpose() * f->axes).isIdentity(1e-9));
@@ -39,7 +32,7 @@ TEST_P(FrameOnRealClouds, IsRightHandedAndOrthonormal) {
 }
 
 TEST_P(FrameOnRealClouds, FollowsRotationTranslationAndScale) {
-  const PointCloud cloud = Load(GetParam());
+  const PointCloud cloud = testing::LoadModelNetPcd(GetParam());
   StatusOr<ReferenceFrame> base = ComputeReferenceFrame(cloud);
   ASSERT_TRUE(base.ok());
   std::mt19937 rng(42);
@@ -67,7 +60,7 @@ INSTANTIATE_TEST_SUITE_P(ModelNet10, FrameOnRealClouds,
                                            "toilet/test/toilet_0345.pcd"));
 
 TEST(SignDisambiguation, SameAxesWhateverSignsTheSolverReturns) {
-  const PointCloud cloud = Load("chair/test/chair_0890.pcd");
+  const PointCloud cloud = testing::LoadModelNetPcd("chair/test/chair_0890.pcd");
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : cloud.points) c += p.cast<double>();
   c /= static_cast<double>(cloud.size());
@@ -107,7 +100,7 @@ TEST(SignDisambiguation, MirroredObjectGetsMirroredAxes) {
 }
 
 TEST(SignRules, EveryRuleGivesARightHandedFrameOnThePrincipalAxes) {
-  const PointCloud cloud = Load("toilet/test/toilet_0345.pcd");
+  const PointCloud cloud = testing::LoadModelNetPcd("toilet/test/toilet_0345.pcd");
   StatusOr<ReferenceFrame> ref = ComputeReferenceFrame(cloud);
   ASSERT_TRUE(ref.ok());
   for (AxisSignRule rule :
@@ -124,7 +117,8 @@ TEST(SignRules, EveryRuleGivesARightHandedFrameOnThePrincipalAxes) {
 }
 
 TEST(SignRules, FlippedFramesStayConsistentWithTheirPoints) {
-  StatusOr<PreparedObject> o = PrepareObject(Load("chair/test/chair_0890.pcd"), ValidationLimits{});
+  StatusOr<PreparedObject> o =
+      PrepareObject(testing::LoadModelNetPcd("chair/test/chair_0890.pcd"), ValidationLimits{});
   ASSERT_TRUE(o.ok());
   // Variants 4-7 are the mirror images (Z negated as well): left-handed frames.
   for (int variant = 1; variant < 8; ++variant) {
@@ -139,7 +133,8 @@ TEST(SignRules, FlippedFramesStayConsistentWithTheirPoints) {
 }
 
 TEST(SignRules, SwappedFramesStayRightHandedAndConsistentWithTheirPoints) {
-  StatusOr<PreparedObject> o = PrepareObject(Load("chair/test/chair_0890.pcd"), ValidationLimits{});
+  StatusOr<PreparedObject> o =
+      PrepareObject(testing::LoadModelNetPcd("chair/test/chair_0890.pcd"), ValidationLimits{});
   ASSERT_TRUE(o.ok());
   const PreparedObject s = WithSwappedAxes(*o);
   EXPECT_NEAR(s.frame.axes.determinant(), 1.0, 1e-9);
@@ -173,7 +168,7 @@ const Eigen::Vector3d kUp(0, 0, 1);  // ModelNet10's models stand on z
 class UprightFrameOnRealClouds : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(UprightFrameOnRealClouds, IsRightHandedWithZAlongUp) {
-  StatusOr<ReferenceFrame> f = ComputeUprightFrame(Load(GetParam()), 3.0 * kUp);
+  StatusOr<ReferenceFrame> f = ComputeUprightFrame(testing::LoadModelNetPcd(GetParam()), 3.0 * kUp);
   ASSERT_TRUE(f.ok()) << f.status().ToString();
   EXPECT_TRUE(f->upright);
   EXPECT_TRUE((f->axes.transpose() * f->axes).isIdentity(1e-9));
@@ -183,7 +178,7 @@ TEST_P(UprightFrameOnRealClouds, IsRightHandedWithZAlongUp) {
 }
 
 TEST_P(UprightFrameOnRealClouds, FollowsTurnsAboutUpTranslationAndScale) {
-  const PointCloud cloud = Load(GetParam());
+  const PointCloud cloud = testing::LoadModelNetPcd(GetParam());
   StatusOr<ReferenceFrame> base = ComputeUprightFrame(cloud, kUp);
   ASSERT_TRUE(base.ok());
   std::mt19937 rng(7);
@@ -205,7 +200,7 @@ TEST_P(UprightFrameOnRealClouds, FollowsTurnsAboutUpTranslationAndScale) {
 // A robot sends clouds in its camera's frame, where up is some other vector: the same object
 // with up carried along gets the same object-frame points.
 TEST_P(UprightFrameOnRealClouds, AnyCoordinatesWithTheirUpGiveTheSameLocalPoints) {
-  const PointCloud cloud = Load(GetParam());
+  const PointCloud cloud = testing::LoadModelNetPcd(GetParam());
   StatusOr<PreparedObject> base = PrepareObject(cloud, ValidationLimits{}, {}, {.up = kUp});
   ASSERT_TRUE(base.ok());
   std::mt19937 rng(11);
@@ -242,7 +237,7 @@ double DegreesToNearestStoredFrame(const PreparedObject& complete, const Referen
 // missing half, while the upright frame keeps Z up, and over the views it stays nearer the frames
 // the complete chair is stored under.
 TEST(UprightFrame, APartialViewStaysNearerTheCompleteObjectsFramesThanThePrincipalAxes) {
-  const PointCloud chair = Load("chair/train/chair_0001.pcd");
+  const PointCloud chair = testing::LoadModelNetPcd("chair/train/chair_0001.pcd");
   StatusOr<PreparedObject> principal_whole = PrepareObject(chair, ValidationLimits{});
   StatusOr<PreparedObject> upright_whole =
       PrepareObject(chair, ValidationLimits{}, {}, {.up = kUp});
@@ -312,8 +307,8 @@ TEST(UprightFrame, UpDirectionsParseAndPrint) {
 }
 
 TEST(UprightFrame, IsStoredUnderItsQuarterTurnsAboutUpAndNamedInTheFingerprint) {
-  StatusOr<PreparedObject> object =
-      PrepareObject(Load("chair/test/chair_0890.pcd"), ValidationLimits{}, {}, {.up = kUp});
+  StatusOr<PreparedObject> object = PrepareObject(
+      testing::LoadModelNetPcd("chair/test/chair_0890.pcd"), ValidationLimits{}, {}, {.up = kUp});
   ASSERT_TRUE(object.ok());
   const std::vector<PreparedObject> frames = FramesToStore(*object, StoredFrames::kAllSigns);
   ASSERT_EQ(frames.size(), 4u);
@@ -338,7 +333,7 @@ TEST(UprightFrame, IsStoredUnderItsQuarterTurnsAboutUpAndNamedInTheFingerprint) 
 }
 
 TEST(UprightFrame, CameraViewpointsLieOnTheSideOfUp) {
-  const PointCloud chair = Load("chair/train/chair_0001.pcd");
+  const PointCloud chair = testing::LoadModelNetPcd("chair/train/chair_0001.pcd");
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : chair.points) c += p.cast<double>();
   c /= static_cast<double>(chair.size());
