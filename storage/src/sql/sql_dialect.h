@@ -27,6 +27,8 @@ class Params {
   using Value = std::variant<std::int64_t, std::string, Bytes>;
 
   Params& Int(std::int64_t v);
+  // An id, count or version: stored as SQL's signed 64-bit integer, as Rows::Count reads it.
+  Params& Unsigned(std::uint64_t v) { return Int(static_cast<std::int64_t>(v)); }
   Params& Text(std::string_view v);
   Params& Blob(const void* data, std::size_t bytes);
   template <typename T>

@@ -12,8 +12,6 @@ namespace {
 using sql::Params;
 using sql::Rows;
 
-std::int64_t I(std::uint64_t v) { return static_cast<std::int64_t>(v); }
-
 // Writes what it is handed into the connection's open write transaction.
 class SqlImport final : public MemoryExport {
  public:
@@ -41,7 +39,7 @@ class SqlImport final : public MemoryExport {
             "cloud_rgb, frame_id, n_points, client, request_id, created_at) "
             "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, NULLIF(?, ''), ?)",
             Params()
-                .Int(I(v.id))
+                .Unsigned(v.id)
                 .Int(it->second)
                 .Text(ViewSourceName(v.source))
                 .Text(v.encoder)
@@ -49,7 +47,7 @@ class SqlImport final : public MemoryExport {
                 .Blob(v.xyz)
                 .Blob(v.rgb)
                 .Text(v.frame_id)
-                .Int(I(v.xyz.size() / 3))
+                .Unsigned(v.xyz.size() / 3)
                 .Text(v.client)
                 .Text(v.request_id)
                 .Int(v.created_at),
@@ -67,7 +65,7 @@ class SqlImport final : public MemoryExport {
                 .Text(r.category)
                 .Int(r.created)
                 .Text(storage::JoinIds(r.view_ids))
-                .Int(I(r.category_views))
+                .Unsigned(r.category_views)
                 .Int(r.created_at),
             "cannot copy a request id")
         .status();

@@ -12,8 +12,6 @@ namespace {
 using sql::Params;
 using sql::Rows;
 
-std::int64_t I(std::uint64_t v) { return static_cast<std::int64_t>(v); }
-
 // A stored view's row as the loaders read it: id, category, encoder, descriptor.
 constexpr const char* kLoadedViews =
     "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
@@ -70,7 +68,7 @@ StatusOr<std::vector<LoadedView>> SqlMemoryStore::LoadViews(
     Params params;
     for (std::size_t i = 0; i < chunk.size(); ++i) {
       sql += i == 0 ? "?" : ", ?";
-      params.Int(I(chunk[i]));
+      params.Unsigned(chunk[i]);
     }
     ORTHONET_RETURN_IF_ERROR(dialect_
                                  ->Each(sql + ")", params, "cannot read views",
@@ -90,7 +88,7 @@ StatusOr<StoredViewCloud> SqlMemoryStore::LoadViewCloud(std::uint64_t view_id) c
       Rows q,
       dialect_->Run("SELECT c.name, v.cloud_xyz, v.cloud_rgb, v.frame_id FROM views v "
                     "JOIN categories c ON c.id = v.category_id WHERE v.id = ?",
-                    Params().Int(I(view_id)), "cannot read view " + std::to_string(view_id)));
+                    Params().Unsigned(view_id), "cannot read view " + std::to_string(view_id)));
   if (q.empty()) return NoSuchView(view_id);
   return StoredViewCloud{q.Text(0, 0),
                          RawView{view_id, q.Floats(0, 1), q.Bytes(0, 2), q.Text(0, 3)}};
@@ -105,9 +103,10 @@ StatusOr<std::vector<MemoryChange>> SqlMemoryStore::ChangesAfter(std::uint64_t v
                                                                  std::size_t limit) const {
   std::lock_guard lock(mu_);
   ORTHONET_ASSIGN_OR_RETURN(
-      Rows q, dialect_->Run("SELECT seq, kind, category, target, view_ids FROM changes "
-                            "WHERE seq > ? ORDER BY seq LIMIT ?",
-                            Params().Int(I(version)).Int(I(limit)), "cannot read the change log"));
+      Rows q,
+      dialect_->Run("SELECT seq, kind, category, target, view_ids FROM changes "
+                    "WHERE seq > ? ORDER BY seq LIMIT ?",
+                    Params().Unsigned(version).Unsigned(limit), "cannot read the change log"));
   std::vector<MemoryChange> out;
   for (int i = 0; i < q.size(); ++i) {
     std::optional<ChangeKind> kind = storage::ParseChangeKind(q.Text(i, 1));

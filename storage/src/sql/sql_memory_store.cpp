@@ -17,7 +17,6 @@ using sql::TransactionKind;
 using storage::JoinIds;
 
 std::int64_t Now() { return static_cast<std::int64_t>(std::time(nullptr)); }
-std::int64_t I(std::uint64_t v) { return static_cast<std::int64_t>(v); }
 
 }  // namespace
 
@@ -98,7 +97,7 @@ StatusOr<InsertResult> SqlMemoryStore::InsertViews(std::string_view category, Vi
                           .Blob(v.xyz)
                           .Blob(v.rgb)
                           .Text(v.frame_id)
-                          .Int(I(v.xyz.size() / 3))
+                          .Unsigned(v.xyz.size() / 3)
                           .Text(client)
                           .Text(request_id)
                           .Int(now),
@@ -122,9 +121,9 @@ StatusOr<InsertResult> SqlMemoryStore::InsertViews(std::string_view category, Vi
                   .Text(category)
                   .Int(result.created)
                   .Text(JoinIds(result.view_ids))
-                  .Int(I(result.category_views))
+                  .Unsigned(result.category_views)
                   .Int(now)
-                  .Int(I(result.version)),
+                  .Unsigned(result.version),
               "cannot record request id")
             .status());
   }
@@ -160,7 +159,7 @@ StatusOr<std::uint64_t> SqlMemoryStore::Reencode(
                })
             .status());
     for (const RawView& raw : page) {
-      after = I(raw.id);
+      after = static_cast<std::int64_t>(raw.id);
       StatusOr<std::vector<float>> descriptor = encode(raw);
       if (!descriptor.ok()) {
         return Status(descriptor.status().code(),
@@ -216,12 +215,12 @@ StatusOr<DeletedView> SqlMemoryStore::DeleteView(std::uint64_t view_id) {
   ORTHONET_RETURN_IF_ERROR(tx.Begin(TransactionKind::kWrite));
   ORTHONET_ASSIGN_OR_RETURN(Rows f, d.Run("SELECT c.id, c.name FROM views v JOIN categories c "
                                           "ON c.id = v.category_id WHERE v.id = ?",
-                                          Params().Int(I(view_id)), "cannot look up the view"));
+                                          Params().Unsigned(view_id), "cannot look up the view"));
   if (f.empty()) return NoSuchView(view_id);
   const std::int64_t category_id = f.Int(0, 0);
   DeletedView result{f.Text(0, 1), 0, 0};
   ORTHONET_RETURN_IF_ERROR(
-      d.Run("DELETE FROM views WHERE id = ?", Params().Int(I(view_id)), "cannot remove view")
+      d.Run("DELETE FROM views WHERE id = ?", Params().Unsigned(view_id), "cannot remove view")
           .status());
   ORTHONET_ASSIGN_OR_RETURN(Rows n, d.Run("SELECT count(*) FROM views WHERE category_id = ?",
                                           Params().Int(category_id), "cannot count views"));
@@ -297,8 +296,8 @@ Status sql::InsertClassifier(Dialect& d, const ClassifierRecord& record) {
             "trained_at) VALUES (1, ?, ?, ?, ?, ?, ?)",
             Params()
                 .Text(record.encoder)
-                .Int(I(record.views))
-                .Int(I(record.last_view_id))
+                .Unsigned(record.views)
+                .Unsigned(record.last_view_id)
                 .Blob(record.weights.data(), record.weights.size())
                 .Text(record.report)
                 .Int(record.trained_at),
@@ -306,7 +305,7 @@ Status sql::InsertClassifier(Dialect& d, const ClassifierRecord& record) {
           .status());
   for (std::size_t i = 0; i < record.categories.size(); ++i) {
     ORTHONET_RETURN_IF_ERROR(d.Run("INSERT INTO classifier_outputs(output, category) VALUES (?, ?)",
-                                   Params().Int(I(i)).Text(record.categories[i]),
+                                   Params().Unsigned(i).Text(record.categories[i]),
                                    "cannot store the classifier's outputs")
                                  .status());
   }
