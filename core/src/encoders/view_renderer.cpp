@@ -171,7 +171,7 @@ std::uint8_t Grey(float value, bool invert) {
 
 // Depth image of the nearest (`nearest`) or the farthest depth buffer: near faces bright, and the
 // far end of the object stays visibly above the background.
-cv::Mat DepthImage(const cv::Mat& depth, const RenderOptions& o, bool nearest) {
+cv::Mat DepthPicture(const cv::Mat& depth, const RenderOptions& o, bool nearest) {
   auto seen = [nearest](float a) { return nearest ? NearSeen(a) : FarSeen(a); };
   const int n = depth.rows;
   float lo = 0, scale = 1;  // depth -> [0, 1]
@@ -267,7 +267,7 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
     const ViewBuffers b = Splat(views.views[v], o, want);
     switch (o.kind) {
       case ImageKind::kDepth:
-        out[v] = DepthImage(b.near, o, /*nearest=*/true);
+        out[v] = DepthPicture(b.near, o, /*nearest=*/true);
         break;
       case ImageKind::kDensity:
         out[v] = DensityImage(b.count, o);
@@ -281,8 +281,8 @@ std::array<cv::Mat, 3> RenderViews(const OrthographicViews& views, const RenderO
       case ImageKind::kComposite: {
         // OpenCV's channel order is B, G, R: red = density, green = nearest depth, blue =
         // farthest depth (so thickness along the view shows as a difference of two channels).
-        cv::Mat far = DepthImage(b.far, o, /*nearest=*/false);
-        cv::Mat nearest = DepthImage(b.near, o, /*nearest=*/true);
+        cv::Mat far = DepthPicture(b.far, o, /*nearest=*/false);
+        cv::Mat nearest = DepthPicture(b.near, o, /*nearest=*/true);
         cv::merge(std::vector<cv::Mat>{far, nearest, DensityImage(b.count, o)}, out[v]);
         break;
       }

@@ -8,11 +8,6 @@
 #include <opencv2/rgbd/depth.hpp>
 
 namespace orthonet {
-namespace {
-
-std::string Str(std::size_t n) { return std::to_string(n); }
-
-}  // namespace
 
 StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image, std::size_t max_pixels,
                                          bool organized) {
@@ -21,8 +16,8 @@ StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image, std::size_t ma
   }
   const std::size_t pixels = std::size_t{image.width} * image.height;
   if (pixels > max_pixels) {
-    return InvalidArgument("depth image has " + Str(pixels) + " pixels; at most " +
-                           Str(max_pixels) + " are accepted");
+    return InvalidArgument("depth image has " + std::to_string(pixels) + " pixels; at most " +
+                           std::to_string(max_pixels) + " are accepted");
   }
   int type = 0;
   std::size_t bytes = 0;
@@ -39,21 +34,24 @@ StatusOr<PointCloud> CloudFromDepthImage(const DepthImage& image, std::size_t ma
   }
   const std::size_t step = image.step ? image.step : image.width * bytes;
   if (step < image.width * bytes) {
-    return InvalidArgument("depth image step " + Str(step) + " is shorter than a row (" +
-                           Str(image.width) + " pixels x " + Str(bytes) + " bytes)");
+    return InvalidArgument("depth image step " + std::to_string(step) + " is shorter than a row (" +
+                           std::to_string(image.width) + " pixels x " + std::to_string(bytes) +
+                           " bytes)");
   }
   if (image.data.size() != step * image.height) {
-    return InvalidArgument("depth image data has " + Str(image.data.size()) + " bytes; " +
-                           Str(image.height) + " rows of step " + Str(step) + " need " +
-                           Str(step * image.height));
+    return InvalidArgument("depth image data has " + std::to_string(image.data.size()) +
+                           " bytes; " + std::to_string(image.height) + " rows of step " +
+                           std::to_string(step) + " need " + std::to_string(step * image.height));
   }
   if (!image.mask.empty() && image.mask.size() != pixels) {
-    return InvalidArgument("depth image mask has " + Str(image.mask.size()) + " bytes for " +
-                           Str(pixels) + " pixels; send one byte per pixel or none");
+    return InvalidArgument("depth image mask has " + std::to_string(image.mask.size()) +
+                           " bytes for " + std::to_string(pixels) +
+                           " pixels; send one byte per pixel or none");
   }
   if (!image.rgb.empty() && image.rgb.size() != 3 * pixels) {
-    return InvalidArgument("depth image rgb has " + Str(image.rgb.size()) + " bytes for " +
-                           Str(pixels) + " pixels; send 3 bytes (r, g, b) per pixel or none");
+    return InvalidArgument("depth image rgb has " + std::to_string(image.rgb.size()) +
+                           " bytes for " + std::to_string(pixels) +
+                           " pixels; send 3 bytes (r, g, b) per pixel or none");
   }
   for (double f : {image.fx, image.fy}) {
     if (!(std::isfinite(f) && f > 0)) {

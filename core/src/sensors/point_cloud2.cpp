@@ -11,8 +11,6 @@
 namespace orthonet {
 namespace {
 
-std::string Str(std::size_t n) { return std::to_string(n); }
-
 std::size_t TypeSize(std::uint8_t datatype) {
   switch (datatype) {
     case PointCloud2Field::kInt8:
@@ -60,8 +58,8 @@ StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud, std::s
   const std::size_t points = std::size_t{cloud.width} * cloud.height;
   if (points == 0) return InvalidArgument("point_cloud2 has no points; set width and height");
   if (points > max_points) {
-    return InvalidArgument("point_cloud2 has " + Str(points) + " points; at most " +
-                           Str(max_points) + " are accepted");
+    return InvalidArgument("point_cloud2 has " + std::to_string(points) + " points; at most " +
+                           std::to_string(max_points) + " are accepted");
   }
   if (cloud.is_bigendian) {
     return InvalidArgument(
@@ -70,12 +68,13 @@ StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud, std::s
   for (const auto& f : cloud.fields) {
     const std::size_t size = TypeSize(f.datatype);
     if (size == 0) {
-      return InvalidArgument("point_cloud2 field '" + f.name + "' has datatype " + Str(f.datatype) +
-                             "; sensor_msgs/PointField's are 1 to 8");
+      return InvalidArgument("point_cloud2 field '" + f.name + "' has datatype " +
+                             std::to_string(f.datatype) + "; sensor_msgs/PointField's are 1 to 8");
     }
     if (std::size_t{f.offset} + size * std::max<std::uint32_t>(f.count, 1) > cloud.point_step) {
-      return InvalidArgument("point_cloud2 field '" + f.name + "' at offset " + Str(f.offset) +
-                             " does not fit in point_step " + Str(cloud.point_step));
+      return InvalidArgument("point_cloud2 field '" + f.name + "' at offset " +
+                             std::to_string(f.offset) + " does not fit in point_step " +
+                             std::to_string(cloud.point_step));
     }
   }
   for (const char* axis : {"x", "y", "z"}) {
@@ -83,18 +82,19 @@ StatusOr<PointCloud> CloudFromPointCloud2(const PointCloud2Layout& cloud, std::s
     if (!f) return InvalidArgument(std::string("point_cloud2 has no '") + axis + "' field");
     if (f->datatype != PointCloud2Field::kFloat32) {
       return InvalidArgument(std::string("point_cloud2 field '") + axis + "' has datatype " +
-                             Str(f->datatype) + "; x, y and z must be FLOAT32 (7)");
+                             std::to_string(f->datatype) + "; x, y and z must be FLOAT32 (7)");
     }
   }
   if (std::size_t{cloud.row_step} < std::size_t{cloud.point_step} * cloud.width) {
-    return InvalidArgument("point_cloud2 row_step " + Str(cloud.row_step) +
-                           " is shorter than width x point_step (" + Str(cloud.width) + " x " +
-                           Str(cloud.point_step) + ")");
+    return InvalidArgument("point_cloud2 row_step " + std::to_string(cloud.row_step) +
+                           " is shorter than width x point_step (" + std::to_string(cloud.width) +
+                           " x " + std::to_string(cloud.point_step) + ")");
   }
   if (cloud.data.size() != std::size_t{cloud.row_step} * cloud.height) {
-    return InvalidArgument("point_cloud2 data has " + Str(cloud.data.size()) + " bytes; " +
-                           Str(cloud.height) + " rows of row_step " + Str(cloud.row_step) +
-                           " need " + Str(std::size_t{cloud.row_step} * cloud.height));
+    return InvalidArgument("point_cloud2 data has " + std::to_string(cloud.data.size()) +
+                           " bytes; " + std::to_string(cloud.height) + " rows of row_step " +
+                           std::to_string(cloud.row_step) + " need " +
+                           std::to_string(std::size_t{cloud.row_step} * cloud.height));
   }
 
   // PCL's own PointCloud2 and its field mapping do the rest.
