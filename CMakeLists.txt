@@ -62,6 +62,8 @@ if(ORTHONET_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(cmake/orthonet_unity.cmake)
+
 # Warnings are errors on our own code only (third-party headers come in as SYSTEM includes).
 add_library(orthonet_warnings INTERFACE)
 target_compile_options(orthonet_warnings INTERFACE -Wall -Wextra -Werror)
@@ -94,6 +96,7 @@ if(ORTHONET_FUZZ)
   add_link_options(-fsanitize=address,undefined)
   add_subdirectory(core)
   add_subdirectory(tests/fuzz)
+  orthonet_unity_build(${PROJECT_SOURCE_DIR})
   return()
 endif()
 
@@ -114,3 +117,6 @@ if(ORTHONET_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Last, when every target is known: ORTHONET_UNITY_BUILD batches their sources.
+orthonet_unity_build(${PROJECT_SOURCE_DIR})

@@ -30,6 +30,8 @@ npm ci --prefix tests/node --no-audit --no-fund --loglevel=error
 if [ "${1:-}" = "--deps" ]; then exit 0; fi
 
 echo "==> build (build/)"
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
+# Unity batches: a first build in less time (cmake/orthonet_unity.cmake).
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DORTHONET_UNITY_BUILD="${ORTHONET_UNITY_BUILD:-ON}"
 cmake --build build
 echo "==> done: build/server/orthonetd, build/client/orthonet, build/tools/eval/orthonet-eval"

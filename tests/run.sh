@@ -73,7 +73,12 @@ in_parallel() {
     rm -f "$log"; echo "passed $0: $1 ${summary}"' "$what"
 }
 
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+# Every tree compiles its sources in unity batches (cmake/orthonet_unity.cmake; the cold and
+# warm figures are in docs/results/build.md). ORTHONET_UNITY_BUILD=OFF compiles file by file
+# (what an edit-compile loop wants).
+unity=-DORTHONET_UNITY_BUILD=${ORTHONET_UNITY_BUILD:-ON}
+export ORTHONET_UNITY_BUILD=${ORTHONET_UNITY_BUILD:-ON}  # tests/fuzz/run.sh's tree too
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$unity" >/dev/null
 build_tree build
 phase "build" "$(cache_hits build)"
 ctest --test-dir build --output-on-failure -j "$jobs"
@@ -92,7 +97,7 @@ if [ "$sanitize" -eq 1 ]; then
   # sanitizer's stack trace prints, without the types and variables that make -g slow to compile.
   # The benchmarks are not tests: build/ has them, the sanitizer trees skip them (CI time).
   sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1"
-    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" -DORTHONET_BUILD_BENCHMARKS=OFF)
+    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" -DORTHONET_BUILD_BENCHMARKS=OFF "$unity")
   cmake -S . -B build-asan -G Ninja "${sanitizer_flags[@]}" -DORTHONET_SANITIZE=ON >/dev/null
   build_tree build-asan
   phase "sanitizer build" "$(cache_hits build-asan)"

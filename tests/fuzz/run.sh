@@ -9,7 +9,8 @@ seconds=${1:-15}
 shared=${2:-../shared}
 command -v clang++ >/dev/null || { echo "fuzz: clang++ not installed (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DORTHONET_FUZZ=ON \
-  -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang >/dev/null
+  -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
+  -DORTHONET_UNITY_BUILD="${ORTHONET_UNITY_BUILD:-OFF}" >/dev/null
 rm -f build-fuzz/ccache-stats.log  # tests/run.sh reports this build's cache hits
 cmake --build build-fuzz -j "$(nproc)"
 corpus=$(mktemp -d)
