@@ -28,9 +28,4 @@ add_executable(orthonet-eval main.cpp offline_command.cpp open_ended_command.cpp
 target_link_libraries(orthonet-eval PRIVATE
   orthonet_evaluation orthonet_daemon_agent orthonet_core orthonet_warnings
   nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
-# Each subcommand names its own usage text and options (kUsage, Options) in a file of its own:
-# a unity batch (ORTHONET_UNITY_BUILD) keeps them apart.
-set_source_files_properties(offline_command.cpp open_ended_command.cpp sensor_command.cpp
-  scenes_command.cpp rgbd_command.cpp tracks_command.cpp scene_track_command.cpp
-  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 install(TARGETS orthonet-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)

@@ -24,7 +24,7 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsageHead = R"(usage: orthonet-eval offline --manifest FILE [options]
+constexpr const char* kOfflineUsageHead = R"(usage: orthonet-eval offline --manifest FILE [options]
 
 Offline protocol (paper V-A): every 'train' row of the manifest is stored as one view of its
 category; every 'test' row is classified by its nearest stored view (k = 1), by a majority vote
@@ -54,7 +54,7 @@ options:
   --quiet                no progress on stderr
 )";
 
-constexpr const char* kUsageTail = R"( offline only:
+constexpr const char* kOfflineUsageTail = R"( offline only:
   --frame-signs RULE     object frame's axis signs: pearson-per-axis (default), paper-product, solver
   --frame-up X,Y,Z       upright object frames with this up direction (ModelNet10: 0,0,1), as
                          orthonetd's frame_up (--up too); none (default): principal axes
@@ -100,7 +100,9 @@ constexpr const char* kUsageTail = R"( offline only:
   --seed N               the network's seed (default 1): the same seed gives the same result
 )";
 
-void PrintUsage(std::ostream& out) { out << kUsageHead << EncoderFlagsUsage() << kUsageTail; }
+void PrintOfflineUsage(std::ostream& out) {
+  out << kOfflineUsageHead << EncoderFlagsUsage() << kOfflineUsageTail;
+}
 
 // A comma-separated list, each item through a StatusOr parser; a bad item throws its message.
 template <typename T>
@@ -123,9 +125,9 @@ const ConfigResult* ChosenByLeaveOneOut(const OfflineResult& r) {
   return best;
 }
 
-int Usage(const std::string& e) {
+int OfflineUsage(const std::string& e) {
   std::cerr << "orthonet-eval offline: " << e << "\n\n";
-  PrintUsage(std::cerr);
+  PrintOfflineUsage(std::cerr);
   return 2;
 }
 
@@ -267,7 +269,7 @@ int OfflineCommand(int argc, char** argv) {
       } else if (a == "--seed")
         mlp.network.seed = FlagNumber<std::uint64_t>(a, value());
       else if (a == "--help" || a == "-h") {
-        PrintUsage(std::cout);
+        PrintOfflineUsage(std::cout);
         return 0;
       } else
         throw std::invalid_argument("unknown option " + a);
@@ -278,29 +280,30 @@ int OfflineCommand(int argc, char** argv) {
           CleanupKeys(), {}, flag, [&text] { return text; }, options.cleanup);
     }
   } catch (const std::exception& e) {
-    return Usage(e.what());
+    return OfflineUsage(e.what());
   }
-  if (manifest_path.empty()) return Usage("--manifest is required");
+  if (manifest_path.empty()) return OfflineUsage("--manifest is required");
   if (classifier_wanted) {
     mlp.network.threads = std::max(1u, options.threads);
-    if (Status s = mlp.network.Validate(); !s.ok()) return Usage(s.message());
+    if (Status s = mlp.network.Validate(); !s.ok()) return OfflineUsage(s.message());
     options.classifier = mlp;
   }
   if (mlp.query_frames && (!options.augment_signs || settings.kind != "cnn")) {
-    return Usage(
+    return OfflineUsage(
         "--mlp-query-frames all needs --encoder cnn and --augment-* (a query's other frames are "
         "its variants)");
   }
   if (options.augment_mirror && options.augment_swaps) {
-    return Usage("--augment-mirror and --augment-swaps do not combine (eight views each)");
+    return OfflineUsage("--augment-mirror and --augment-swaps do not combine (eight views each)");
   }
   if (options.up && (options.augment_mirror || options.augment_swaps)) {
     // Their variants 4-7 turn Z over, which an upright frame never is.
-    return Usage("--up takes --augment-signs (its quarter turns), not --augment-mirror or swaps");
+    return OfflineUsage(
+        "--up takes --augment-signs (its quarter turns), not --augment-mirror or swaps");
   }
   if (options.poolings.empty() || options.distances.empty() || options.ks.empty() ||
       options.normalizations.empty() || options.votes.empty()) {
-    return Usage("empty list");
+    return OfflineUsage("empty list");
   }
   // The encoder computes the view features once; pooling is applied by the evaluation.
   settings.cnn.pooling = options.poolings.front();
@@ -316,7 +319,7 @@ int OfflineCommand(int argc, char** argv) {
   }
   if (!dump_dir.empty()) {
     const auto* cnn = dynamic_cast<const CnnEncoder*>(&ShapeEncoder(**encoder));
-    if (!cnn) return Usage("--dump-views needs --encoder cnn");
+    if (!cnn) return OfflineUsage("--dump-views needs --encoder cnn");
     std::filesystem::create_directories(dump_dir);
     for (const ManifestEntry& e : SelectEntries(*manifest, "test", 1)) {
       StatusOr<PointCloud> cloud = LoadPcdFile(e.path);

@@ -19,7 +19,8 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsageHead = R"(usage: orthonet-eval open-ended --manifest FILE [options]
+constexpr const char* kOpenEndedUsageHead =
+    R"(usage: orthonet-eval open-ended --manifest FILE [options]
 
 The simulated teacher of the paper's open-ended evaluation (section V-C). Every row of the
 manifest (all splits) is in the instance pool. Runs `--experiments` experiments per method and
@@ -57,13 +58,13 @@ options:
   --quiet                  no progress on stderr
 )";
 
-void PrintUsage(std::ostream& out) {
-  out << kUsageHead << EncoderFlagsUsage() << "\n" << kProtocolDefinitions << "\n";
+void PrintOpenEndedUsage(std::ostream& out) {
+  out << kOpenEndedUsageHead << EncoderFlagsUsage() << "\n" << kProtocolDefinitions << "\n";
 }
 
-int Usage(const std::string& e) {
+int OpenEndedUsage(const std::string& e) {
   std::cerr << "orthonet-eval open-ended: " << e << "\n\n";
-  PrintUsage(std::cerr);
+  PrintOpenEndedUsage(std::cerr);
   return 2;
 }
 
@@ -193,7 +194,7 @@ int OpenEndedCommand(int argc, char** argv) {
         neighbours = 0;
         if (k != "auto") {
           neighbours = FlagNumber<std::size_t>(a, k);
-          if (neighbours == 0) return Usage("--neighbours must be positive (or auto)");
+          if (neighbours == 0) return OpenEndedUsage("--neighbours must be positive (or auto)");
         }
       } else if (a == "--vote") {
         const std::string v = value();
@@ -208,7 +209,7 @@ int OpenEndedCommand(int argc, char** argv) {
         frames_auto = f == "auto";
         if (!frames_auto) {
           const std::optional<StoredFrames> parsed = ParseStoredFrames(f);
-          if (!parsed) return Usage("--stored-frames must be object, all-signs or auto");
+          if (!parsed) return OpenEndedUsage("--stored-frames must be object, all-signs or auto");
           frames = *parsed;
         }
       } else if (a == "--unknown-distance") {
@@ -221,21 +222,21 @@ int OpenEndedCommand(int argc, char** argv) {
       } else if (a == "--quiet") {
         quiet = true;
       } else if (a == "--help" || a == "-h") {
-        PrintUsage(std::cout);
+        PrintOpenEndedUsage(std::cout);
         return 0;
       } else if (!ParseEncoderFlag(a, value, settings)) {
         throw std::invalid_argument("unknown option " + a);
       }
     }
   } catch (const std::exception& e) {
-    return Usage(e.what());
+    return OpenEndedUsage(e.what());
   }
-  if (manifest_path.empty()) return Usage("--manifest is required");
+  if (manifest_path.empty()) return OpenEndedUsage("--manifest is required");
   if (experiments == 0 || thresholds.empty() || encoders.empty()) {
-    return Usage("experiments, thresholds and encoders must not be empty");
+    return OpenEndedUsage("experiments, thresholds and encoders must not be empty");
   }
   if (protocol.initial_instances == 0 || protocol.window_factor == 0) {
-    return Usage("--initial-instances and --window-factor must be positive");
+    return OpenEndedUsage("--initial-instances and --window-factor must be positive");
   }
 
   StatusOr<std::vector<ManifestEntry>> manifest = ReadManifest(manifest_path);

@@ -28,7 +28,7 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsage = R"(usage: orthonet-eval rgbd --target HOST:PORT [options]
+constexpr const char* kRgbdUsage = R"(usage: orthonet-eval rgbd --target HOST:PORT [options]
 
 Recognition of real colour + depth crops through a live orthonetd (Teach, Recognize; the
 categories apple and ball are forgotten before each fold, so point it at a scratch daemon).
@@ -161,7 +161,7 @@ int RgbdCommand(int argc, char** argv) {
   std::vector<std::size_t> track_lengths;
   bool colour = true, json = false, teach_whole_track = false, tracks_only = false;
   auto usage = [](const std::string& e) {
-    std::cerr << "orthonet-eval rgbd: " << e << "\n\n" << kUsage;
+    std::cerr << "orthonet-eval rgbd: " << e << "\n\n" << kRgbdUsage;
     return 2;
   };
   const std::optional<int> done = ParseFlags(
@@ -195,7 +195,7 @@ int RgbdCommand(int argc, char** argv) {
         } else if (a == "--json") {
           json = true;
         } else if (a == "--help" || a == "-h") {
-          std::cout << kUsage;
+          std::cout << kRgbdUsage;
           return 0;
         } else {
           return usage("unknown option '" + a + "'");

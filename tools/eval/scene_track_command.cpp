@@ -26,7 +26,8 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsage = R"(usage: orthonet-eval scene-track --target HOST:PORT [options]
+constexpr const char* kSceneTrackUsage =
+    R"(usage: orthonet-eval scene-track --target HOST:PORT [options]
 
 A camera stream made from one labelled mOSD frame, sent to a live orthonetd as RecognizeScene
 with stream_id and world_from_camera; CLEAR-MOT counts of the objects' track_ids.
@@ -74,7 +75,7 @@ int SceneTrackCommand(int argc, char** argv) {
   double turn_deg = 2, step_cm = 1, pan_deg = 0, noise_mm = 2;
   bool pose = true, json = false;
   auto usage = [](const std::string& e) {
-    std::cerr << "orthonet-eval scene-track: " << e << "\n\n" << kUsage;
+    std::cerr << "orthonet-eval scene-track: " << e << "\n\n" << kSceneTrackUsage;
     return 2;
   };
   const std::optional<int> done = ParseFlags(
@@ -107,7 +108,7 @@ int SceneTrackCommand(int argc, char** argv) {
         } else if (a == "--json") {
           json = true;
         } else if (a == "--help" || a == "-h") {
-          std::cout << kUsage;
+          std::cout << kSceneTrackUsage;
           return 0;
         } else {
           return usage("unknown option '" + a + "'");

@@ -33,7 +33,7 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsageHead = R"(usage: orthonet-eval scenes [options]
+constexpr const char* kScenesUsageHead = R"(usage: orthonet-eval scenes [options]
 
 Segmentation and recognition of whole tabletop frames (mOSD: 45 labelled Kinect scenes).
 
@@ -96,12 +96,12 @@ Descriptor WithSize(const Descriptor& d, std::size_t frames, const PreparedObjec
   return out;
 }
 
-int Usage(const std::string& e) {
-  std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kUsageHead << EncoderFlagsUsage();
+int ScenesUsage(const std::string& e) {
+  std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kScenesUsageHead << EncoderFlagsUsage();
   return 2;
 }
 
-struct Options {
+struct ScenesOptions {
   std::string dataset = "../shared/datasets/mosd/learn";
   std::vector<int> scenes;
   bool recognition = true, json = false, unorganized = false, verbose = false;
@@ -146,7 +146,7 @@ double Ms(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int ScenesCommand(int argc, char** argv) {
-  Options o;
+  ScenesOptions o;
   std::string scenes = "all";
   try {
     const std::optional<int> done = ParseFlags(
@@ -171,24 +171,24 @@ int ScenesCommand(int argc, char** argv) {
             o.json = true;
           } else if (a == "--teach-per-category") {
             if (Status s = settings::ParseNumber(a, value(), o.teach_per_category); !s.ok()) {
-              return Usage(s.message());
+              return ScenesUsage(s.message());
             }
           } else if (a == "--size-weight") {
             o.size_weight = FlagNumber<float>(a, value());
           } else if (a == "--draws") {
             if (Status s = settings::ParseNumber(a, value(), o.draws); !s.ok() || o.draws == 0) {
-              return Usage("--draws needs a number >= 1");
+              return ScenesUsage("--draws needs a number >= 1");
             }
           } else if (a == "--help" || a == "-h") {
-            std::cout << kUsageHead << " The segmentation (orthonetd's scene_* keys):\n"
+            std::cout << kScenesUsageHead << " The segmentation (orthonetd's scene_* keys):\n"
                       << KeyFlagsUsage(SceneKeys(), SceneOptions{}) << EncoderFlagsUsage();
             return 0;
           } else if (!ParseEncoderFlag(a, value, o.encoder)) {
-            return Usage("unknown option '" + a + "'");
+            return ScenesUsage("unknown option '" + a + "'");
           }
           return std::nullopt;
         },
-        Usage);
+        ScenesUsage);
     if (done) return *done;
     for (int n = 0; n < 45; ++n) {
       if (scenes == "all" || (scenes == "even" && n % 2 == 0) || (scenes == "odd" && n % 2 == 1)) {
@@ -200,14 +200,14 @@ int ScenesCommand(int argc, char** argv) {
         o.scenes.push_back(FlagNumber<int>("--scenes", s));
     }
   } catch (const std::exception& e) {
-    return Usage(e.what());
+    return ScenesUsage(e.what());
   }
-  if (Status s = o.scene.Validate(); !s.ok()) return Usage(s.message());
+  if (Status s = o.scene.Validate(); !s.ok()) return ScenesUsage(s.message());
 
   std::unique_ptr<Encoder> encoder;
   if (o.recognition) {
     StatusOr<std::unique_ptr<Encoder>> e = MakeEncoder(o.encoder);
-    if (!e.ok()) return Usage(e.status().message());
+    if (!e.ok()) return ScenesUsage(e.status().message());
     encoder = std::move(e).value();
   }
   // As RecognizeScene cleans its objects: downsampled, not clustered again.
@@ -327,7 +327,7 @@ int ScenesCommand(int argc, char** argv) {
       }
       if (teach.empty() || ask.empty()) continue;
       StatusOr<std::vector<Descriptor>> d = EncodeForMemory(teach, frames, *encoder);
-      if (!d.ok()) return Usage(d.status().message());
+      if (!d.ok()) return ScenesUsage(d.status().message());
       for (std::size_t i = 0; i < teach.size(); ++i) {
         memory.Add(i + 1, teach_of[i]->category,
                    WithSize((*d)[i], FrameCount(frames), *teach[i], o.size_weight));
@@ -335,7 +335,7 @@ int ScenesCommand(int argc, char** argv) {
       OpenSetCalibration calibration;
       calibration.Refresh(memory);
       StatusOr<std::vector<Descriptor>> q = encoder->EncodeBatch(ask);
-      if (!q.ok()) return Usage(q.status().message());
+      if (!q.ok()) return ScenesUsage(q.status().message());
       for (std::size_t i = 0; i < ask.size(); ++i)
         (*q)[i] = WithSize((*q)[i], 1, *ask[i], o.size_weight);
       for (std::size_t i = 0; i < ask.size(); ++i) {

@@ -33,7 +33,7 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsageHead = R"(usage: orthonet-eval sensor --manifest FILE [options]
+constexpr const char* kSensorUsageHead = R"(usage: orthonet-eval sensor --manifest FILE [options]
 
 Recognition of sensor-like views through the daemon's pipeline (cleanup, stored frames, float16
 memory, vote rule, unknown decision). Per seed, N train and M test objects of every category are
@@ -88,13 +88,13 @@ constexpr FlagAlias kOpenSetAliases[] = {{"--open-set-quantile", "unknown_quanti
                                          {"--open-set-margin", "unknown_margin"},
                                          {"--open-set-neighbours", "unknown_neighbours"}};
 
-void PrintUsage(std::ostream& out) {
-  out << kUsageHead << KeyFlagsUsage(OpenSetKeys(), OpenSetOptions{}) << EncoderFlagsUsage();
+void PrintSensorUsage(std::ostream& out) {
+  out << kSensorUsageHead << KeyFlagsUsage(OpenSetKeys(), OpenSetOptions{}) << EncoderFlagsUsage();
 }
 
-int Usage(const std::string& e) {
+int SensorUsage(const std::string& e) {
   std::cerr << "orthonet-eval sensor: " << e << "\n\n";
-  PrintUsage(std::cerr);
+  PrintSensorUsage(std::cerr);
   return 2;
 }
 
@@ -121,7 +121,7 @@ StatusOr<Row> ParseRow(const std::string& name) {
                          "' (clean, noise, partial, partial-taught-partial, outliers)");
 }
 
-struct Options {
+struct SensorOptions {
   std::string manifest;
   EncoderSettings encoder = DefaultToolEncoderSettings();
   std::vector<Row> rows;
@@ -147,7 +147,7 @@ struct Draw {
 };
 
 // Per category (in manifest order), a seeded shuffle of its rows of each split.
-Draw DrawSplit(const std::vector<ManifestEntry>& all, const Options& o, std::uint64_t seed) {
+Draw DrawSplit(const std::vector<ManifestEntry>& all, const SensorOptions& o, std::uint64_t seed) {
   std::map<std::string, std::vector<const ManifestEntry*>> train, test;
   std::vector<std::string> categories;
   for (const ManifestEntry& e : all) {
@@ -218,7 +218,7 @@ struct RowResult {
 
 class Evaluation {
  public:
-  Evaluation(const Options& o, const Encoder& encoder) : o_(o), encoder_(encoder) {
+  Evaluation(const SensorOptions& o, const Encoder& encoder) : o_(o), encoder_(encoder) {
     cleanup_ = o.cleanup ? o.cleanup_options : CleanupOptions{};
     frames_ = encoder.default_stored_frames();
     rule_ = encoder.default_neighbour_rule();
@@ -377,7 +377,7 @@ class Evaluation {
     }
   }
 
-  const Options& o_;
+  const SensorOptions& o_;
   const Encoder& encoder_;
   CleanupOptions cleanup_;
   StoredFrames frames_;
@@ -389,7 +389,7 @@ class Evaluation {
 }  // namespace
 
 int SensorCommand(int argc, char** argv) {
-  Options o;
+  SensorOptions o;
   std::string rows = "clean,noise,partial,partial-taught-partial,outliers";
   try {
     for (int i = 2; i < argc; ++i) {
@@ -451,10 +451,10 @@ int SensorCommand(int argc, char** argv) {
       } else if (a == "--quiet") {
         o.progress = false;
       } else if (a == "--help" || a == "-h") {
-        PrintUsage(std::cout);
+        PrintSensorUsage(std::cout);
         return 0;
       } else if (!ParseEncoderFlag(a, value, o.encoder)) {
-        return Usage("unknown option '" + a + "'");
+        return SensorUsage("unknown option '" + a + "'");
       }
     }
     for (const std::string& name : SplitList(rows)) {
@@ -463,14 +463,14 @@ int SensorCommand(int argc, char** argv) {
       o.rows.push_back(*r);
     }
   } catch (const std::exception& e) {
-    return Usage(e.what());
+    return SensorUsage(e.what());
   }
-  if (o.manifest.empty()) return Usage("--manifest is required");
-  if (o.rows.empty()) return Usage("--rows names no row");
+  if (o.manifest.empty()) return SensorUsage("--manifest is required");
+  if (o.rows.empty()) return SensorUsage("--rows names no row");
   StatusOr<std::vector<ManifestEntry>> manifest = ReadManifest(o.manifest);
-  if (!manifest.ok()) return Usage(manifest.status().message());
+  if (!manifest.ok()) return SensorUsage(manifest.status().message());
   StatusOr<std::unique_ptr<Encoder>> encoder = MakeEncoder(o.encoder);
-  if (!encoder.ok()) return Usage(encoder.status().message());
+  if (!encoder.ok()) return SensorUsage(encoder.status().message());
 
   Evaluation evaluation(o, **encoder);
   std::vector<RowResult> results;

@@ -28,7 +28,7 @@
 namespace orthonet {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kTracksUsage =
     R"(usage: orthonet-eval tracks --target HOST:PORT --manifest FILE [options]
 
 Tracks of partial views through a live orthonetd (Teach, Recognize with track_id; the memory's
@@ -78,7 +78,7 @@ int TracksCommand(int argc, char** argv) {
   std::optional<Eigen::Vector3d> up;
   bool validation = false, json = false;
   auto usage = [](const std::string& e) {
-    std::cerr << "orthonet-eval tracks: " << e << "\n\n" << kUsage;
+    std::cerr << "orthonet-eval tracks: " << e << "\n\n" << kTracksUsage;
     return 2;
   };
   const std::optional<int> done = ParseFlags(
@@ -110,7 +110,7 @@ int TracksCommand(int argc, char** argv) {
         } else if (a == "--json") {
           json = true;
         } else if (a == "--help" || a == "-h") {
-          std::cout << kUsage;
+          std::cout << kTracksUsage;
           return 0;
         } else {
           return usage("unknown option '" + a + "'");
