@@ -1,12 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The tests' own code needs neither -O2 nor full debug information: its heavy work runs in the
-# libraries it links (built as the configuration says). -O1 and line tables (what a failure's
-# stack trace prints) halve the time to compile a gtest file; the sanitizer trees use them
-# already. Appended, so they override the configuration's -O2 -g for these files only.
+# The tests' own code needs no optimisation nor full debug information: its heavy work runs in
+# the libraries it links (built as the configuration says, -O1 in the sanitizer trees). -O0 and
+# line tables (what a failure's stack trace prints) compile a gtest file in about half the time
+# of -O1 (docs/results/build.md). Appended, so they override the configuration's flags for these
+# files only.
 if(CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo" OR CMAKE_BUILD_TYPE STREQUAL "Release")
-  add_compile_options(-O1 -g1)
+  add_compile_options(-O0 -g1)
 endif()
 
 set(ORTHONET_SHARED_DIR "${ORTHONET_SHARED_DIR_DEFAULT}" CACHE PATH

@@ -28,6 +28,9 @@ add_executable(orthonet_core_tests
   memory/track_fusion_test.cpp
   memory/vote_rule_test.cpp)
 target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+# Its reference clusters come from an all-pairs search in the test itself: 0.9 s at -O1,
+# 12 s at the tests' -O0 (more under valgrind), so this one file keeps -O1.
+set_source_files_properties(geometry/object_cleanup_test.cpp PROPERTIES COMPILE_OPTIONS -O1)
 target_link_libraries(orthonet_core_tests PRIVATE
   orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
 gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
