@@ -1,5 +1,9 @@
 # core's tests, grouped as core/src is. Tests of core's own headers (normals, float16) see its
 # private include path.
+# They keep -O1, not the other tests' -O0: they compile core's inline headers (normals, distance
+# kernels) and reference searches of their own, and under valgrind the suite took 171 s at -O0
+# against 86 s at -O1 (docs/results/build.md).
+add_compile_options(-O1)
 add_executable(orthonet_core_tests
   status_test.cpp
   options_validate_test.cpp
@@ -28,9 +32,6 @@ add_executable(orthonet_core_tests
   memory/track_fusion_test.cpp
   memory/vote_rule_test.cpp)
 target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-# Its reference clusters come from an all-pairs search in the test itself: 0.9 s at -O1,
-# 12 s at the tests' -O0 (more under valgrind), so this one file keeps -O1.
-set_source_files_properties(geometry/object_cleanup_test.cpp PROPERTIES COMPILE_OPTIONS -O1)
 target_link_libraries(orthonet_core_tests PRIVATE
   orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
 gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
