@@ -3,7 +3,9 @@
 # They keep -O1, not the other tests' -O0: they compile core's inline headers (normals, distance
 # kernels) and reference searches of their own, and under valgrind the suite took 171 s at -O0
 # against 86 s at -O1 (docs/results/build.md).
-add_compile_options(-O1)
+if(CMAKE_BUILD_TYPE STREQUAL "RelWithDebInfo" OR CMAKE_BUILD_TYPE STREQUAL "Release")
+  add_compile_options(-O1)
+endif()
 add_executable(orthonet_core_tests
   status_test.cpp
   options_validate_test.cpp
