@@ -21,17 +21,23 @@ target_link_libraries(orthonet_test_support PRIVATE orthonet_warnings)
 set_source_files_properties(support/build_paths.cpp PROPERTIES COMPILE_DEFINITIONS
   "ORTHONET_SHARED_DIR=\"${ORTHONET_SHARED_DIR}\";ORTHONETD_BUILT=\"$<TARGET_FILE:orthonetd>\"")
 
-# gtest suites that start the real orthonetd (testing::OrthonetdPath()) and talk to it.
-function(orthonet_daemon_test name source)
-  add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE ${ARGN} orthonet_test_support GTest::gtest_main GTest::gmock)
+# gtest suites that start the real orthonetd (testing::OrthonetdPath()) and talk to it:
+#   orthonet_daemon_test(NAME SOURCES a_test.cpp ... LINK libraries...)
+# Several suites share one executable so that a unity batch parses gRPC's, gtest's and the
+# client's headers once for all of them (docs/results/build.md); ctest still runs every test in
+# a process of its own, and `--gtest_filter=Fixture.*` runs one suite.
+function(orthonet_daemon_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;LINK")
+  add_executable(${name} ${arg_SOURCES})
+  target_link_libraries(${name} PRIVATE ${arg_LINK} orthonet_test_support GTest::gtest_main
+                                        GTest::gmock)
   add_dependencies(${name} orthonetd)
   # ORTHONET_DAEMON_TEST_LABEL (set in the calling folder): the tier, integration by default.
   if(NOT ORTHONET_DAEMON_TEST_LABEL)
     set(ORTHONET_DAEMON_TEST_LABEL integration)
   endif()
   set(properties LABELS ${ORTHONET_DAEMON_TEST_LABEL} TIMEOUT 300)
-  # ORTHONET_DAEMON_TEST_ENVIRONMENT (set around one call): an environment for that suite.
+  # ORTHONET_DAEMON_TEST_ENVIRONMENT (set around one call): an environment for that executable.
   if(ORTHONET_DAEMON_TEST_ENVIRONMENT)
     list(APPEND properties ENVIRONMENT "${ORTHONET_DAEMON_TEST_ENVIRONMENT}")
   endif()

@@ -127,22 +127,24 @@ if [ "$sanitize" -eq 1 ]; then
   phase "TSan build (orthonetd, core and storage suites)" "$(cache_hits build-tsan)"
   # Longest first (as each ran under TSan in CI), so that the last two finish together.
   tsan_daemon="ORTHONET_TEST_ORTHONETD=$PWD/build-tsan/server/orthonetd build/tests"
+  integration="$tsan_daemon/integration/orthonet_integration_tests --gtest_filter"
+  reliability="$tsan_daemon/reliability/orthonet_reliability_tests --gtest_filter"
   tsan_suites=("build-tsan/tests/core/orthonet_core_tests"
-    "$tsan_daemon/integration/orthonet_integration_tests"
-    "$tsan_daemon/integration/orthonet_sensor_input_tests"
-    "$tsan_daemon/integration/orthonet_scene_tests"
-    "$tsan_daemon/integration/orthonet_fleet_tests"
-    "$tsan_daemon/integration/orthonet_open_ended_tests"
-    "$tsan_daemon/reliability/orthonet_overload"
-    "$tsan_daemon/reliability/orthonet_crash_campaign"
+    "$integration='DaemonTest.*'"
+    "$integration='SensorInputTest.*'"
+    "$integration='SceneTest.*'"
+    "$integration='FleetTest.*'"
+    "$integration='OpenEndedDaemonTest.*'"
+    "$reliability='Overload.*'"
+    "$reliability='*/CrashCampaign.*'"
     "$tsan_daemon/integration/orthonet_classifier_head_tests"
-    "$tsan_daemon/integration/orthonet_operations_tests"
+    "$integration='OperationsTest.*'"
     "build-tsan/tests/storage/orthonet_storage_tests"
-    "$tsan_daemon/integration/orthonet_security_tests"
-    "$tsan_daemon/reliability/orthonet_stress"
-    "$tsan_daemon/integration/orthonet_limits_tests"
-    "$tsan_daemon/reliability/orthonet_disk_full"
-    "$tsan_daemon/reliability/orthonet_bad_input_catalogue")
+    "$integration='SecurityTest.*'"
+    "$reliability='Stress.*'"
+    "$integration='LimitsTest.*'"
+    "$reliability='DiskFull.*'"
+    "$reliability='BadInputCatalogue.*'")
   rm -f build-tsan/tsan-report.*
   # A suite fails on its exit status, and the phase also on any report left behind: a daemon
   # that a test kills (SIGKILL) may have stopped on a race the test never noticed.

@@ -1,36 +1,35 @@
-# Teach/recognize/restart, SIGKILL durability, bad input, memory management.
-orthonet_daemon_test(orthonet_integration_tests daemon_test.cpp orthonet_client orthonet_evaluation
-  opencv_imgcodecs)
-# Operations: many clients, two daemons on one file, Backup, systemd notifications.
-orthonet_daemon_test(orthonet_operations_tests operations_test.cpp orthonet_client orthonet_evaluation)
-# What a robot sends: depth images, ROS PointCloud2, real Kinect views, objects never taught, bad
-# sensor input.
-orthonet_daemon_test(orthonet_sensor_input_tests sensor_input_test.cpp orthonet_client orthonet_evaluation)
-# Whole frames: real mOSD scenes, depth images, teaching a scene's object by view_id, bad scenes.
-orthonet_daemon_test(orthonet_scene_tests scene_test.cpp orthonet_client orthonet_evaluation)
-# Tracks: views of one object answering together, Teach by track, a restart, a moving camera's
-# scene objects keeping their ids, bad poses.
-orthonet_daemon_test(orthonet_tracks_tests tracks_test.cpp orthonet_client orthonet_daemon_agent)
+# The daemon suites, one executable (run one with --gtest_filter=Fixture.*):
+# - DaemonTest: teach/recognize/restart, SIGKILL durability, bad input, memory management;
+# - OperationsTest: many clients, two daemons on one file, Backup, systemd notifications;
+# - SensorInputTest: what a robot sends: depth images, ROS PointCloud2, real Kinect views,
+#   objects never taught, bad sensor input;
+# - SceneTest: whole frames: real mOSD scenes, depth images, teaching a scene's object by
+#   view_id, bad scenes;
+# - TracksTest: views of one object answering together, Teach by track, a restart, a moving
+#   camera's scene objects keeping their ids, bad poses;
+# - FleetTest: a fleet on PostgreSQL: three daemons on one real server the suite starts,
+#   read-your-writes, retries across daemons, the server stopped and killed under load, daemons
+#   killed, copies;
+# - LimitsTest: limits, deadlines, the Unix socket, health Watch;
+# - SecurityTest: tokens with roles, TLS, mutual TLS (certificates made with the openssl tool);
+# - OpenEndedDaemonTest: the open-ended teacher in process and through a live daemon, same seed,
+#   same run.
+orthonet_daemon_test(orthonet_integration_tests
+  SOURCES daemon_test.cpp operations_test.cpp sensor_input_test.cpp scene_test.cpp tracks_test.cpp
+          fleet_test.cpp limits_test.cpp security_test.cpp open_ended_test.cpp
+  LINK orthonet_client orthonet_evaluation orthonet_daemon_agent opencv_imgcodecs)
 # The trained classifier head: training, deciding, edits, restarts, --reencode, bad requests.
 # Under ASan, LeakSanitizer's exit-time tracer crashes ("Tracer caught signal 11") on a bogus
 # dynamic-TLS range in a daemon that dlopen'ed the libtorch module and also links libpq's
 # dependencies (seen in ReencodeRetrainsTheHeadAsItWasTrained, 3 runs of 3): leak checking is off
-# for this suite's processes there; ASan's and UBSan's checks of memory errors stay on.
+# for this suite's processes there; ASan's and UBSan's checks of memory errors stay on. So it
+# keeps an executable of its own.
 if(ORTHONET_SANITIZE)
   set(ORTHONET_DAEMON_TEST_ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endif()
-orthonet_daemon_test(orthonet_classifier_head_tests classifier_head_test.cpp orthonet_client
-  orthonet_evaluation)
+orthonet_daemon_test(orthonet_classifier_head_tests SOURCES classifier_head_test.cpp
+  LINK orthonet_client orthonet_evaluation)
 unset(ORTHONET_DAEMON_TEST_ENVIRONMENT)
-# A fleet on PostgreSQL: three daemons on one real server this suite starts, read-your-writes,
-# retries across daemons, the server stopped and killed under load, daemons killed, copies.
-orthonet_daemon_test(orthonet_fleet_tests fleet_test.cpp orthonet_client orthonet_evaluation)
-# Limits, deadlines, the Unix socket, health Watch.
-orthonet_daemon_test(orthonet_limits_tests limits_test.cpp orthonet_client)
-# Tokens with roles, TLS, mutual TLS (certificates made with the openssl tool).
-orthonet_daemon_test(orthonet_security_tests security_test.cpp orthonet_client)
-# The open-ended teacher: in process and through a live daemon, same seed, same run.
-orthonet_daemon_test(orthonet_open_ended_tests open_ended_test.cpp orthonet_daemon_agent)
 
 # The client suites below run the weight-free GOOD (--encoder good): they test the clients, not the
 # descriptor. The README walkthrough runs the daemon's default, the CNN.

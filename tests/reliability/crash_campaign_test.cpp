@@ -9,7 +9,8 @@
 //   - replaying an acknowledged request_id stores nothing and gives the first answer;
 //   - every stored cloud is recognized as its category at distance 0 (answers = the log's replay).
 // Trials: ORTHONET_CRASH_TRIALS (default 5, CI-sized); the full campaign is
-//   ORTHONET_CRASH_TRIALS=50 build/tests/reliability/orthonet_crash_campaign
+//   ORTHONET_CRASH_TRIALS=50 build/tests/reliability/orthonet_reliability_tests
+//   --gtest_filter='*/CrashCampaign.*'
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
