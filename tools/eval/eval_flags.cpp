@@ -1,5 +1,6 @@
 #include "eval_flags.h"
 
+#include <iostream>
 #include <sstream>
 #include <stdexcept>
 
@@ -48,6 +49,11 @@ std::vector<std::string> SplitList(const std::string& s) {
     if (!item.empty()) out.push_back(item);
   }
   return out;
+}
+
+int UsageError(const std::string& mode, const std::string& error, const std::string& usage) {
+  std::cerr << "orthonet-eval " << mode << ": " << error << "\n\n" << usage;
+  return 2;
 }
 
 std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag,

@@ -23,10 +23,6 @@ EncoderSettings DefaultToolEncoderSettings();
 bool ParseEncoderFlag(const std::string& flag, const std::function<std::string()>& value,
                       EncoderSettings& settings);
 
-// The flags of one mode, argv[2] on: `flag(name, value)` handles one, `value()` taking the next
-// argument (std::invalid_argument when there is none). A handler that returns a code ends the
-// parsing with it (--help: 0, an unknown flag: 2). A std::invalid_argument from a handler (a
-// missing value, a bad FlagNumber) ends it with `usage(its message)`.
 // A flag's number, read as orthonetd reads its keys' (settings::ParseNumber: the whole text, a
 // number >= 0, so that "12abc" or "-1" is refused rather than read as 12 or a huge count); throws
 // std::invalid_argument naming the flag, as the commands report a bad flag.
@@ -39,10 +35,18 @@ T FlagNumber(const std::string& flag, const std::string& text) {
   return out;
 }
 
+// The flags of one mode, argv[2] on: `flag(name, value)` handles one, `value()` taking the next
+// argument (std::invalid_argument when there is none). A handler that returns a code ends the
+// parsing with it (--help: 0, an unknown flag: 2). A std::invalid_argument from a handler (a
+// missing value, a bad FlagNumber) ends it with `usage(its message)`.
 using FlagHandler = std::function<std::optional<int>(const std::string& name,
                                                      const std::function<std::string()>& value)>;
 std::optional<int> ParseFlags(int argc, char** argv, const FlagHandler& flag,
                               const std::function<int(const std::string&)>& usage);
+
+// A bad command line of `mode`: "orthonet-eval MODE: ERROR", a blank line and the mode's usage on
+// stderr; returns 2, the exit status for it.
+int UsageError(const std::string& mode, const std::string& error, const std::string& usage);
 
 // A tool's older name for a key, still accepted: --plane-voxel for scene_plane_voxel; a flag
 // without a value gives the key `fixed_value` (--no-split-stacked: scene_split_stacked false).

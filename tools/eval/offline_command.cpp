@@ -100,8 +100,8 @@ constexpr const char* kOfflineUsageTail = R"( offline only:
   --seed N               the network's seed (default 1): the same seed gives the same result
 )";
 
-void PrintOfflineUsage(std::ostream& out) {
-  out << kOfflineUsageHead << EncoderFlagsUsage() << kOfflineUsageTail;
+std::string OfflineUsageText() {
+  return kOfflineUsageHead + EncoderFlagsUsage() + kOfflineUsageTail;
 }
 
 // A comma-separated list, each item through a StatusOr parser; a bad item throws its message.
@@ -125,11 +125,7 @@ const ConfigResult* ChosenByLeaveOneOut(const OfflineResult& r) {
   return best;
 }
 
-int OfflineUsage(const std::string& e) {
-  std::cerr << "orthonet-eval offline: " << e << "\n\n";
-  PrintOfflineUsage(std::cerr);
-  return 2;
-}
+int OfflineUsage(const std::string& e) { return UsageError("offline", e, OfflineUsageText()); }
 
 }  // namespace
 
@@ -269,7 +265,7 @@ int OfflineCommand(int argc, char** argv) {
       } else if (a == "--seed")
         mlp.network.seed = FlagNumber<std::uint64_t>(a, value());
       else if (a == "--help" || a == "-h") {
-        PrintOfflineUsage(std::cout);
+        std::cout << OfflineUsageText();
         return 0;
       } else
         throw std::invalid_argument("unknown option " + a);

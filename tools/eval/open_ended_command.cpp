@@ -58,14 +58,12 @@ options:
   --quiet                  no progress on stderr
 )";
 
-void PrintOpenEndedUsage(std::ostream& out) {
-  out << kOpenEndedUsageHead << EncoderFlagsUsage() << "\n" << kProtocolDefinitions << "\n";
+std::string OpenEndedUsageText() {
+  return kOpenEndedUsageHead + EncoderFlagsUsage() + "\n" + kProtocolDefinitions + "\n";
 }
 
 int OpenEndedUsage(const std::string& e) {
-  std::cerr << "orthonet-eval open-ended: " << e << "\n\n";
-  PrintOpenEndedUsage(std::cerr);
-  return 2;
+  return UsageError("open-ended", e, OpenEndedUsageText());
 }
 
 std::string MethodName(const std::string& encoder) {
@@ -222,7 +220,7 @@ int OpenEndedCommand(int argc, char** argv) {
       } else if (a == "--quiet") {
         quiet = true;
       } else if (a == "--help" || a == "-h") {
-        PrintOpenEndedUsage(std::cout);
+        std::cout << OpenEndedUsageText();
         return 0;
       } else if (!ParseEncoderFlag(a, value, settings)) {
         throw std::invalid_argument("unknown option " + a);

@@ -160,10 +160,7 @@ int RgbdCommand(int argc, char** argv) {
   std::size_t per_category = 0, draws = 0, teach_track = 0;
   std::vector<std::size_t> track_lengths;
   bool colour = true, json = false, teach_whole_track = false, tracks_only = false;
-  auto usage = [](const std::string& e) {
-    std::cerr << "orthonet-eval rgbd: " << e << "\n\n" << kRgbdUsage;
-    return 2;
-  };
+  auto usage = [](const std::string& e) { return UsageError("rgbd", e, kRgbdUsage); };
   const std::optional<int> done = ParseFlags(
       argc, argv,
       [&](const std::string& a, const auto& value) -> std::optional<int> {

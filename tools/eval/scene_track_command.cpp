@@ -74,10 +74,7 @@ int SceneTrackCommand(int argc, char** argv) {
   std::size_t scene_number = 0, frames = 10, remove_at = 6, add_at = 3;
   double turn_deg = 2, step_cm = 1, pan_deg = 0, noise_mm = 2;
   bool pose = true, json = false;
-  auto usage = [](const std::string& e) {
-    std::cerr << "orthonet-eval scene-track: " << e << "\n\n" << kSceneTrackUsage;
-    return 2;
-  };
+  auto usage = [](const std::string& e) { return UsageError("scene-track", e, kSceneTrackUsage); };
   const std::optional<int> done = ParseFlags(
       argc, argv,
       [&](const std::string& a, const auto& value) -> std::optional<int> {

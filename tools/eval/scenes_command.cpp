@@ -97,8 +97,7 @@ Descriptor WithSize(const Descriptor& d, std::size_t frames, const PreparedObjec
 }
 
 int ScenesUsage(const std::string& e) {
-  std::cerr << "orthonet-eval scenes: " << e << "\n\n" << kScenesUsageHead << EncoderFlagsUsage();
-  return 2;
+  return UsageError("scenes", e, kScenesUsageHead + EncoderFlagsUsage());
 }
 
 struct ScenesOptions {

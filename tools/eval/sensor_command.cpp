@@ -88,15 +88,11 @@ constexpr FlagAlias kOpenSetAliases[] = {{"--open-set-quantile", "unknown_quanti
                                          {"--open-set-margin", "unknown_margin"},
                                          {"--open-set-neighbours", "unknown_neighbours"}};
 
-void PrintSensorUsage(std::ostream& out) {
-  out << kSensorUsageHead << KeyFlagsUsage(OpenSetKeys(), OpenSetOptions{}) << EncoderFlagsUsage();
+std::string SensorUsageText() {
+  return kSensorUsageHead + KeyFlagsUsage(OpenSetKeys(), OpenSetOptions{}) + EncoderFlagsUsage();
 }
 
-int SensorUsage(const std::string& e) {
-  std::cerr << "orthonet-eval sensor: " << e << "\n\n";
-  PrintSensorUsage(std::cerr);
-  return 2;
-}
+int SensorUsage(const std::string& e) { return UsageError("sensor", e, SensorUsageText()); }
 
 std::string Num(double v) {
   std::ostringstream os;
@@ -451,7 +447,7 @@ int SensorCommand(int argc, char** argv) {
       } else if (a == "--quiet") {
         o.progress = false;
       } else if (a == "--help" || a == "-h") {
-        PrintSensorUsage(std::cout);
+        std::cout << SensorUsageText();
         return 0;
       } else if (!ParseEncoderFlag(a, value, o.encoder)) {
         return SensorUsage("unknown option '" + a + "'");

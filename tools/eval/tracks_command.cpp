@@ -77,10 +77,7 @@ int TracksCommand(int argc, char** argv) {
   std::vector<std::uint64_t> seeds = {1};
   std::optional<Eigen::Vector3d> up;
   bool validation = false, json = false;
-  auto usage = [](const std::string& e) {
-    std::cerr << "orthonet-eval tracks: " << e << "\n\n" << kTracksUsage;
-    return 2;
-  };
+  auto usage = [](const std::string& e) { return UsageError("tracks", e, kTracksUsage); };
   const std::optional<int> done = ParseFlags(
       argc, argv,
       [&](const std::string& a, const auto& value) -> std::optional<int> {
