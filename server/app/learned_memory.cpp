@@ -59,6 +59,12 @@ StatusOr<std::uint64_t> LearnedMemory::ReadAll(InstanceMemory& into, bool skip_f
                                "'");
       return;
     }
+    if (Status s = CheckRepresentable(v.descriptor, into.search_options().precision); !s.ok()) {
+      bad = Status(s.code(), "view " + std::to_string(v.id) + ": " + s.message() +
+                                 "; start orthonetd with memory_precision float32, or --reencode "
+                                 "the memory with a lower colour_weight");
+      return;
+    }
     into.Add(v.id, v.category, v.descriptor);
   });
   if (!version.ok()) return version.status();
@@ -161,7 +167,9 @@ StatusOr<std::size_t> LearnedMemory::CatchUp() {
       switch (c.kind) {
         case ChangeKind::kViews:
           for (const LoadedView& v : added[i]) {
-            if (v.encoder != fingerprint_ || v.descriptor.size() != values) {
+            // A fleet peer with a float32 memory may store values this one cannot hold.
+            if (v.encoder != fingerprint_ || v.descriptor.size() != values ||
+                !CheckRepresentable(v.descriptor, memory_.search_options().precision).ok()) {
               ++skipped_;
             } else if (!memory_.HasView(v.id)) {
               memory_.Add(v.id, v.category, v.descriptor);

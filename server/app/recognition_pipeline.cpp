@@ -46,6 +46,13 @@ StreamLimits StreamLimitsOf(const ServerConfig& config) {
   return limits;
 }
 
+// What an operator can change when CheckRepresentable refuses a descriptor.
+std::string RepresentableHint(const ServerConfig& config) {
+  if (config.memory_precision != DescriptorPrecision::kFloat16) return "";
+  return "; lower colour_weight, or start orthonetd with memory_precision float32 (the database "
+         "keeps float32 either way)";
+}
+
 }  // namespace
 
 RecognitionPipeline::RecognitionPipeline(const ServerConfig& config, const Encoder& encoder,
@@ -101,8 +108,18 @@ std::shared_ptr<NewView> RecognitionPipeline::MakeView(const PreparedObject& obj
 StatusOr<std::vector<Descriptor>> RecognitionPipeline::Encode(
     const Caller& caller, BatchingEncoder::Arrival& arrival,
     std::span<const PreparedObject* const> objects) const {
-  if (queue_) return queue_->Submit(objects, caller.deadline, &arrival);
-  return encoder_.EncodeBatchBefore(objects, caller.deadline);
+  StatusOr<std::vector<Descriptor>> d = queue_
+                                            ? queue_->Submit(objects, caller.deadline, &arrival)
+                                            : encoder_.EncodeBatchBefore(objects, caller.deadline);
+  if (!d.ok()) return d;
+  // Before the memory or the database sees it: a value the memory cannot hold would make the
+  // view unfindable (and a query unanswerable), so the request fails and nothing is stored.
+  for (const Descriptor& one : *d) {
+    if (Status s = CheckRepresentable(one, config_.memory_precision); !s.ok()) {
+      return Status(s.code(), s.message() + RepresentableHint(config_));
+    }
+  }
+  return d;
 }
 
 StatusOr<std::vector<Descriptor>> RecognitionPipeline::EncodeToStore(

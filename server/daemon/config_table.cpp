@@ -176,8 +176,10 @@ const std::vector<Option>& Options() {
             [](ServerConfig& c) -> std::uint32_t& { return c.classifier_threads; }, 1u, 256u),
         K::Enum<DescriptorPrecision>(
             "memory_precision",
-            "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike) "
-            "or float32; the database keeps float32 either way",
+            "descriptors in RAM: float16 (half the RAM, faster scans; queries are rounded alike; "
+            "values up to 65504: a view or query beyond it, e.g. from a very large colour_weight, "
+            "is refused with FAILED_PRECONDITION) or float32; the database keeps float32 either "
+            "way",
             [](ServerConfig& c) -> DescriptorPrecision& { return c.memory_precision; },
             "float16 or float32",
             OrSay<DescriptorPrecision>("memory_precision", "float32 or float16",

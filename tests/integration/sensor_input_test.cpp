@@ -362,6 +362,55 @@ TEST_F(SensorInputTest, ColourTellsApartTheSameShapeWhenTheCueIsOn) {
   EXPECT_THAT(info.response.encoder_fingerprint(), HasSubstr("+colour:hsv"));
 }
 
+// A colour weight whose cue values a float16 memory cannot hold (beyond 65504: they would be
+// stored as infinity, every distance to them NaN, and a Recognize crashed the daemon): a coloured
+// view is refused with a status that says what to change, nothing of it is stored, views without
+// colour still work, and a float32 memory holds them. Restarted over that memory in float16, the
+// daemon refuses to start and says why.
+TEST_F(SensorInputTest, ColourCueValuesAFloat16MemoryCannotHoldAreRefusedAndNothingIsStored) {
+  const std::vector<std::string> heavy = {"--colour-weight", "1000000", "--colour-cue",
+                                          "histogram"};
+  Start(heavy);
+  const PointCloud bowl = KinectView("bowl.pcd");
+  ASSERT_FALSE(bowl.empty());
+  const v1::PointCloud plain = Xyz(CloudToXyz(bowl));
+  v1::PointCloud red = plain;
+  std::string bytes;
+  for (std::size_t i = 0; i < bowl.size(); ++i) bytes.append({char(200), 30, 30});
+  red.set_rgb(bytes);
+
+  const auto refused = client_->Teach("bowl", {plain, red});
+  EXPECT_EQ(refused.status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(refused.status.error_message(), HasSubstr("float16"));
+  EXPECT_THAT(refused.status.error_message(), HasSubstr("memory_precision float32"));
+  const auto asked = client_->Recognize(red);
+  EXPECT_EQ(asked.status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 0u) << "a refused Teach stored part of itself";
+
+  ASSERT_TRUE(client_->Teach("bowl", {plain}).ok());
+  const auto shape_only = client_->Recognize(plain);
+  ASSERT_TRUE(shape_only.ok()) << shape_only.status.error_message();
+  EXPECT_EQ(shape_only.response.category(), "bowl");
+
+  // float32 holds the values; the same memory read back in float16 cannot.
+  ASSERT_EQ(daemon_->Stop(), 0);
+  std::vector<std::string> wide = heavy;
+  wide.insert(wide.end(), {"--memory-precision", "float32"});
+  Start(wide);
+  ASSERT_TRUE(client_->Teach("red bowl", {red}).ok());
+  const auto red_answer = client_->Recognize(red);
+  ASSERT_TRUE(red_answer.ok()) << red_answer.status.error_message();
+  ASSERT_EQ(red_answer.response.candidates_size(), 2);  // the plain bowl ties it, on shape alone
+  EXPECT_EQ(red_answer.response.candidates(1).category(), "red bowl");
+  EXPECT_EQ(red_answer.response.candidates(1).distance(), 0.0f);
+  ASSERT_EQ(daemon_->Stop(), 0);
+  daemon_->Start(heavy);
+  EXPECT_NE(daemon_->WaitExit(), 0);
+  EXPECT_THAT(daemon_->Log(), HasSubstr("memory_precision float32"));
+}
+
 // A cloud's own up (PointCloud.up, a robot's TF) on a daemon with frame_up: a ModelNet10 chair
 // turned on its side and sent with the up it now has is framed as the upright chair is (same
 // answer, same distance, its pose turned with it); taught that way it is stored turned back, so

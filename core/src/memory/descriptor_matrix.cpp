@@ -1,7 +1,9 @@
 #include "orthonet/core/memory/descriptor_matrix.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -22,6 +24,22 @@ std::optional<DescriptorPrecision> ParsePrecision(std::string_view name) {
   if (name == "float32" || name == "f32") return DescriptorPrecision::kFloat32;
   if (name == "float16" || name == "f16") return DescriptorPrecision::kFloat16;
   return std::nullopt;
+}
+
+Status CheckRepresentable(std::span<const float> descriptor, DescriptorPrecision precision) {
+  for (std::size_t i = 0; i < descriptor.size(); ++i) {
+    const float v = descriptor[i];
+    const bool finite = std::isfinite(v);
+    if (finite && (precision != DescriptorPrecision::kFloat16 || std::fabs(v) <= kFloat16Largest)) {
+      continue;
+    }
+    std::ostringstream what;
+    what << "descriptor value " << i << " is " << v;
+    if (!finite) return Internal(what.str() + ", not a finite number");
+    what << ", beyond the largest a float16 memory holds (" << kFloat16Largest << ")";
+    return FailedPrecondition(what.str());
+  }
+  return Status::Ok();
 }
 
 DescriptorMatrix::DescriptorMatrix(std::size_t dimension, DescriptorPrecision precision,

@@ -327,7 +327,9 @@ std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std
   if (query.size() != dim_) return {};
   std::vector<std::pair<float, std::size_t>> d;
   d.reserve(num_views());
-  VisitViewDistances(query, [&](std::size_t row, float dist) { d.emplace_back(dist, row); });
+  VisitViewDistances(query, [&](std::size_t row, float dist) {
+    if (dist < std::numeric_limits<float>::infinity()) d.emplace_back(dist, row);  // not NaN
+  });
   k = std::min(k, d.size());
   std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   std::vector<Neighbour> out;
@@ -355,6 +357,7 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   if (majority) nearest.reserve(num_views());
   LocalMeanScores means(local_mean ? category_names_.size() : 0, neighbours);
   VisitViewDistances(query, [&](std::size_t row, float d) {
+    if (!(d < kInf)) return;  // NaN or infinite: no distance to rank by
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;
@@ -374,6 +377,8 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   for (std::uint32_t c = 0; c < best.size(); ++c) {
     if (best[c] < kInf) ranked.push_back(c);
   }
+  // No view at a finite distance (a query or views that are not numbers): nothing to answer.
+  if (ranked.empty()) return out;
   // Ties broken by name so that answers do not depend on insertion order.
   std::sort(ranked.begin(), ranked.end(), [&](std::uint32_t a, std::uint32_t b) {
     return score[a] != score[b] ? score[a] < score[b] : category_names_[a] < category_names_[b];
@@ -437,6 +442,7 @@ std::vector<CategoryScore> InstanceMemory::ScoreCategories(std::span<const float
   const bool same = rank_neighbours == novelty_neighbours;
   LocalMeanScores novelty(same ? 0 : n, novelty_neighbours);
   VisitViewDistances(query, [&](std::size_t row, float d) {
+    if (!(d < kInf)) return;  // NaN or infinite, as in Classify
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;

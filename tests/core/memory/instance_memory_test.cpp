@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
+#include "orthonet/core/memory/descriptor_matrix.h"
 #include "orthonet/core/memory/distance.h"
 #include "orthonet/core/memory/instance_memory.h"
 
@@ -40,6 +42,40 @@ TEST(InstanceMemory, NearestViewDecidesAndCandidatesAreRanked) {
   EXPECT_NEAR(c.confidence, 1.0f - c.candidates[0].distance / c.candidates[1].distance, 1e-6);
   EXPECT_EQ(m.num_views(), 4u);
   EXPECT_EQ(m.num_categories(), 3u);
+}
+
+// A float16 memory stores a value beyond 65504 as infinity, and every chi-squared distance to it
+// is NaN: such views are not found, and a query that finds none is unknown (it crashed the
+// daemon before). CheckRepresentable is what keeps such values out in the first place.
+TEST(InstanceMemory, ViewsAtNoFiniteDistanceAreNeverAnswered) {
+  const SearchOptions f16{.precision = DescriptorPrecision::kFloat16};
+  for (const VoteRule rule : {VoteRule::kMajority, VoteRule::kLocalMean}) {
+    InstanceMemory m(3, DistanceKind::kChiSquared, f16);
+    m.Add(1, "mug", H(1e6f, 0, 0));
+    m.Add(2, "mug", H(2e6f, 0, 0));
+    const Classification none = m.Classify(H(1e6f, 0, 0), 3, 0, 3, rule);
+    EXPECT_FALSE(none.known);
+    EXPECT_TRUE(none.candidates.empty());
+    EXPECT_TRUE(m.Nearest(H(1e6f, 0, 0), 2).empty());
+    EXPECT_TRUE(m.ScoreCategories(H(1e6f, 0, 0), 3, 3).empty());
+    m.Add(3, "box", H(0, 1, 0));
+    const Classification box = m.Classify(H(0.1f, 0.9f, 0), 3, 0, 3, rule);
+    EXPECT_TRUE(box.known);
+    EXPECT_EQ(box.category, "box");
+    ASSERT_EQ(box.candidates.size(), 1u);  // the mugs are at no distance at all
+  }
+}
+
+TEST(CheckRepresentable, Float16RefusesWhatItWouldStoreAsInfinity) {
+  EXPECT_TRUE(CheckRepresentable(H(65504, -65504, 0), DescriptorPrecision::kFloat16).ok());
+  const Status big = CheckRepresentable(H(1, 70000, 0), DescriptorPrecision::kFloat16);
+  EXPECT_EQ(big.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(big.message().find("descriptor value 1 is 70000"), std::string::npos) << big.message();
+  EXPECT_TRUE(CheckRepresentable(H(1, 70000, 0), DescriptorPrecision::kFloat32).ok());
+  for (const float bad : {std::nanf(""), std::numeric_limits<float>::infinity()}) {
+    EXPECT_EQ(CheckRepresentable(H(0, 0, bad), DescriptorPrecision::kFloat32).code(),
+              StatusCode::kInternal);
+  }
 }
 
 TEST(InstanceMemory, FarQueriesAreUnknown) {

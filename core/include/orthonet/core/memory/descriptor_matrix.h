@@ -4,6 +4,8 @@
 // precision of ~3 significant digits (accuracy impact in docs/results/performance.md).
 #pragma once
 
+#include "orthonet/core/status.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -19,6 +21,14 @@ enum class DescriptorPrecision { kFloat32, kFloat16 };
 
 const char* PrecisionName(DescriptorPrecision precision);
 std::optional<DescriptorPrecision> ParsePrecision(std::string_view name);
+
+// The largest magnitude a float16 memory holds (binary16's largest finite value).
+constexpr float kFloat16Largest = 65504.0f;
+// Whether a memory of `precision` can hold the descriptor: INTERNAL for a value that is not a
+// number or infinite (an encoder's fault), FAILED_PRECONDITION for one beyond kFloat16Largest in
+// float16, naming the value and its index. float16 would store such a value as infinity, and
+// every chi-squared distance to it would be NaN: the view could never be found.
+Status CheckRepresentable(std::span<const float> descriptor, DescriptorPrecision precision);
 
 class DescriptorMatrix {
  public:
