@@ -1,5 +1,9 @@
 // orthonetd's configuration keys: one typed entry each (config_option.h), in --help's order.
 #include "daemon/config_option.h"
+
+#include <cstdint>
+#include <limits>
+
 #include "orthonet/core/encoders/encoder_defaults.h"
 #include "orthonet/core/encoders/encoder_keys.h"
 #include "orthonet/core/encoders/view_renderer.h"
@@ -219,8 +223,11 @@ const std::vector<Option>& Options() {
             "max_views_per_request", "most views in one Teach",
             [](ServerConfig& c) -> std::uint32_t& { return c.max_views_per_request; }, 1u),
         K::Number<std::uint32_t>(
-            "max_message_bytes", "largest request accepted, bytes",
-            [](ServerConfig& c) -> std::uint32_t& { return c.max_message_bytes; }),
+            "max_message_bytes",
+            "largest request accepted, bytes (below 1 KiB no request would fit; gRPC's own limit "
+            "is 2 GiB - 1)",
+            [](ServerConfig& c) -> std::uint32_t& { return c.max_message_bytes; }, 1024u,
+            static_cast<std::uint32_t>(std::numeric_limits<std::int32_t>::max())),
         K::Number<std::uint32_t>(
             "max_rpc_threads",
             "most RPCs handled at once; beyond it new calls get RESOURCE_EXHAUSTED (0 = no limit)",

@@ -103,6 +103,13 @@ TEST(Config, RefusesBadValues) {
   EXPECT_THAT(Parse({"--read-only", "yes"}).status().message(), HasSubstr("true or false"));
   EXPECT_TRUE(Parse({"--read-only", "true"})->config.read_only);
   EXPECT_FALSE(Parse({})->config.read_only);
+  // 0 refused every request (gRPC's limit 0); above 2^31 - 1 it wrapped to gRPC's "no limit".
+  EXPECT_THAT(Parse({"--max-message-bytes", "0"}).status().message(),
+              HasSubstr("max_message_bytes must be between 1024 and 2147483647"));
+  EXPECT_FALSE(Parse({"--max-message-bytes", "3000000000"}).ok());
+  EXPECT_EQ(Parse({"--max-message-bytes", "2147483647"})->config.max_message_bytes, 2147483647u);
+  EXPECT_THAT(Parse({"--max-message-bytes", "4294967296"}).status().message(),
+              HasSubstr("'max_message_bytes' is too large, got '4294967296'"));
   EXPECT_THAT(Parse({"--bogus", "1"}).status().message(), HasSubstr("unknown option"));
   EXPECT_THAT(Parse({"--listen"}).status().message(), HasSubstr("needs a value"));
 }

@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "orthonet/core/status.h"
@@ -30,6 +31,11 @@ Status ParseNumber(const std::string& key, const std::string& text, T& out) {
   T value{};
   // A leading '-' would wrap around for unsigned types instead of failing.
   if (text.empty() || text[0] == '-' || !(is >> value) || !is.eof() || value < T{}) {
+    // A stream that failed on digits alone overflowed the type.
+    if (std::is_integral_v<T> && !text.empty() &&
+        text.find_first_not_of("0123456789") == std::string::npos) {
+      return InvalidArgument("'" + key + "' is too large, got '" + text + "'");
+    }
     return InvalidArgument("'" + key + "' needs a non-negative number, got '" + text + "'");
   }
   out = value;
