@@ -13,7 +13,7 @@ namespace orthonet::config {
 // The kinds of key (orthonet/core/settings/setting_keys.h), over ServerConfig.
 using K = settings::KeysOf<ServerConfig>;
 using Option = K::Key;
-using settings::NumberAtLeast;
+using settings::NumberBetween;
 using settings::OrSay;
 using settings::ParseNumber;
 using settings::Str;

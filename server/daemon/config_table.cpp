@@ -93,7 +93,8 @@ const std::vector<Option>& Options() {
                 Str(kCnnDefaults.rule.neighbours) + ", good " + Str(kGoodDefaults.rule.neighbours) +
                 ", vfh " + Str(kVfhDefaults.rule.neighbours) + ")",
             [](ServerConfig& c) -> std::optional<std::uint32_t>& { return c.neighbours; },
-            "a number >= 1", NumberAtLeast<std::uint32_t>("neighbours", 1),
+            "a number from 1 to " + Str(NeighbourRule::kMaxNeighbours),
+            NumberBetween<std::uint32_t>("neighbours", 1, NeighbourRule::kMaxNeighbours),
             [](std::uint32_t k) { return Str(k); }),
         K::Auto<VoteRule>(
             "vote_rule",

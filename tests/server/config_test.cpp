@@ -110,6 +110,17 @@ TEST(Config, RefusesBadValues) {
   EXPECT_EQ(Parse({"--max-message-bytes", "2147483647"})->config.max_message_bytes, 2147483647u);
   EXPECT_THAT(Parse({"--max-message-bytes", "4294967296"}).status().message(),
               HasSubstr("'max_message_bytes' is too large, got '4294967296'"));
+  // Bounds on what a query allocates or renders (accepted before, each cost memory per call).
+  EXPECT_THAT(Parse({"--neighbours", "1025"}).status().message(),
+              HasSubstr("neighbours must be between 1 and 1024"));
+  EXPECT_EQ(Parse({"--neighbours", "1024"})->config.neighbours, 1024u);
+  EXPECT_THAT(Parse({"--scene-max-height", "1e9"}).status().message(),
+              HasSubstr("scene_max_height must be at most 1000"));
+  EXPECT_THAT(Parse({"--colour-weight", "1e20"}).status().message(),
+              HasSubstr("colour_weight must be at most 1e+06"));
+  // GetViewImages renders at cnn_input whatever the encoder.
+  EXPECT_THAT(Parse({"--encoder", "good", "--cnn-input", "0"}).status().message(),
+              HasSubstr("cnn_input (the CNN's input size) must be between 16 and 1024"));
   EXPECT_THAT(Parse({"--bogus", "1"}).status().message(), HasSubstr("unknown option"));
   EXPECT_THAT(Parse({"--listen"}).status().message(), HasSubstr("needs a value"));
 }

@@ -39,9 +39,12 @@ StatusOr<std::unique_ptr<Encoder>> MakeEncoder(const EncoderSettings& settings) 
 }
 
 Status EncoderSettings::Validate() const {
-  if (!(std::isfinite(colour_weight) && colour_weight >= 0)) {
-    return InvalidArgument("colour_weight must be a number >= 0 (0: shape only)");
+  if (!(std::isfinite(colour_weight) && colour_weight >= 0 && colour_weight <= kMaxColourWeight)) {
+    return InvalidArgument("colour_weight must be a number from 0 to " +
+                           std::to_string(static_cast<int>(kMaxColourWeight)) + " (0: shape only)");
   }
+  // Every encoder's daemon renders views for GetViewImages with these options.
+  if (Status s = cnn.render.Validate(); !s.ok()) return s;
   if (kind == "good") return good.Validate();
   if (kind == "vfh") return vfh.Validate();
   if (kind == "cnn") return cnn.Validate();

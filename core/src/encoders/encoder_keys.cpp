@@ -64,7 +64,7 @@ const std::vector<EncoderKey>& EncoderKeys() {
           "compared on shape + weight x colour distance, a view without colour on shape alone; "
           "0: shape only (the default: it helps with objects seen again and hurts with new ones, "
           "docs/results/colour.md)",
-          [](EncoderSettings& s) -> float& { return s.colour_weight; }),
+          [](EncoderSettings& s) -> float& { return s.colour_weight; }, 0.0f, kMaxColourWeight),
       E::Enum<ColourCue>(
           "colour_cue",
           "what describes a view's colour (with colour_weight > 0): histogram (its points' HSV "

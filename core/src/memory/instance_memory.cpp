@@ -213,7 +213,9 @@ std::vector<float> InstanceMemory::NearestViewDistances(std::span<const float> q
   for (std::size_t first : firsts) {
     if (first == skip) continue;
     matrix_.Distances(distance_, query, first, first + frames_, d.data());  // a view's frames
-    views.push_back(*std::min_element(d.begin(), d.end()));
+    float nearest = std::numeric_limits<float>::infinity();
+    for (float x : d) nearest = x < nearest ? x : nearest;  // NaN never wins, as in Classify
+    if (nearest < std::numeric_limits<float>::infinity()) views.push_back(nearest);
   }
   k = std::min(std::max<std::size_t>(k, 1), views.size());
   std::partial_sort(views.begin(), views.begin() + static_cast<std::ptrdiff_t>(k), views.end());

@@ -30,9 +30,9 @@ const std::vector<SceneKey>& SceneKeys() {
           "object points lie at least this high above the support plane (below: the table and "
           "its noise)",
           [](SceneOptions& p) -> float& { return p.min_height; }),
-      S::Number<float>("scene_max_height",
-                       "object points lie at most this high above the support plane",
-                       [](SceneOptions& p) -> float& { return p.max_height; }),
+      S::Number<float>(
+          "scene_max_height", "object points lie at most this high above the support plane",
+          [](SceneOptions& p) -> float& { return p.max_height; }, 0.0f, kMaxSceneHeight),
       S::Number<float>(
           "scene_cluster_tolerance",
           "points of one object are at most this far from a neighbour (organized clouds: "

@@ -276,9 +276,10 @@ Status SceneOptions::Validate() const {
     return InvalidArgument("scene_cluster_tolerance must be above 0");
   }
   if (!(std::isfinite(o.min_height) && o.min_height >= 0 && std::isfinite(o.max_height) &&
-        o.max_height > o.min_height)) {
-    return InvalidArgument("scene heights need 0 <= scene_min_height < scene_max_height (got " +
-                           Str(o.min_height) + ", " + Str(o.max_height) + ")");
+        o.max_height > o.min_height && o.max_height <= kMaxSceneHeight)) {
+    return InvalidArgument(
+        "scene heights need 0 <= scene_min_height < scene_max_height <= " + Str(kMaxSceneHeight) +
+        " (got " + Str(o.min_height) + ", " + Str(o.max_height) + ")");
   }
   if (o.min_object_points > o.max_object_points) {
     return InvalidArgument("scene_min_object_points is above scene_max_object_points");

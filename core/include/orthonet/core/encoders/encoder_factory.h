@@ -14,6 +14,10 @@
 
 namespace orthonet {
 
+// The largest colour_weight: far above any measured use (40), and low enough that a weighted
+// cue's chi-squared terms stay finite in float32 (beyond ~1e19 they overflowed to infinity).
+constexpr float kMaxColourWeight = 1e6f;
+
 struct EncoderSettings {
   std::string kind = "good";  // "good", "cnn" or "vfh"
   GoodOptions good;

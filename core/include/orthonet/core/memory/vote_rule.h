@@ -27,6 +27,9 @@ enum class VoteRule {
 // How many nearest stored views decide a category, and how (InstanceMemory::Classify's
 // neighbours and rule). The default is the paper's: the nearest view alone.
 struct NeighbourRule {
+  // Most neighbours a rule may count: a scan keeps k distances per category (LocalMeanScores),
+  // so an unbounded k cost gigabytes per query at a thousand categories.
+  static constexpr std::uint32_t kMaxNeighbours = 1024;
   std::size_t neighbours = 1;
   VoteRule vote = VoteRule::kMajority;
 };

@@ -20,6 +20,10 @@
 
 namespace orthonet {
 
+// The highest scene_max_height, in the cloud's units: above any table's objects even in
+// millimetres, and it bounds the height histogram that splits stacked objects (5 mm bins).
+constexpr float kMaxSceneHeight = 1000.0f;
+
 struct SceneOptions {
   // Scenes with more points (NaNs included) are refused: a 1280 x 960 frame has 1.2 million.
   std::size_t max_points = 2'500'000;

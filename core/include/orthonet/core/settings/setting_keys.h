@@ -78,13 +78,15 @@ EnumParse<E> OrSay(const char* key, const std::string& values, F parse) {
   };
 }
 
+// The parse of an "auto"-able number in [min, max].
 template <typename T>
-EnumParse<T> NumberAtLeast(const char* key, T min) {
+EnumParse<T> NumberBetween(const char* key, T min, T max) {
   return [=](const std::string& text) -> StatusOr<T> {
     T value{};
     ORTHONET_RETURN_IF_ERROR(ParseNumber(key, text, value));
-    if (value < min) {
-      return InvalidArgument(std::string(key) + " must be at least " + Str(min) + " (or auto)");
+    if (value < min || value > max) {
+      return InvalidArgument(std::string(key) + " must be between " + Str(min) + " and " +
+                             Str(max) + " (or auto)");
     }
     return value;
   };
