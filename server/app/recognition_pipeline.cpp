@@ -93,9 +93,9 @@ std::shared_ptr<NewView> RecognitionPipeline::MakeView(const PreparedObject& obj
   if (received.up && config_.frame.up) {
     // Turned so that its up is frame_up: a re-encode, or a Teach of this recent view, frames it
     // as it was framed here (the upright frame turns with the cloud).
-    const Eigen::Matrix3f turn =
-        Eigen::Quaternionf::FromTwoVectors(*received.up, config_.frame.up->cast<float>())
-            .toRotationMatrix();
+    const Eigen::Matrix3f turn = Eigen::Quaternionf::FromTwoVectors(
+                                     *received.up, config_.frame.up->normalized().cast<float>())
+                                     .toRotationMatrix();
     Eigen::Map<Eigen::Matrix3Xf> points(view->xyz.data(), 3,
                                         static_cast<Eigen::Index>(view->xyz.size() / 3));
     points = turn * points;

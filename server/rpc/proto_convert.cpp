@@ -4,12 +4,20 @@
 
 #include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/geometry/validation.h"
 #include "orthonet/core/sensors/depth_image.h"
 #include "orthonet/core/sensors/point_cloud2.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {
 namespace {
+
+// A point a request gives beside its clouds (a box corner, a camera position): finite and within
+// the clouds' own coordinate range, so that it is a float like them (a double beyond float's
+// range does not convert to one).
+bool WithinCloudRange(const Eigen::Vector3d& v) {
+  return v.allFinite() && v.cwiseAbs().maxCoeff() <= ValidationLimits{}.max_abs_coordinate;
+}
 
 // PointCloud.up as a unit vector; INVALID_ARGUMENT for a zero-length or non-finite one.
 StatusOr<Eigen::Vector3f> UpFromProto(const v1::Vector3& v) {
@@ -165,17 +173,15 @@ StatusOr<SceneOptions> SceneOptionsFromProto(const v1::SceneOptions& msg,
     return InvalidArgument("options: give both roi_min and roi_max, or neither");
   }
   if (msg.has_roi_min()) {
-    const Eigen::Vector3f lo(static_cast<float>(msg.roi_min().x()),
-                             static_cast<float>(msg.roi_min().y()),
-                             static_cast<float>(msg.roi_min().z()));
-    const Eigen::Vector3f hi(static_cast<float>(msg.roi_max().x()),
-                             static_cast<float>(msg.roi_max().y()),
-                             static_cast<float>(msg.roi_max().z()));
-    if (!lo.allFinite() || !hi.allFinite() || !(lo.array() <= hi.array()).all()) {
-      return InvalidArgument("options: the region of interest needs finite roi_min <= roi_max");
+    const Eigen::Vector3d lo(msg.roi_min().x(), msg.roi_min().y(), msg.roi_min().z());
+    const Eigen::Vector3d hi(msg.roi_max().x(), msg.roi_max().y(), msg.roi_max().z());
+    if (!WithinCloudRange(lo) || !WithinCloudRange(hi) || !(lo.array() <= hi.array()).all()) {
+      return InvalidArgument(
+          "options: the region of interest needs finite roi_min <= roi_max, each coordinate "
+          "within +-1e9 as a cloud's");
     }
-    o.roi_min = lo;
-    o.roi_max = hi;
+    o.roi_min = lo.cast<float>();
+    o.roi_max = hi.cast<float>();
   }
   if (msg.has_plane()) {
     const Eigen::Vector4f p(msg.plane().a(), msg.plane().b(), msg.plane().c(), msg.plane().d());
@@ -327,6 +333,10 @@ StatusOr<std::optional<SceneTracking>> SceneTrackingFromProto(
   Eigen::Quaterniond rotation(q.w(), q.x(), q.y(), q.z());
   if (!translation.allFinite() || !rotation.coeffs().allFinite()) {
     return InvalidArgument("world_from_camera has a NaN or infinite value");
+  }
+  if (!WithinCloudRange(translation)) {
+    return InvalidArgument(
+        "world_from_camera.translation must be within +-1e9 in each coordinate, as a cloud's");
   }
   const double norm = rotation.norm();
   if (std::abs(norm - 1.0) > 0.01) {

@@ -201,6 +201,26 @@ TEST(BadInputCatalogue, EveryHostileRequestGetsItsStatusAndChangesNothing) {
        "not allowed"},
       {"correct with a NaN cloud", [&] { return c.CorrectCloud(Xyz(nan), "chair").status; },
        kInvalid, "not finite"},
+      // A scene's doubles beside its cloud, beyond what a float (the cloud's type) can hold.
+      {"scene region of interest at 1e300",
+       [&] {
+         v1::RecognizeSceneRequest r;
+         *r.mutable_cloud() = chair;
+         r.mutable_options()->mutable_roi_min()->set_x(-1e300);
+         r.mutable_options()->mutable_roi_max()->set_x(1e300);
+         return c.RecognizeScene(r).status;
+       },
+       kInvalid, "within +-1e9"},
+      {"scene camera at 1e300",
+       [&] {
+         v1::RecognizeSceneRequest r;
+         *r.mutable_cloud() = chair;
+         r.set_stream_id("far");
+         r.mutable_world_from_camera()->mutable_rotation()->set_w(1);
+         r.mutable_world_from_camera()->mutable_translation()->set_x(1e300);
+         return c.RecognizeScene(r).status;
+       },
+       kInvalid, "translation must be within +-1e9"},
       // Management.
       {"GetCategory of an unknown category", [&] { return c.GetCategory("nothing").status; },
        kNotFound, "no category"},
