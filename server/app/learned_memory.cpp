@@ -60,9 +60,7 @@ StatusOr<std::uint64_t> LearnedMemory::ReadAll(InstanceMemory& into, bool skip_f
       return;
     }
     if (Status s = CheckRepresentable(v.descriptor, into.search_options().precision); !s.ok()) {
-      bad = Status(s.code(), "view " + std::to_string(v.id) + ": " + s.message() +
-                                 "; start orthonetd with memory_precision float32, or --reencode "
-                                 "the memory with a lower colour_weight");
+      bad = Status(s.code(), "view " + std::to_string(v.id) + ": " + s.message());
       return;
     }
     into.Add(v.id, v.category, v.descriptor);

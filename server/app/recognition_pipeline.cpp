@@ -46,13 +46,6 @@ StreamLimits StreamLimitsOf(const ServerConfig& config) {
   return limits;
 }
 
-// What an operator can change when CheckRepresentable refuses a descriptor.
-std::string RepresentableHint(const ServerConfig& config) {
-  if (config.memory_precision != DescriptorPrecision::kFloat16) return "";
-  return "; lower colour_weight, or start orthonetd with memory_precision float32 (the database "
-         "keeps float32 either way)";
-}
-
 }  // namespace
 
 RecognitionPipeline::RecognitionPipeline(const ServerConfig& config, const Encoder& encoder,
@@ -115,9 +108,7 @@ StatusOr<std::vector<Descriptor>> RecognitionPipeline::Encode(
   // Before the memory or the database sees it: a value the memory cannot hold would make the
   // view unfindable (and a query unanswerable), so the request fails and nothing is stored.
   for (const Descriptor& one : *d) {
-    if (Status s = CheckRepresentable(one, config_.memory_precision); !s.ok()) {
-      return Status(s.code(), s.message() + RepresentableHint(config_));
-    }
+    ORTHONET_RETURN_IF_ERROR(CheckRepresentable(one, config_.memory_precision));
   }
   return d;
 }

@@ -36,7 +36,9 @@ Status CheckRepresentable(std::span<const float> descriptor, DescriptorPrecision
     std::ostringstream what;
     what << "descriptor value " << i << " is " << v;
     if (!finite) return Internal(what.str() + ", not a finite number");
-    what << ", beyond the largest a float16 memory holds (" << kFloat16Largest << ")";
+    what << ", beyond the largest a float16 memory holds (" << kFloat16Largest
+         << "): lower colour_weight (a stored memory: --reencode), or use memory_precision float32 "
+            "(the database keeps float32 either way)";
     return FailedPrecondition(what.str());
   }
   return Status::Ok();

@@ -292,11 +292,15 @@ void InstanceMemory::VisitDistances(std::span<const float> query, Fn&& fn) const
   if (index_) {
     const std::vector<IndexHit> hits =
         index_->Search(query, options_.index_probe, 0, nullptr, options_.threads);
-    for (const IndexHit& h : hits) fn(std::size_t{h.row}, h.distance);
+    for (const IndexHit& h : hits) {
+      if (std::isfinite(h.distance)) fn(std::size_t{h.row}, h.distance);
+    }
     if (!hits.empty()) return;  // else every list is empty (so is the memory)
   }
   const std::vector<float> dist = ScanDistances(query);
-  for (std::size_t row = 0; row < dist.size(); ++row) fn(row, dist[row]);
+  for (std::size_t row = 0; row < dist.size(); ++row) {
+    if (std::isfinite(dist[row])) fn(row, dist[row]);
+  }
 }
 
 template <typename Fn>
@@ -314,7 +318,9 @@ void InstanceMemory::VisitViewDistances(std::span<const float> query, Fn&& fn) c
       float& v = by_view[row / frames_];
       v = std::min(v, d);
     });
-    for (std::size_t v = 0; v < by_view.size(); ++v) fn(v * frames_, by_view[v]);
+    for (std::size_t v = 0; v < by_view.size(); ++v) {
+      if (std::isfinite(by_view[v])) fn(v * frames_, by_view[v]);  // a view with a finite frame
+    }
     return;
   }
   std::vector<std::pair<std::size_t, float>> hits;  // (view, distance)
@@ -329,9 +335,7 @@ std::vector<Neighbour> InstanceMemory::Nearest(std::span<const float> query, std
   if (query.size() != dim_) return {};
   std::vector<std::pair<float, std::size_t>> d;
   d.reserve(num_views());
-  VisitViewDistances(query, [&](std::size_t row, float dist) {
-    if (dist < std::numeric_limits<float>::infinity()) d.emplace_back(dist, row);  // not NaN
-  });
+  VisitViewDistances(query, [&](std::size_t row, float dist) { d.emplace_back(dist, row); });
   k = std::min(k, d.size());
   std::partial_sort(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
   std::vector<Neighbour> out;
@@ -359,7 +363,6 @@ Classification InstanceMemory::Classify(std::span<const float> query, std::size_
   if (majority) nearest.reserve(num_views());
   LocalMeanScores means(local_mean ? category_names_.size() : 0, neighbours);
   VisitViewDistances(query, [&](std::size_t row, float d) {
-    if (!(d < kInf)) return;  // NaN or infinite: no distance to rank by
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;
@@ -444,7 +447,6 @@ std::vector<CategoryScore> InstanceMemory::ScoreCategories(std::span<const float
   const bool same = rank_neighbours == novelty_neighbours;
   LocalMeanScores novelty(same ? 0 : n, novelty_neighbours);
   VisitViewDistances(query, [&](std::size_t row, float d) {
-    if (!(d < kInf)) return;  // NaN or infinite, as in Classify
     const std::uint32_t c = row_category_[row];
     if (d < best[c]) {
       best[c] = d;

@@ -26,8 +26,9 @@ std::optional<DescriptorPrecision> ParsePrecision(std::string_view name);
 constexpr float kFloat16Largest = 65504.0f;
 // Whether a memory of `precision` can hold the descriptor: INTERNAL for a value that is not a
 // number or infinite (an encoder's fault), FAILED_PRECONDITION for one beyond kFloat16Largest in
-// float16, naming the value and its index. float16 would store such a value as infinity, and
-// every chi-squared distance to it would be NaN: the view could never be found.
+// float16, naming the value, its index and the settings to change. float16 would store such a
+// value as infinity, and every chi-squared distance to it would be NaN: the view could never be
+// found.
 Status CheckRepresentable(std::span<const float> descriptor, DescriptorPrecision precision);
 
 class DescriptorMatrix {

@@ -190,11 +190,12 @@ class InstanceMemory {
   // Distance from the query to every stored descriptor, by row.
   std::vector<float> ScanDistances(std::span<const float> query) const;
   // Calls fn(row, distance) for the descriptors the search compares: all of them, or those of
-  // the probed lists when the cluster index is in use.
+  // the probed lists when the cluster index is in use. Finite distances only: a NaN (a view or
+  // query that is not a number) has no rank, and every caller sorts what it gets.
   template <typename Fn>
   void VisitDistances(std::span<const float> query, Fn&& fn) const;
   // Calls fn(first row, distance) once for each view the search compares, with the distance of
-  // its nearest descriptor.
+  // its nearest descriptor (views with no finite one are left out).
   template <typename Fn>
   void VisitViewDistances(std::span<const float> query, Fn&& fn) const;
 
