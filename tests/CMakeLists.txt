@@ -1,5 +1,5 @@
 find_package(GTest REQUIRED)
-include(GoogleTest)
+include(${PROJECT_SOURCE_DIR}/cmake/orthonet_gtest.cmake)
 
 # The tests' own code needs no optimisation nor full debug information: its heavy work runs in
 # the libraries it links (built as the configuration says, -O1 in the sanitizer trees). -O0 and
@@ -24,8 +24,8 @@ set_source_files_properties(support/build_paths.cpp PROPERTIES COMPILE_DEFINITIO
 # gtest suites that start the real orthonetd (testing::OrthonetdPath()) and talk to it:
 #   orthonet_daemon_test(NAME SOURCES a_test.cpp ... LINK libraries...)
 # Several suites share one executable so that a unity batch parses gRPC's, gtest's and the
-# client's headers once for all of them (docs/results/build.md); ctest still runs every test in
-# a process of its own, and `--gtest_filter=Fixture.*` runs one suite.
+# client's headers once for all of them (docs/results/build.md); ctest runs each suite in a
+# process of its own (`ctest -R integration/DaemonTest`, or `--gtest_filter=DaemonTest.*`).
 function(orthonet_daemon_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;LINK")
   add_executable(${name} ${arg_SOURCES})
@@ -36,12 +36,9 @@ function(orthonet_daemon_test name)
   if(NOT ORTHONET_DAEMON_TEST_LABEL)
     set(ORTHONET_DAEMON_TEST_LABEL integration)
   endif()
-  set(properties LABELS ${ORTHONET_DAEMON_TEST_LABEL} TIMEOUT 300)
   # ORTHONET_DAEMON_TEST_ENVIRONMENT (set around one call): an environment for that executable.
-  if(ORTHONET_DAEMON_TEST_ENVIRONMENT)
-    list(APPEND properties ENVIRONMENT "${ORTHONET_DAEMON_TEST_ENVIRONMENT}")
-  endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  orthonet_gtest_suites(${name} LABELS ${ORTHONET_DAEMON_TEST_LABEL} TIMEOUT 300
+                        ENVIRONMENT ${ORTHONET_DAEMON_TEST_ENVIRONMENT})
 endfunction()
 
 add_subdirectory(core)

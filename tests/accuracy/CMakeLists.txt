@@ -1,4 +1,4 @@
 add_executable(orthonet_accuracy_tests offline_accuracy_test.cpp offline_export_test.cpp)
 target_link_libraries(orthonet_accuracy_tests PRIVATE
   orthonet_evaluation orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main)
-gtest_discover_tests(orthonet_accuracy_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS accuracy TIMEOUT 600)
+orthonet_gtest_suites(orthonet_accuracy_tests LABELS accuracy TIMEOUT 600)

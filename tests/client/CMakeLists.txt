@@ -5,4 +5,4 @@ target_link_libraries(orthonet_client_tests PRIVATE orthonet_client orthonet_war
   ${PCL_LIBRARIES} GTest::gtest_main)
 target_include_directories(orthonet_client_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_client_tests PRIVATE ${PCL_DEFINITIONS})
-gtest_discover_tests(orthonet_client_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+orthonet_gtest_suites(orthonet_client_tests LABELS unit)

@@ -36,19 +36,19 @@ add_executable(orthonet_core_tests
 target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(orthonet_core_tests PRIVATE
   orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
-gtest_discover_tests(orthonet_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+orthonet_gtest_suites(orthonet_core_tests LABELS unit)
 
 # The trained classifier links libtorch: its own executable, so that the core tests above stay
 # free of it (and the valgrind and TSan lists can choose).
 add_executable(orthonet_classifier_tests classifier/descriptor_classifier_test.cpp)
 target_link_libraries(orthonet_classifier_tests PRIVATE
   orthonet_classifier orthonet_warnings GTest::gtest_main)
-gtest_discover_tests(orthonet_classifier_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+orthonet_gtest_suites(orthonet_classifier_tests LABELS unit)
 
 # Without the libtorch modules (the optional package not installed): their own processes, since a
-# module is looked for once per process (ctest runs each test in a process of its own).
+# module is looked for once per process: each test case in a process of its own.
 add_executable(orthonet_missing_module_tests classifier/missing_module_test.cpp
                                              encoders/missing_torch_engine_test.cpp)
 target_link_libraries(orthonet_missing_module_tests PRIVATE
   orthonet_classifier orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock)
-gtest_discover_tests(orthonet_missing_module_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+orthonet_gtest_suites(orthonet_missing_module_tests EACH_CASE LABELS unit)

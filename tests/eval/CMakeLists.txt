@@ -2,7 +2,7 @@ add_executable(orthonet_eval_tests open_ended_protocol_test.cpp thin_cloud_test.
   scene_segmentation_accuracy_test.cpp classifier_evaluation_test.cpp)
 target_link_libraries(orthonet_eval_tests PRIVATE
   orthonet_evaluation orthonet_test_support orthonet_warnings GTest::gtest_main)
-gtest_discover_tests(orthonet_eval_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;eval" TIMEOUT 60)
+orthonet_gtest_suites(orthonet_eval_tests LABELS unit eval TIMEOUT 60)
 # orthonetd and orthonet-eval name the settings they share alike (one key table behind both).
 add_test(NAME settings_flags_match_daemon_keys
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/settings_flags_test.sh $<TARGET_FILE:orthonetd>

@@ -9,4 +9,4 @@ add_executable(orthonet_server_tests config_test.cpp request_gate_test.cpp healt
 target_link_libraries(orthonet_server_tests PRIVATE
   orthonet_server orthonet_test_support orthonet_warnings SQLite::SQLite3 GTest::gtest_main
   GTest::gmock)
-gtest_discover_tests(orthonet_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+orthonet_gtest_suites(orthonet_server_tests LABELS unit)

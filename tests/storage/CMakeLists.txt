@@ -4,4 +4,4 @@ add_executable(orthonet_storage_tests memory_store_test.cpp sqlite_store_test.cp
 target_include_directories(orthonet_storage_tests PRIVATE ${PROJECT_SOURCE_DIR}/storage/src)
 target_link_libraries(orthonet_storage_tests PRIVATE
   orthonet_storage orthonet_test_support SQLite::SQLite3 orthonet_warnings GTest::gtest_main GTest::gmock)
-gtest_discover_tests(orthonet_storage_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+orthonet_gtest_suites(orthonet_storage_tests LABELS unit)
