@@ -74,6 +74,10 @@ find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PCL 1.10 REQUIRED COMPONENTS common io features filters kdtree search segmentation surface)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc dnn imgcodecs rgbd)
+# PNG files of view images (core/include/orthonet/core/images/png.h) and the CLI's scene pictures:
+# far cheaper to load than OpenCV's imgcodecs (docs/results/build.md).
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(PostgreSQL REQUIRED)
 find_package(OpenSSL REQUIRED)

@@ -7,13 +7,13 @@ target_link_libraries(orthonet_client PUBLIC orthonet_proto gRPC::grpc++
 set_target_properties(orthonet_client PROPERTIES EXPORT_NAME client)
 
 # The picture of a scene's answer, for the CLI and the console (not the library): PCL reads the
-# frame, OpenCV draws it.
+# frame, OpenCV draws it, libpng or libjpeg writes it.
 add_library(orthonet_scene_picture STATIC scene_picture/scene_picture.cpp)
 target_include_directories(orthonet_scene_picture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(orthonet_scene_picture SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_definitions(orthonet_scene_picture PUBLIC ${PCL_DEFINITIONS})
 target_link_libraries(orthonet_scene_picture PUBLIC orthonet_proto ${PCL_LIBRARIES} opencv_core
-  PRIVATE orthonet_warnings Eigen3::Eigen opencv_imgproc opencv_imgcodecs)
+  PRIVATE orthonet_warnings Eigen3::Eigen opencv_imgproc PNG::PNG JPEG::JPEG)
 
 add_executable(orthonet cli/main.cpp cli/bulk_import.cpp)
 # The CLI (not the library) reads PCD files with PCL and draws scene pictures with OpenCV.

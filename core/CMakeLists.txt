@@ -41,6 +41,8 @@ add_library(orthonet_core
   src/scenes/cluster_repair.cpp
   src/scenes/scene_keys.cpp
   src/scenes/scene_segmentation.cpp
+  # images: PNG files of 8-bit images
+  src/images/png.cpp
   # memory: distances and their kernels, the descriptor matrix, the cluster index, the instance
   # memory, the vote rule, category labels, a track's fusion and key views
   src/memory/category_label.cpp
@@ -60,8 +62,8 @@ target_include_directories(orthonet_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(orthonet_core
   PUBLIC Eigen3::Eigen opencv_core
-  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc opencv_rgbd OpenSSL::Crypto ${PCL_LIBRARIES}
-          ${CMAKE_DL_LIBS})
+  PRIVATE orthonet_warnings opencv_dnn opencv_imgproc opencv_rgbd OpenSSL::Crypto PNG::PNG
+          ${PCL_LIBRARIES} ${CMAKE_DL_LIBS})
 # dlib's assignment (header only, Debian libdlib-dev) matches a frame's objects to those followed.
 find_path(DLIB_INCLUDE_DIR dlib/optimization/max_cost_assignment.h REQUIRED)
 target_include_directories(orthonet_core SYSTEM PRIVATE ${DLIB_INCLUDE_DIR})

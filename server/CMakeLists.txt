@@ -41,7 +41,7 @@ target_compile_definitions(orthonet_server PUBLIC ORTHONET_VERSION="${PROJECT_VE
 target_link_libraries(orthonet_server
   PUBLIC orthonet_core orthonet_classifier orthonet_storage orthonet_proto gRPC::grpc++
          spdlog::spdlog Threads::Threads
-  PRIVATE orthonet_warnings PkgConfig::LIBSYSTEMD nlohmann_json::nlohmann_json opencv_imgcodecs)
+  PRIVATE orthonet_warnings PkgConfig::LIBSYSTEMD nlohmann_json::nlohmann_json)
 
 add_executable(orthonetd daemon/main.cpp)
 target_link_libraries(orthonetd PRIVATE orthonet_server orthonet_warnings gRPC::grpc++_reflection)

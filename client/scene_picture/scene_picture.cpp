@@ -3,12 +3,19 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
+#include <jpeglib.h>
+#include <png.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
 #include <functional>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace orthonet {
@@ -193,6 +200,98 @@ std::optional<ScenePicture> DrawScene(const SceneFrame& frame,
   return picture;
 }
 
+namespace {
+
+bool EndsWith(const std::string& path, const std::string& suffix) {
+  if (path.size() < suffix.size()) return false;
+  std::string end = path.substr(path.size() - suffix.size());
+  std::transform(end.begin(), end.end(), end.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  return end == suffix;
+}
+
+bool WritePng(const cv::Mat& bgr, const std::string& path, std::string* error) {
+  png_image png;
+  std::memset(&png, 0, sizeof(png));
+  png.version = PNG_IMAGE_VERSION;
+  png.width = static_cast<png_uint_32>(bgr.cols);
+  png.height = static_cast<png_uint_32>(bgr.rows);
+  png.format = PNG_FORMAT_BGR;
+  if (!png_image_write_to_file(&png, path.c_str(), 0, bgr.data,
+                               static_cast<png_int_32>(bgr.step[0]), nullptr)) {
+    *error = "cannot write " + path + ": " + png.message;
+    return false;
+  }
+  return true;
+}
+
+// libjpeg reports an error by calling error_exit, which must not return: back to the setjmp.
+struct JpegError {
+  jpeg_error_mgr manager;
+  std::jmp_buf back;
+};
+
+[[noreturn]] void JumpBack(j_common_ptr info) {
+  std::longjmp(reinterpret_cast<JpegError*>(info->err)->back, 1);
+}
+
+// No C++ object with a destructor lives in this frame across the setjmp.
+bool CompressJpeg(const cv::Mat& bgr, std::FILE* file, char* message) {
+  jpeg_compress_struct jpeg;
+  JpegError err;
+  jpeg.err = jpeg_std_error(&err.manager);
+  err.manager.error_exit = JumpBack;
+  if (setjmp(err.back)) {
+    err.manager.format_message(reinterpret_cast<j_common_ptr>(&jpeg), message);
+    jpeg_destroy_compress(&jpeg);
+    return false;
+  }
+  jpeg_create_compress(&jpeg);
+  jpeg_stdio_dest(&jpeg, file);
+  jpeg.image_width = static_cast<JDIMENSION>(bgr.cols);
+  jpeg.image_height = static_cast<JDIMENSION>(bgr.rows);
+  jpeg.input_components = 3;
+  jpeg.in_color_space = JCS_EXT_BGR;  // libjpeg-turbo takes OpenCV's order as it is
+  jpeg_set_defaults(&jpeg);
+  jpeg_set_quality(&jpeg, 95, TRUE);  // OpenCV's default quality
+  jpeg_start_compress(&jpeg, TRUE);
+  while (jpeg.next_scanline < jpeg.image_height) {
+    JSAMPROW row = const_cast<JSAMPROW>(bgr.ptr<JSAMPLE>(static_cast<int>(jpeg.next_scanline)));
+    jpeg_write_scanlines(&jpeg, &row, 1);
+  }
+  jpeg_finish_compress(&jpeg);
+  jpeg_destroy_compress(&jpeg);
+  return true;
+}
+
+bool WriteJpeg(const cv::Mat& bgr, const std::string& path, std::string* error) {
+  std::FILE* file = std::fopen(path.c_str(), "wb");
+  if (!file) {
+    *error = "cannot write " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  char message[JMSG_LENGTH_MAX] = {};
+  const bool compressed = CompressJpeg(bgr, file, message);
+  const bool closed = std::fclose(file) == 0;
+  if (!compressed || !closed) {
+    *error = "cannot write " + path + ": " + (compressed ? std::strerror(errno) : message);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// The picture is written with libpng and libjpeg, not OpenCV's imgcodecs: Debian's imgcodecs
+// brings about 140 more shared libraries (GDAL, DICOM), 0.13 s of CPU at every start of the CLI
+// (docs/results/build.md).
+bool WritePicture(const cv::Mat& bgr, const std::string& path, std::string* error) {
+  if (EndsWith(path, ".png")) return WritePng(bgr, path, error);
+  if (EndsWith(path, ".jpg") || EndsWith(path, ".jpeg")) return WriteJpeg(bgr, path, error);
+  *error = path + ": a picture is written as .png or .jpg (by its file name)";
+  return false;
+}
+
 bool DrawSceneFile(const std::string& pcd_path, const v1::RecognizeSceneResponse& scene,
                    const std::string& png_path, std::string* error) {
   std::optional<SceneFrame> frame = ReadSceneFrame(pcd_path, error);
@@ -202,11 +301,7 @@ bool DrawSceneFile(const std::string& pcd_path, const v1::RecognizeSceneResponse
     *error = pcd_path + ": " + *error;
     return false;
   }
-  if (!cv::imwrite(png_path, picture->image)) {
-    *error = "cannot write " + png_path;
-    return false;
-  }
-  return true;
+  return WritePicture(picture->image, png_path, error);
 }
 
 }  // namespace orthonet

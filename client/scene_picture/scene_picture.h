@@ -37,7 +37,12 @@ std::optional<SceneFrame> ReadSceneFrame(const std::string& pcd_path, std::strin
 std::optional<ScenePicture> DrawScene(const SceneFrame& frame,
                                       const v1::RecognizeSceneResponse& scene, std::string* error);
 
-// The CLI's: reads `pcd_path`, draws and writes the PNG. False with `error` set on failure.
+// A BGR picture as a PNG or JPEG file, chosen by `path`'s extension (.png, .jpg or .jpeg, any
+// case). False with `error` set on failure or another extension.
+bool WritePicture(const cv::Mat& bgr, const std::string& path, std::string* error);
+
+// The CLI's: reads `pcd_path`, draws and writes the picture (WritePicture). False with `error` set
+// on failure.
 bool DrawSceneFile(const std::string& pcd_path, const v1::RecognizeSceneResponse& scene,
                    const std::string& png_path, std::string* error);
 

@@ -1,6 +1,5 @@
-#include <opencv2/imgcodecs.hpp>
-
 #include "orthonet/core/classifier/descriptor_classifier.h"
+#include "orthonet/core/images/png.h"
 #include "rpc/proto_convert.h"
 
 // The replies of the operators' RPCs (proto_convert.h): categories and views, a view's images,
@@ -23,16 +22,16 @@ Status FillViewImages(std::uint64_t view_id, const StoredViewImages& drawn,
   resp->set_points(drawn.points);
   for (ViewPlane plane : kAllViews) {
     const cv::Mat& image = drawn.images[static_cast<std::size_t>(plane)];
-    std::vector<std::uint8_t> png;
-    if (!cv::imencode(".png", image, png)) {
+    StatusOr<std::string> png = EncodePng(image);
+    if (!png.ok()) {
       return Internal("cannot encode the " + std::string(ViewPlaneName(plane)) + " image of view " +
-                      std::to_string(view_id) + " as PNG");
+                      std::to_string(view_id) + " as PNG: " + png.status().message());
     }
     v1::ViewImage* out = resp->add_images();
     out->set_plane(ViewPlaneName(plane));
     out->set_width(static_cast<std::uint32_t>(image.cols));
     out->set_height(static_cast<std::uint32_t>(image.rows));
-    out->set_png(png.data(), png.size());
+    out->set_png(std::move(*png));
   }
   return Status::Ok();
 }

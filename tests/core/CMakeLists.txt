@@ -26,6 +26,7 @@ add_executable(orthonet_core_tests
   encoders/good_invariance_test.cpp
   encoders/projection_test.cpp
   encoders/view_renderer_test.cpp
+  images/png_test.cpp
   memory/cluster_index_test.cpp
   memory/descriptor_matrix_test.cpp
   memory/distance_test.cpp
@@ -35,7 +36,7 @@ add_executable(orthonet_core_tests
   memory/vote_rule_test.cpp)
 target_include_directories(orthonet_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(orthonet_core_tests PRIVATE
-  orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock opencv_imgcodecs)
+  orthonet_core orthonet_test_support orthonet_warnings GTest::gtest_main GTest::gmock)
 orthonet_gtest_suites(orthonet_core_tests LABELS unit)
 
 # The trained classifier links libtorch: its own executable, so that the core tests above stay

@@ -17,7 +17,7 @@
 orthonet_daemon_test(orthonet_integration_tests
   SOURCES daemon_test.cpp operations_test.cpp sensor_input_test.cpp scene_test.cpp tracks_test.cpp
           fleet_test.cpp limits_test.cpp security_test.cpp open_ended_test.cpp
-  LINK orthonet_client orthonet_evaluation orthonet_daemon_agent opencv_imgcodecs)
+  LINK orthonet_client orthonet_evaluation orthonet_daemon_agent)
 # The trained classifier head: training, deciding, edits, restarts, --reencode, bad requests.
 # Under ASan, LeakSanitizer's exit-time tracer crashes ("Tracer caught signal 11") on a bogus
 # dynamic-TLS range in a daemon that dlopen'ed the libtorch module and also links libpq's

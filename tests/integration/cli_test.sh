@@ -61,6 +61,15 @@ grep -q "object(s) on a plane" <<<"$out" || fail "scene summary: $out"
 [ "$(head -c 24 "$png" | tail -c 8 | od -An -tu1 | tr -s ' ')" = " 0 0 2 128 0 0 1 224" ] ||
   fail "picture is not 640 x 480"
 rm -f "$png"
+# The same picture as a JPEG (by its name), and a name that says neither.
+jpg=$(mktemp --suffix=.JPG)
+o scene --image "$jpg" "$scene" >/dev/null
+[ "$(head -c 3 "$jpg" | od -An -tx1 | tr -d ' \n')" = ffd8ff ] || fail "not a JPEG"
+[ "$(stat -c %s "$jpg")" -gt 10000 ] || fail "JPEG of $(stat -c %s "$jpg") bytes"
+rm -f "$jpg"
+status=0; err=$(o scene --image "${png%.png}.bmp" "$scene" 2>&1 >/dev/null) || status=$?
+[ "$status" = 1 ] || fail "scene --image picture.bmp should exit 1, got $status"
+grep -q "written as .png or .jpg" <<<"$err" || fail "scene --image picture.bmp said: $err"
 out=$(o teach --category box --scene "$scene" --object 1)
 grep -q "stored 1 view(s) in 'box' (new category)" <<<"$out" || fail "teach --scene: $out"
 status=0; o teach --category box --scene "$scene" --object 99 2>/dev/null || status=$?

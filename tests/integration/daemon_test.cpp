@@ -14,11 +14,11 @@
 #include <random>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "daemon_process.h"
 #include "manifest.h"
 #include "orthonet/client/client.h"
+#include "orthonet/core/images/png.h"
 #include "shared_data.h"
 #include "test_dir.h"
 
@@ -396,9 +396,9 @@ TEST_F(DaemonTest, StoredViewsAreDrawnAsTheCnnSeesThem) {
     EXPECT_EQ(image.plane(), planes[static_cast<std::size_t>(i)]);
     EXPECT_EQ(image.width(), 96u);
     EXPECT_EQ(image.height(), 96u);
-    const std::vector<std::uint8_t> png(image.png().begin(), image.png().end());
-    const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);
-    ASSERT_FALSE(decoded.empty()) << image.plane() << " is not a PNG";
+    const StatusOr<cv::Mat> read = orthonet::DecodePng(image.png());
+    ASSERT_TRUE(read.ok()) << image.plane() << " is not a PNG: " << read.status().message();
+    const cv::Mat& decoded = *read;
     EXPECT_EQ(decoded.cols, 96);
     EXPECT_EQ(decoded.type(), CV_8UC1);
     double lo = 0, hi = 0;

@@ -6,11 +6,11 @@
 #include <fstream>
 #include <map>
 #include <numeric>
-#include <opencv2/imgcodecs.hpp>
 
 #include "orthonet/core/encoders/cnn_encoder.h"
 #include "orthonet/core/encoders/good_descriptor.h"
 #include "orthonet/core/geometry/pcd_decoder.h"
+#include "orthonet/core/images/png.h"
 #include "orthonet/core/memory/distance.h"
 #include "shared_data.h"
 #include "transforms.h"
@@ -304,8 +304,11 @@ TEST(CnnEncoder, RefusesAnObjectStagedByAnotherEncoder) {
 }
 
 int Top1(const CnnEncoder& enc, const std::string& image) {
-  const cv::Mat img = cv::imread(testing::SharedPath("models/testdata/" + image), cv::IMREAD_COLOR);
-  EXPECT_FALSE(img.empty()) << image;
+  std::ifstream file(testing::SharedPath("models/testdata/" + image), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  StatusOr<cv::Mat> decoded = DecodePng(bytes);
+  EXPECT_TRUE(decoded.ok()) << image << ": " << decoded.status().message();
+  const cv::Mat img = decoded.ok() ? *decoded : cv::Mat();
   StatusOr<cv::Mat> logits = enc.Forward({img}, "output");
   EXPECT_TRUE(logits.ok());
   cv::Point best;
