@@ -32,11 +32,15 @@ same "open set" "$(echo "$daemon_help" | flags unknown | grep -v -- '--unknown-c
 # Each cleanup key with orthonetd's default: taken (then --help ends the parsing with 0).
 cleanup=$(echo "$daemon_help" | grep -E '^  --cleanup-' | sed -E 's/^  (--[a-z-]+) \(default ([^;]*);.*/\1 \2/')
 [ -n "$cleanup" ] || fail "orthonetd --help lists no cleanup flag"
-while read -r flag default; do
-  for mode in sensor offline; do
+# All of them in one call per mode (each orthonet-eval start costs a quarter of a second); one
+# by one only to name the flag when that call fails.
+read -r -a all_cleanup <<<"$(tr '\n' ' ' <<<"$cleanup")"
+for mode in sensor offline; do
+  "$2" "$mode" "${all_cleanup[@]}" --help >/dev/null 2>&1 && continue
+  while read -r flag default; do
     "$2" "$mode" "$flag" "$default" --help >/dev/null 2>&1 || fail "orthonet-eval $mode does not take $flag $default"
-  done
-done <<<"$cleanup"
+  done <<<"$cleanup"
+done
 
 eval_binary=$2
 check_message() {  # expected message, then orthonet-eval's arguments
