@@ -159,8 +159,12 @@ if [ "$sanitize" -eq 1 ]; then
   # the offline classifier, is not checked here either: they run under ASan above instead).
   vg="valgrind --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
     --show-possibly-lost=no -q"
+  # The core suite in two gtest shards (about 67 s of the phase's 89 s under memcheck, so that
+  # alone it decided the phase's time), the longest first.
+  core_vg="$vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'"
   in_parallel "under valgrind memcheck" \
-    "$vg build/tests/core/orthonet_core_tests --gtest_filter='-Cnn*:*RealCnn*'" \
+    "GTEST_TOTAL_SHARDS=2 GTEST_SHARD_INDEX=0 $core_vg" \
+    "GTEST_TOTAL_SHARDS=2 GTEST_SHARD_INDEX=1 $core_vg" \
     "$vg build/tests/eval/orthonet_eval_tests --gtest_filter='-SceneSegmentationAccuracy.*:ClassifierEvaluation.*'" \
     "$vg build/tests/storage/orthonet_storage_tests" \
     "$vg build/tests/server/orthonet_server_tests" || exit 1
