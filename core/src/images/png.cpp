@@ -35,11 +35,8 @@ StatusOr<std::string> EncodePng(const cv::Mat& image) {
   png.height = static_cast<png_uint_32>(image.rows);
   png.format = image.channels() == 1 ? PNG_FORMAT_GRAY : PNG_FORMAT_BGR;
   const auto stride = static_cast<png_int_32>(image.step[0]);
-  // The first call sizes the file, the second writes it.
-  png_alloc_size_t size = 0;
-  if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.data, stride, nullptr)) {
-    return Internal(std::string("libpng cannot encode the image: ") + png.message);
-  }
+  // Encoded once into libpng's bound on the file's size (a sizing call would encode it twice).
+  png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(png);
   std::string out(size, '\0');
   if (!png_image_write_to_memory(&png, out.data(), &size, 0, image.data, stride, nullptr)) {
     return Internal(std::string("libpng cannot encode the image: ") + png.message);
