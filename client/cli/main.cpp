@@ -47,8 +47,8 @@ usage:
   orthonet [global options] scene [--image OUT.png] [--max-objects N] [--top-k N]
                                    [--roi XMIN,YMIN,ZMIN,XMAX,YMAX,ZMAX] FILE.pcd
                                    (every object on the table in a whole frame, one line each;
-                                   --image draws them over the camera's view; --roi: only the
-                                   points in that box of the cloud's frame)
+                                   --image draws them over the camera's view, as .png or .jpg;
+                                   --roi: only the points in that box of the cloud's frame)
   orthonet [global options] scene --stream ID [options] FRAME.pcd [...]
                                    (the frames of one still camera in order: each object's
                                    track_id and its track's answer over the frames so far)
