@@ -9,6 +9,9 @@
 cmake_minimum_required(VERSION 3.25)
 include("${ARGS_FILE}")
 
+# A listing runs no test: under ThreadSanitizer, what Debian's libraries do at load (OpenNI2's
+# mutexes) must not fail it when the tree is built without tests/run.sh's TSAN_OPTIONS.
+set(ENV{TSAN_OPTIONS} "$ENV{TSAN_OPTIONS} report_bugs=0")
 execute_process(COMMAND "${TEST_EXECUTABLE}" --gtest_list_tests
                 WORKING_DIRECTORY "${WORKING_DIRECTORY}"
                 OUTPUT_VARIABLE listing ERROR_VARIABLE listing_errors RESULT_VARIABLE status
