@@ -1,5 +1,7 @@
 #include "orthonet/core/memory/instance_memory.h"
 
+#include <unordered_set>
+
 #include "memory/half_float.h"
 #include "memory/run_on_threads.h"
 
@@ -45,11 +47,12 @@ void InstanceMemory::Reserve(std::size_t views) {
   matrix_.Reserve(views * frames_);
   view_ids_.reserve(views * frames_);
   row_category_.reserve(views * frames_);
+  row_object_.reserve(views * frames_);
   row_of_view_.reserve(views);
 }
 
 void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
-                         std::span<const float> descriptor) {
+                         std::span<const float> descriptor, std::uint64_t object) {
   if (descriptor.size() != dim_ * frames_) {
     throw std::invalid_argument("descriptor has " + std::to_string(descriptor.size()) +
                                 " values, memory expects " + std::to_string(dim_ * frames_));
@@ -69,6 +72,7 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
       const std::span<const float> frame = descriptor.subspan(f * dim_, dim_);
       view_ids_.push_back(view_id);
       row_category_.push_back(it->second);
+      row_object_.push_back(object);
       matrix_.Append(frame);
       if (index_) {
         try {
@@ -83,6 +87,7 @@ void InstanceMemory::Add(std::uint64_t view_id, std::string_view category,
     // Out of memory with some of the frames stored: none stay, so every view stays whole.
     view_ids_.resize(first);
     row_category_.resize(first);
+    row_object_.resize(first);
     while (matrix_.rows() > first) matrix_.PopBack();
     index_.reset();
     throw;
@@ -118,9 +123,11 @@ void InstanceMemory::RemoveViewAt(std::size_t first) {
       matrix_.CopyRow(last, row);
       view_ids_[row] = view_ids_[last];
       row_category_[row] = row_category_[last];
+      row_object_[row] = row_object_[last];
     }
     view_ids_.pop_back();
     row_category_.pop_back();
+    row_object_.pop_back();
     matrix_.PopBack();
   }
   if (first < view_ids_.size()) row_of_view_[view_ids_[first]] = first;  // the view moved here
@@ -177,6 +184,7 @@ void InstanceMemory::Clear() {
   matrix_.Clear();
   view_ids_.clear();
   row_category_.clear();
+  row_object_.clear();
   category_names_.clear();
   category_counts_.clear();
   category_index_.clear();
@@ -206,12 +214,13 @@ std::vector<std::size_t> InstanceMemory::CategoryFirstRows(std::uint32_t categor
 
 std::vector<float> InstanceMemory::NearestViewDistances(std::span<const float> query,
                                                         const std::vector<std::size_t>& firsts,
-                                                        std::size_t skip, std::size_t k) const {
+                                                        std::size_t skip, std::size_t k,
+                                                        std::uint64_t skip_object) const {
   std::vector<float> views;  // each view at its nearest frame
   views.reserve(firsts.size());
   std::vector<float> d(frames_);
   for (std::size_t first : firsts) {
-    if (first == skip) continue;
+    if (first == skip || (skip_object != 0 && row_object_[first] == skip_object)) continue;
     matrix_.Distances(distance_, query, first, first + frames_, d.data());  // a view's frames
     float nearest = std::numeric_limits<float>::infinity();
     for (float x : d) nearest = x < nearest ? x : nearest;  // NaN never wins, as in Classify
@@ -234,9 +243,28 @@ std::vector<std::vector<float>> InstanceMemory::LeaveOneOutDistances(std::string
   out.reserve(take);
   for (std::size_t s = 0; s < take; ++s) {
     const std::size_t me = firsts[s * n / take];
-    out.push_back(NearestViewDistances(matrix_.Row(me), firsts, me, neighbours));
+    // The other views of its own object left out too: they are the same thing seen again.
+    std::vector<float> d =
+        NearestViewDistances(matrix_.Row(me), firsts, me, neighbours, row_object_[me]);
+    if (!d.empty()) out.push_back(std::move(d));
   }
   return out;
+}
+
+std::size_t InstanceMemory::CategoryObjects(std::string_view category) const {
+  auto it = category_index_.find(std::string(category));
+  if (it == category_index_.end()) return 0;
+  std::unordered_set<std::uint64_t> objects;
+  std::size_t alone = 0;
+  for (std::size_t row = 0; row < view_ids_.size(); row += frames_) {
+    if (row_category_[row] != it->second) continue;
+    if (row_object_[row] == 0) {
+      ++alone;
+    } else {
+      objects.insert(row_object_[row]);
+    }
+  }
+  return alone + objects.size();
 }
 
 float InstanceMemory::DistanceToCategory(std::span<const float> query, std::string_view category,

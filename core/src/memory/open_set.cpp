@@ -24,9 +24,15 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
   if (all_changed_) {
     loo_.clear();
     nearest_scale_.clear();
+    objects_.clear();
     changed_ = memory.CategoryNames();
   }
   for (const std::string& c : changed_) {
+    if (const std::size_t objects = memory.CategoryObjects(c); objects > 0) {
+      objects_[c] = objects;
+    } else {
+      objects_.erase(c);
+    }
     // One leave-one-out pass gives both: the mean over `neighbours` and the nearest alone.
     const std::vector<std::vector<float>> nearest =
         memory.LeaveOneOutDistances(c, options_.sample_per_category, options_.neighbours);
@@ -76,6 +82,11 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
   }
 }
 
+bool OpenSetCalibration::CategoryCanTurnAway(std::string_view category) const {
+  auto it = objects_.find(std::string(category));
+  return it != objects_.end() && CanTurnAway(it->second);
+}
+
 bool OpenSetCalibration::NearATaughtView(std::string_view category, float nearest) const {
   auto it = nearest_scale_.find(std::string(category));
   return it != nearest_scale_.end() && nearest <= it->second;
@@ -108,8 +119,7 @@ Classification ClassifyOpenSet(const InstanceMemory& memory, const OpenSetCalibr
   const std::optional<float> novelty = calibration->Novelty(c.category, d);
   if (!novelty) return c;
   c.novelty = *novelty;
-  if (*novelty > calibration->threshold() &&
-      calibration->CanTurnAway(memory.CategoryViews(c.category)) &&
+  if (*novelty > calibration->threshold() && calibration->CategoryCanTurnAway(c.category) &&
       !calibration->NearATaughtView(c.category, c.distance)) {
     c.known = false;
     c.category = "unknown";

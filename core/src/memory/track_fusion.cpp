@@ -126,7 +126,7 @@ Classification FuseTrack(std::span<const ViewEvidence* const> views,
     }
     out.novelty = n ? static_cast<float>(sum / static_cast<double>(n)) : 0.0f;
     out.known =
-        !(n && out.novelty > calibration->threshold() && calibration->CanTurnAway(w.views) &&
+        !(n && out.novelty > calibration->threshold() && calibration->CategoryCanTurnAway(winner) &&
           !calibration->NearATaughtView(winner, w.min_nearest));
   } else {
     out.known = unknown_distance <= 0 || out.distance <= unknown_distance;

@@ -59,7 +59,7 @@ TEST(InstanceMemory, ViewsAtNoFiniteDistanceAreNeverAnswered) {
     EXPECT_TRUE(m.Nearest(H(1e6f, 0, 0), 2).empty());
     EXPECT_TRUE(m.ScoreCategories(H(1e6f, 0, 0), 3, 3).empty());
     // The open set's calibration sorts these: a NaN among them broke std::sort's ordering.
-    for (const auto& row : m.LeaveOneOutDistances("mug", 8, 3)) EXPECT_TRUE(row.empty());
+    EXPECT_TRUE(m.LeaveOneOutDistances("mug", 8, 3).empty());
     m.Add(3, "box", H(0, 1, 0));
     const Classification box = m.Classify(H(0.1f, 0.9f, 0), 3, 0, 3, rule);
     EXPECT_TRUE(box.known);

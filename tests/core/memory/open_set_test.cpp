@@ -122,5 +122,71 @@ TEST(OpenSet, TheFewestViewsToTurnAnObjectAwayFollowTheQuantile) {
   EXPECT_EQ(OpenSetCalibration::MinViewsToDecide(1.0), std::numeric_limits<std::size_t>::max());
 }
 
+// Views of one object (a turntable's frames) are the same thing seen again: taught as views of
+// their own, twenty near-identical frames per object make a category's spread that of one
+// object, and a new instance looks new; taught as objects, its spread is between objects, and
+// the category turns an object away only with 19 objects (not 19 views).
+TEST(OpenSet, TheViewsOfOneObjectAreLeftOutTogetherAndCountOnce) {
+  // `objects` objects per category on a ring of radius 1 around the category's centre, each seen
+  // `frames` times within 0.01 of its place.
+  auto turntables = [](std::size_t objects, std::size_t frames, bool named) {
+    InstanceMemory m(2, DistanceKind::kL2);
+    std::uint64_t id = 1;
+    for (const auto& [name, cx] : {std::pair{"a", 0.0f}, std::pair{"b", 20.0f}}) {
+      for (std::size_t o = 0; o < objects; ++o) {
+        const float t = 6.2831853f * static_cast<float>(o) / static_cast<float>(objects);
+        for (std::size_t f = 0; f < frames; ++f) {
+          const float u = static_cast<float>(f);
+          m.Add(id, name,
+                std::vector<float>{cx + std::cos(t) + 0.01f * std::cos(u),
+                                   std::sin(t) + 0.01f * std::sin(u)},
+                named ? (cx > 0 ? 500 : 1) + o : 0);
+          ++id;
+        }
+      }
+    }
+    return m;
+  };
+  // Between two of a's three objects: a new instance of a.
+  const std::vector<float> new_instance = {-0.2f, 0.45f}, far = {10.0f, 8.0f};
+  InstanceMemory frames = turntables(3, 20, false);
+  OpenSetCalibration by_views;
+  by_views.Refresh(frames);
+  ASSERT_EQ(frames.CategoryObjects("a"), 60u);
+  EXPECT_FALSE(ClassifyOpenSet(frames, &by_views, new_instance, 3, 0, 3, VoteRule::kLocalMean)
+                   .known);  // the old rule's mistake
+  InstanceMemory objects = turntables(3, 20, true);
+  ASSERT_EQ(objects.CategoryObjects("a"), 3u);
+  ASSERT_EQ(objects.CategoryViews("a"), 60u);
+  for (const std::vector<float>& d : objects.LeaveOneOutDistances("a", 32, 3)) {
+    EXPECT_GT(d.front(), 1.0f);  // to the other objects, about sqrt(3) away
+  }
+  OpenSetCalibration by_objects;
+  by_objects.Refresh(objects);
+  const Classification c =
+      ClassifyOpenSet(objects, &by_objects, new_instance, 3, 0, 3, VoteRule::kLocalMean);
+  EXPECT_TRUE(c.known);
+  EXPECT_EQ(c.category, "a");
+  EXPECT_FALSE(by_objects.CategoryCanTurnAway("a"));
+  // 19 objects of 5 frames each: the category can decide, and a new instance between two of
+  // them is known while a point far from both categories is not.
+  InstanceMemory many = turntables(19, 5, true);
+  OpenSetCalibration nineteen;
+  nineteen.Refresh(many);
+  ASSERT_EQ(many.CategoryObjects("a"), 19u);
+  EXPECT_TRUE(nineteen.CategoryCanTurnAway("a"));
+  const float t = 6.2831853f * 0.5f / 19.0f;
+  EXPECT_TRUE(ClassifyOpenSet(many, &nineteen, std::vector<float>{std::cos(t), std::sin(t)}, 3, 0,
+                              3, VoteRule::kLocalMean)
+                  .known);
+  EXPECT_FALSE(ClassifyOpenSet(many, &nineteen, far, 3, 0, 3, VoteRule::kLocalMean).known);
+  // Removing views keeps each one's object: one frame of each object left is still 19 objects.
+  for (std::uint64_t id = 1; id <= 95; ++id) {
+    if (id % 5 != 0) many.RemoveView(id);
+  }
+  EXPECT_EQ(many.CategoryObjects("a"), 19u);
+  EXPECT_EQ(many.CategoryViews("a"), 19u);
+}
+
 }  // namespace
 }  // namespace orthonet

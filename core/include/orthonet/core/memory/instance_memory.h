@@ -116,8 +116,11 @@ class InstanceMemory {
   // Room for `views` views in total, so that loading a known count does not regrow the matrix.
   void Reserve(std::size_t views);
   // Adds a view. The descriptor must have frames() x dimension() floats (its frames one after the
-  // other) and the id must be new.
-  void Add(std::uint64_t view_id, std::string_view category, std::span<const float> descriptor);
+  // other) and the id must be new. `object`: views of one physical object share a key (ObjectKey);
+  // 0 = the view is an object of its own. The open set's calibration leaves a view's whole object
+  // out, not only the view.
+  void Add(std::uint64_t view_id, std::string_view category, std::span<const float> descriptor,
+           std::uint64_t object = 0);
   bool HasView(std::uint64_t view_id) const { return row_of_view_.count(view_id) != 0; }
   // Removes one view; false if the id is unknown.
   bool RemoveView(std::uint64_t view_id);
@@ -129,12 +132,15 @@ class InstanceMemory {
 
   // Number of views per category.
   std::size_t CategoryViews(std::string_view category) const;
+  // Number of objects per category: its views of object 0 count one each, the others one per key.
+  std::size_t CategoryObjects(std::string_view category) const;
   // The categories that hold views, in the order they were first taught.
   std::vector<std::string> CategoryNames() const;
-  // Leave-one-out within a category: for up to `sample` of its views (spread evenly over them),
-  // the distances from the view (its own frame) to its `neighbours` nearest other views of the
-  // category (each at its nearest frame), ascending; fewer when the category has fewer. Empty
-  // for a category of fewer than two views. O(sample x category rows x dim).
+  // Leave-one-object-out within a category: for up to `sample` of its views (spread evenly over
+  // them), the distances from the view (its own frame) to its `neighbours` nearest views of the
+  // category's other objects (each at its nearest frame), ascending; fewer when the category has
+  // fewer. A sampled view with no other object's view to compare gives no row; empty for a
+  // category of fewer than two views. O(sample x category rows x dim).
   std::vector<std::vector<float>> LeaveOneOutDistances(std::string_view category,
                                                        std::size_t sample,
                                                        std::size_t neighbours = 1) const;
@@ -173,6 +179,7 @@ class InstanceMemory {
   DescriptorMatrix matrix_;                   // rows x dim_, row major
   std::vector<std::uint64_t> view_ids_;       // row -> view id
   std::vector<std::uint32_t> row_category_;   // row -> category index
+  std::vector<std::uint64_t> row_object_;     // row -> object key (0: the view alone)
   std::vector<std::string> category_names_;   // index -> name (kept when emptied)
   std::vector<std::size_t> category_counts_;  // views
   std::unordered_map<std::string, std::uint32_t> category_index_;
@@ -181,10 +188,11 @@ class InstanceMemory {
   // First rows of the category's views, in row order.
   std::vector<std::size_t> CategoryFirstRows(std::uint32_t category) const;
   // The `k` smallest view distances (each view at its nearest frame), ascending, from the query
-  // to the views starting at `firsts`, leaving out the view starting at `skip`.
+  // to the views starting at `firsts`, leaving out the view starting at `skip` and, unless 0, the
+  // views of object `skip_object`.
   std::vector<float> NearestViewDistances(std::span<const float> query,
                                           const std::vector<std::size_t>& firsts, std::size_t skip,
-                                          std::size_t k) const;
+                                          std::size_t k, std::uint64_t skip_object = 0) const;
   // Removes the view whose first row is `first`; the last view's rows take its place.
   void RemoveViewAt(std::size_t first);
   // Distance from the query to every stored descriptor, by row.

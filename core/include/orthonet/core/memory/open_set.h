@@ -7,11 +7,13 @@
 // number) of the stored views' own leave-one-out novelties: about 1 - quantile of objects like the
 // taught ones come out unknown, and a new category's objects, far from every category for its own
 // spread, do. Refreshed per category as views come and go. Measured: docs/results/sensor_views.md.
-// A category of few views cannot turn an object away: with n views, a conformal test at level
-// 1 - quantile can reject nothing until n + 1 >= 1 / (1 - quantile) (19 views at 0.95), and
-// the few views a person teaches (often of one instance) say little about the category's spread,
-// so objects like them were answered unknown (docs/results/colour.md). Their answers are known,
-// with the novelty still reported.
+// A category of few objects cannot turn an object away: with n of them, a conformal test at level
+// 1 - quantile can reject nothing until n + 1 >= 1 / (1 - quantile) (19 at 0.95), and the few
+// views a person teaches say little about the category's spread, so objects like them were
+// answered unknown (docs/results/colour.md). Their answers are known, with the novelty still
+// reported. Objects, not views: the views of one object (a turntable video, a track, a Teach that
+// names its object) are the same thing seen again, so a view's leave-one-out distance is to the
+// category's other objects and the count is of objects; a view taught without an object is one.
 #pragma once
 
 #include "orthonet/core/status.h"
@@ -57,17 +59,19 @@ class OpenSetCalibration {
   // Recomputes what changed from `memory` and the threshold.
   void Refresh(const InstanceMemory& memory);
 
-  // Whether any category has two views (else there is nothing to calibrate on).
+  // Whether any category has two objects (else there is nothing to calibrate on).
   bool calibrated() const { return threshold_ > 0; }
   float threshold() const { return threshold_; }
   // Whether `nearest` (a query's distance to the category's nearest view) is no farther than the
   // category's views typically are from each other's nearest: such an object is known whatever
   // its novelty (a taught view that is unlike the rest of its category is still taught).
   bool NearATaughtView(std::string_view category, float nearest) const;
-  // Whether a category of this many views has views enough (MinViewsToDecide) for its novelty
-  // to turn an object away.
-  bool CanTurnAway(std::size_t category_views) const { return category_views >= min_views_; }
-  // The fewest views of a category with which the quantile's test can reject: the smallest n
+  // Whether a category of this many objects (InstanceMemory::CategoryObjects) has objects enough
+  // (MinViewsToDecide) for its novelty to turn an object away.
+  bool CanTurnAway(std::size_t category_objects) const { return category_objects >= min_views_; }
+  // The same for a category by name, with its objects as counted at the last Refresh.
+  bool CategoryCanTurnAway(std::string_view category) const;
+  // The fewest objects of a category with which the quantile's test can reject: the smallest n
   // with n + 1 >= 1 / (1 - quantile).
   static std::size_t MinViewsToDecide(double quantile);
   // An answer's novelty: the query's mean distance to the category's `neighbours` nearest views
@@ -85,6 +89,7 @@ class OpenSetCalibration {
   // the median of its views' distance to their nearest other view.
   std::unordered_map<std::string, std::vector<float>> loo_;
   std::unordered_map<std::string, float> scale_, nearest_scale_;
+  std::unordered_map<std::string, std::size_t> objects_;  // per category, at the last Refresh
   float fallback_scale_ = 0;
   float threshold_ = 0;
 };
