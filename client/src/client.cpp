@@ -62,6 +62,17 @@ Reply<v1::TeachResponse> Client::Teach(const std::string& category,
   return Call(&v1::Recognizer::Stub::Teach, req);
 }
 
+Reply<v1::TeachResponse> Client::TeachObject(const std::string& category, const std::string& object,
+                                             const std::vector<v1::PointCloud>& views,
+                                             const std::string& request_id) {
+  v1::TeachRequest req;
+  req.set_category(category);
+  req.set_object(object);
+  for (const auto& v : views) *req.add_views() = v;
+  req.set_request_id(request_id);
+  return Call(&v1::Recognizer::Stub::Teach, req);
+}
+
 Reply<v1::RecognizeSceneResponse> Client::RecognizeScene(const v1::PointCloud& scene,
                                                          const v1::SceneOptions& options) {
   v1::RecognizeSceneRequest req;

@@ -2,6 +2,7 @@
 
 #include <mutex>
 
+#include "orthonet/core/memory/object_key.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {
@@ -63,7 +64,7 @@ StatusOr<std::uint64_t> LearnedMemory::ReadAll(InstanceMemory& into, bool skip_f
       bad = Status(s.code(), "view " + std::to_string(v.id) + ": " + s.message());
       return;
     }
-    into.Add(v.id, v.category, v.descriptor);
+    into.Add(v.id, v.category, v.descriptor, ObjectKey(v.object));
   });
   if (!version.ok()) return version.status();
   if (!bad.ok()) return bad;
@@ -170,7 +171,7 @@ StatusOr<std::size_t> LearnedMemory::CatchUp() {
                 !CheckRepresentable(v.descriptor, memory_.search_options().precision).ok()) {
               ++skipped_;
             } else if (!memory_.HasView(v.id)) {
-              memory_.Add(v.id, v.category, v.descriptor);
+              memory_.Add(v.id, v.category, v.descriptor, ObjectKey(v.object));
               if (calibration_) calibration_->MarkChanged(v.category);
             }
           }
@@ -230,7 +231,7 @@ StatusOr<InsertResult> LearnedMemory::Store(std::string_view category, ViewSourc
       db_.InsertViews(category, source, fingerprint_, views, client, request_id);
   if (!r.ok() || r->replayed) return r;
   for (std::size_t i = 0; i < views.size(); ++i) {
-    memory_.Add(r->view_ids[i], category, views[i].descriptor);
+    memory_.Add(r->view_ids[i], category, views[i].descriptor, ObjectKey(views[i].object));
   }
   Recalibrate({category});
   if (r->version == version_.load() + 1) Advance(r->version);

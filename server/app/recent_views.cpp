@@ -3,7 +3,6 @@
 #include <random>
 
 namespace orthonet {
-namespace {
 
 std::string RandomId() {
   thread_local std::mt19937_64 rng{std::random_device{}()};
@@ -16,8 +15,6 @@ std::string RandomId() {
   }
   return id;
 }
-
-}  // namespace
 
 std::string RecentViews::Put(std::shared_ptr<const NewView> view) {
   std::string id = RandomId();

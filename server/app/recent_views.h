@@ -15,6 +15,9 @@
 
 namespace orthonet {
 
+// A new random, unguessable id: 32 hex digits.
+std::string RandomId();
+
 class RecentViews {
  public:
   using Clock = std::chrono::steady_clock;

@@ -308,16 +308,20 @@ StatusOr<InsertResult> RecognitionPipeline::Store(LearnedMemory& memory,
 StatusOr<InsertResult> RecognitionPipeline::Teach(
     LearnedMemory& memory, const std::string& category, std::span<const CloudSource> views,
     const std::string& request_id, const Caller& caller, std::size_t camera_views,
-    std::span<const std::string> view_ids, const std::string& track_id) {
+    std::span<const std::string> view_ids, const std::string& track_id, const std::string& object) {
   return StoreSources(memory, category, ViewSource::kTeach, views, request_id, caller, camera_views,
-                      view_ids, track_id);
+                      view_ids, track_id, object);
 }
 
 StatusOr<InsertResult> RecognitionPipeline::StoreSources(
     LearnedMemory& memory, const std::string& category, ViewSource source,
     std::span<const CloudSource> views, const std::string& request_id, const Caller& caller,
-    std::size_t camera_views, std::span<const std::string> view_ids, const std::string& track_id) {
+    std::size_t camera_views, std::span<const std::string> view_ids, const std::string& track_id,
+    const std::string& object) {
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
+  if (object.size() > kMaxNameLength) {
+    return InvalidArgument("object is longer than " + kMaxNameLengthText + " characters");
+  }
   if (camera_views > kMaxCameraViews) {
     return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
                            std::to_string(kMaxCameraViews));
@@ -391,8 +395,17 @@ StatusOr<InsertResult> RecognitionPipeline::StoreSources(
                             EncodeToStore(caller, arrival, batch, frames));
   std::vector<NewView> stored;
   stored.reserve(objects.size());
+  // A track is one object seen over time: its key views are filed together (under a name of
+  // their own, as two Teach calls by one track id may be of two objects) unless named.
+  const std::size_t first_track_view = views.size() + view_ids.size();
+  const std::string track_object = track_id.empty() ? "" : "track " + track_id + " " + RandomId();
   for (std::size_t i = 0; i < objects.size(); ++i) {
     stored.push_back(std::move(*MakeView(objects[i], std::move(descriptors[i]))));
+    if (!object.empty()) {
+      stored.back().object = object;
+    } else if (i >= first_track_view && i < sent) {
+      stored.back().object = track_object;
+    }
   }
   return Store(memory, category, source, std::move(stored), request_id, caller);
 }
@@ -406,7 +419,7 @@ StatusOr<InsertResult> RecognitionPipeline::Correct(
       return InvalidArgument("give one of view_id, cloud and track_id");
     }
     return StoreSources(memory, category, ViewSource::kCorrect, {}, request_id, caller, 0, {},
-                        track_id);
+                        track_id, {});
   }
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
   ORTHONET_RETURN_IF_ERROR(CheckRequestId(request_id));
@@ -442,7 +455,8 @@ StatusOr<InsertResult> RecognitionPipeline::Correct(
     ORTHONET_ASSIGN_OR_RETURN(std::vector<Descriptor> d,
                               EncodeToStore(caller, arrival, one, frames, own));
     if (recent) {  // its xyz, colours and frame_id, with the descriptors of every frame
-      views.push_back(NewView{std::move(d.front()), recent->xyz, recent->rgb, recent->frame_id});
+      views.push_back(
+          NewView{std::move(d.front()), recent->xyz, recent->rgb, recent->frame_id, {}});
     } else {
       views.push_back(std::move(*MakeView(*object, std::move(d.front()))));
     }

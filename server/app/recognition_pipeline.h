@@ -120,11 +120,13 @@ class RecognitionPipeline {
   // points are left out), for teaching complete models to recognize single camera views.
   // track_id: the track's key views (at most track_key_views, SelectKeyViews) are taught after
   // the others; NOT_FOUND when the track is unknown or expired.
+  // object: the name of the one object all these views show (NewView::object); '' = each view
+  // its own, except a track's key views, which are one object of their own.
   StatusOr<InsertResult> Teach(LearnedMemory& memory, const std::string& category,
                                std::span<const CloudSource> views, const std::string& request_id,
                                const Caller& caller, std::size_t camera_views = 0,
                                std::span<const std::string> view_ids = {},
-                               const std::string& track_id = {});
+                               const std::string& track_id = {}, const std::string& object = {});
   static constexpr std::size_t kMaxCameraViews = 16;
   // Stores the view of a recent Recognize (`view_id`) or `cloud` under `category`: the view when
   // it is still kept, else the cloud; at least one must be given. Or, with `track_id` (and
@@ -164,7 +166,7 @@ class RecognitionPipeline {
                                       const std::string& request_id, const Caller& caller,
                                       std::size_t camera_views,
                                       std::span<const std::string> view_ids,
-                                      const std::string& track_id);
+                                      const std::string& track_id, const std::string& object);
   StatusOr<std::vector<Descriptor>> Encode(const Caller& caller, BatchingEncoder::Arrival& arrival,
                                            std::span<const PreparedObject* const> objects) const;
   // The descriptors to store for `objects`, each under every frame of `frames`, in one Encode;

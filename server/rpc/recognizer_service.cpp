@@ -231,7 +231,7 @@ grpc::Status RecognizerServiceImpl::Teach(grpc::ServerContext* ctx, const v1::Te
     const std::vector<std::string> view_ids(req->view_ids().begin(), req->view_ids().end());
     StatusOr<InsertResult> r =
         recognition_.Teach(*call.memory, req->category(), views, req->request_id(), CallerOf(ctx),
-                           req->camera_views(), view_ids, req->track_id());
+                           req->camera_views(), view_ids, req->track_id(), req->object());
     if (!r.ok()) return ToGrpc(r.status());
     FillStored(*r, resp);
     call.detail = StoredDetail(*r, req->request_id());

@@ -43,6 +43,7 @@ class DigestSink final : public MemoryExport {
     fnv_.Add(v.encoder);
     fnv_.Add(v.descriptor.data(), v.descriptor.size() * sizeof(float));
     fnv_.Add(v.xyz.data(), v.xyz.size() * sizeof(float));
+    fnv_.Add(v.object);
     return next_ ? next_->View(v) : Status::Ok();
   }
   Status Request(const StoredRequest& r) override {

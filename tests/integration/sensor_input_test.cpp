@@ -326,6 +326,108 @@ TEST_F(SensorInputTest, ObjectsOfCategoriesNeverTaughtAreAnsweredUnknown) {
   EXPECT_GE(known_right, 15);
 }
 
+// A category taught as many near-identical views of a few objects (turntables of two chairs):
+// taught as views of their own, its spread is that of one object, and other chairs look new;
+// named (TeachRequest.object), the category holds two objects, too few to turn an object away,
+// and its spread is the one between them. The names are stored: a SIGKILL and a restart answer
+// the same.
+TEST_F(SensorInputTest, ViewsOfOneNamedObjectDoNotMakeItsCategoryTurnAwayOthers) {
+  const std::vector<std::string> flags = {
+      "--encoder", "cnn", "--cnn-model",
+      testing::SharedPath("models/mobilenetv2-12-int8-dequant-f32.onnx")};
+  StatusOr<std::vector<ManifestEntry>> manifest =
+      ReadManifest(testing::ModelNetPath("manifest.csv"));
+  ASSERT_TRUE(manifest.ok());
+  auto objects = [&](const std::string& category, const std::string& split, std::size_t n) {
+    std::vector<std::vector<float>> out;
+    for (const ManifestEntry& e : *manifest) {
+      if (e.category != category || e.split != split || out.size() == n) continue;
+      StatusOr<PointCloud> c = LoadPcdFile(e.path);
+      EXPECT_TRUE(c.ok());
+      out.push_back(CloudToXyz(*c));
+    }
+    return out;
+  };
+  // 10 frames of one object on a turntable: turned about z by 36 degrees each, with 2 mm noise.
+  auto turntable = [](const std::vector<float>& xyz, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> noise(0.0f, 0.002f);
+    std::vector<v1::PointCloud> frames;
+    for (int k = 0; k < 10; ++k) {
+      const Eigen::Matrix3f r =
+          Eigen::AngleAxisf(0.628318f * static_cast<float>(k), Eigen::Vector3f::UnitZ())
+              .toRotationMatrix();
+      std::vector<float> turned(xyz.size());
+      for (std::size_t i = 0; i < xyz.size(); i += 3) {
+        const Eigen::Vector3f p = r * Eigen::Vector3f(xyz[i], xyz[i + 1], xyz[i + 2]);
+        for (int d = 0; d < 3; ++d) turned[i + static_cast<std::size_t>(d)] = p[d] + noise(rng);
+      }
+      frames.push_back(Xyz(turned));
+    }
+    return frames;
+  };
+  const std::vector<std::vector<float>> chairs = objects("chair", "train", 2),
+                                        tables = objects("table", "train", 2);
+  ASSERT_EQ(chairs.size(), 2u);
+  ASSERT_EQ(tables.size(), 2u);
+  // Each category: 20 views, the fewest that may turn an object away when each is its own.
+  auto teach = [&](bool named) {
+    for (unsigned o = 0; o < 2; ++o) {
+      const std::string n = std::to_string(o);
+      for (const auto& [category, xyz] :
+           {std::pair{"chair", &chairs[o]}, std::pair{"table", &tables[o]}}) {
+        const auto frames = turntable(*xyz, 2 * o + (category[0] == 't'));
+        const auto r = named ? client_->TeachObject(category, category + n, frames)
+                             : client_->Teach(category, frames);
+        ASSERT_TRUE(r.ok()) << r.status.error_message();
+      }
+    }
+  };
+  std::vector<std::pair<std::string, v1::PointCloud>> asked;
+  for (const std::string c : {"chair", "table"}) {
+    for (const std::vector<float>& xyz : objects(c, "test", 8)) asked.emplace_back(c, Xyz(xyz));
+  }
+  // Unknown answers and right answers over the test objects.
+  auto ask = [&]() {
+    std::pair<int, int> unknown_right{0, 0};
+    for (const auto& [category, cloud] : asked) {
+      const auto r = client_->Recognize(cloud);
+      EXPECT_TRUE(r.ok()) << r.status.error_message();
+      unknown_right.first += !r.response.known();
+      unknown_right.second += r.response.category() == category;
+    }
+    return unknown_right;
+  };
+
+  Start(flags);
+  teach(false);
+  const auto [views_unknown, views_right] = ask();
+
+  daemon_->Kill();
+  std::filesystem::remove(dir_ / "memory.db");
+  Start(flags);
+  // A name longer than 128 characters is refused, and nothing is stored.
+  const auto too_long =
+      client_->TeachObject("chair", std::string(129, 'c'), turntable(chairs[0], 0));
+  EXPECT_EQ(too_long.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(too_long.status.error_message(), HasSubstr("object"));
+  teach(true);
+  const auto info = client_->GetMemoryInfo();
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info.response.views(), 40u);
+  const auto [named_unknown, named_right] = ask();
+  std::cout << "of 16 test objects, taught 20 views per category as views: " << views_unknown
+            << " unknown, " << views_right << " right; as two named objects: " << named_unknown
+            << " unknown, " << named_right << " right\n";
+  EXPECT_GT(views_unknown, 0);  // the spread of one object's frames (measured: the line above)
+  EXPECT_EQ(named_unknown, 0);
+  EXPECT_GT(named_right, views_right);
+
+  daemon_->Kill();
+  Start(flags);
+  EXPECT_EQ(ask(), std::make_pair(named_unknown, named_right));
+}
+
 // The colour cue through the daemon: two categories of the same real shape, one red and one
 // blue, are told apart by colour; a view without colour is answered on shape, and a Teach may
 // mix views with and without colour.

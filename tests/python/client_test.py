@@ -42,7 +42,13 @@ class PythonClientTest(unittest.TestCase):
         # The retry id makes a repeated Teach a no-op with the same answer.
         again = c.teach("chair", chairs, request_id="py-teach-chair")
         self.assertEqual(list(again.view_ids), list(taught.view_ids))
-        c.teach("table", [pcd("table", "train", "table_0001.pcd")])
+        # A view of a named object (TeachRequest.object); a name past 128 characters is refused.
+        named = c.teach("table", [pcd("table", "train", "table_0001.pcd")],
+                        object_name="table_0001")
+        self.assertEqual(named.stored_views, 1)
+        with self.assertRaises(grpc.RpcError) as refused:
+            c.teach("table", [pcd("table", "train", "table_0001.pcd")], object_name="t" * 129)
+        self.assertEqual(refused.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
 
         # Read-your-writes: naming the version the Teach created (what a robot does when it asks
         # another daemon of the same memory); this daemon has it already.

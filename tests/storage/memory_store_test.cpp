@@ -131,6 +131,7 @@ TEST_P(MemoryStoreTest, CreatesSchemaAndRoundTripsViews) {
   ASSERT_TRUE(db.ok()) << db.status().ToString();
   EXPECT_EQ((*db)->schema_version(), MemoryStore::kSchemaVersion);
   std::vector<NewView> views{View(0.1f), View(0.2f)};
+  views[1].object = "mug_1";
   auto r = (*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", views, "robot-a", "");
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_TRUE(r->created);
@@ -149,6 +150,9 @@ TEST_P(MemoryStoreTest, CreatesSchemaAndRoundTripsViews) {
   EXPECT_EQ(loaded[0].category, "mug");
   EXPECT_EQ(loaded[0].encoder, "enc/1");
   EXPECT_EQ(loaded[2].descriptor, View(0.3f).descriptor);
+  EXPECT_EQ(loaded[0].object, "");
+  EXPECT_EQ(loaded[1].object, "mug_1");
+  EXPECT_EQ((*(*db)->LoadViews(std::vector{r->view_ids[1]}))[0].object, "mug_1");
 
   auto cats = (*db)->ListCategories();
   ASSERT_TRUE(cats.ok());
@@ -565,6 +569,7 @@ TEST_P(MemoryStoreTest, ACopyToSqliteAndBackIsTheSameMemory) {
     ASSERT_TRUE(db.ok());
     NewView colour = View(0.7f);
     colour.rgb = std::vector<std::uint8_t>(colour.xyz.size(), 9);
+    colour.object = "the white one";
     for (const char* c : {"mug", "bowl", "can"}) {
       auto r = (*db)->InsertViews(c, ViewSource::kTeach, "enc/1", std::vector{View(0.1f), colour},
                                   "robot", std::string("req-") + c);
@@ -604,6 +609,10 @@ TEST_P(MemoryStoreTest, ACopyToSqliteAndBackIsTheSameMemory) {
   ASSERT_TRUE(fresh.ok()) << fresh.status().ToString();
   EXPECT_GT(fresh->view_ids[0], ids.back());
   EXPECT_EQ((*(*back)->GetCategory("tin")).second.size(), 2u);
+  std::size_t named = 0;
+  ASSERT_TRUE(
+      (*back)->ForEachView([&](LoadedView&& v) { named += v.object == "the white one"; }).ok());
+  EXPECT_EQ(named, 3u);
   EXPECT_EQ((*(*back)->LoadClassifier())->categories,
             (std::vector<std::string>{"mug", "bowl", "tin"}));
   // A copy goes only into an empty memory.

@@ -101,6 +101,7 @@ TEST_F(SqliteStoreTest, MigratesASchemaOneMemory) {
   ASSERT_EQ(sqlite3_exec(raw,
                          "DROP TABLE classifier; DROP TABLE classifier_outputs; "
                          "DROP TABLE changes; ALTER TABLE requests DROP COLUMN version; "
+                         "ALTER TABLE views DROP COLUMN object_name; "
                          "UPDATE orthonet_schema SET version = 1",
                          nullptr, nullptr, nullptr),
             SQLITE_OK);

@@ -48,6 +48,8 @@ options:
                            taught instance, as a track (Teach by track_id: its key views)
                            instead of --per-category drawn frames
   --teach-whole-track      with --teach-track: teach all K frames as views instead
+  --name-objects           teach each instance's frames as one named object (TeachRequest.object,
+                           the instance's name), as a teacher who knows which object it shows
   --tracks-only            with --tracks: skip the pass that asks every frame on its own
   --json                   print the result as JSON
 )";
@@ -159,7 +161,8 @@ int RgbdCommand(int argc, char** argv) {
   std::string target, dataset = "../shared/datasets/wrgbd_dev/rgbd-dataset";
   std::size_t per_category = 0, draws = 0, teach_track = 0;
   std::vector<std::size_t> track_lengths;
-  bool colour = true, json = false, teach_whole_track = false, tracks_only = false;
+  bool colour = true, json = false, teach_whole_track = false, tracks_only = false,
+       name_objects = false;
   auto usage = [](const std::string& e) { return UsageError("rgbd", e, kRgbdUsage); };
   const std::optional<int> done = ParseFlags(
       argc, argv,
@@ -187,6 +190,8 @@ int RgbdCommand(int argc, char** argv) {
           tracks_only = true;
         } else if (a == "--teach-whole-track") {
           teach_whole_track = true;
+        } else if (a == "--name-objects") {
+          name_objects = true;
         } else if (a == "--no-colour") {
           colour = false;
         } else if (a == "--json") {
@@ -301,13 +306,22 @@ int RgbdCommand(int argc, char** argv) {
           std::shuffle(taught.begin(), taught.end(), rng);
           taught.resize(per_category);
         }
-        // Teach in batches: one request holds at most a few dozen views.
-        for (std::size_t begin = 0; begin < taught.size(); begin += 32) {
+        // Teach in batches: one request holds at most a few dozen views (of one instance when
+        // they are named).
+        if (name_objects) {
+          std::stable_sort(taught.begin(), taught.end(), [](const Frame* a, const Frame* b) {
+            return a->instance < b->instance;
+          });
+        }
+        for (std::size_t begin = 0, end = 0; begin < taught.size(); begin = end) {
           std::vector<v1::PointCloud> views;
-          for (std::size_t k = begin; k < std::min(taught.size(), begin + 32); ++k) {
-            views.push_back(clouds.at(taught[k]->stem));
+          for (end = begin; end < std::min(taught.size(), begin + 32) &&
+                            (!name_objects || taught[end]->instance == taught[begin]->instance);
+               ++end) {
+            views.push_back(clouds.at(taught[end]->stem));
           }
-          const auto r = client.Teach(category, views);
+          const auto r = name_objects ? client.TeachObject(category, taught[begin]->instance, views)
+                                      : client.Teach(category, views);
           if (!r.ok()) {
             std::cerr << "Teach " << category << ": " << r.status.error_message() << "\n";
             return 1;
@@ -381,6 +395,7 @@ int RgbdCommand(int argc, char** argv) {
     }
     out["teach_track"] = teach_track;
     out["teach_whole_track"] = teach_whole_track;
+    out["name_objects"] = name_objects;
     out["stored_views_per_category"] = teachings ? double(stored_views) / double(teachings) : 0.0;
     for (const auto& [n, t] : by_length) {
       out["tracks"][std::to_string(n)] = {

@@ -146,14 +146,17 @@ class Client:
         return self._call(self._stub.RecognizeScene, request)
 
     def teach(self, category, views=(), request_id="", camera_views=0, view_ids=(),
-              track_id=""):
+              track_id="", object_name=""):
         """camera_views: also store each (complete) view as that many camera views of it.
         view_ids: views of recent recognize / recognize_scene answers, taught without resending.
-        track_id: a track of recognize calls; its key views are taught."""
+        track_id: a track of recognize calls; its key views are taught.
+        object_name: the name of the one object these views show (the same in every call that
+        teaches it), so that the calibrated unknown counts it once."""
         return self._call(self._stub.Teach,
                           pb.TeachRequest(category=category, views=list(views),
                                           request_id=request_id, camera_views=camera_views,
-                                          view_ids=list(view_ids), track_id=track_id))
+                                          view_ids=list(view_ids), track_id=track_id,
+                                          object=object_name))
 
     def correct(self, category, view_id="", cloud=None, request_id="", track_id=""):
         """Stores the view of a recent recognize (view_id), a cloud, or a track's key views

@@ -36,8 +36,8 @@ class SqlImport final : public MemoryExport {
     return d_
         .Run(
             "INSERT INTO views(id, category_id, source, encoder, descriptor, cloud_xyz, "
-            "cloud_rgb, frame_id, n_points, client, request_id, created_at) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, NULLIF(?, ''), ?)",
+            "cloud_rgb, frame_id, n_points, client, request_id, created_at, object_name) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, NULLIF(?, ''), ?, ?)",
             Params()
                 .Unsigned(v.id)
                 .Int(it->second)
@@ -50,7 +50,8 @@ class SqlImport final : public MemoryExport {
                 .Unsigned(v.xyz.size() / 3)
                 .Text(v.client)
                 .Text(v.request_id)
-                .Int(v.created_at),
+                .Int(v.created_at)
+                .Text(v.object),
             "cannot copy view " + std::to_string(v.id))
         .status();
   }
@@ -100,7 +101,8 @@ Status SqlMemoryStore::Export(MemoryExport& sink) const {
         const std::size_t n,
         d.Each("SELECT v.id, c.name, v.source, v.encoder, v.descriptor, v.cloud_xyz, "
                "v.cloud_rgb, v.frame_id, v.client, coalesce(v.request_id, ''), "
-               "v.created_at FROM views v JOIN categories c ON c.id = v.category_id "
+               "v.created_at, v.object_name FROM views v "
+               "JOIN categories c ON c.id = v.category_id "
                "WHERE v.id > ? ORDER BY v.id LIMIT ?",
                Params().Int(after).Int(kPage), "cannot read views", [&](const sql::Row& v) {
                  after = v.Int(0);
@@ -108,7 +110,7 @@ Status SqlMemoryStore::Export(MemoryExport& sink) const {
                      StoredView{v.Count(0), v.Text(1),
                                 v.Text(2) == "correct" ? ViewSource::kCorrect : ViewSource::kTeach,
                                 v.Text(3), v.Floats(4), v.Floats(5), v.Bytes(6), v.Text(7),
-                                v.Text(8), v.Text(9), v.Int(10)});
+                                v.Text(8), v.Text(9), v.Int(10), v.Text(11)});
                }));
     if (n < static_cast<std::size_t>(kPage)) break;
   }

@@ -12,13 +12,13 @@ namespace {
 using sql::Params;
 using sql::Rows;
 
-// A stored view's row as the loaders read it: id, category, encoder, descriptor.
+// A stored view's row as the loaders read it: id, category, encoder, descriptor, object.
 constexpr const char* kLoadedViews =
-    "SELECT v.id, c.name, v.encoder, v.descriptor FROM views v "
+    "SELECT v.id, c.name, v.encoder, v.descriptor, v.object_name FROM views v "
     "JOIN categories c ON c.id = v.category_id ";
 
 LoadedView Loaded(const sql::Row& row) {
-  return LoadedView{row.Count(0), row.Text(1), row.Text(2), row.Floats(3)};
+  return LoadedView{row.Count(0), row.Text(1), row.Text(2), row.Floats(3), row.Text(4)};
 }
 
 }  // namespace

@@ -87,8 +87,9 @@ StatusOr<InsertResult> SqlMemoryStore::InsertViews(std::string_view category, Vi
   for (const NewView& v : views) {
     ORTHONET_ASSIGN_OR_RETURN(
         Rows r, d.Run("INSERT INTO views(category_id, source, encoder, descriptor, cloud_xyz, "
-                      "cloud_rgb, frame_id, n_points, client, request_id, created_at) "
-                      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULLIF(?, ''), ?) RETURNING id",
+                      "cloud_rgb, frame_id, n_points, client, request_id, created_at, "
+                      "object_name) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULLIF(?, ''), ?, ?) "
+                      "RETURNING id",
                       Params()
                           .Int(category_id)
                           .Text(ViewSourceName(source))
@@ -100,7 +101,8 @@ StatusOr<InsertResult> SqlMemoryStore::InsertViews(std::string_view category, Vi
                           .Unsigned(v.xyz.size() / 3)
                           .Text(client)
                           .Text(request_id)
-                          .Int(now),
+                          .Int(now)
+                          .Text(v.object),
                       "cannot store view"));
     result.view_ids.push_back(r.Count(0, 0));
   }

@@ -71,6 +71,10 @@ CREATE TABLE changes(
   created_at {integer} NOT NULL);
 ALTER TABLE requests ADD COLUMN version {integer} NOT NULL DEFAULT 0;
 )sql",
+    // 4: the object a view shows (NewView::object; '' for the views stored before: each its own).
+    R"sql(
+ALTER TABLE views ADD COLUMN object_name TEXT NOT NULL DEFAULT '';
+)sql",
 };
 constexpr int kSchemaVersion = MemoryStore::kSchemaVersion;
 static_assert(std::size(kMigrations) == kSchemaVersion);

@@ -62,6 +62,10 @@ class Client {
   Reply<v1::CorrectResponse> CorrectTrack(const std::string& track_id, const std::string& category,
                                           const std::string& request_id = "");
   // camera_views: TeachRequest.camera_views (for complete models).
+  // Teach of views that all show one named object (TeachRequest.object).
+  Reply<v1::TeachResponse> TeachObject(const std::string& category, const std::string& object,
+                                       const std::vector<v1::PointCloud>& views,
+                                       const std::string& request_id = "");
   Reply<v1::TeachResponse> Teach(const std::string& category,
                                  const std::vector<v1::PointCloud>& views,
                                  const std::string& request_id = "",

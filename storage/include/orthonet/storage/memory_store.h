@@ -34,6 +34,9 @@ struct NewView {
   std::vector<float> xyz;         // flat x, y, z
   std::vector<std::uint8_t> rgb;  // empty or 3 per point
   std::string frame_id;
+  // The physical object it shows, as the teacher named it ('' = a view of its own): the open
+  // set's calibration compares a view with the category's other objects.
+  std::string object;
 };
 
 struct InsertResult {
@@ -55,6 +58,7 @@ struct LoadedView {
   std::string category;
   std::string encoder;
   std::vector<float> descriptor;
+  std::string object;  // NewView::object
 };
 
 // A stored view's raw cloud, as taught (for re-encoding).
@@ -168,6 +172,7 @@ struct StoredView {
   std::string client;
   std::string request_id;
   std::int64_t created_at = 0;
+  std::string object;
 };
 
 struct StoredRequest {
@@ -204,7 +209,7 @@ class MemoryStore {
  public:
   // The schema version this build writes, the same for every backend; older memories are
   // migrated on open, newer ones refused.
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
 
   virtual ~MemoryStore() = default;
 
