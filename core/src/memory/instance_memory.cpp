@@ -280,7 +280,7 @@ float InstanceMemory::DistanceToCategory(std::span<const float> query, std::stri
     query = rounded;
   }
   // Counted as the local mean counts (all but the farthest of a few views), which is also what
-  // the leave-one-out calibration, seeing n - 1 of them, measured.
+  // the leave-one-out calibration, seeing the category less the view's object, measured.
   const std::vector<std::size_t> firsts = CategoryFirstRows(it->second);
   const std::vector<float> nearest = NearestViewDistances(
       query, firsts, view_ids_.size(), LocalMeanCount(firsts.size(), neighbours));

@@ -53,6 +53,9 @@ void OpenSetCalibration::Refresh(const InstanceMemory& memory) {
   }
   changed_.clear();
   all_changed_ = false;
+  grouped_ = false;
+  for (const auto& [c, objects] : objects_)
+    grouped_ = grouped_ || objects < memory.CategoryViews(c);
   scale_.clear();
   std::vector<float> scales;
   for (const auto& [c, d] : loo_) {
@@ -99,7 +102,7 @@ std::size_t OpenSetCalibration::MinViewsToDecide(double quantile) {
 }
 
 std::optional<float> OpenSetCalibration::Novelty(std::string_view category, float distance) const {
-  if (!calibrated()) return std::nullopt;
+  if (!(threshold_ > 0)) return std::nullopt;
   auto it = scale_.find(std::string(category));
   const float scale = it != scale_.end() ? it->second : fallback_scale_;
   if (!(scale > 0)) return std::nullopt;

@@ -34,9 +34,8 @@ namespace {
 
 // A category's evidence over the views that saw it.
 struct Fused {
-  std::size_t views = 0;  // stored views of the category
-  std::size_t seen = 0;   // track views that scored it
-  double sum = 0;         // of the views' contributions (the fusion's per-view score)
+  std::size_t seen = 0;  // track views that scored it
+  double sum = 0;        // of the views' contributions (the fusion's per-view score)
   float best = std::numeric_limits<float>::infinity();  // the smallest contribution
   double nearest = 0;
   float min_nearest = std::numeric_limits<float>::infinity();
@@ -68,7 +67,6 @@ Classification FuseTrack(std::span<const ViewEvidence* const> views,
     ++fused[own->category].votes;
     for (const CategoryScore& c : v->categories) {
       Fused& f = fused[c.category];
-      f.views = c.views;
       ++f.seen;
       const float s = rank(c);
       float contribution = s;

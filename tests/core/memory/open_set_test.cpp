@@ -158,7 +158,9 @@ TEST(OpenSet, TheViewsOfOneObjectAreLeftOutTogetherAndCountOnce) {
   InstanceMemory objects = turntables(3, 20, true);
   ASSERT_EQ(objects.CategoryObjects("a"), 3u);
   ASSERT_EQ(objects.CategoryViews("a"), 60u);
-  for (const std::vector<float>& d : objects.LeaveOneOutDistances("a", 32, 3)) {
+  const std::vector<std::vector<float>> loo = objects.LeaveOneOutDistances("a", 32, 3);
+  ASSERT_EQ(loo.size(), 32u);
+  for (const std::vector<float>& d : loo) {
     EXPECT_GT(d.front(), 1.0f);  // to the other objects, about sqrt(3) away
   }
   OpenSetCalibration by_objects;
@@ -168,6 +170,15 @@ TEST(OpenSet, TheViewsOfOneObjectAreLeftOutTogetherAndCountOnce) {
   EXPECT_TRUE(c.known);
   EXPECT_EQ(c.category, "a");
   EXPECT_FALSE(by_objects.CategoryCanTurnAway("a"));
+  // One object per category: calibrated (the absolute unknown_distance no longer decides), but
+  // no object of another to measure a spread by, so nothing is turned away.
+  InstanceMemory single = turntables(1, 20, true);
+  OpenSetCalibration one;
+  one.Refresh(single);
+  EXPECT_TRUE(one.calibrated());
+  EXPECT_EQ(one.threshold(), 0.0f);
+  EXPECT_TRUE(ClassifyOpenSet(single, &one, far, 3, 1.0f, 3, VoteRule::kLocalMean).known);
+  EXPECT_FALSE(ClassifyOpenSet(single, nullptr, far, 3, 1.0f, 3, VoteRule::kLocalMean).known);
   // 19 objects of 5 frames each: the category can decide, and a new instance between two of
   // them is known while a point far from both categories is not.
   InstanceMemory many = turntables(19, 5, true);
@@ -180,12 +191,18 @@ TEST(OpenSet, TheViewsOfOneObjectAreLeftOutTogetherAndCountOnce) {
                               3, VoteRule::kLocalMean)
                   .known);
   EXPECT_FALSE(ClassifyOpenSet(many, &nineteen, far, 3, 0, 3, VoteRule::kLocalMean).known);
-  // Removing views keeps each one's object: one frame of each object left is still 19 objects.
+  // Removing views keeps each one's object, also for the views whose rows move into the freed
+  // places (b's, the last ones): one frame of each object left is still 19 objects.
   for (std::uint64_t id = 1; id <= 95; ++id) {
     if (id % 5 != 0) many.RemoveView(id);
   }
   EXPECT_EQ(many.CategoryObjects("a"), 19u);
   EXPECT_EQ(many.CategoryViews("a"), 19u);
+  EXPECT_EQ(many.CategoryObjects("b"), 19u);
+  EXPECT_EQ(many.CategoryViews("b"), 95u);
+  for (const std::vector<float>& d : many.LeaveOneOutDistances("b", 95, 1)) {
+    EXPECT_GT(d.front(), 0.3f);  // the next object on b's ring, never its own frames
+  }
 }
 
 }  // namespace

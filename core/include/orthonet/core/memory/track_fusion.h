@@ -55,8 +55,8 @@ struct TrackFusionOptions {
 // Categories are ranked by the fused score; each candidate reports the mean over the views of
 // its nearest-view distance and the nearest stored view any of them saw. The novelty is the mean
 // over the views of each one's novelty for the winner; with a calibration it turns the object
-// away as a single view's would (open_set.h: above the threshold, the winner holding views enough,
-// no view near a taught one); without one the mean nearest distance is compared with
+// away as a single view's would (open_set.h: above the threshold, the winner holding objects
+// enough, no view near a taught one); without one the mean nearest distance is compared with
 // unknown_distance (0: never unknown).
 Classification FuseTrack(std::span<const ViewEvidence* const> views,
                          const OpenSetCalibration* calibration, std::size_t top_k,
