@@ -30,9 +30,12 @@ namespace {
 constexpr const char* kUsage = R"(orthonet: client for the orthonetd object recognition daemon
 
 usage:
-  orthonet [global options] teach --category NAME [--camera-views N] FILE.pcd|FOLDER [...]
+  orthonet [global options] teach --category NAME [--camera-views N] [--object-name NAME]
+                                   FILE.pcd|FOLDER [...]
                                    (a folder: its .pcd files; --camera-views N: complete models,
-                                   also stored as N camera views each, see TeachRequest)
+                                   also stored as N camera views each; --object-name: all the
+                                   files show this one object, e.g. a turntable's frames; see
+                                   TeachRequest)
   orthonet [global options] import MANIFEST.csv [--split S] [--batch N] [--limit-per-class N]
                                    [--camera-views N]
                                    (teach a dataset: columns path, category, split; progress bar)
@@ -96,6 +99,7 @@ struct Args {
   double timeout = 30;
   bool json = false;
   std::string request_id, client, category, new_name, view_id, command, tls_ca, track, stream;
+  std::string object_name;  // --object-name
   std::string token = std::getenv("ORTHONET_TOKEN") ? std::getenv("ORTHONET_TOKEN") : "";
   std::uint32_t top_k = 0;
   std::uint32_t camera_views = 0;
@@ -191,7 +195,7 @@ int main(int argc, char** argv) {
                arg == "--limit-per-class" || arg == "--camera-views" || arg == "--scene" ||
                arg == "--object" || arg == "--image" || arg == "--max-objects" || arg == "--roi" ||
                arg == "--epochs" || arg == "--hidden" || arg == "--seed" || arg == "--frames" ||
-               arg == "--up") {
+               arg == "--up" || arg == "--object-name") {
       const char* v = value(arg.c_str());
       if (!v) return Usage(arg + " needs a value");
       // A number flag's value, whole and >= 0.
@@ -218,6 +222,7 @@ int main(int argc, char** argv) {
       if (arg == "--top-k" && !set(a.top_k)) return bad();
       if (arg == "--camera-views" && !set(a.camera_views)) return bad();
       if (arg == "--scene") a.scene = v;
+      if (arg == "--object-name") a.object_name = v;
       if (arg == "--roi") a.roi = v;
       if (arg == "--image") a.image = v;
       if (arg == "--object" && !set(a.object)) return bad();
@@ -371,7 +376,9 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < a.files.size(); ++i) {
       if (!LoadFile(a.files[i], a, &views[i])) return 2;
     }
-    auto r = client.Teach(a.category, views, a.request_id, a.camera_views);
+    auto r = a.object_name.empty() ? client.Teach(a.category, views, a.request_id, a.camera_views)
+                                   : client.TeachObject(a.category, a.object_name, views,
+                                                        a.request_id, a.camera_views);
     if (!r.ok()) return Fail(r.status);
     a.json ? PrintJson(r.response) : PrintStored(r.response);
   } else if (a.command == "recognize") {
@@ -422,7 +429,8 @@ int main(int argc, char** argv) {
       PrintJson(r.response);
     } else {
       for (const auto& c : r.response.categories()) {
-        std::cout << std::left << std::setw(32) << c.name() << c.views() << " views\n";
+        std::cout << std::left << std::setw(32) << c.name() << c.views() << " views, "
+                  << c.objects() << " objects\n";
       }
     }
   } else if (a.command == "info") {
@@ -438,10 +446,11 @@ int main(int argc, char** argv) {
     } else {
       const auto& c = r.response.category();
       std::cout << c.name() << ": " << c.views() << " views (" << c.taught_views() << " taught, "
-                << c.corrected_views() << " corrected)\n";
+                << c.corrected_views() << " corrected) of " << c.objects() << " objects\n";
       for (const auto& v : r.response.views()) {
         std::cout << "  view " << std::left << std::setw(10) << v.id() << std::setw(9) << v.source()
-                  << v.points() << " points  " << v.client() << "\n";
+                  << v.points() << " points  " << v.client()
+                  << (v.object().empty() ? "" : "  object " + v.object()) << "\n";
       }
     }
   } else if (a.command == "forget") {

@@ -1,5 +1,8 @@
 #include "app/recognition_pipeline.h"
 
+#include <algorithm>
+#include <numeric>
+
 #include "app/request_limits.h"
 #include "app/stored_view_cloud.h"
 
@@ -320,7 +323,11 @@ StatusOr<InsertResult> RecognitionPipeline::StoreSources(
     const std::string& object) {
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
   if (object.size() > kMaxNameLength) {
-    return InvalidArgument("object is longer than " + kMaxNameLengthText + " characters");
+    return InvalidArgument("object is longer than " + kMaxNameLengthText + " bytes");
+  }
+  if (std::any_of(object.begin(), object.end(),
+                  [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+    return InvalidArgument("object may not hold control characters (a name such as \"mug_3\")");
   }
   if (camera_views > kMaxCameraViews) {
     return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
@@ -375,6 +382,8 @@ StatusOr<InsertResult> RecognitionPipeline::StoreSources(
     objects.push_back(std::move(object).value());
   }
   const std::size_t sent = objects.size();
+  std::vector<std::size_t> origin(sent);  // per object: the sent view it is (or was seen from)
+  std::iota(origin.begin(), origin.end(), std::size_t{0});
   const CleanupOptions cut_cleanup = CutViewCleanup(config_.cleanup);
   for (std::size_t i = 0; i < sent && camera_views > 0; ++i) {
     const PointCloud& whole = objects[i].cloud;  // cleaned: no stray point hides the object
@@ -386,7 +395,10 @@ StatusOr<InsertResult> RecognitionPipeline::StoreSources(
       part.up = up;
       StatusOr<PreparedObject> seen =
           PrepareObject(std::move(part), config_.limits, cut_cleanup, config_.frame);
-      if (seen.ok()) objects.push_back(std::move(seen).value());
+      if (seen.ok()) {
+        objects.push_back(std::move(seen).value());
+        origin.push_back(i);
+      }
     }
   }
   std::vector<const PreparedObject*> batch;
@@ -395,16 +407,22 @@ StatusOr<InsertResult> RecognitionPipeline::StoreSources(
                             EncodeToStore(caller, arrival, batch, frames));
   std::vector<NewView> stored;
   stored.reserve(objects.size());
-  // A track is one object seen over time: its key views are filed together (under a name of
-  // their own, as two Teach calls by one track id may be of two objects) unless named.
+  // Unless the call names its object, a track is one object seen over time (its key views are
+  // filed together, under a name of their own, as two Teach calls by one track id may be of two
+  // objects), and so is a complete model with the camera views seen of it.
   const std::size_t first_track_view = views.size() + view_ids.size();
   const std::string track_object = track_id.empty() ? "" : "track " + track_id + " " + RandomId();
+  std::vector<std::string> model_object(sent);
   for (std::size_t i = 0; i < objects.size(); ++i) {
     stored.push_back(std::move(*MakeView(objects[i], std::move(descriptors[i]))));
+    const std::size_t from = origin[i];
     if (!object.empty()) {
       stored.back().object = object;
-    } else if (i >= first_track_view && i < sent) {
+    } else if (from >= first_track_view) {
       stored.back().object = track_object;
+    } else if (camera_views > 0) {
+      if (model_object[from].empty()) model_object[from] = "model " + RandomId();
+      stored.back().object = model_object[from];
     }
   }
   return Store(memory, category, source, std::move(stored), request_id, caller);

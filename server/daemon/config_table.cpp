@@ -158,7 +158,7 @@ const std::vector<Option>& Options() {
             "true: \"unknown\" is decided by the memory's own calibration (an answer's distance "
             "over its category's typical distance between its own objects, against a quantile of "
             "the stored views' own; refreshed as views come and go), with unknown_distance only "
-            "until some category has two objects; false: by unknown_distance alone",
+            "until some category has two views; false: by unknown_distance alone",
             [](ServerConfig& c) -> bool& { return c.unknown_calibration; }),
     };
     keys.insert(keys.end(), rest.begin(), rest.end());

@@ -13,6 +13,7 @@ void FillCategoryInfo(const CategoryRecord& c, v1::CategoryInfo* info) {
   info->set_corrected_views(c.corrected_views);
   info->set_created_at(c.created_at);
   info->set_updated_at(c.updated_at);
+  info->set_objects(c.objects);
 }
 
 Status FillViewImages(std::uint64_t view_id, const StoredViewImages& drawn,
@@ -38,6 +39,7 @@ Status FillViewImages(std::uint64_t view_id, const StoredViewImages& drawn,
 
 void FillViewInfo(const ViewRecord& v, v1::ViewInfo* info) {
   info->set_id(v.id);
+  info->set_object(v.object);
   info->set_source(ViewSourceName(v.source));
   info->set_points(v.points);
   info->set_frame_id(v.frame_id);

@@ -24,13 +24,15 @@ grep -q "imported 10 views into 10 categories.*(30 views stored)" <<<"$out" ||
 views=$(o --json info | sed -n 's/.*"views": "\([0-9]*\)".*/\1/p')
 [ "$views" = 60 ] || fail "after importing with camera views expected 60 views, got $views"
 
-# A folder stands for its .pcd files.
+# A folder stands for its .pcd files; named as one object, they count once (TeachRequest.object).
 folder=$(mktemp -d)
 cp "$shared"/datasets/modelnet10/chair/test/chair_089{2,3}.pcd "$folder"/
-out=$(o teach --category chair "$folder")
+out=$(o teach --category chair --object-name "two chairs" "$folder")
 rm -rf "$folder"
 grep -q "stored 2 view(s) in 'chair'" <<<"$out" || fail "folder teach: $out"
-o categories | grep -q "^chair *8 views" || fail "chair should hold 8 views"
+# 3 imported views, a model with its 2 camera views (one object) and the named pair.
+o categories | grep -q "^chair *8 views, 5 objects" || fail "chair should hold 8 views of 5 objects"
+o category --category chair | grep -c "object two chairs$" | grep -qx 2 || fail "named views"
 
 o category --category chair | grep -c "^  view " | grep -qx 8 || fail "category listing"
 # A stored view as the CNN sees it: three PNG files.

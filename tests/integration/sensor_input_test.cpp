@@ -25,6 +25,7 @@ namespace orthonet {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 // The Kinect's nominal intrinsics (640 x 480).
 constexpr double kFx = 525.0, kFy = 525.0, kCx = 319.5, kCy = 239.5;
@@ -402,6 +403,9 @@ TEST_F(SensorInputTest, ViewsOfOneNamedObjectDoNotMakeItsCategoryTurnAwayOthers)
   Start(flags);
   teach(false);
   const auto [views_unknown, views_right] = ask();
+  const auto as_views = client_->GetCategory("chair");
+  ASSERT_TRUE(as_views.ok());
+  EXPECT_EQ(as_views.response.category().objects(), 20u);
 
   daemon_->Kill();
   std::filesystem::remove(dir_ / "memory.db");
@@ -416,6 +420,15 @@ TEST_F(SensorInputTest, ViewsOfOneNamedObjectDoNotMakeItsCategoryTurnAwayOthers)
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info.response.views(), 40u);
   const auto [named_unknown, named_right] = ask();
+  const auto listed = client_->ListCategories();
+  ASSERT_TRUE(listed.ok());
+  ASSERT_EQ(listed.response.categories_size(), 2);
+  EXPECT_EQ(listed.response.categories(0).objects(), 2u);  // chair: chair0 and chair1
+  const auto named = client_->GetCategory("table");
+  ASSERT_TRUE(named.ok());
+  EXPECT_EQ(named.response.category().objects(), 2u);
+  EXPECT_EQ(named.response.views(0).object(), "table0");
+  EXPECT_EQ(named.response.views(19).object(), "table1");
   std::cout << "of 16 test objects, taught 20 views per category as views: " << views_unknown
             << " unknown, " << views_right << " right; as two named objects: " << named_unknown
             << " unknown, " << named_right << " right\n";
@@ -426,6 +439,17 @@ TEST_F(SensorInputTest, ViewsOfOneNamedObjectDoNotMakeItsCategoryTurnAwayOthers)
   daemon_->Kill();
   Start(flags);
   EXPECT_EQ(ask(), std::make_pair(named_unknown, named_right));
+  // A complete model and the camera views seen of it are one object.
+  const auto modelled = client_->Teach("bed", {Xyz(objects("bed", "train", 1).at(0))}, "", 4);
+  ASSERT_TRUE(modelled.ok()) << modelled.status.error_message();
+  const auto bed = client_->GetCategory("bed");
+  ASSERT_TRUE(bed.ok());
+  EXPECT_GT(bed.response.views_size(), 1);
+  EXPECT_EQ(bed.response.category().objects(), 1u);
+  EXPECT_THAT(bed.response.views(0).object(), StartsWith("model "));
+  // Control characters in a name are refused.
+  const auto control = client_->TeachObject("bed", std::string("bed\n1"), turntable(chairs[0], 0));
+  EXPECT_EQ(control.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
 }
 
 // The colour cue through the daemon: two categories of the same real shape, one red and one

@@ -24,6 +24,7 @@ namespace orthonet {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 // What a camera sees of a ModelNet object from `count` viewpoints above it.
 std::vector<v1::PointCloud> PartialViews(const std::string& relative, std::size_t count) {
@@ -89,6 +90,10 @@ TEST_F(TracksTest, ATrackAnswersTogetherTeachesItsKeyViewsAndAKillForgetsOnlyThe
   const auto category = client_->GetCategory("sofa");
   ASSERT_TRUE(category.ok());
   EXPECT_EQ(category.response.views_size(), 3);
+  // A track is one object: its key views are filed together for the calibrated unknown.
+  EXPECT_EQ(category.response.category().objects(), 1u);
+  EXPECT_THAT(category.response.views(0).object(), StartsWith("track sofa-turning "));
+  EXPECT_EQ(category.response.views(2).object(), category.response.views(0).object());
   const auto gone = client_->TeachTrack("sofa", "sofa-turning");
   EXPECT_EQ(gone.status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_THAT(gone.status.error_message(), HasSubstr("unknown to this daemon"));

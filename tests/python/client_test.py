@@ -46,6 +46,9 @@ class PythonClientTest(unittest.TestCase):
         named = c.teach("table", [pcd("table", "train", "table_0001.pcd")],
                         object_name="table_0001")
         self.assertEqual(named.stored_views, 1)
+        table = c.get_category("table")
+        self.assertEqual([v.object for v in table.views][-1], "table_0001")
+        self.assertEqual(table.category.objects, 1)
         with self.assertRaises(grpc.RpcError) as refused:
             c.teach("table", [pcd("table", "train", "table_0001.pcd")], object_name="t" * 129)
         self.assertEqual(refused.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)

@@ -153,12 +153,22 @@ TEST_P(MemoryStoreTest, CreatesSchemaAndRoundTripsViews) {
   EXPECT_EQ(loaded[0].object, "");
   EXPECT_EQ(loaded[1].object, "mug_1");
   EXPECT_EQ((*(*db)->LoadViews(std::vector{r->view_ids[1]}))[0].object, "mug_1");
+  // Three views, two of them of no named object and one of mug_1: three objects.
+  auto mug = (*db)->GetCategory("mug");
+  ASSERT_TRUE(mug.ok());
+  EXPECT_EQ(mug->first.objects, 3u);
+  EXPECT_EQ(mug->second[1].object, "mug_1");
+  auto more = views;  // mug_1 again and a second view of it: still three objects
+  more[0].object = "mug_1";
+  ASSERT_TRUE((*db)->InsertViews("mug", ViewSource::kTeach, "enc/1", more, "", "").ok());
+  EXPECT_EQ((*(*db)->GetCategory("mug")).first.objects, 3u);
 
   auto cats = (*db)->ListCategories();
   ASSERT_TRUE(cats.ok());
   ASSERT_EQ(cats->size(), 1u);
-  EXPECT_EQ((*cats)[0].views, 3u);
-  EXPECT_EQ((*cats)[0].taught_views, 2u);
+  EXPECT_EQ((*cats)[0].views, 5u);
+  EXPECT_EQ((*cats)[0].objects, 3u);
+  EXPECT_EQ((*cats)[0].taught_views, 4u);
   EXPECT_EQ((*cats)[0].corrected_views, 1u);
 }
 

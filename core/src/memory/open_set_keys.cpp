@@ -8,8 +8,8 @@ const std::vector<OpenSetKey>& OpenSetKeys() {
       O::Number<double>(
           "unknown_quantile",
           "with unknown_calibration: objects like the taught ones answered unknown are about "
-          "1 - this; a category turns objects away only from n views, n + 1 >= 1 / (1 - this) "
-          "(19 at 0.95)",
+          "1 - this; a category turns objects away only from n objects, n + 1 >= 1 / (1 - this) "
+          "(19 at 0.95; a view not taught as part of a named object or track is one)",
           [](OpenSetOptions& o) -> double& { return o.quantile; }, 0.5, 1.0),
       O::Number<double>(
           "unknown_margin",

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <set>
 
 #include "../change_log.h"
 #include "../store_rules.h"
@@ -123,13 +124,15 @@ StatusOr<std::vector<CategoryRecord>> SqlMemoryStore::ListCategories() const {
       Rows q, dialect_->Run("SELECT c.name, count(v.id), "
                             "coalesce(sum(CASE WHEN v.source = 'teach' THEN 1 ELSE 0 END), 0), "
                             "coalesce(sum(CASE WHEN v.source = 'correct' THEN 1 ELSE 0 END), 0), "
-                            "c.created_at, c.updated_at FROM categories c "
+                            "c.created_at, c.updated_at, "
+                            "coalesce(sum(CASE WHEN v.object_name = '' THEN 1 ELSE 0 END), 0) + "
+                            "count(DISTINCT NULLIF(v.object_name, '')) FROM categories c "
                             "LEFT JOIN views v ON v.category_id = c.id GROUP BY c.id, c.name",
                             {}, "cannot list categories"));
   std::vector<CategoryRecord> out;
   for (int i = 0; i < q.size(); ++i) {
-    out.push_back(
-        {q.Text(i, 0), q.Count(i, 1), q.Count(i, 2), q.Count(i, 3), q.Int(i, 4), q.Int(i, 5)});
+    out.push_back({q.Text(i, 0), q.Count(i, 1), q.Count(i, 2), q.Count(i, 3), q.Int(i, 4),
+                   q.Int(i, 5), q.Count(i, 6)});
   }
   // Byte order, whatever the database's collation.
   std::sort(out.begin(), out.end(), [](auto& a, auto& b) { return a.name < b.name; });
@@ -148,9 +151,11 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> SqlMemoryStore::Get
   out.first.name = c.Text(0, 1);
   out.first.created_at = c.Int(0, 2);
   out.first.updated_at = c.Int(0, 3);
+  std::set<std::string> named;
   ORTHONET_ASSIGN_OR_RETURN(Rows q,
                             dialect_->Run("SELECT id, source, encoder, n_points, frame_id, client, "
-                                          "coalesce(request_id, ''), created_at FROM views "
+                                          "coalesce(request_id, ''), created_at, object_name "
+                                          "FROM views "
                                           "WHERE category_id = ? ORDER BY id",
                                           Params().Int(c.Int(0, 0)), "cannot read views"));
   for (int i = 0; i < q.size(); ++i) {
@@ -163,6 +168,8 @@ StatusOr<std::pair<CategoryRecord, std::vector<ViewRecord>>> SqlMemoryStore::Get
     v.client = q.Text(i, 5);
     v.request_id = q.Text(i, 6);
     v.created_at = q.Int(i, 7);
+    v.object = q.Text(i, 8);
+    if (v.object.empty() || named.insert(v.object).second) ++out.first.objects;
     ++out.first.views;
     ++(v.source == ViewSource::kTeach ? out.first.taught_views : out.first.corrected_views);
     out.second.push_back(std::move(v));

@@ -61,11 +61,12 @@ class Client {
   // Correct a track: its key views are stored under `category`.
   Reply<v1::CorrectResponse> CorrectTrack(const std::string& track_id, const std::string& category,
                                           const std::string& request_id = "");
-  // camera_views: TeachRequest.camera_views (for complete models).
   // Teach of views that all show one named object (TeachRequest.object).
   Reply<v1::TeachResponse> TeachObject(const std::string& category, const std::string& object,
                                        const std::vector<v1::PointCloud>& views,
-                                       const std::string& request_id = "");
+                                       const std::string& request_id = "",
+                                       std::uint32_t camera_views = 0);
+  // camera_views: TeachRequest.camera_views (for complete models).
   Reply<v1::TeachResponse> Teach(const std::string& category,
                                  const std::vector<v1::PointCloud>& views,
                                  const std::string& request_id = "",

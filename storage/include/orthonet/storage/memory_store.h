@@ -82,6 +82,8 @@ struct CategoryRecord {
   std::uint64_t corrected_views = 0;
   std::int64_t created_at = 0;
   std::int64_t updated_at = 0;
+  // The objects its views show (NewView::object; a view without one counts as one).
+  std::uint64_t objects = 0;
 };
 
 // One stored view's metadata (no descriptor, no cloud), for operators.
@@ -94,6 +96,7 @@ struct ViewRecord {
   std::string client;
   std::string request_id;
   std::int64_t created_at = 0;
+  std::string object;  // NewView::object
 };
 
 struct DeletedView {
