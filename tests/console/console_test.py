@@ -431,6 +431,10 @@ class ConsoleTest(unittest.TestCase):
         self.wait(lambda: len(self.browser.find_elements(By.CSS_SELECTOR, "#categories tbody tr")) == 2)
         row = [r for r in self.browser.find_elements(By.CSS_SELECTOR, "#categories tbody tr")
                if r.find_elements(By.TAG_NAME, "td")[0].text == "box"][0]
+        # Its objects, as the calibrated unknown counts them (CategoryInfo.objects).
+        box = self.grpc.get_category("box")
+        self.assertGreater(box.category.objects, 0)
+        self.assertEqual(row.find_elements(By.TAG_NAME, "td")[2].text, str(box.category.objects))
         row.click()
         box_view = self.grpc.get_category("box").views[0].id
         self.wait(lambda: len(self.browser.find_elements(By.CSS_SELECTOR, f"#view-{box_view} .thumbs img")) == 3)

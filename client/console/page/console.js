@@ -249,6 +249,7 @@ async function loadCategories() {
     row.dataset.category = c.name;
     cell(row, c.name);
     cell(row, c.views);
+    cell(row, c.objects || 0);
     cell(row, c.taughtViews);
     cell(row, c.correctedViews);
     cell(row, when(c.createdAt));
@@ -270,7 +271,8 @@ async function openCategory(name) {
     row.classList.toggle('chosen', row.dataset.category === name);
   }
   $('category-detail').hidden = false;
-  $('category-title').textContent = name + ': ' + answer.category.views + ' view(s)';
+  $('category-title').textContent = name + ': ' + answer.category.views + ' view(s) of ' +
+    (answer.category.objects || 0) + ' object(s)';
   $('new-name').value = '';
   const tbody = $('views').querySelector('tbody');
   tbody.replaceChildren();
@@ -282,6 +284,7 @@ async function openCategory(name) {
     cell(row, v.source);
     cell(row, v.points);
     cell(row, v.client);
+    cell(row, v.object || '');
     cell(row, when(v.createdAt));
     const del = document.createElement('button');
     del.textContent = 'Delete';
