@@ -41,6 +41,9 @@ std::vector<std::string> SplitCsv(const std::string& line) {
     while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
     cells.push_back(cell);
   }
+  // getline drops an empty last cell ("a,b,"): an empty object column is still a column.
+  const std::size_t end = line.find_last_not_of("\r ");
+  if (end != std::string::npos && line[end] == ',') cells.emplace_back();
   return cells;
 }
 
@@ -66,13 +69,16 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
   auto column = [&](const char* name) {
     return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
-  const std::size_t c_path = column("path"), c_cat = column("category"), c_split = column("split");
+  const std::size_t c_path = column("path"), c_cat = column("category"), c_split = column("split"),
+                    c_object = column("object");
   if (c_path >= header.size() || c_cat >= header.size()) {
     std::cerr << "orthonet: " << manifest << " needs a header with the columns path, category\n";
     return 2;
   }
   const fs::path base = fs::path(manifest).parent_path();
-  std::map<std::string, std::vector<std::string>> by_category;  // in file order per category
+  // In file order per category; with an object column, each file's object (TeachRequest.object).
+  std::map<std::string, std::vector<std::string>> by_category;
+  std::map<std::string, std::vector<std::string>> objects_of;
   std::size_t total = 0;
   for (int n = 2; std::getline(in, line); ++n) {
     if (line.empty()) continue;
@@ -87,6 +93,7 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
     auto& list = by_category[cells[c_cat]];
     if (options.limit_per_class && list.size() >= options.limit_per_class) continue;
     list.push_back((base / cells[c_path]).string());
+    objects_of[cells[c_cat]].push_back(c_object < cells.size() ? cells[c_object] : "");
     ++total;
   }
   const auto start = std::chrono::steady_clock::now();
@@ -94,10 +101,16 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
   std::size_t done = 0, stored = 0, categories = 0, batch_number = 0;
   for (const auto& [category, files] : by_category) {
     ++categories;
-    for (std::size_t i = 0; i < files.size(); i += std::max<std::size_t>(1, options.batch)) {
+    const std::vector<std::string>& objects = objects_of[category];
+    // A batch holds files of one object only (consecutive rows of it).
+    for (std::size_t i = 0, end = 0; i < files.size(); i = end) {
       std::vector<v1::PointCloud> views;
-      for (std::size_t j = i;
-           j < std::min(files.size(), i + std::max<std::size_t>(1, options.batch)); ++j) {
+      end = i;
+      while (end < std::min(files.size(), i + std::max<std::size_t>(1, options.batch)) &&
+             objects[end] == objects[i]) {
+        ++end;
+      }
+      for (std::size_t j = i; j < end; ++j) {
         v1::PointCloud cloud;
         std::string error;
         if (!CloudFromPcdFile(files[j], &cloud, &error)) {
@@ -111,7 +124,9 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
               ? ""
               : options.request_prefix + "-" + std::to_string(batch_number);
       ++batch_number;
-      auto r = client.Teach(category, views, request_id, options.camera_views);
+      auto r = objects[i].empty() ? client.Teach(category, views, request_id, options.camera_views)
+                                  : client.TeachObject(category, objects[i], views, request_id,
+                                                       options.camera_views);
       if (!r.ok()) {
         std::cerr << "\northonet: teaching " << category << " from " << files[i] << ": "
                   << v1::StatusCodeName(r.status.error_code()) << ": " << r.status.error_message()

@@ -38,7 +38,8 @@ usage:
                                    TeachRequest)
   orthonet [global options] import MANIFEST.csv [--split S] [--batch N] [--limit-per-class N]
                                    [--camera-views N]
-                                   (teach a dataset: columns path, category, split; progress bar)
+                                   (teach a dataset: columns path, category, split and, where
+                                   rows are views of one object, object; progress bar)
   orthonet [global options] teach --category NAME --scene FILE.pcd --object N
                                    (the N-th object `scene FILE.pcd` lists)
   orthonet [global options] teach --category NAME --track ID

@@ -114,6 +114,21 @@ status=0; o train-classifier --hidden 0 2>/dev/null || status=$?
 status=0; o train-classifier --frames every 2>/dev/null || status=$?
 [ "$status" = 2 ] || fail "train-classifier --frames every should exit 2, got $status"
 
+# A manifest with an object column: rows of one object are taught as one (TeachRequest.object),
+# so 5 files of 2 named objects and 1 of none make 3 objects; batches never mix objects.
+listing=$(mktemp -d)
+m=$shared/datasets/modelnet10/chair/train
+printf 'path,category,object\n' >"$listing/objects.csv"
+for f in chair_0001 chair_0002 chair_0003; do printf '%s,stool,first\n' "$m/$f.pcd"; done >>"$listing/objects.csv"
+for f in chair_0004 chair_0005; do printf '%s,stool,second\n' "$m/$f.pcd"; done >>"$listing/objects.csv"
+printf '%s,stool,\n' "$m/chair_0006.pcd" >>"$listing/objects.csv"
+out=$(o import "$listing/objects.csv" --batch 2 2>/dev/null)
+rm -rf "$listing"
+grep -q "imported 6 views into 1 categories" <<<"$out" || fail "import with objects: $out"
+o categories | grep -q "^stool *6 views, 3 objects" || fail "stool should hold 6 views of 3 objects"
+o category --category stool | grep -c "object first$" | grep -qx 3 || fail "stool's first object"
+o forget --category stool >/dev/null
+
 # Exit statuses: 1 for a daemon error, 2 for bad usage.
 status=0; o forget --category nothing 2>/dev/null || status=$?
 [ "$status" = 1 ] || fail "forget of an unknown category should exit 1, got $status"
