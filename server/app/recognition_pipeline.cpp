@@ -23,6 +23,17 @@ Status CheckRequestId(const std::string& id) {
   return Status::Ok();
 }
 
+Status CheckObjectName(const std::string& object) {
+  if (object.size() > kMaxNameLength) {
+    return InvalidArgument("object is longer than " + kMaxNameLengthText + " bytes");
+  }
+  if (std::any_of(object.begin(), object.end(),
+                  [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+    return InvalidArgument("object may not hold control characters (a name such as \"mug_3\")");
+  }
+  return Status::Ok();
+}
+
 // config's neighbours and vote_rule; "auto" (unset) takes the encoder's.
 NeighbourRule ResolveNeighbourRule(const ServerConfig& config, const Encoder& encoder) {
   NeighbourRule rule = encoder.default_neighbour_rule();
@@ -322,13 +333,7 @@ StatusOr<InsertResult> RecognitionPipeline::StoreSources(
     std::size_t camera_views, std::span<const std::string> view_ids, const std::string& track_id,
     const std::string& object) {
   ORTHONET_RETURN_IF_ERROR(ValidateCategoryLabel(category));
-  if (object.size() > kMaxNameLength) {
-    return InvalidArgument("object is longer than " + kMaxNameLengthText + " bytes");
-  }
-  if (std::any_of(object.begin(), object.end(),
-                  [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
-    return InvalidArgument("object may not hold control characters (a name such as \"mug_3\")");
-  }
+  ORTHONET_RETURN_IF_ERROR(CheckObjectName(object));
   if (camera_views > kMaxCameraViews) {
     return InvalidArgument("camera_views is " + std::to_string(camera_views) + "; at most " +
                            std::to_string(kMaxCameraViews));

@@ -121,7 +121,8 @@ class RecognitionPipeline {
   // track_id: the track's key views (at most track_key_views, SelectKeyViews) are taught after
   // the others; NOT_FOUND when the track is unknown or expired.
   // object: the name of the one object all these views show (NewView::object); '' = each view
-  // its own, except a track's key views, which are one object of their own.
+  // its own, except a track's key views (one object of their own) and a view with its camera
+  // views (one object).
   StatusOr<InsertResult> Teach(LearnedMemory& memory, const std::string& category,
                                std::span<const CloudSource> views, const std::string& request_id,
                                const Caller& caller, std::size_t camera_views = 0,
