@@ -3,6 +3,7 @@
 # headers there (point_normals.h, distance_kernels.h, half_float.h, run_on_threads.h) are core's
 # own: PRIVATE, like OpenCV DNN (behind CnnEncoder's pimpl) and PCL.
 add_library(orthonet_core
+  src/file_bytes.cpp
   src/status.cpp
   # geometry: the cloud, its validation and cleanup, its frame, the prepared object, the stored
   # frames, the points a camera sees

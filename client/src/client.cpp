@@ -1,7 +1,7 @@
 #include "orthonet/client/client.h"
 
 #include <fstream>
-#include <iterator>
+#include <sstream>
 #include <thread>
 
 namespace orthonet {
@@ -242,8 +242,16 @@ bool CloudFromPcdFile(const std::string& path, v1::PointCloud* cloud, std::strin
     if (error) *error = "cannot open " + path;
     return false;
   }
+  // The stream's own block copy: a byte-by-byte istreambuf_iterator is slow where it is
+  // instrumented (a sanitizer build of a tool that sends many files).
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  if (in.bad()) {
+    if (error) *error = "cannot read " + path;
+    return false;
+  }
   cloud->Clear();
-  cloud->set_pcd(std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()));
+  cloud->set_pcd(std::move(bytes).str());
   return true;
 }
 

@@ -8,9 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
-#include <iterator>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -19,6 +17,7 @@
 
 #include "encoders/convolution_chain.h"
 #include "encoders/torch_cnn_module.h"
+#include "file_bytes.h"
 #include "orthonet/core/encoders/projection.h"
 #include "orthonet/core/status_macros.h"
 
@@ -26,10 +25,10 @@ namespace orthonet {
 
 namespace {
 
-std::string Sha256Hex(const unsigned char* data, std::size_t size) {
+std::string Sha256Hex(const std::string& bytes) {
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int len = 0;
-  EVP_Digest(data, size, digest, &len, EVP_sha256(), nullptr);
+  EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr);
   std::ostringstream os;
   for (unsigned int i = 0; i < len; ++i) {
     os << std::hex << std::setw(2) << std::setfill('0') << static_cast<int>(digest[i]);
@@ -37,19 +36,10 @@ std::string Sha256Hex(const unsigned char* data, std::size_t size) {
   return os.str();
 }
 
-// The whole file, or nothing if it cannot be read.
-std::optional<std::vector<uchar>> ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return std::nullopt;
-  return bytes;
-}
-
-StatusOr<cv::dnn::Net> ReadNet(const std::vector<uchar>& model, const std::string& path) {
+StatusOr<cv::dnn::Net> ReadNet(const std::string& model, const std::string& path) {
   cv::dnn::Net net;
   try {
-    net = cv::dnn::readNetFromONNX(model);
+    net = cv::dnn::readNetFromONNX(model.data(), model.size());
   } catch (const cv::Exception& e) {
     return InvalidArgument("cannot load ONNX model " + path + ": " + e.what());
   }
@@ -176,8 +166,8 @@ StatusOr<MapPooling> ParseMapPooling(const std::string& name, float& gem_power) 
 }
 
 struct CnnEncoder::Networks {
-  std::vector<uchar> model;  // the ONNX bytes that were hashed, for further networks
-  std::mutex mu;             // cv::dnn::Net::forward is not reentrant
+  std::string model;  // the ONNX bytes that were hashed, for further networks
+  std::mutex mu;      // cv::dnn::Net::forward is not reentrant
   std::map<std::size_t, cv::dnn::Net> by_size;  // images per batch -> network
   std::unique_ptr<TorchCnn> torch;              // the feature output's, with a libtorch engine
 
@@ -199,9 +189,9 @@ StatusOr<std::unique_ptr<CnnEncoder>> CnnEncoder::Load(const CnnOptions& options
   if (options.model_path.empty()) return InvalidArgument("cnn encoder needs a model path");
   if (Status s = options.Validate(); !s.ok()) return s;
   // The bytes that are hashed are the bytes that are loaded.
-  std::optional<std::vector<uchar>> model = ReadFile(options.model_path);
+  std::optional<std::string> model = ReadFileBytes(options.model_path);
   if (!model) return NotFound("cannot read CNN model " + options.model_path);
-  const std::string sha = Sha256Hex(model->data(), model->size());
+  const std::string sha = Sha256Hex(*model);
   ORTHONET_RETURN_IF_ERROR(CheckMargin(options.render.margin));
   ORTHONET_RETURN_IF_ERROR(CheckNormalNeighbours(options.render.normal_neighbours));
   StatusOr<cv::dnn::Net> net = ReadNet(*model, options.model_path);

@@ -9,11 +9,10 @@
 
 #include <algorithm>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <vector>
 
+#include "file_bytes.h"
 #include "orthonet/core/status_macros.h"
 
 namespace orthonet {
@@ -275,10 +274,9 @@ StatusOr<PointCloud> DecodeChecked(std::string_view bytes) {
 }  // namespace
 
 StatusOr<PointCloud> LoadPcdFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return NotFound("cannot open PCD file " + path);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  StatusOr<PointCloud> cloud = DecodePcd(bytes);
+  const std::optional<std::string> bytes = ReadFileBytes(path);
+  if (!bytes) return NotFound("cannot open PCD file " + path);
+  StatusOr<PointCloud> cloud = DecodePcd(*bytes);
   if (!cloud.ok()) return Status(cloud.status().code(), path + ": " + cloud.status().message());
   return cloud;
 }
