@@ -7,7 +7,6 @@
 #include <chrono>
 #include <csignal>
 #include <fstream>
-#include <future>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -176,18 +175,24 @@ int Run(const ServerConfig& config) {
   }
   // The networks for every chunk size a batch or a request can need are planned on their own
   // thread, beside the memory's loading and the first requests (which wait at most for the one
-  // being planned, as they would at its first use), so start-up does not wait for them.
+  // being planned, as they would at its first use), so start-up does not wait for them. A
+  // daemon stopped meanwhile (the thread's destructor asks it to stop) waits only for the
+  // network being planned then, not for the others.
   const std::size_t largest_batch =
       std::max<std::size_t>(config.cnn_batch_objects, config.max_views_per_request);
-  std::future<void> warm_up;
+  std::jthread warm_up;
   if (config.encoder.kind == "cnn") {
-    warm_up = std::async(std::launch::async, [encoder, largest_batch] {
+    warm_up = std::jthread([encoder, largest_batch](std::stop_token stop) {
       const auto start = std::chrono::steady_clock::now();
       Status s = Status::Ok();
       try {
-        s = encoder->WarmUp(largest_batch);
+        s = encoder->WarmUp(largest_batch, stop);
       } catch (const std::exception& e) {
         s = Internal(e.what());
+      }
+      if (s.code() == StatusCode::kCancelled) {
+        log::Info("CNN warm-up " + s.message() + ": the daemon is stopping");
+        return;
       }
       if (!s.ok()) {
         log::Warn("CNN warm-up failed (each batch size is planned at its first use): " +

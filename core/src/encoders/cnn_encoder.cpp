@@ -438,11 +438,15 @@ StatusOr<std::vector<Descriptor>> CnnEncoder::EncodeStaged(
   return out;
 }
 
-Status CnnEncoder::WarmUp(std::size_t objects) const {
+Status CnnEncoder::WarmUp(std::size_t objects, std::stop_token stop) const {
   const int side = options_.render.resolution;
   const cv::Mat blank(side, side, CV_8U, cv::Scalar(255));
   // Load already ran the one-object (3-image) network.
   for (std::size_t chunk = 2; chunk <= std::min(objects, kLargestChunkObjects); chunk *= 2) {
+    if (stop.stop_requested()) {
+      return Cancelled("stopped before the network for " + std::to_string(chunk) +
+                       " objects was planned");
+    }
     StatusOr<cv::Mat> f =
         Forward(std::vector<cv::Mat>(kImagesPerObject * chunk, blank), options_.feature_output);
     if (!f.ok()) return f.status();

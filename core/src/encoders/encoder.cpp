@@ -49,7 +49,9 @@ StatusOr<std::vector<Descriptor>> Encoder::EncodeStaged(
   return EncodeBatch(prepared);
 }
 
-Status Encoder::WarmUp(std::size_t /*objects*/) const { return Status::Ok(); }
+Status Encoder::WarmUp(std::size_t /*objects*/, std::stop_token /*stop*/) const {
+  return Status::Ok();
+}
 
 StatusOr<StagedBatch> StageAll(const Encoder& encoder,
                                std::span<const PreparedObject* const> objects) {

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <stop_token>
 
 #include "orthonet/core/encoders/cnn_encoder.h"
 #include "orthonet/core/encoders/good_descriptor.h"
@@ -183,10 +184,24 @@ TEST(CnnEncoder, ABatchOfSevenRunsInChunksAndGivesEveryObjectItsOwnDescriptor) {
 TEST(CnnEncoder, WarmUpPlansTheNetworkOfEveryChunkSize) {
   auto enc = LoadOrDie(OpenCvOptions());
   ASSERT_TRUE(enc);
-  ASSERT_TRUE(enc->WarmUp(5).ok());  // chunks of 1, 2 and 4 objects
+  ASSERT_TRUE(enc->WarmUp(5, {}).ok());  // chunks of 1, 2 and 4 objects
   EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12}));
-  ASSERT_TRUE(enc->WarmUp(64).ok());  // never chunks above 8 objects
+  ASSERT_TRUE(enc->WarmUp(64, {}).ok());  // never chunks above 8 objects
   EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6, 12, 24}));
+}
+
+// A stop asked for before the warm-up plans nothing more: the daemon that is stopping does not
+// wait for networks nobody will use.
+TEST(CnnEncoder, AWarmUpAskedToStopPlansNoFurtherNetwork) {
+  auto enc = LoadOrDie(OpenCvOptions());
+  ASSERT_TRUE(enc);
+  std::stop_source stop;
+  stop.request_stop();
+  const Status s = enc->WarmUp(8, stop.get_token());
+  EXPECT_EQ(s.code(), StatusCode::kCancelled) << s.message();
+  EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3}));  // Load's own
+  EXPECT_TRUE(enc->WarmUp(2, {}).ok());
+  EXPECT_EQ(enc->NetworkBatchSizes(), (std::vector<std::size_t>{3, 6}));
 }
 
 // The build tree has the libtorch module, so auto runs libtorch float32: the same descriptors

@@ -79,7 +79,9 @@ class BatchingEncoder final : public Encoder {
       std::span<const PreparedObject* const> objects) const override;
   StatusOr<std::vector<Descriptor>> EncodeBatchBefore(
       std::span<const PreparedObject* const> objects, Deadline deadline) const override;
-  Status WarmUp(std::size_t objects) const override { return inner_.WarmUp(objects); }
+  Status WarmUp(std::size_t objects, std::stop_token stop) const override {
+    return inner_.WarmUp(objects, std::move(stop));
+  }
 
   // RESOURCE_EXHAUSTED (counted as rejected) if `objects` would not be admitted now, so a
   // request can be refused before the work of decoding it. Submit checks again.

@@ -87,7 +87,7 @@ class CnnEncoder final : public Encoder {
   StatusOr<std::vector<Descriptor>> EncodeStaged(
       std::span<const StagedObject* const> objects) const override;
   // Plans the networks for chunks of up to `objects` objects (see the .cpp) and runs each once.
-  Status WarmUp(std::size_t objects) const override;
+  Status WarmUp(std::size_t objects, std::stop_token stop) const override;
 
   // The network on a batch of 8-bit images (1 or 3 channels, any size; resized to the input
   // size). Returns one row per image of the named output (e.g. "feature" or "output" logits).

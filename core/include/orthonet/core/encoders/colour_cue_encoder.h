@@ -49,7 +49,9 @@ class ColourCueEncoder final : public Encoder {
   StatusOr<std::unique_ptr<StagedObject>> Stage(const PreparedObject& object) const override;
   StatusOr<std::vector<Descriptor>> EncodeStaged(
       std::span<const StagedObject* const> objects) const override;
-  Status WarmUp(std::size_t objects) const override { return shape_->WarmUp(objects); }
+  Status WarmUp(std::size_t objects, std::stop_token stop) const override {
+    return shape_->WarmUp(objects, std::move(stop));
+  }
 
  private:
   ColourCueEncoder(std::unique_ptr<Encoder> shape, const CnnEncoder* cnn, ColourCue cue,

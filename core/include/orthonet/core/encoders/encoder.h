@@ -5,6 +5,7 @@
 #include <chrono>
 #include <memory>
 #include <span>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -71,7 +72,9 @@ class Encoder {
 
   // Gets ready for batches of up to `objects` objects, so that the first requests do not pay
   // for it (the CNN builds and runs its network at each batch size it will use). Default: none.
-  virtual Status WarmUp(std::size_t objects) const;
+  // Once `stop` is requested it returns CANCELLED before the next step (a daemon stopped while
+  // it plans does not finish planning for requests that will never come).
+  virtual Status WarmUp(std::size_t objects, std::stop_token stop) const;
 };
 
 // Objects staged by one encoder (owned), with the pointers its EncodeStaged takes, in order.
