@@ -23,6 +23,13 @@ for arg in "$@"; do
   esac
 done
 jobs=$(nproc)
+# OpenBLAS (loaded with OpenCV's LAPACK and libtorch) starts a thread in every process that
+# spins on sched_yield for its first tenth of a second: in suites that start processes by the
+# hundred, CPU taken from the suite beside them. With one thread none is started, and libtorch's
+# few matrix products (the classifier head) run on their caller's thread. Measured:
+# settings_flags_test.sh under ASan 10.4 -> 8.8 CPU-seconds, the classifier head suite 9.7 ->
+# 8.5 at the same wall time.
+export OPENBLAS_NUM_THREADS=1
 # Each phase's seconds (and, for a build, the tree's compiler-cache hits) go to a table printed
 # at the end, failed or not; .ci/run passes its own file with the dependencies' row in it.
 phase_log=${ORTHONET_PHASE_LOG:-$(mktemp)}
