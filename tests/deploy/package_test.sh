@@ -24,10 +24,11 @@ command -v lintian >/dev/null || { echo "$0: lintian missing (deploy/setup.sh --
 work=$(mktemp -d)
 pid=""
 console_pid=""
+lintian_pid=""
 installed=0
 # A failed check still leaves the machine without the packages.
 cleanup() {
-  for p in $pid $console_pid; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null || true; done
+  for p in $pid $console_pid $lintian_pid; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null || true; done
   if [ "$installed" -eq 1 ]; then
     DEBIAN_FRONTEND=noninteractive apt-get purge -y -q orthonet orthonet-dev orthonet-classifier >/dev/null 2>&1 || true
   fi
@@ -63,10 +64,10 @@ dpkg -c "$deb"
 echo "--- dpkg -c ${dev##*/}"
 dpkg -c "$dev"
 
-step "lintian (errors fail; what it still says is explained in docs/packaging.md)"
-lintian_status=0
-lintian --fail-on error --display-info "$deb" "$dev" "$head" || lintian_status=$?
-[ "$lintian_status" -eq 0 ] || fail "lintian reports errors"
+# lintian (one perl process, 9 s) reads the packages while they are installed and run below, on
+# the core those steps leave idle; its report is printed and judged at the end.
+lintian --fail-on error --display-info "$deb" "$dev" "$head" >"$work/lintian.log" 2>&1 &
+lintian_pid=$!
 
 step "apt-get install ./${deb##*/} ./${dev##*/} ./${head##*/}"
 # systemd's own folder for DynamicUser= state (it makes it once and keeps it): made here if it is
@@ -267,4 +268,10 @@ installed=0
 snapshot >"$work/after"
 if ! diff "$work/before" "$work/after"; then fail "the purge left the file system changed (diff above)"; fi
 echo "ok   after the purge the file system is as before the install (memory and unit state included)"
+step "lintian (errors fail; what it still says is explained in docs/packaging.md)"
+lintian_status=0
+wait "$lintian_pid" || lintian_status=$?
+lintian_pid=""
+cat "$work/lintian.log"
+[ "$lintian_status" -eq 0 ] || fail "lintian reports errors"
 echo "PASS: packages built, lint-free of errors, installed, run, purged"
