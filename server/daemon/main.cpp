@@ -213,6 +213,10 @@ int Run(const ServerConfig& config) {
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort(config.listen, *credentials, &port);
+  // gRPC sets SO_REUSEPORT by default: a second orthonetd on the same address (another memory)
+  // would then start, and the kernel would hand each connection to one of the two. Off, the
+  // second one is refused with "address in use".
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(static_cast<int>(config.max_message_bytes));
   grpc::ResourceQuota quota("orthonetd");
   if (config.max_rpc_threads > 0) {

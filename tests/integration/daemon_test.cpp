@@ -574,6 +574,25 @@ TEST_F(DaemonTest, RefusesAForeignDatabaseAndLeavesItAlone) {
   EXPECT_EQ(fs::file_size(db_), size);
 }
 
+// A second daemon given the address of one that serves (another memory, a mistyped unit) is
+// refused, rather than sharing the port with it and answering half of its clients.
+TEST_F(DaemonTest, ASecondDaemonOnAnAddressInUseIsRefusedAndTheFirstServesOn) {
+  StartDaemon();
+  ASSERT_TRUE(client_->Teach("chair", {Pcd(Objects("chair", "train", 1)[0])}).ok());
+  testing::DaemonProcess second(testing::OrthonetdPath(), (dir_ / "other.db").string(),
+                                (dir_ / "other.log").string());
+  second.Start({"--listen", daemon_->target()});  // the later --listen wins
+  EXPECT_EQ(second.WaitExit(), 1) << second.Log();
+  EXPECT_THAT(second.Log(), HasSubstr("cannot listen on " + daemon_->target()));
+  // Every new connection still reaches the first daemon and its memory.
+  for (int i = 0; i < 8; ++i) {
+    Client fresh(daemon_->target(), ClientOptions{.timeout = testing::kDaemonWait});
+    const auto info = fresh.GetMemoryInfo();
+    ASSERT_TRUE(info.ok()) << info.status.error_message();
+    EXPECT_EQ(info.response.views(), 1u);
+  }
+}
+
 TEST_F(DaemonTest, RefusesAMemoryWrittenByAnotherEncoder) {
   StartDaemon();
   ASSERT_TRUE(client_->Teach("chair", {Pcd(Objects("chair", "train", 1)[0])}).ok());
