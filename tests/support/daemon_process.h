@@ -56,6 +56,7 @@ class DaemonProcess {
   // the README and API walkthroughs, the model lookup and the package test.
   void Start(const std::vector<std::string>& extra = {}) {
     port_ = FreeLoopbackPort();
+    extra_ = extra;
     std::vector<std::string> args = {binary_,   "--listen",  target(), "--database",
                                      database_, "--encoder", "good"};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -86,8 +87,18 @@ class DaemonProcess {
   // Waits until grpc.health.v1 says SERVING; false after the timeout or if the process died.
   bool WaitServing(std::chrono::seconds timeout = kDaemonWait) {
     const auto end = std::chrono::steady_clock::now() + timeout;
+    int moves = 0;
     while (std::chrono::steady_clock::now() < end) {
-      if (!Running()) return false;
+      if (!Running()) {
+        // The free port was taken between FreeLoopbackPort and the daemon's bind (by a daemon
+        // of a suite running beside this one): the daemon refused it; another port.
+        if (Decode(exit_status_) == 1 && moves++ < 3 &&
+            Log().find("cannot listen on " + target()) != std::string::npos) {
+          Start(extra_);
+          continue;
+        }
+        return false;
+      }
       // A fresh channel per attempt: a failed connect would otherwise back off for seconds.
       auto stub = grpc::health::v1::Health::NewStub(
           grpc::CreateChannel(target(), grpc::InsecureChannelCredentials()));
@@ -187,6 +198,7 @@ class DaemonProcess {
   gid_t gid_ = 0;
   pid_t pid_ = -1;
   int exit_status_ = 0;
+  std::vector<std::string> extra_;  // the last Start's arguments
 };
 
 }  // namespace orthonet::testing
