@@ -76,9 +76,11 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
     return 2;
   }
   const fs::path base = fs::path(manifest).parent_path();
-  // In file order per category; with an object column, each file's object (TeachRequest.object).
-  std::map<std::string, std::vector<std::string>> by_category;
-  std::map<std::string, std::vector<std::string>> objects_of;
+  // In file order per category: each file with its object (the object column, '' without it).
+  struct Row {
+    std::string path, object;
+  };
+  std::map<std::string, std::vector<Row>> by_category;
   std::size_t total = 0;
   for (int n = 2; std::getline(in, line); ++n) {
     if (line.empty()) continue;
@@ -92,8 +94,8 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
       continue;
     auto& list = by_category[cells[c_cat]];
     if (options.limit_per_class && list.size() >= options.limit_per_class) continue;
-    list.push_back((base / cells[c_path]).string());
-    objects_of[cells[c_cat]].push_back(c_object < cells.size() ? cells[c_object] : "");
+    list.push_back(
+        {(base / cells[c_path]).string(), c_object < cells.size() ? cells[c_object] : ""});
     ++total;
   }
   const auto start = std::chrono::steady_clock::now();
@@ -101,19 +103,18 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
   std::size_t done = 0, stored = 0, categories = 0, batch_number = 0;
   for (const auto& [category, files] : by_category) {
     ++categories;
-    const std::vector<std::string>& objects = objects_of[category];
     // A batch holds files of one object only (consecutive rows of it).
     for (std::size_t i = 0, end = 0; i < files.size(); i = end) {
       std::vector<v1::PointCloud> views;
       end = i;
       while (end < std::min(files.size(), i + std::max<std::size_t>(1, options.batch)) &&
-             objects[end] == objects[i]) {
+             files[end].object == files[i].object) {
         ++end;
       }
       for (std::size_t j = i; j < end; ++j) {
         v1::PointCloud cloud;
         std::string error;
-        if (!CloudFromPcdFile(files[j], &cloud, &error)) {
+        if (!CloudFromPcdFile(files[j].path, &cloud, &error)) {
           std::cerr << "\northonet: " << error << "\n";
           return 2;
         }
@@ -124,11 +125,10 @@ int ImportManifest(Client& client, const std::string& manifest, const ImportOpti
               ? ""
               : options.request_prefix + "-" + std::to_string(batch_number);
       ++batch_number;
-      auto r = objects[i].empty() ? client.Teach(category, views, request_id, options.camera_views)
-                                  : client.TeachObject(category, objects[i], views, request_id,
-                                                       options.camera_views);
+      auto r =
+          client.TeachObject(category, files[i].object, views, request_id, options.camera_views);
       if (!r.ok()) {
-        std::cerr << "\northonet: teaching " << category << " from " << files[i] << ": "
+        std::cerr << "\northonet: teaching " << category << " from " << files[i].path << ": "
                   << v1::StatusCodeName(r.status.error_code()) << ": " << r.status.error_message()
                   << "\n(" << done << " views were stored before this error)\n";
         return 1;

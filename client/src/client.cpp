@@ -54,12 +54,7 @@ Reply<v1::RecognizeResponse> Client::Recognize(const v1::RecognizeRequest& reque
 Reply<v1::TeachResponse> Client::Teach(const std::string& category,
                                        const std::vector<v1::PointCloud>& views,
                                        const std::string& request_id, std::uint32_t camera_views) {
-  v1::TeachRequest req;
-  req.set_category(category);
-  for (const auto& v : views) *req.add_views() = v;
-  req.set_request_id(request_id);
-  req.set_camera_views(camera_views);
-  return Call(&v1::Recognizer::Stub::Teach, req);
+  return TeachObject(category, "", views, request_id, camera_views);  // '' = no object named
 }
 
 Reply<v1::TeachResponse> Client::TeachObject(const std::string& category, const std::string& object,
