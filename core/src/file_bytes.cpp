@@ -1,6 +1,7 @@
 #include "file_bytes.h"
 
 #include <array>
+#include <filesystem>
 #include <fstream>
 
 namespace orthonet {
@@ -9,14 +10,11 @@ std::optional<std::string> ReadFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
   std::string bytes;
-  // A pipe has no size (the seek fails): it is read all the same, without the reservation.
-  if (in.seekg(0, std::ios::end)) {
-    const std::streamoff size = in.tellg();
-    if (size > 0) bytes.reserve(static_cast<std::size_t>(size));
+  // A pipe has no size: it is read all the same, without the reservation.
+  std::error_code no_size;
+  if (const std::uintmax_t size = std::filesystem::file_size(path, no_size); !no_size) {
+    bytes.reserve(static_cast<std::size_t>(size));
   }
-  in.clear();
-  in.seekg(0);
-  in.clear();
   std::array<char, 1 << 16> block;
   while (in.read(block.data(), block.size()) || in.gcount() > 0) {
     bytes.append(block.data(), static_cast<std::size_t>(in.gcount()));
